@@ -48,24 +48,32 @@ ship's stream is the same whether it is stepped alone or in a batch of any size.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
 import plant
-from compass.frames import cos_sin, wrap_angle
-from compass.readings import compass_readings
-from plant.waves import sample_waves_per_ship, wave_forcing_from_phase
+from compass.frames import wrap_angle
+from compass.readings import upright_level
+from compass.sensors import inclinometer_model
+from plant.waves import sample_waves_per_ship
 
+from . import kernel
 from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
 
 BLOCK = 256
 """Most readings per block of pre-drawn standard normals (per ship). A block holds the readings of an
 episode (episode_steps + 1) split into equal parts of at most BLOCK (201 for the default 600 steps),
 so an episode draws its noise in a few calls per ship and discards almost none at its reset."""
+
+PARALLEL_MIN = 256
+"""Ships from which a step runs over numba's threads (numba.config.NUMBA_NUM_THREADS; one thread: never)."""
 
 ANCHOR = 1024
 """Steps between exact re-evaluations of the wave phases (per ship)."""
@@ -85,49 +93,42 @@ OBS_SIZE = 6
 """Observation length: error, rate, rudder, sin, cos, roll."""
 
 
-class _BatchedMagnetism:
-    """Per-ship Poisson terms as compass_readings reads them (``poisson_terms``, ``is_none``)."""
-
-    __slots__ = ("is_none", "poisson_terms")
-
-    def __init__(self, m: NDArray[np.float64], p: NDArray[np.float64]) -> None:
-        self.poisson_terms = (tuple(m), tuple(p))
-        self.is_none = False
-
-
 class StepOutput:
     """What a batched step or reset returns, leading axis the ships concerned.
 
-    ``observation`` float32 (n, 6); ``cost_error``, ``cost_rudder`` and the values of ``info``
-    float64 (n,) arrays. The info arrays may share memory with the simulation's state: copy before
-    modifying. A simulation of one ship computes on Python floats and also gives the info as
-    ``floats`` (a new dict of Python floats, INFO_KEYS order); its arrays are then made on demand.
+    ``observation`` float32 (n, 6); ``info`` a dict of float64 (n,) arrays (rows of one new
+    (13, n) matrix each call, INFO_KEYS order: the caller may keep or modify them).
+    ``floats``: the info of the first ship as a new dict of Python floats (for one ship).
     """
 
-    __slots__ = ("_info", "floats", "observation")
+    __slots__ = ("_info", "matrix", "observation")
 
-    def __init__(self, observation: NDArray[np.float32], info: dict[str, NDArray[np.float64]] | None,
-                 floats: dict[str, float] | None = None) -> None:
+    def __init__(self, observation: NDArray[np.float32], matrix: NDArray[np.float64]) -> None:
         self.observation = observation
-        self._info = info
-        self.floats = floats
+        self.matrix = matrix
+        self._info = None
 
     @property
     def info(self) -> dict[str, NDArray[np.float64]]:
         """The info arrays, (n,) each."""
         if self._info is None:
-            self._info = {k: np.array((v,)) for k, v in self.floats.items()}
+            self._info = dict(zip(INFO_KEYS, self.matrix, strict=True))
         return self._info
+
+    @property
+    def floats(self) -> dict[str, float]:
+        """The first ship's info as Python floats (a new dict)."""
+        return dict(zip(INFO_KEYS, self.matrix[:, 0].tolist(), strict=True))
 
     @property
     def cost_error(self) -> NDArray[np.float64]:
         """The step's integral of e_true^2, rad^2 s, (n,)."""
-        return self.info["cost_error"]
+        return self.matrix[kernel.I_COST_E]
 
     @property
     def cost_rudder(self) -> NDArray[np.float64]:
         """The step's integral of lambda delta^2, rad^2 s, (n,)."""
-        return self.info["cost_rudder"]
+        return self.matrix[kernel.I_COST_D]
 
 
 class CoSim:
@@ -152,75 +153,90 @@ class CoSim:
         self.n = n
         self.dt = c.dt
         self.batch = plant.ShipBatch.from_ship(c.ship, n, c.dt)
-        self.rudder_limit = c.ship.gear.rudder_limit
         gear = c.ship.gear
-        # plant.step holds the command over the step for a gear that jumps, else ramps linearly.
-        self._rudder_jumps = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
-        self._declination = c.field.declination
-        h = c.dt / 210.0
-        self._hermite = (22.0 * h, 13.0 * h, 2.0 * h * c.dt, 3.0 * h * c.dt)
+        self.rudder_limit = gear.rudder_limit
+        self._rate_step = gear.rate_limit * c.dt
+        # The compiled step covers ships without gear lag or Norrbin term and inclinometers without
+        # an accelerometer; otherwise plant.step and compass.sensors compute those parts (_step_split).
+        self._accelerometer = c.inclinometer is not None and c.inclinometer.is_accelerometer
+        b = self.batch
+        self._fused = not (b.lag_index.size or b.nonlinear_index.size or self._accelerometer)
+        self._transition = kernel.sparse_rows(self.batch.transition[0])
+        # Over numba's threads for a large batch (the ships are independent: the same numbers).
+        self._parallel = n >= PARALLEL_MIN and numba.config.NUMBA_NUM_THREADS > 1
+        if self._parallel:
+            self._k_sense, self._k_waves, self._k_ships = (kernel.sense_parallel, kernel.step_waves_parallel,
+                                                           kernel.step_ships_parallel)
+        else:
+            self._k_sense, self._k_waves, self._k_ships = kernel.sense, kernel.step_waves, kernel.step_ships
         self._randomised_magnetism = c.randomise.randomises_deviation
         self._randomised_sea = c.randomise.randomises_sea
-        self._compass_rate = c.rate_source == "compass"
-        self._gyro_noise, self._gyro_bias = c.gyro.noise, c.gyro.bias
-        self._accelerometer = c.inclinometer.is_accelerometer
+        self._par, self._flag = _parameters(c)
         # Finite observation bounds: error, rate, rudder, sin, cos, roll.
-        rate_bound = math.pi / c.dt  # the largest rate a wrapped heading difference shows
-        self.obs_high = np.array([math.pi, rate_bound, self.rudder_limit, 1.0, 1.0, 0.5 * math.pi],
-                                 dtype=np.float32)
+        self.obs_high = self._par[kernel.P_HIGH:kernel.P_HIGH + OBS_SIZE].astype(np.float32)
         self.obs_low = -self.obs_high
-        self._high_col, self._low_col = self.obs_high[:, None], self.obs_low[:, None]
-        self._high_list, self._low_list = self.obs_high.tolist(), self.obs_low.tolist()
-        # The state at rest, heading 0 (a ship's initial state does not depend on its heading).
-        self._rest = plant.initial_state(plant.ShipBatch.from_ship(c.ship, 1, c.dt))
-        self.ship = plant.ShipState(*(np.repeat(v, n) for v in self._rest))
+        # The state at rest, heading 0 (a ship's initial state does not depend on its heading):
+        # plant.ShipState's 11 fields, then delta(dt) and the forcing, a row per ship.
+        self._rest = np.array(plant.initial_state(plant.ShipBatch.from_ship(c.ship, 1, c.dt)))[:, 0]
+        self._x = np.zeros((n, kernel.N_X))
+        self._x[:, :kernel.N_STATE] = self._rest
+        self._x_next = np.zeros((n, kernel.N_X))  # the compiled step's state at t + dt, then swapped
         self.time = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
         self.ordered_course = np.zeros(n)
         m = c.wave_components
         self.waves = plant.sample_waves(plant.SeaState.calm(), self.batch, np.random.default_rng(0), m)
-        # sin and cos of the phases at the next mid-step, stacked: [sin, cos], (2, N, M). One rotation
-        # is phase * [cos w dt, cos w dt] + phase[::-1] * [sin w dt, -sin w dt]: three operations
-        # for both (the same products and sums as sin c + cos s and cos c - sin s, bit for bit).
-        self._phase = np.stack((np.zeros((n, m)), np.ones((n, m))))
-        self._rot = np.ones((2, n, m))
-        self._rot_x = np.zeros((2, n, m))
-        self._scratch = None if n < 64 else (np.empty((2, n, m)), np.empty((2, n, m)))
-        # What the next step's cost and rate need: e, psi, r, delta and the compass heading now.
-        # (Python floats for one ship: its whole sensing and cost run on floats.)
-        self._one = n == 1
-        for name in ("_err", "_psi", "_rate", "_delta", "_heading"):
-            setattr(self, name, 0.0 if self._one else np.zeros(n))
-        if self._randomised_magnetism:
+        # sin and cos of the phases at the next mid-step, and of omega_e dt, (N, M) each.
+        self._sin, self._cos = np.zeros((n, m)), np.ones((n, m))
+        self._rot_cos, self._rot_sin = np.ones((n, m)), np.zeros((n, m))
+        # What the next step's cost and rate need (kernel.L_*), per ship.
+        self._last = np.zeros((kernel.N_LAST, n))
+        self._poisson = np.zeros((n, 12))
+        if not c.magnetism.is_none:
             mm, pp = c.magnetism.poisson_terms
-            self._mag_m = np.tile(np.asarray(mm)[:, None], (1, n))
-            self._mag_p = np.tile(np.asarray(pp)[:, None], (1, n))
-            self._magnetism = _BatchedMagnetism(self._mag_m, self._mag_p)
-        else:
-            self._magnetism = c.magnetism
+            self._poisson[:] = np.concatenate((mm, pp))
+        self._given = np.zeros((4, n if self._accelerometer else 1))
         # Pre-drawn noise: readings 0 .. block - 1 of each ship's block; reading block is a spare that a
         # ship about to be reset may read (its result is discarded).
-        # Layout (N * (block + 1), 6): ship i's block is rows i (block + 1) + 0 .. block - 1, drawn in one
-        # contiguous call; a step gathers one row per ship into a contiguous (6, N) array.
+        # Layout (N, block + 1, 6): ship i's block is noise[i, :block], drawn in one call.
         # An episode of S steps reads S + 1 times: blocks of that split into equal parts of at most
         # BLOCK readings, so that no drawn number is wasted at the reset (drawing is the cost here).
         readings = c.episode_steps + 1
         self._block = block = -(-readings // -(-readings // BLOCK))
-        self._stride = block + 1
-        self._noise = np.zeros((n * self._stride, NOISE_CHANNELS))
-        self._base = np.arange(n) * self._stride
+        self._noise = np.zeros((n, block + 1, NOISE_CHANNELS))
+        self._reading = np.zeros(n, dtype=np.int64)
         self._cursor = np.zeros(n, dtype=np.int64)
         self._uniform, self._c, self._k = True, block, 0
         self._all = np.arange(n)
+        # The compiled functions' arguments that stay the same objects (updated in place).
+        coef = self.waves._coef
+        self._wave_args = (self._sin, self._cos, self._rot_cos, self._rot_sin, coef["w_roll"],
+                           coef["w_pitch"], coef["w_yaw"], self.waves.weather_helm)
+        self._sense_args = (self._poisson, self._given, self.ordered_course, self.time, self._par, self._flag,
+                            self._last)
+
+    @property
+    def ship(self) -> plant.ShipState:
+        """The ships' state now (views of the simulation's state: copy before keeping)."""
+        return plant.ShipState(*self._x[:, :kernel.N_STATE].T)
 
     # -- random numbers --------------------------------------------------------------------------------
     # Bookkeeping has two forms: while every ship was reset at the same step (the usual case: a full
     # reset, then autoresets of all ships together) one Python int holds the common cursor and step
     # count (self._uniform); after a partial reset, per-ship arrays do. Both give the same rows.
     def _refill(self, i: int, rng: np.random.Generator) -> None:
-        start = i * self._stride
-        rng.standard_normal(out=self._noise[start:start + self._block])  # (block, 6): reading by reading
+        rng.standard_normal(out=self._noise[i, :self._block])  # (block, 6): reading by reading
         self._cursor[i] = 0
+
+    def _refill_all(self, rows: NDArray[np.int64], rngs: Sequence[np.random.Generator]) -> None:
+        """New blocks for the ships ``rows``; a large batch in numba's number of threads (numpy's
+        Generators draw without the GIL; each ship's numbers come from its own Generator either way)."""
+        if not self._parallel or len(rows) < PARALLEL_MIN:
+            for i in rows.tolist():
+                self._refill(i, rngs[i])
+            return
+        parts = np.array_split(rows, numba.config.NUMBA_NUM_THREADS)
+        list(_refill_pool().map(lambda part: [self._refill(i, rngs[i]) for i in part.tolist()], parts))
 
     def _to_arrays(self) -> None:
         """Leave the uniform bookkeeping: per-ship cursors and step counts from here on."""
@@ -229,35 +245,33 @@ class CoSim:
             self.steps[:] = self._k
             self._uniform = False
 
-    def _take_noise(self, rows: NDArray[np.intp] | None, rngs: Sequence[np.random.Generator],
-                    skip: NDArray[np.bool_] | None) -> NDArray[np.float64] | list[float]:
-        """The next reading's standard normals of each ship (all, or ``rows``), shape (6, n); for a
-        simulation of one ship a list of six Python floats."""
+    def _noise_rows(self, rows: NDArray[np.intp] | None, rngs: Sequence[np.random.Generator],
+                    skip: NDArray[np.bool_] | None) -> NDArray[np.int64]:
+        """The readings c (``self._noise[i, c]``) of each ship's next standard normals (all ships, or
+        ``rows``), refilling the blocks used up."""
         if rows is None or self._uniform:  # (uniform: ``rows`` can only be every ship, just reset)
             if self._uniform:
                 c = self._c
                 if c >= self._block:
                     if skip is not None:
                         self._to_arrays()
-                        return self._take_noise(rows, rngs, skip)
-                    for i in range(self.n):
-                        self._refill(i, rngs[i])
+                        return self._noise_rows(rows, rngs, skip)
+                    self._refill_all(self._all, rngs)
                     c = 0
                 self._c = c + 1
-                if self._one:
-                    return self._noise[c].tolist()  # one ship: its reading c as six Python floats
-                return np.ascontiguousarray(self._noise[c::self._stride].T)  # reading c of every ship
+                self._reading.fill(c)
+                return self._reading
             cursor = self._cursor
             if cursor.max() >= self._block:
                 for i in np.flatnonzero(cursor >= self._block):
                     if skip is None or not skip[i]:
                         self._refill(int(i), rngs[i])
-            z = np.ascontiguousarray(self._noise[self._base + cursor].T)
+            at = cursor.copy()
             cursor += 1
-            return z[:, 0].tolist() if self._one else z
-        z = np.ascontiguousarray(self._noise[self._base[rows] + self._cursor[rows]].T)
+            return at
+        at = self._cursor[rows]  # (a copy: fancy indexing)
         self._cursor[rows] += 1
-        return z[:, 0].tolist() if self._one else z
+        return at
 
     # -- episodes --------------------------------------------------------------------------------------
     def reset(self, rows: NDArray[np.intp], rngs: Sequence[np.random.Generator]) -> StepOutput:
@@ -268,6 +282,7 @@ class CoSim:
         """
         c = self.config
         sc, rand = c.scenario, c.randomise
+        rows = np.asarray(rows, dtype=np.int64)
         k = len(rows)
         if k != self.n:
             self._to_arrays()  # before the refills below set the reset ships' cursors
@@ -286,18 +301,16 @@ class CoSim:
                         else c.sea_state)
             if self._randomised_magnetism:
                 mm, pp = c.magnetism_for(rand.deviation * (2.0 * v[:5] - 1.0)).poisson_terms
-                self._mag_m[:, i] = mm
-                self._mag_p[:, i] = pp
+                self._poisson[i] = (*mm, *pp)
         heading0 = wrap_angle(heading0)
         course = wrap_angle(heading0 + change)
         batch = self.batch if k == self.n else plant.ShipBatch.from_ship(c.ship, k, self.dt)
         waves = sample_waves_per_ship(seas, batch, own, c.wave_components, course)
         self.waves.assign(rows, waves)
-        for rng, i in zip(own, rows, strict=True):
-            self._refill(int(i), rng)
-        for name, value in zip(plant.ShipState._fields, self._rest, strict=True):
-            getattr(self.ship, name)[rows] = value[0]
-        self.ship.heading[rows] = heading0
+        self._refill_all(rows, rngs)
+        self._x[rows] = 0.0
+        self._x[rows, :kernel.N_STATE] = self._rest
+        self._x[rows, kernel.X_HEADING] = heading0
         self.time[rows] = 0.0
         if k == self.n:
             self._uniform, self._c, self._k = True, 0, 0
@@ -305,28 +318,16 @@ class CoSim:
         self.ordered_course[rows] = course
         self._anchor_phases(rows)
         omega_dt = waves.encounter_frequency * self.dt
-        s_dt = np.sin(omega_dt)
-        self._rot[:, rows] = np.cos(omega_dt)
-        self._rot_x[0, rows] = s_dt
-        self._rot_x[1, rows] = -s_dt
-        return self._sense(rows, rngs, None)
+        self._rot_cos[rows] = np.cos(omega_dt)
+        self._rot_sin[rows] = np.sin(omega_dt)
+        return self._sense(rows, rngs, None, stepping=False)
 
     def _anchor_phases(self, rows: NDArray[np.intp]) -> None:
         """sin and cos of the phases of ships ``rows`` at their next mid-step, evaluated exactly."""
         theta = (self.waves.encounter_frequency[rows] * (self.time[rows] + 0.5 * self.dt)[:, None]
                  + self.waves.phase[rows])
-        self._phase[0, rows] = np.sin(theta)
-        self._phase[1, rows] = np.cos(theta)
-
-    @property
-    def _sin(self) -> NDArray[np.float64]:
-        """sin of the wave components' phases at the next mid-step, (N, M)."""
-        return self._phase[0]
-
-    @property
-    def _cos(self) -> NDArray[np.float64]:
-        """cos of the wave components' phases at the next mid-step, (N, M)."""
-        return self._phase[1]
+        self._sin[rows] = np.sin(theta)
+        self._cos[rows] = np.cos(theta)
 
     # -- stepping --------------------------------------------------------------------------------------
     def step(self, action: NDArray[np.float64], rngs: Sequence[np.random.Generator],
@@ -336,22 +337,22 @@ class CoSim:
         Ships flagged in ``skip`` are about to be reset by the caller: they are stepped (their
         results are discarded) but draw no random numbers, so their streams stay aligned.
         """
-        if self._one:
-            command = np.array((min(max(action.item(), -1.0), 1.0) * self.rudder_limit,))
+        if self._fused:
+            noise_rows = self._noise_rows(None, rngs, skip)
+            obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
+            info = np.empty((kernel.N_INFO, self.n))
+            ships = (action, self._x, self._x_next, *self._transition, self.rudder_limit, self._rate_step)
+            sensing = (self._noise, noise_rows, *self._sense_args)
+            if self._parallel:
+                self._k_waves(self._x, *self._wave_args)
+                self._k_ships(*ships, self.time, self.dt)
+                self._k_sense(self._all, self._x_next, *sensing, True, obs, info)
+            else:  # one call (its fixed cost matters for a few ships)
+                kernel.step_all(*ships, *self._wave_args, *sensing, obs, info)
+            self._x, self._x_next = self._x_next, self._x
+            out = StepOutput(obs, info)
         else:
-            command = np.minimum(np.maximum(action, -1.0), 1.0) * self.rudder_limit
-        ph = self._phase
-        forcing = wave_forcing_from_phase(self.batch, self.waves, ph[0], ph[1])
-        self.ship = plant.step(self.batch, self.ship, command, forcing, check=False)
-        if self._scratch is None:
-            self._phase = ph * self._rot + ph[::-1] * self._rot_x
-        else:  # the same arithmetic without temporaries (a large batch: memory traffic dominates)
-            t, new = self._scratch
-            np.multiply(ph, self._rot, out=new)
-            np.multiply(ph[::-1], self._rot_x, out=t)
-            np.add(new, t, out=new)
-            self._phase, self._scratch = new, (t, ph)
-        self.time += self.dt
+            out = self._step_split(action, rngs, skip)
         if self._uniform:
             self._k += 1
             if self._k % ANCHOR == 0:
@@ -361,7 +362,21 @@ class CoSim:
             anchor = self.steps % ANCHOR == 0
             if anchor.any():
                 self._anchor_phases(np.flatnonzero(anchor))
-        return self._sense(None, rngs, skip)
+        return out
+
+    def _step_split(self, action: NDArray[np.float64], rngs: Sequence[np.random.Generator],
+                    skip: NDArray[np.bool_] | None) -> StepOutput:
+        """A step whose ship plant.step computes (gear lag, Norrbin term; or an accelerometer, which needs
+        the accelerations): waves, plant.step, clock, sensing."""
+        x = self._x
+        self._k_waves(x, *self._wave_args)
+        command = np.minimum(np.maximum(action, -1.0), 1.0) * self.rudder_limit
+        f = kernel.X_FORCING
+        forcing = plant.Forcing(x[:, f].copy(), x[:, f + 1].copy(), x[:, f + 2].copy())
+        new = plant.step(self.batch, self.ship, command, forcing, check=False)
+        x[:, :kernel.N_STATE] = np.array(new).T
+        self.time += self.dt
+        return self._sense(None, rngs, skip, stepping=True)
 
     @property
     def common_steps(self) -> int | None:
@@ -374,114 +389,92 @@ class CoSim:
             return np.full(self.n, self._k >= max_steps)
         return self.steps >= max_steps
 
-    def _sense(self, rows: NDArray[np.intp] | None, rngs: Sequence[np.random.Generator],
-               skip: NDArray[np.bool_] | None) -> StepOutput:
-        """Sensors, observation, cost and info of all ships (``rows`` None: after a step) or of the
-        ships ``rows`` just reset.
-
-        Written once for arrays (a batch) and Python floats (one ship, ``self._one``): the same
-        IEEE operations in the same order, so a ship gives the same bits alone or in a batch.
-        """
-        c = self.config
-        s = self.ship
-        one = self._one
-        z = self._take_noise(rows, rngs, skip)
-        if one:  # rows is None or [0]: the ship's numbers as Python floats
-            psi, r, delta = s.heading.item(), s.yaw_rate.item(), s.rudder.item()
-            roll, pitch = s.roll.item(), s.pitch.item()
-            ref, n, time = self.ordered_course.item(), 1, self.time.item()
-            magnetism = self._magnetism
-            pick = np.ndarray.item
-        elif rows is None:
-            psi, r, delta, roll, pitch = s.heading, s.yaw_rate, s.rudder, s.roll, s.pitch
-            ref, magnetism, n, time = self.ordered_course, self._magnetism, self.n, self.time
-            pick = None
-        else:
-            psi, r, delta = s.heading[rows], s.yaw_rate[rows], s.rudder[rows]
-            roll, pitch = s.roll[rows], s.pitch[rows]
-            ref, n, time = self.ordered_course[rows], len(rows), self.time[rows]
-            magnetism = (_BatchedMagnetism(self._mag_m[:, rows], self._mag_p[:, rows])
-                         if self._randomised_magnetism else self._magnetism)
-            pick = lambda v: v[rows]  # noqa: E731
-        motion = {}
-        if self._accelerometer:
-            pick = pick or (lambda v: v)
-            motion = {"speed": c.ship.speed, "yaw_rate": pick(s.yaw_rate),
-                      "yaw_acceleration": pick(s.yaw_acceleration),
-                      "roll_acceleration": pick(s.roll_acceleration),
-                      "pitch_acceleration": pick(s.pitch_acceleration)}
-        rd = compass_readings(c.field, magnetism, c.magnetometer, c.inclinometer, c.heading_mode, psi, roll,
-                              pitch, z[:5], c.calibration, **motion)
-        # The angles, wrapped: compass heading (true-referenced), compass error, true error,
-        # deviation, heeling error, true heading, and the compass heading's change (wrap_angle is
-        # elementwise: one call on the joined arrays of a batch, one per float for one ship).
-        zc = rd.heading + self._declination
-        up = rd.heading_upright
-        parts = [zc, zc - ref, psi - ref, (psi - self._declination) - up, rd.heading_noise_free - up, psi]
-        if self._compass_rate and rows is None:
-            parts.append(zc - self._heading)
-        if one:
-            w = [wrap_angle(v) for v in parts]
-        else:
-            w = wrap_angle(np.concatenate(parts))
-            w = [w[k * n:(k + 1) * n] for k in range(len(parts))]
-        heading, compass_error, err, deviation, heeling, true_heading = w[:6]
-        if self._compass_rate:
-            if rows is None:
-                rate = w[6] / self.dt
-            else:
-                rate = 0.0 if one else np.zeros(n)
-        elif self._gyro_noise:
-            rate = r + self._gyro_bias + self._gyro_noise * z[5]
-        else:
-            rate = r + self._gyro_bias
+    def _sense(self, rows: NDArray[np.int64] | None, rngs: Sequence[np.random.Generator],
+               skip: NDArray[np.bool_] | None, stepping: bool) -> StepOutput:
+        """Sensors, observation, cost and info of all ships (``rows`` None) or of the ships ``rows``."""
+        noise_rows = self._noise_rows(rows, rngs, skip)
         if rows is None:
-            dt = self.dt
-            # e continues from the last step without a wrap (psi is continuous, psi_ref fixed).
-            e0, r0, d0 = self._err, self._rate, self._delta
-            e1 = e0 + (psi - self._psi)
-            # dt * [13/35 (e0^2 + e1^2) + 9/35 e0 e1 + dt/210 (22 e0 r0 - 13 e0 r1 + 13 e1 r0 - 22 e1 r1)
-            #       + dt^2/210 (2 r0^2 - 3 r0 r1 + 2 r1^2)], the integral of the Hermite cubic squared
-            h22, h13, k2, k3 = self._hermite
-            cost_e = dt * (e0 * ((13.0 / 35.0) * e0 + (9.0 / 35.0) * e1 + (h22 * r0 - h13 * r))
-                           + e1 * ((13.0 / 35.0) * e1 + (h13 * r0 - h22 * r))
-                           + (r0 * (k2 * r0 - k3 * r) + k2 * (r * r)))
-            if self._rudder_jumps:
-                cost_d = (c.weight * dt) * (delta * delta)
-            else:
-                cost_d = (c.weight * dt / 3.0) * (d0 * d0 + d0 * delta + delta * delta)
-            # The next step starts from the wrapped error (e^2 is continuous across the wrap).
-            self._err, self._psi, self._rate, self._delta, self._heading = err, psi, r, delta, heading
-        elif one:
-            cost_e = cost_d = 0.0
-            self._err, self._psi, self._rate, self._delta, self._heading = err, psi, r, delta, heading
-        else:
-            cost_e = cost_d = np.zeros(n)
-            for name, value in (("_err", err), ("_psi", psi), ("_rate", r), ("_delta", delta),
-                                ("_heading", heading)):
-                arr = getattr(self, name).copy()  # the old array may be out in an info
-                arr[rows] = value
-                setattr(self, name, arr)
-        # Clipped in float64 to the float32 bounds, then rounded: the same as rounding, then clipping
-        # (rounding is monotonic and the bounds are float32 numbers).
-        if one:
-            (cos_h,), (sin_h,) = cos_sin([heading])
-            values = (compass_error, rate, delta, sin_h, cos_h, rd.roll)
-            obs = np.array([[min(max(v, lo), hi) for v, lo, hi in zip(values, self._low_list, self._high_list,
-                                                                        strict=True)]], dtype=np.float32)
-        else:
-            obs = np.array([compass_error, rate, delta, np.sin(heading), np.cos(heading), rd.roll])
-            np.maximum(obs, self._low_col, out=obs)
-            np.minimum(obs, self._high_col, out=obs)
-        info = {
-            "time": time, "true_heading": true_heading, "ordered_course": ref, "true_error": err,
-            "compass_heading": heading, "compass_error": compass_error, "deviation": deviation,
-            "heeling_error": heeling, "roll": roll, "pitch": pitch, "rudder": delta,
-            "cost_error": cost_e, "cost_rudder": cost_d,
-        }
-        if one:
-            return StepOutput(obs, None, info)
-        return StepOutput(obs.T.astype(np.float32, order="C"), info)
+            rows = self._all
+        k = len(rows)
+        if self._accelerometer:
+            self._inclinometer_angles(rows, noise_rows)
+        obs = np.empty((k, OBS_SIZE), dtype=np.float32)
+        info = np.empty((kernel.N_INFO, k))
+        self._k_sense(rows, self._x, self._noise, noise_rows, *self._sense_args, stepping, obs, info)
+        return StepOutput(obs, info)
+
+    def _inclinometer_angles(self, rows: NDArray[np.int64], noise_rows: NDArray[np.int64]) -> None:
+        """An accelerometer's measured and noise-free roll and pitch of the ships ``rows`` into
+        ``self._given`` (by compass.sensors.inclinometer_model: the reading depends on the ship's
+        accelerations, which the compiled step does not model)."""
+        sensor = self.config.inclinometer
+        s = plant.ShipState(*self._x[rows, :kernel.N_STATE].T)
+        motion = {"speed": self.config.ship.speed, "yaw_rate": s.yaw_rate,
+                  "yaw_acceleration": s.yaw_acceleration, "roll_acceleration": s.roll_acceleration,
+                  "pitch_acceleration": s.pitch_acceleration}
+        z = self._noise[rows, noise_rows]
+        w = (z[:, 3], z[:, 4]) if sensor.is_random else None
+        g = self._given
+        g[0, rows], g[1, rows] = inclinometer_model(sensor, s.roll, s.pitch, w, motion)
+        g[2, rows], g[3, rows] = inclinometer_model(sensor, s.roll, s.pitch, None, motion)
+
+
+@functools.cache
+def _refill_pool() -> ThreadPoolExecutor:
+    """The threads that refill the noise blocks of large batches (made on first use, shared)."""
+    return ThreadPoolExecutor(numba.config.NUMBA_NUM_THREADS, thread_name_prefix="lubberline-noise")
+
+
+def _parameters(c: CourseKeepingConfig) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The compiled step's float parameters and integer flags (kernel.P_*, kernel.F_*) of a configuration."""
+    par = np.zeros(kernel.N_PAR)
+    flag = np.zeros(kernel.N_FLAG, dtype=np.int64)
+    f = c.field
+    par[kernel.P_NORTH:kernel.P_DOWN + 1] = f.north, f.east, f.vertical
+    d = f.declination
+    par[kernel.P_DECL:kernel.P_SIN_DECL + 1] = d, math.cos(d), math.sin(d)
+    mag = c.magnetometer
+    par[kernel.P_MAG_NOISE:kernel.P_MAG_RES + 1] = mag.noise, mag.limit, mag.resolution
+    if mag.matrix_terms is not None:
+        flag[kernel.F_MATRIX] = 1
+        par[kernel.P_MAT:kernel.P_MAT + 9] = mag.matrix_terms
+    if mag.bias_terms is not None:
+        flag[kernel.F_BIAS] = 1
+        par[kernel.P_BIAS:kernel.P_BIAS + 3] = mag.bias_terms
+    incl = c.inclinometer
+    if incl is not None:
+        flag[kernel.F_INCLINOMETER] = 1
+        flag[kernel.F_INCL_NOISE] = incl.is_random
+        flag[kernel.F_INCL_GIVEN] = incl.is_accelerometer
+        flag[kernel.F_BIASED] = bool(incl.is_accelerometer or incl.roll_bias or incl.pitch_bias)
+        par[kernel.P_ROLL_BIAS:kernel.P_PITCH_NOISE + 1] = (incl.roll_bias, incl.pitch_bias, incl.roll_noise,
+                                                             incl.pitch_noise)
+        par[kernel.P_UP_CR:kernel.P_UP_SP + 1] = upright_level(incl)
+    flag[kernel.F_MODE] = _MODE_NUMBERS[c.heading_mode]
+    flag[kernel.F_POISSON] = not c.magnetism.is_none or c.randomise.randomises_deviation
+    if c.heading_mode == "calibrated":
+        inverse = c.calibration.inverse_terms
+        par[kernel.P_INV:kernel.P_INV + 12] = (*inverse[0], *inverse[1])
+    flag[kernel.F_COMPASS_RATE] = c.rate_source == "compass"
+    flag[kernel.F_GYRO_NOISE] = c.gyro.noise != 0.0
+    par[kernel.P_GYRO_BIAS], par[kernel.P_GYRO_NOISE] = c.gyro.bias, c.gyro.noise
+    par[kernel.P_DT], par[kernel.P_WEIGHT] = c.dt, c.weight
+    h = c.dt / 210.0
+    par[kernel.P_H22:kernel.P_K3 + 1] = 22.0 * h, 13.0 * h, 2.0 * h * c.dt, 3.0 * h * c.dt
+    gear = c.ship.gear
+    # plant.step holds the command over the step for a gear that jumps, else ramps linearly.
+    flag[kernel.F_RUDDER_JUMPS] = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
+    rate_bound = math.pi / c.dt  # the largest rate a wrapped heading difference shows
+    high = np.array([math.pi, rate_bound, gear.rudder_limit, 1.0, 1.0, 0.5 * math.pi], dtype=np.float32)
+    # Clipped in float64 to the float32 bounds, then rounded: the same as rounding, then clipping
+    # (rounding is monotonic and the bounds are float32 numbers).
+    par[kernel.P_HIGH:kernel.P_HIGH + OBS_SIZE] = high
+    par[kernel.P_LOW:kernel.P_LOW + OBS_SIZE] = -high
+    return par, flag
+
+
+_MODE_NUMBERS = {"gimballed": kernel.GIMBALLED, "strapdown": kernel.STRAPDOWN,
+                 "tilt-compensated": kernel.TILT_COMPENSATED, "calibrated": kernel.CALIBRATED}
 
 
 def _drawn_sea(rand: Randomisation, v: NDArray[np.float64]) -> dict[str, float]:
