@@ -48,10 +48,8 @@ ship's stream is the same whether it is stepped alone or in a batch of any size.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
 import numba
@@ -84,11 +82,6 @@ INFO_KEYS = (
 )
 """The keys of the info dict, in order (floats: s, rad, or rad^2 s for the costs)."""
 
-FRESH_INFO_KEYS = frozenset(("true_heading", "compass_error", "deviation", "heeling_error", "cost_error",
-                             "cost_rudder"))
-"""Info keys whose arrays a step makes anew and the simulation does not keep (the others are its
-state, or kept for the next step: copy those before handing them out)."""
-
 OBS_SIZE = 6
 """Observation length: error, rate, rudder, sin, cos, roll."""
 
@@ -97,8 +90,9 @@ class StepOutput:
     """What a batched step or reset returns, leading axis the ships concerned.
 
     ``observation`` float32 (n, 6); ``info`` a dict of float64 (n,) arrays (rows of one new
-    (13, n) matrix each call, INFO_KEYS order: the caller may keep or modify them).
-    ``floats``: the info of the first ship as a new dict of Python floats (for one ship).
+    matrix each call, INFO_KEYS order: the caller may keep or modify them); ``reward`` (n,), minus
+    the step's cost. ``floats``: the info of the first ship as a new dict of Python floats (for one
+    ship).
     """
 
     __slots__ = ("_info", "matrix", "observation")
@@ -112,13 +106,18 @@ class StepOutput:
     def info(self) -> dict[str, NDArray[np.float64]]:
         """The info arrays, (n,) each."""
         if self._info is None:
-            self._info = dict(zip(INFO_KEYS, self.matrix, strict=True))
+            self._info = dict(zip(INFO_KEYS, self.matrix[:kernel.I_REWARD], strict=True))
         return self._info
 
     @property
     def floats(self) -> dict[str, float]:
         """The first ship's info as Python floats (a new dict)."""
-        return dict(zip(INFO_KEYS, self.matrix[:, 0].tolist(), strict=True))
+        return dict(zip(INFO_KEYS, self.matrix[:kernel.I_REWARD, 0].tolist(), strict=True))
+
+    @property
+    def reward(self) -> NDArray[np.float64]:
+        """-(cost_error + cost_rudder), (n,)."""
+        return self.matrix[kernel.I_REWARD]
 
     @property
     def cost_error(self) -> NDArray[np.float64]:
@@ -163,12 +162,13 @@ class CoSim:
         self._fused = not (b.lag_index.size or b.nonlinear_index.size or self._accelerometer)
         self._transition = kernel.sparse_rows(self.batch.transition[0])
         # Over numba's threads for a large batch (the ships are independent: the same numbers).
-        self._parallel = n >= PARALLEL_MIN and numba.config.NUMBA_NUM_THREADS > 1
+        self._parallel = n >= PARALLEL_MIN and numba.get_num_threads() > 1
+        self._chunks = numba.get_num_threads() if self._parallel else 1
         if self._parallel:
-            self._k_sense, self._k_waves, self._k_ships = (kernel.sense_parallel, kernel.step_waves_parallel,
-                                                           kernel.step_ships_parallel)
+            self._k_step, self._k_waves, self._k_sense = (kernel.step_parallel, kernel.step_waves_parallel,
+                                                          kernel.sense_parallel)
         else:
-            self._k_sense, self._k_waves, self._k_ships = kernel.sense, kernel.step_waves, kernel.step_ships
+            self._k_step, self._k_waves, self._k_sense = kernel.step, kernel.step_waves, kernel.sense
         self._randomised_magnetism = c.randomise.randomises_deviation
         self._randomised_sea = c.randomise.randomises_sea
         self._par, self._flag = _parameters(c)
@@ -229,14 +229,9 @@ class CoSim:
         self._cursor[i] = 0
 
     def _refill_all(self, rows: NDArray[np.int64], rngs: Sequence[np.random.Generator]) -> None:
-        """New blocks for the ships ``rows``; a large batch in numba's number of threads (numpy's
-        Generators draw without the GIL; each ship's numbers come from its own Generator either way)."""
-        if not self._parallel or len(rows) < PARALLEL_MIN:
-            for i in rows.tolist():
-                self._refill(i, rngs[i])
-            return
-        parts = np.array_split(rows, numba.config.NUMBA_NUM_THREADS)
-        list(_refill_pool().map(lambda part: [self._refill(i, rngs[i]) for i in part.tolist()], parts))
+        """New blocks for the ships ``rows``, each from its own Generator."""
+        for i in rows.tolist():
+            self._refill(i, rngs[i])
 
     def _to_arrays(self) -> None:
         """Leave the uniform bookkeeping: per-ship cursors and step counts from here on."""
@@ -341,14 +336,9 @@ class CoSim:
             noise_rows = self._noise_rows(None, rngs, skip)
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
             info = np.empty((kernel.N_INFO, self.n))
-            ships = (action, self._x, self._x_next, *self._transition, self.rudder_limit, self._rate_step)
-            sensing = (self._noise, noise_rows, *self._sense_args)
-            if self._parallel:
-                self._k_waves(self._x, *self._wave_args)
-                self._k_ships(*ships, self.time, self.dt)
-                self._k_sense(self._all, self._x_next, *sensing, True, obs, info)
-            else:  # one call (its fixed cost matters for a few ships)
-                kernel.step_all(*ships, *self._wave_args, *sensing, obs, info)
+            self._k_step(self._chunks, self._all, action, self._x, self._x_next, *self._transition,
+                         self.rudder_limit, self._rate_step, *self._wave_args, self._noise, noise_rows,
+                         *self._sense_args, obs, info)
             self._x, self._x_next = self._x_next, self._x
             out = StepOutput(obs, info)
         else:
@@ -369,7 +359,7 @@ class CoSim:
         """A step whose ship plant.step computes (gear lag, Norrbin term; or an accelerometer, which needs
         the accelerations): waves, plant.step, clock, sensing."""
         x = self._x
-        self._k_waves(x, *self._wave_args)
+        self._k_waves(self._chunks, x, *self._wave_args)
         command = np.minimum(np.maximum(action, -1.0), 1.0) * self.rudder_limit
         f = kernel.X_FORCING
         forcing = plant.Forcing(x[:, f].copy(), x[:, f + 1].copy(), x[:, f + 2].copy())
@@ -400,7 +390,8 @@ class CoSim:
             self._inclinometer_angles(rows, noise_rows)
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
         info = np.empty((kernel.N_INFO, k))
-        self._k_sense(rows, self._x, self._noise, noise_rows, *self._sense_args, stepping, obs, info)
+        self._k_sense(self._chunks, rows, self._x, self._noise, noise_rows, *self._sense_args, stepping, obs,
+                      info)
         return StepOutput(obs, info)
 
     def _inclinometer_angles(self, rows: NDArray[np.int64], noise_rows: NDArray[np.int64]) -> None:
@@ -417,12 +408,6 @@ class CoSim:
         g = self._given
         g[0, rows], g[1, rows] = inclinometer_model(sensor, s.roll, s.pitch, w, motion)
         g[2, rows], g[3, rows] = inclinometer_model(sensor, s.roll, s.pitch, None, motion)
-
-
-@functools.cache
-def _refill_pool() -> ThreadPoolExecutor:
-    """The threads that refill the noise blocks of large batches (made on first use, shared)."""
-    return ThreadPoolExecutor(numba.config.NUMBA_NUM_THREADS, thread_name_prefix="lubberline-noise")
 
 
 def _parameters(c: CourseKeepingConfig) -> tuple[NDArray[np.float64], NDArray[np.int64]]:

@@ -90,10 +90,11 @@ F_GYRO_NOISE = 9
 F_RUDDER_JUMPS = 10  # the rudder term held over the step (else a ramp)
 N_FLAG = 11
 
-# Rows of the info matrix (envs.cosim.INFO_KEYS order).
+# Rows of the info matrix (envs.cosim.INFO_KEYS order), then the reward -(cost_e + cost_d).
 I_TIME, I_TRUE_HEADING, I_COURSE, I_TRUE_ERROR, I_HEADING, I_COMPASS_ERROR = 0, 1, 2, 3, 4, 5
 I_DEVIATION, I_HEELING, I_ROLL, I_PITCH, I_RUDDER, I_COST_E, I_COST_D = 6, 7, 8, 9, 10, 11, 12
-N_INFO = 13
+I_REWARD = 13
+N_INFO = 14
 
 # Rows of the per-ship memory ``last`` (what the next step's cost and rate need).
 L_ERROR, L_HEADING_TRUE, L_RATE, L_RUDDER, L_HEADING = 0, 1, 2, 3, 4
@@ -275,7 +276,7 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
     info[I_DEVIATION, j] = wrap((psi - decl) - upright)
     info[I_HEELING, j] = wrap(noise_free - upright)
     info[I_ROLL, j], info[I_PITCH, j], info[I_RUDDER, j] = roll, pitch, delta
-    info[I_COST_E, j], info[I_COST_D, j] = cost_e, cost_d
+    info[I_COST_E, j], info[I_COST_D, j], info[I_REWARD, j] = cost_e, cost_d, -(cost_e + cost_d)
     memory[L_ERROR, i], memory[L_HEADING_TRUE, i], memory[L_RATE, i] = err, psi, r
     memory[L_RUDDER, i], memory[L_HEADING, i] = delta, heading
 
@@ -285,65 +286,126 @@ def _clip(v, lo, hi):
     return lo if v < lo else (hi if v > hi else v)
 
 
-def _sense_rows(rows, x, noise, reading, poisson, given, ref, time, par, flag, last, stepping, obs, info):
-    """:func:`sense_ship` for the ships ``rows``: ship rows[j] (its noise reading[j]) into obs[j], info[:, j].
+@_inline
+def _sense_at(i, j, x, noise, reading, poisson, given, ref, time, p, f, last, stepping, obs, info):
+    """:func:`sense_ship` of ship i (state x[i], its standard normals noise[i, reading]) into column j."""
+    c = reading
+    z = (noise[i, c, 0], noise[i, c, 1], noise[i, c, 2], noise[i, c, 3], noise[i, c, 4], noise[i, c, 5])
+    pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
+          poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
+    g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f[F_INCL_GIVEN] else (0.0, 0.0, 0.0, 0.0)
+    before = (last[0, i], last[1, i], last[2, i], last[3, i], last[4, i])
+    sense_ship(x[i, X_HEADING], x[i, X_YAW_RATE], x[i, X_RUDDER], x[i, X_ROLL], x[i, X_PITCH], z, pm, g,
+               ref[i], time[i], before, stepping, p, f, obs, info, last, i, j)
 
-    ``noise``: (N, readings, 6) standard normals, ship by ship.
+
+@_inline
+def _waves_at(i, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm):
+    """Ship i's wave forcing at its mid-step phases into x[i, 12:15], then its phases advanced by dt."""
+    roll = pitch = yaw = 0.0
+    for k in range(sin_phase.shape[1]):
+        sk, ck = sin_phase[i, k], cos_phase[i, k]
+        roll += w_roll[i, k] * sk
+        pitch += w_pitch[i, k] * sk
+        yaw += w_yaw[i, k] * ck
+        # the rotation of envs.cosim: [sin, cos] * cos(w dt) + [cos, sin] * [sin(w dt), -sin(w dt)]
+        rc, rs = rot_cos[i, k], rot_sin[i, k]
+        sin_phase[i, k] = sk * rc + ck * rs
+        cos_phase[i, k] = ck * rc + sk * (-rs)
+    x[i, X_FORCING] = yaw + helm[i]
+    x[i, X_FORCING + 1] = roll
+    x[i, X_FORCING + 2] = pitch
+
+
+@_inline
+def _ship_at(i, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, time, dt):
+    """plant.step of ship i (no gear lag, no Norrbin term) with the forcing in x[i, 12:15], and its clock.
+
+    The gear's clips of the command (``action[i]``, a fraction of the limit, clipped to [-1, 1]) into
+    x[i, 11], then x_next[i, :11] = T [x, delta(dt), f] with plant's transition matrix T, by its
+    nonzero entries (row ``out`` has t_count[out] of them, values t_value[out, :] at columns
+    t_index[out, :]; the zeros add nothing).
     """
+    command = min(max(action[i], -1.0), 1.0) * rudder_limit
+    d0 = x[i, X_RUDDER]
+    limited = min(max(command, -rudder_limit), rudder_limit)
+    x[i, X_COMMANDED] = min(max(limited, d0 - rate_step), d0 + rate_step)
+    for out in range(N_STATE):
+        acc = 0.0
+        for m in range(t_count[out]):
+            acc += t_value[out, m] * x[i, t_index[out, m]]
+        x_next[i, out] = acc
+    time[i] += dt
+
+
+# The loops, over a span [lo, hi) of ships. Each compiles once, with the per-ship functions inlined.
+@_jit
+def _sense_span(lo, hi, rows, x, noise, reading, poisson, given, ref, time, par, flag, last, stepping, obs,
+                info):
+    """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[rows[j], reading[j]]
+    ((N, readings, 6), ship by ship), into obs[j] and info[:, j]."""
     p = to_fixed_tuple(par, N_PAR)
     f = to_fixed_tuple(flag, N_FLAG)
-    for j in numba.prange(rows.shape[0]):
-        i = rows[j]
-        c = reading[j]
-        z = (noise[i, c, 0], noise[i, c, 1], noise[i, c, 2], noise[i, c, 3], noise[i, c, 4], noise[i, c, 5])
-        pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
-              poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
-        g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f[F_INCL_GIVEN] else (0.0, 0.0, 0.0, 0.0)
-        before = (last[0, i], last[1, i], last[2, i], last[3, i], last[4, i])
-        sense_ship(x[i, X_HEADING], x[i, X_YAW_RATE], x[i, X_RUDDER], x[i, X_ROLL], x[i, X_PITCH], z, pm, g,
-                   ref[i], time[i], before, stepping, p, f, obs, info, last, i, j)
+    for j in range(lo, hi):
+        _sense_at(rows[j], j, x, noise, reading[j], poisson, given, ref, time, p, f, last, stepping, obs,
+                  info)
 
 
-def _waves_rows(x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm):
-    """Every ship's wave forcing at its mid-step phases into x[:, 12:15], then its phases advanced by dt."""
-    for i in numba.prange(x.shape[0]):
-        roll = pitch = yaw = 0.0
-        for k in range(sin_phase.shape[1]):
-            sk, ck = sin_phase[i, k], cos_phase[i, k]
-            roll += w_roll[i, k] * sk
-            pitch += w_pitch[i, k] * sk
-            yaw += w_yaw[i, k] * ck
-            # the rotation of envs.cosim: [sin, cos] * cos(w dt) + [cos, sin] * [sin(w dt), -sin(w dt)]
-            rc, rs = rot_cos[i, k], rot_sin[i, k]
-            sin_phase[i, k] = sk * rc + ck * rs
-            cos_phase[i, k] = ck * rc + sk * (-rs)
-        x[i, X_FORCING] = yaw + helm[i]
-        x[i, X_FORCING + 1] = roll
-        x[i, X_FORCING + 2] = pitch
+@_jit
+def _waves_span(lo, hi, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm):
+    """The wave forcing of ships lo..hi - 1 into x[:, 12:15], their phases advanced (before plant.step)."""
+    for i in range(lo, hi):
+        _waves_at(i, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm)
 
 
-def _ships_rows(action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, time, dt):
-    """plant.step for every ship (no gear lag, no Norrbin term) with the forcing in x[:, 12:15], and the
-    clock: the gear's clips of the command (``action``, fractions of the limit, clipped to [-1, 1])
-    into x[:, 11], then x_next[:, :11] = T [x, delta(dt), f] with plant's transition matrix T, by its
-    nonzero entries (row ``out`` has t_count[out] of them, values t_value[out, :] at columns
-    t_index[out, :]; the zeros add nothing)."""
-    for i in numba.prange(x.shape[0]):
-        command = min(max(action[i], -1.0), 1.0) * rudder_limit
-        d0 = x[i, X_RUDDER]
-        x[i, X_COMMANDED] = min(max(min(max(command, -rudder_limit), rudder_limit), d0 - rate_step),
-                                d0 + rate_step)
-        for out in range(N_STATE):
-            acc = 0.0
-            for m in range(t_count[out]):
-                acc += t_value[out, m] * x[i, t_index[out, m]]
-            x_next[i, out] = acc
-        time[i] += dt
+@_jit
+def _step_span(lo, hi, rows, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, sin_phase,
+               cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, noise, reading, poisson, given, ref,
+               time, par, flag, last, obs, info):
+    """One whole step of ships lo..hi - 1 (linear ships only; ``rows`` = 0 .. N - 1): waves, gear, ship
+    (the state at t + dt into x_next), clock; then their compass, cost, observation and info."""
+    dt = par[P_DT]
+    for i in range(lo, hi):
+        _waves_at(i, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm)
+        _ship_at(i, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, time, dt)
+    stepping = dt > 0.0  # True, as a value: a literal True would compile _sense_span a second time
+    _sense_span(lo, hi, rows, x_next, noise, reading, poisson, given, ref, time, par, flag, last, stepping,
+                obs, info)
+
+
+# The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on
+# numba's threads (compiled with parallel=True; the ships are independent, so the numbers are the same).
+def _sense_chunks(chunks, rows, x, noise, reading, poisson, given, ref, time, par, flag, last, stepping, obs,
+                  info):
+    """:func:`_sense_span` over the ships ``rows`` in ``chunks`` spans."""
+    n = rows.shape[0]
+    for c in numba.prange(chunks):
+        _sense_span(c * n // chunks, (c + 1) * n // chunks, rows, x, noise, reading, poisson, given, ref,
+                    time, par, flag, last, stepping, obs, info)
+
+
+def _waves_chunks(chunks, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm):
+    """:func:`_waves_span` over all ships in ``chunks`` spans."""
+    n = x.shape[0]
+    for c in numba.prange(chunks):
+        _waves_span(c * n // chunks, (c + 1) * n // chunks, x, sin_phase, cos_phase, rot_cos, rot_sin,
+                    w_roll, w_pitch, w_yaw, helm)
+
+
+def _step_chunks(chunks, rows, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step,
+                 sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, noise, reading,
+                 poisson, given, ref, time, par, flag, last, obs, info):
+    """:func:`_step_span` over all ships in ``chunks`` spans."""
+    n = x.shape[0]
+    for c in numba.prange(chunks):
+        _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, x, x_next, t_value, t_index, t_count,
+                   rudder_limit, rate_step, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw,
+                   helm, noise, reading, poisson, given, ref, time, par, flag, last, obs, info)
 
 
 def _renamed(func, suffix):
     """``func`` under another name: numba caches a compiled function by its qualified name, so the
-    parallel build of a loop needs a name of its own."""
+    parallel build of a driver needs a name of its own."""
     clone = types.FunctionType(func.__code__, func.__globals__, func.__name__ + suffix, func.__defaults__,
                                func.__closure__)
     clone.__qualname__ = func.__qualname__ + suffix
@@ -351,28 +413,13 @@ def _renamed(func, suffix):
     return clone
 
 
-# Each loop compiled twice from its one source: serially, and over numba's threads (prange) for
-# large batches, where the cost of starting the threads is small beside the work.
-sense = _jit(_sense_rows)
-step_waves = _jit(_waves_rows)
-step_ships = _jit(_ships_rows)
+sense = _jit(_sense_chunks)
+step_waves = _jit(_waves_chunks)
+step = _jit(_step_chunks)
 _parallel = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-sense_parallel = _parallel(_renamed(_sense_rows, "_parallel"))
-step_waves_parallel = _parallel(_renamed(_waves_rows, "_parallel"))
-step_ships_parallel = _parallel(_renamed(_ships_rows, "_parallel"))
-
-
-@_jit
-def step_all(action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, sin_phase, cos_phase,
-             rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, noise, reading, poisson, given, ref, time, par, flag,
-             last, obs, info):
-    """One whole step of every ship (waves, gear, ship, clock, compass, cost) in one call, serially:
-    :func:`step_waves`, :func:`step_ships` (the state at t + dt into x_next), then :func:`sense` of
-    x_next for all ships."""
-    step_waves(x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm)
-    step_ships(action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, time, par[P_DT])
-    sense(np.arange(x.shape[0]), x_next, noise, reading, poisson, given, ref, time, par, flag, last, True,
-          obs, info)
+sense_parallel = _parallel(_renamed(_sense_chunks, "_parallel"))
+step_waves_parallel = _parallel(_renamed(_waves_chunks, "_parallel"))
+step_parallel = _parallel(_renamed(_step_chunks, "_parallel"))
 
 
 def sparse_rows(transition):

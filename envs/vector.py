@@ -26,7 +26,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from .config import CourseKeepingConfig
-from .cosim import FRESH_INFO_KEYS, INFO_KEYS, CoSim
+from .cosim import INFO_KEYS, CoSim
 from .course_keeping import RENDER_MODES, check_render_mode
 
 
@@ -135,7 +135,7 @@ class CourseKeepingVectorEnv(VectorEnv):
             obs = out.observation
             infos = {}
             for k in INFO_KEYS:
-                infos[k] = out.info[k].copy()
+                infos[k] = out.info[k]
                 infos[f"_{k}"] = self._true.copy()
             if self.render_mode is not None:  # (kept for render() only)
                 self._last_info = {k: v.copy() for k, v in out.info.items()}
@@ -174,11 +174,10 @@ class CourseKeepingVectorEnv(VectorEnv):
             raise ValueError(f"actions must be finite, got {actions!r}")
         out = self._sim.step(a, self._rngs, done if any_done else None)
         obs = out.observation
-        reward = -(out.cost_error + out.cost_rudder)
+        reward = out.reward
         terminated = np.zeros(self.num_envs, dtype=np.bool_)
         truncated = self._sim.truncated(self.max_episode_steps)
-        # The simulation's arrays stay its own (those it keeps or updates in place are copied).
-        info = {k: (v if k in FRESH_INFO_KEYS else v.copy()) for k, v in out.info.items()}
+        info = out.info  # rows of a matrix made for this step: ours to hand out
         if any_done:
             rows = np.flatnonzero(done)
             first = self._sim.reset(rows, self._rngs)
