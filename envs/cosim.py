@@ -65,13 +65,8 @@ from plant.waves import sample_waves_per_ship
 from . import kernel
 from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
 
-BLOCK = 256
-"""Most readings per block of pre-drawn standard normals (per ship). A block holds the readings of an
-episode (episode_steps + 1) split into equal parts of at most BLOCK (201 for the default 600 steps),
-so an episode draws its noise in a few calls per ship and discards almost none at its reset."""
-
 PARALLEL_MIN = 256
-"""Ships from which a step runs over numba's threads (numba.config.NUMBA_NUM_THREADS; one thread: never)."""
+"""Ships from which a step runs on numba's threads (numba.get_num_threads(); with one thread: never)."""
 
 ANCHOR = 1024
 """Steps between exact re-evaluations of the wave phases (per ship)."""
@@ -160,15 +155,19 @@ class CoSim:
         self._accelerometer = c.inclinometer is not None and c.inclinometer.is_accelerometer
         b = self.batch
         self._fused = not (b.lag_index.size or b.nonlinear_index.size or self._accelerometer)
+        self._one = n == 1
         self._transition = kernel.sparse_rows(self.batch.transition[0])
         # Over numba's threads for a large batch (the ships are independent: the same numbers).
         self._parallel = n >= PARALLEL_MIN and numba.get_num_threads() > 1
         self._chunks = numba.get_num_threads() if self._parallel else 1
+        # ships bounds[c] .. bounds[c + 1] - 1 form chunk c of the compiled drivers
+        self._bounds = np.array([c * n // self._chunks for c in range(self._chunks + 1)], dtype=np.int64)
         if self._parallel:
-            self._k_step, self._k_waves, self._k_sense = (kernel.step_parallel, kernel.step_waves_parallel,
-                                                          kernel.sense_parallel)
+            self._k_step, self._k_waves = kernel.step_parallel, kernel.step_waves_parallel
+            self._k_draw, self._k_sense = kernel.draw_parallel, kernel.sense_parallel
         else:
-            self._k_step, self._k_waves, self._k_sense = kernel.step, kernel.step_waves, kernel.sense
+            self._k_step, self._k_waves, self._k_draw, self._k_sense = (kernel.step, kernel.step_waves,
+                                                                        kernel.draw, kernel.sense)
         self._randomised_magnetism = c.randomise.randomises_deviation
         self._randomised_sea = c.randomise.randomises_sea
         self._par, self._flag = _parameters(c)
@@ -196,17 +195,13 @@ class CoSim:
             mm, pp = c.magnetism.poisson_terms
             self._poisson[:] = np.concatenate((mm, pp))
         self._given = np.zeros((4, n if self._accelerometer else 1))
-        # Pre-drawn noise: readings 0 .. block - 1 of each ship's block; reading block is a spare that a
-        # ship about to be reset may read (its result is discarded).
-        # Layout (N, block + 1, 6): ship i's block is noise[i, :block], drawn in one call.
-        # An episode of S steps reads S + 1 times: blocks of that split into equal parts of at most
-        # BLOCK readings, so that no drawn number is wasted at the reset (drawing is the cost here).
-        readings = c.episode_steps + 1
-        self._block = block = -(-readings // -(-readings // BLOCK))
-        self._noise = np.zeros((n, block + 1, NOISE_CHANNELS))
-        self._reading = np.zeros(n, dtype=np.int64)
-        self._cursor = np.zeros(n, dtype=np.int64)
-        self._uniform, self._c, self._k = True, block, 0
+        # The step's standard normals (kernel.N_NOISE per ship, drawn in the compiled step from each ship's
+        # Generator), and the ships about to be reset (they draw none).
+        self._noise = np.zeros((n, NOISE_CHANNELS))
+        self._no_skip = np.zeros(n, dtype=np.bool_)
+        self._rngs: list[np.random.Generator | None] = [None] * n  # as in the typed list (and kept alive)
+        self._typed_rngs: numba.typed.List | None = None
+        self._uniform, self._k = True, 0
         self._all = np.arange(n)
         # The compiled functions' arguments that stay the same objects (updated in place).
         coef = self.waves._coef
@@ -221,52 +216,26 @@ class CoSim:
         return plant.ShipState(*self._x[:, :kernel.N_STATE].T)
 
     # -- random numbers --------------------------------------------------------------------------------
-    # Bookkeeping has two forms: while every ship was reset at the same step (the usual case: a full
-    # reset, then autoresets of all ships together) one Python int holds the common cursor and step
-    # count (self._uniform); after a partial reset, per-ship arrays do. Both give the same rows.
-    def _refill(self, i: int, rng: np.random.Generator) -> None:
-        rng.standard_normal(out=self._noise[i, :self._block])  # (block, 6): reading by reading
-        self._cursor[i] = 0
-
-    def _refill_all(self, rows: NDArray[np.int64], rngs: Sequence[np.random.Generator]) -> None:
-        """New blocks for the ships ``rows``, each from its own Generator."""
-        for i in rows.tolist():
-            self._refill(i, rngs[i])
+    def _take_generators(self, rows: Sequence[int], rngs: Sequence[np.random.Generator]) -> None:
+        """Hand ships ``rows``' Generators to the compiled step: numba typed lists, one per chunk of ships
+        (kernel._draw_span), ship i's at [c][i - bounds[c]]."""
+        if self._typed_rngs is None:  # the first reset resets every ship
+            self._rngs = [rngs[i] for i in range(self.n)]
+            b = self._bounds
+            self._typed_rngs = numba.typed.List([numba.typed.List(self._rngs[b[c]:b[c + 1]])
+                                                 for c in range(self._chunks)])
+            return
+        for i in rows:
+            if rngs[i] is not self._rngs[i]:
+                self._rngs[i] = rngs[i]
+                c = int(np.searchsorted(self._bounds, i, side="right")) - 1
+                self._typed_rngs[c][i - int(self._bounds[c])] = rngs[i]
 
     def _to_arrays(self) -> None:
-        """Leave the uniform bookkeeping: per-ship cursors and step counts from here on."""
+        """Leave the uniform bookkeeping: per-ship step counts from here on."""
         if self._uniform:
-            self._cursor[:] = self._c
             self.steps[:] = self._k
             self._uniform = False
-
-    def _noise_rows(self, rows: NDArray[np.intp] | None, rngs: Sequence[np.random.Generator],
-                    skip: NDArray[np.bool_] | None) -> NDArray[np.int64]:
-        """The readings c (``self._noise[i, c]``) of each ship's next standard normals (all ships, or
-        ``rows``), refilling the blocks used up."""
-        if rows is None or self._uniform:  # (uniform: ``rows`` can only be every ship, just reset)
-            if self._uniform:
-                c = self._c
-                if c >= self._block:
-                    if skip is not None:
-                        self._to_arrays()
-                        return self._noise_rows(rows, rngs, skip)
-                    self._refill_all(self._all, rngs)
-                    c = 0
-                self._c = c + 1
-                self._reading.fill(c)
-                return self._reading
-            cursor = self._cursor
-            if cursor.max() >= self._block:
-                for i in np.flatnonzero(cursor >= self._block):
-                    if skip is None or not skip[i]:
-                        self._refill(int(i), rngs[i])
-            at = cursor.copy()
-            cursor += 1
-            return at
-        at = self._cursor[rows]  # (a copy: fancy indexing)
-        self._cursor[rows] += 1
-        return at
 
     # -- episodes --------------------------------------------------------------------------------------
     def reset(self, rows: NDArray[np.intp], rngs: Sequence[np.random.Generator]) -> StepOutput:
@@ -280,7 +249,8 @@ class CoSim:
         rows = np.asarray(rows, dtype=np.int64)
         k = len(rows)
         if k != self.n:
-            self._to_arrays()  # before the refills below set the reset ships' cursors
+            self._to_arrays()
+        self._take_generators(rows.tolist(), rngs)
         heading0 = np.empty(k)
         change = np.empty(k)
         seas = []
@@ -302,20 +272,19 @@ class CoSim:
         batch = self.batch if k == self.n else plant.ShipBatch.from_ship(c.ship, k, self.dt)
         waves = sample_waves_per_ship(seas, batch, own, c.wave_components, course)
         self.waves.assign(rows, waves)
-        self._refill_all(rows, rngs)
         self._x[rows] = 0.0
         self._x[rows, :kernel.N_STATE] = self._rest
         self._x[rows, kernel.X_HEADING] = heading0
         self.time[rows] = 0.0
         if k == self.n:
-            self._uniform, self._c, self._k = True, 0, 0
+            self._uniform, self._k = True, 0
         self.steps[rows] = 0
         self.ordered_course[rows] = course
         self._anchor_phases(rows)
         omega_dt = waves.encounter_frequency * self.dt
         self._rot_cos[rows] = np.cos(omega_dt)
         self._rot_sin[rows] = np.sin(omega_dt)
-        return self._sense(rows, rngs, None, stepping=False)
+        return self._sense(rows, None, stepping=False)
 
     def _anchor_phases(self, rows: NDArray[np.intp]) -> None:
         """sin and cos of the phases of ships ``rows`` at their next mid-step, evaluated exactly."""
@@ -327,22 +296,25 @@ class CoSim:
     # -- stepping --------------------------------------------------------------------------------------
     def step(self, action: NDArray[np.float64], rngs: Sequence[np.random.Generator],
              skip: NDArray[np.bool_] | None = None) -> StepOutput:
-        """Advance every ship by dt with rudder commands ``action`` (fractions of the limit, shape (N,)).
+        """Advance every ship by dt with rudder commands ``action`` (fractions of the limit, float64 (N,)).
 
-        Ships flagged in ``skip`` are about to be reset by the caller: they are stepped (their
-        results are discarded) but draw no random numbers, so their streams stay aligned.
+        ``rngs``: the ships' Generators, those of their last reset (for one ship it may have been replaced
+        since: the environment's np_random can be). Ships flagged in ``skip`` are about to be reset by
+        the caller: they are stepped (their results are discarded) but draw no random numbers.
         """
+        if self._one and rngs[0] is not self._rngs[0]:
+            self._take_generators((0,), rngs)
+        skip = self._no_skip if skip is None else skip
         if self._fused:
-            noise_rows = self._noise_rows(None, rngs, skip)
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
             info = np.empty((kernel.N_INFO, self.n))
             self._k_step(self._chunks, self._all, action, self._x, self._x_next, *self._transition,
-                         self.rudder_limit, self._rate_step, *self._wave_args, self._noise, noise_rows,
-                         *self._sense_args, obs, info)
+                         self.rudder_limit, self._rate_step, *self._wave_args, self._typed_rngs, self._bounds,
+                         skip, self._noise, *self._sense_args, obs, info)
             self._x, self._x_next = self._x_next, self._x
             out = StepOutput(obs, info)
         else:
-            out = self._step_split(action, rngs, skip)
+            out = self._step_split(action, skip)
         if self._uniform:
             self._k += 1
             if self._k % ANCHOR == 0:
@@ -354,8 +326,7 @@ class CoSim:
                 self._anchor_phases(np.flatnonzero(anchor))
         return out
 
-    def _step_split(self, action: NDArray[np.float64], rngs: Sequence[np.random.Generator],
-                    skip: NDArray[np.bool_] | None) -> StepOutput:
+    def _step_split(self, action: NDArray[np.float64], skip: NDArray[np.bool_]) -> StepOutput:
         """A step whose ship plant.step computes (gear lag, Norrbin term; or an accelerometer, which needs
         the accelerations): waves, plant.step, clock, sensing."""
         x = self._x
@@ -366,7 +337,7 @@ class CoSim:
         new = plant.step(self.batch, self.ship, command, forcing, check=False)
         x[:, :kernel.N_STATE] = np.array(new).T
         self.time += self.dt
-        return self._sense(None, rngs, skip, stepping=True)
+        return self._sense(None, skip, stepping=True)
 
     @property
     def common_steps(self) -> int | None:
@@ -379,31 +350,31 @@ class CoSim:
             return np.full(self.n, self._k >= max_steps)
         return self.steps >= max_steps
 
-    def _sense(self, rows: NDArray[np.int64] | None, rngs: Sequence[np.random.Generator],
-               skip: NDArray[np.bool_] | None, stepping: bool) -> StepOutput:
-        """Sensors, observation, cost and info of all ships (``rows`` None) or of the ships ``rows``."""
-        noise_rows = self._noise_rows(rows, rngs, skip)
+    def _sense(self, rows: NDArray[np.int64] | None, skip: NDArray[np.bool_] | None,
+               stepping: bool) -> StepOutput:
+        """Noise, sensors, observation, cost and info of all ships (``rows`` None) or of ships ``rows``."""
         if rows is None:
             rows = self._all
+        skip = self._no_skip if skip is None else skip
         k = len(rows)
+        self._k_draw(self._chunks, rows, self._typed_rngs, self._bounds, skip, self._noise)
         if self._accelerometer:
-            self._inclinometer_angles(rows, noise_rows)
+            self._inclinometer_angles(rows)
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
         info = np.empty((kernel.N_INFO, k))
-        self._k_sense(self._chunks, rows, self._x, self._noise, noise_rows, *self._sense_args, stepping, obs,
-                      info)
+        self._k_sense(self._chunks, rows, self._x, self._noise, *self._sense_args, stepping, obs, info)
         return StepOutput(obs, info)
 
-    def _inclinometer_angles(self, rows: NDArray[np.int64], noise_rows: NDArray[np.int64]) -> None:
+    def _inclinometer_angles(self, rows: NDArray[np.int64]) -> None:
         """An accelerometer's measured and noise-free roll and pitch of the ships ``rows`` into
         ``self._given`` (by compass.sensors.inclinometer_model: the reading depends on the ship's
-        accelerations, which the compiled step does not model)."""
+        accelerations, which the compiled step does not model), with the drawn noise."""
         sensor = self.config.inclinometer
         s = plant.ShipState(*self._x[rows, :kernel.N_STATE].T)
         motion = {"speed": self.config.ship.speed, "yaw_rate": s.yaw_rate,
                   "yaw_acceleration": s.yaw_acceleration, "roll_acceleration": s.roll_acceleration,
                   "pitch_acceleration": s.pitch_acceleration}
-        z = self._noise[rows, noise_rows]
+        z = self._noise[:len(rows)]
         w = (z[:, 3], z[:, 4]) if sensor.is_random else None
         g = self._given
         g[0, rows], g[1, rows] = inclinometer_model(sensor, s.roll, s.pitch, w, motion)

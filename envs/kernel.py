@@ -100,6 +100,8 @@ N_INFO = 14
 L_ERROR, L_HEADING_TRUE, L_RATE, L_RUDDER, L_HEADING = 0, 1, 2, 3, 4
 N_LAST = 5
 
+N_NOISE = 6  # standard normals per ship and reading (envs.config.NOISE_CHANNELS)
+
 # Columns of the ship state matrix (plant.ShipState's fields, then delta(dt) and the forcing).
 X_HEADING, X_YAW_RATE, X_RUDDER, X_ROLL, X_PITCH = 0, 1, 3, 4, 6
 X_COMMANDED, X_FORCING = 11, 12
@@ -287,10 +289,9 @@ def _clip(v, lo, hi):
 
 
 @_inline
-def _sense_at(i, j, x, noise, reading, poisson, given, ref, time, p, f, last, stepping, obs, info):
-    """:func:`sense_ship` of ship i (state x[i], its standard normals noise[i, reading]) into column j."""
-    c = reading
-    z = (noise[i, c, 0], noise[i, c, 1], noise[i, c, 2], noise[i, c, 3], noise[i, c, 4], noise[i, c, 5])
+def _sense_at(i, j, x, noise, poisson, given, ref, time, p, f, last, stepping, obs, info):
+    """:func:`sense_ship` of ship i (state x[i], its standard normals noise[j]) into column j."""
+    z = (noise[j, 0], noise[j, 1], noise[j, 2], noise[j, 3], noise[j, 4], noise[j, 5])
     pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
           poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
     g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f[F_INCL_GIVEN] else (0.0, 0.0, 0.0, 0.0)
@@ -340,15 +341,43 @@ def _ship_at(i, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate
 
 # The loops, over a span [lo, hi) of ships. Each compiles once, with the per-ship functions inlined.
 @_jit
-def _sense_span(lo, hi, rows, x, noise, reading, poisson, given, ref, time, par, flag, last, stepping, obs,
-                info):
-    """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[rows[j], reading[j]]
-    ((N, readings, 6), ship by ship), into obs[j] and info[:, j]."""
+def _draw_span(lo, hi, rows, rngs, bounds, skip, noise):
+    """The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,
+    inclinometer roll, pitch, rate gyro), from each ship's own Generator; zeros for a ship flagged in
+    ``skip`` (about to be reset: it draws nothing).
+
+    ``rngs``: a list of lists of Generators, ship i's Generator at rngs[c][i - bounds[c]] for the chunk
+    c with bounds[c] <= i < bounds[c + 1] (a thread then touches its own lists only: their reference
+    counts would otherwise be contended). numba's Generator methods are numpy's algorithms on the
+    Generator's own bit generator (its state advances as numpy's would), so these are the numbers
+    ``rng.standard_normal(6)`` gives.
+    """
+    c = 0
+    chunk = rngs[0]
+    for j in range(lo, hi):
+        i = rows[j]
+        if skip[i]:
+            for k in range(N_NOISE):
+                noise[j, k] = 0.0
+            continue
+        if not bounds[c] <= i < bounds[c + 1]:
+            c = 0
+            while bounds[c + 1] <= i:
+                c += 1
+            chunk = rngs[c]
+        rng = chunk[i - bounds[c]]
+        for k in range(N_NOISE):
+            noise[j, k] = rng.standard_normal()
+
+
+@_jit
+def _sense_span(lo, hi, rows, x, noise, poisson, given, ref, time, par, flag, last, stepping, obs, info):
+    """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[j], into obs[j] and
+    info[:, j]."""
     p = to_fixed_tuple(par, N_PAR)
     f = to_fixed_tuple(flag, N_FLAG)
     for j in range(lo, hi):
-        _sense_at(rows[j], j, x, noise, reading[j], poisson, given, ref, time, p, f, last, stepping, obs,
-                  info)
+        _sense_at(rows[j], j, x, noise, poisson, given, ref, time, p, f, last, stepping, obs, info)
 
 
 @_jit
@@ -360,28 +389,34 @@ def _waves_span(lo, hi, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pit
 
 @_jit
 def _step_span(lo, hi, rows, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, sin_phase,
-               cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, noise, reading, poisson, given, ref,
-               time, par, flag, last, obs, info):
+               cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, rngs, bounds, skip, noise, poisson,
+               given, ref, time, par, flag, last, obs, info):
     """One whole step of ships lo..hi - 1 (linear ships only; ``rows`` = 0 .. N - 1): waves, gear, ship
-    (the state at t + dt into x_next), clock; then their compass, cost, observation and info."""
+    (the state at t + dt into x_next), clock; then their noise, compass, cost, observation and info."""
     dt = par[P_DT]
     for i in range(lo, hi):
         _waves_at(i, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm)
         _ship_at(i, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, time, dt)
+    _draw_span(lo, hi, rows, rngs, bounds, skip, noise)
     stepping = dt > 0.0  # True, as a value: a literal True would compile _sense_span a second time
-    _sense_span(lo, hi, rows, x_next, noise, reading, poisson, given, ref, time, par, flag, last, stepping,
-                obs, info)
+    _sense_span(lo, hi, rows, x_next, noise, poisson, given, ref, time, par, flag, last, stepping, obs, info)
 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on
 # numba's threads (compiled with parallel=True; the ships are independent, so the numbers are the same).
-def _sense_chunks(chunks, rows, x, noise, reading, poisson, given, ref, time, par, flag, last, stepping, obs,
-                  info):
+def _draw_chunks(chunks, rows, rngs, bounds, skip, noise):
+    """:func:`_draw_span` over the ships ``rows`` in ``chunks`` spans."""
+    n = rows.shape[0]
+    for c in numba.prange(chunks):
+        _draw_span(c * n // chunks, (c + 1) * n // chunks, rows, rngs, bounds, skip, noise)
+
+
+def _sense_chunks(chunks, rows, x, noise, poisson, given, ref, time, par, flag, last, stepping, obs, info):
     """:func:`_sense_span` over the ships ``rows`` in ``chunks`` spans."""
     n = rows.shape[0]
     for c in numba.prange(chunks):
-        _sense_span(c * n // chunks, (c + 1) * n // chunks, rows, x, noise, reading, poisson, given, ref,
-                    time, par, flag, last, stepping, obs, info)
+        _sense_span(c * n // chunks, (c + 1) * n // chunks, rows, x, noise, poisson, given, ref, time, par,
+                    flag, last, stepping, obs, info)
 
 
 def _waves_chunks(chunks, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm):
@@ -393,14 +428,14 @@ def _waves_chunks(chunks, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_p
 
 
 def _step_chunks(chunks, rows, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step,
-                 sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, noise, reading,
-                 poisson, given, ref, time, par, flag, last, obs, info):
+                 sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, rngs, bounds, skip,
+                 noise, poisson, given, ref, time, par, flag, last, obs, info):
     """:func:`_step_span` over all ships in ``chunks`` spans."""
     n = x.shape[0]
     for c in numba.prange(chunks):
         _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, x, x_next, t_value, t_index, t_count,
                    rudder_limit, rate_step, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw,
-                   helm, noise, reading, poisson, given, ref, time, par, flag, last, obs, info)
+                   helm, rngs, bounds, skip, noise, poisson, given, ref, time, par, flag, last, obs, info)
 
 
 def _renamed(func, suffix):
@@ -413,10 +448,12 @@ def _renamed(func, suffix):
     return clone
 
 
+draw = _jit(_draw_chunks)
 sense = _jit(_sense_chunks)
 step_waves = _jit(_waves_chunks)
 step = _jit(_step_chunks)
 _parallel = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+draw_parallel = _parallel(_renamed(_draw_chunks, "_parallel"))
 sense_parallel = _parallel(_renamed(_sense_chunks, "_parallel"))
 step_waves_parallel = _parallel(_renamed(_waves_chunks, "_parallel"))
 step_parallel = _parallel(_renamed(_step_chunks, "_parallel"))

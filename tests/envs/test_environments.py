@@ -107,13 +107,9 @@ VARIANTS = [
 
 @pytest.mark.parametrize(("keywords", "episode", "steps"),
                          [(v, 20, 45) for v in VARIANTS] + [({}, 70, 145)],
-                         ids=["default", "compass-rate", "randomised", "accelerometer", "noise-refills"])
-def test_vector_env_equals_sync_vector_env(keywords, episode, steps, monkeypatch):
-    # (the last case runs past the blocks of pre-drawn noise: made 64 readings per ship here, so that
-    # episodes of 70 steps refill them)
+                         ids=["default", "compass-rate", "randomised", "accelerometer", "long-episodes"])
+def test_vector_env_equals_sync_vector_env(keywords, episode, steps):
     n = 5 if episode < 64 else 3
-    if episode >= 64:
-        monkeypatch.setattr(envs.cosim, "BLOCK", 64)
     vec = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", episode_steps=episode,
                        **keywords)
     sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync", episode_steps=episode, **keywords)
