@@ -1,0 +1,206 @@
+"""The compiled step (envs/kernel.py) against the numpy functions it stands for.
+
+One step of envs.cosim.CoSim from a random state must give: plant.step's state for the forcing of
+plant.waves.wave_forcing_from_phase; compass.readings.compass_readings's three headings at the new
+state with the noise numpy's Generator draws; the angles, rate, cost, observation and info of the
+formulas in envs.cosim's docstring. The parallel build must equal the serial one bit for bit.
+"""
+
+import copy
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import compass
+import envs.cosim
+import plant
+from compass.frames import wrap_angle
+from compass.readings import compass_readings
+from envs import RateGyro, kernel
+from envs.config import CourseKeepingConfig
+from envs.cosim import INFO_KEYS, CoSim
+from plant.waves import wave_forcing_from_phase
+
+SENSOR_ERRORS = {"noise": 2e-7, "bias": (1e-6, -2e-6, 5e-7), "resolution": 5e-8,
+                 "matrix": [[1.02, 0.01, 0.0], [-0.01, 0.98, 0.02], [0.0, 0.03, 1.01]]}
+CASES = {
+    "default": {},
+    "gimballed": {"heading_mode": "gimballed"},
+    "strapdown-compass-rate": {"heading_mode": "strapdown", "rate_source": "compass"},
+    "calibrated": {"heading_mode": "calibrated",
+                   "calibration": compass.ShipMagnetism.from_parameters(a=0.02, b=0.01, e=-0.03, k=-0.05,
+                                                                        P=2e-6, Q=-1e-6, R=3e-6)},
+    "biased-inclinometer": {"inclinometer": compass.Inclinometer(roll_noise=0.003, pitch_noise=0.001,
+                                                                 roll_bias=0.01, pitch_bias=-0.02)},
+    "sensor-errors": {"magnetometer": compass.Magnetometer(**SENSOR_ERRORS), "gyro": RateGyro(noise=1e-3, bias=2e-4)},
+    # the default card's vertical field at the compass is about 62 uT: a 48 uT range clips it
+    "saturated-sensor": {"magnetometer": compass.Magnetometer(**SENSOR_ERRORS, limit=4.8e-5)},
+    "randomised-magnetism": {"randomise": True},
+    "no-magnetism-no-noise": {"magnetism": compass.ShipMagnetism.none(),
+                              "magnetometer": compass.Magnetometer.perfect(), "gyro": RateGyro.perfect(),
+                              "inclinometer": compass.Inclinometer()},
+    "accelerometer-norrbin": {"ship": "mariner-first-order",
+                              "inclinometer": compass.Inclinometer(roll_noise=0.003, lever_arm=(20.0, 2.0, -15.0))},
+    "gear-without-rate-limit": {"ship": dataclasses.replace(
+        plant.presets.get("mariner"), gear=plant.SteeringGear(rudder_limit=0.6, rate_limit=math.inf))},
+}
+
+
+class _Magnetism:
+    """Per-ship Poisson terms in the form compass_readings reads."""
+
+    def __init__(self, poisson: np.ndarray) -> None:
+        self.poisson_terms = (tuple(poisson[:, :9].T), tuple(poisson[:, 9:].T))
+        self.is_none = False
+
+
+def _random_state(sim: CoSim, rng: np.random.Generator) -> None:
+    n = sim.n
+    x = sim._x
+    x[:, kernel.X_HEADING] = rng.uniform(-4.0, 4.0, n)  # some beyond +-pi: the wraps
+    x[:, kernel.X_YAW_RATE] = rng.uniform(-0.02, 0.02, n)
+    x[:, 2] = rng.uniform(-0.01, 0.01, n)  # yaw_aux
+    x[:, kernel.X_RUDDER] = rng.uniform(-0.6, 0.6, n)
+    x[:, kernel.X_ROLL] = rng.uniform(-0.4, 0.4, n)
+    x[:, 5] = rng.uniform(-0.05, 0.05, n)
+    x[:, kernel.X_PITCH] = rng.uniform(-0.1, 0.1, n)
+    x[:, 7] = rng.uniform(-0.02, 0.02, n)
+    x[:, 8:11] = rng.uniform(-0.01, 0.01, (n, 3))
+    sim._last[:] = rng.uniform(-0.5, 0.5, sim._last.shape)
+
+
+def _hermite_cost(e0, r0, e1, r1, dt):
+    """Integral of the squared cubic Hermite interpolant by 5-point Gauss-Legendre (exact for degree 6)."""
+    nodes, weights = np.polynomial.legendre.leggauss(5)
+    s = 0.5 * (nodes + 1.0)
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    e = (h00[:, None] * e0 + h10[:, None] * dt * r0 + h01[:, None] * e1 + h11[:, None] * dt * r1)
+    return 0.5 * dt * (weights[:, None] * e**2).sum(axis=0)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_one_step_equals_the_numpy_composition(name):
+    cfg = CourseKeepingConfig.from_keywords(**CASES[name])
+    n = 37
+    sim = CoSim(cfg, n)
+    rngs = [np.random.default_rng(100 + i) for i in range(n)]
+    sim.reset(np.arange(n), rngs)
+    _random_state(sim, np.random.default_rng(hash(name) % 2**32))
+    before = plant.ShipState(*sim._x[:, :kernel.N_STATE].T.copy())
+    sin0, cos0 = sim._sin.copy(), sim._cos.copy()
+    last = sim._last.copy()
+    clones = [copy.deepcopy(r) for r in rngs]
+    action = np.random.default_rng(1).uniform(-1.3, 1.3, n)
+
+    out = sim.step(action, rngs)
+
+    # the ship: plant.step with the waves' forcing at the mid-step phases
+    forcing = wave_forcing_from_phase(sim.batch, sim.waves, sin0, cos0)
+    limit = cfg.ship.gear.rudder_limit
+    expected = plant.step(sim.batch, before, np.clip(action, -1.0, 1.0) * limit, forcing)
+    for field, a, b in zip(plant.ShipState._fields, sim.ship, expected, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-16, err_msg=field)
+    # the phases rotated by omega_e dt
+    omega_dt = sim.waves.encounter_frequency * cfg.dt
+    c, sn = np.cos(omega_dt), np.sin(omega_dt)
+    np.testing.assert_allclose(sim._sin, sin0 * c + cos0 * sn, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sim._cos, cos0 * c - sin0 * sn, rtol=0, atol=1e-15)
+
+    # the compass at the new state, with the numbers numpy's Generators draw
+    s = sim.ship
+    z = np.array([c.standard_normal(6) for c in clones])
+    assert [c.bit_generator.state for c in clones] == [r.bit_generator.state for r in rngs]
+    magnetism = _Magnetism(sim._poisson) if cfg.randomise.randomises_deviation else cfg.magnetism
+    motion = {}
+    if cfg.inclinometer.is_accelerometer:
+        motion = {"speed": cfg.ship.speed, "yaw_rate": s.yaw_rate, "yaw_acceleration": s.yaw_acceleration,
+                  "roll_acceleration": s.roll_acceleration, "pitch_acceleration": s.pitch_acceleration}
+    rd = compass_readings(cfg.field, magnetism, cfg.magnetometer, cfg.inclinometer, cfg.heading_mode,
+                          s.heading, s.roll, s.pitch, np.ascontiguousarray(z.T[:5]), cfg.calibration, **motion)
+    d = cfg.field.declination
+    zc = rd.heading + d
+    ref = sim.ordered_course
+    heading = wrap_angle(zc)
+    err = wrap_angle(s.heading - ref)
+    if cfg.rate_source == "compass":
+        rate = wrap_angle(zc - last[kernel.L_HEADING]) / cfg.dt
+    else:
+        rate = s.yaw_rate + cfg.gyro.bias + cfg.gyro.noise * z[:, 5]
+    e0, psi0 = last[kernel.L_ERROR], last[kernel.L_HEADING_TRUE]
+    r0, d0 = last[kernel.L_RATE], last[kernel.L_RUDDER]
+    cost_e = _hermite_cost(e0, r0, e0 + (s.heading - psi0), s.yaw_rate, cfg.dt)
+    jumps = math.isinf(cfg.ship.gear.rate_limit) and cfg.ship.gear.time_constant == 0.0
+    cost_d = cfg.weight * cfg.dt * (s.rudder**2 if jumps else (d0 * d0 + d0 * s.rudder + s.rudder**2) / 3.0)
+    want = {
+        "time": np.full(n, cfg.dt), "true_heading": wrap_angle(s.heading), "ordered_course": ref,
+        "true_error": err, "compass_heading": heading, "compass_error": wrap_angle(zc - ref),
+        "deviation": wrap_angle((s.heading - d) - rd.heading_upright),
+        "heeling_error": wrap_angle(rd.heading_noise_free - rd.heading_upright), "roll": s.roll,
+        "pitch": s.pitch, "rudder": s.rudder, "cost_error": cost_e, "cost_rudder": cost_d,
+    }
+    for key in INFO_KEYS:
+        tol = 1e-12 * np.abs(want[key]).max() if key.startswith("cost") else 1e-12
+        np.testing.assert_allclose(out.info[key], want[key], rtol=0, atol=tol, err_msg=key)
+    np.testing.assert_array_equal(out.reward, -(out.info["cost_error"] + out.info["cost_rudder"]))
+    values = [wrap_angle(zc - ref), rate, s.rudder, np.sin(heading), np.cos(heading), rd.roll]
+    obs = np.clip(np.array(values).T, sim.obs_low, sim.obs_high)
+    assert out.observation.dtype == np.float32
+    np.testing.assert_allclose(out.observation, obs.astype(np.float32), rtol=1e-6, atol=1e-7)
+    assert np.abs(out.observation - obs).max() < 1e-6  # float32 rounding only
+
+
+def test_the_draws_are_numpys_and_skipped_ships_draw_nothing():
+    n = 9
+    rngs = [np.random.default_rng(i) for i in range(n)]
+    clones = [copy.deepcopy(r) for r in rngs]
+    typed, bounds = _chunked(rngs, 3)
+    rows = np.array([0, 2, 3, 5, 8])
+    skip = np.zeros(n, dtype=np.bool_)
+    skip[3] = True
+    noise = np.full((n, 6), np.nan)
+    kernel.draw(1, rows, typed, bounds, skip, noise)
+    for j, i in enumerate(rows):
+        if skip[i]:
+            assert (noise[j] == 0.0).all()
+        else:
+            np.testing.assert_array_equal(noise[j], clones[i].standard_normal(6))
+    assert [r.bit_generator.state for r in rngs] == [c.bit_generator.state for c in clones]
+
+
+def _chunked(rngs, chunks):
+    import numba
+
+    n = len(rngs)
+    bounds = np.array([c * n // chunks for c in range(chunks + 1)], dtype=np.int64)
+    typed = numba.typed.List([numba.typed.List(rngs[bounds[c]:bounds[c + 1]]) for c in range(chunks)])
+    return typed, bounds
+
+
+@pytest.mark.parametrize("keywords", [{}, {"ship": "mariner-first-order", "randomise": True}])
+def test_parallel_build_equals_the_serial_one(keywords, monkeypatch):
+    n = envs.cosim.PARALLEL_MIN + 3
+    cfg = CourseKeepingConfig.from_keywords(episode_steps=7, **keywords)
+    parallel = CoSim(cfg, n)
+    monkeypatch.setattr(envs.cosim, "PARALLEL_MIN", 10**9)
+    serial = CoSim(cfg, n)
+    if parallel._chunks == 1:
+        pytest.skip("numba has one thread here")
+    rows = np.arange(n)
+    runs = []
+    for sim in (parallel, serial):
+        rngs = [np.random.default_rng(7 + i) for i in range(n)]
+        outs = [sim.reset(rows, rngs)]
+        actions = np.random.default_rng(3).uniform(-1.0, 1.0, (10, n))
+        for k, a in enumerate(actions):
+            skip = np.zeros(n, dtype=np.bool_)
+            skip[::5] = k == 6  # some ships "about to be reset" at one step
+            outs.append(sim.step(a, rngs, skip))
+        part = np.array([3, 4, 200, n - 1])
+        outs.append(sim.reset(part, rngs))
+        outs.append(sim.step(actions[0], rngs))
+        runs.append(outs)
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a.observation, b.observation)
+        np.testing.assert_array_equal(a.matrix, b.matrix)
