@@ -34,15 +34,17 @@ CASES = {
                                                                         P=2e-6, Q=-1e-6, R=3e-6)},
     "biased-inclinometer": {"inclinometer": compass.Inclinometer(roll_noise=0.003, pitch_noise=0.001,
                                                                  roll_bias=0.01, pitch_bias=-0.02)},
-    "sensor-errors": {"magnetometer": compass.Magnetometer(**SENSOR_ERRORS), "gyro": RateGyro(noise=1e-3, bias=2e-4)},
+    "sensor-errors": {"magnetometer": compass.Magnetometer(**SENSOR_ERRORS),
+                      "gyro": RateGyro(noise=1e-3, bias=2e-4)},
     # the default card's vertical field at the compass is about 62 uT: a 48 uT range clips it
     "saturated-sensor": {"magnetometer": compass.Magnetometer(**SENSOR_ERRORS, limit=4.8e-5)},
     "randomised-magnetism": {"randomise": True},
     "no-magnetism-no-noise": {"magnetism": compass.ShipMagnetism.none(),
                               "magnetometer": compass.Magnetometer.perfect(), "gyro": RateGyro.perfect(),
                               "inclinometer": compass.Inclinometer()},
-    "accelerometer-norrbin": {"ship": "mariner-first-order",
-                              "inclinometer": compass.Inclinometer(roll_noise=0.003, lever_arm=(20.0, 2.0, -15.0))},
+    "accelerometer-norrbin": {
+        "ship": "mariner-first-order",
+        "inclinometer": compass.Inclinometer(roll_noise=0.003, lever_arm=(20.0, 2.0, -15.0))},
     "gear-without-rate-limit": {"ship": dataclasses.replace(
         plant.presets.get("mariner"), gear=plant.SteeringGear(rudder_limit=0.6, rate_limit=math.inf))},
 }
@@ -117,8 +119,9 @@ def test_one_step_equals_the_numpy_composition(name):
     if cfg.inclinometer.is_accelerometer:
         motion = {"speed": cfg.ship.speed, "yaw_rate": s.yaw_rate, "yaw_acceleration": s.yaw_acceleration,
                   "roll_acceleration": s.roll_acceleration, "pitch_acceleration": s.pitch_acceleration}
+    noise = np.ascontiguousarray(z.T[:5])
     rd = compass_readings(cfg.field, magnetism, cfg.magnetometer, cfg.inclinometer, cfg.heading_mode,
-                          s.heading, s.roll, s.pitch, np.ascontiguousarray(z.T[:5]), cfg.calibration, **motion)
+                          s.heading, s.roll, s.pitch, noise, cfg.calibration, **motion)
     d = cfg.field.declination
     zc = rd.heading + d
     ref = sim.ordered_course
