@@ -1,4 +1,4 @@
-"""Three readings of the compass in one batched call, for the co-simulation's step.
+"""Three readings of the compass in one batched call: what the co-simulation's step computes.
 
 A simulation that reports the compass's errors needs, at each step and for each ship, three
 compass headings at the same true heading psi:
@@ -18,9 +18,12 @@ sensor field between (1) and (2). Arrays (one element per ship) and Python float
 same code; floats take numpy's trigonometry on the stacked angles, so a ship's readings are the same
 bit for bit whether it is computed alone or in a batch of any size, as a vectorised environment needs.
 
+The environments run these readings compiled (envs/kernel.py, for speed); this function is the numpy
+form that the compiled step is tested against, and the one to call from numpy code.
+
 The sensors' noise is given as pre-drawn standard normal numbers (one column per ship), so the
 caller decides where random numbers come from (a vectorised environment draws them per ship
-from that ship's own Generator, in blocks). :class:`PresampledNormal` hands them to the sensor
+from that ship's own Generator). :class:`PresampledNormal` hands them to the sensor
 functions of compass.sensors in place of a Generator: they draw all their noise in one
 ``normal(loc, scale, size)`` call, which it answers as numpy's Generator does (the magnetometer's
 noise, sigma z, goes to compass.sensors.magnetometer_apply directly).

@@ -1,16 +1,19 @@
 """The batched co-simulation of N ships, each steered by a policy that reads its compass.
 
-One step (DESIGN.md, "One step of the co-simulation"), every arrow a pure batched function of
-plant/ or compass/, the leading axis the ship:
+One step (DESIGN.md, "One step of the co-simulation"), the leading axis the ship:
 
-    rudder command --> plant.wave_forcing_from_phase, plant.step (gear, yaw, roll, pitch)
+    rudder command --> waves (plant.waves.wave_forcing_from_phase), gear and ship (plant.step)
                    --> attitude (psi, phi, theta), true rate of turn
-                   --> compass.readings.compass_readings (inclinometer; field in body axes,
+                   --> compass (compass.readings.compass_readings: inclinometer; field in body axes,
                        Poisson, magnetometer, heading of the mode)
                    --> observation and the step's cost
 
-Nothing here re-implements ship or compass physics: this module composes them, keeps the
-per-episode parameters and the random numbers, and integrates the cost.
+The step runs compiled (envs/kernel.py: one loop over the ships, in numba's threads for large
+batches) with plant's own transition matrix and compass/'s component formulas; ships with a lagged
+gear or a Norrbin term go through plant.step itself, an accelerometer through
+compass.sensors.inclinometer_model. tests/envs/test_kernel.py checks the compiled step against those
+numpy functions. This module keeps the per-episode parameters, the state arrays and the Generators,
+and draws the episodes at the resets.
 
 Heading reference. The heading the policy steers by is the compass (magnetic) heading plus
 the field's known declination D, zeta_c + D, referenced to true north like the ordered
@@ -38,12 +41,12 @@ step where the error crosses +-pi (the ship 180 deg off course) e is integrated 
 continuous continuation, which overstates that step's cost by at most 2 pi |d psi| dt.
 
 Random numbers. Each ship (sub-environment) owns a numpy Generator. At its reset it draws, in
-this order: the scenario (3 uniforms), the randomisation (8 uniforms), its wave components
-(plant.waves.sample_waves_per_ship: the draws of a one-ship plant.sample_waves) and a block of
-BLOCK x 6 standard normals (magnetometer x, y, z, inclinometer roll and pitch, rate gyro) that
-its following readings use row by row (a block holds episode_steps + 1 readings split into
-equal parts of at most BLOCK); when the block is used up it draws the next. So a
-ship's stream is the same whether it is stepped alone or in a batch of any size.
+this order: the scenario (3 uniforms), the randomisation (8 uniforms) and its wave components
+(plant.waves.sample_waves_per_ship: the draws of a one-ship plant.sample_waves); then each
+reading (the reset's and every step's) draws 6 standard normals from it (magnetometer x, y, z,
+inclinometer roll and pitch, rate gyro), in the compiled step (numba's Generator methods are
+numpy's algorithms on the Generator's own bit generator: the numbers of rng.standard_normal(6)).
+So a ship's stream is the same whether it is stepped alone or in a batch of any size.
 """
 
 from __future__ import annotations

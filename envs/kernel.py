@@ -8,27 +8,38 @@ numpy functions it stands for, in the same order, only without the temporaries.
 
 What it runs, per ship (the data path of DESIGN.md):
 
-- the waves: forcing from the phases' sines and cosines (plant.waves.wave_forcing_from_phase's
-  sums), then the phases rotated by one step (the rotation envs.cosim documents);
-- the ship (:func:`plant_step`): the gear's exact end point for a gear without lag (the clips of
+- the waves (:func:`_waves_at`): the forcing from the phases' sines and cosines
+  (plant.waves.wave_forcing_from_phase's sums), then the phases rotated by one step (the rotation
+  envs.cosim documents);
+- the ship (:func:`_ship_at`): the gear's exact end point for a gear without lag (the clips of
   plant.step) and the transition matrix that plant.ShipBatch computed (x(t + dt) = T [x, delta(dt),
-  f]). Ships with a lagged gear or a Norrbin term are stepped by plant.step itself (envs.cosim);
-- the compass (:func:`sense`): the inclinometer (bias and noise; an accelerometer's angles come
+  f], by T's nonzero entries). Ships with a lagged gear or a Norrbin term are stepped by plant.step
+  itself (envs.cosim);
+- the noise (:func:`_draw_span`): six standard normals from the ship's own numpy Generator;
+- the compass (:func:`sense_ship`): the inclinometer (bias and noise; an accelerometer's angles come
   precomputed by compass.sensors), the earth's field in body axes and Poisson's equations
   (compass.frames.ned_to_body_xyz, compass.magnetism.poisson_xyz, compiled from their own source),
   the magnetometer (compass.sensors.magnetometer_apply's matrix, bias, noise, range and resolution),
   the levelling of the mode, and -atan2(Yh, Xh), for the measured, the noise-free and the upright
-  reading (compass.readings.compass_readings's three);
-- the wrapped angles, the measured rate, the step's cost (the Hermite integral of e^2 and the
-  rudder's), the clipped observation and the info, written into preallocated arrays.
+  reading (compass.readings.compass_readings's three); then the wrapped angles, the measured rate,
+  the step's cost (the Hermite integral of e^2 and the rudder's), the clipped observation and the
+  info, written into preallocated arrays.
+
+The loops run over spans of ships; the drivers (:data:`step`, :data:`sense`, ...) cut a batch into
+spans and run them one after the other, or (the ``_parallel`` builds, for large batches) on numba's
+threads. The ships are independent, so both give the same numbers bit for bit. A ship's numbers do
+not depend on the batch either: a single environment is the batch of one.
 
 The component formulas of the rotations and of Poisson's equations are compiled from compass/'s
-functions, so they exist once. The tests check every part against the numpy functions on
-random states, to the last few bits (sums in another order round differently).
+functions, so they exist once. tests/envs/test_kernel.py checks every part against the numpy
+functions on random states, to the last few bits (sums in another order round differently).
 
 The sines and cosines of the compass heading in the observation come from the levelled components
 (sin zeta = -Yh / |H|, cos zeta = Xh / |H|, rotated by the declination) rather than from the wrapped
 angle: the same numbers to rounding, without two more transcendental calls per ship.
+
+Compilation takes about 15 s on first use; numba caches the machine code beside this file
+(``cache=True``), so later processes load it in a fraction of a second.
 """
 
 from __future__ import annotations
@@ -460,7 +471,7 @@ step_parallel = _parallel(_renamed(_step_chunks, "_parallel"))
 
 
 def sparse_rows(transition):
-    """The nonzero entries of the transition matrix's state rows, as :func:`step_ships` takes them.
+    """The nonzero entries of the transition matrix's state rows, as :func:`_ship_at` takes them.
 
     Parameters
     ----------

@@ -165,7 +165,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         if a.size != self.num_envs:
             raise ValueError(f"actions must hold {self.num_envs} numbers (shape ({self.num_envs}, 1)), "
                              f"got shape {a.shape}")
-        a = a.reshape(self.num_envs)
+        a = np.ascontiguousarray(a.reshape(self.num_envs))  # (the compiled step's layout)
         done = self._prev_done
         any_done = bool(done.any())
         if any_done:

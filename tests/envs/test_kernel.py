@@ -207,3 +207,25 @@ def test_parallel_build_equals_the_serial_one(keywords, monkeypatch):
     for a, b in zip(*runs, strict=True):
         np.testing.assert_array_equal(a.observation, b.observation)
         np.testing.assert_array_equal(a.matrix, b.matrix)
+
+
+def test_the_single_env_draws_from_its_current_np_random():
+    """gymnasium lets a user replace env.np_random between steps: the compiled step must follow it."""
+    from envs import CourseKeepingEnv
+
+    runs = []
+    for replace in (False, True):
+        env = CourseKeepingEnv()
+        env.reset(seed=0)
+        env.step(np.zeros(1, dtype=np.float32))
+        if replace:
+            env.np_random = np.random.default_rng(99)
+        runs.append(env.step(np.zeros(1, dtype=np.float32))[0])
+    reference = CourseKeepingEnv()
+    reference.reset(seed=0)
+    reference.step(np.zeros(1, dtype=np.float32))
+    # the same Generator object with its state replaced: the compiled step reads the state in place
+    reference.np_random.bit_generator.state = np.random.default_rng(99).bit_generator.state
+    expected = reference.step(np.zeros(1, dtype=np.float32))[0]
+    assert not np.array_equal(runs[0], runs[1])
+    np.testing.assert_array_equal(runs[1], expected)
