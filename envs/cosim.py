@@ -160,17 +160,7 @@ class CoSim:
         self._fused = not (b.lag_index.size or b.nonlinear_index.size or self._accelerometer)
         self._one = n == 1
         self._transition = kernel.sparse_rows(self.batch.transition[0])
-        # Over numba's threads for a large batch (the ships are independent: the same numbers).
-        self._parallel = n >= PARALLEL_MIN and numba.get_num_threads() > 1
-        self._chunks = numba.get_num_threads() if self._parallel else 1
-        # ships bounds[c] .. bounds[c + 1] - 1 form chunk c of the compiled drivers
-        self._bounds = np.array([c * n // self._chunks for c in range(self._chunks + 1)], dtype=np.int64)
-        if self._parallel:
-            self._k_step, self._k_waves = kernel.step_parallel, kernel.step_waves_parallel
-            self._k_draw, self._k_sense = kernel.draw_parallel, kernel.sense_parallel
-        else:
-            self._k_step, self._k_waves, self._k_draw, self._k_sense = (kernel.step, kernel.step_waves,
-                                                                        kernel.draw, kernel.sense)
+        self._use_threads()
         self._randomised_magnetism = c.randomise.randomises_deviation
         self._randomised_sea = c.randomise.randomises_sea
         self._par, self._flag = _parameters(c)
@@ -212,6 +202,35 @@ class CoSim:
                            coef["w_pitch"], coef["w_yaw"], self.waves.weather_helm)
         self._sense_args = (self._poisson, self._given, self.ordered_course, self.time, self._par, self._flag,
                             self._last)
+
+    def _use_threads(self) -> None:
+        """Choose the serial or the threaded drivers (the ships are independent: the same numbers)."""
+        n = self.n
+        self._parallel = n >= PARALLEL_MIN and numba.get_num_threads() > 1
+        self._chunks = numba.get_num_threads() if self._parallel else 1
+        # ships bounds[c] .. bounds[c + 1] - 1 form chunk c of the compiled drivers
+        self._bounds = np.array([c * n // self._chunks for c in range(self._chunks + 1)], dtype=np.int64)
+        if self._parallel:
+            self._k_step, self._k_waves = kernel.step_parallel, kernel.step_waves_parallel
+            self._k_draw, self._k_sense = kernel.draw_parallel, kernel.sense_parallel
+        else:
+            self._k_step, self._k_waves, self._k_draw, self._k_sense = (kernel.step, kernel.step_waves,
+                                                                        kernel.draw, kernel.sense)
+
+    # Pickling and copying (gymnasium users deep-copy environments): numba's typed lists cannot be
+    # pickled, so the Generators travel as the plain list and the typed lists are made again.
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for name in ("_typed_rngs", "_k_step", "_k_waves", "_k_draw", "_k_sense"):
+            del state[name]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._typed_rngs = None
+        self._use_threads()
+        if self._rngs[0] is not None:  # reset before: every ship has its Generator
+            self._take_generators(range(self.n), self._rngs)
 
     @property
     def ship(self) -> plant.ShipState:

@@ -229,3 +229,19 @@ def test_the_single_env_draws_from_its_current_np_random():
     expected = reference.step(np.zeros(1, dtype=np.float32))[0]
     assert not np.array_equal(runs[0], runs[1])
     np.testing.assert_array_equal(runs[1], expected)
+
+
+@pytest.mark.parametrize("n", [1, envs.cosim.PARALLEL_MIN])
+def test_environments_copy_and_pickle_with_their_generators(n):
+    import pickle
+
+    from envs import CourseKeepingEnv, CourseKeepingVectorEnv
+
+    env = CourseKeepingEnv() if n == 1 else CourseKeepingVectorEnv(num_envs=n)
+    action = np.zeros(1 if n == 1 else (n, 1), dtype=np.float32)
+    env.reset(seed=4)
+    env.step(action)
+    copies = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    expected = [env.step(action)[0] for _ in range(3)]
+    for other in copies:
+        np.testing.assert_array_equal([other.step(action)[0] for _ in range(3)], expected)
