@@ -52,6 +52,7 @@ So a ship's stream is the same whether it is stepped alone or in a batch of any 
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -70,6 +71,19 @@ from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
 
 PARALLEL_MIN = 256
 """Ships from which a step runs on numba's threads (numba.get_num_threads(); with one thread: never)."""
+
+_forked = False
+"""Whether this process was forked from another. numba's threads run on GNU OpenMP here, which
+terminates a forked child that starts threads if its parent had started them (a process pool of
+studies, SB3's SubprocVecEnv): simulations in a forked child step serially."""
+
+
+def _mark_forked() -> None:
+    global _forked
+    _forked = True
+
+
+os.register_at_fork(after_in_child=_mark_forked)
 
 ANCHOR = 1024
 """Steps between exact re-evaluations of the wave phases (per ship)."""
@@ -206,7 +220,7 @@ class CoSim:
     def _use_threads(self) -> None:
         """Choose the serial or the threaded drivers (the ships are independent: the same numbers)."""
         n = self.n
-        self._parallel = n >= PARALLEL_MIN and numba.get_num_threads() > 1
+        self._parallel = n >= PARALLEL_MIN and numba.get_num_threads() > 1 and not _forked
         self._chunks = numba.get_num_threads() if self._parallel else 1
         # ships bounds[c] .. bounds[c + 1] - 1 form chunk c of the compiled drivers
         self._bounds = np.array([c * n // self._chunks for c in range(self._chunks + 1)], dtype=np.int64)
@@ -216,6 +230,13 @@ class CoSim:
         else:
             self._k_step, self._k_waves, self._k_draw, self._k_sense = (kernel.step, kernel.step_waves,
                                                                         kernel.draw, kernel.sense)
+
+    def _leave_threads(self) -> None:
+        """Step serially from now on (a simulation inherited by a forked process)."""
+        self._use_threads()
+        if self._typed_rngs is not None:  # the chunks changed: new typed lists
+            self._typed_rngs = None
+            self._take_generators(range(self.n), self._rngs)
 
     # Pickling and copying (gymnasium users deep-copy environments): numba's typed lists cannot be
     # pickled, so the Generators travel as the plain list and the typed lists are made again.
@@ -266,6 +287,8 @@ class CoSim:
         ``rngs[i]`` is ship i's Generator (indexed by ship). Returns the first observations, zero
         costs and the infos of the reset ships (leading axis len(rows)).
         """
+        if self._parallel and _forked:
+            self._leave_threads()
         c = self.config
         sc, rand = c.scenario, c.randomise
         rows = np.asarray(rows, dtype=np.int64)
@@ -324,6 +347,8 @@ class CoSim:
         since: the environment's np_random can be). Ships flagged in ``skip`` are about to be reset by
         the caller: they are stepped (their results are discarded) but draw no random numbers.
         """
+        if self._parallel and _forked:
+            self._leave_threads()
         if self._one and rngs[0] is not self._rngs[0]:
             self._take_generators((0,), rngs)
         skip = self._no_skip if skip is None else skip

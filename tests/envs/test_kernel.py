@@ -245,3 +245,23 @@ def test_environments_copy_and_pickle_with_their_generators(n):
     expected = [env.step(action)[0] for _ in range(3)]
     for other in copies:
         np.testing.assert_array_equal([other.step(action)[0] for _ in range(3)], expected)
+
+
+def _steps_of_a_large_batch(seed):
+    from envs import CourseKeepingVectorEnv
+
+    n = envs.cosim.PARALLEL_MIN
+    env = CourseKeepingVectorEnv(num_envs=n, episode_steps=10)
+    env.reset(seed=seed)
+    return [env.step(np.full((n, 1), 0.3, dtype=np.float32))[0] for _ in range(3)]
+
+
+def test_forked_processes_step_serially_with_the_same_numbers():
+    """GNU OpenMP kills a forked child that starts threads after its parent did: the child steps serially."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    here = _steps_of_a_large_batch(5)  # this process has used the threads (when it has two)
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        there = pool.submit(_steps_of_a_large_batch, 5).result(timeout=120)
+    np.testing.assert_array_equal(np.array(there), np.array(here))
