@@ -170,7 +170,7 @@ def _levelled(bx, by, bz, nx, ny, nz, level, cr, sr, cp, sp, p, f):
 @_inline
 def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, stepping, p, f, obs, info,
                memory, i, j):
-    """Compass, rate, cost, observation and info of one ship (pure: numbers and tuples in and out).
+    """Compass, rate, cost, observation and info of one ship (numbers and tuples in, results written out).
 
     Parameters
     ----------
@@ -190,10 +190,11 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
         After a step (the cost integrated, the compass rate differenced); else a reset (zeros).
     p, f : tuples
         The P_* parameters and F_* flags.
-
     obs, info, memory : arrays
-        Where the results go: the clipped observation into obs[j], the info (I_* order) into
-        info[:, j], the next step's L_* quantities into memory[:, i].
+        Where the results go: the clipped observation into obs[j], the info (I_* order) and the
+        reward into info[:, j], the next step's L_* quantities into memory[:, i].
+    i, j : int
+        The ship's index (its memory) and its output column.
     """
     mode = f[F_MODE]
     # The inclinometer: measured and noise-free angles (compass.sensors.inclinometer_model).
