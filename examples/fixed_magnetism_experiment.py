@@ -27,45 +27,46 @@ Run (2 cores; about 3 to 5 minutes for both conditions at the default 500k steps
 
     python examples/fixed_magnetism_experiment.py [--timesteps 500000] [--seed 0] [--only fixed]
 
-Results (measured 2026-12-13, HEAD 344185c plus the work then in progress; PPO seeds 0, 1, 2;
-64 test seeds; J in rad^2 s with 95 % Student-t intervals; steady = the last 300 s; "slope" =
-steady true error on deviation over the test seeds)
+Results (measured 2026-12-13 on the compiled step of envs/kernel.py, HEAD 6ff8a80; PPO seeds 0,
+1, 2; 64 test seeds; J in rad^2 s with 95 % Student-t intervals; steady = the last 300 s; "slope"
+= steady true error on deviation over the test seeds)
 
-fixed card (mean |deviation| in the steady window 6.3 deg):
+fixed card (mean |deviation| in the steady window 6.1 to 6.4 deg):
 
     policy               J                      PPO - PD (paired)          steady |e|   slope
     PD (trusts compass)  15.03 [12.77, 17.29]                               6.27 deg    1.00
     PD with the card      6.16 [ 4.81,  7.51]                               0.11 deg    0.01
-    PPO seed 0            8.31 [ 6.75,  9.88]   -6.72 [ -8.26, -5.18]       2.30 deg    0.26
-    PPO seed 1            6.90 [ 5.52,  8.27]   -8.14 [-10.02, -6.26]       1.81 deg    0.20
-    PPO seed 2            9.12 [ 7.28, 10.97]   -5.91 [ -7.19, -4.62]       2.58 deg    0.34
+    PPO seed 0            7.02 [ 5.64,  8.40]   -8.01 [ -9.60, -6.43]       1.62 deg    0.24
+    PPO seed 1            6.21 [ 4.91,  7.51]   -8.82 [-10.73, -6.91]       1.26 deg    0.08
+    PPO seed 2           10.39 [ 8.33, 12.46]   -4.64 [ -6.09, -3.18]       2.92 deg    0.41
 
 randomised card, each coefficient +-6 deg per episode (mean |deviation| 6.6 to 6.8 deg):
 
     PD (trusts compass)  20.06 [15.69, 24.42]                               6.81 deg    1.00
     PD with nominal card 12.07 [10.11, 14.03]                               4.75 deg    0.38
-    PPO seed 0           14.44 [11.87, 17.00]   -5.62 [ -8.69, -2.55]       4.91 deg    0.57
-    PPO seed 1           11.80 [ 9.76, 13.85]   -8.25 [-11.87, -4.64]       4.70 deg    0.43
-    PPO seed 2           14.87 [11.63, 18.11]   -5.18 [ -7.22, -3.15]       5.42 deg    0.75
+    PPO seed 0           15.89 [12.68, 19.10]   -4.17 [ -7.99, -0.34]       5.91 deg    0.55
+    PPO seed 1           12.20 [10.22, 14.17]   -7.86 [-11.65, -4.07]       4.97 deg    0.43
+    PPO seed 2           16.32 [12.86, 19.78]   -3.74 [ -7.86, +0.38]       6.52 deg    0.55
 
 Outcome: yes. With the magnetism fixed, PPO learns to steer the TRUE course better than the PD
-that trusts the compass, in every seed: it removes 59 to 71 % of the steady error that the
-deviation leaves the PD (1.8 to 2.6 deg against 6.3 deg), its J is 5.9 to 8.1 rad^2 s lower
-(paired intervals well clear of 0), and it comes within 0.7 to 3.0 rad^2 s of the PD behind a
-perfectly calibrated compass (6.16), with a quarter to two thirds of its rudder effort. The
-control shows where the gain comes from: when the coefficients move every episode, the heading
-tells only the nominal card's part of the deviation; PPO still learns that fixed part (J 11.8
-to 14.9 against 20.1 for the PD and 12.1 for the PD given the nominal card) but its steady error
-stays at 4.7 to 5.4 deg and follows each episode's deviation (slope 0.43 to 0.75, against 0.20
-to 0.34 with the card fixed).
+that trusts the compass, in every seed: it removes 53 to 80 % of the steady error that the
+deviation leaves the PD (1.3 to 2.9 deg against 6.3 deg), its J is 4.6 to 8.8 rad^2 s lower
+(paired intervals well clear of 0), and it comes within 0.05 to 4.2 rad^2 s of the PD behind a
+perfectly calibrated compass (6.16), with 15 to 46 % of its rudder effort. The control shows
+where the gain comes from: when the coefficients move every episode, the heading tells only the
+nominal card's part of the deviation; PPO still learns some of that fixed part (J 12.2 to 16.3
+against 20.1 for the PD and 12.1 for the PD given the nominal card; one seed's paired interval
+reaches 0) but its steady error stays at 5.0 to 6.5 deg and follows each episode's deviation
+(slope 0.43 to 0.55, against 0.08 to 0.41 with the card fixed).
 
 Reproducibility: a training is deterministic for a given seed and simulation code, but the
-learning amplifies last-bit changes of the simulation: the same seeds on the tree of an hour
-earlier (before an equal-ships optimisation of plant.ShipBatch and a change of the noise storage
-in envs.cosim, which leave the PD's numbers unchanged) gave PPO J 6.68, 9.30, 7.10 (fixed) and
-16.22, 13.37, 13.31 (randomised): the same picture, seed-to-seed spread of the same size. Not
-shown here: whether longer training closes the remaining gap to the calibrated PD, and the
-heeling error's share in heavier seas (J 1 in both cards; the default moderate sea).
+learning amplifies last-bit changes of the simulation: the same seeds on the numpy step (before
+envs/kernel.py, whose noise streams differ after each ship's first episode and whose observed sin
+and cos of the heading differ in the last bit; the PD's numbers are unchanged) gave PPO J 8.31,
+6.90, 9.12 (fixed) and 14.44, 11.80, 14.87 (randomised); an hour before that, 6.68, 9.30, 7.10
+and 16.22, 13.37, 13.31: the same picture, seed-to-seed spread of the same size. Not shown here:
+whether longer training closes the remaining gap to the calibrated PD, and the heeling error's
+share in heavier seas (J 1 in both cards; the default moderate sea).
 """
 
 from __future__ import annotations

@@ -20,26 +20,28 @@ Usage (2 CPU cores)::
 
 Budget. ``--timesteps`` 500 000 environment steps (16 ships x 52 episodes of 600 s at dt = 1 s),
 PPO rollouts of 16 x 256 steps, 10 epochs of minibatches of 256, an MLP of 64 x 64, torch on one
-thread: 74 to 130 s of training measured on the 2-core machine (two trainings side by side),
+thread: 84 to 86 s of training measured on the 2-core machine (two trainings side by side),
 up to 9 minutes when the cores were shared with other heavy work. A training is deterministic
 for a given ``--seed`` and simulation code; results differ between seeds (and after last-bit
 changes of the simulation, by as much).
 
-Measured (default env, 64 test seeds, 95 % Student-t intervals; 2026-12-13, HEAD 344185c plus
-the work then in progress; the PD is Kp 3.58, Td 11.8 s, J = 7.27 [5.94, 8.61]):
+Measured (default env, 64 test seeds, 95 % Student-t intervals; 2026-12-13, HEAD 6ff8a80, the
+compiled step of envs/kernel.py; the PD is Kp 3.58, Td 11.8 s, J = 7.27 [5.94, 8.61]):
 
-    seed 0: PPO J = 7.04 [5.53, 8.55]; PPO - PD = -0.23 [-0.72, +0.25] (paired)
-    seed 1: PPO J = 6.28 [5.02, 7.53]; PPO - PD = -1.00 [-1.52, -0.47]
-    seed 2: PPO J = 7.39 [5.85, 8.94]; PPO - PD = +0.12 [-0.33, +0.57]
+    seed 0: PPO J = 7.72 [6.11, 9.32]; PPO - PD = +0.44 [-0.21, +1.09] (paired)
+    seed 1: PPO J = 5.96 [4.69, 7.22]; PPO - PD = -1.32 [-1.75, -0.89]
+    seed 2: PPO J = 6.10 [4.81, 7.39]; PPO - PD = -1.17 [-1.61, -0.73]
 
-So PPO, in under two and a half minutes, steers about as well as the analytically tuned PD on J,
-or somewhat better (significantly in one seed of three), and differently: a quarter to 60 % of
-the PD's rudder effort (int lambda delta^2 0.27 to 0.63 against 1.10 rad^2 s), mostly a larger
-error in the turn, and a smaller steady true error (1.2 to 1.7 deg against 2.4 deg): the default
-env's deviation card (A 0.5, B 3, C -2, D 1.5, E 0.5 deg) is the same in every episode, and the
-agent learns part of it (the PD's steady true error equals the deviation, slope 1.0 over the
-seeds; the agent's slope is 0.39, 0.36, 0.29). examples/fixed_magnetism_experiment.py makes that
-point with a larger deviation.
+So PPO, in under a minute and a half, steers about as well as the analytically tuned PD on J, or
+better (significantly in two seeds of three), and differently: 30 to 55 % of the PD's rudder
+effort (int lambda delta^2 0.32 to 0.58 against 1.10 rad^2 s), mostly a larger error in the turn,
+and a smaller steady true error (0.8 to 1.8 deg against 2.4 deg): the default env's deviation card
+(A 0.5, B 3, C -2, D 1.5, E 0.5 deg) is the same in every episode, and the agent learns part of
+it (the PD's steady true error equals the deviation, slope 1.0 over the seeds; the agent's slope
+is 0.20, 0.12, 0.23). On the numpy step before envs/kernel.py (noise streams that differ after
+each ship's first episode, the observed sin and cos of the heading in the last bit) the same
+seeds gave 7.04, 6.28 and 7.39: the spread between seeds is the spread between such runs.
+examples/fixed_magnetism_experiment.py makes the point with a larger deviation.
 
 Outputs in ``--out``: ``ppo_course_keeping.zip`` (the SB3 model), ``vecnormalize.pkl`` (its
 observation statistics: load with ``VecNormalize.load`` and pass to ``envs.sb3.sb3_policy``),
