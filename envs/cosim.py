@@ -302,11 +302,11 @@ class CoSim:
         own = [rngs[i] for i in rows]
         for j, i in enumerate(rows):
             rng = own[j]
-            u = rng.random(3)
+            u = rng.random(11)  # the scenario's 3 uniforms, then the randomisation's 8 (one call)
             heading0[j] = sc.initial_heading[0] + (sc.initial_heading[1] - sc.initial_heading[0]) * u[0]
             ch = sc.course_change[0] + (sc.course_change[1] - sc.course_change[0]) * u[1]
             change[j] = -ch if sc.either_side and u[2] < 0.5 else ch
-            v = rng.random(8)
+            v = u[3:]
             seas.append(replace(c.sea_state, **_drawn_sea(rand, v[5:])) if self._randomised_sea
                         else c.sea_state)
             if self._randomised_magnetism:

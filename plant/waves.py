@@ -325,9 +325,13 @@ def sample_waves_per_ship(
             raise TypeError(f"rngs[{i}] must be a numpy.random.Generator, got {type(r).__name__}")
     jitter = np.empty((n, m))
     phase = np.empty((n, m))
-    for i, r in enumerate(rngs):  # the draws of sample_waves for a batch of one, in its order
-        jitter[i] = r.random((1, m))[0]
-        phase[i] = r.uniform(0.0, 2.0 * math.pi, (1, m))[0]
+    two_pi = 2.0 * math.pi
+    for i, r in enumerate(rngs):
+        # The draws of sample_waves for a batch of one, in its order, in one call: m uniforms for the
+        # jitter, then m for the phases (Generator.uniform(0, 2 pi) is 0 + 2 pi u of the same u).
+        u = r.random(2 * m)
+        jitter[i] = u[:m]
+        phase[i] = 0.0 + two_pi * u[m:]
     return _components(seas, batch, crs, jitter, phase)
 
 
