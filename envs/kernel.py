@@ -297,6 +297,7 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
 
 @_inline
 def _clip(v, lo, hi):
+    """v clipped to [lo, hi] (the observation bounds, float32 numbers held in float64)."""
     return lo if v < lo else (hi if v > hi else v)
 
 
