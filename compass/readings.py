@@ -16,7 +16,7 @@ field in body axes and Poisson's equations; :func:`compass.heading.levelled_read
 magnetometer and the heading of the mode), taking each cosine and sine once and sharing the heeled
 sensor field between (1) and (2). Arrays (one element per ship) and Python floats (one ship) run the
 same code; floats take numpy's trigonometry on the stacked angles, so a ship's readings are the same
-bit for bit whether it is computed alone or in a batch of any size, as a vectorised environment needs.
+bit for bit whether it is computed alone or in a batch of any size.
 
 The environments run these readings compiled (envs/kernel.py, for speed); this function is the numpy
 form that the compiled step is tested against, and the one to call from numpy code.

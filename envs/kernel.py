@@ -53,6 +53,9 @@ from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from compass.frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz
 from compass.magnetism import poisson_xyz, remove_magnetism_xyz
+from plant import ShipState
+
+from .config import NOISE_CHANNELS
 
 # error_model numpy: a float division by zero gives inf or nan (as numpy) instead of a Python check.
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -111,13 +114,14 @@ N_INFO = 14
 L_ERROR, L_HEADING_TRUE, L_RATE, L_RUDDER, L_HEADING = 0, 1, 2, 3, 4
 N_LAST = 5
 
-N_NOISE = 6  # standard normals per ship and reading (envs.config.NOISE_CHANNELS)
+N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 
 # Columns of the ship state matrix (plant.ShipState's fields, then delta(dt) and the forcing).
-X_HEADING, X_YAW_RATE, X_RUDDER, X_ROLL, X_PITCH = 0, 1, 3, 4, 6
-X_COMMANDED, X_FORCING = 11, 12
-N_X = 15
-N_STATE = 11
+X_HEADING, X_YAW_RATE, X_RUDDER, X_ROLL, X_PITCH = (ShipState._fields.index(name) for name in
+                                                    ("heading", "yaw_rate", "rudder", "roll", "pitch"))
+N_STATE = len(ShipState._fields)
+X_COMMANDED, X_FORCING = N_STATE, N_STATE + 1  # delta(dt), then the yaw, roll and pitch forcing
+N_X = N_STATE + 4
 
 
 @_inline
