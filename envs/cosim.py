@@ -2,17 +2,17 @@
 
 One step (DESIGN.md, "One step of the co-simulation"), the leading axis the ship:
 
-    rudder command --> waves (plant.waves.wave_forcing_from_phase), gear and ship (plant.step)
+    rudder command --> gear and ship in the waves (plant.step: the exact linear step, the waves'
+                       exact gains of plant.wave_response, the nonlinear corrector)
                    --> attitude (psi, phi, theta), true rate of turn
                    --> compass (compass.readings.compass_readings: inclinometer; field in body axes,
                        Poisson, magnetometer, heading of the mode)
                    --> observation and the step's cost
 
 The step runs compiled (envs/kernel.py: one loop over the ships, in numba's threads for large
-batches) with plant's own transition matrix and compass/'s component formulas; ships with a lagged
-gear or a Norrbin term go through plant.step itself, an accelerometer through
-compass.sensors.inclinometer_model. tests/envs/test_kernel.py checks the compiled step against those
-numpy functions. This module keeps the per-episode parameters, the state arrays and the Generators,
+batches) with plant's own substep matrices, wave gains and nonlinear accelerations and compass/'s
+component formulas; an accelerometer's angles come from compass.sensors.inclinometer_model.
+tests/envs/test_kernel.py checks the compiled step against those numpy functions. This module keeps the per-episode parameters, the state arrays and the Generators,
 and draws the episodes at the resets.
 
 Heading reference. The heading the policy steers by is the compass (magnetic) heading plus
@@ -20,19 +20,21 @@ the field's known declination D, zeta_c + D, referenced to true north like the o
 course; the deviation is not corrected. Info quantities per ship (rad):
 
 - deviation = (psi - D) - zeta_c,upright: magnetic minus compass heading of the noise-free
-  compass on the level ship at the same heading (THEORY.md section 5, east positive);
+  compass on the level ship at the same heading (east positive; the theory page 'Deviation
+  coefficients', docs/theory/deviation.md);
 - heeling_error = zeta_c,heeled - zeta_c,upright: what roll and pitch add to the noise-free
-  compass heading, so compass heading = psi - deviation + heeling_error + noise (in THEORY.md
-  section 6's terms -(dev_heeled - dev), about +J phi cos z for roll).
+  compass heading, so compass heading = psi - deviation + heeling_error + noise (in the terms of
+  the theory page 'Heeling error', docs/theory/heeling-error.md, -(dev_heeled - dev), about
+  +J phi cos z for roll).
 
-Waves. The forcing is held over each step and evaluated at mid-step (plant.step's advice),
-with the directional factors at the ordered course (plant.wave_forcing's fast form, exact
-while the ship holds its course: it is the reference course of the sampled encounter
-frequencies too). The components' phases advance by exact rotations: sin and cos of
-theta_j(t + dt) = theta_j(t) + omega_e,j dt from those at t with two products and a sum each,
+Waves. The sea's sinusoids are integrated exactly over each step (plant.seaway, plant.wave_response)
+with the directional factors and encounter frequencies of the ordered course (the reference
+course of the sampled sea: exact while the ship holds its course). The components' phasors
+z_j = exp(i theta_j) advance by exact rotations (two products and a sum each per substep),
 re-anchored on the exact phase every ANCHOR steps so that rounding cannot accumulate.
 
-Cost of a step from t to t + dt (THEORY.md section 9, J = integral of e^2 + lambda delta^2):
+Cost of a step from t to t + dt (J = integral of e^2 + lambda delta^2: the theory page 'The PD
+autopilot and its optimal tuning', docs/theory/autopilot.md):
 e = psi - psi_ref is integrated with the cubic Hermite interpolant through its values and
 slopes (e' = r, the true rate of turn) at both ends (exact for a cubic heading); the rudder
 term along the rudder path plant.step assumes within the step (a linear ramp from delta(t) to
@@ -64,6 +66,7 @@ import plant
 from compass.frames import wrap_angle
 from compass.readings import upright_level
 from compass.sensors import inclinometer_model
+from plant.dynamics import nonlinear_coefficients
 from plant.waves import sample_waves_per_ship
 
 from . import kernel
@@ -98,6 +101,12 @@ OBS_SIZE = 6
 """Observation length: error, rate, rudder, sin, cos, roll."""
 
 
+_REWARD = kernel.INFO_FIELDS.index("reward")
+_COST_E = kernel.INFO_FIELDS.index("cost_error")
+_COST_D = kernel.INFO_FIELDS.index("cost_rudder")
+assert kernel.INFO_FIELDS[:_REWARD] == INFO_KEYS
+
+
 class StepOutput:
     """What a batched step or reset returns, leading axis the ships concerned.
 
@@ -118,28 +127,33 @@ class StepOutput:
     def info(self) -> dict[str, NDArray[np.float64]]:
         """The info arrays, (n,) each."""
         if self._info is None:
-            self._info = dict(zip(INFO_KEYS, self.matrix[:kernel.I_REWARD], strict=True))
+            self._info = dict(zip(INFO_KEYS, self.matrix[:_REWARD], strict=True))
         return self._info
 
     @property
     def floats(self) -> dict[str, float]:
         """The first ship's info as Python floats (a new dict)."""
-        return dict(zip(INFO_KEYS, self.matrix[:kernel.I_REWARD, 0].tolist(), strict=True))
+        return dict(zip(INFO_KEYS, self.matrix[:_REWARD, 0].tolist(), strict=True))
 
     @property
     def reward(self) -> NDArray[np.float64]:
         """-(cost_error + cost_rudder), (n,)."""
-        return self.matrix[kernel.I_REWARD]
+        return self.matrix[_REWARD]
 
     @property
     def cost_error(self) -> NDArray[np.float64]:
         """The step's integral of e_true^2, rad^2 s, (n,)."""
-        return self.matrix[kernel.I_COST_E]
+        return self.matrix[_COST_E]
 
     @property
     def cost_rudder(self) -> NDArray[np.float64]:
         """The step's integral of lambda delta^2, rad^2 s, (n,)."""
-        return self.matrix[kernel.I_COST_D]
+        return self.matrix[_COST_D]
+
+
+def _state_buffer(n: int) -> plant.ShipState:
+    """A plant.ShipState whose fields are the rows of one new (11, n) matrix of zeros."""
+    return plant.ShipState(*np.zeros((len(plant.ShipState._fields), n)))
 
 
 class CoSim:
@@ -164,39 +178,44 @@ class CoSim:
         self.n = n
         self.dt = c.dt
         self.batch = plant.ShipBatch.from_ship(c.ship, n, c.dt)
+        b = self.batch
         gear = c.ship.gear
         self.rudder_limit = gear.rudder_limit
-        self._rate_step = gear.rate_limit * c.dt
-        # The compiled step covers ships without gear lag or Norrbin term and inclinometers without
-        # an accelerometer; otherwise plant.step and compass.sensors compute those parts (_step_split).
+        lag = b._lag["scalar"] if b.lag_index.size else (0.0, 0.0, 0.0, 0.0, 0.0)
+        self._gear = kernel.Gear(gear.rudder_limit, float(b.rate_step[0]), bool(b.lag_index.size), lag[0],
+                                 lag[1], lag[2], lag[4], c.dt)
+        self._hull = kernel.hull_of(b.transition[0], b.substeps[0], *nonlinear_coefficients(c.ship))
+        # The compiled step covers every ship; an accelerometer's angles come from compass.sensors
+        # between the hull and the sensing (_step_split).
         self._accelerometer = c.inclinometer is not None and c.inclinometer.is_accelerometer
-        b = self.batch
-        self._fused = not (b.lag_index.size or b.nonlinear_index.size or self._accelerometer)
         self._one = n == 1
-        self._transition = kernel.sparse_rows(self.batch.transition[0])
         self._use_threads()
         self._randomised_magnetism = c.randomise.randomises_deviation
         self._randomised_sea = c.randomise.randomises_sea
         self._par, self._flag = _parameters(c)
         # Finite observation bounds: error, rate, rudder, sin, cos, roll.
-        self.obs_high = self._par[kernel.P_HIGH:kernel.P_HIGH + OBS_SIZE].astype(np.float32)
+        self.obs_high = self._par.high.astype(np.float32)
         self.obs_low = -self.obs_high
-        # The state at rest, heading 0 (a ship's initial state does not depend on its heading):
-        # plant.ShipState's 11 fields, then delta(dt) and the forcing, a row per ship.
+        # The state at rest, heading 0 (a ship's initial state does not depend on its heading).
         self._rest = np.array(plant.initial_state(plant.ShipBatch.from_ship(c.ship, 1, c.dt)))[:, 0]
-        self._x = np.zeros((n, kernel.N_X))
-        self._x[:, :kernel.N_STATE] = self._rest
-        self._x_next = np.zeros((n, kernel.N_X))  # the compiled step's state at t + dt, then swapped
+        self._state = _state_buffer(n)
+        self._new = _state_buffer(n)  # the compiled step's state at t + dt, then swapped
+        for field, value in zip(self._state, self._rest, strict=True):
+            field[:] = value
+        self._inputs = np.zeros((n, kernel.N_INPUTS))  # the hull's scratch space
         self.time = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
         self.ordered_course = np.zeros(n)
         m = c.wave_components
-        self.waves = plant.sample_waves(plant.SeaState.calm(), self.batch, np.random.default_rng(0), m)
-        # sin and cos of the phases at the next mid-step, and of omega_e dt, (N, M) each.
-        self._sin, self._cos = np.zeros((n, m)), np.ones((n, m))
-        self._rot_cos, self._rot_sin = np.ones((n, m)), np.zeros((n, m))
-        # What the next step's cost and rate need (kernel.L_*), per ship.
-        self._last = np.zeros((kernel.N_LAST, n))
+        calm = plant.sample_waves(plant.SeaState.calm(), self.batch, np.random.default_rng(0), m)
+        self.waves = calm
+        self.response = plant.wave_response(self.batch, calm)
+        r = self.response
+        # the phasors at the next step's start, advanced by the compiled step
+        self._z_re, self._z_im = np.ones((n, m)), np.zeros((n, m))
+        self._sea = kernel.Seaway(self._z_re, self._z_im, r.rotation_re, r.rotation_im, r.gain_re, r.gain_im,
+                                  r.weather_helm)
+        self._memory = kernel.Memory(*np.zeros((5, n)))
         self._poisson = np.zeros((n, 12))
         if not c.magnetism.is_none:
             mm, pp = c.magnetism.poisson_terms
@@ -210,12 +229,8 @@ class CoSim:
         self._typed_rngs: numba.typed.List | None = None
         self._uniform, self._k = True, 0
         self._all = np.arange(n)
-        # The compiled functions' arguments that stay the same objects (updated in place).
-        coef = self.waves._coef
-        self._wave_args = (self._sin, self._cos, self._rot_cos, self._rot_sin, coef["w_roll"],
-                           coef["w_pitch"], coef["w_yaw"], self.waves.weather_helm)
         self._sense_args = (self._poisson, self._given, self.ordered_course, self.time, self._par, self._flag,
-                            self._last)
+                            self._memory)
 
     def _use_threads(self) -> None:
         """Choose the serial or the threaded drivers (the ships are independent: the same numbers)."""
@@ -225,11 +240,11 @@ class CoSim:
         # ships bounds[c] .. bounds[c + 1] - 1 form chunk c of the compiled drivers
         self._bounds = np.array([c * n // self._chunks for c in range(self._chunks + 1)], dtype=np.int64)
         if self._parallel:
-            self._k_step, self._k_waves = kernel.step_parallel, kernel.step_waves_parallel
+            self._k_step, self._k_hull = kernel.step_parallel, kernel.step_hull_parallel
             self._k_draw, self._k_sense = kernel.draw_parallel, kernel.sense_parallel
         else:
-            self._k_step, self._k_waves, self._k_draw, self._k_sense = (kernel.step, kernel.step_waves,
-                                                                        kernel.draw, kernel.sense)
+            self._k_step, self._k_hull, self._k_draw, self._k_sense = (kernel.step, kernel.step_hull, kernel.draw,
+                                                                       kernel.sense)
 
     def _leave_threads(self) -> None:
         """Step serially from now on (a simulation inherited by a forked process)."""
@@ -242,7 +257,7 @@ class CoSim:
     # pickled, so the Generators travel as the plain list and the typed lists are made again.
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        for name in ("_typed_rngs", "_k_step", "_k_waves", "_k_draw", "_k_sense"):
+        for name in ("_typed_rngs", "_k_step", "_k_hull", "_k_draw", "_k_sense"):
             del state[name]
         return state
 
@@ -255,8 +270,10 @@ class CoSim:
 
     @property
     def ship(self) -> plant.ShipState:
-        """The ships' state now (views of the simulation's state: copy before keeping)."""
-        return plant.ShipState(*self._x[:, :kernel.N_STATE].T)
+        """The ships' state now, accelerations included (new arrays)."""
+        s = plant.ShipState(*(np.array(f) for f in self._state))
+        acc = plant.accelerations(self.batch, s, waves=self.response, time=self.time)
+        return s._replace(yaw_acceleration=acc[:, 0], roll_acceleration=acc[:, 1], pitch_acceleration=acc[:, 2])
 
     # -- random numbers --------------------------------------------------------------------------------
     def _take_generators(self, rows: Sequence[int], rngs: Sequence[np.random.Generator]) -> None:
@@ -317,26 +334,24 @@ class CoSim:
         batch = self.batch if k == self.n else plant.ShipBatch.from_ship(c.ship, k, self.dt)
         waves = sample_waves_per_ship(seas, batch, own, c.wave_components, course)
         self.waves.assign(rows, waves)
-        self._x[rows] = 0.0
-        self._x[rows, :kernel.N_STATE] = self._rest
-        self._x[rows, kernel.X_HEADING] = heading0
+        self.response.assign(rows, plant.wave_response(batch, waves))
+        for field, value in zip(self._state, self._rest, strict=True):
+            field[rows] = value
+        self._state.heading[rows] = heading0
         self.time[rows] = 0.0
         if k == self.n:
             self._uniform, self._k = True, 0
         self.steps[rows] = 0
         self.ordered_course[rows] = course
         self._anchor_phases(rows)
-        omega_dt = waves.encounter_frequency * self.dt
-        self._rot_cos[rows] = np.cos(omega_dt)
-        self._rot_sin[rows] = np.sin(omega_dt)
         return self._sense(rows, None, stepping=False)
 
     def _anchor_phases(self, rows: NDArray[np.intp]) -> None:
-        """sin and cos of the phases of ships ``rows`` at their next mid-step, evaluated exactly."""
-        theta = (self.waves.encounter_frequency[rows] * (self.time[rows] + 0.5 * self.dt)[:, None]
-                 + self.waves.phase[rows])
-        self._sin[rows] = np.sin(theta)
-        self._cos[rows] = np.cos(theta)
+        """The phasors of ships ``rows`` at their present time, evaluated exactly."""
+        r = self.response
+        theta = r.frequency[rows] * self.time[rows][:, None] + r.phase[rows]
+        self._z_re[rows] = np.cos(theta)
+        self._z_im[rows] = np.sin(theta)
 
     # -- stepping --------------------------------------------------------------------------------------
     def step(self, action: NDArray[np.float64], rngs: Sequence[np.random.Generator],
@@ -352,16 +367,16 @@ class CoSim:
         if self._one and rngs[0] is not self._rngs[0]:
             self._take_generators((0,), rngs)
         skip = self._no_skip if skip is None else skip
-        if self._fused:
-            obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
-            info = np.empty((kernel.N_INFO, self.n))
-            self._k_step(self._chunks, self._all, action, self._x, self._x_next, *self._transition,
-                         self.rudder_limit, self._rate_step, *self._wave_args, self._typed_rngs, self._bounds,
-                         skip, self._noise, *self._sense_args, obs, info)
-            self._x, self._x_next = self._x_next, self._x
-            out = StepOutput(obs, info)
-        else:
+        if self._accelerometer:
             out = self._step_split(action, skip)
+        else:
+            obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
+            matrix = np.empty((len(kernel.INFO_FIELDS), self.n))
+            self._k_step(self._chunks, self._all, action, self._state, self._new, self._inputs, self._hull,
+                         self._gear, self._sea, self._typed_rngs, self._bounds, skip, self._noise, *self._sense_args,
+                         obs, kernel.Info(*matrix))
+            self._swap()
+            out = StepOutput(obs, matrix)
         if self._uniform:
             self._k += 1
             if self._k % ANCHOR == 0:
@@ -373,17 +388,18 @@ class CoSim:
                 self._anchor_phases(np.flatnonzero(anchor))
         return out
 
+    def _swap(self) -> None:
+        """The state at t + dt becomes the state now (the old buffer takes the next step's result)."""
+        self._state, self._new = self._new, self._state
+        for field in ("yaw_acceleration", "roll_acceleration", "pitch_acceleration"):
+            getattr(self._state, field)[:] = 0.0  # not kept by the compiled step: see the ship property
+
     def _step_split(self, action: NDArray[np.float64], skip: NDArray[np.bool_]) -> StepOutput:
-        """A step whose ship plant.step computes (gear lag, Norrbin term; or an accelerometer, which needs
-        the accelerations): waves, plant.step, clock, sensing."""
-        x = self._x
-        self._k_waves(self._chunks, x, *self._wave_args)
-        command = np.minimum(np.maximum(action, -1.0), 1.0) * self.rudder_limit
-        f = kernel.X_FORCING
-        forcing = plant.Forcing(x[:, f].copy(), x[:, f + 1].copy(), x[:, f + 2].copy())
-        new = plant.step(self.batch, self.ship, command, forcing, check=False)
-        x[:, :kernel.N_STATE] = np.array(new).T
-        self.time += self.dt
+        """A step whose sensing needs the accelerations (an accelerometer): the compiled gear, hull and
+        clock, then compass.sensors for the inclinometer, then the compiled sensing."""
+        self._k_hull(self._chunks, action, self._state, self._new, self._inputs, self._hull, self._gear, self._sea,
+                     self.time)
+        self._swap()
         return self._sense(None, skip, stepping=True)
 
     @property
@@ -408,16 +424,18 @@ class CoSim:
         if self._accelerometer:
             self._inclinometer_angles(rows)
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
-        info = np.empty((kernel.N_INFO, k))
-        self._k_sense(self._chunks, rows, self._x, self._noise, *self._sense_args, stepping, obs, info)
-        return StepOutput(obs, info)
+        matrix = np.empty((len(kernel.INFO_FIELDS), k))
+        self._k_sense(self._chunks, rows, self._state, self._noise, *self._sense_args, stepping, obs,
+                      kernel.Info(*matrix))
+        return StepOutput(obs, matrix)
 
     def _inclinometer_angles(self, rows: NDArray[np.int64]) -> None:
         """An accelerometer's measured and noise-free roll and pitch of the ships ``rows`` into
         ``self._given`` (by compass.sensors.inclinometer_model: the reading depends on the ship's
-        accelerations, which the compiled step does not model), with the drawn noise."""
+        accelerations, which the compiled step does not keep), with the drawn noise."""
         sensor = self.config.inclinometer
-        s = plant.ShipState(*self._x[rows, :kernel.N_STATE].T)
+        whole = self.ship
+        s = plant.ShipState(*(f[rows] for f in whole))
         motion = {"speed": self.config.ship.speed, "yaw_rate": s.yaw_rate,
                   "yaw_acceleration": s.yaw_acceleration, "roll_acceleration": s.roll_acceleration,
                   "pitch_acceleration": s.pitch_acceleration}
@@ -428,51 +446,55 @@ class CoSim:
         g[2, rows], g[3, rows] = inclinometer_model(sensor, s.roll, s.pitch, None, motion)
 
 
-def _parameters(c: CourseKeepingConfig) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """The compiled step's float parameters and integer flags (kernel.P_*, kernel.F_*) of a configuration."""
-    par = np.zeros(kernel.N_PAR)
-    flag = np.zeros(kernel.N_FLAG, dtype=np.int64)
+def _parameters(c: CourseKeepingConfig) -> tuple[kernel.Sensing, kernel.Switches]:
+    """The compiled step's parameters and switches of a configuration."""
     f = c.field
-    par[kernel.P_NORTH:kernel.P_DOWN + 1] = f.north, f.east, f.vertical
     d = f.declination
-    par[kernel.P_DECL:kernel.P_SIN_DECL + 1] = d, math.cos(d), math.sin(d)
     mag = c.magnetometer
-    par[kernel.P_MAG_NOISE:kernel.P_MAG_RES + 1] = mag.noise, mag.limit, mag.resolution
-    if mag.matrix_terms is not None:
-        flag[kernel.F_MATRIX] = 1
-        par[kernel.P_MAT:kernel.P_MAT + 9] = mag.matrix_terms
-    if mag.bias_terms is not None:
-        flag[kernel.F_BIAS] = 1
-        par[kernel.P_BIAS:kernel.P_BIAS + 3] = mag.bias_terms
     incl = c.inclinometer
+    roll_bias = pitch_bias = roll_noise = pitch_noise = 0.0
+    upright = (1.0, 0.0, 1.0, 0.0)
     if incl is not None:
-        flag[kernel.F_INCLINOMETER] = 1
-        flag[kernel.F_INCL_NOISE] = incl.is_random
-        flag[kernel.F_INCL_GIVEN] = incl.is_accelerometer
-        flag[kernel.F_BIASED] = bool(incl.is_accelerometer or incl.roll_bias or incl.pitch_bias)
-        par[kernel.P_ROLL_BIAS:kernel.P_PITCH_NOISE + 1] = (incl.roll_bias, incl.pitch_bias, incl.roll_noise,
-                                                             incl.pitch_noise)
-        par[kernel.P_UP_CR:kernel.P_UP_SP + 1] = upright_level(incl)
-    flag[kernel.F_MODE] = _MODE_NUMBERS[c.heading_mode]
-    flag[kernel.F_POISSON] = not c.magnetism.is_none or c.randomise.randomises_deviation
+        roll_bias, pitch_bias, roll_noise, pitch_noise = (incl.roll_bias, incl.pitch_bias, incl.roll_noise,
+                                                          incl.pitch_noise)
+        upright = upright_level(incl)
+    calibration = np.zeros(12)
     if c.heading_mode == "calibrated":
         inverse = c.calibration.inverse_terms
-        par[kernel.P_INV:kernel.P_INV + 12] = (*inverse[0], *inverse[1])
-    flag[kernel.F_COMPASS_RATE] = c.rate_source == "compass"
-    flag[kernel.F_GYRO_NOISE] = c.gyro.noise != 0.0
-    par[kernel.P_GYRO_BIAS], par[kernel.P_GYRO_NOISE] = c.gyro.bias, c.gyro.noise
-    par[kernel.P_DT], par[kernel.P_WEIGHT] = c.dt, c.weight
+        calibration[:] = (*inverse[0], *inverse[1])
     h = c.dt / 210.0
-    par[kernel.P_H22:kernel.P_K3 + 1] = 22.0 * h, 13.0 * h, 2.0 * h * c.dt, 3.0 * h * c.dt
     gear = c.ship.gear
-    # plant.step holds the command over the step for a gear that jumps, else ramps linearly.
-    flag[kernel.F_RUDDER_JUMPS] = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
     rate_bound = math.pi / c.dt  # the largest rate a wrapped heading difference shows
-    high = np.array([math.pi, rate_bound, gear.rudder_limit, 1.0, 1.0, 0.5 * math.pi], dtype=np.float32)
     # Clipped in float64 to the float32 bounds, then rounded: the same as rounding, then clipping
     # (rounding is monotonic and the bounds are float32 numbers).
-    par[kernel.P_HIGH:kernel.P_HIGH + OBS_SIZE] = high
-    par[kernel.P_LOW:kernel.P_LOW + OBS_SIZE] = -high
+    high = np.array([math.pi, rate_bound, gear.rudder_limit, 1.0, 1.0, 0.5 * math.pi],
+                    dtype=np.float32).astype(np.float64)
+    par = kernel.Sensing(
+        north=float(f.north), east=float(f.east), down=float(f.vertical),
+        declination=float(d), cos_declination=math.cos(d), sin_declination=math.sin(d),
+        mag_noise=float(mag.noise), mag_limit=float(mag.limit), mag_resolution=float(mag.resolution),
+        mag_matrix=np.zeros(9) if mag.matrix_terms is None else np.array(mag.matrix_terms, dtype=np.float64),
+        mag_bias=np.zeros(3) if mag.bias_terms is None else np.array(mag.bias_terms, dtype=np.float64),
+        roll_bias=float(roll_bias), pitch_bias=float(pitch_bias), roll_noise=float(roll_noise),
+        pitch_noise=float(pitch_noise), upright=np.array(upright, dtype=np.float64),
+        gyro_bias=float(c.gyro.bias), gyro_noise=float(c.gyro.noise), calibration=calibration,
+        dt=float(c.dt), weight=float(c.weight),
+        hermite=np.array([22.0 * h, 13.0 * h, 2.0 * h * c.dt, 3.0 * h * c.dt]),
+        low=-high, high=high,
+    )
+    flag = kernel.Switches(
+        mode=_MODE_NUMBERS[c.heading_mode],
+        poisson=bool(not c.magnetism.is_none or c.randomise.randomises_deviation),
+        mag_matrix=mag.matrix_terms is not None, mag_bias=mag.bias_terms is not None,
+        inclinometer=incl is not None,
+        incl_noise=bool(incl is not None and incl.is_random),
+        incl_given=bool(incl is not None and incl.is_accelerometer),
+        biased=bool(incl is not None and (incl.is_accelerometer or incl.roll_bias or incl.pitch_bias)),
+        compass_rate=c.rate_source == "compass",
+        gyro_noise=c.gyro.noise != 0.0,
+        # plant.step holds the command over the step for a gear that jumps, else ramps linearly.
+        rudder_jumps=bool(math.isinf(gear.rate_limit) and gear.time_constant == 0.0),
+    )
     return par, flag
 
 

@@ -1,20 +1,19 @@
 """The co-simulation's step compiled with numba: one loop over the ships, each ship's step in registers.
 
-Why compiled. A step of one ship is about 25 numpy operations on small arrays (the ship, the waves,
-three compass readings, the cost, the observation), so numpy's fixed cost per call (about half a
-microsecond) dominates a single environment, and at a thousand ships the ~110 passes over memory
-do. Here each ship is stepped by scalar code in one compiled loop: the arithmetic is that of the
-numpy functions it stands for, in the same order, only without the temporaries.
+Why compiled. A step of one ship is a few dozen numpy operations on small arrays (the ship, the
+waves, three compass readings, the cost, the observation), so numpy's fixed cost per call (about
+half a microsecond) dominates a single environment, and at a thousand ships the passes over memory
+do. Here each ship is stepped by scalar code in one compiled loop.
 
-What it runs, per ship (the data path of DESIGN.md):
+What it runs, per ship (the data path of the co-simulation):
 
-- the waves (:func:`_waves_at`): the forcing from the phases' sines and cosines
-  (plant.waves.wave_forcing_from_phase's sums), then the phases rotated by one step (the rotation
-  envs.cosim documents);
-- the ship (:func:`_ship_at`): the gear's exact end point for a gear without lag (the clips of
-  plant.step) and the transition matrix that plant.ShipBatch computed (x(t + dt) = T [x, delta(dt),
-  f], by T's nonzero entries). Ships with a lagged gear or a Norrbin term are stepped by plant.step
-  itself (envs.cosim);
+- the gear and the hull (:func:`_hull_at`): the gear's exact end point (plant.step's clips, and
+  plant.dynamics.lagged_rudder_end itself for a gear with lag), then each substep of
+  plant.ShipBatch: the exact linear step by the nonzero entries of plant's substep matrix, the
+  waves' exact contribution Re(sum_j G_j z_j) with the gains plant.wave_response computed, the
+  phasors advanced by their rotation, and for a ship with a Norrbin term or quadratic roll damping
+  the predictor and corrector of plant.step with plant.seaway's accelerations (compiled from
+  their source);
 - the noise (:func:`_draw_span`): six standard normals from the ship's own numpy Generator;
 - the compass (:func:`sense_ship`): the inclinometer (bias and noise; an accelerometer's angles come
   precomputed by compass.sensors), the earth's field in body axes and Poisson's equations
@@ -25,48 +24,59 @@ What it runs, per ship (the data path of DESIGN.md):
   the step's cost (the Hermite integral of e^2 and the rudder's), the clipped observation and the
   info, written into preallocated arrays.
 
+Named structures. The compiled functions take NamedTuples (numba compiles attribute access on them
+to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
+hull's matrices a :class:`Hull`, the gear a :class:`Gear`, the compass's parameters and switches a
+:class:`Sensing` and :class:`Switches`, the per-ship memory of the last reading a :class:`Memory` and
+the info rows an :class:`Info`; no index layouts.
+
+What is written twice, and why. The exact linear step is plant's substep matrix applied by its
+nonzero entries (plant.step multiplies it with BLAS over a batch); the wave sum, the predictor and
+the corrector restate the loop of plant.dynamics._advance_group on numbers; the magnetometer's
+errors (compass.sensors), the inclinometer's bias and noise, the gear's clips, the angle wrap and the
+Hermite cost restate numpy code that cannot be compiled as it stands. tests/envs/test_kernel.py pins
+each to its numpy original on random states. Everything that is physics proper (the transition
+matrices, the wave gains, the nonlinear accelerations, the lagged gear, the rotations, Poisson's
+equations) is plant's and compass's own code.
+
 The loops run over spans of ships; the drivers (:data:`step`, :data:`sense`, ...) cut a batch into
-spans and run them one after the other, or (the ``_parallel`` builds, for large batches) on numba's
-threads. The ships are independent, so both give the same numbers bit for bit. A ship's numbers do
-not depend on the batch either: a single environment is the batch of one.
+spans and run them one after the other, or (the ``_parallel`` builds) on numba's threads. The ships
+are independent, so both give the same numbers bit for bit. A ship's numbers do not depend on the
+batch either: a single environment is the batch of one.
 
-The component formulas of the rotations and of Poisson's equations are compiled from compass/'s
-functions, so they exist once. tests/envs/test_kernel.py checks every part against the numpy
-functions on random states, to the last few bits (sums in another order round differently).
-
-The sines and cosines of the compass heading in the observation come from the levelled components
-(sin zeta = -Yh / |H|, cos zeta = Xh / |H|, rotated by the declination) rather than from the wrapped
-angle: the same numbers to rounding, without two more transcendental calls per ship.
-
-Compilation takes about 15 s on first use; numba caches the machine code beside this file
-(``cache=True``), so later processes load it in a fraction of a second.
+Compilation takes a few tens of seconds on first use; numba caches the machine code beside this
+file (``cache=True``), so later processes load it in a fraction of a second.
 """
 
 from __future__ import annotations
 
 import math
 import types
+from typing import NamedTuple
 
 import numba
 import numpy as np
-from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from compass.frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz
 from compass.magnetism import poisson_xyz, remove_magnetism_xyz
-from plant import ShipState
+from plant import seaway
+from plant.dynamics import N_STATES, SUBSTEP_INPUTS, lagged_rudder_end
 
 from .config import NOISE_CHANNELS
 
 # error_model numpy: a float division by zero gives inf or nan (as numpy) instead of a Python check.
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 # The per-ship functions are inlined into the loops (numba's own inlining: a call would copy the
-# parameter tuples for every ship, which costs a third of the step).
+# parameter tuples for every ship).
 _inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 _ned_to_body = _inline(ned_to_body_xyz)
 _body_to_level_xy = _inline(body_to_level_xy)
 _body_to_level_xyz = _inline(body_to_level_xyz)
 _poisson = _inline(poisson_xyz)
 _remove = _inline(remove_magnetism_xyz)
+_norrbin = _inline(seaway.norrbin_acceleration)
+_roll_quadratic = _inline(seaway.roll_quadratic_acceleration)
+_lagged_end = _inline(lagged_rudder_end)
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -75,53 +85,136 @@ _INV_TWO_PI = 1.0 / _TWO_PI
 # Heading modes by number (compass.MODES order is not relied on: the names are mapped in cosim).
 GIMBALLED, STRAPDOWN, TILT_COMPENSATED, CALIBRATED = 0, 1, 2, 3
 
-# Layout of the float parameters ``par`` of :func:`sense`.
-P_NORTH, P_EAST, P_DOWN = 0, 1, 2  # the earth's field, T
-P_DECL, P_COS_DECL, P_SIN_DECL = 3, 4, 5  # declination D, rad, and its cosine and sine
-P_MAG_NOISE, P_MAG_LIMIT, P_MAG_RES = 6, 7, 8  # magnetometer sigma, range, resolution, T
-P_ROLL_BIAS, P_PITCH_BIAS, P_ROLL_NOISE, P_PITCH_NOISE = 9, 10, 11, 12  # inclinometer, rad
-P_GYRO_BIAS, P_GYRO_NOISE = 13, 14  # rad/s
-P_DT, P_WEIGHT = 15, 16  # s, lambda
-P_H22, P_H13, P_K2, P_K3 = 17, 18, 19, 20  # the Hermite integral's coefficients (cosim)
-P_UP_CR, P_UP_SR, P_UP_CP, P_UP_SP = 21, 22, 23, 24  # the upright inclinometer reading's cos, sin
-P_MAT = 25  # 9 entries of the magnetometer's matrix (row-major)
-P_BIAS = 34  # 3 biases of the magnetometer, T
-P_INV = 37  # 12 terms of the calibration's inverse (9 matrix entries, then P, Q, R)
-P_LOW = 49  # 6 lower observation bounds, then 6 upper
-P_HIGH = 55
-N_PAR = 61
-
-# Layout of the integer flags ``flag`` of :func:`sense`.
-F_MODE = 0  # GIMBALLED .. CALIBRATED
-F_POISSON = 1  # ship magnetism present
-F_MATRIX, F_BIAS = 2, 3  # magnetometer matrix, bias present
-F_INCLINOMETER = 4  # an inclinometer (else the true angles)
-F_INCL_NOISE = 5  # the inclinometer has noise
-F_INCL_GIVEN = 6  # its angles are given (an accelerometer: computed by compass.sensors)
-F_BIASED = 7  # its noise-free reading differs from the truth
-F_COMPASS_RATE = 8  # the rate from the compass heading (else the gyro)
-F_GYRO_NOISE = 9
-F_RUDDER_JUMPS = 10  # the rudder term held over the step (else a ramp)
-N_FLAG = 11
-
-# Rows of the info matrix (envs.cosim.INFO_KEYS order), then the reward -(cost_e + cost_d).
-I_TIME, I_TRUE_HEADING, I_COURSE, I_TRUE_ERROR, I_HEADING, I_COMPASS_ERROR = 0, 1, 2, 3, 4, 5
-I_DEVIATION, I_HEELING, I_ROLL, I_PITCH, I_RUDDER, I_COST_E, I_COST_D = 6, 7, 8, 9, 10, 11, 12
-I_REWARD = 13
-N_INFO = 14
-
-# Rows of the per-ship memory ``last`` (what the next step's cost and rate need).
-L_ERROR, L_HEADING_TRUE, L_RATE, L_RUDDER, L_HEADING = 0, 1, 2, 3, 4
-N_LAST = 5
-
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
+N_INPUTS = len(SUBSTEP_INPUTS)
+_IN_RUDDER_START = SUBSTEP_INPUTS.index("rudder_start")
+_IN_RUDDER_END = SUBSTEP_INPUTS.index("rudder_end")
+_IN_FORCE_YAW = SUBSTEP_INPUTS.index("force_yaw")
+_IN_YAW_NL = SUBSTEP_INPUTS.index("yaw_nonlinear_start")
+_IN_ROLL_NL = SUBSTEP_INPUTS.index("roll_nonlinear_start")
 
-# Columns of the ship state matrix (plant.ShipState's fields, then delta(dt) and the forcing).
-X_HEADING, X_YAW_RATE, X_RUDDER, X_ROLL, X_PITCH = (ShipState._fields.index(name) for name in
-                                                    ("heading", "yaw_rate", "rudder", "roll", "pitch"))
-N_STATE = len(ShipState._fields)
-X_COMMANDED, X_FORCING = N_STATE, N_STATE + 1  # delta(dt), then the yaw, roll and pitch forcing
-N_X = N_STATE + 4
+
+class Sensing(NamedTuple):
+    """The compass chain's and the cost's parameters (SI units; the observation bounds as float64).
+
+    The groups of numbers are float64 arrays, not tuples: numba's parallel loops take a NamedTuple's
+    arrays and scalars, not tuples inside it.
+    """
+
+    north: float  # the earth's field, T
+    east: float
+    down: float
+    declination: float  # rad, and its cosine and sine
+    cos_declination: float
+    sin_declination: float
+    mag_noise: float  # magnetometer sigma, range, resolution, T
+    mag_limit: float
+    mag_resolution: float
+    mag_matrix: np.ndarray  # 9 entries of the magnetometer's matrix (row-major)
+    mag_bias: np.ndarray  # 3 biases, T
+    roll_bias: float  # inclinometer, rad
+    pitch_bias: float
+    roll_noise: float
+    pitch_noise: float
+    upright: np.ndarray  # cos, sin of the upright inclinometer reading's roll, then of its pitch
+    gyro_bias: float  # rad/s
+    gyro_noise: float
+    calibration: np.ndarray  # 9 entries of the calibration's inverse (I + S)^-1, then P, Q, R (T)
+    dt: float  # s
+    weight: float  # lambda
+    hermite: np.ndarray  # the Hermite integral's coefficients 22 h, 13 h, 2 h dt, 3 h dt with h = dt / 210
+    low: np.ndarray  # 6 lower observation bounds
+    high: np.ndarray  # 6 upper observation bounds
+
+
+class Switches(NamedTuple):
+    """Which parts of the compass chain a configuration has."""
+
+    mode: int  # GIMBALLED .. CALIBRATED
+    poisson: bool  # ship magnetism present
+    mag_matrix: bool
+    mag_bias: bool
+    inclinometer: bool  # an inclinometer (else the true angles)
+    incl_noise: bool
+    incl_given: bool  # its angles are given (an accelerometer: computed by compass.sensors)
+    biased: bool  # its noise-free reading differs from the truth
+    compass_rate: bool  # the rate from the compass heading (else the gyro)
+    gyro_noise: bool
+    rudder_jumps: bool  # the rudder term held over the step (else a ramp)
+
+
+class Gear(NamedTuple):
+    """The steering gear of the batch's ship (plant.ShipBatch's clips and lag)."""
+
+    limit: float  # rad
+    rate_step: float  # rate limit times dt, rad
+    lagged: bool
+    switch: float  # plant.dynamics.lagged_rudder_end's arguments
+    decay: float
+    inv_rate: float
+    inv_tg: float
+    dt: float
+
+
+class Hull(NamedTuple):
+    """The batch's ship's substep (plant.ShipBatch): the substep matrix by its nonzero entries."""
+
+    values: np.ndarray  # (7, 16): row s's nonzero entries, in column order
+    index: np.ndarray  # (7, 16) int64: their columns (plant.dynamics.SUBSTEP_INPUTS)
+    count: np.ndarray  # (7,) int64: how many
+    yaw_end: np.ndarray  # (7,): the column of the Norrbin acceleration at the substep's end
+    roll_end: np.ndarray  # (7,): the column of the quadratic roll damping's at the end
+    substeps: int
+    cubic: float  # n3 / T, s
+    quadratic: float  # b_phi, 1/rad
+
+
+class Seaway(NamedTuple):
+    """The ships' waves: phasors now, their rotation per substep and the gains (plant.WaveResponse)."""
+
+    z_re: np.ndarray  # (N, M) cos, sin of the phases at the next step's start
+    z_im: np.ndarray
+    rot_re: np.ndarray  # (N, M) cos, sin of omega_e h
+    rot_im: np.ndarray
+    gain_re: np.ndarray  # (N, 7, M)
+    gain_im: np.ndarray
+    helm: np.ndarray  # (N,) constant yaw forcing, rad
+
+
+class Memory(NamedTuple):
+    """What the next step's cost and rate need, per ship ((N,) arrays)."""
+
+    error: np.ndarray  # true course error, rad
+    heading_true: np.ndarray  # psi, rad (continuous)
+    rate: np.ndarray  # r, rad/s
+    rudder: np.ndarray  # rad
+    heading: np.ndarray  # compass heading referenced to true north, rad
+
+
+INFO_FIELDS = ("time", "true_heading", "ordered_course", "true_error", "compass_heading", "compass_error",
+               "deviation", "heeling_error", "roll", "pitch", "rudder", "cost_error", "cost_rudder", "reward")
+
+
+class Info(NamedTuple):
+    """The info rows of a step or reset ((n,) arrays; envs.cosim.INFO_KEYS, then the reward)."""
+
+    time: np.ndarray
+    true_heading: np.ndarray
+    ordered_course: np.ndarray
+    true_error: np.ndarray
+    compass_heading: np.ndarray
+    compass_error: np.ndarray
+    deviation: np.ndarray
+    heeling_error: np.ndarray
+    roll: np.ndarray
+    pitch: np.ndarray
+    rudder: np.ndarray
+    cost_error: np.ndarray
+    cost_rudder: np.ndarray
+    reward: np.ndarray
+
+
+assert Info._fields == INFO_FIELDS
 
 
 @_inline
@@ -138,19 +231,19 @@ def wrap(a: float) -> float:
 @_inline
 def _magnetometer(bx, by, bz, nx, ny, nz, p, f):
     """compass.sensors.magnetometer_apply: Q(sat(M b + bias + noise)), T."""
-    if f[F_MATRIX]:
-        m = P_MAT
-        bx, by, bz = (p[m] * bx + p[m + 1] * by + p[m + 2] * bz,
-                      p[m + 3] * bx + p[m + 4] * by + p[m + 5] * bz,
-                      p[m + 6] * bx + p[m + 7] * by + p[m + 8] * bz)
-    if f[F_BIAS]:
-        bx, by, bz = bx + p[P_BIAS], by + p[P_BIAS + 1], bz + p[P_BIAS + 2]
+    if f.mag_matrix:
+        m = p.mag_matrix
+        bx, by, bz = (m[0] * bx + m[1] * by + m[2] * bz,
+                      m[3] * bx + m[4] * by + m[5] * bz,
+                      m[6] * bx + m[7] * by + m[8] * bz)
+    if f.mag_bias:
+        bx, by, bz = bx + p.mag_bias[0], by + p.mag_bias[1], bz + p.mag_bias[2]
     bx, by, bz = bx + nx, by + ny, bz + nz
-    lim = p[P_MAG_LIMIT]
+    lim = p.mag_limit
     bx = lim if bx > lim else (-lim if bx < -lim else bx)
     by = lim if by > lim else (-lim if by < -lim else by)
     bz = lim if bz > lim else (-lim if bz < -lim else bz)
-    q = p[P_MAG_RES]
+    q = p.mag_resolution
     if q > 0.0:  # round half to even, as Python's round and np.round
         bx, by, bz = np.rint(bx / q) * q, np.rint(by / q) * q, np.rint(bz / q) * q
     return bx, by, bz
@@ -160,12 +253,12 @@ def _magnetometer(bx, by, bz, nx, ny, nz, p, f):
 def _levelled(bx, by, bz, nx, ny, nz, level, cr, sr, cp, sp, p, f):
     """compass.heading.levelled_reading: the magnetometer, then (Xh, Yh) of the mode."""
     mx, my, mz = _magnetometer(bx, by, bz, nx, ny, nz, p, f)
-    mode = f[F_MODE]
+    mode = f.mode
     if mode == TILT_COMPENSATED or mode == CALIBRATED:
         if mode == CALIBRATED:
-            k = P_INV
-            inverse = (p[k], p[k + 1], p[k + 2], p[k + 3], p[k + 4], p[k + 5], p[k + 6], p[k + 7], p[k + 8])
-            mx, my, mz = _remove(mx, my, mz, inverse, (p[k + 9], p[k + 10], p[k + 11]))
+            k = p.calibration
+            inverse = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8])
+            mx, my, mz = _remove(mx, my, mz, inverse, (k[9], k[10], k[11]))
         if level:
             mx, my = _body_to_level_xy(mx, my, mz, cr, sr, cp, sp)
     return mx, my
@@ -185,55 +278,54 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
     poisson : tuple of 12 floats
         The ship's Poisson terms (I + S row-major, then P, Q, R in T); unused without magnetism.
     given : tuple of 4 floats
-        Measured and noise-free roll and pitch of an accelerometer (flag F_INCL_GIVEN), rad.
+        Measured and noise-free roll and pitch of an accelerometer (switch incl_given), rad.
     ref, time : float
         Ordered course (rad) and time (s).
     last : tuple of 5 floats
-        The previous reading's L_* quantities.
+        The previous reading's :class:`Memory` quantities.
     stepping : bool
         After a step (the cost integrated, the compass rate differenced); else a reset (zeros).
-    p, f : tuples
-        The P_* parameters and F_* flags.
-    obs, info, memory : arrays
-        Where the results go: the clipped observation into obs[j], the info (I_* order) and the
-        reward into info[:, j], the next step's L_* quantities into memory[:, i].
+    p, f : Sensing, Switches
+    obs, info, memory : array, Info, Memory
+        Where the results go: the clipped observation into obs[j], the info into column j of the
+        Info rows, the next step's memory into entry i.
     i, j : int
         The ship's index (its memory) and its output column.
     """
-    mode = f[F_MODE]
+    mode = f.mode
     # The inclinometer: measured and noise-free angles (compass.sensors.inclinometer_model).
     m_roll, m_pitch, l_roll, l_pitch = roll, pitch, roll, pitch
-    if f[F_INCLINOMETER]:
-        if f[F_INCL_GIVEN]:
+    if f.inclinometer:
+        if f.incl_given:
             m_roll, m_pitch, l_roll, l_pitch = given
         else:
-            if p[P_ROLL_BIAS] != 0.0:
-                m_roll = m_roll + p[P_ROLL_BIAS]
-            if p[P_PITCH_BIAS] != 0.0:
-                m_pitch = m_pitch + p[P_PITCH_BIAS]
+            if p.roll_bias != 0.0:
+                m_roll = m_roll + p.roll_bias
+            if p.pitch_bias != 0.0:
+                m_pitch = m_pitch + p.pitch_bias
             l_roll, l_pitch = m_roll, m_pitch
-            if f[F_INCL_NOISE]:
-                m_roll, m_pitch = m_roll + p[P_ROLL_NOISE] * z[3], m_pitch + p[P_PITCH_NOISE] * z[4]
+            if f.incl_noise:
+                m_roll, m_pitch = m_roll + p.roll_noise * z[3], m_pitch + p.pitch_noise * z[4]
     cpsi, spsi = math.cos(psi), math.sin(psi)
     cphi, sphi = math.cos(roll), math.sin(roll)
     cth, sth = math.cos(pitch), math.sin(pitch)
-    levelled = f[F_INCLINOMETER] and (mode == TILT_COMPENSATED or mode == CALIBRATED)
+    levelled = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED)
     m_cr, m_sr, m_cp, m_sp = cphi, sphi, cth, sth
     l_cr, l_sr, l_cp, l_sp = cphi, sphi, cth, sth
     up_level = False
     u_cr, u_sr, u_cp, u_sp = 1.0, 0.0, 1.0, 0.0
     if levelled:
         m_cr, m_sr, m_cp, m_sp = math.cos(m_roll), math.sin(m_roll), math.cos(m_pitch), math.sin(m_pitch)
-        if f[F_BIASED]:
+        if f.biased:
             l_cr, l_sr = math.cos(l_roll), math.sin(l_roll)
             l_cp, l_sp = math.cos(l_pitch), math.sin(l_pitch)
             up_level = True
-            u_cr, u_sr, u_cp, u_sp = p[P_UP_CR], p[P_UP_SR], p[P_UP_CP], p[P_UP_SP]
+            u_cr, u_sr, u_cp, u_sp = p.upright[0], p.upright[1], p.upright[2], p.upright[3]
     # compass.heading.sensor_field, heeled and upright.
-    north, east, down = p[P_NORTH], p[P_EAST], p[P_DOWN]
+    north, east, down = p.north, p.east, p.down
     hx, hy, hz = _ned_to_body(north, east, down, cpsi, spsi, cphi, sphi, cth, sth)
     ux, uy, uz = cpsi * north + spsi * east, cpsi * east - spsi * north, down
-    if f[F_POISSON]:
+    if f.poisson:
         pm = (poisson[0], poisson[1], poisson[2], poisson[3], poisson[4], poisson[5], poisson[6], poisson[7],
               poisson[8])
         pp = (poisson[9], poisson[10], poisson[11])
@@ -243,60 +335,61 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
         hx, hy, hz = _body_to_level_xyz(hx, hy, hz, cphi, sphi, cth, sth)
     # The three readings: measured (with noise), noise-free, upright (0 + sigma z: as Generator.normal).
     nx = ny = nz = 0.0
-    if p[P_MAG_NOISE] > 0.0:
-        s = p[P_MAG_NOISE]
+    if p.mag_noise > 0.0:
+        s = p.mag_noise
         nx, ny, nz = 0.0 + s * z[0], 0.0 + s * z[1], 0.0 + s * z[2]
     mx, my = _levelled(hx, hy, hz, nx, ny, nz, True, m_cr, m_sr, m_cp, m_sp, p, f)
     fx, fy = _levelled(hx, hy, hz, 0.0, 0.0, 0.0, True, l_cr, l_sr, l_cp, l_sp, p, f)
     vx, vy = _levelled(ux, uy, uz, 0.0, 0.0, 0.0, up_level, u_cr, u_sr, u_cp, u_sp, p, f)
     measured, noise_free, upright = -math.atan2(my, mx), -math.atan2(fy, fx), -math.atan2(vy, vx)
     # Angles (envs.cosim): the compass heading referenced to true north by the declination, errors.
-    decl = p[P_DECL]
+    decl = p.declination
     zc = measured + decl
     heading = wrap(zc)
     compass_error = wrap(zc - ref)
     err = wrap(psi - ref)
-    dt = p[P_DT]
-    if f[F_COMPASS_RATE]:
-        rate = wrap(zc - last[L_HEADING]) / dt if stepping else 0.0
-    elif f[F_GYRO_NOISE]:
-        rate = r + p[P_GYRO_BIAS] + p[P_GYRO_NOISE] * z[5]
+    dt = p.dt
+    if f.compass_rate:
+        rate = wrap(zc - last[4]) / dt if stepping else 0.0
+    elif f.gyro_noise:
+        rate = r + p.gyro_bias + p.gyro_noise * z[5]
     else:
-        rate = r + p[P_GYRO_BIAS]
+        rate = r + p.gyro_bias
     cost_e = cost_d = 0.0
     if stepping:
-        e0, r0, d0 = last[L_ERROR], last[L_RATE], last[L_RUDDER]
-        e1 = e0 + (psi - last[L_HEADING_TRUE])  # continued without a wrap (psi is continuous)
-        h22, h13, k2, k3 = p[P_H22], p[P_H13], p[P_K2], p[P_K3]
+        e0, r0, d0 = last[0], last[2], last[3]
+        e1 = e0 + (psi - last[1])  # continued without a wrap (psi is continuous)
+        h22, h13, k2, k3 = p.hermite[0], p.hermite[1], p.hermite[2], p.hermite[3]
         cost_e = dt * (e0 * ((13.0 / 35.0) * e0 + (9.0 / 35.0) * e1 + (h22 * r0 - h13 * r))
                        + e1 * ((13.0 / 35.0) * e1 + (h13 * r0 - h22 * r))
                        + (r0 * (k2 * r0 - k3 * r) + k2 * (r * r)))
-        if f[F_RUDDER_JUMPS]:
-            cost_d = (p[P_WEIGHT] * dt) * (delta * delta)
+        if f.rudder_jumps:
+            cost_d = (p.weight * dt) * (delta * delta)
         else:
-            cost_d = (p[P_WEIGHT] * dt / 3.0) * (d0 * d0 + d0 * delta + delta * delta)
+            cost_d = (p.weight * dt / 3.0) * (d0 * d0 + d0 * delta + delta * delta)
     # sin and cos of the compass heading -atan2(my, mx) + D, from the components.
     horizontal = math.hypot(mx, my)
     if horizontal > 0.0:
         s0, c0 = -my / horizontal, mx / horizontal
     else:  # atan2(0, 0) = 0
         s0, c0 = 0.0, 1.0
-    cd, sd = p[P_COS_DECL], p[P_SIN_DECL]
-    obs[j, 0] = _clip(compass_error, p[P_LOW], p[P_HIGH])
-    obs[j, 1] = _clip(rate, p[P_LOW + 1], p[P_HIGH + 1])
-    obs[j, 2] = _clip(delta, p[P_LOW + 2], p[P_HIGH + 2])
-    obs[j, 3] = _clip(s0 * cd + c0 * sd, p[P_LOW + 3], p[P_HIGH + 3])
-    obs[j, 4] = _clip(c0 * cd - s0 * sd, p[P_LOW + 4], p[P_HIGH + 4])
-    obs[j, 5] = _clip(m_roll, p[P_LOW + 5], p[P_HIGH + 5])
-    info[I_TIME, j], info[I_TRUE_HEADING, j], info[I_COURSE, j] = time, wrap(psi), ref
-    info[I_TRUE_ERROR, j] = err
-    info[I_HEADING, j], info[I_COMPASS_ERROR, j] = heading, compass_error
-    info[I_DEVIATION, j] = wrap((psi - decl) - upright)
-    info[I_HEELING, j] = wrap(noise_free - upright)
-    info[I_ROLL, j], info[I_PITCH, j], info[I_RUDDER, j] = roll, pitch, delta
-    info[I_COST_E, j], info[I_COST_D, j], info[I_REWARD, j] = cost_e, cost_d, -(cost_e + cost_d)
-    memory[L_ERROR, i], memory[L_HEADING_TRUE, i], memory[L_RATE, i] = err, psi, r
-    memory[L_RUDDER, i], memory[L_HEADING, i] = delta, heading
+    cd, sd = p.cos_declination, p.sin_declination
+    lo, hi = p.low, p.high
+    obs[j, 0] = _clip(compass_error, lo[0], hi[0])
+    obs[j, 1] = _clip(rate, lo[1], hi[1])
+    obs[j, 2] = _clip(delta, lo[2], hi[2])
+    obs[j, 3] = _clip(s0 * cd + c0 * sd, lo[3], hi[3])
+    obs[j, 4] = _clip(c0 * cd - s0 * sd, lo[4], hi[4])
+    obs[j, 5] = _clip(m_roll, lo[5], hi[5])
+    info.time[j], info.true_heading[j], info.ordered_course[j] = time, wrap(psi), ref
+    info.true_error[j] = err
+    info.compass_heading[j], info.compass_error[j] = heading, compass_error
+    info.deviation[j] = wrap((psi - decl) - upright)
+    info.heeling_error[j] = wrap(noise_free - upright)
+    info.roll[j], info.pitch[j], info.rudder[j] = roll, pitch, delta
+    info.cost_error[j], info.cost_rudder[j], info.reward[j] = cost_e, cost_d, -(cost_e + cost_d)
+    memory.error[i], memory.heading_true[i], memory.rate[i] = err, psi, r
+    memory.rudder[i], memory.heading[i] = delta, heading
 
 
 @_inline
@@ -306,54 +399,92 @@ def _clip(v, lo, hi):
 
 
 @_inline
-def _sense_at(i, j, x, noise, poisson, given, ref, time, p, f, last, stepping, obs, info):
-    """:func:`sense_ship` of ship i (state x[i], its standard normals noise[j]) into column j."""
+def _sense_at(i, j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info):
+    """:func:`sense_ship` of ship i (its state, its standard normals noise[j]) into column j."""
     z = (noise[j, 0], noise[j, 1], noise[j, 2], noise[j, 3], noise[j, 4], noise[j, 5])
     pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
           poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
-    g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f[F_INCL_GIVEN] else (0.0, 0.0, 0.0, 0.0)
-    before = (last[0, i], last[1, i], last[2, i], last[3, i], last[4, i])
-    sense_ship(x[i, X_HEADING], x[i, X_YAW_RATE], x[i, X_RUDDER], x[i, X_ROLL], x[i, X_PITCH], z, pm, g,
-               ref[i], time[i], before, stepping, p, f, obs, info, last, i, j)
+    g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f.incl_given else (0.0, 0.0, 0.0, 0.0)
+    before = (memory.error[i], memory.heading_true[i], memory.rate[i], memory.rudder[i], memory.heading[i])
+    sense_ship(state.heading[i], state.yaw_rate[i], state.rudder[i], state.roll[i], state.pitch[i], z, pm, g,
+               ref[i], time[i], before, stepping, p, f, obs, info, memory, i, j)
 
 
 @_inline
-def _waves_at(i, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm):
-    """Ship i's wave forcing at its mid-step phases into x[i, 12:15], then its phases advanced by dt."""
-    roll = pitch = yaw = 0.0
-    for k in range(sin_phase.shape[1]):
-        sk, ck = sin_phase[i, k], cos_phase[i, k]
-        roll += w_roll[i, k] * sk
-        pitch += w_pitch[i, k] * sk
-        yaw += w_yaw[i, k] * ck
-        # the rotation of envs.cosim: [sin, cos] * cos(w dt) + [cos, sin] * [sin(w dt), -sin(w dt)]
-        rc, rs = rot_cos[i, k], rot_sin[i, k]
-        sin_phase[i, k] = sk * rc + ck * rs
-        cos_phase[i, k] = ck * rc + sk * (-rs)
-    x[i, X_FORCING] = yaw + helm[i]
-    x[i, X_FORCING + 1] = roll
-    x[i, X_FORCING + 2] = pitch
+def _row(hull, u, s):
+    """Row s of the substep matrix times the inputs u, by the row's nonzero entries."""
+    acc = 0.0
+    for m in range(hull.count[s]):
+        acc += hull.values[s, m] * u[hull.index[s, m]]
+    return acc
 
 
 @_inline
-def _ship_at(i, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, time, dt):
-    """plant.step of ship i (no gear lag, no Norrbin term) with the forcing in x[i, 12:15], and its clock.
+def _hull_at(i, action, state, new, inputs, hull, gear, sea, time):
+    """plant.step of ship i (the gear, then the substeps with the waves and the nonlinear corrector) from
+    ``state`` into ``new``, and its clock.
 
-    The gear's clips of the command (``action[i]``, a fraction of the limit, clipped to [-1, 1]) into
-    x[i, 11], then x_next[i, :11] = T [x, delta(dt), f] with plant's transition matrix T, by its
-    nonzero entries (row ``out`` has t_count[out] of them, values t_value[out, :] at columns
-    t_index[out, :]; the zeros add nothing).
+    ``inputs`` (N, 16) is scratch space for the substep's inputs (plant.dynamics.SUBSTEP_INPUTS).
     """
-    command = min(max(action[i], -1.0), 1.0) * rudder_limit
-    d0 = x[i, X_RUDDER]
-    limited = min(max(command, -rudder_limit), rudder_limit)
-    x[i, X_COMMANDED] = min(max(limited, d0 - rate_step), d0 + rate_step)
-    for out in range(N_STATE):
-        acc = 0.0
-        for m in range(t_count[out]):
-            acc += t_value[out, m] * x[i, t_index[out, m]]
-        x_next[i, out] = acc
-    time[i] += dt
+    limit = gear.limit
+    command = min(max(action[i], -1.0), 1.0) * limit
+    d0 = state.rudder[i]
+    target = min(max(command, -limit), limit)
+    if gear.lagged:
+        d1 = _lagged_end(d0, target, gear.switch, gear.decay, gear.inv_rate, gear.rate_step, gear.inv_tg,
+                         gear.dt)
+    else:
+        d1 = min(max(target, d0 - gear.rate_step), d0 + gear.rate_step)
+    u = inputs[i]
+    u[0], u[1], u[2] = state.heading[i], state.yaw_rate[i], state.yaw_aux[i]
+    u[3], u[4], u[5], u[6] = state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i]
+    u[_IN_FORCE_YAW] = sea.helm[i]
+    n = hull.substeps
+    nonlinear = hull.cubic != 0.0 or hull.quadratic != 0.0
+    m_count = sea.z_re.shape[1]
+    for step in range(n):
+        if n == 1:
+            u[_IN_RUDDER_START], u[_IN_RUDDER_END] = d0, d1
+        else:  # the rudder's ramp, cut into the substeps (plant.dynamics._advance_group)
+            dd = d1 - d0
+            u[_IN_RUDDER_START] = d0 + dd * (step / n)
+            u[_IN_RUDDER_END] = d1 if step == n - 1 else d0 + dd * ((step + 1) / n)
+        n_yaw0 = n_roll0 = 0.0
+        if nonlinear:
+            n_yaw0 = _norrbin(u[1], hull.cubic)
+            n_roll0 = _roll_quadratic(u[4], hull.quadratic)
+            u[_IN_YAW_NL], u[_IN_ROLL_NL] = n_yaw0, n_roll0
+        b0 = b1 = b2 = b3 = b4 = b5 = b6 = 0.0
+        for k in range(m_count):  # the waves: Re(G z), then z advanced by one substep
+            zr, zi = sea.z_re[i, k], sea.z_im[i, k]
+            b0 += sea.gain_re[i, 0, k] * zr - sea.gain_im[i, 0, k] * zi
+            b1 += sea.gain_re[i, 1, k] * zr - sea.gain_im[i, 1, k] * zi
+            b2 += sea.gain_re[i, 2, k] * zr - sea.gain_im[i, 2, k] * zi
+            b3 += sea.gain_re[i, 3, k] * zr - sea.gain_im[i, 3, k] * zi
+            b4 += sea.gain_re[i, 4, k] * zr - sea.gain_im[i, 4, k] * zi
+            b5 += sea.gain_re[i, 5, k] * zr - sea.gain_im[i, 5, k] * zi
+            b6 += sea.gain_re[i, 6, k] * zr - sea.gain_im[i, 6, k] * zi
+            rr, ri = sea.rot_re[i, k], sea.rot_im[i, k]
+            sea.z_re[i, k] = zr * rr - zi * ri
+            sea.z_im[i, k] = zr * ri + zi * rr
+        # the exact linear step by the matrix's nonzero entries
+        x0, x1, x2 = b0 + _row(hull, u, 0), b1 + _row(hull, u, 1), b2 + _row(hull, u, 2)
+        x3, x4, x5, x6 = b3 + _row(hull, u, 3), b4 + _row(hull, u, 4), b5 + _row(hull, u, 5), b6 + _row(hull, u, 6)
+        if nonlinear:  # predictor (accelerations held), corrector (at the predicted end)
+            ye, re_ = hull.yaw_end, hull.roll_end
+            n_yaw1 = _norrbin(x1 + ye[1] * n_yaw0 + re_[1] * n_roll0, hull.cubic)
+            n_roll1 = _roll_quadratic(x4 + ye[4] * n_yaw0 + re_[4] * n_roll0, hull.quadratic)
+            x0 += ye[0] * n_yaw1 + re_[0] * n_roll1
+            x1 += ye[1] * n_yaw1 + re_[1] * n_roll1
+            x2 += ye[2] * n_yaw1 + re_[2] * n_roll1
+            x3 += ye[3] * n_yaw1 + re_[3] * n_roll1
+            x4 += ye[4] * n_yaw1 + re_[4] * n_roll1
+            x5 += ye[5] * n_yaw1 + re_[5] * n_roll1
+            x6 += ye[6] * n_yaw1 + re_[6] * n_roll1
+        u[0], u[1], u[2], u[3], u[4], u[5], u[6] = x0, x1, x2, x3, x4, x5, x6
+    new.heading[i], new.yaw_rate[i], new.yaw_aux[i], new.rudder[i] = u[0], u[1], u[2], d1
+    new.roll[i], new.roll_rate[i], new.pitch[i], new.pitch_rate[i] = u[3], u[4], u[5], u[6]
+    time[i] += gear.dt
 
 
 # The loops, over a span [lo, hi) of ships. Each compiles once, with the per-ship functions inlined.
@@ -388,35 +519,30 @@ def _draw_span(lo, hi, rows, rngs, bounds, skip, noise):
 
 
 @_jit
-def _sense_span(lo, hi, rows, x, noise, poisson, given, ref, time, par, flag, last, stepping, obs, info):
+def _sense_span(lo, hi, rows, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info):
     """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[j], into obs[j] and
-    info[:, j]."""
-    p = to_fixed_tuple(par, N_PAR)
-    f = to_fixed_tuple(flag, N_FLAG)
+    column j of the info."""
     for j in range(lo, hi):
-        _sense_at(rows[j], j, x, noise, poisson, given, ref, time, p, f, last, stepping, obs, info)
+        _sense_at(rows[j], j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info)
 
 
 @_jit
-def _waves_span(lo, hi, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm):
-    """The wave forcing of ships lo..hi - 1 into x[:, 12:15], their phases advanced (before plant.step)."""
+def _hull_span(lo, hi, action, state, new, inputs, hull, gear, sea, time):
+    """The gear and hull of ships lo..hi - 1 (into ``new``), and their clocks."""
     for i in range(lo, hi):
-        _waves_at(i, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm)
+        _hull_at(i, action, state, new, inputs, hull, gear, sea, time)
 
 
 @_jit
-def _step_span(lo, hi, rows, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, sin_phase,
-               cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, rngs, bounds, skip, noise, poisson,
-               given, ref, time, par, flag, last, obs, info):
-    """One whole step of ships lo..hi - 1 (linear ships only; ``rows`` = 0 .. N - 1): waves, gear, ship
-    (the state at t + dt into x_next), clock; then their noise, compass, cost, observation and info."""
-    dt = par[P_DT]
+def _step_span(lo, hi, rows, action, state, new, inputs, hull, gear, sea, rngs, bounds, skip, noise, poisson,
+               given, ref, time, p, f, memory, obs, info):
+    """One whole step of ships lo..hi - 1 (``rows`` = 0 .. N - 1): gear, hull and waves (the state at
+    t + dt into ``new``), clock; then their noise, compass, cost, observation and info."""
     for i in range(lo, hi):
-        _waves_at(i, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm)
-        _ship_at(i, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step, time, dt)
+        _hull_at(i, action, state, new, inputs, hull, gear, sea, time)
     _draw_span(lo, hi, rows, rngs, bounds, skip, noise)
-    stepping = dt > 0.0  # True, as a value: a literal True would compile _sense_span a second time
-    _sense_span(lo, hi, rows, x_next, noise, poisson, given, ref, time, par, flag, last, stepping, obs, info)
+    stepping = p.dt > 0.0  # True, as a value: a literal True would compile _sense_span a second time
+    _sense_span(lo, hi, rows, new, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info)
 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on
@@ -428,31 +554,28 @@ def _draw_chunks(chunks, rows, rngs, bounds, skip, noise):
         _draw_span(c * n // chunks, (c + 1) * n // chunks, rows, rngs, bounds, skip, noise)
 
 
-def _sense_chunks(chunks, rows, x, noise, poisson, given, ref, time, par, flag, last, stepping, obs, info):
+def _sense_chunks(chunks, rows, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info):
     """:func:`_sense_span` over the ships ``rows`` in ``chunks`` spans."""
     n = rows.shape[0]
     for c in numba.prange(chunks):
-        _sense_span(c * n // chunks, (c + 1) * n // chunks, rows, x, noise, poisson, given, ref, time, par,
-                    flag, last, stepping, obs, info)
+        _sense_span(c * n // chunks, (c + 1) * n // chunks, rows, state, noise, poisson, given, ref, time, p, f,
+                    memory, stepping, obs, info)
 
 
-def _waves_chunks(chunks, x, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm):
-    """:func:`_waves_span` over all ships in ``chunks`` spans."""
-    n = x.shape[0]
+def _hull_chunks(chunks, action, state, new, inputs, hull, gear, sea, time):
+    """:func:`_hull_span` over all ships in ``chunks`` spans."""
+    n = action.shape[0]
     for c in numba.prange(chunks):
-        _waves_span(c * n // chunks, (c + 1) * n // chunks, x, sin_phase, cos_phase, rot_cos, rot_sin,
-                    w_roll, w_pitch, w_yaw, helm)
+        _hull_span(c * n // chunks, (c + 1) * n // chunks, action, state, new, inputs, hull, gear, sea, time)
 
 
-def _step_chunks(chunks, rows, action, x, x_next, t_value, t_index, t_count, rudder_limit, rate_step,
-                 sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw, helm, rngs, bounds, skip,
-                 noise, poisson, given, ref, time, par, flag, last, obs, info):
+def _step_chunks(chunks, rows, action, state, new, inputs, hull, gear, sea, rngs, bounds, skip, noise, poisson,
+                 given, ref, time, p, f, memory, obs, info):
     """:func:`_step_span` over all ships in ``chunks`` spans."""
-    n = x.shape[0]
+    n = action.shape[0]
     for c in numba.prange(chunks):
-        _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, x, x_next, t_value, t_index, t_count,
-                   rudder_limit, rate_step, sin_phase, cos_phase, rot_cos, rot_sin, w_roll, w_pitch, w_yaw,
-                   helm, rngs, bounds, skip, noise, poisson, given, ref, time, par, flag, last, obs, info)
+        _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, state, new, inputs, hull, gear, sea, rngs,
+                   bounds, skip, noise, poisson, given, ref, time, p, f, memory, obs, info)
 
 
 def _renamed(func, suffix):
@@ -467,35 +590,44 @@ def _renamed(func, suffix):
 
 draw = _jit(_draw_chunks)
 sense = _jit(_sense_chunks)
-step_waves = _jit(_waves_chunks)
+step_hull = _jit(_hull_chunks)
 step = _jit(_step_chunks)
 _parallel = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 draw_parallel = _parallel(_renamed(_draw_chunks, "_parallel"))
 sense_parallel = _parallel(_renamed(_sense_chunks, "_parallel"))
-step_waves_parallel = _parallel(_renamed(_waves_chunks, "_parallel"))
+step_hull_parallel = _parallel(_renamed(_hull_chunks, "_parallel"))
 step_parallel = _parallel(_renamed(_step_chunks, "_parallel"))
 
 
-def sparse_rows(transition):
-    """The nonzero entries of the transition matrix's state rows, as :func:`_ship_at` takes them.
+def hull_of(transition, substeps, cubic, quadratic) -> Hull:
+    """The :class:`Hull` of a ship from plant.ShipBatch's substep matrix and nonlinear coefficients.
 
     Parameters
     ----------
-    transition : (15, 15) array
+    transition : (7, 16) array
         plant.ShipBatch.transition of one ship.
+    substeps : int
+        plant.ShipBatch.substeps of that ship.
+    cubic, quadratic : float
+        plant.dynamics.nonlinear_coefficients of the ship (n3 / T in s, b_phi in 1/rad).
 
     Returns
     -------
-    values : (11, 15) float64, index : (11, 15) int64, count : (11,) int64
-        Row ``out``'s nonzero values and their columns (in column order), and how many.
+    Hull
+        The matrix's nonzero entries by row, without the nonlinear end columns (the corrector
+        applies those), and those two columns.
     """
-    rows = np.asarray(transition, dtype=np.float64)[:N_STATE]
-    values = np.zeros((N_STATE, N_X))
-    index = np.zeros((N_STATE, N_X), dtype=np.int64)
-    count = np.zeros(N_STATE, dtype=np.int64)
-    for out in range(N_STATE):
+    rows = np.array(transition, dtype=np.float64)
+    yaw_end = rows[:, _IN_YAW_NL + 1].copy()
+    roll_end = rows[:, _IN_ROLL_NL + 1].copy()
+    rows[:, _IN_YAW_NL + 1] = 0.0
+    rows[:, _IN_ROLL_NL + 1] = 0.0
+    values = np.zeros((N_STATES, N_INPUTS))
+    index = np.zeros((N_STATES, N_INPUTS), dtype=np.int64)
+    count = np.zeros(N_STATES, dtype=np.int64)
+    for out in range(N_STATES):
         cols = np.flatnonzero(rows[out])
         count[out] = cols.size
         index[out, :cols.size] = cols
         values[out, :cols.size] = rows[out, cols]
-    return values, index, count
+    return Hull(values, index, count, yaw_end, roll_end, int(substeps), float(cubic), float(quadratic))

@@ -3,8 +3,8 @@
 plant imports nothing else of lubberline (see DESIGN.md, layering).
 """
 
-from . import presets
-from .dynamics import Forcing, ShipBatch, ShipState, continuous_model, initial_state, step
+from . import presets, seaway
+from .dynamics import Forcing, ShipBatch, ShipState, accelerations, continuous_model, initial_state, step
 from .gear import DEFAULT_RATE_LIMIT, DEFAULT_RUDDER_LIMIT, SteeringGear
 from .manoeuvres import (
     TurningCircleResult,
@@ -16,17 +16,19 @@ from .manoeuvres import (
     turning_circle,
     zigzag,
 )
-from .motions import ShipMotions
+from .motions import ShipMotions, quadratic_roll_damping
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder, SteeringModel
 from .ship import Ship
 from .simulate import Trajectory, simulate
 from .waves import (
     SeaState,
     WaveComponents,
+    WaveResponse,
     sample_waves,
     sample_waves_per_ship,
     wave_forcing,
     wave_forcing_from_phase,
+    wave_response,
 )
 
 __all__ = [
@@ -45,20 +47,25 @@ __all__ = [
     "Trajectory",
     "TurningCircleResult",
     "WaveComponents",
+    "WaveResponse",
     "ZigZagResult",
+    "accelerations",
     "continuous_model",
     "imo_first_overshoot_limit",
     "imo_second_overshoot_limit",
     "initial_state",
     "initial_turning",
     "presets",
+    "quadratic_roll_damping",
     "sample_waves",
     "sample_waves_per_ship",
+    "seaway",
     "simulate",
     "steady_rate_of_turn",
     "step",
     "turning_circle",
     "wave_forcing",
     "wave_forcing_from_phase",
+    "wave_response",
     "zigzag",
 ]

@@ -1,17 +1,22 @@
-"""Batched, pure time stepping of ships: steering gear, yaw (Nomoto), roll and pitch.
+"""Batched, pure time stepping of ships: steering gear, yaw (Nomoto), roll and pitch, in waves.
 
 One call of :func:`step` advances N ships (leading axis N, each its own parameters) by the
 step dt of their :class:`ShipBatch`. It is the one implementation of the ship's motion:
-:func:`plant.simulate` and the environments both call it.
+:func:`plant.simulate` and the environments both call it (the environments' compiled step uses
+the matrices and gains computed here, and is tested against this function).
 
 State per ship: x = [psi, r, x3, phi, p, theta, q] (heading, rate of turn, third yaw state
 of the second-order Nomoto model (0 for first order), roll, roll rate, pitch, pitch rate)
-and the rudder angle delta. Within a step of length dt the inputs are
+and the rudder angle delta. The model is
 
-- the rudder command delta_c, held over the step (zero-order hold, as an autopilot or an
-  agent gives it);
-- the forcing f = [yaw (equivalent rudder angle), roll, pitch (equivalent static angles)],
-  held over the step (evaluate it at mid-step for second-order accuracy in time).
+    x' = A x + b delta + B_f (f_const + f_waves(t)) + e_r n_yaw(r) + e_p n_roll(p)
+
+(:func:`continuous_model`), with the rudder command delta_c held over the step (zero-order
+hold, as an autopilot or an agent gives it), an optional constant forcing f_const (held over
+the step: yaw as an equivalent rudder angle, roll and pitch as equivalent static angles), the
+waves' sum of sinusoids f_waves(t) (plant.seaway: integrated exactly) and two nonlinear
+accelerations: the Norrbin term n_yaw = -(n3 / T) r^3 and the quadratic roll damping
+n_roll = -b_phi |p| p (plant.seaway).
 
 Method
 ------
@@ -21,32 +26,31 @@ delta(dt) = clip(sat(delta_c), delta - R dt, delta + R dt); with a lag T_g it is
 solution of delta' = sat_R((sat(delta_c) - delta) / T_g): a ramp at the rate limit while
 |error| > R T_g, then an exponential. So the angle and rate limits hold exactly at every step.
 
-Hull, linear part. The hull sees the rudder path through a first-order hold: delta rises
-linearly from delta(0) to delta(dt) over the step (exact while the gear ramps at its rate
-limit, which is how it moves in manoeuvres; where the ramp ends or the lag's exponential
-runs inside a step the error is O(dt^2) per event, so halving dt changes results only at
-that integration error). An ideal gear (no rate limit, no lag) jumps: delta = delta_c over
-the whole step, a zero-order hold. Either way the linear system (yaw, roll, pitch together:
-roll is driven by r and delta) is discretised *exactly* for that input by the matrix
+Hull, linear part: exact. The hull sees the rudder path through a first-order hold: delta
+rises linearly from delta(0) to delta(dt) over the step (exact while the gear ramps at its
+rate limit, which is how it moves in manoeuvres; where the ramp ends or the lag's exponential
+runs inside a step the error is O(dt^2) per event). An ideal gear (no rate limit, no lag)
+jumps: delta = delta_c over the whole step. The linear system (yaw, roll and pitch together:
+roll is driven by r and delta) is discretised *exactly* for these inputs by the matrix
 exponential of the augmented system (scipy.linalg.expm, Van Loan's method), precomputed per
-distinct ship for the batch's dt, so a step is one matrix product (BLAS) per distinct ship
-over all its copies. With an ideal gear the linear Nomoto response is exact to rounding for
-any dt.
+distinct ship, and the waves add Re(sum_j G_j z_j(t)) with the exact gains of plant.seaway: a
+linear ship's response to rudder and waves does not depend on dt beyond rounding.
+
+Hull, nonlinear part. The Norrbin and quadratic-damping accelerations enter the same exact
+linear step as further inputs held linearly over the substep (first-order hold, the
+"exponential trapezoidal rule"), their end value from a predictor (the same step with the
+start value held) and one corrector: second order in the substep h. Ships with such a term
+are advanced in ceil(dt / h_max) equal substeps with h_max = T_phi / 16
+(plant.seaway.max_substep), which keeps the nonlinear part's error far below a per cent; the
+substep depends only on the ship and dt, so a ship's result does not depend on its batch.
 
 Reproducibility. A ship's result does not depend on the batch it is stepped in, bit for bit:
 the products are padded to a multiple of _PAD rows (BLAS computes rows outside its full row
-blocks with other code), and the Runge-Kutta and gear code does the same IEEE operations for
-one ship (Python floats) and for many (numpy arrays). The tests check this for batches of
-1 to 257 ships and for mixed batches.
-
-Hull, Norrbin term. Ships with n3 != 0 (first-order Nomoto with the cubic term) have
-psi, r, phi and p integrated with the classical fourth-order Runge-Kutta method, with
-ceil(dt / MAX_RK4_SUBSTEP) equal substeps (the substep depends only on dt, so a ship's
-result does not depend on the batch it is in), using the same rudder hold; their x3 is 0 and
-their pitch, decoupled and linear, comes from the exact step.
+blocks with other code), the wave sums are row by row (np.vecdot), the rest is elementwise.
+The tests check this for batches of 1 to 257 ships and for mixed batches.
 
 Outputs also give the accelerations r', p', q' at the end of the step (the right-hand side
-of the model there), which an inclinometer or accelerometer model needs.
+of the model there, waves included), which an inclinometer or accelerometer model needs.
 """
 
 from __future__ import annotations
@@ -60,21 +64,23 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from . import seaway
 from ._checks import finite_array, real_scalar
 from .nomoto import NomotoFirstOrder
 from .ship import Ship
 
-MAX_RK4_SUBSTEP = 0.1
-"""Largest Runge-Kutta substep for Norrbin ships, s. The fastest mode integrated is roll
-(periods of the presets >= 7 s, omega <= 0.9 rad/s): omega h <= 0.09, so RK4's relative
-error is about (omega h)^4 / 120 ~ 5e-7 per radian of phase; yaw (T >= 20 s) is far slower."""
-
-_RK4_STATES = [0, 1, 4, 5]  # psi, r, phi, p among the ShipState fields: the states RK4 integrates
-_RK4_OUT = [0, 1, 4, 5, 8, 9]  # and r', p' (the fields RK4 overwrites)
-
 N_STATES = 7
-_N_IN = 5  # delta(0), delta(dt), yaw, roll and pitch forcing
-_OUT_ACC = (1, 4, 6)  # rows of r', p', q' in the state derivative
+"""States x = [psi, r, x3, phi, p, theta, q]."""
+
+STATE_FIELDS = (0, 1, 2, 4, 5, 6, 7)
+"""Positions of x's states among the ShipState fields (field 3 is the rudder)."""
+
+SUBSTEP_INPUTS = ("heading", "yaw_rate", "yaw_aux", "roll", "roll_rate", "pitch", "pitch_rate",
+                  "rudder_start", "rudder_end", "force_yaw", "force_roll", "force_pitch",
+                  "yaw_nonlinear_start", "yaw_nonlinear_end", "roll_nonlinear_start", "roll_nonlinear_end")
+"""Columns of a substep matrix (ShipBatch.transition): x, the rudder at the substep's start and end
+(first-order hold), the constant forcing (yaw, roll, pitch) and the nonlinear accelerations
+(Norrbin, quadratic roll damping) at the substep's start and end (first-order hold)."""
 
 FloatArray = NDArray[np.float64]
 
@@ -174,12 +180,6 @@ def continuous_model(ship: Ship) -> tuple[FloatArray, FloatArray, FloatArray]:
     return a, b, bf
 
 
-# Input columns of the step matrix: the 11 ShipState fields (the accelerations get zero
-# weight), then delta(dt), yaw, roll, pitch forcing. Output rows: the 11 ShipState fields.
-_STATE_COLS = (0, 1, 2, 4, 5, 6, 7)  # x's positions among the ShipState fields
-_RUDDER_COL = 3  # delta(0)
-_N_COLS = 15
-_N_ROWS = 15  # the 11 fields and 4 zero rows, so that the output is the next step's input buffer
 _clip = np._core.umath.clip  # the ufunc itself: np.clip's Python wrapper costs 1 us per call
 _PAD = 4
 """Row padding of the per-group matrix products. With the number of rows a multiple of the
@@ -187,48 +187,70 @@ BLAS kernel's row blocking, every ship's row goes through the same kernel code, 
 result does not depend on how many ships are stepped with it (checked bit for bit by the
 tests); OpenBLAS computes rows 1, 2, 3 differently from rows in full blocks."""
 
+_N_IN = len(SUBSTEP_INPUTS)
+_RUDDER_START, _RUDDER_END, _FORCE = 7, 8, 9
+_YAW_NL_END, _ROLL_NL_END = 13, 15
+
 
 def _padded(n: int) -> int:
     return -(-n // _PAD) * _PAD
 
 
-def _discrete_rows(ship: Ship, dt: float) -> FloatArray:
-    """The (15, 15) matrix mapping [state fields, delta(dt), f] to the state fields at t + dt.
+def nonlinear_coefficients(ship: Ship) -> tuple[float, float]:
+    """The ship's nonlinear acceleration coefficients (n3 / T in s, b_phi in 1/rad); zeros if linear."""
+    st = ship.steering
+    cubic = st.n3 / st.T if isinstance(st, NomotoFirstOrder) else 0.0
+    return cubic, ship.motions.roll_damping_quadratic
 
-    Rows 11 to 14 are zero: the product's buffer then has room for the next step's inputs.
+
+def substep_matrices(ship: Ship, h: float) -> tuple[FloatArray, FloatArray]:
+    """The exact substep of length h of the ship's linear part, and its transition matrix.
+
+    Parameters
+    ----------
+    ship : Ship
+    h : float
+        Substep, s (> 0).
+
+    Returns
+    -------
+    transition : (7, 16) array
+        x(t + h) as a linear function of the SUBSTEP_INPUTS (x, the rudder at the substep's start
+        and end, the constant forcing, the nonlinear accelerations at start and end), in the
+        states' units per input unit. An ideal gear's rudder jumps: its start column is zero and
+        the end column holds the zero-order hold's.
+    phi : (7, 7) array
+        exp(A h), for the wave gains (plant.seaway.step_gains).
     """
     a, b, bf = continuous_model(ship)
     n = N_STATES
-    # Van Loan: augmented state [x, delta, s, f] with delta' = s (the ramp's slope), s' = f' = 0.
-    m = np.zeros((n + 5, n + 5))
+    # Van Loan: augmented state [x, u, s] for each held input, u' = s (the ramp's slope), s' = 0;
+    # the constant forcing f' = 0. Inputs with a ramp: the rudder (b), the Norrbin acceleration (into
+    # r', row 1) and the quadratic roll damping (into p', row 4).
+    ramps = (b, np.eye(n)[1], np.eye(n)[4])
+    size = n + 2 * len(ramps) + 3
+    m = np.zeros((size, size))
     m[:n, :n] = a
-    m[:n, n] = b
-    m[:n, n + 2:] = bf
-    m[n, n + 1] = 1.0
-    e = scipy.linalg.expm(m * dt)
-    phi, g_delta, g_slope, g_f = e[:n, :n], e[:n, n], e[:n, n + 1], e[:n, n + 2:]
+    for k, col in enumerate(ramps):
+        u = n + 2 * k
+        m[:n, u] = col
+        m[u, u + 1] = 1.0
+    m[:n, size - 3:] = bf
+    e = scipy.linalg.expm(m * h)
+    phi = e[:n, :n]
+    rows = np.zeros((n, _N_IN))
+    rows[:, :n] = phi
+    for k in range(len(ramps)):
+        u = n + 2 * k
+        start_col = _RUDDER_START if k == 0 else 2 * k + 10
+        rows[:, start_col] = e[:n, u] - e[:n, u + 1] / h
+        rows[:, start_col + 1] = e[:n, u + 1] / h
     gear = ship.gear
-    jumps = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
-    # x(dt) as a function of [x (7), delta(0), delta(dt), f (3)]
-    xrows = np.zeros((n, n + _N_IN))
-    xrows[:, :n] = phi
-    if jumps:  # zero-order hold on delta(dt) = delta_c
-        xrows[:, n + 1] = g_delta
-    else:  # first-order hold from delta(0) to delta(dt)
-        xrows[:, n] = g_delta - g_slope / dt
-        xrows[:, n + 1] = g_slope / dt
-    xrows[:, n + 2:] = g_f
-    # derivative at the end of the step: A x(dt) + b delta(dt) + B_f f
-    acc = a[list(_OUT_ACC)] @ xrows
-    acc[:, n + 1] += b[list(_OUT_ACC)]
-    acc[:, n + 2:] += bf[list(_OUT_ACC)]
-    # scatter into the ShipState layout
-    cols = [*_STATE_COLS, _RUDDER_COL, 11, 12, 13, 14]
-    rows = np.zeros((_N_ROWS, _N_COLS))
-    out_rows = [*_STATE_COLS, 8, 9, 10]
-    rows[np.ix_(out_rows, cols)] = np.vstack([xrows, acc])
-    rows[_RUDDER_COL, 11] = 1.0  # the rudder at t + dt is delta(dt)
-    return rows
+    if math.isinf(gear.rate_limit) and gear.time_constant == 0.0:  # the rudder jumps: zero-order hold
+        rows[:, _RUDDER_END] = e[:n, n]
+        rows[:, _RUDDER_START] = 0.0
+    rows[:, _FORCE:_FORCE + 3] = e[:n, size - 3:]
+    return rows, phi
 
 
 @dataclass(frozen=True, eq=False)
@@ -238,16 +260,33 @@ class ShipBatch:
     Build with :meth:`from_ships` or :meth:`from_ship`; the arrays are precomputed for the
     step ``dt`` and must not be modified.
 
-    Attributes
+    Parameters
     ----------
     ships : tuple of Ship
-    dt : float, s
-    transition : (N, 15, 15) array: [ShipState fields, delta(dt), f] -> ShipState fields at t + dt
+        The N ships.
+    dt : float
+        Step, s.
+    transition : (N, 7, 16) array
+        Each ship's substep matrix (:func:`substep_matrices`, columns SUBSTEP_INPUTS).
+    phi : (N, 7, 7) array
+        Each ship's exp(A h) for its substep h.
+    substeps : (N,) int array
+        Substeps per step (1 for a linear ship; plant.seaway.substeps).
+    rudder_limit : (N,) array
+        rad.
+    rate_step : (N,) array
+        Rudder rate limit times dt, rad.
+    lag_index : (M,) int array
+        Ships whose gear has a lag.
+    nonlinear_index : (K,) int array
+        Ships with a Norrbin term or quadratic roll damping.
     """
 
     ships: tuple[Ship, ...]
     dt: float
     transition: FloatArray = field(repr=False)
+    phi: FloatArray = field(repr=False)
+    substeps: NDArray[np.int64] = field(repr=False)
     rudder_limit: FloatArray = field(repr=False)
     _neg_limit: FloatArray = field(repr=False)
     rate_step: FloatArray = field(repr=False)
@@ -256,12 +295,22 @@ class ShipBatch:
     _continuous: tuple = field(repr=False)
     _groups: tuple = field(repr=False)
     _lag: dict = field(repr=False)
-    _rk4: dict = field(repr=False)
-    _zeros: FloatArray = field(repr=False)
 
     @classmethod
     def from_ships(cls, ships: Sequence[Ship], dt: float) -> ShipBatch:
-        """Batch of different ships, stepped with ``dt`` (s, > 0)."""
+        """Batch of different ships, stepped with ``dt`` (s, > 0).
+
+        Parameters
+        ----------
+        ships : sequence of Ship
+            At least one.
+        dt : float
+            Step, s (> 0).
+
+        Returns
+        -------
+        ShipBatch
+        """
         dt = real_scalar("dt", dt, positive=True)
         ships = tuple(ships)
         if not ships:
@@ -273,17 +322,21 @@ class ShipBatch:
         # Equal ships (frozen dataclasses compare by value) share one expm.
         cache: dict[Ship, tuple] = {}
         members: dict[Ship, list[int]] = {}
-        a_c = np.empty((n, N_STATES, N_STATES))
-        b_c = np.empty((n, N_STATES))
-        cubic_c = np.zeros(n)
         for i, s in enumerate(ships):
-            key = s
-            if key not in cache:
-                cache[key] = (_discrete_rows(s, dt), continuous_model(s))
-            members.setdefault(key, []).append(i)
-            a_c[i], b_c[i] = cache[key][1][:2]
-            if isinstance(s.steering, NomotoFirstOrder):
-                cubic_c[i] = s.steering.n3 / s.steering.T
+            if s not in cache:
+                cubic, quad = nonlinear_coefficients(s)
+                count = seaway.substeps(dt, cubic != 0.0 or quad != 0.0, s.motions.roll_period)
+                rows, phi = substep_matrices(s, dt / count)
+                cache[s] = (rows, phi, count, continuous_model(s), (cubic, quad))
+            members.setdefault(s, []).append(i)
+        per_ship = [cache[s] for s in ships]
+        transition = np.array([c[0] for c in per_ship])
+        phi = np.array([c[1] for c in per_ship])
+        counts = np.array([c[2] for c in per_ship], dtype=np.int64)
+        a_c = np.array([c[3][0] for c in per_ship])
+        b_c = np.array([c[3][1] for c in per_ship])
+        bf_c = np.array([c[3][2] for c in per_ship])
+        nl = np.array([c[4] for c in per_ship]).reshape(n, 2)
         rudder_limit = np.array([s.gear.rudder_limit for s in ships])
         rate = np.array([s.gear.rate_limit for s in ships])
         lag = np.array([s.gear.time_constant for s in ships])
@@ -304,57 +357,43 @@ class ShipBatch:
             )
             keys = ("switch", "decay", "inv_rate", "rate_dt", "inv_tg")
             lagd["scalar"] = tuple(float(lagd[k][0]) for k in keys)
-        nl = np.array([isinstance(s.steering, NomotoFirstOrder) and s.steering.n3 != 0.0 for s in ships])
-        nonlinear_index = np.flatnonzero(nl)
-        rk4 = {}
-        if nonlinear_index.size:
-            cols = []
-            jump = []
-            for i in nonlinear_index:
-                a, b, _ = continuous_model(ships[i])
-                st = ships[i].steering
-                w2 = ships[i].motions.roll_frequency ** 2
-                # a_r, b_r, c, a_pr, a_pf, a_pp, b_p, w2 (see _rk4_core)
-                cols.append((a[1, 1], b[1], st.n3 / st.T, a[4, 1], a[4, 3], a[4, 4], b[4], w2))
-                g = ships[i].gear
-                jump.append(math.isinf(g.rate_limit) and g.time_constant == 0.0)
-            coef = np.array(cols, dtype=np.float64)
-            rk4 = dict(
-                coef=tuple(coef[:, j].copy() for j in range(coef.shape[1])),
-                coef_scalar=tuple(float(v) for v in coef[0]),
-                jump=np.array(jump), any_jump=bool(np.any(jump)), jump_scalar=bool(jump[0]),
-                substeps=max(1, math.ceil(dt / MAX_RK4_SUBSTEP - 1e-9)),
-                all=nonlinear_index.size == n,
-            )
+        nonlinear_index = np.flatnonzero(np.any(nl != 0.0, axis=1))
         # One group per distinct ship: its rows are stepped by one product with the transposed
         # matrix, padded to a multiple of _PAD rows (see step).
         groups = []
         for key, idx in members.items():
-            gt = np.ascontiguousarray(cache[key][0].T)
+            rows, _, count, _, (cubic, quad) = cache[key]
+            gt = np.ascontiguousarray(rows.T)
             gt.setflags(write=False)
             ix = np.array(idx, dtype=np.intp)
             ix.setflags(write=False)
-            groups.append((gt, None if len(members) == 1 else ix, _padded(len(idx))))
-        if len(members) == 1:
-            rows = np.broadcast_to(cache[ships[0]][0], (n, _N_ROWS, _N_COLS))
-        else:
-            rows = np.array([cache[sh][0] for sh in ships])
-        for arr in (rudder_limit, rate, lag_index, nonlinear_index, a_c, b_c, cubic_c):
+            groups.append(_Group(gt, None if len(members) == 1 else ix, _padded(len(idx)), int(count),
+                                 cubic, quad, cubic != 0.0 or quad != 0.0))
+        for arr in (transition, phi, counts, rudder_limit, rate, lag_index, nonlinear_index, a_c, b_c, bf_c, nl):
             arr.setflags(write=False)
-        zeros = np.zeros(n)
-        zeros.setflags(write=False)
         neg = -rudder_limit
         neg.setflags(write=False)
         rate_step = rate * dt
         rate_step.setflags(write=False)
-        if not isinstance(rows, np.ndarray) or rows.flags.writeable:
-            rows.setflags(write=False)
-        return cls(ships, dt, rows, rudder_limit, neg, rate_step, lag_index, nonlinear_index,
-                   (a_c, b_c, cubic_c), tuple(groups), lagd, rk4, zeros)
+        return cls(ships, dt, transition, phi, counts, rudder_limit, neg, rate_step, lag_index, nonlinear_index,
+                   (a_c, b_c, bf_c, nl), tuple(groups), lagd)
 
     @classmethod
     def from_ship(cls, ship: Ship, n: int, dt: float) -> ShipBatch:
-        """Batch of ``n`` copies of one ship, stepped with ``dt`` (s)."""
+        """Batch of ``n`` copies of one ship, stepped with ``dt`` (s).
+
+        Parameters
+        ----------
+        ship : Ship
+        n : int
+            Number of copies (>= 1).
+        dt : float
+            Step, s (> 0).
+
+        Returns
+        -------
+        ShipBatch
+        """
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
             raise ValueError(f"n must be a positive integer, got {n!r}")
         if not isinstance(ship, Ship):
@@ -368,6 +407,18 @@ class ShipBatch:
 
     def __len__(self) -> int:
         return len(self.ships)
+
+
+class _Group(NamedTuple):
+    """The ships of one distinct kind in a batch: what :func:`step` needs to advance them together."""
+
+    transposed: FloatArray  # (16, 7) substep matrix, transposed for the row-wise product
+    rows: NDArray[np.intp] | None  # their indices in the batch (None: the whole batch)
+    padded: int  # rows of the padded product
+    substeps: int
+    cubic: float  # n3 / T, s
+    quadratic: float  # b_phi, 1/rad
+    nonlinear: bool
 
 
 def initial_state(
@@ -413,17 +464,54 @@ def initial_state(
                       zero.copy(), zero.copy(), zero.copy())
     # consistent accelerations: one zero-length evaluation of the right-hand side
     acc = _derivative_end(batch, state)
-    return state._replace(yaw_acceleration=acc[0], roll_acceleration=acc[1], pitch_acceleration=acc[2])
+    return state._replace(yaw_acceleration=acc[:, 0], roll_acceleration=acc[:, 1],
+                          pitch_acceleration=acc[:, 2])
 
 
-def _derivative_end(batch: ShipBatch, state: ShipState) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """r', p', q' of ``state`` with its own rudder held and no forcing."""
-    a, b, cubic = batch._continuous
-    x = np.array([state.heading, state.yaw_rate, state.yaw_aux, state.roll, state.roll_rate,
-                  state.pitch, state.pitch_rate]).T
-    d = np.matmul(a, x[:, :, None])[:, :, 0] + b * state.rudder[:, None]
-    d[:, 1] -= cubic * x[:, 1] ** 3
-    return d[:, 1].copy(), d[:, 4].copy(), d[:, 6].copy()
+def _derivative_end(batch: ShipBatch, state: ShipState) -> FloatArray:
+    """r', p', q' (n, 3) of ``state`` with its own rudder held and no forcing."""
+    x = np.array([state[k] for k in STATE_FIELDS], dtype=np.float64).T
+    return _accelerations(batch, x, np.asarray(state.rudder, dtype=np.float64), np.zeros((batch.n, 3)),
+                          None, None, None)
+
+
+def lagged_rudder_end(rudder: float, target: float, switch: float, decay: float, inv_rate: float,
+                      rate_dt: float, inv_tg: float, dt: float) -> float:
+    """The rudder angle after dt of a gear with lag T_g and rate limit R, from ``rudder`` towards ``target``.
+
+    Parameters
+    ----------
+    rudder, target : float
+        The rudder angle now and the (angle-limited) command, rad.
+    switch : float
+        R T_g, rad: the error below which the lag, not the rate limit, governs (1e300 without a
+        rate limit).
+    decay : float
+        exp(-dt / T_g).
+    inv_rate, rate_dt, inv_tg : float
+        1 / R (s/rad; 0 without a rate limit), R dt (rad), 1 / T_g (1/s).
+    dt : float
+        Step, s.
+
+    Returns
+    -------
+    float
+        The rudder angle at t + dt, rad: the pure lag e(dt) = e0 exp(-dt / T_g) while |e0| <= R T_g;
+        else a ramp at the rate limit until |e| = R T_g at t1 = (|e0| - R T_g) / R, then the lag.
+        Written for numbers (the environments' compiled step uses this very function).
+    """
+    e0 = target - rudder
+    ae = abs(e0)
+    if ae <= switch:
+        e1 = e0 * decay
+    else:
+        sg = 1.0 if e0 > 0 else -1.0
+        t1 = (ae - switch) * inv_rate
+        if t1 >= dt:
+            e1 = e0 - sg * rate_dt
+        else:
+            e1 = sg * switch * np.exp((min(max(t1, 0.0), dt) - dt) * inv_tg)
+    return target - e1
 
 
 def _lagged_gear(batch: ShipBatch, rudder: FloatArray, target: FloatArray, d1: FloatArray) -> FloatArray:
@@ -437,20 +525,7 @@ def _lagged_gear(batch: ShipBatch, rudder: FloatArray, target: FloatArray, d1: F
     lg = batch._lag
     dt = batch.dt
     if d1.shape[0] == 1:
-        sw, decay, inv_rate, rate_dt, inv_tg = lg["scalar"]
-        c = float(target[0])
-        e0 = c - float(rudder[0])
-        ae = abs(e0)
-        if ae <= sw:
-            e1 = e0 * decay
-        else:
-            sg = 1.0 if e0 > 0 else -1.0
-            t1 = (ae - sw) * inv_rate
-            if t1 >= dt:
-                e1 = e0 - sg * rate_dt
-            else:
-                e1 = sg * sw * float(np.exp((min(max(t1, 0.0), dt) - dt) * inv_tg))
-        return np.array([c - e1])
+        return np.array([lagged_rudder_end(float(rudder[0]), float(target[0]), *lg["scalar"], dt)])
     if lg["all"]:
         c, d0 = target, rudder
     else:
@@ -474,12 +549,16 @@ def _lagged_gear(batch: ShipBatch, rudder: FloatArray, target: FloatArray, d1: F
     return d1
 
 
+
+
 def step(
     batch: ShipBatch,
     state: ShipState,
     rudder_command: ArrayLike,
     forcing: Forcing | None = None,
     *,
+    waves: object | None = None,
+    time: ArrayLike = 0.0,
     check: bool = True,
 ) -> ShipState:
     """Advance N ships by one step of ``batch.dt``. Pure: returns new arrays.
@@ -493,17 +572,22 @@ def step(
     rudder_command : (N,) array or float
         Commanded rudder angle, rad, held over the step (limited by the gear).
     forcing : Forcing, optional
-        Yaw (equivalent rudder, rad), roll and pitch (equivalent static angles, rad),
-        held over the step. None for calm water.
+        A constant forcing held over the step: yaw (equivalent rudder, rad), roll and pitch
+        (equivalent static angles, rad). None for none.
+    waves : plant.WaveResponse, optional
+        The waves of these ships (plant.wave_response(batch, components)), integrated exactly
+        over the step; their weather helm is added to the yaw forcing. None for calm water.
+    time : float or (N,) array, optional
+        Time at the start of the step, s: the waves' phases are omega_e t + eps.
     check : bool, optional
         Validate shapes and finiteness of the inputs (default True). Callers that have
         validated their inputs once (e.g. an environment clipping its actions) may pass
-        False to save about a microsecond.
+        False.
 
     Returns
     -------
     ShipState
-        The state at t + dt, with accelerations at t + dt.
+        The state at t + dt, with the accelerations at t + dt.
     """
     n = len(batch.ships)
     u = rudder_command
@@ -511,80 +595,149 @@ def step(
         u = np.asarray(u, dtype=np.float64)
     if u.ndim == 0:
         u = np.full(n, float(u))
-    groups = batch._groups
-    single = len(groups) == 1
-    m = groups[0][2] if single else n  # rows of the buffer
-    base = state.heading.base if type(state) is _PackedState else None
-    packed = base is not None and base.shape == (m, _N_COLS)
     if check:
-        _check_inputs(n, state, u, forcing, shapes=not packed)
+        _check_inputs(batch, state, u, forcing, waves, time)
     # gear: exact end point of its path (limits hold exactly)
-    rudder = state.rudder
-    if n == 1 and not batch.lag_index.size:
-        # One ship: the same clips on Python floats (min/max give np.clip's values for numbers).
-        lim, r0, rs = batch.rudder_limit.item(), rudder.item(), batch.rate_step.item()
-        d1 = min(max(min(max(u.item(), -lim), lim), r0 - rs), r0 + rs)
-    else:
-        rs = batch.rate_step
-        d1 = _clip(_clip(u, batch._neg_limit, batch.rudder_limit), rudder - rs, rudder + rs)
-        if batch.lag_index.size:
-            d1 = _lagged_gear(batch, rudder, _clip(u, batch._neg_limit, batch.rudder_limit), d1)
-    if packed:
-        z = base.copy()  # its columns 11..14 and padding rows are zero (zero rows of the matrix)
-    else:
-        z = np.zeros((m, _N_COLS))
-        z[:n, :11] = np.array(state).T
-    z[:n, 11] = d1
+    d0 = np.asarray(state.rudder, dtype=np.float64)
+    target = _clip(u, batch._neg_limit, batch.rudder_limit)
+    d1 = _clip(target, d0 - batch.rate_step, d0 + batch.rate_step)
+    if batch.lag_index.size:
+        d1 = _lagged_gear(batch, d0, target, d1)
+    f_const = np.zeros((n, 3))
     if forcing is not None:
-        if n == 1:
-            z[0, 12:] = (forcing.yaw.item(), forcing.roll.item(), forcing.pitch.item())
+        f_const[:] = np.array(forcing).T
+    z_re = z_im = None
+    if waves is not None:
+        f_const[:, 0] += waves.weather_helm
+        t = np.asarray(time, dtype=np.float64)
+        z = seaway.phasor_at(waves.frequency, waves.phase, t[:, None] if t.ndim == 1 else t)
+        z_re, z_im = z.real.copy(), z.imag.copy()
+    x = np.array([state[k] for k in STATE_FIELDS], dtype=np.float64).T  # (n, 7)
+    for g in batch._groups:
+        idx = g.rows
+        xg = x if idx is None else x[idx]
+        sl = slice(None) if idx is None else idx
+        zr = None if z_re is None else (z_re if idx is None else z_re[idx])
+        zi = None if z_im is None else (z_im if idx is None else z_im[idx])
+        x_new, zr, zi = _advance_group(g, xg, d0[sl], d1[sl], f_const[sl], waves, sl, zr, zi)
+        if idx is None:
+            x = x_new
+            z_re, z_im = zr, zi
         else:
-            z[:n, 12:] = np.array(forcing).T
-    if single:
-        y = z @ groups[0][0]
-    else:
-        y = np.empty((n, _N_COLS))
-        for gt, idx, rows in groups:
-            zg = np.zeros((rows, _N_COLS))
-            zg[: idx.size] = z[idx]
-            y[idx] = (zg @ gt)[: idx.size]
-    if batch.nonlinear_index.size:
-        if n == 1:  # Python floats (see _rk4_step), written element by element
-            v = y[0]
-            v[0], v[1], v[4], v[5], v[8], v[9] = _rk4_step(batch, z[:1])
-        elif batch._rk4["all"]:
-            y[:n, _RK4_OUT] = _rk4_step(batch, z[:n])
-        else:
-            idx = batch.nonlinear_index
-            y[idx[:, None], _RK4_OUT] = _rk4_step(batch, z[idx])
-    return _PackedState._make(y[:n, :11].T)
+            x[idx] = x_new
+            if z_re is not None:
+                z_re[idx], z_im[idx] = zr, zi
+    out = np.empty((n, len(ShipState._fields)))
+    out[:, STATE_FIELDS] = x
+    out[:, 3] = d1
+    out[:, 8:] = _accelerations(batch, x, d1, f_const, waves, z_re, z_im)
+    return ShipState(*out.T)
 
 
-class _PackedState(ShipState):
-    """A ShipState made by :func:`step`: its fields are columns of one (rows, 15) buffer."""
+def _advance_group(g: _Group, x: FloatArray, d0: FloatArray, d1: FloatArray, f_const: FloatArray,
+                   waves: object | None, sl, z_re: FloatArray | None, z_im: FloatArray | None):
+    """The substeps of one group of equal ships: exact linear step, waves, nonlinear corrector."""
+    k = x.shape[0]
+    rows = g.padded
+    zin = np.zeros((rows, _N_IN))
+    zin[k:] = 0.0
+    gt = g.transposed
+    if waves is not None:
+        g_re, g_im = waves.gain_re[sl], waves.gain_im[sl]
+        r_re, r_im = waves.rotation_re[sl], waves.rotation_im[sl]
+    for j in range(g.substeps):
+        zin[:k, :N_STATES] = x
+        if g.substeps == 1:
+            zin[:k, _RUDDER_START], zin[:k, _RUDDER_END] = d0, d1
+        else:  # the rudder's ramp, cut into the substeps
+            dd = d1 - d0
+            zin[:k, _RUDDER_START] = d0 + dd * (j / g.substeps)
+            zin[:k, _RUDDER_END] = d1 if j == g.substeps - 1 else d0 + dd * ((j + 1) / g.substeps)
+        zin[:k, _FORCE:_FORCE + 3] = f_const
+        if g.nonlinear:
+            n_yaw0 = seaway.norrbin_acceleration(x[:, 1], g.cubic)
+            n_roll0 = seaway.roll_quadratic_acceleration(x[:, 4], g.quadratic)
+            zin[:k, _YAW_NL_END - 1], zin[:k, _ROLL_NL_END - 1] = n_yaw0, n_roll0
+        base = (zin @ gt)[:k]
+        if waves is not None:
+            base += (np.vecdot(g_re, z_re[:, None, :]) - np.vecdot(g_im, z_im[:, None, :]))
+            z_re, z_im = z_re * r_re - z_im * r_im, z_re * r_im + z_im * r_re
+        if g.nonlinear:
+            # predictor: the accelerations held at their start values; corrector: at the predicted end
+            col_y, col_r = gt[_YAW_NL_END], gt[_ROLL_NL_END]
+            pred = base + n_yaw0[:, None] * col_y + n_roll0[:, None] * col_r
+            n_yaw1 = seaway.norrbin_acceleration(pred[:, 1], g.cubic)
+            n_roll1 = seaway.roll_quadratic_acceleration(pred[:, 4], g.quadratic)
+            base = base + n_yaw1[:, None] * col_y + n_roll1[:, None] * col_r
+        x = base
+    return x, z_re, z_im
 
-    __slots__ = ()
 
-    def _replace(self, /, **kwargs: FloatArray) -> ShipState:  # type: ignore[override]
-        return ShipState(*self)._replace(**kwargs)
+def accelerations(batch: ShipBatch, state: ShipState, forcing: Forcing | None = None, *,
+                  waves: object | None = None, time: ArrayLike = 0.0) -> FloatArray:
+    """The accelerations r', p', q' of ``state``: the model's right-hand side with its own rudder.
+
+    Parameters
+    ----------
+    batch : ShipBatch
+    state : ShipState
+        Its accelerations are not used.
+    forcing : Forcing, optional
+        A constant forcing (as :func:`step` takes it), rad.
+    waves : plant.WaveResponse, optional
+        The waves, evaluated at ``time`` (their weather helm included).
+    time : float or (N,) array, optional
+        s.
+
+    Returns
+    -------
+    (N, 3) array
+        r', p', q', rad/s^2.
+    """
+    n = batch.n
+    x = np.array([state[k] for k in STATE_FIELDS], dtype=np.float64).T
+    f_const = np.zeros((n, 3)) if forcing is None else np.array(forcing, dtype=np.float64).T
+    z_re = z_im = None
+    if waves is not None:
+        f_const = f_const.copy()
+        f_const[:, 0] += waves.weather_helm
+        t = np.asarray(time, dtype=np.float64)
+        z = seaway.phasor_at(waves.frequency, waves.phase, t[:, None] if t.ndim == 1 else t)
+        z_re, z_im = z.real, z.imag
+    return _accelerations(batch, x, np.asarray(state.rudder, dtype=np.float64), f_const, waves, z_re, z_im)
 
 
-def _check_inputs(n: int, state: ShipState, u: FloatArray, forcing: Forcing | None, shapes: bool) -> None:
+def _accelerations(batch: ShipBatch, x: FloatArray, rudder: FloatArray, f_const: FloatArray,
+                   waves: object | None, z_re: FloatArray | None, z_im: FloatArray | None) -> FloatArray:
+    """r', p', q' (n, 3) at the state x: the model's right-hand side with the forcing at that time."""
+    a, b, bf, nl = batch._continuous
+    f = f_const
+    if waves is not None:
+        w = waves.weights
+        f = f_const + np.stack([np.vecdot(w[:, 0], z_re), np.vecdot(w[:, 1], z_im),
+                                np.vecdot(w[:, 2], z_im)], axis=1)
+    d = np.matmul(a, x[:, :, None])[:, :, 0] + b * rudder[:, None] + np.matmul(bf, f[:, :, None])[:, :, 0]
+    d[:, 1] += seaway.norrbin_acceleration(x[:, 1], nl[:, 0])
+    d[:, 4] += seaway.roll_quadratic_acceleration(x[:, 4], nl[:, 1])
+    return d[:, [1, 4, 6]]
+
+
+def _check_inputs(batch: ShipBatch, state: ShipState, u: FloatArray, forcing: Forcing | None,
+                  waves: object | None, time: ArrayLike) -> None:
+    n = batch.n
     shape = (n,)
-    if shapes:
-        if not isinstance(state, ShipState):
-            raise TypeError(f"state must be a ShipState, got {type(state).__name__}")
-        for name, value in zip(ShipState._fields, state, strict=True):
-            if getattr(value, "shape", None) != shape or value.dtype != np.float64:
-                raise ValueError(
-                    f"state.{name} must be a float64 array of shape ({n},), got {np.shape(value)} {value!r}"
-                )
-            if not np.isfinite(value).all():
-                raise ValueError(f"state.{name} must be finite, got {value}")
+    if not isinstance(state, ShipState):
+        raise TypeError(f"state must be a ShipState, got {type(state).__name__}")
+    for name, value in zip(ShipState._fields, state, strict=True):
+        if getattr(value, "shape", None) != shape or getattr(value, "dtype", None) != np.float64:
+            raise ValueError(
+                f"state.{name} must be a float64 array of shape ({n},), got {np.shape(value)} {value!r}"
+            )
+        if not np.isfinite(value).all():
+            raise ValueError(f"state.{name} must be finite, got {value}")
     if u.shape != shape:
         raise ValueError(f"rudder_command must be a scalar or have shape ({n},), got shape {u.shape}")
-    # u.u is finite unless u holds nan or inf (or |u| > 1e154, which the full test clears)
-    if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
+    if not np.isfinite(u).all():
         raise ValueError(f"rudder_command must be finite, got {u}")
     if forcing is not None:
         if not isinstance(forcing, Forcing):
@@ -596,61 +749,15 @@ def _check_inputs(n: int, state: ShipState, u: FloatArray, forcing: Forcing | No
                 )
             if not np.isfinite(value).all():
                 raise ValueError(f"forcing.{name} must be finite, got {value}")
+    if waves is not None:
+        from .waves import WaveResponse  # waves.py imports this module
 
-
-def _rk4_core(psi, r, phi, p, d0, d1, fy, fr, coef, h: float, m: int):
-    """Classical RK4, m substeps of h, on psi' = r, r' = a_r r + b_r (delta + f_y) - c r^3,
-    phi' = p, p' = a_pr r + a_pf phi + a_pp p + b_p delta + w2 f_r, delta linear in time from
-    d0 to d1 over the step.
-
-    Written once for Python floats (one ship) and for numpy arrays (a batch): the same IEEE
-    operations in the same order, so both give the same bits (no matrix products, no FMA).
-    Returns psi, r, phi, p, r', p' at the end of the step.
-    """
-    a_r, b_r, c, a_pr, a_pf, a_pp, b_p, w2 = coef
-    dd = d1 - d0
-    hh = 0.5 * h
-
-    def f(r_, phi_, p_, delta):
-        dr = a_r * r_ + b_r * (delta + fy) - c * (r_ * r_ * r_)
-        dp = a_pr * r_ + a_pf * phi_ + a_pp * p_ + (b_p * delta + w2 * fr)
-        return dr, dp
-
-    for j in range(m):
-        ds = d0 + dd * (j / m)
-        dm = d0 + dd * ((j + 0.5) / m)
-        de = d0 + dd * ((j + 1) / m)
-        k1r, k1p = f(r, phi, p, ds)
-        r2, phi2, p2 = r + hh * k1r, phi + hh * p, p + hh * k1p
-        k2r, k2p = f(r2, phi2, p2, dm)
-        r3, phi3, p3 = r + hh * k2r, phi + hh * p2, p + hh * k2p
-        k3r, k3p = f(r3, phi3, p3, dm)
-        r4, phi4, p4 = r + h * k3r, phi + h * p3, p + h * k3p
-        k4r, k4p = f(r4, phi4, p4, de)
-        psi = psi + (h / 6.0) * (r + 2.0 * (r2 + r3) + r4)
-        phi = phi + (h / 6.0) * (p + 2.0 * (p2 + p3) + p4)
-        r = r + (h / 6.0) * (k1r + 2.0 * (k2r + k3r) + k4r)
-        p = p + (h / 6.0) * (k1p + 2.0 * (k2p + k3p) + k4p)
-    dr, dp = f(r, phi, p, d1)
-    return psi, r, phi, p, dr, dp
-
-
-def _rk4_step(batch: ShipBatch, z: FloatArray) -> FloatArray | tuple[float, ...]:
-    """RK4 for the Norrbin ships of ``batch``; z is their (n, 15) block of step inputs.
-
-    Returns psi, r, phi, p, r', p' at the end of the step, (n, 6) (a tuple of floats for a
-    batch of one ship, computed with Python floats: the same bits, several times faster).
-    """
-    p = batch._rk4
-    h = batch.dt / p["substeps"]
-    if z.shape[0] == 1:
-        v = z[0].tolist()
-        d0 = v[11] if p["jump_scalar"] else v[_RUDDER_COL]
-        return _rk4_core(v[0], v[1], v[4], v[5], d0, v[11], v[12], v[13], p["coef_scalar"], h,
-                         p["substeps"])
-    d0, d1 = z[:, _RUDDER_COL], z[:, 11]
-    if p["any_jump"]:
-        d0 = np.where(p["jump"], d1, d0)
-    out = _rk4_core(z[:, 0], z[:, 1], z[:, 4], z[:, 5], d0, d1, z[:, 12], z[:, 13], p["coef"], h,
-                    p["substeps"])
-    return np.stack(out, axis=1)
+        if not isinstance(waves, WaveResponse):
+            raise TypeError(f"waves must be a plant.WaveResponse or None, got {type(waves).__name__}")
+        if waves.frequency.shape[0] != n or not np.array_equal(waves.substep, batch.dt / batch.substeps):
+            raise ValueError("waves must be the WaveResponse of this batch (plant.wave_response(batch, ...)): "
+                             f"it holds {waves.frequency.shape[0]} ships with substeps {waves.substep}, the batch "
+                             f"{n} with {batch.dt / batch.substeps}")
+        t = np.asarray(time, dtype=np.float64) if not isinstance(time, str) else None
+        if t is None or t.shape not in ((), shape) or not np.isfinite(t).all():
+            raise ValueError(f"time must be a finite number or an array of shape ({n},), got {time!r}")

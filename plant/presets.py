@@ -8,13 +8,17 @@ with bilge keels at speed (Himeno 1981: zeta 0.05 to 0.1); pitch periods follow
 T_theta ~ 2 pi sqrt(2 d / g) (heave/pitch period of a ship with added mass about equal
 to its mass; Lloyd 1989, ch. 7), pitch damping 0.4.
 
-Roll damping is a linear equivalent; at service speed the lift of the hull and bilge keels
-roughly doubles the zero-speed damping (Ikeda, Himeno & Tanaka, "A prediction method for
-ship roll damping", Univ. Osaka Prefecture report 00405 (1978)), hence zeta ~ 0.1 here.
-Real roll damping grows with the amplitude, so near resonance (in stern-quartering seas,
-where the encounter frequency falls to the roll frequency) this linear model over-predicts
-large roll angles; in beam seas of Hs 3 m the Mariner preset rolls about 1.5 deg
-(significant amplitude).
+Roll damping is linear plus quadratic in the roll rate (plant.motions), quoted per preset as the
+linear damping ratio zeta_phi and the equivalent damping ratio at 10 deg of roll, from which
+the quadratic coefficient follows (plant.quadratic_roll_damping). These are engineering
+estimates inside the ranges that Ikeda's component method gives for ships with bilge keels at
+speed (Ikeda, Himeno & Tanaka, "A prediction method for ship roll damping", Univ. Osaka
+Prefecture report 00405 (1978); Himeno, "Prediction of ship roll damping - state of the art",
+Univ. of Michigan report 239 (1981): equivalent ratios 0.05 to 0.15 at 10 deg, of which the
+lift of the hull at forward speed makes a linear part of a few hundredths, eddies and bilge
+keels the quadratic rest). What would confirm them: a roll decay test of the ship (the
+extinction curve gives both parts: plant.ShipMotions.roll_decrement), or an Ikeda component
+calculation from the hull's lines (ITTC Recommended Procedure 7.5-02-07-04.5 (2011)).
 
 Sources
 -------
@@ -36,8 +40,9 @@ Sources
 - Oil tanker (directionally unstable): K = -0.019 1/s, T1 = -124.1 s, T2 = 16.4 s,
   T3 = 46.0 s from Fossen's MSS toolbox ExNomoto.m (the tanker of the Handbook's Nomoto
   example, after Astrom & Kallstrom (1976), "Identification of ship steering dynamics",
-  Automatica 12). Its length 350 m and speed 8.1 m/s are quoted from the Handbook's table
-  from memory and were NOT verified against the book in this session.
+  Automatica 12). Its length 350 m and speed 8.1 m/s are typical of a fully loaded VLCC and
+  are not taken from a source that states them with these steering constants: Fossen's
+  Handbook (2011), ch. 7, table of Nomoto constants, is where to confirm them.
 """
 
 from __future__ import annotations
@@ -46,9 +51,18 @@ import math
 from collections.abc import Callable
 
 from .gear import SteeringGear
-from .motions import ShipMotions
+from .motions import ShipMotions, quadratic_roll_damping
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder
 from .ship import Ship
+
+_TEN_DEG = math.radians(10.0)
+
+
+def _roll_damping(linear: float, at_ten_degrees: float) -> dict[str, float]:
+    """ShipMotions' roll damping keywords from the linear ratio and the equivalent ratio at 10 deg."""
+    return {"roll_damping": linear,
+            "roll_damping_quadratic": quadratic_roll_damping(at_ten_degrees, linear, _TEN_DEG)}
+
 
 # ---------------------------------------------------------------- Mariner
 _MARINER_L = 160.93
@@ -60,7 +74,8 @@ def _mariner_motions() -> ShipMotions:
     gm = 1.5  # estimate: typical loaded general cargo ship (GM 1 to 2 m)
     return ShipMotions(
         roll_period=ShipMotions.roll_period_estimate(23.17, gm),  # 15.2 s, estimate
-        roll_damping=0.10,  # estimate: bilge keels plus lift damping at Fn 0.19 (Ikeda)
+        # estimate: lift at Fn 0.19 and friction linear, bilge keels and eddies 0.05 more at 10 deg
+        **_roll_damping(0.05, 0.10),
         pitch_period=2.0 * math.pi * math.sqrt(2.0 * 8.23 / 9.81),  # 8.1 s, estimate
         pitch_damping=0.4,
         beam=23.17,
@@ -96,7 +111,8 @@ def _frigate_motions() -> ShipMotions:
     b, d, gm = 12.0, 4.0, 1.0
     return ShipMotions(
         roll_period=ShipMotions.roll_period_estimate(b, gm),  # 9.6 s
-        roll_damping=0.10,
+        # estimate: a fast slender hull's lift (Fn 0.2 to 0.38) and large bilge keels
+        **_roll_damping(0.06, 0.12),
         pitch_period=2.0 * math.pi * math.sqrt(2.0 * d / 9.81),
         pitch_damping=0.4,
         beam=b, draught=d, displacement=0.48 * 100.0 * b * d, metacentric_height=gm,
@@ -131,7 +147,8 @@ def zeefakkel() -> Ship:
     b, d, gm = 8.0, 2.5, 0.8  # beam published (zeefakkel.m); draught and GM estimates
     motions = ShipMotions(
         roll_period=ShipMotions.roll_period_estimate(b, gm),  # 7.2 s
-        roll_damping=0.10,
+        # estimate: a small hull with bilge keels large for its beam, Fn 0.24
+        **_roll_damping(0.05, 0.12),
         pitch_period=2.0 * math.pi * math.sqrt(2.0 * d / 9.81),
         pitch_damping=0.4,
         beam=b, draught=d, displacement=0.5 * 45.0 * b * d, metacentric_height=gm, centre_of_gravity=3.2,
@@ -148,7 +165,8 @@ def tanker() -> Ship:
     l_, b, d, gm = 350.0, 55.0, 20.0, 5.0
     motions = ShipMotions(
         roll_period=ShipMotions.roll_period_estimate(b, gm),  # 19.7 s
-        roll_damping=0.08,
+        # estimate: a full, slow hull (Fn 0.14, little lift) with small bilge keels
+        **_roll_damping(0.03, 0.07),
         pitch_period=2.0 * math.pi * math.sqrt(2.0 * d / 9.81),
         pitch_damping=0.4,
         beam=b, draught=d, displacement=0.83 * l_ * b * d, metacentric_height=gm, centre_of_gravity=16.0,

@@ -1,9 +1,11 @@
 """Open-loop simulation of one ship: a rudder command time series in, a trajectory out.
 
 The ship is advanced by :func:`plant.step` (dynamics.py: exact discretisation of the linear
-parts, RK4 for the Norrbin term, the gear's exact path). Waves, if any, are evaluated at the
-middle of each step at the current heading (second order in time; the heading factor is
-the step's start heading).
+parts, the waves' sinusoids integrated exactly (plant.seaway), the nonlinear terms by the
+exponential trapezoidal rule, the gear's exact path). The waves' encounter frequencies and
+directional factors are those of the initial heading, the reference course of the sampled sea
+(plant.waves): exact for a ship that keeps its course, an approximation for one that turns far
+from it.
 
 The track (x north, y east, of midships) is integrated from the speed U and the heading psi,
 as a Nomoto model allows (no drift angle): over a step with the heading taken linear in
@@ -22,7 +24,10 @@ from numpy.typing import ArrayLike, NDArray
 from ._checks import finite_array, real_scalar
 from .dynamics import ShipBatch, initial_state, step
 from .ship import Ship
-from .waves import SeaState, sample_waves, wave_forcing
+from .waves import SeaState, WaveComponents, sample_waves, wave_response
+
+MAX_STEPS = 10_000_000
+"""Most steps one simulation may take (a 1200 s run at 0.1 ms): more is a unit mistake in dt."""
 
 FloatArray = NDArray[np.float64]
 
@@ -73,6 +78,7 @@ def simulate(
     duration: float | None = None,
     heading: float = 0.0,
     n_components: int = 32,
+    components: WaveComponents | None = None,
 ) -> Trajectory:
     """Simulate ``ship`` under an open-loop rudder command.
 
@@ -95,6 +101,9 @@ def simulate(
         Initial heading, rad; the ship starts on a straight course.
     n_components : int, optional
         Wave components.
+    components : WaveComponents, optional
+        Wave components already sampled for one ship of this kind (e.g. an environment's), used
+        instead of sampling ``disturbance``'s; their reference course should be ``heading``.
 
     Returns
     -------
@@ -109,6 +118,9 @@ def simulate(
             raise ValueError("duration must be given when rudder_command is a constant or a function of time")
         duration = real_scalar("duration", duration, positive=True)
         n = max(1, round(duration / dt))
+        if n > MAX_STEPS:
+            raise ValueError(f"duration / dt must be at most {MAX_STEPS:,} steps, got duration {duration!r} s "
+                             f"and dt {dt!r} s ({n:,} steps): is dt in seconds?")
         if callable(rudder_command):
             commands = np.array([float(rudder_command(k * dt)) for k in range(n)])
             commands = finite_array("rudder_command", commands)
@@ -121,7 +133,13 @@ def simulate(
             raise ValueError("rudder_command must hold at least one step, got an empty array")
     batch = ShipBatch.from_ship(ship, 1, dt)
     waves = None
-    if disturbance is not None:
+    if components is not None:
+        if not isinstance(components, WaveComponents):
+            raise TypeError(f"components must be WaveComponents or None, got {type(components).__name__}")
+        if components.amplitude.shape[0] != 1:
+            raise ValueError(f"components must hold one ship, got {components.amplitude.shape[0]}")
+        waves = components
+    elif disturbance is not None:
         if not isinstance(disturbance, SeaState):
             raise TypeError(f"disturbance must be a SeaState or None, got {type(disturbance).__name__}")
         if disturbance.significant_height > 0 and rng is None:
@@ -136,9 +154,9 @@ def simulate(
     state = initial_state(batch, heading=heading)
     out = np.empty((n + 1, 6))
     out[0] = (state.heading[0], state.yaw_rate[0], state.rudder[0], state.roll[0], state.pitch[0], 0.0)
+    response = None if waves is None else wave_response(batch, waves)
     for k in range(n):
-        forcing = None if waves is None else wave_forcing(batch, waves, (k + 0.5) * dt, state.heading)
-        state = step(batch, state, commands[k : k + 1], forcing, check=False)
+        state = step(batch, state, commands[k : k + 1], waves=response, time=k * dt, check=False)
         out[k + 1, :5] = (state.heading[0], state.yaw_rate[0], state.rudder[0], state.roll[0], state.pitch[0])
     psi = out[:, 0]
     dx, dy = track_increment(ship.speed, dt, psi[:-1], psi[1:])

@@ -30,8 +30,13 @@ Forcing (Froude-Krylov, long-wave box hull of length L, beam B, draught d; e.g. 
 Sea Loads on Ships and Offshore Structures (1990), ch. 3; Lloyd, Seakeeping (1989), ch. 5),
 with the box's averaging factor F(X) = 3 (sin X - X cos X) / X^3 (-> 1 for long waves):
 
-- roll, equivalent static angle: ``-r_eff * a k sin(mu) F(k B sin(mu) / 2) sin(theta)``
-  (the wave slope across the ship, times the IMO effective slope coefficient r_eff);
+- roll, equivalent static angle:
+  ``-r_eff * a k sin(mu) F(k B sin(mu) / 2) S(k L cos(mu) / 2) sin(theta)``
+  (the wave slope across the ship, times the IMO effective slope coefficient r_eff, averaged
+  over the beam by F and over the length by S(X) = sin(X) / X: in oblique seas the sections
+  meet the wave at different phases, so a ship much longer than the waves' length along its
+  axis is hardly heeled by them; strip theory's Froude-Krylov heeling moment of a prismatic
+  hull, e.g. Lloyd 1989, ch. 5);
 - pitch: ``a k cos(mu) F(k L cos(mu) / 2) sin(theta)``;
 - yaw moment ``N = rho g B d D(kd) (L^3/12) a k^2 sin(mu) cos(mu) F(k L cos(mu)/2) cos(theta)``,
   D(kd) = (1 - exp(-k d)) / (k d) the depth attenuation of the pressure, expressed as the
@@ -56,6 +61,7 @@ import numpy as np
 import scipy.integrate
 from numpy.typing import ArrayLike, NDArray
 
+from . import seaway
 from ._checks import finite_array, real_scalar
 from .dynamics import Forcing, ShipBatch
 from .motions import GRAVITY
@@ -172,6 +178,16 @@ def box_factor(x: FloatArray) -> FloatArray:
     x2 = x * x
     series = 1.0 - x2 / 10.0 + x2 * x2 / 280.0
     return np.where(small, series, 3.0 * (np.sin(xs) - xs * np.cos(xs)) / (xs * xs * xs))
+
+
+def length_factor(x: FloatArray) -> FloatArray:
+    """sin(X) / X, the mean of a wave's phase factor over a uniform hull's length; 1 at X = 0.
+
+    X = k L cos(mu) / 2: a wave running obliquely along the hull meets its sections out of phase,
+    so their heeling moments (each proportional to the local wave slope) add up to the sectional
+    moment times L sin(X) / X.
+    """
+    return np.sinc(x / np.pi)  # numpy's sinc(u) = sin(pi u) / (pi u)
 
 
 @dataclass(frozen=True, eq=False)
@@ -390,11 +406,148 @@ def _components(seas: list[SeaState], batch: ShipBatch, crs: FloatArray, jitter:
     # weights at the reference course, for the fast evaluation (heading=None)
     s_mu, c_mu = np.sin(mu_ref), np.cos(mu_ref)
     fl = box_factor(coef["kl"] * c_mu)
-    coef["w_roll"] = coef["roll"] * s_mu * box_factor(coef["kb"] * s_mu)
+    coef["w_roll"] = coef["roll"] * s_mu * box_factor(coef["kb"] * s_mu) * length_factor(coef["kl"] * c_mu)
     coef["w_pitch"] = slope * c_mu * fl
     coef["w_yaw"] = coef["yaw"] * s_mu * c_mu * fl
     helm = np.array([s.weather_helm for s in seas])
     return WaveComponents(amp, omega, k, towards, omega_e, phase, crs, helm, coef)
+
+
+@dataclass(frozen=True, eq=False)
+class WaveResponse:
+    """The exact response of a batch's ships to their sampled waves, per substep (plant.seaway).
+
+    Build with :func:`wave_response`; give it to :func:`plant.step` as ``waves``. Arrays have the
+    ships on the leading axis (N) and the components on the last (M).
+
+    Parameters
+    ----------
+    frequency : (N, M) array
+        Encounter frequencies omega_e, rad/s.
+    phase : (N, M) array
+        Phases eps at t = 0, rad.
+    weights : (N, 3, M) array
+        Forcing weights at the reference course: yaw (equivalent rudder, with cos theta), roll and
+        pitch (equivalent static angles, with sin theta), rad.
+    weather_helm : (N,) array
+        Constant yaw forcing, rad.
+    substep : (N,) array
+        The substep h of each ship's batch, s.
+    gain_re, gain_im : (N, 7, M) arrays
+        Real and imaginary parts of the gains G (plant.seaway.step_gains) of the states
+        [psi, r, x3, phi, p, theta, q] over one substep, per unit phasor.
+    rotation_re, rotation_im : (N, M) arrays
+        cos and sin of omega_e h: a phasor advances by one substep as z * e^{i omega_e h}.
+    """
+
+    frequency: FloatArray
+    phase: FloatArray
+    weights: FloatArray
+    weather_helm: FloatArray
+    substep: FloatArray
+    gain_re: FloatArray
+    gain_im: FloatArray
+    rotation_re: FloatArray
+    rotation_im: FloatArray
+
+    def forcing(self, t: ArrayLike) -> Forcing:
+        """The wave forcing (and the weather helm) at time ``t``.
+
+        Parameters
+        ----------
+        t : float or (N,) array
+            Time, s.
+
+        Returns
+        -------
+        Forcing
+            yaw (equivalent rudder angle, rad), roll and pitch (equivalent static angles, rad).
+        """
+        tt = np.asarray(t, dtype=np.float64)
+        z = seaway.phasor_at(self.frequency, self.phase, tt[:, None] if tt.ndim == 1 else tt)
+        w = self.weights
+        return Forcing(np.vecdot(w[:, 0], z.real) + self.weather_helm, np.vecdot(w[:, 1], z.imag),
+                       np.vecdot(w[:, 2], z.imag))
+
+    def assign(self, rows: ArrayLike, other: WaveResponse) -> None:
+        """Overwrite the ships ``rows`` with those of ``other`` (its ships in order), in place.
+
+        Parameters
+        ----------
+        rows : sequence of int
+            Ship indices.
+        other : WaveResponse
+            One ship per entry of ``rows``, the same number of components.
+        """
+        idx = np.asarray(rows, dtype=np.intp)
+        if not isinstance(other, WaveResponse):
+            raise TypeError(f"other must be a WaveResponse, got {type(other).__name__}")
+        if other.frequency.shape != (idx.size, self.frequency.shape[1]):
+            raise ValueError(f"other must hold {idx.size} ships of {self.frequency.shape[1]} components, got "
+                             f"shape {other.frequency.shape}")
+        for name in self.__dataclass_fields__:
+            getattr(self, name)[idx] = getattr(other, name)
+
+
+def wave_response(batch: ShipBatch, waves: WaveComponents) -> WaveResponse:
+    """The exact per-substep response of ``batch``'s ships to the components ``waves``.
+
+    Parameters
+    ----------
+    batch : ShipBatch
+    waves : WaveComponents
+        From :func:`sample_waves` (or :func:`sample_waves_per_ship`) for this batch.
+
+    Returns
+    -------
+    WaveResponse
+        The gains are those of plant.seaway (state phasors from the ship's continuous model, the
+        substep's transition matrix), at the reference course's weights and encounter frequencies.
+    """
+    if not isinstance(batch, ShipBatch):
+        raise TypeError(f"batch must be a ShipBatch, got {type(batch).__name__}")
+    if not isinstance(waves, WaveComponents):
+        raise TypeError(f"waves must be WaveComponents, got {type(waves).__name__}")
+    n = batch.n
+    if waves.amplitude.shape[0] != n:
+        raise ValueError(f"waves must hold the batch's {n} ships, got {waves.amplitude.shape[0]}")
+    c = waves._coef
+    weights = np.ascontiguousarray(np.stack([c["w_yaw"], c["w_roll"], c["w_pitch"]], axis=1))
+    h = batch.dt / batch.substeps
+    omega = waves.encounter_frequency
+    gains = wave_gains(batch, omega, weights, h)
+    rotation, _ = seaway.rotation_and_integral(omega, h[:, None])
+    return WaveResponse(omega.copy(), waves.phase.copy(), weights, waves.weather_helm.copy(), h.astype(np.float64),
+                        np.ascontiguousarray(gains.real), np.ascontiguousarray(gains.imag),
+                        rotation.real.copy(), rotation.imag.copy())
+
+
+def wave_gains(batch: ShipBatch, omega: FloatArray, weights: FloatArray, h: FloatArray) -> NDArray[np.complex128]:
+    """The complex gains (N, 7, M) of every ship's states over its substep ``h`` (s, (N,)).
+
+    Parameters
+    ----------
+    batch : ShipBatch
+    omega : (N, M) array
+        Encounter frequencies, rad/s.
+    weights : (N, 3, M) array
+        Yaw, roll and pitch weights (see WaveResponse), rad.
+    h : (N,) array
+        Substeps, s.
+
+    Returns
+    -------
+    (N, 7, M) complex array
+        plant.seaway.step_gains of each component, per unit phasor.
+    """
+    a, b, bf, _ = batch._continuous
+    yaw = np.array([seaway.yaw_block(a[i], b[i]) for i in range(batch.n)]).T[:, :, None]
+    roll = (a[:, 4, 3, None], a[:, 4, 4, None], a[:, 4, 1, None], bf[:, 4, 1, None])
+    pitch = (a[:, 6, 5, None], a[:, 6, 6, None], bf[:, 6, 2, None])
+    x = seaway.state_phasors(omega, weights[:, 0], weights[:, 1], weights[:, 2], tuple(yaw), roll, pitch)
+    rotation, e1 = seaway.rotation_and_integral(omega, h[:, None])
+    phi = np.moveaxis(batch.phi, 0, -1)[..., None]  # (7, 7, N, 1): phi[s, j] broadcasts over (N, M)
+    return np.stack(seaway.step_gains(x, rotation, e1, phi), axis=1)
 
 
 def wave_forcing(
@@ -454,7 +607,7 @@ def wave_forcing_from_phase(
         s_mu = np.sin(mu)
         c_mu = np.cos(mu)
         fl = box_factor(c["kl"] * c_mu)
-        roll = np.vecdot(c["roll"] * s_mu * box_factor(c["kb"] * s_mu), sin_t)
+        roll = np.vecdot(c["roll"] * s_mu * box_factor(c["kb"] * s_mu) * length_factor(c["kl"] * c_mu), sin_t)
         pitch = np.vecdot(c["slope"] * c_mu * fl, sin_t)
         yaw = np.vecdot(c["yaw"] * s_mu * c_mu * fl, cos_t)
     return Forcing(yaw + waves.weather_helm, roll, pitch)

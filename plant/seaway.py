@@ -1,0 +1,244 @@
+"""The ship's exact response to the sea's sinusoids over a step: wave phasors and step gains.
+
+The wave forcing of plant.waves is a sum of M sinusoids per ship, component j with encounter
+frequency omega_j and phase theta_j(t) = omega_j t + eps_j::
+
+    f(t) = sum_j Re(c_j z_j(t)),   z_j(t) = exp(i theta_j(t)),
+    c_j = (w_yaw,j, -i w_roll,j, -i w_pitch,j)       (yaw ~ cos theta, roll and pitch ~ sin theta)
+
+with the weights w of plant.waves (the directional factors taken at the reference course). The
+ship's linear part x' = A x + b delta + B_f f (dynamics.continuous_model) is linear, so its
+response to each component can be written down exactly. Let X_j be the steady-state complex
+amplitude of the forced oscillation (the ship's frequency response at omega_j),
+
+    (i omega_j I - A) X_j = B_f c_j,
+
+computed here block by block for the states r, x3 (yaw), phi, p (roll, driven by the wave slope
+and by the yaw rate through the turn's heel) and theta, q (pitch). The forced oscillation
+x_j(t) = Re(X_j z_j(t)) solves the equations of motion; any other solution differs from it by
+a free motion, which the transition matrix Phi(h) = exp(A h) advances. So over a step of length
+h the component adds to the state, exactly,
+
+    x(t + h) - [Phi x(t) + rudder terms] = Re(G_j z_j(t)),   G_j = e^{i omega_j h} X_j - Phi X_j.
+
+The heading is the integral of r and has no steady amplitude at omega = 0 (a constant yaw moment
+turns the ship for ever), so its row is written as that integral instead:
+G_psi,j = E1(omega_j h) X_r,j - Phi[psi, :] X_j with E1 = integral_0^h e^{i omega s} ds =
+(sin(omega h) + i (1 - cos(omega h))) / omega (h at omega = 0), regular at every frequency,
+following seas' encounter frequencies near zero included. No term is evaluated at sample
+times, so nothing aliases: a component above the step's Nyquist frequency adds exactly the
+(small) motion it causes in continuous time, whatever dt is.
+
+These formulas are written once, for numbers or numpy arrays alike (elementwise arithmetic on
+complex values), so plant.step (numpy, over a batch) and the environments' compiled step
+(numba, one ship at a time) compute the same gains from the same code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+N_STATES = 7
+"""States [psi, r, x3, phi, p, theta, q] (dynamics.continuous_model's order)."""
+
+
+def yaw_block(a: FloatArray, b: FloatArray) -> tuple[float, float, float, float, float, float]:
+    """The yaw block of a ship's continuous model for :func:`state_phasors`.
+
+    Parameters
+    ----------
+    a : (7, 7) array
+        A of dynamics.continuous_model.
+    b : (7,) array
+        Its rudder column (a yaw moment enters as an equivalent rudder angle).
+
+    Returns
+    -------
+    tuple of 6 floats
+        (y11, y12, y21, y22, b_r, b_3): the 2 x 2 block of A on (r, x3) and the input's r and x3
+        entries, 1/s, 1/s^2 (or s^-2, s^-3 in the second-order rows). For a first-order ship,
+        whose x3 is identically zero, y22 = -1 and b_3 = 0 stand in for its empty row, which
+        keeps the 2 x 2 solve regular and gives X_x3 = 0.
+    """
+    y11, y12, y21, y22 = float(a[1, 1]), float(a[1, 2]), float(a[2, 1]), float(a[2, 2])
+    b_r, b_3 = float(b[1]), float(b[2])
+    if y12 == 0.0 and y21 == 0.0 and y22 == 0.0 and b_3 == 0.0:
+        y22 = -1.0
+    return y11, y12, y21, y22, b_r, b_3
+
+
+def state_phasors(omega, w_yaw, w_roll, w_pitch, yaw, roll, pitch):
+    """Steady-state complex amplitudes of [r, x3, phi, p, theta, q] forced by one wave component.
+
+    Parameters
+    ----------
+    omega : float or array
+        Encounter frequency omega_j, rad/s (any sign).
+    w_yaw, w_roll, w_pitch : float or array
+        The component's forcing weights (plant.waves: equivalent rudder for yaw, equivalent
+        static angles for roll and pitch, rad), at phase z = exp(i theta): yaw w_yaw cos theta,
+        roll w_roll sin theta, pitch w_pitch sin theta.
+    yaw : tuple of 6 floats
+        :func:`yaw_block` of the ship.
+    roll : tuple of 4 floats
+        (a_pphi, a_pp, a_pr, w2): the roll row of A (p' = a_pphi phi + a_pp p + a_pr r + ...) and
+        the forcing's gain omega_phi^2, in 1/s^2, 1/s, 1/s, 1/s^2.
+    pitch : tuple of 3 floats
+        (a_qtheta, a_qq, v2): the pitch row of A and omega_theta^2.
+
+    Returns
+    -------
+    tuple of 6 complex (or complex arrays)
+        X_r (rad/s), X_x3 (rad/s^2), X_phi (rad), X_p (rad/s), X_theta (rad), X_q (rad/s) per unit
+        phasor: the forced motion is Re(X z(t)).
+    """
+    y11, y12, y21, y22, b_r, b_3 = yaw
+    a_pphi, a_pp, a_pr, w2 = roll
+    a_qth, a_qq, v2 = pitch
+    iw = 1j * omega
+    # yaw: (i w I - Y) [X_r, X_3] = [b_r, b_3] w_yaw, by Cramer's rule
+    m11 = iw - y11
+    m22 = iw - y22
+    det = m11 * m22 - y12 * y21
+    x_r = (m22 * b_r + y12 * b_3) * w_yaw / det
+    x_3 = (m11 * b_3 + y21 * b_r) * w_yaw / det
+    # roll: (-w^2 - i w a_pp - a_pphi) X_phi = w2 c_roll + a_pr X_r, c_roll = -i w_roll
+    w_sq = omega * omega
+    x_phi = (w2 * (-1j * w_roll) + a_pr * x_r) / (-w_sq - iw * a_pp - a_pphi)
+    x_p = iw * x_phi
+    x_th = v2 * (-1j * w_pitch) / (-w_sq - iw * a_qq - a_qth)
+    x_q = iw * x_th
+    return x_r, x_3, x_phi, x_p, x_th, x_q
+
+
+def rotation_and_integral(omega, h):
+    """e^{i omega h} and E1 = integral_0^h e^{i omega s} ds for encounter frequencies ``omega``.
+
+    Parameters
+    ----------
+    omega : float or array
+        rad/s.
+    h : float
+        Step, s.
+
+    Returns
+    -------
+    rotation : complex or complex array
+        e^{i omega h}, dimensionless.
+    e1 : complex or complex array
+        (sin(omega h) + i (1 - cos(omega h))) / omega, s, written with sinc so that it is
+        accurate for small omega h and equals h at omega = 0.
+    """
+    x = omega * h
+    rotation = np.cos(x) + 1j * np.sin(x)
+    # sin(x) / omega = h sinc(x); (1 - cos x) / omega = 2 sin(x/2)^2 / omega = h (x/2) sinc(x/2)^2
+    half = np.sinc(x / (2.0 * np.pi))  # numpy's sinc(u) = sin(pi u) / (pi u)
+    e1 = h * (np.sinc(x / np.pi) + 0.5j * x * half * half)
+    return rotation, e1
+
+
+def step_gains(phasors, rotation, e1, phi):
+    """Complex gains G of the seven states over one step of a component with phasors X.
+
+    Parameters
+    ----------
+    phasors : tuple of 6
+        :func:`state_phasors`: X of [r, x3, phi, p, theta, q].
+    rotation, e1 : complex or complex arrays
+        :func:`rotation_and_integral` of the component for the step h.
+    phi : (7, 7) array
+        The ship's transition matrix exp(A h) for the same h.
+
+    Returns
+    -------
+    tuple of 7
+        G of [psi, r, x3, phi, p, theta, q]: the component adds Re(G z(t)) to the state over the
+        step from t to t + h (module docstring), in the states' units per unit phasor.
+    """
+    x_r, x_3, x_phi, x_p, x_th, x_q = phasors
+    f = phi  # the free motion of the forced oscillation's initial value: Phi X (column 0, psi, unused)
+    free = [f[s, 1] * x_r + f[s, 2] * x_3 + f[s, 3] * x_phi + f[s, 4] * x_p + f[s, 5] * x_th + f[s, 6] * x_q
+            for s in range(N_STATES)]
+    return (e1 * x_r - free[0], rotation * x_r - free[1], rotation * x_3 - free[2],
+            rotation * x_phi - free[3], rotation * x_p - free[4], rotation * x_th - free[5],
+            rotation * x_q - free[6])
+
+
+def roll_quadratic_acceleration(roll_rate, coefficient):
+    """Roll acceleration of the quadratic damping, -b_phi |p| p, rad/s^2.
+
+    Parameters
+    ----------
+    roll_rate : float or array
+        p, rad/s.
+    coefficient : float or array
+        b_phi, 1/rad (plant.ShipMotions.roll_damping_quadratic).
+
+    Returns
+    -------
+    float or array
+        rad/s^2.
+    """
+    return -coefficient * (abs(roll_rate) * roll_rate)
+
+
+def norrbin_acceleration(yaw_rate, coefficient):
+    """Yaw acceleration of the Norrbin cubic term, -(n3 / T) r^3, rad/s^2.
+
+    Parameters
+    ----------
+    yaw_rate : float or array
+        r, rad/s.
+    coefficient : float or array
+        n3 / T, s (plant.NomotoFirstOrder's n3 over its T).
+
+    Returns
+    -------
+    float or array
+        rad/s^2.
+    """
+    return -coefficient * (yaw_rate * yaw_rate * yaw_rate)
+
+
+def phasor_at(frequency: FloatArray, phase: FloatArray, time) -> ComplexArray:
+    """z = exp(i (omega t + eps)) of every component at time ``time`` (s, scalar or (N, 1))."""
+    theta = frequency * time + phase
+    return np.cos(theta) + 1j * np.sin(theta)
+
+
+def max_substep(roll_period: float) -> float:
+    """Longest substep of a ship with a nonlinear term (quadratic roll damping or Norrbin), s.
+
+    The linear part is exact for any step; the nonlinear accelerations are integrated by the
+    exponential trapezoidal rule with one corrector (second order), whose error on the roll
+    damping is of order (omega_phi h)^2 / 12 relative to the damping itself: T_phi / 16 keeps
+    omega_phi h below 0.4, where it stays under 1.5 % of the (small) damping term.
+
+    Parameters
+    ----------
+    roll_period : float
+        T_phi, s.
+
+    Returns
+    -------
+    float
+        s.
+    """
+    return roll_period / SUBSTEPS_PER_ROLL_PERIOD
+
+
+SUBSTEPS_PER_ROLL_PERIOD = 16
+"""Substeps per natural roll period for ships with a nonlinear term (see :func:`max_substep`)."""
+
+
+def substeps(dt: float, nonlinear: bool, roll_period: float) -> int:
+    """Number of equal substeps of a step dt (s): 1 for a linear ship, else ceil(dt / max_substep)."""
+    if not nonlinear:
+        return 1
+    return max(1, math.ceil(dt / max_substep(roll_period) - 1e-9))
