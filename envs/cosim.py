@@ -69,11 +69,11 @@ from compass.sensors import inclinometer_model
 from plant.dynamics import nonlinear_coefficients
 from plant.waves import sample_waves_per_ship
 
-from . import kernel
+from . import kernel, threads
 from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
 
-PARALLEL_MIN = 256
-"""Ships from which a step runs on numba's threads (numba.get_num_threads(); with one thread: never)."""
+PARALLEL_MIN = threads.PARALLEL_MIN
+"""Ships from which a step may run on numba's threads (envs.threads: the choice is timed as it runs)."""
 
 _forked = False
 """Whether this process was forked from another. numba's threads run on GNU OpenMP here, which
@@ -183,7 +183,8 @@ class CoSim:
         self.rudder_limit = gear.rudder_limit
         lag = b._lag["scalar"] if b.lag_index.size else (0.0, 0.0, 0.0, 0.0, 0.0)
         self._gear = kernel.Gear(gear.rudder_limit, float(b.rate_step[0]), bool(b.lag_index.size), lag[0],
-                                 lag[1], lag[2], lag[4], c.dt)
+                                 lag[1], lag[2], lag[4], c.dt,
+                                 bool(math.isinf(gear.rate_limit) and gear.time_constant == 0.0))
         self._hull = kernel.hull_of(b.transition[0], b.substeps[0], *nonlinear_coefficients(c.ship))
         # The compiled step covers every ship; an accelerometer's angles come from compass.sensors
         # between the hull and the sensing (_step_split).
@@ -233,18 +234,15 @@ class CoSim:
                             self._memory)
 
     def _use_threads(self) -> None:
-        """Choose the serial or the threaded drivers (the ships are independent: the same numbers)."""
+        """Set up the choice between the serial and the threaded drivers (the same numbers either way)."""
         n = self.n
-        self._parallel = n >= PARALLEL_MIN and numba.get_num_threads() > 1 and not _forked
-        self._chunks = numba.get_num_threads() if self._parallel else 1
-        # ships bounds[c] .. bounds[c + 1] - 1 form chunk c of the compiled drivers
+        self._choice = threads.ThreadChoice(n)
+        if _forked:
+            self._choice.leave()
+        self._chunks = self._choice.threads if self._choice.possible else 1
+        # ships bounds[c] .. bounds[c + 1] - 1 form chunk c of the compiled drivers (the serial build runs
+        # the same chunks one after the other)
         self._bounds = np.array([c * n // self._chunks for c in range(self._chunks + 1)], dtype=np.int64)
-        if self._parallel:
-            self._k_step, self._k_hull = kernel.step_parallel, kernel.step_hull_parallel
-            self._k_draw, self._k_sense = kernel.draw_parallel, kernel.sense_parallel
-        else:
-            self._k_step, self._k_hull, self._k_draw, self._k_sense = (kernel.step, kernel.step_hull, kernel.draw,
-                                                                       kernel.sense)
 
     def _leave_threads(self) -> None:
         """Step serially from now on (a simulation inherited by a forked process)."""
@@ -257,8 +255,7 @@ class CoSim:
     # pickled, so the Generators travel as the plain list and the typed lists are made again.
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        for name in ("_typed_rngs", "_k_step", "_k_hull", "_k_draw", "_k_sense"):
-            del state[name]
+        del state["_typed_rngs"]
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -304,7 +301,7 @@ class CoSim:
         ``rngs[i]`` is ship i's Generator (indexed by ship). Returns the first observations, zero
         costs and the infos of the reset ships (leading axis len(rows)).
         """
-        if self._parallel and _forked:
+        if self._choice.possible and _forked:
             self._leave_threads()
         c = self.config
         sc, rand = c.scenario, c.randomise
@@ -362,7 +359,7 @@ class CoSim:
         since: the environment's np_random can be). Ships flagged in ``skip`` are about to be reset by
         the caller: they are stepped (their results are discarded) but draw no random numbers.
         """
-        if self._parallel and _forked:
+        if self._choice.possible and _forked:
             self._leave_threads()
         if self._one and rngs[0] is not self._rngs[0]:
             self._take_generators((0,), rngs)
@@ -372,9 +369,9 @@ class CoSim:
         else:
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
             matrix = np.empty((len(kernel.INFO_FIELDS), self.n))
-            self._k_step(self._chunks, self._all, action, self._state, self._new, self._inputs, self._hull,
-                         self._gear, self._sea, self._typed_rngs, self._bounds, skip, self._noise, *self._sense_args,
-                         obs, kernel.Info(*matrix))
+            threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, self._all, action,
+                        self._state, self._new, self._inputs, self._hull, self._gear, self._sea, self._typed_rngs,
+                        self._bounds, skip, self._noise, *self._sense_args, obs, kernel.Info(*matrix))
             self._swap()
             out = StepOutput(obs, matrix)
         if self._uniform:
@@ -397,8 +394,8 @@ class CoSim:
     def _step_split(self, action: NDArray[np.float64], skip: NDArray[np.bool_]) -> StepOutput:
         """A step whose sensing needs the accelerations (an accelerometer): the compiled gear, hull and
         clock, then compass.sensors for the inclinometer, then the compiled sensing."""
-        self._k_hull(self._chunks, action, self._state, self._new, self._inputs, self._hull, self._gear, self._sea,
-                     self.time)
+        threads.run(kernel.step_hull_parallel, kernel.step_hull, self._choice, self._chunks, action, self._state,
+                    self._new, self._inputs, self._hull, self._gear, self._sea, self.time)
         self._swap()
         return self._sense(None, skip, stepping=True)
 
@@ -420,13 +417,14 @@ class CoSim:
             rows = self._all
         skip = self._no_skip if skip is None else skip
         k = len(rows)
-        self._k_draw(self._chunks, rows, self._typed_rngs, self._bounds, skip, self._noise)
+        threads.run(kernel.draw_parallel, kernel.draw, self._choice, self._chunks, rows, self._typed_rngs,
+                    self._bounds, skip, self._noise, timing=False)
         if self._accelerometer:
             self._inclinometer_angles(rows)
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
         matrix = np.empty((len(kernel.INFO_FIELDS), k))
-        self._k_sense(self._chunks, rows, self._state, self._noise, *self._sense_args, stepping, obs,
-                      kernel.Info(*matrix))
+        threads.run(kernel.sense_parallel, kernel.sense, self._choice, self._chunks, rows, self._state,
+                    self._noise, *self._sense_args, stepping, obs, kernel.Info(*matrix), timing=False)
         return StepOutput(obs, matrix)
 
     def _inclinometer_angles(self, rows: NDArray[np.int64]) -> None:

@@ -154,6 +154,7 @@ class Gear(NamedTuple):
     inv_rate: float
     inv_tg: float
     dt: float
+    jumps: bool  # no rate limit and no lag: the rudder is delta(dt) over the whole step
 
 
 class Hull(NamedTuple):
@@ -446,9 +447,10 @@ def _hull_at(i, action, state, new, inputs, hull, gear, sea, time):
         if n == 1:
             u[_IN_RUDDER_START], u[_IN_RUDDER_END] = d0, d1
         else:  # the rudder's ramp, cut into the substeps (plant.dynamics._advance_group)
-            dd = d1 - d0
-            u[_IN_RUDDER_START] = d0 + dd * (step / n)
-            u[_IN_RUDDER_END] = d1 if step == n - 1 else d0 + dd * ((step + 1) / n)
+            start = d1 if gear.jumps else d0
+            dd = d1 - start
+            u[_IN_RUDDER_START] = start + dd * (step / n)
+            u[_IN_RUDDER_END] = d1 if step == n - 1 else start + dd * ((step + 1) / n)
         n_yaw0 = n_roll0 = 0.0
         if nonlinear:
             n_yaw0 = _norrbin(u[1], hull.cubic)

@@ -367,8 +367,10 @@ class ShipBatch:
             gt.setflags(write=False)
             ix = np.array(idx, dtype=np.intp)
             ix.setflags(write=False)
+            gear = key.gear
+            jumps = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
             groups.append(_Group(gt, None if len(members) == 1 else ix, _padded(len(idx)), int(count),
-                                 cubic, quad, cubic != 0.0 or quad != 0.0))
+                                 cubic, quad, cubic != 0.0 or quad != 0.0, jumps))
         for arr in (transition, phi, counts, rudder_limit, rate, lag_index, nonlinear_index, a_c, b_c, bf_c, nl):
             arr.setflags(write=False)
         neg = -rudder_limit
@@ -419,6 +421,7 @@ class _Group(NamedTuple):
     cubic: float  # n3 / T, s
     quadratic: float  # b_phi, 1/rad
     nonlinear: bool
+    jumps: bool  # an ideal gear: the rudder is delta(dt) over the whole step
 
 
 def initial_state(
@@ -649,10 +652,11 @@ def _advance_group(g: _Group, x: FloatArray, d0: FloatArray, d1: FloatArray, f_c
         zin[:k, :N_STATES] = x
         if g.substeps == 1:
             zin[:k, _RUDDER_START], zin[:k, _RUDDER_END] = d0, d1
-        else:  # the rudder's ramp, cut into the substeps
-            dd = d1 - d0
-            zin[:k, _RUDDER_START] = d0 + dd * (j / g.substeps)
-            zin[:k, _RUDDER_END] = d1 if j == g.substeps - 1 else d0 + dd * ((j + 1) / g.substeps)
+        else:  # the rudder's ramp, cut into the substeps (an ideal gear's rudder is delta(dt) throughout)
+            start = d1 if g.jumps else d0
+            dd = d1 - start
+            zin[:k, _RUDDER_START] = start + dd * (j / g.substeps)
+            zin[:k, _RUDDER_END] = d1 if j == g.substeps - 1 else start + dd * ((j + 1) / g.substeps)
         zin[:k, _FORCE:_FORCE + 3] = f_const
         if g.nonlinear:
             n_yaw0 = seaway.norrbin_acceleration(x[:, 1], g.cubic)

@@ -1,7 +1,7 @@
 """The compiled step (envs/kernel.py) against the numpy functions it stands for.
 
-One step of envs.cosim.CoSim from a random state must give: plant.step's state for the forcing of
-plant.waves.wave_forcing_from_phase; compass.readings.compass_readings's three headings at the new
+One step of envs.cosim.CoSim from a random state must give: plant.step's state in the same waves
+(plant.wave_response, exact over the step); compass.readings.compass_readings's three headings at the new
 state with the noise numpy's Generator draws; the angles, rate, cost, observation and info of the
 formulas in envs.cosim's docstring. The parallel build must equal the serial one bit for bit.
 """
@@ -21,7 +21,6 @@ from compass.readings import compass_readings
 from envs import RateGyro, kernel
 from envs.config import CourseKeepingConfig
 from envs.cosim import INFO_KEYS, CoSim
-from plant.waves import wave_forcing_from_phase
 
 SENSOR_ERRORS = {"noise": 2e-7, "bias": (1e-6, -2e-6, 5e-7), "resolution": 5e-8,
                  "matrix": [[1.02, 0.01, 0.0], [-0.01, 0.98, 0.02], [0.0, 0.03, 1.01]]}
@@ -42,11 +41,16 @@ CASES = {
     "no-magnetism-no-noise": {"magnetism": compass.ShipMagnetism.none(),
                               "magnetometer": compass.Magnetometer.perfect(), "gyro": RateGyro.perfect(),
                               "inclinometer": compass.Inclinometer()},
-    "accelerometer-norrbin": {
+    "accelerometer": {
         "ship": "mariner-first-order",
         "inclinometer": compass.Inclinometer(roll_noise=0.003, lever_arm=(20.0, 2.0, -15.0))},
     "gear-without-rate-limit": {"ship": dataclasses.replace(
         plant.presets.get("mariner"), gear=plant.SteeringGear(rudder_limit=0.6, rate_limit=math.inf))},
+    "norrbin-lagged-gear": {"ship": "frigate-12"},
+    "linear-roll-ideal-gear-dt-2": {"dt": 2.0, "ship": dataclasses.replace(
+        plant.presets.get("mariner"), gear=plant.SteeringGear(rudder_limit=0.6, rate_limit=math.inf),
+        motions=dataclasses.replace(plant.presets.get("mariner").motions, roll_damping_quadratic=0.0))},
+    "substeps-dt-2": {"dt": 2.0, "ship": "zeefakkel"},
 }
 
 
@@ -60,17 +64,20 @@ class _Magnetism:
 
 def _random_state(sim: CoSim, rng: np.random.Generator) -> None:
     n = sim.n
-    x = sim._x
-    x[:, kernel.X_HEADING] = rng.uniform(-4.0, 4.0, n)  # some beyond +-pi: the wraps
-    x[:, kernel.X_YAW_RATE] = rng.uniform(-0.02, 0.02, n)
-    x[:, 2] = rng.uniform(-0.01, 0.01, n)  # yaw_aux
-    x[:, kernel.X_RUDDER] = rng.uniform(-0.6, 0.6, n)
-    x[:, kernel.X_ROLL] = rng.uniform(-0.4, 0.4, n)
-    x[:, 5] = rng.uniform(-0.05, 0.05, n)
-    x[:, kernel.X_PITCH] = rng.uniform(-0.1, 0.1, n)
-    x[:, 7] = rng.uniform(-0.02, 0.02, n)
-    x[:, 8:11] = rng.uniform(-0.01, 0.01, (n, 3))
-    sim._last[:] = rng.uniform(-0.5, 0.5, sim._last.shape)
+    x = sim._state
+    x.heading[:] = rng.uniform(-4.0, 4.0, n)  # some beyond +-pi: the wraps
+    x.yaw_rate[:] = rng.uniform(-0.02, 0.02, n)
+    if not isinstance(sim.config.ship.steering, plant.NomotoFirstOrder):
+        x.yaw_aux[:] = rng.uniform(-0.01, 0.01, n)
+    x.rudder[:] = rng.uniform(-0.5, 0.5, n)
+    x.roll[:] = rng.uniform(-0.4, 0.4, n)
+    x.roll_rate[:] = rng.uniform(-0.05, 0.05, n)
+    x.pitch[:] = rng.uniform(-0.1, 0.1, n)
+    x.pitch_rate[:] = rng.uniform(-0.02, 0.02, n)
+    for field in sim._memory:
+        field[:] = rng.uniform(-0.5, 0.5, n)
+    sim.time[:] = rng.uniform(0.0, 500.0, n)
+    sim._anchor_phases(np.arange(n))
 
 
 def _hermite_cost(e0, r0, e1, r1, dt):
@@ -90,25 +97,23 @@ def test_one_step_equals_the_numpy_composition(name):
     rngs = [np.random.default_rng(100 + i) for i in range(n)]
     sim.reset(np.arange(n), rngs)
     _random_state(sim, np.random.default_rng(hash(name) % 2**32))
-    before = plant.ShipState(*sim._x[:, :kernel.N_STATE].T.copy())
-    sin0, cos0 = sim._sin.copy(), sim._cos.copy()
-    last = sim._last.copy()
+    before = sim.ship
+    time0 = sim.time.copy()
+    last = np.array(sim._memory)
     clones = [copy.deepcopy(r) for r in rngs]
     action = np.random.default_rng(1).uniform(-1.3, 1.3, n)
 
     out = sim.step(action, rngs)
 
-    # the ship: plant.step with the waves' forcing at the mid-step phases
-    forcing = wave_forcing_from_phase(sim.batch, sim.waves, sin0, cos0)
+    # the ship: plant.step in the same waves, over the same step
     limit = cfg.ship.gear.rudder_limit
-    expected = plant.step(sim.batch, before, np.clip(action, -1.0, 1.0) * limit, forcing)
+    expected = plant.step(sim.batch, before, np.clip(action, -1.0, 1.0) * limit, waves=sim.response, time=time0)
     for field, a, b in zip(plant.ShipState._fields, sim.ship, expected, strict=True):
-        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-16, err_msg=field)
-    # the phases rotated by omega_e dt
-    omega_dt = sim.waves.encounter_frequency * cfg.dt
-    c, sn = np.cos(omega_dt), np.sin(omega_dt)
-    np.testing.assert_allclose(sim._sin, sin0 * c + cos0 * sn, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(sim._cos, cos0 * c - sin0 * sn, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15, err_msg=field)
+    # the phasors advanced to the new time
+    theta = sim.response.frequency * sim.time[:, None] + sim.response.phase
+    np.testing.assert_allclose(sim._z_re, np.cos(theta), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sim._z_im, np.sin(theta), rtol=0, atol=1e-12)
 
     # the compass at the new state, with the numbers numpy's Generators draw
     s = sim.ship
@@ -128,16 +133,15 @@ def test_one_step_equals_the_numpy_composition(name):
     heading = wrap_angle(zc)
     err = wrap_angle(s.heading - ref)
     if cfg.rate_source == "compass":
-        rate = wrap_angle(zc - last[kernel.L_HEADING]) / cfg.dt
+        rate = wrap_angle(zc - last[4]) / cfg.dt
     else:
         rate = s.yaw_rate + cfg.gyro.bias + cfg.gyro.noise * z[:, 5]
-    e0, psi0 = last[kernel.L_ERROR], last[kernel.L_HEADING_TRUE]
-    r0, d0 = last[kernel.L_RATE], last[kernel.L_RUDDER]
+    e0, psi0, r0, d0 = last[0], last[1], last[2], last[3]  # kernel.Memory's fields
     cost_e = _hermite_cost(e0, r0, e0 + (s.heading - psi0), s.yaw_rate, cfg.dt)
     jumps = math.isinf(cfg.ship.gear.rate_limit) and cfg.ship.gear.time_constant == 0.0
     cost_d = cfg.weight * cfg.dt * (s.rudder**2 if jumps else (d0 * d0 + d0 * s.rudder + s.rudder**2) / 3.0)
     want = {
-        "time": np.full(n, cfg.dt), "true_heading": wrap_angle(s.heading), "ordered_course": ref,
+        "time": time0 + cfg.dt, "true_heading": wrap_angle(s.heading), "ordered_course": ref,
         "true_error": err, "compass_heading": heading, "compass_error": wrap_angle(zc - ref),
         "deviation": wrap_angle((s.heading - d) - rd.heading_upright),
         "heeling_error": wrap_angle(rd.heading_noise_free - rd.heading_upright), "roll": s.roll,
@@ -185,11 +189,13 @@ def _chunked(rngs, chunks):
 def test_parallel_build_equals_the_serial_one(keywords, monkeypatch):
     n = envs.cosim.PARALLEL_MIN + 3
     cfg = CourseKeepingConfig.from_keywords(episode_steps=7, **keywords)
+    monkeypatch.setenv("LUBBERLINE_THREADS", "parallel")
     parallel = CoSim(cfg, n)
-    monkeypatch.setattr(envs.cosim, "PARALLEL_MIN", 10**9)
+    monkeypatch.setenv("LUBBERLINE_THREADS", "serial")
     serial = CoSim(cfg, n)
-    if parallel._chunks == 1:
-        pytest.skip("numba has one thread here")
+    if not parallel._choice.possible:
+        pytest.skip("numba has one thread (or this process one core) here")
+    assert not serial._choice.possible
     rows = np.arange(n)
     runs = []
     for sim in (parallel, serial):
