@@ -38,9 +38,11 @@ with the box's averaging factor F(X) = 3 (sin X - X cos X) / X^3 (-> 1 for long 
   axis is hardly heeled by them; strip theory's Froude-Krylov heeling moment of a prismatic
   hull, e.g. Lloyd 1989, ch. 5);
 - pitch: ``a k cos(mu) F(k L cos(mu) / 2) sin(theta)``;
-- yaw moment ``N = rho g B d D(kd) (L^3/12) a k^2 sin(mu) cos(mu) F(k L cos(mu)/2) cos(theta)``,
-  D(kd) = (1 - exp(-k d)) / (k d) the depth attenuation of the pressure, expressed as the
-  equivalent rudder angle N / N_delta with N_delta = (rho/2) L^3 U^2 N'_delta.
+- yaw moment ``N = rho g (V/L) D(kd) (L^3/12) a k^2 sin(mu) cos(mu) F(k L cos(mu)/2) cos(theta)``,
+  D(kd) = (1 - exp(-k d)) / (k d) the depth attenuation of the pressure, V / L the mean
+  sectional area (the sway force of a section is rho A times the fluid's acceleration; a box of
+  B d would overstate it by 1 / C_B on a real hull), expressed as the equivalent rudder angle
+  N / N_delta with N_delta = (rho/2) L^3 U^2 N'_delta.
 
 These first-order forces are a simple, honest engineering estimate (no diffraction, no
 radiation, no second-order drift); they give yaw and roll of the right order (a few degrees
@@ -395,7 +397,10 @@ def _components(seas: list[SeaState], batch: ShipBatch, crs: FloatArray, jitter:
     nd = np.array([mo.rudder_moment_coefficient for mo in mot])[:, None]
     # equivalent rudder of the Froude-Krylov yaw moment; no rudder data -> no wave yaw
     safe_nd = np.where(nd > 0, nd, 1.0)
-    yaw_scale = np.where(nd > 0, GRAVITY * 2.0 * half_beam * draught / (6.0 * speed**2 * safe_nd), 0.0)
+    # the sections' Froude-Krylov force is rho A a_fluid with A the mean sectional area V / L (a box of
+    # the ship's displacement, not of B d: the fine ends carry little of the moment)
+    area = np.array([mo.displacement / s.length for mo, s in zip(mot, batch.ships, strict=True)])[:, None]
+    yaw_scale = np.where(nd > 0, GRAVITY * area / (6.0 * speed**2 * safe_nd), 0.0)
     kd = k * draught
     depth = -np.expm1(-kd) / kd
     slope = amp * k

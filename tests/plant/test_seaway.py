@@ -1,0 +1,298 @@
+"""The seaway: exact wave integration at any dt, roll damping, the roll envelope in a moderate sea.
+
+Truths: the Van Loan exponential of the ship augmented with each wave component's oscillator (the
+exact solution), a tight ODE solution of the nonlinear model, the same continuous trajectory seen
+at every dt, Froude's extinction curve, and linear scaling where the model is linear.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.linalg
+
+import plant
+from plant import presets, seaway
+from plant.dynamics import continuous_model
+
+STABLE = [n for n in presets.names() if n != "tanker"]  # the tanker is directionally unstable
+
+
+def _linear(ship: plant.Ship) -> plant.Ship:
+    """The ship without its quadratic roll damping (a linear ship unless it has a Norrbin term)."""
+    return dataclasses.replace(ship, motions=dataclasses.replace(ship.motions, roll_damping_quadratic=0.0))
+
+
+@pytest.mark.parametrize("name", presets.names())
+@pytest.mark.parametrize("omega", [0.7, -0.3, 1e-9, 0.0, 4.0, 2 * math.pi / 0.5 * 3])
+def test_step_gains_equal_the_augmented_exponential(name, omega):
+    """G z over a step equals the exact response of [ship, wave oscillator], above Nyquist too."""
+    ship = presets.get(name)
+    a, b, bf = continuous_model(ship)
+    h = 1.3
+    w = (0.01, 0.02, 0.015)
+    x = seaway.state_phasors(omega, *w, seaway.yaw_block(a, b), (a[4, 3], a[4, 4], a[4, 1], bf[4, 1]),
+                             (a[6, 5], a[6, 6], bf[6, 2]))
+    rot, e1 = seaway.rotation_and_integral(np.float64(omega), h)
+    gains = seaway.step_gains(x, rot, e1, scipy.linalg.expm(a * h))
+    theta0 = 0.4
+    got = np.array([(g * np.exp(1j * theta0)).real for g in gains])
+    m = np.zeros((9, 9))
+    m[:7, :7] = a
+    m[:7, 7] = bf[:, 0] * w[0]
+    m[:7, 8] = bf[:, 1] * w[1] + bf[:, 2] * w[2]
+    m[7, 8], m[8, 7] = -omega, omega  # [cos, sin]' of the phase
+    e = scipy.linalg.expm(m * h)
+    want = e[:7, 7] * math.cos(theta0) + e[:7, 8] * math.sin(theta0)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+def _sea_batch(ship, n_dirs=8, seeds=1, dt=1.0, hs=2.5, m=24, seed=3):
+    seas = [plant.SeaState(hs, 8.0, direction=d) for d in np.radians(np.arange(0, 360, 360 / n_dirs))
+            for _ in range(seeds)]
+    batch = plant.ShipBatch.from_ship(ship, len(seas), dt)
+    return seas, plant.sample_waves(seas, batch, np.random.default_rng(seed), m, course=0.0)
+
+
+def _run(ship, comps, dt, duration, controller=None, ships=None):
+    """States every 2 s (the instants all the dt share) of the ships of ``comps``, stepped with dt.
+
+    ``controller(state)`` gives the rudder command, updated every 2 s and held in between (a PD
+    sampled at one rate for every dt: the plant's integration is what the runs then compare).
+    ``ships``: a sequence of ships instead of copies of ``ship``.
+    """
+    n = comps.amplitude.shape[0]
+    batch = plant.ShipBatch.from_ship(ship, n, dt) if ships is None else plant.ShipBatch.from_ships(ships, dt)
+    resp = plant.wave_response(batch, comps)
+    state = plant.initial_state(batch)
+    every = round(2.0 / dt)
+    out = []
+    command = 0.0
+    for k in range(round(duration / dt)):
+        if controller is not None and k % every == 0:
+            command = controller(state)
+        state = plant.step(batch, state, command, waves=resp, time=k * dt, check=False)
+        if (k + 1) % every == 0:
+            out.append(np.array([state.roll, state.pitch, state.yaw_rate]))
+    return np.array(out)  # (samples, 3, ships)
+
+
+@pytest.mark.parametrize("steering", ["amidships", "pd"])
+def test_motions_do_not_depend_on_dt(steering):
+    """RMS and maximum of roll, pitch and yaw rate at dt = 0.05 ... 2 s agree within 2 %: every preset,
+    waves from every 45 deg, the rudder amidships (the tanker, directionally unstable, only steered) or a
+    PD holding the course.
+
+    All runs are compared at the instants they share (every 2 s), so the maxima are those of the
+    same instants: the continuous motion is the same whatever the step.
+    """
+    names = presets.names() if steering == "pd" else STABLE
+    ships = [presets.get(name) for name in names for _ in range(8)]
+    if steering == "pd":
+        # an ideal gear: the command every 2 s is the rudder, so the rudder path is the same at every dt
+        # (a rate-limited ramp that ends inside a step is held to first order, an O(dt^2) difference
+        # that plant.dynamics documents and that is not what this test is about)
+        ships = [dataclasses.replace(s, gear=plant.SteeringGear.ideal()) for s in ships]
+    dirs = np.radians(np.arange(0, 360, 45))
+    seas = [plant.SeaState(2.5, 8.0, direction=d) for _ in names for d in dirs]
+    batch = plant.ShipBatch.from_ships(ships, 1.0)
+    comps = plant.sample_waves(seas, batch, np.random.default_rng(3), 16, course=0.0)
+    controller = None
+    if steering == "pd":
+        import autopilot
+
+        # each ship's analytic optimum for lambda = 10: a calm PD whose rudder stays inside its limits,
+        # so that the runs differ only by the plant's integration
+        tuned = {name: autopilot.tune(presets.get(name), weight=10.0) for name in names}
+        gain = np.repeat([tuned[name].gain for name in names], 8)
+        td = np.repeat([tuned[name].derivative_time for name in names], 8)
+
+        def controller(s):
+            return -gain * (s.heading + td * s.yaw_rate)
+    runs = {dt: _run(None, comps, dt, 300.0, controller, ships) for dt in (0.05, 0.1, 0.5, 1.0, 2.0)}
+    ref = runs[0.05]
+    ref_rms = np.sqrt((ref**2).mean(axis=0))
+    ref_max = np.abs(ref).max(axis=0)
+    big = ref_rms > 1e-3 * ref_rms.max(axis=1, keepdims=True)  # leave out motions the sea does not excite
+    for dt, got in runs.items():
+        rms = np.sqrt((got**2).mean(axis=0))
+        np.testing.assert_array_less(np.abs(rms - ref_rms)[big], 0.02 * ref_rms[big], err_msg=f"dt {dt}")
+        np.testing.assert_array_less(np.abs(np.abs(got).max(axis=0) - ref_max)[big], 0.02 * ref_max[big],
+                                     err_msg=f"dt {dt}")
+
+
+def test_linear_ship_is_exact_at_any_dt():
+    """Without a nonlinear term the motion at shared instants agrees to rounding, whatever dt."""
+    ship = _linear(presets.get("mariner"))
+    _, comps = _sea_batch(ship, n_dirs=4)
+    fine, coarse = _run(ship, comps, 0.1, 200.0), _run(ship, comps, 2.0, 200.0)
+    np.testing.assert_allclose(coarse, fine, rtol=0, atol=1e-11)
+
+
+def test_step_in_waves_matches_a_tight_ode_solution():
+    """plant.step (dt 2 s, substeps, corrector) against DOP853 on the nonlinear model with the sinusoids."""
+    ship = presets.get("zeefakkel")
+    ideal = dataclasses.replace(ship, gear=plant.SteeringGear.ideal())
+    seas, comps = _sea_batch(ideal, n_dirs=1, dt=2.0)
+    comps = plant.sample_waves(plant.SeaState(2.5, 8.0, direction=math.radians(100)),
+                               plant.ShipBatch.from_ship(ideal, 1, 2.0), np.random.default_rng(5), 12)
+    a, b, bf = continuous_model(ideal)
+    cubic, quad = plant.dynamics.nonlinear_coefficients(ideal)
+    resp = plant.wave_response(plant.ShipBatch.from_ship(ideal, 1, 2.0), comps)
+    delta = 0.05
+
+    def rhs(t, x):
+        f = resp.forcing(t)
+        d = a @ x + b * delta + bf @ np.array([f.yaw[0], f.roll[0], f.pitch[0]])
+        d[1] += seaway.norrbin_acceleration(x[1], cubic)
+        d[4] += seaway.roll_quadratic_acceleration(x[4], quad)
+        return d
+
+    sol = scipy.integrate.solve_ivp(rhs, (0, 200), np.zeros(7), t_eval=2.0 * np.arange(101), rtol=1e-11,
+                                    atol=1e-13, method="DOP853")
+    for dt in (0.5, 2.0):
+        batch = plant.ShipBatch.from_ship(ideal, 1, dt)
+        r = plant.wave_response(batch, comps)
+        state = plant.initial_state(batch)
+        got = []
+        for k in range(round(200 / dt)):
+            state = plant.step(batch, state, delta, waves=r, time=k * dt)
+            if (k + 1) % round(2.0 / dt) == 0:
+                got.append([state.heading[0], state.yaw_rate[0], state.roll[0], state.roll_rate[0],
+                            state.pitch[0]])
+        want = sol.y[[0, 1, 3, 4, 5], 1:].T
+        scale = np.abs(want).max(axis=0)
+        # heading, rate and pitch are exact but for the tiny Norrbin term; roll carries the corrector's
+        # second-order error (substeps of T_phi / 16): under a per cent of its amplitude after 50 periods
+        np.testing.assert_array_less(np.abs(np.array(got) - want).max(axis=0) / scale, [1e-6, 1e-6, 1e-2, 1e-2, 1e-9])
+
+
+def _free_decay(motions, amplitude, duration, dt=0.1):
+    ship = dataclasses.replace(presets.get("mariner"), motions=motions)
+    batch = plant.ShipBatch.from_ship(ship, 1, dt)
+    state = plant.initial_state(batch)._replace(roll=np.array([amplitude]))
+    roll = [amplitude]
+    for _ in range(round(duration / dt)):
+        state = plant.step(batch, state, 0.0)
+        roll.append(state.roll[0])
+    return np.array(roll)
+
+
+@pytest.mark.parametrize("name", presets.names())
+def test_free_roll_decay_gives_the_period_and_the_extinction_curve(name):
+    """Free decay from 10 deg: the natural period, and the decrement pi zeta phi + (4/3) b phi^2 per swing."""
+    m = presets.get(name).motions
+    dt = 0.02
+    roll = _free_decay(m, math.radians(10.0), 6 * m.roll_period, dt)
+    # extrema by parabolic interpolation
+    k = np.flatnonzero((np.abs(roll[1:-1]) >= np.abs(roll[:-2])) & (np.abs(roll[1:-1]) > np.abs(roll[2:]))) + 1
+    y0, y1, y2 = np.abs(roll[k - 1]), np.abs(roll[k]), np.abs(roll[k + 1])
+    off = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)
+    t = (k + off) * dt
+    peaks = y1 - 0.25 * (y0 - y2) * off
+    peaks = np.concatenate([[math.radians(10.0)], peaks])
+    t = np.concatenate([[0.0], t])
+    damped = m.roll_period / math.sqrt(1.0 - m.roll_damping**2)
+    assert np.diff(t).mean() * 2 == pytest.approx(damped, rel=0.01)
+    mean = 0.5 * (peaks[1:] + peaks[:-1])
+    decrement = -np.diff(peaks)
+    want = np.array([m.roll_decrement(a) for a in mean])
+    np.testing.assert_allclose(decrement, want, rtol=0.05)
+    assert m.roll_damping_quadratic > 0.0  # every preset damps roll quadratically
+
+
+def test_synchronous_rolling_is_bounded_by_the_quadratic_damping():
+    """Stern-quartering seas at the roll period: roll grows less than the waves with quadratic damping."""
+    ship = presets.get("mariner")  # T_phi 15.2 s; waves from 135 deg meet it at about 14 s
+    maxima = {}
+    for label, s in (("quadratic", ship), ("linear", _linear(ship))):
+        for hs in (1.25, 2.5):
+            seas = [plant.SeaState(hs, 8.0, direction=math.radians(135.0))] * 3
+            batch = plant.ShipBatch.from_ship(s, 3, 0.5)
+            comps = plant.sample_waves(seas, batch, np.random.default_rng(11), 32, course=0.0)
+            maxima[label, hs] = np.abs(_run(s, comps, 0.5, 1200.0)[:, 0]).max()
+    assert maxima["linear", 2.5] / maxima["linear", 1.25] == pytest.approx(2.0, rel=1e-6)  # linear: scales
+    assert maxima["quadratic", 2.5] / maxima["quadratic", 1.25] < 1.9
+    assert maxima["quadratic", 2.5] < maxima["linear", 2.5]
+
+
+def test_roll_excitation_scales_with_the_roll_slope_factor():
+    """Beam seas on a linear ship: roll is proportional to the effective wave slope coefficient."""
+    base = _linear(presets.get("mariner"))
+    rms = []
+    for r in (0.4, 0.8):
+        ship = dataclasses.replace(base, motions=dataclasses.replace(base.motions, roll_slope_factor=r))
+        seas = [plant.SeaState(2.5, 8.0, direction=math.radians(90.0))]
+        comps = plant.sample_waves(seas, plant.ShipBatch.from_ship(ship, 1, 1.0), np.random.default_rng(2), 16)
+        rms.append(np.sqrt((_run(ship, comps, 1.0, 300.0)[:, 0] ** 2).mean()))
+    assert rms[1] / rms[0] == pytest.approx(2.0, rel=1e-9)
+
+
+def test_roll_excitation_is_averaged_over_the_length():
+    """In oblique seas the heeling moment is the beam-averaged slope times sin(X)/X, X = k L cos(mu) / 2."""
+    ship = presets.get("mariner")
+    batch = plant.ShipBatch.from_ship(ship, 1, 1.0)
+    sea = plant.SeaState(2.5, 8.0, direction=math.radians(135.0))
+    comps = plant.sample_waves(sea, batch, np.random.default_rng(0), 8, course=0.0)
+    c = comps._coef
+    mu = comps.direction - 0.0
+    x = c["kl"] * np.cos(mu)
+    want = c["roll"] * np.sin(mu) * plant.waves.box_factor(c["kb"] * np.sin(mu)) * np.sin(x) / x
+    np.testing.assert_allclose(c["w_roll"], want, rtol=1e-12)
+
+
+@pytest.mark.parametrize("name", STABLE)
+def test_roll_in_a_moderate_sea_stays_in_the_envelope(name):
+    """Rudder amidships, Hs 2.5 m, Tp 8 s, waves from every 30 deg, 3 seeds, 1200 s.
+
+    Maximum roll below 10 deg for the Mariner and 20 deg for the frigates. The 45 m zeefakkel, whose
+    estimated roll period (7.2 s) meets the sea's peak period, rolls more (beam seas about 20 deg,
+    the quarter about 25 deg): its bound here is the 30 deg its quadratic damping keeps it under.
+    """
+    ship = presets.get(name)
+    dirs = np.radians(np.arange(0, 360, 30))
+    seas = [plant.SeaState(2.5, 8.0, direction=d) for d in dirs for _ in range(3)]
+    batch = plant.ShipBatch.from_ship(ship, len(seas), 1.0)
+    comps = plant.sample_waves(seas, batch, np.random.default_rng(7), 32, course=0.0)
+    roll_max = math.degrees(np.abs(_run(ship, comps, 1.0, 1200.0)[:, 0]).max())
+    bound = 10.0 if name.startswith("mariner") else (30.0 if name == "zeefakkel" else 20.0)
+    assert roll_max < bound
+
+
+@pytest.mark.parametrize(("name", "low", "high"), [("mariner", 0.2, 6.0), ("frigate-9", 0.5, 4.0)])
+def test_beam_sea_rms_roll_is_that_of_ships_of_this_size(name, low, high):
+    """Beam seas Hs 2.5 m: RMS roll inside what ships operate in (NORDFORSK 1987: 6 deg merchant, 4 deg naval)."""
+    ship = presets.get(name)
+    seas = [plant.SeaState(2.5, 8.0, direction=math.radians(90.0))] * 4
+    batch = plant.ShipBatch.from_ship(ship, 4, 1.0)
+    comps = plant.sample_waves(seas, batch, np.random.default_rng(1), 32, course=0.0)
+    rms = math.degrees(np.sqrt((_run(ship, comps, 1.0, 1200.0)[:, 0] ** 2).mean()))
+    assert low < rms < high
+
+
+@pytest.mark.parametrize(("field", "value", "match"), [
+    ("roll_damping", -0.01, "roll_damping must be >= 0"),
+    ("roll_damping", 1.0, r"roll_damping must be in \[0, 1\)"),
+    ("roll_damping_quadratic", math.nan, "roll_damping_quadratic must be a finite number"),
+    ("roll_damping_quadratic", -1.0, "roll_damping_quadratic must be >= 0"),
+    ("roll_damping_quadratic", 50.0, r"roll_damping_quadratic must be in \[0, 5\]"),
+    ("roll_period", 0.5, r"roll_period must be in \[1, 60\]"),
+    ("roll_period", 40.0, "roll_period must imply a roll radius of gyration"),
+    ("metacentric_height", 30.0, r"metacentric_height must be in \(0, beam"),
+    ("pitch_damping", 3.0, r"pitch_damping must be in \[0, 2\]"),
+])
+def test_bad_roll_parameters_are_refused(field, value, match):
+    with pytest.raises(ValueError, match=match):
+        dataclasses.replace(presets.get("mariner").motions, **{field: value})
+
+
+def test_equivalent_damping_round_trip():
+    m = presets.get("mariner").motions
+    a = math.radians(10.0)
+    assert m.equivalent_roll_damping(a) == pytest.approx(0.10, rel=1e-12)
+    b = plant.quadratic_roll_damping(m.equivalent_roll_damping(a), m.roll_damping, a)
+    assert b == pytest.approx(m.roll_damping_quadratic, rel=1e-12)
+    with pytest.raises(ValueError, match="equivalent must be >= linear"):
+        plant.quadratic_roll_damping(0.01, 0.05, a)
