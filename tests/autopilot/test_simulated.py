@@ -121,8 +121,8 @@ def test_rate_limit_and_noise_are_measured_in_a_rough_sea() -> None:
     kw = dict(ship=MARINER, episode_duration=120.0, sea_state=plant.SeaState(4.0, 9.0, math.radians(90.0)))
     d = simulate_gains(kw, [3.5], [12.0], (0, 1), noise_free=True)[0]
     assert d.rate_saturation > 0.05  # the SOLAS gear (2.3 deg/s) cannot follow a 3.5-gain PD in waves
-    assert d.rudder_rate_rms_noise_free < d.rudder_rate_rms  # the default sensors' noise adds rudder rate
-    assert d.noise_rudder_rate_rms > 0.0
+    # at the rate limit the sensors' noise cannot add rudder rate: their share is measured in calm water
+    # (test_compass_noise_share_of_the_rudder_rate)
     assert d.heeling_error_amplitude > math.radians(0.1)  # the default card has J = 1
     assert 5.0 < d.heeling_error_period < 40.0
 
@@ -150,8 +150,11 @@ def test_validation_seeds_measure_on_other_episodes() -> None:
 
 
 def test_compass_noise_share_of_the_rudder_rate() -> None:
-    kw = dict(ship=MARINER, episode_duration=120.0, gyro=envs.RateGyro(noise=math.radians(0.2)))
+    kw = dict(ship=MARINER, episode_duration=120.0, gyro=envs.RateGyro(noise=math.radians(0.2)),
+              sea_state=plant.SeaState.calm())
     d = simulate_gains(kw, [3.5], [12.0], (0, 1), noise_free=True)[0]
+    assert d.rudder_rate_rms_noise_free < d.rudder_rate_rms  # the sensors' noise adds rudder rate
+    assert d.noise_rudder_rate_rms > 0.0
     # A noisy gyro: its noise (through Kp Td) is more of the rudder rate than the compass's (through Kp).
     assert 0.0 < d.compass_noise_rudder_rate_rms < d.noise_rudder_rate_rms
     assert d.rudder_rate_rms_noise_free <= d.rudder_rate_rms_compass_noise_free <= d.rudder_rate_rms

@@ -62,10 +62,12 @@ def test_steady_course_error_equals_the_deviation(calm_table: StudyTable) -> Non
                                    atol=math.radians(1e-5))
         assert np.all(m["heeling_amplitude"] < math.radians(1e-6))
     # Without tilt compensation the compass errs by the tilt of the vertical field (tan I = 2.2 deg
-    # per deg of heel): the rudder's heel feeds back and the strapdown loop keeps oscillating.
+    # per deg of heel): the rudder's heel feeds back and the strapdown loop keeps oscillating, lightly
+    # damped at the small roll of a calm sea (the linear roll damping, 0.05, alone acts there), so its
+    # mean error strays from the deviation by a few tenths of a degree.
     strap = t.where(mode="strapdown")
     assert np.all(strap["heeling_amplitude"] > math.radians(0.01))
-    np.testing.assert_allclose(strap["steady_error"], strap["deviation"], rtol=0, atol=math.radians(0.2))
+    np.testing.assert_allclose(strap["steady_error"], strap["deviation"], rtol=0, atol=math.radians(0.4))
     gimballed = t.where(mode="gimballed")
     assert np.all(np.abs(gimballed["deviation"]) > math.radians(0.5))  # the default card's deviation is real
     # Calm sea, no course change: a perfect compass steers for free, so all of J is the deviation's.

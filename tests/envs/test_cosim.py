@@ -140,12 +140,12 @@ def test_wave_phase_rotation_stays_on_the_exact_phase():
     for k in range(1, ANCHOR + 3):
         sim_env.step(a)
         if k in (1000, ANCHOR - 1, ANCHOR + 2):
-            theta = sim.waves.encounter_frequency * (sim.time + 0.5 * sim.dt)[:, None] + sim.waves.phase
-            assert np.allclose(sim._sin, np.sin(theta), rtol=0, atol=1e-11)
-            assert np.allclose(sim._cos, np.cos(theta), rtol=0, atol=1e-11)
+            theta = sim.response.frequency * sim.time[:, None] + sim.response.phase
+            assert np.allclose(sim._z_im, np.sin(theta), rtol=0, atol=1e-11)
+            assert np.allclose(sim._z_re, np.cos(theta), rtol=0, atol=1e-11)
         if k == ANCHOR:  # re-anchored on the exact phase
-            theta = sim.waves.encounter_frequency * (sim.time + 0.5 * sim.dt)[:, None] + sim.waves.phase
-            assert np.array_equal(sim._sin, np.sin(theta))
+            theta = sim.response.frequency * sim.time[:, None] + sim.response.phase
+            assert np.array_equal(sim._z_im, np.sin(theta))
 
 
 def test_cost_uses_the_wrapped_true_error_while_circling():

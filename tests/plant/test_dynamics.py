@@ -1,5 +1,6 @@
 """Batched stepping: exact discretisation, gear limits, batching, errors (plant/dynamics.py)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -79,8 +80,9 @@ def test_second_order_step_response_is_exact(dt):
 
 
 def test_full_linear_model_matches_continuous_integration():
-    """Yaw, roll and pitch with forcing: exact ZOH against a tight ODE solution."""
-    ship = _ideal(presets.get("mariner"))
+    """Yaw, roll and pitch with forcing: exact ZOH against a tight ODE solution (linear roll damping)."""
+    base = _ideal(presets.get("mariner"))
+    ship = dataclasses.replace(base, motions=dataclasses.replace(base.motions, roll_damping_quadratic=0.0))
     dt = 0.5
     batch = plant.ShipBatch.from_ship(ship, 1, dt)
     a, b, bf = plant.continuous_model(ship)
@@ -219,22 +221,31 @@ def test_step_is_pure():
     np.testing.assert_array_equal(plant.step(batch, replaced, cmd).yaw_rate, s1.yaw_rate)
 
 
-def test_norrbin_rk4_matches_tight_ode_solution():
-    """RK4 with substeps against DOP853 at rtol 1e-12, for two dt."""
+def test_nonlinear_terms_converge_to_a_tight_ode_solution():
+    """Norrbin term and quadratic roll damping (exponential trapezoidal rule) against DOP853 at rtol 1e-12:
+    a few parts in a million at the substeps the batch takes, and second order (the error falls fourfold when
+    the substep halves)."""
     base = presets.get("frigate-9")
     ideal = plant.Ship(base.steering, plant.SteeringGear.ideal(), base.motions, base.length, base.speed)
+    a, b, _ = plant.continuous_model(ideal)
+    cubic, quad = plant.dynamics.nonlinear_coefficients(ideal)
 
-    def final(dt):
-        b = plant.ShipBatch.from_ship(ideal, 1, dt)
-        return _run(b, np.full((round(60 / dt), 1), 0.3))[-1]
+    def rhs(t, x):
+        d = a @ x + b * 0.3
+        d[1] -= cubic * x[1] ** 3
+        d[4] -= quad * abs(x[4]) * x[4]
+        return d
 
-    ref = scipy.integrate.solve_ivp(
-        lambda t, x: [x[1], (base.steering.K * 0.3 - x[1] - base.steering.n3 * x[1] ** 3) / base.steering.T],
-        (0, 60), [0, 0], rtol=1e-12, atol=1e-14, method="DOP853").y[:, -1]
-    for dt in (0.1, 0.5):
-        s = final(dt)
-        assert s.heading[0] == pytest.approx(ref[0], rel=1e-9)
-        assert s.yaw_rate[0] == pytest.approx(ref[1], rel=1e-9)
+    ref = scipy.integrate.solve_ivp(rhs, (0, 60), np.zeros(7), rtol=1e-12, atol=1e-14, method="DOP853").y[:, -1]
+
+    def error(dt):
+        s = _run(plant.ShipBatch.from_ship(ideal, 1, dt), np.full((round(60 / dt), 1), 0.3))[-1]
+        got = np.array([s.heading[0], s.yaw_rate[0], s.roll[0], s.roll_rate[0]])
+        return np.abs(got - ref[[0, 1, 3, 4]]) / np.abs(ref[[0, 1, 3, 4]]).max()
+
+    assert error(0.5).max() < 5e-6
+    coarse, fine = error(0.6), error(0.3)  # one substep each (T_phi / 16 = 0.6 s)
+    assert np.all(fine[coarse > 1e-9] < coarse[coarse > 1e-9] / 3.0)
 
 
 def test_initial_state_and_forcing_zeros():
