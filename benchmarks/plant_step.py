@@ -6,7 +6,7 @@ Prints the time per call of
   calm water and with a wave forcing, at N = 1, 64, 1024 and 4096 ships;
 - ``plant.wave_forcing`` (32 components) at the reference course (heading=None) and at the
   current heading;
-- the Norrbin (RK4) frigate at N = 1 and 1024;
+- the Norrbin frigate (quadratic roll damping, lagged gear: substeps with the nonlinear corrector) at N = 1 and 1024;
 - gymnasium's ``CartPoleEnv.step`` (unwrapped) and ``CartPoleVectorEnv.step`` at the same N;
 
 and the ratio CartPole time / plant time (> 1: plant.step is faster than CartPole's step).
@@ -94,7 +94,7 @@ def main() -> None:
         batch = plant.ShipBatch.from_ship(frig, n, 0.1)
         state = plant.step(batch, plant.initial_state(batch), 0.05)
         t = _per_call(lambda b=batch, s=state: plant.step(b, s, 0.1), sec)
-        print(f"frigate-9 (Norrbin, RK4 x {batch._rk4['substeps']} substeps, lagged gear), N = {n}: "
+        print(f"frigate-9 (Norrbin, {int(batch.substeps[0])} substeps, lagged gear), N = {n}: "
               f"{t * 1e6:.2f} us")
     b1 = plant.ShipBatch.from_ship(ship, 1, 0.1)
     s1 = plant.step(b1, plant.initial_state(b1), 0.05)

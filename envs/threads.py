@@ -106,21 +106,25 @@ class ThreadChoice:
             return False
         if self.mode == "parallel":
             return True
-        self._countdown -= 1
-        if self._countdown <= 0 or self._time[not self.parallel] == 0.0:
+        if self._time[self.parallel] == 0.0:  # the chosen kind first, then the other once
+            return self.parallel
+        if self._time[not self.parallel] == 0.0:
             return not self.parallel
-        return self.parallel
+        self._countdown -= 1
+        return (not self.parallel) if self._countdown <= 0 else self.parallel
 
     def record(self, parallel: bool, seconds: float) -> None:
         """Take the time of a step that ran ``parallel`` (s), and choose again after a probe."""
         if not self.possible or self.mode == "parallel":
             return
-        old = self._time[parallel]
-        self._time[parallel] = seconds if old == 0.0 else old + _SMOOTHING * (seconds - old)
         if parallel == self.parallel:
+            old = self._time[parallel]
+            self._time[parallel] = seconds if old == 0.0 else old + _SMOOTHING * (seconds - old)
             return
-        # a probe of the other kind: switch if it was faster, else probe less often
-        if self._time[parallel] < self._time[self.parallel]:
+        # a probe of the other kind (its old average is stale: replaced): switch if it was faster, else
+        # probe less often
+        self._time[parallel] = seconds
+        if seconds < self._time[self.parallel]:
             self.parallel = parallel
             self._interval = PROBE_FIRST
         else:

@@ -39,7 +39,7 @@ from ._checks import real_scalar
 from .dynamics import ShipBatch, ShipState, initial_state, step
 from .nomoto import NomotoSecondOrder
 from .ship import Ship
-from .simulate import Trajectory, track_increment
+from .simulate import MAX_STEPS, Trajectory, track_increment
 
 
 # ---------------------------------------------------------------- IMO MSC.137(76)
@@ -232,6 +232,7 @@ def zigzag(
         if max_time is None
         else real_scalar("max_time", max_time, positive=True)
     )
+    _check_steps(max_time, dt)
     batch = ShipBatch.from_ship(ship, 1, dt)
     state = initial_state(batch)
     sign = 1.0  # side of the current rudder order
@@ -432,6 +433,7 @@ def turning_circle(
         if max_time is None
         else real_scalar("max_time", max_time, positive=True)
     )
+    _check_steps(max_time, dt)
     batch = ShipBatch.from_ship(ship, 1, dt)
     state = initial_state(batch)
     rec = _Recorder(ship, state, rudder)
@@ -473,3 +475,11 @@ def initial_turning(ship: Ship, *, dt: float = 0.1) -> float:
         rec.add(t, state, rudder)
     t10, _x, _y = _crossing(rec.rows, math.radians(10.0), ship.speed)
     return ship.speed * t10
+
+
+def _check_steps(max_time: float, dt: float) -> None:
+    """Refuse a manoeuvre whose max_time / dt exceeds plant.simulate's MAX_STEPS (a unit mistake in dt)."""
+    steps = max_time / dt
+    if steps > MAX_STEPS:
+        raise ValueError(f"max_time / dt must be at most {MAX_STEPS:,} steps, got max_time {max_time:g} s and "
+                         f"dt {dt!r} s ({steps:,.0f} steps): is dt in seconds?")

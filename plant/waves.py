@@ -70,6 +70,10 @@ from .motions import GRAVITY
 
 SPECTRA = ("jonswap", "pierson-moskowitz")
 
+MAX_STEEPNESS = 1.0 / 7.0
+"""Largest Hs / lambda_p accepted: a single deep-water wave breaks beyond H / lambda = 1/7 (Michell 1893);
+real seas stay below about 1/15 (DNV-RP-C205, 3.5.5.4)."""
+
 FloatArray = NDArray[np.float64]
 
 
@@ -80,7 +84,8 @@ class SeaState:
     Parameters
     ----------
     significant_height : float
-        Significant wave height Hs, m (>= 0; 0 is calm water).
+        Significant wave height Hs, m (>= 0; 0 is calm water), at most 1/7 of the peak wavelength
+        (MAX_STEEPNESS: steeper waves break).
     peak_period : float
         Peak period Tp, s (> 0).
     direction : float, optional
@@ -111,11 +116,23 @@ class SeaState:
             raise ValueError(f"spectrum must be one of {SPECTRA}, got {self.spectrum!r}")
         if self.gamma < 1.0:
             raise ValueError(f"gamma must be >= 1, got {self.gamma!r}")
+        steepness = self.significant_height / self.peak_wavelength
+        if steepness > MAX_STEEPNESS:
+            raise ValueError(
+                f"significant_height must be at most 1/7 of the peak wavelength g Tp^2 / (2 pi) = "
+                f"{self.peak_wavelength:.4g} m (waves steeper than that break), i.e. <= "
+                f"{MAX_STEEPNESS * self.peak_wavelength:.4g} m for peak_period {self.peak_period:g} s; "
+                f"got {self.significant_height!r} m")
 
     @classmethod
     def calm(cls, weather_helm: float = 0.0) -> SeaState:
         """Calm water (no waves), optionally with a constant yaw disturbance (rad)."""
         return cls(significant_height=0.0, weather_helm=weather_helm)
+
+    @property
+    def peak_wavelength(self) -> float:
+        """Deep-water wavelength at the peak period, g Tp^2 / (2 pi), m."""
+        return GRAVITY * self.peak_period**2 / (2.0 * math.pi)
 
     @property
     def peak_frequency(self) -> float:

@@ -1,0 +1,101 @@
+"""Threads that share the machine (envs/threads.py): the timed choice, the lock, every threading layer.
+
+The numbers never depend on how a step ran: serial or parallel, from one Python thread or several,
+in this process or a forked or spawned one, under numba's omp, tbb or workqueue layer.
+"""
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from envs import threads
+
+
+def test_the_choice_follows_the_faster_kind_and_probes_less_often_while_it_holds():
+    choice = threads.ThreadChoice(4096, mode="auto")
+    if not choice.possible:
+        pytest.skip("one usable core or thread here")
+    assert choice.next() is True  # parallel first, then the serial kind is tried once
+    choice.record(True, 1e-3)
+    assert choice.next() is False
+    choice.record(False, 5e-3)  # serial slower: stay parallel, probe after twice the interval
+    assert choice.parallel and choice._interval == 2 * threads.PROBE_FIRST
+    runs = [choice.next() for _ in range(2 * threads.PROBE_FIRST - 1)]
+    assert all(runs)
+    assert choice.next() is False  # the probe
+    choice.record(False, 5e-3)
+    assert choice.parallel and choice._interval == 4 * threads.PROBE_FIRST
+    # a load arrives: parallel steps become slow, the next probe finds serial faster and switches
+    while choice.next():
+        choice.record(True, 50e-3)
+    choice.record(False, 5e-3)
+    assert not choice.parallel and choice._interval == threads.PROBE_FIRST
+    # and when it goes, the probe of the parallel kind switches back
+    while not choice.next():
+        choice.record(False, 5e-3)
+    choice.record(True, 1e-3)
+    assert choice.parallel
+
+
+def test_small_batches_serial_mode_and_bad_variable():
+    assert not threads.ThreadChoice(threads.PARALLEL_MIN - 1).possible
+    assert not threads.ThreadChoice(100_000, mode="serial").possible
+    with pytest.raises(ValueError, match="mode must be one of auto, serial, parallel"):
+        threads.ThreadChoice(10, mode="fast")
+    os.environ["LUBBERLINE_THREADS"] = "fast"
+    try:
+        with pytest.raises(ValueError, match="LUBBERLINE_THREADS must be one of auto, serial, parallel, got 'fast'"):
+            threads.mode_from_environment()
+    finally:
+        del os.environ["LUBBERLINE_THREADS"]
+
+
+_SCRIPT = textwrap.dedent("""
+    import multiprocessing, sys
+    from concurrent.futures import ThreadPoolExecutor, ProcessPoolExecutor
+    import numpy as np
+    import numba
+    from envs import CourseKeepingVectorEnv
+
+    def run(seed, mode=None):
+        import os
+        if mode:
+            os.environ["LUBBERLINE_THREADS"] = mode
+        env = CourseKeepingVectorEnv(num_envs=300, episode_steps=20)
+        env.reset(seed=seed)
+        out = [env.step(np.full((300, 1), 0.2, dtype=np.float32))[0] for _ in range(25)]
+        return np.array(out)
+
+    if __name__ == "__main__":
+        reference = run(3, "serial")
+        with ThreadPoolExecutor(3) as pool:  # concurrent simulations from threads (Dask's default workers)
+            results = list(pool.map(run, [3, 3, 3], ["parallel"] * 3))
+        for method in ("fork", "spawn"):
+            with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context(method)) as pool:
+                results += list(pool.map(run, [3, 3], ["parallel"] * 2))
+        results.append(run(3, "parallel"))
+        assert all(np.array_equal(r, reference) for r in results), "numbers differ"
+        print("layer", numba.threading_layer(), "ok", len(results))
+""")
+
+
+@pytest.mark.parametrize("layer", ["workqueue", "omp", "tbb"])
+def test_every_threading_layer_gives_the_serial_numbers_from_threads_and_processes(layer, tmp_path):
+    if layer == "tbb":
+        pytest.importorskip("tbb", reason="the tbb wheel is not installed (pip install tbb)")
+    script = tmp_path / "run.py"
+    script.write_text(_SCRIPT)
+    env = dict(os.environ, NUMBA_THREADING_LAYER=layer, NUMBA_NUM_THREADS="2")
+    env.pop("LUBBERLINE_THREADS", None)
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+    proc = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=600,
+                          cwd=tmp_path)
+    if proc.returncode != 0 and "No threading layer could be loaded" in proc.stderr:
+        pytest.skip(f"numba cannot load its {layer} layer here")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert f"layer {layer} ok" in proc.stdout
