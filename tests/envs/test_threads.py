@@ -85,17 +85,18 @@ _SCRIPT = textwrap.dedent("""
 
 @pytest.mark.parametrize("layer", ["workqueue", "omp", "tbb"])
 def test_every_threading_layer_gives_the_serial_numbers_from_threads_and_processes(layer, tmp_path):
-    if layer == "tbb":
-        pytest.importorskip("tbb", reason="the tbb wheel is not installed (pip install tbb)")
     script = tmp_path / "run.py"
     script.write_text(_SCRIPT)
     env = dict(os.environ, NUMBA_THREADING_LAYER=layer, NUMBA_NUM_THREADS="2")
     env.pop("LUBBERLINE_THREADS", None)
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+    # the tbb wheel (pip install tbb) puts libtbb beside the interpreter's prefix, off the loader's path
+    env["LD_LIBRARY_PATH"] = os.path.join(sys.prefix, "lib") + os.pathsep + env.get("LD_LIBRARY_PATH", "")
     proc = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=600,
                           cwd=tmp_path)
-    if proc.returncode != 0 and "No threading layer could be loaded" in proc.stderr:
-        pytest.skip(f"numba cannot load its {layer} layer here")
+    if proc.returncode != 0 and ("No threading layer could be loaded" in proc.stderr
+                                 or "TBB is required" in proc.stderr):
+        pytest.skip(f"numba cannot load its {layer} layer here (for tbb: pip install tbb)")
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert f"layer {layer} ok" in proc.stdout
