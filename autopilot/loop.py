@@ -30,6 +30,7 @@ model is plant.NomotoSecondOrder.linear_coefficients.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -40,6 +41,7 @@ from numpy.typing import NDArray
 from plant.gear import SteeringGear
 from plant.nomoto import NomotoFirstOrder, NomotoSecondOrder
 from plant.ship import Ship
+from plant.shipfile import as_ship
 
 from .controller import FilterRatio, PDAutopilot
 
@@ -77,11 +79,12 @@ class LinearPlant(NamedTuple):
         return self.gear.transfer_function() * self.steering.transfer_function()
 
 
-_MODEL_KINDS = "a NomotoFirstOrder, a NomotoSecondOrder or a plant.Ship"
+_MODEL_KINDS = ("a NomotoFirstOrder, a NomotoSecondOrder, a plant.Ship, a preset name or the path of a "
+                "ship file")
 
 
 def as_linear_plant(model: object, name: str = "model") -> LinearPlant:
-    """Resolve a bare Nomoto model (ideal gear) or a plant.Ship into a LinearPlant.
+    """Resolve a bare Nomoto model (ideal gear), a plant.Ship, a preset name or a ship file into a LinearPlant.
 
     A Norrbin model (n3 != 0) enters by its linearisation about straight
     running (the cubic term has zero slope at r = 0, as in
@@ -94,6 +97,8 @@ def as_linear_plant(model: object, name: str = "model") -> LinearPlant:
     """
     if isinstance(model, LinearPlant):
         return model
+    if isinstance(model, str | os.PathLike):
+        model = as_ship(model, name)  # a preset name or a ship file (ValueError naming it otherwise)
     if isinstance(model, NomotoFirstOrder | NomotoSecondOrder):
         steering, gear, label = model, SteeringGear.ideal(), ""
     elif isinstance(model, Ship):  # Ship validates its own steering model and gear

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from numbers import Integral, Real
@@ -345,16 +346,12 @@ def _check_int(name: str, value: object, low: int) -> int:
 
 
 def _resolve_ship(model: object) -> plant.Ship:
-    if isinstance(model, str):
-        names = tuple(plant.presets.names())
-        if model not in names:
-            raise ValueError(f"model must be a plant.Ship or one of the preset names {list(names)}, "
-                             f"got {model!r}")
-        return plant.presets.get(model)
+    if isinstance(model, str | os.PathLike):
+        return plant.as_ship(model, "model")  # a preset name or a ship file
     if isinstance(model, plant.Ship):
         return model
-    raise TypeError(f'method="simulation" needs a plant.Ship or a preset name (the co-simulation needs the '
-                    f"ship's gear, roll model, length and speed, not only its Nomoto model), got "
+    raise TypeError(f'method="simulation" needs a plant.Ship, a preset name or a ship file (the co-simulation '
+                    f"needs the ship's gear, roll model, length and speed, not only its Nomoto model), got "
                     f"{type(model).__name__}")
 
 

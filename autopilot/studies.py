@@ -497,8 +497,8 @@ def deviation_impact(
 
     Parameters
     ----------
-    ship : plant.Ship or str
-        The ship or a preset name.
+    ship : plant.Ship, str or os.PathLike
+        The ship, a preset name or the path of a ship file (plant.as_ship).
     autopilot : PDAutopilot or TuningResult
         The tuned autopilot (scalar gains; its derivative filter and integral action are used).
     courses : array_like, optional

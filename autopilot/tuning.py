@@ -236,9 +236,10 @@ def tune(
 
     Parameters
     ----------
-    model : NomotoFirstOrder, NomotoSecondOrder or plant.Ship
+    model : NomotoFirstOrder, NomotoSecondOrder, plant.Ship, str or os.PathLike
         The ship (a bare Nomoto model has an ideal gear; a Ship's gear lag
-        enters the loop and its limits are checked against the step response).
+        enters the loop and its limits are checked against the step response),
+        or a preset name or the path of a ship file (plant.as_ship).
     weight : float, optional
         Rudder weight lambda (>= 0, dimensionless). Default 0.1.
     step : float, optional

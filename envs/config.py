@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -351,7 +352,7 @@ class CourseKeepingConfig:
     def from_keywords(
         cls,
         *,
-        ship: str | plant.Ship = "mariner",
+        ship: str | os.PathLike[str] | plant.Ship = "mariner",
         field: compass.EarthField | None = None,
         position: tuple[float, float] | None = None,
         date: _dt.date | float | None = None,
@@ -374,14 +375,7 @@ class CourseKeepingConfig:
     ) -> CourseKeepingConfig:
         """Resolve and validate the environments' keywords (documented in CourseKeepingEnv)."""
         # ship
-        if isinstance(ship, str):
-            names = tuple(plant.presets.names())
-            if ship not in names:
-                raise ValueError(f"ship must be a plant.Ship or one of the preset names {list(names)}, "
-                                 f"got {ship!r}")
-            ship_ = plant.presets.get(ship)
-        else:
-            ship_ = _instance("ship", ship, plant.Ship, "a plant.Ship or a preset name")
+        ship_ = plant.as_ship(ship, "ship")  # a Ship, a preset name or a ship file's path
         if not math.isfinite(ship_.gear.rudder_limit):
             raise ValueError("ship.gear.rudder_limit must be finite: the action is a fraction of it (use a "
                              "large finite limit for a gear without saturation), got "

@@ -100,8 +100,9 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     render_mode : {None, "human", "rgb_array"}
         ``rgb_array`` returns an (320, 640, 3) uint8 frame drawn headless with matplotlib's Agg.
-    ship : str or plant.Ship
-        A preset name of ``plant.presets`` (default "mariner") or a Ship. Its rudder limit
+    ship : str, os.PathLike or plant.Ship
+        A preset name of ``plant.presets`` (default "mariner"), the path of a ship file (TOML,
+        plant.Ship.from_toml) or a Ship. Its rudder limit
         must be finite (the action scales it).
     field : compass.EarthField, optional
         The earth's field; or ``position=(latitude_deg, longitude_deg)`` and ``date``

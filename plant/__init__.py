@@ -6,6 +6,7 @@ plant imports nothing else of lubberline (see DESIGN.md, layering).
 from . import presets
 from .dynamics import Forcing, ShipBatch, ShipState, continuous_model, initial_state, step
 from .gear import DEFAULT_RATE_LIMIT, DEFAULT_RUDDER_LIMIT, SteeringGear
+from .identification import IdentificationResult, PoorlyExcitedTrialWarning, identify
 from .manoeuvres import (
     TurningCircleResult,
     ZigZagResult,
@@ -18,8 +19,11 @@ from .manoeuvres import (
 )
 from .motions import ShipMotions
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder, SteeringModel
+from .nondimensional import at_speed, nondimensional
 from .ship import Ship
+from .shipfile import as_ship
 from .simulate import Trajectory, simulate
+from .trial import Trial, sampled_zigzag
 from .waves import (
     SeaState,
     WaveComponents,
@@ -28,6 +32,7 @@ from .waves import (
     wave_forcing,
     wave_forcing_from_phase,
 )
+from .zigzag_analysis import ZigZagNomoto, ZigZagSummary, nomoto_from_zigzag
 
 __all__ = [
     "DEFAULT_RATE_LIMIT",
@@ -61,4 +66,19 @@ __all__ = [
     "wave_forcing",
     "wave_forcing_from_phase",
     "zigzag",
+]
+
+# Bringing your own ship: identification from a trial, the ship file, non-dimensional forms.
+__all__ += [
+    "IdentificationResult",
+    "PoorlyExcitedTrialWarning",
+    "Trial",
+    "ZigZagNomoto",
+    "ZigZagSummary",
+    "as_ship",
+    "at_speed",
+    "identify",
+    "nomoto_from_zigzag",
+    "nondimensional",
+    "sampled_zigzag",
 ]

@@ -6,6 +6,7 @@ stepping of dynamics.py. Sources of the models: nomoto.py, gear.py, motions.py.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import control
@@ -34,6 +35,9 @@ class Ship:
         Service speed U, m/s (> 0), at which the steering model holds.
     name : str, optional
         A label.
+    notes : str, optional
+        Where the numbers come from (sources, estimates, how they were identified): free text,
+        kept with the ship in its ship file.
     """
 
     steering: NomotoFirstOrder | NomotoSecondOrder
@@ -42,6 +46,7 @@ class Ship:
     length: float
     speed: float
     name: str = ""
+    notes: str = ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.steering, NomotoFirstOrder | NomotoSecondOrder):
@@ -57,6 +62,48 @@ class Ship:
         object.__setattr__(self, "speed", real_scalar("speed", self.speed, positive=True))
         if not isinstance(self.name, str):
             raise TypeError(f"name must be a str, got {self.name!r}")
+        if not isinstance(self.notes, str):
+            raise TypeError(f"notes must be a str, got {self.notes!r}")
+
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike[str]) -> Ship:
+        """Read a ship file (TOML; the format of :mod:`plant.shipfile`), every key checked.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file.
+
+        Returns
+        -------
+        Ship
+
+        Raises
+        ------
+        ValueError
+            A file that cannot be read or is not TOML, an unknown or missing key, or a value of
+            the wrong type or out of range; the message names the file and the key.
+        """
+        from .shipfile import read_ship
+
+        return read_ship(path)
+
+    def to_toml(self, path: str | os.PathLike[str] | None = None) -> str:
+        """Write the ship as a ship file (TOML), and return its text.
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            Where to write; None only returns the text.
+
+        Returns
+        -------
+        str
+            The file's text.
+        """
+        from .shipfile import write_ship
+
+        return write_ship(self, path)
 
     @property
     def length_over_speed(self) -> float:
