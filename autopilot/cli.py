@@ -207,6 +207,19 @@ def _preset(text: str) -> str:
     return text
 
 
+def _ship_spec(text: str) -> str:
+    """A SHIP argument: a preset name or the path of a ship file (read, and checked, when used)."""
+    import plant
+
+    names = plant.presets.names()
+    if text in names or Path(text).is_file() or text.lower().endswith(".toml"):
+        return text
+    raise argparse.ArgumentTypeError(f"unknown ship {text!r}: give a preset ({', '.join(names)}) or the "
+                                     "path of a "
+                                     "ship file (.toml; 'lubberline ship export mariner > my.toml' "
+                                     "makes one)")
+
+
 def _date(text: str) -> _dt.date | float:
     try:
         return _dt.date.fromisoformat(text)
@@ -239,9 +252,11 @@ def _png(text: str) -> Path:
 
 
 def _ship(name: str) -> Any:
+    """The ship of a SHIP argument: a preset, or a ship file read and checked (its errors name file and "
+      "key)."""
     import plant
 
-    return plant.presets.get(name)
+    return plant.as_ship(name, "SHIP")
 
 
 def _linear_ship(ship: Any) -> tuple[Any, bool]:
@@ -297,17 +312,26 @@ def _wmm(latitude_deg: float, longitude_deg: float, date: _dt.date | float | Non
         raise
 
 
-def _read_csv(path: str, columns: Sequence[str]) -> dict[str, NDArray[np.float64]]:
-    """Numeric columns of a CSV file ('-' for stdin); '#' lines are comments; extra columns are ignored."""
+def _read_text(path: str) -> str:
+    """The text of a file ('-' for stdin), or a UserError naming it."""
     try:
         if path == "-":
-            text = sys.stdin.read()
-        else:
-            text = Path(path).read_text(encoding="utf-8-sig")
+            return sys.stdin.read()
+        return Path(path).read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise UserError(f"cannot read {path!r}: {exc.strerror or exc}") from None
     except UnicodeDecodeError:
         raise UserError(f"{path!r} is not a UTF-8 text (CSV) file") from None
+
+
+def _read_csv(path: str, columns: Sequence[str], optional: Sequence[str] = (),
+              text: str | None = None) -> dict[str, NDArray[np.float64]]:
+    """Numeric columns of a CSV file ('-' for stdin); '#' lines are comments; extra columns are ignored.
+
+    ``optional`` columns are read when the header names them (and absent from the result otherwise);
+    ``text`` is the file's text when the caller has read it already.
+    """
+    text = _read_text(path) if text is None else text
     lines = [(i + 1, line) for i, line in enumerate(text.splitlines())
              if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
@@ -318,6 +342,7 @@ def _read_csv(path: str, columns: Sequence[str]) -> dict[str, NDArray[np.float64
     if missing:
         raise UserError(f"{path!r} line {header_no}: missing column(s) {', '.join(missing)}; the header must "
                         f"name {', '.join(columns)} (found {', '.join(names)})")
+    columns = [*columns, *(c for c in optional if c in names)]
     index = [names.index(c) for c in columns]
     rows: list[list[float]] = []
     numbers = (n for n, _ in lines[1:])
@@ -367,6 +392,8 @@ class Run:
     info: dict[str, NDArray[np.float64]]
     cost: NDArray[np.float64]
     config: Any
+    rate: NDArray[np.float64] | None = None
+    """The measured rate of turn the autopilot saw (observation 1), rad/s, (n_ships, steps + 1)."""
 
     @property
     def time(self) -> NDArray[np.float64]:
@@ -391,6 +418,8 @@ def run_course_change(controller: Any, episodes: int, seed: int, env_keywords: M
         record = {k: np.empty((episodes, steps + 1)) for k in envs.INFO_KEYS}
         for k in envs.INFO_KEYS:
             record[k][:, 0] = info[k]
+        rate = np.empty((episodes, steps + 1))
+        rate[:, 0] = obs[:, 1]
         cost = np.zeros(episodes)
         chunk = max(steps // 50, 1)
         for i in range(steps):
@@ -398,9 +427,10 @@ def run_course_change(controller: Any, episodes: int, seed: int, env_keywords: M
             cost -= reward
             for k in envs.INFO_KEYS:
                 record[k][:, i + 1] = info[k]
+            rate[:, i + 1] = obs[:, 1]
             if progress is not None and (i + 1) % chunk == 0:
                 progress.update(chunk)
-        return Run(record, cost, env.config)
+        return Run(record, cost, env.config, rate)
     finally:
         env.close()
 
@@ -551,14 +581,32 @@ def cmd_deviation(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline deviation``."""
     import compass
 
-    table = _read_csv(args.csv, DEVIATION_COLUMNS)
-    z = np.radians(table["heading_deg"])
-    dev = np.radians(table["deviation_deg"])
+    text = _read_text(args.csv)
+    source: dict[str, Any] = {}
+    if nmea_text(text):
+        log = _nmea_log(args.csv, text)
+        z, dev, sources = log.deviation_table(max_age=args.max_age_s)
+        source = {"nmea": {"report": log.report(), "counts": log.counts, "variation_sources": sources}}
+        what = f"NMEA log {args.csv} ({log.report()}); variation from " + ", ".join(
+            f"{k} {v}" for k, v in sources.items() if v and k != "unpaired") + (
+            f"; {sources['unpaired']} compass sentences without an HDT" if sources["unpaired"] else "")
+        measured_deg = np.degrees(dev)
+    else:
+        table = _read_csv(args.csv, DEVIATION_COLUMNS, text=text)
+        z = np.radians(table["heading_deg"])
+        dev = np.radians(table["deviation_deg"])
+        what = f"Deviation table {args.csv}"
+        measured_deg = table["deviation_deg"]
     analysis = compass.analyse_deviation(z, dev, harmonics=args.harmonics)
     coef = analysis.degrees()
-    lines = [f"Deviation table {args.csv}: {z.size} headings, {analysis.method} fit, "
+    lines = [f"{what}: {z.size} headings, {analysis.method} fit, "
              f"{analysis.harmonics} harmonic pair(s)",
              "  coefficient    deg"]
+    gap = _largest_heading_gap(z)
+    if gap > math.radians(90.0):
+        lines.insert(1, f"  warning: no heading within a sector of {_deg(gap):.0f} deg: the coefficients are "
+                        "poorly determined (swing the ship through all headings)")
+        source["warning"] = lines[1].strip()
     meaning = {"A": "constant", "B": "sin z", "C": "cos z", "D": "sin 2z", "E": "cos 2z", "F": "sin 3z",
                "G": "cos 3z", "H": "sin 4z", "I": "cos 4z"}
     for name, v in coef.items():
@@ -578,7 +626,8 @@ def cmd_deviation(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "coefficients_deg": coef,
         "residual_std": [{"kept": n, "last": name, "residual_std_deg": float(r)}
                          for n, (name, r) in enumerate(zip(analysis.names, resid, strict=True), start=1)],
-        "max_abs_residual_deg": float(np.max(np.abs(fitted - table["deviation_deg"]))),
+        "max_abs_residual_deg": float(np.max(np.abs(fitted - measured_deg))),
+        **source,
     }
     if args.plot is not None:
         from . import plots
@@ -588,6 +637,12 @@ def cmd_deviation(args: argparse.Namespace, out: io.TextIOBase) -> int:
         lines.append(f"figure: {data['plot']}")
     _emit(args, "\n".join(lines), data, out)
     return EXIT_OK
+
+
+def _largest_heading_gap(z: NDArray[np.float64]) -> float:
+    """The widest sector of compass headings (rad) with no sample in it."""
+    ordered = np.sort(np.mod(z, 2.0 * math.pi))
+    return float(np.max(np.diff(np.concatenate([ordered, ordered[:1] + 2.0 * math.pi]))))
 
 
 def cmd_swing(args: argparse.Namespace, out: io.TextIOBase) -> int:
@@ -816,6 +871,9 @@ def cmd_simulate(args: argparse.Namespace, out: io.TextIOBase) -> int:
                  f"{args.heading_mode} compass")
         data["plot"] = _save_figure(_course_plot(run, 0, title, predicted), args.plot)
         lines.append(f"figure: {data['plot']}")
+    if args.nmea is not None:
+        data["nmea"] = _write_nmea(args, run, field, ship)
+        lines.append(f"NMEA 0183 log: {data['nmea']} (RMC, HDT, HDG, ROT, RSA every {args.dt_s:g} s)")
     _emit(args, "\n".join(lines), data, out)
     return EXIT_OK
 
@@ -837,7 +895,11 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
 
     from . import tuning
 
-    ship = plant.presets.get("mariner")
+    ship = _ship(args.ship)
+    linear, _ = _linear_ship(ship)
+    label = ("the Mariner (Chislett & Stroem-Tejsen 1965)" if args.ship == "mariner"
+             else f"{ship.name or args.ship} ({args.ship})")
+    title = "Mariner" if args.ship == "mariner" else (ship.name or args.ship)
     change = math.radians(60.0)
     initial = 0.0
     lat, lon = (DEMO_PORT[1], DEMO_PORT[2]) if args.latitude is None else (args.latitude, args.longitude)
@@ -848,7 +910,7 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
     field = _wmm(lat, lon, args.date)
     sea = plant.SeaState(significant_height=SEA_STATES["moderate"][0], peak_period=SEA_STATES["moderate"][1],
                          direction=math.radians(150.0))
-    result = tuning.tune(ship, weight=args.weight, step=change)
+    result = tuning.tune(linear, weight=args.weight, step=change)
     kw = {"ship": ship, "field": field, "deviation_card": DEMO_DEVIATION_CARD, "sea_state": sea,
           "dt": 1.0, "episode_duration": args.duration_s, "weight": args.weight,
           "scenario": envs.Scenario.fixed(initial, change)}
@@ -881,7 +943,7 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
     heel_pred_rms = float(np.sqrt(np.mean(heel_pred**2)))
     s = result.step_response
     lines = [
-        f"lubberline demo: the Mariner (Chislett & Stroem-Tejsen 1965) changes course 000 -> 060 deg off "
+        f"lubberline demo: {label} changes course 000 -> 060 deg off "
         f"{place} on {when}",
         f"  earth's field (WMM2025): H = {field.horizontal / _MICRO:.2f} uT, "
         f"Z = {field.vertical / _MICRO:.2f} uT, "
@@ -912,7 +974,7 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
         f"    J phi cos z - I theta sin z (THEORY.md 6) predicts RMS {_deg(heel_pred_rms):.2f} deg",
     ]
     data: dict[str, Any] = {
-        "ship": "mariner", "place": place, "latitude_deg": lat, "longitude_deg": lon, "date": str(when),
+        "ship": args.ship, "place": place, "latitude_deg": lat, "longitude_deg": lon, "date": str(when),
         "field": {"horizontal_uT": field.horizontal / _MICRO, "vertical_uT": field.vertical / _MICRO,
                   "dip_deg": _deg(field.inclination), "declination_deg": _deg(field.declination)},
         "deviation_card": DEMO_DEVIATION_CARD, "heeling_coefficient_J": co.J,
@@ -931,7 +993,7 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
     }
     if not args.no_plot:
         data["plot"] = _save_figure(
-            _course_plot(run, 0, f"Mariner, 000 -> 060 deg off {place}, moderate sea, deviating heeling "
+            _course_plot(run, 0, f"{title}, 000 -> 060 deg off {place}, moderate sea, deviating heeling "
                          "compass", predicted), args.plot)
         lines.append(f"\n  figure: {data['plot']}")
     else:
@@ -1098,6 +1160,197 @@ def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
     return EXIT_OK
 
 
+# ============================================================================ your own ship
+TRIAL_COLUMNS = ("time_s", "heading_deg", "rudder_deg")
+"""Required columns of the trial CSV (see ``lubberline identify --help``)."""
+
+TRIAL_OPTIONAL_COLUMNS = ("rate_deg_s", "speed_m_s", "run")
+"""Optional columns of the trial CSV."""
+
+
+def nmea_text(text: str) -> bool:
+    """True when a file's text is an NMEA 0183 log (its first non-blank line starts with $ or !)."""
+    from .nmea import looks_like_nmea
+
+    return looks_like_nmea(text)
+
+
+def _nmea_log(path: str, text: str) -> Any:
+    """The log read from ``text`` (the file ``path``); a UserError when nothing of it is usable."""
+    from . import nmea
+
+    log = nmea.read_log(text.splitlines())
+    log = dataclasses.replace(log, source=path)
+    if log.counts["used"] == 0:
+        raise UserError(f"{path!r}: no usable NMEA sentence ({log.report()})")
+    return log
+
+
+def _read_trial(path: str) -> tuple[Any, dict[str, Any]]:
+    """The plant.Trial of a trial CSV or NMEA log, and how the file was read."""
+    import plant
+
+    text = _read_text(path)
+    if nmea_text(text):
+        log = _nmea_log(path, text)
+        return log.trial(name=path), {"format": "nmea", "report": log.report(), "counts": log.counts}
+    table = _read_csv(path, TRIAL_COLUMNS, TRIAL_OPTIONAL_COLUMNS, text=text)
+    heading = np.radians(np.unwrap(table["heading_deg"], period=360.0))
+    run = table.get("run")
+    if run is not None and np.any(run != np.round(run)):
+        raise UserError(f"{path!r}: column run must hold whole numbers (one label per manoeuvre)")
+    rate = np.radians(table["rate_deg_s"]) if "rate_deg_s" in table else None
+    try:
+        trial = plant.Trial(table["time_s"], heading, np.radians(table["rudder_deg"]), rate,
+                            table.get("speed_m_s"), run, name=path)
+    except ValueError as exc:
+        raise UserError(f"{path!r}: {exc}") from None
+    return trial, {"format": "csv", "columns": list(table)}
+
+
+def cmd_identify(args: argparse.Namespace, out: io.TextIOBase) -> int:
+    """``lubberline identify``."""
+    import plant
+
+    trial, how = _read_trial(args.trial)
+    if args.like is not None and args.ship_file is None:
+        raise UserError("--like says where the rest of the ship comes from: it needs --ship-file")
+    like = _ship(args.like or "mariner")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", plant.PoorlyExcitedTrialWarning)
+        result = plant.identify(trial, args.model, rudder_offset=not args.no_offset, n1=args.n1, like=like)
+    del caught  # the same cautions are in result.warnings
+    names = [n for n in result.model_names if n != "rudder_offset"]
+    data: dict[str, Any] = {"file": args.trial, "model": args.model, "read": how}
+    for n in names:
+        data[n] = result.value(n)
+        data[f"std_{n}"] = result.std(n)
+    data["units"] = {n: {"K": "1/s", "n3": "s^2"}.get(n, "s") for n in names}
+    if args.model == "norrbin":
+        data["n1"] = result.n1
+    data["rudder_offset_deg"] = _deg(result.rudder_offset)
+    data["std_rudder_offset_deg"] = _deg(result.std("rudder_offset")) if not args.no_offset else 0.0
+    data["fit_percent"] = result.fit_percent
+    data["residual_rms"] = {"heading_deg": _deg(result.noise_std["heading"]),
+                            **({"rate_deg_s": _deg(result.noise_std["rate"])} if "rate" in result.noise_std
+                               else {})}
+    cond = result.conditions
+    data["conditions"] = {"runs": cond["runs"], "samples": cond["samples"], "duration_s": cond["duration"],
+                          "sample_step_s": cond["sample_step"], "max_rudder_deg": _deg(cond["max_rudder"]),
+                          "heading_range_deg": _deg(cond["heading_range"]),
+                          "mean_speed_m_s": cond["mean_speed"],
+                          "rate_measured": bool(cond["rate_measured"])}
+    data["warnings"] = list(result.warnings)
+    lines = [f"Trial {args.trial}" + (f" ({how['report']})" if how["format"] == "nmea" else "") + ":",
+             result.summary()]
+    speed = cond["mean_speed"] if cond["mean_speed"] is not None else (like.speed if args.like else None)
+    length = like.length if args.like else None
+    if speed is not None and length is not None:
+        nd = plant.nondimensional(result.model, length, speed)
+        data["nondimensional"] = nd
+        lines.append(f"  non-dimensional at L = {length:g} m, U = {speed:.3g} m/s: "
+                     + ", ".join(f"{k} = {v:.4g}" for k, v in nd.items()))
+    if args.ship_file is not None:
+        ship = result.ship(like, name=args.name)
+        try:
+            ship.to_toml(args.ship_file)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
+        data["ship_file"] = args.ship_file
+        template = args.like or "mariner"
+        speed_from = "the trial" if cond["mean_speed"] is not None else template
+        lines.append(f"ship file: {args.ship_file} (steering identified; length, gear, roll model and hull "
+                     f"from {template}{'' if args.like else ', the default template'}; speed from "
+                     f"{speed_from})")
+    _emit(args, "\n".join(lines), data, out)
+    return EXIT_OK
+
+
+def cmd_ship(args: argparse.Namespace, out: io.TextIOBase) -> int:
+    """``lubberline ship show|export``."""
+    import plant
+    from plant import shipfile
+
+    ship = _ship(args.ship)
+    if args.action == "export":
+        if args.ship in plant.presets.names() and not ship.notes:
+            ship = dataclasses.replace(ship, notes=f"The lubberline preset {args.ship!r}: its sources, "
+                                                   "and which "
+                                                   "numbers are estimates, are in the module plant.presets.")
+        out.write(ship.to_toml())
+        return EXIT_OK
+    doc = shipfile.ship_document(ship)
+    st = ship.steering
+    lines = [f"{ship.name or args.ship}: L = {ship.length:g} m, U = {ship.speed:g} m/s (L/U = "
+             f"{ship.length_over_speed:.1f} s)",
+             f"  steering ({doc['steering']['model']}): "
+             + ", ".join(f"{k} = {v:g}" for k, v in doc["steering"].items() if k != "model"),
+             "  gear: " + ", ".join(f"{k} = {v:g}" for k, v in doc["gear"].items()),
+             "  motions: " + ", ".join(f"{k} = {v:.4g}" for k, v in doc["motions"].items()),
+             "  non-dimensional: " + ", ".join(f"{k} = {v:.4g}" for k, v in
+                                               plant.nondimensional(st, ship.length, ship.speed).items()),
+             f"  directionally stable: {st.directionally_stable}"]
+    if ship.notes:
+        lines.append(f"  notes: {ship.notes}")
+    data = {"source": args.ship, **doc, "directionally_stable": st.directionally_stable,
+            "nondimensional": plant.nondimensional(st, ship.length, ship.speed)}
+    _emit(args, "\n".join(lines), data, out)
+    return EXIT_OK
+
+
+def _write_nmea(args: argparse.Namespace, run: Run, field: Any, ship: Any) -> str:
+    """Write a simulated run as NMEA 0183 (``simulate --nmea``); the path written."""
+    from . import nmea
+
+    info = {k: v[0] for k, v in run.info.items()}
+    date = args.date if args.date is not None else _dt.date.today()
+    if not isinstance(date, _dt.date):  # a decimal year
+        year = math.floor(date)
+        date = _dt.date(year, 1, 1) + _dt.timedelta(days=(date - year) * 365.25)
+    start = _dt.datetime(date.year, date.month, date.day, 12, 0, 0, tzinfo=_dt.UTC)
+    lat, lon = (args.latitude, args.longitude) if args.latitude is not None else DEMO_PORT[1:]
+    declination = field.declination
+    try:
+        nmea.write_log(args.nmea, info["time"], info["true_heading"], info["compass_heading"] - declination,
+                       info["deviation"], declination, run.rate[0], info["rudder"], start=start,
+                       position=(lat, lon), speed=ship.speed)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    return args.nmea
+
+
+def _add_own_ship_commands(sub: Any) -> None:
+    """The ``identify`` and ``ship`` subcommands."""
+    import plant
+
+    p = sub.add_parser("identify", help="identify a ship's Nomoto model from a trial (CSV or NMEA)",
+                       description="Fit a Nomoto steering model to a sea trial by output-error least squares "
+                                   "(plant.identify), with the parameters' standard errors.",
+                       epilog=_EPILOGS["identify"], formatter_class=_FORMATTER)
+    p.add_argument("trial", metavar="TRIAL", help="trial CSV or NMEA 0183 log, '-' for stdin")
+    p.add_argument("--model", choices=plant.identification.MODELS, default="first-order",
+                   help="model structure (default first-order)")
+    p.add_argument("--no-offset", action="store_true", help="do not fit a rudder offset")
+    p.add_argument("--n1", type=_finite, default=1.0, help="norrbin: n1, held fixed (1 stable, -1 unstable)")
+    p.add_argument("--ship-file", metavar="FILE", help="write a ship file (TOML) with the identified "
+                                                       "steering")
+    p.add_argument("--like", type=_ship_spec, metavar="SHIP",
+                   help="with --ship-file: the preset or ship file the rest of the ship comes from "
+                        "(default mariner)")
+    p.add_argument("--name", metavar="NAME", help="with --ship-file: the ship's name")
+    _add_common(p)
+    p.set_defaults(func=cmd_identify)
+
+    p = sub.add_parser("ship", help="show a ship, or export a preset as a ship file",
+                       description="Show a ship (a preset or a ship file), or print it as a ship file "
+                                   "(TOML).",
+                       epilog=_EPILOGS["ship"], formatter_class=_FORMATTER)
+    p.add_argument("action", choices=("show", "export"), help="show: a summary; export: the TOML on stdout")
+    p.add_argument("ship", type=_ship_spec, metavar="SHIP", help="preset name or ship file")
+    _add_common(p)
+    p.set_defaults(func=cmd_ship)
+
+
 # ============================================================================ parser
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (raised as UserError, printed by main)."""
@@ -1190,7 +1443,11 @@ e.g.
   heading_deg,deviation_deg
   0,1.5
   45,3.2
-  ...""",
+  ...
+An NMEA 0183 log (first line starting with $) instead: each HDG (magnetic sensor heading) or
+HDM sentence is paired with the latest HDT (true heading) before it; deviation = (true heading -
+variation) - compass heading, the variation from the HDG sentence, else from the latest RMC,
+else WMM2025 at the latest RMC position and date. Lines not used are counted and reported.""",
     "swing": """examples:
   lubberline swing swing.csv --latitude 50.9 --longitude -1.4 --date 2026-06-01
   lubberline swing swing.csv --horizontal-uT 19.5 --vertical-uT 44.8 --json
@@ -1205,6 +1462,32 @@ CSV columns (header line required, '#' lines are comments, other columns ignored
 Poisson's model b' = (I + S) b + p is fitted by least squares (compass.least_squares); the
 readings must not all be level at one place (then only c Z + P, f Z + Q, k Z + R are
 determined: pass --lumped to fit that lumped model).""",
+    "identify": """examples:
+  lubberline identify trial.csv
+  lubberline identify trial.nmea --model second-order --json
+  lubberline identify trial.csv --ship-file my_ship.toml --like mariner --name "My ship"
+
+CSV columns (header line required, '#' lines are comments, other columns ignored):
+  time_s        time, s (a uniform step in each run; missing samples allowed)
+  heading_deg   true heading, deg (wrapped 0-360 or continuous; jumps are unwrapped)
+  rudder_deg    rudder angle, deg, positive to starboard
+  rate_deg_s    (optional) measured rate of turn, deg/s
+  speed_m_s     (optional) speed, m/s
+  run           (optional) manoeuvre label, a whole number: several manoeuvres in one file
+An NMEA 0183 log instead (first line starting with $): HDT for the heading, RSA for the rudder,
+ROT for the rate, VTG/RMC for the speed, each sample at the time of the latest RMC or ZDA.
+The model is simulated with the measured rudder and fitted to heading (and rate); a rudder
+offset (weather helm) and each run's initial heading and rate are fitted too. See the theory
+page 'Identifying a ship from sea trials; ship files; NMEA' (docs/theory/identification.md).""",
+    "ship": """examples:
+  lubberline ship show mariner
+  lubberline ship export mariner > my_ship.toml     # edit it, then:
+  lubberline ship show my_ship.toml
+  lubberline tune my_ship.toml
+
+A ship file holds one plant.Ship: name, length_m, speed_m_s, notes, and the tables
+[steering] (model and its parameters), [gear] and [motions]; units in the key names, angles
+in degrees. Unknown keys are refused.""",
     "study": """examples:
   lubberline study
   lubberline study --courses 12 --csv study.csv --plot study.png
@@ -1252,13 +1535,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="another place than Southampton, deg north")
     p.add_argument("--longitude", type=_finite, metavar="DEG", help="with --latitude, deg east")
     p.add_argument("--date", type=_date, metavar="DATE", help="date YYYY-MM-DD (default today)")
+    p.add_argument("--ship", type=_ship_spec, default="mariner", metavar="SHIP",
+                   help="another ship: a preset name or a ship file (TOML; default mariner)")
     _add_common(p)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("tune", help="optimal PD gains of a ship", description="Tune the PD autopilot of a "
                        "preset ship: minimise J = int (e^2 + lambda delta^2) dt for a course change.",
                        epilog=_EPILOGS["tune"], formatter_class=_FORMATTER)
-    p.add_argument("ship", type=_preset, metavar="SHIP", help="ship preset name (e.g. mariner)")
+    p.add_argument("ship", type=_ship_spec, metavar="SHIP", help="ship preset name (e.g. mariner) or "
+                                                                 "ship file (TOML)")
     p.add_argument("--weight", type=_nonnegative, default=DEFAULT_WEIGHT,
                    help="rudder weight lambda (default 0.1)")
     p.add_argument("--step-deg", type=_finite, default=10.0, metavar="DEG",
@@ -1277,7 +1563,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="one course change on the co-simulation",
                        description="Steer a preset ship through a course change on the co-simulation and "
                                    "summarise it.", epilog=_EPILOGS["simulate"], formatter_class=_FORMATTER)
-    p.add_argument("ship", type=_preset, metavar="SHIP", help="ship preset name (e.g. mariner)")
+    p.add_argument("ship", type=_ship_spec, metavar="SHIP", help="ship preset name (e.g. mariner) or "
+                                                                 "ship file (TOML)")
     p.add_argument("--course-change-deg", type=_finite, default=60.0, metavar="DEG",
                    help="ordered course change, + to starboard (default 60)")
     p.add_argument("--initial-heading-deg", type=_finite, default=0.0, metavar="DEG",
@@ -1292,15 +1579,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--td", type=_nonnegative, metavar="S", help="derivative time Td, s (with --kp)")
     p.add_argument("--plot", type=_png, metavar="FILE",
                    help="write course, course error and rudder vs time (PNG)")
+    p.add_argument("--nmea", metavar="FILE",
+                   help="write the voyage as NMEA 0183 (RMC, HDT, HDG, ROT, RSA each control step)")
     _add_sim(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
     _add_common(p)
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("deviation", help="analyse a deviation table (CSV)",
+    p = sub.add_parser("deviation", help="analyse a deviation table (CSV) or an NMEA log",
                        description="Fourier coefficients A, B, C, ... of a deviation table and the residual "
                                    "after each.", epilog=_EPILOGS["deviation"], formatter_class=_FORMATTER)
-    p.add_argument("csv", metavar="CSV", help="the table, '-' for stdin")
+    p.add_argument("csv", metavar="CSV|NMEA", help="the table or an NMEA 0183 log (HDG/HDM and HDT), "
+                                                   "'-' for stdin")
+    p.add_argument("--max-age-s", type=_nonnegative, default=1.0, metavar="S",
+                   help="NMEA: largest age of the HDT paired with a compass sentence (default 1 s)")
     p.add_argument("--harmonics", type=_count(0, 16), default=2,
                    help="harmonic pairs to fit (default 2: A..E; 4: A..I)")
     p.add_argument("--plot", type=_png, metavar="FILE",
@@ -1323,8 +1615,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="What deviation and heeling error do to the steering, over ordered "
                                    "courses and heading modes.", epilog=_EPILOGS["study"],
                        formatter_class=_FORMATTER)
-    p.add_argument("ship", type=_preset, nargs="?", default="mariner", metavar="SHIP",
-                   help="ship preset name (default mariner)")
+    p.add_argument("ship", type=_ship_spec, nargs="?", default="mariner", metavar="SHIP",
+                   help="ship preset name or ship file (TOML; default mariner)")
     p.add_argument("--courses", type=_count(1, 360), metavar="N",
                    help="N ordered courses equally spaced from 000 (default 8: every 45 deg)")
     p.add_argument("--courses-deg", type=_degree_list, metavar="LIST",
@@ -1352,6 +1644,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
     _add_common(p)
     p.set_defaults(func=cmd_study)
+    _add_own_ship_commands(sub)
     return parser
 
 

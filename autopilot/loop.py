@@ -84,7 +84,7 @@ _MODEL_KINDS = ("a NomotoFirstOrder, a NomotoSecondOrder, a plant.Ship, a preset
 
 
 def as_linear_plant(model: object, name: str = "model") -> LinearPlant:
-    """Resolve a bare Nomoto model (ideal gear), a plant.Ship, a preset name or a ship file into a LinearPlant.
+    """Resolve a Nomoto model (ideal gear), a plant.Ship, a preset name or a ship file into a LinearPlant.
 
     A Norrbin model (n3 != 0) enters by its linearisation about straight
     running (the cubic term has zero slope at r = 0, as in

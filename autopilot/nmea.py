@@ -39,7 +39,7 @@ import math
 import os
 import re
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -57,9 +57,9 @@ USED_SENTENCES = ("HDT", "HDG", "HDM", "ROT", "RSA", "VTG", "RMC", "ZDA")
 """The sentence types read."""
 
 KNOWN_TALKERS = frozenset({
-    "AG", "AP", "BD", "CD", "CR", "CS", "CT", "CV", "CX", "DE", "DF", "EC", "EI", "EP", "ER", "GA", "GB", "GI",
-    "GL", "GN", "GP", "GQ", "HC", "HE", "HN", "II", "IN", "LC", "NL", "RA", "RC", "SD", "SN", "SS", "TI", "UP",
-    "VD", "VM", "VR", "VW", "WI", "YX", "ZA", "ZC", "ZQ", "ZV",
+    "AG", "AP", "BD", "CD", "CR", "CS", "CT", "CV", "CX", "DE", "DF", "EC", "EI", "EP", "ER", "GA",
+    "GB", "GI", "GL", "GN", "GP", "GQ", "HC", "HE", "HN", "II", "IN", "LC", "NL", "RA", "RC", "SD",
+    "SN", "SS", "TI", "UP", "VD", "VM", "VR", "VW", "WI", "YX", "ZA", "ZC", "ZQ", "ZV",
 })
 """Talker identifiers of NMEA 0183 (v4.11): navigation receivers (GP, GL, GA, GB, GN, GQ, BD), heading
 sensors (HC magnetic compass, HE north-seeking gyro, HN non-north-seeking gyro), TI turn-rate indicator,
@@ -148,8 +148,9 @@ class NMEALog:
         """One line on how the log was read: lines used, and every kind of line not used, counted."""
         c = self.counts
         parts = [f"{c['lines']} lines, {c['used']} sentences used"]
-        for key, label in (("blank", "blank"), ("not_nmea", "not NMEA"), ("no_checksum", "without checksum or cut short"),
-                           ("bad_checksum", "bad checksum"), ("malformed", "malformed"), ("bad_field", "bad fields"),
+        for key, label in (("blank", "blank"), ("not_nmea", "not NMEA"),
+                           ("no_checksum", "without checksum or cut short"), ("bad_checksum", "bad checksum"),
+                           ("malformed", "malformed"), ("bad_field", "bad fields"),
                            ("invalid", "flagged invalid"), ("untimed", "before the first RMC/ZDA"),
                            ("time_backwards", "time marks going back")):
             if c.get(key):
@@ -194,7 +195,8 @@ class NMEALog:
             raise ValueError(f"{self.source}: no RMC or ZDA sentence: the log has no time, so no trial")
         for series, what in ((self.true_heading, "HDT (true heading)"), (self.rudder, "RSA (rudder angle)")):
             if len(series) == 0:
-                raise ValueError(f"{self.source}: no usable {what} sentence: a trial needs heading and rudder")
+                raise ValueError(f"{self.source}: no usable {what} sentence: a trial needs heading and "
+                                 "rudder")
         epochs = np.unique(self.marks)
         use_rate = len(self.rate) > 0
 
@@ -265,7 +267,8 @@ class NMEALog:
         if len(self.compass) == 0:
             raise ValueError(f"{self.source}: no usable HDG or HDM sentence: no compass heading to analyse")
         if len(self.true_heading) == 0:
-            raise ValueError(f"{self.source}: no usable HDT sentence: no true heading to compare the compass with")
+            raise ValueError(f"{self.source}: no usable HDT sentence: no true heading to compare the "
+                             "compass with")
         import compass
 
         # the latest HDT by line order before each compass sentence
@@ -281,13 +284,15 @@ class NMEALog:
             if not math.isfinite(var):
                 k = int(np.searchsorted(pos.line, line)) - 1
                 if k < 0:
-                    raise ValueError(f"{self.source} line {line}: no variation: the compass sentence has none and "
+                    raise ValueError(f"{self.source} line {line}: no variation: the compass sentence "
+                                     "has none and "
                                      "no RMC (variation or position for the WMM) comes before it")
                 var = pos.value[k, 2]
                 if math.isfinite(var):
                     sources["RMC"] += 1
                 else:
-                    var = _wmm_declination(round(pos.value[k, 0], 2), round(pos.value[k, 1], 2), self.dates[k])
+                    lat, lon = round(pos.value[k, 0], 2), round(pos.value[k, 1], 2)
+                    var = _wmm_declination(lat, lon, self.dates[k])
                     sources["WMM"] += 1
             else:
                 sources["HDG"] += 1
@@ -391,7 +396,8 @@ def _handle(msg: Any, rd: _Reader, line_no: int) -> None:
             return
         if kind == "RMC":
             if msg.status != "A":
-                rd.problem("invalid", line_no, "RMC status is not A (valid): its time is used, its position and "
+                rd.problem("invalid", line_no, "RMC status is not A (valid): its time is used, its "
+                                               "position and "
                                                "speed are not")
                 return
             lat, lon = float(msg.latitude), float(msg.longitude)
@@ -465,7 +471,8 @@ def read_log(source: str | os.PathLike[str] | Iterable[str]) -> NMEALog:
         except OSError as exc:
             raise ValueError(f"cannot read the NMEA log {label!r}: {exc.strerror or exc}") from None
         except UnicodeDecodeError as exc:
-            raise ValueError(f"{label!r} is not a text (NMEA 0183) file: byte {exc.start} is not UTF-8") from None
+            raise ValueError(f"{label!r} is not a text (NMEA 0183) file: byte {exc.start} is not "
+                             "UTF-8") from None
         lines: Iterable[str] = text.splitlines()
     else:
         label = "<lines>"
@@ -483,7 +490,8 @@ def read_log(source: str | os.PathLike[str] | Iterable[str]) -> NMEALog:
             rd.problem("not_nmea", line_no, f"not an NMEA sentence (no leading $): {text[:40]!r}")
             continue
         if not _CHECKSUM.search(text):
-            rd.problem("no_checksum", line_no, f"no checksum (*hh): cut short or from a source without checksums: "
+            rd.problem("no_checksum", line_no, "no checksum (*hh): cut short or from a source without "
+                                               "checksums: "
                                                f"{text[:40]!r}")
             continue
         try:
@@ -625,7 +633,8 @@ def write_log(
     n = t.size
     arrays = {}
     for name, value in (("true_heading", true_heading), ("compass_heading", compass_heading),
-                        ("deviation", deviation), ("variation", variation), ("rate", rate), ("rudder", rudder)):
+                        ("deviation", deviation), ("variation", variation), ("rate", rate),
+                        ("rudder", rudder)):
         arr = real_array(name, value)
         arr = np.broadcast_to(arr, (n,)) if arr.ndim == 0 else arr
         if arr.shape != (n,):
@@ -670,8 +679,10 @@ def write_log(
         sentences.append(pynmea2.HDT(tk["HDT"], "HDT", (_angle360(arrays["true_heading"][k]), "T")))
         sentences.append(pynmea2.HDG(tk["HDG"], "HDG", (_angle360(arrays["compass_heading"][k]), dev_v, dev_d,
                                                         var_v, var_d)))
-        sentences.append(pynmea2.ROT(tk["ROT"], "ROT", (f"{math.degrees(arrays['rate'][k]) * 60.0:.3f}", "A")))
-        sentences.append(pynmea2.RSA(tk["RSA"], "RSA", (f"{math.degrees(arrays['rudder'][k]):.2f}", "A", "", "")))
+        rot = f"{math.degrees(arrays['rate'][k]) * 60.0:.3f}"  # deg/min
+        sentences.append(pynmea2.ROT(tk["ROT"], "ROT", (rot, "A")))
+        rsa = f"{math.degrees(arrays['rudder'][k]):.2f}"
+        sentences.append(pynmea2.RSA(tk["RSA"], "RSA", (rsa, "A", "", "")))
     text = "".join(f"{s.render()}\r\n" for s in sentences)
     if isinstance(target, str | os.PathLike):
         try:

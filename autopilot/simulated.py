@@ -350,7 +350,7 @@ def _resolve_ship(model: object) -> plant.Ship:
         return plant.as_ship(model, "model")  # a preset name or a ship file
     if isinstance(model, plant.Ship):
         return model
-    raise TypeError(f'method="simulation" needs a plant.Ship, a preset name or a ship file (the co-simulation '
+    raise TypeError('method="simulation" needs a plant.Ship, a preset name or a ship file (the co-simulation '
                     f"needs the ship's gear, roll model, length and speed, not only its Nomoto model), got "
                     f"{type(model).__name__}")
 

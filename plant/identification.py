@@ -228,7 +228,8 @@ class IdentificationResult:
     def summary(self) -> str:
         """The fit as a short text: parameters with standard errors, fit per signal, warnings."""
         units = {"K": "1/s", "T": "s", "T1": "s", "T2": "s", "T3": "s", "n3": "s^2", "rudder_offset": "deg"}
-        lines = [f"{self.structure} Nomoto model, output-error fit to {self.conditions['samples']} samples in "
+        lines = [f"{self.structure} Nomoto model, output-error fit to {self.conditions['samples']} "
+                 "samples in "
                  f"{self.conditions['runs']} run(s) ({self.conditions['duration']:g} s)"]
         for n in self.model_names:
             v, s = self.value(n), self.std(n)
@@ -467,7 +468,8 @@ def _check_excited(structure: str, names: tuple[str, ...], theta: FloatArray, co
             poor.append(f"{names[i]} (standard error {se[i]:.3g}, value {theta[i]:.4g})")
     if poor:
         notes.append(f"the trial does not determine {', '.join(poor)}: relative standard error above "
-                     f"{100 * RELATIVE_ERROR_LIMIT:g} %; a richer trial (larger or faster rudder, a 20/20 zig-zag,"
+                     f"{100 * RELATIVE_ERROR_LIMIT:g} %; a richer trial (larger or faster rudder, a "
+                     "20/20 zig-zag,"
                      " a pseudo-random rudder) or a simpler model is needed")
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se, se)
@@ -546,7 +548,8 @@ def identify(
     elif not isinstance(like, Ship):
         raise TypeError(f"like must be a plant.Ship or None, got {type(like).__name__}")
     if np.ptp(trial.rudder) < 1e-9:
-        raise ValueError(f"the trial's rudder is constant ({math.degrees(trial.rudder[0]):g} deg) throughout: "
+        raise ValueError(f"the trial's rudder is constant ({math.degrees(trial.rudder[0]):g} deg) "
+                         "throughout: "
                          "it does not excite the steering; a zig-zag, turning or pseudo-random rudder "
                          "manoeuvre is needed")
     runs = _grid(trial)

@@ -114,7 +114,8 @@ def key_of(field_name: str) -> str:
     try:
         return KEYS[field_name][0]
     except KeyError:
-        raise KeyError(f"the ship file has no key for the field {field_name!r}: add it to plant.shipfile.KEYS "
+        raise KeyError(f"the ship file has no key for the field {field_name!r}: add it to "
+                       "plant.shipfile.KEYS "
                        "with its unit") from None
 
 
@@ -226,7 +227,8 @@ def _read_fields(path: str, table: str | None, cls: type, data: Mapping[str, Any
     by_key = {key_of(f.name): f for f in fields}
     unknown = [k for k in data if k not in by_key]
     if unknown:
-        raise ValueError(f"{path}: unknown key {unknown[0]!r} in {'[' + table + ']' if table else 'the top level'}"
+        raise ValueError(f"{path}: unknown key {unknown[0]!r} in "
+                         f"{'[' + table + ']' if table else 'the top level'}"
                          f"; allowed keys: {', '.join(by_key)}")
     values: dict[str, Any] = {}
     for key, f in by_key.items():
@@ -318,7 +320,8 @@ def ship_from_document(data: Mapping[str, Any], label: str = "<ship document>") 
         if cls is None:  # steering: the class from its model key
             model = table.get("model")
             if model not in STEERING_MODELS:
-                raise ValueError(f"{label}: steering.model must be one of {list(STEERING_MODELS)}, got {model!r}")
+                raise ValueError(f"{label}: steering.model must be one of {list(STEERING_MODELS)}, got "
+                                 f"{model!r}")
             cls = STEERING_MODELS[model]
             body = {k: v for k, v in table.items() if k != "model"}
             values = _read_fields(label, name, cls, body)
@@ -363,7 +366,8 @@ def as_ship(value: object, name: str = "ship") -> Ship:
     if isinstance(value, str | os.PathLike):
         p = Path(value)
         if not p.exists() and p.suffix.lower() != ".toml":
-            raise ValueError(f"{name} must be a plant.Ship, a preset name ({', '.join(presets.names())}) or the "
+            raise ValueError(f"{name} must be a plant.Ship, a preset name "
+                             f"({', '.join(presets.names())}) or the "
                              f"path of a ship file (.toml), got {str(value)!r}")
         return read_ship(p)
     raise TypeError(f"{name} must be a plant.Ship, a preset name or the path of a ship file, got "

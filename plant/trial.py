@@ -149,7 +149,8 @@ class Trial:
             if np.any(jumps > MAX_HEADING_JUMP):
                 i = s + int(np.argmax(jumps > MAX_HEADING_JUMP))
                 raise ValueError(
-                    f"heading jumps by {math.degrees(self.heading[i + 1] - self.heading[i]):+.1f} deg between "
+                    f"heading jumps by {math.degrees(self.heading[i + 1] - self.heading[i]):+.1f} deg "
+                    "between "
                     f"samples {i} and {i + 1} (t = {time[i]:g} s to {time[i + 1]:g} s) in run {label}: a "
                     "wrapped heading must be unwrapped first (numpy.unwrap), heading must be continuous")
         object.__setattr__(self, "_bounds", bounds)

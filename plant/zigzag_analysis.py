@@ -31,6 +31,7 @@ covered by this analysis: their zig-zag overshoots grow with each reversal.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -80,11 +81,13 @@ class ZigZagSummary:
             try:
                 values = tuple(real_scalar(f"{name}[{i}]", v) for i, v in enumerate(getattr(self, name)))
             except TypeError:
-                raise TypeError(f"{name} must be a sequence of real numbers, got {getattr(self, name)!r}") from None
+                raise TypeError(f"{name} must be a sequence of real numbers, got "
+                                f"{getattr(self, name)!r}") from None
             object.__setattr__(self, name, values)
         ex, ang, tim = self.execute_times, self.overshoot_angles, self.overshoot_times
-        if len(ex) < 3 or ex[0] != 0.0 or any(b <= a for a, b in zip(ex, ex[1:], strict=False)):
-            raise ValueError(f"execute_times must start at 0 and increase, with at least three orders, got {ex!r}")
+        if len(ex) < 3 or ex[0] != 0.0 or any(b <= a for a, b in itertools.pairwise(ex)):
+            raise ValueError("execute_times must start at 0 and increase, with at least three orders, "
+                             f"got {ex!r}")
         if len(ang) < 2 or len(tim) != len(ang):
             raise ValueError(f"overshoot_angles and overshoot_times must have the same length >= 2, got "
                              f"{len(ang)} and {len(tim)}")
@@ -223,8 +226,8 @@ def nomoto_from_zigzag(summary: ZigZagSummary, like: Ship | None = None) -> ZigZ
     scale_t = summary.execute_times[2] - summary.execute_times[1]
 
     def misfit(x: np.ndarray) -> np.ndarray:
-        ship = dataclasses.replace(like, steering=NomotoFirstOrder(K=float(np.exp(x[0])), T=float(np.exp(x[1]))),
-                                   gear=gear)
+        steering = NomotoFirstOrder(K=float(np.exp(x[0])), T=float(np.exp(x[1])))
+        ship = dataclasses.replace(like, steering=steering, gear=gear)
         z = zigzag(ship, summary.rudder, summary.change, dt=min(1.0, 0.01 * scale_t), overshoots=max(n, 3),
                    max_time=10.0 * summary.overshoot_times[-1])
         ang = np.array(z.overshoots[:n]) - np.array(summary.overshoot_angles)
