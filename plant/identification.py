@@ -32,7 +32,8 @@ for second order the same equation integrated twice. Least squares on these give
 T2, T3), n3 and K delta_0 without any simulation; they are biased by noise in r (errors in the
 regressors), which the output-error fit then removes.
 
-Models: "first-order" (K, T), "second-order" (K, T1, T2, T3), "norrbin" (K, T, n3 with n1
+Models: "first-order" (K, T), "second-order" (K, T1, T2, T3; T1 and T2 enter symmetrically,
+T1 is named the one of larger magnitude), "norrbin" (K, T, n3 with n1
 fixed: 1 for a directionally stable ship, -1 for an unstable one). A parameter the trial does
 not excite (its relative standard error above 50 %, or a correlation with another above 0.995)
 raises a :class:`PoorlyExcitedTrialWarning` and is listed in the result's ``warnings``, as
@@ -567,24 +568,41 @@ def identify(
         init = theta[n_model:].reshape(-1, 2)
         return theta[: len(MODEL_PARAMETERS[model])], off, init[:, 0], init[:, 1]
 
-    def outputs(theta: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
-        p, off, psi0, r0 = split(theta)
-        try:
-            steering = _steering(model, p, n1)
-        except ValueError:
-            return []  # a parameter at zero: no model there
-        res = []
-        for i, run in enumerate(runs):
-            if model == "norrbin":
-                psi, r = _simulate_batch([steering], run, np.array([off]), psi0[i:i + 1], r0[i:i + 1], like)
-                psi, r = psi[0], r[0]
-            else:
-                psi, r = _simulate_linear(steering, run, off, psi0[i], r0[i])
-            res.append((psi[run.index], r[run.index]))
-        return res
+    def outputs_many(thetas: list[FloatArray]) -> list[list[tuple[FloatArray, FloatArray]]]:
+        """Model heading and rate at the samples, per run, for each parameter vector ([] if invalid).
 
-    def residuals(theta: FloatArray, weights: tuple[float, float]) -> FloatArray:
-        out = outputs(theta)
+        Norrbin candidates are stepped together, one plant.step batch per run (the Jacobian's
+        columns in one pass); linear ones each by their own transfer functions.
+        """
+        models = []
+        for theta in thetas:
+            p, *_ = split(theta)
+            try:
+                models.append(_steering(model, p, n1))
+            except ValueError:
+                models.append(None)  # a parameter at zero: no model there
+        out: list[list] = [[] for _ in thetas]
+        valid = [i for i, m in enumerate(models) if m is not None]
+        with np.errstate(all="ignore"):  # a wild candidate may overflow: its residuals are capped below
+            for i_run, run in enumerate(runs):
+                if model == "norrbin" and valid:
+                    parts = [split(thetas[i]) for i in valid]
+                    psi, r = _simulate_batch([models[i] for i in valid], run, np.array([q[1] for q in parts]),
+                                             np.array([q[2][i_run] for q in parts]),
+                                             np.array([q[3][i_run] for q in parts]), like)
+                    for row, i in enumerate(valid):
+                        out[i].append((psi[row, run.index], r[row, run.index]))
+                else:
+                    for i in valid:
+                        _, off, psi0, r0 = split(thetas[i])
+                        psi, r = _simulate_linear(models[i], run, off, psi0[i_run], r0[i_run])
+                        out[i].append((psi[run.index], r[run.index]))
+        return out
+
+    def outputs(theta: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
+        return outputs_many([theta])[0]
+
+    def weighted(out: list, weights: tuple[float, float]) -> FloatArray:
         if not out:
             return np.full(n_resid, 1e8)
         parts = []
@@ -594,6 +612,29 @@ def identify(
                 parts.append((r - run.rate) / weights[1])
         v = np.concatenate(parts)
         return np.where(np.isfinite(v), np.clip(v, -1e8, 1e8), 1e8)
+
+    def residuals(theta: FloatArray, weights: tuple[float, float]) -> FloatArray:
+        return weighted(outputs(theta), weights)
+
+    def jacobian(theta: FloatArray, weights: tuple[float, float], central: bool = False) -> FloatArray:
+        """Finite differences of the weighted residuals, every perturbed vector simulated in one pass
+        (central differences for the covariance, one-sided where a step back would cross a bound)."""
+        steps = (1e-6 if central else 1.5e-8) * np.maximum(np.abs(theta), 1e-3)
+        plus = [theta + np.eye(theta.size)[i] * steps[i] for i in range(theta.size)]
+        back = [central and theta[i] - steps[i] >= lower[i] for i in range(theta.size)]
+        minus = [theta - np.eye(theta.size)[i] * steps[i] for i in range(theta.size) if back[i]]
+        outs = outputs_many([theta, *plus, *minus])
+        f0 = weighted(outs[0], weights)
+        jac = np.empty((f0.size, theta.size))
+        k = 1 + theta.size
+        for i in range(theta.size):
+            fp = weighted(outs[1 + i], weights)
+            if back[i]:
+                jac[:, i] = (fp - weighted(outs[k], weights)) / (2.0 * steps[i])
+                k += 1
+            else:
+                jac[:, i] = (fp - f0) / steps[i]
+        return jac
 
     # start values
     with np.errstate(all="ignore"):
@@ -630,20 +671,23 @@ def identify(
         w = weights
         sol = None
         for _ in range(_PASSES):
-            sol = scipy.optimize.least_squares(residuals, theta, args=(w,), x_scale="jac", method="trf",
-                                               bounds=(lower, np.inf), max_nfev=200 * len(theta))
+            sol = scipy.optimize.least_squares(residuals, theta, jac=jacobian, args=(w,), x_scale="jac",
+                                               method="trf", bounds=(lower, np.inf), max_nfev=200 * len(theta))
             theta = sol.x
             w = _residual_weights(outputs(theta), runs, w, scale_h, scale_r)
         if best is None or _unweighted(outputs(sol.x), runs, w) < _unweighted(outputs(best[0].x), runs, w):
             best = (sol, w)
     sol, w = best
+    if model == "second-order" and abs(sol.x[2]) > abs(sol.x[1]):
+        # T1 and T2 enter symmetrically: name T1 the slow (dominant) one, as the presets do
+        sol.x[[1, 2]] = sol.x[[2, 1]]
     out = outputs(sol.x)
     if not out or not np.all(np.isfinite(sol.fun)) or sol.status <= 0:
         raise ValueError(f"the output-error fit of the {model} model did not converge ({sol.message}); "
                          "try start values (start=...) or another model")
     # covariance at the optimum with the final weights
     r = residuals(sol.x, w)
-    jac = _jacobian(lambda th: residuals(th, w), sol.x, lower)
+    jac = jacobian(sol.x, w, central=True)
     dof = n_resid - sol.x.size
     s2 = float(r @ r) / dof
     try:
@@ -708,22 +752,6 @@ def _unweighted(out: list, runs: list[_Run], w: tuple[float, float]) -> float:
         if run.rate is not None:
             total += float(np.sum(((r - run.rate) / w[1]) ** 2))
     return total if math.isfinite(total) else math.inf
-
-
-def _jacobian(fun, theta: FloatArray, lower: FloatArray) -> FloatArray:
-    """Central-difference Jacobian (for the covariance: more accurate than the optimiser's forward one);
-    one-sided where the step back would cross a lower bound."""
-    f0 = fun(theta)
-    jac = np.empty((f0.size, theta.size))
-    for i in range(theta.size):
-        h = 1e-6 * max(abs(theta[i]), 1e-3)
-        e = np.zeros_like(theta)
-        e[i] = h
-        if theta[i] - h < lower[i]:
-            jac[:, i] = (fun(theta + e) - f0) / h
-        else:
-            jac[:, i] = (fun(theta + e) - fun(theta - e)) / (2.0 * h)
-    return jac
 
 
 def _fit_percent(trial: Trial, measured: FloatArray, residual: FloatArray) -> float:

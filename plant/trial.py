@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._checks import real_scalar
 from .dynamics import Forcing, ShipBatch, initial_state, step
+from .nomoto import NomotoSecondOrder
 from .ship import Ship
 from .simulate import Trajectory, track_increment
 
@@ -326,7 +327,8 @@ def sampled_zigzag(
         Number of rudder reversals (>= 1). Default 4.
     bias : float, optional
         A constant yaw moment as an equivalent rudder angle, rad (weather helm, propeller
-        asymmetry): the hull feels rudder + bias, the record shows the rudder.
+        asymmetry): the hull feels rudder + bias, the record shows the rudder. The ship starts
+        at rest on a straight course (r = 0, and r' = 0 for a second-order model).
 
     Returns
     -------
@@ -346,16 +348,21 @@ def sampled_zigzag(
                                                                                  positive=True)
     batch = ShipBatch.from_ship(ship, 1, dt)
     state = initial_state(batch)
+    if isinstance(ship.steering, NomotoSecondOrder):  # r' = 0 at the start with the bias acting too
+        st = ship.steering
+        state = state._replace(yaw_aux=state.yaw_aux - st.K * st.T3 / (st.T1 * st.T2) * bias)
     forcing = Forcing(np.array([bias]), np.zeros(1), np.zeros(1))
     sign, done = 1.0, 0
-    rows = [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rudder)]
+    rows = [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
+    commands = []  # the order over the step that starts at each sample
     t = 0.0
     while t < limit - 1e-9:
         command = sign * rudder
+        commands.append(command)
         state = step(batch, state, command, forcing)
         t += dt
         psi, r = float(state.heading[0]), float(state.yaw_rate[0])
-        rows.append((t, psi, r, float(state.rudder[0]), float(state.roll[0]), float(state.pitch[0]), command))
+        rows.append((t, psi, r, float(state.rudder[0]), float(state.roll[0]), float(state.pitch[0])))
         if done == reversals:
             if duration is None and sign * r > 0.0:  # turned back after the last reversal
                 break
@@ -363,7 +370,8 @@ def sampled_zigzag(
             sign = -sign
             done += 1
     a = np.array(rows)
+    command = np.array([*commands, commands[-1]])
     psi = a[:, 1]
     dx, dy = track_increment(ship.speed, dt, psi[:-1], psi[1:])
-    return Trajectory(a[:, 0], psi, a[:, 2], a[:, 3], a[:, 6], a[:, 4], a[:, 5],
+    return Trajectory(a[:, 0], psi, a[:, 2], a[:, 3], command, a[:, 4], a[:, 5],
                       np.concatenate([[0.0], np.cumsum(dx)]), np.concatenate([[0.0], np.cumsum(dy)]))
