@@ -592,10 +592,13 @@ def identify(
                                              np.array([q[3][i_run] for q in parts]), like)
                     for row, i in enumerate(valid):
                         out[i].append((psi[row, run.index], r[row, run.index]))
-                else:
+                elif model != "norrbin":
                     for i in valid:
                         _, off, psi0, r0 = split(thetas[i])
-                        psi, r = _simulate_linear(models[i], run, off, psi0[i_run], r0[i_run])
+                        try:
+                            psi, r = _simulate_linear(models[i], run, off, psi0[i_run], r0[i_run])
+                        except (np.linalg.LinAlgError, ValueError):  # a candidate too wild to discretise
+                            psi = r = np.full(run.rudder.size, np.nan)
                         out[i].append((psi[run.index], r[run.index]))
         return out
 
