@@ -96,9 +96,10 @@ def step_figure(true: plant.Ship, identified: dict[str, plant.Ship], path: Path)
 
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     ideal = plant.SteeringGear.ideal()
-    for label, ship, style in [("true (second order)", true, "k-"),
-                               *[(f"identified {k}", s, ls) for (k, s), ls in zip(identified.items(),
-                                                                                  ("C1--", "C3:"), strict=True)]]:
+    styles = ("C1--", "C3:")
+    curves = [("true (second order)", true, "k-"),
+              *[(f"identified {k}", s, ls) for (k, s), ls in zip(identified.items(), styles, strict=True)]]
+    for label, ship, style in curves:
         tr = plant.simulate(dataclasses.replace(ship, gear=ideal), math.radians(10.0), dt=1.0, duration=400.0)
         ax1.plot(tr.t, np.degrees(tr.psi), style, label=label)
         ax2.plot(tr.t, np.degrees(tr.r), style, label=label)
@@ -196,7 +197,8 @@ def main() -> None:
     episodes = 2 if SMALL else 8
     simulated = autopilot.tune(str(ship_path), method="simulation", episodes=episodes,
                                env_kwargs={"episode_duration": 200.0 if SMALL else 600.0})
-    print(f"   simulated tuning ({episodes} episodes): Kp {simulated.gain:.4f}, Td {simulated.derivative_time:.3f} s, "
+    print(f"   simulated tuning ({episodes} episodes): Kp {simulated.gain:.4f}, Td "
+          f"{simulated.derivative_time:.3f} s, "
           f"J {simulated.simulated_cost:.4g} rad^2 s")
 
     # 5. the deviation card from the same log
@@ -219,7 +221,8 @@ def main() -> None:
         episodes=1 if SMALL else 4, duration=300.0 if SMALL else 600.0)
     print("6. deviation-impact study of the ship file with the estimated card:")
     for row in table.to_rows():
-        print(f"     course {math.degrees(row['course']):05.1f}: steady error {math.degrees(row['steady_error']):+.2f}"
+        print(f"     course {math.degrees(row['course']):05.1f}: steady error "
+              f"{math.degrees(row['steady_error']):+.2f}"
               f" deg (deviation there {math.degrees(row['deviation']):+.2f})")
 
     figs = [fit_figure(second, args.out / "trial_fit.png"),

@@ -675,7 +675,8 @@ def identify(
         sol = None
         for _ in range(_PASSES):
             sol = scipy.optimize.least_squares(residuals, theta, jac=jacobian, args=(w,), x_scale="jac",
-                                               method="trf", bounds=(lower, np.inf), max_nfev=200 * len(theta))
+                                               method="trf", bounds=(lower, np.inf),
+                                               max_nfev=200 * len(theta))
             theta = sol.x
             w = _residual_weights(outputs(theta), runs, w, scale_h, scale_r)
         if best is None or _unweighted(outputs(sol.x), runs, w) < _unweighted(outputs(best[0].x), runs, w):

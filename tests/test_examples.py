@@ -12,12 +12,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # Scripts with a test of their own below run there; the RL examples are run (in-process, on a tiny
 # budget) by tests/test_rl_examples.py; every other example runs here as it is.
-CHECKED = {"tune_ship.py", "swing_and_calibrate.py", "deviation_study.py"}
+CHECKED = {"tune_ship.py", "swing_and_calibrate.py", "deviation_study.py", "from_trial_to_autopilot.py"}
 RL_TESTED = {"train_ppo.py", "fixed_magnetism_experiment.py"}
 OTHERS = [s for s in SCRIPTS if s.name not in CHECKED | RL_TESTED]
 
@@ -74,3 +76,20 @@ def test_deviation_study_prints_each_mode_and_writes_its_table(tmp_path: Path) -
         assert abs(float(steady) - float(deviation)) < 1.0, (mode, deviation, steady)
     assert csv.read_text().splitlines()[0].startswith("mode,course_deg,deviation_deg")
     assert png.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_from_trial_to_autopilot_identifies_tunes_and_writes_its_files(tmp_path: Path) -> None:
+    import plant
+
+    out = run_example(EXAMPLES / "from_trial_to_autopilot.py", "--out", str(tmp_path), cwd=tmp_path).stdout
+    # the second-order fit recovers the hidden ship's parameters within a few per cent
+    for name, true in (("K", 0.15), ("T1", 95.0), ("T2", 9.0), ("T3", 16.0)):
+        value = float(re.search(rf"     {name}: ([0-9.]+) \(true", out).group(1))
+        assert abs(value / true - 1) < 0.05, (name, value)
+    ship = plant.Ship.from_toml(tmp_path / "trial_ship.toml")
+    assert ship.steering.K == pytest.approx(0.15, rel=0.01)
+    assert (tmp_path / "trial.nmea").read_text().startswith("$GPRMC,")
+    td = float(re.search(r"\(Td ([+-][0-9.]+) %\)", out).group(1))
+    assert abs(td) < 2.0  # gains tuned on the identified ship within 2 % of the true ship's
+    for png in ("trial_fit.png", "step_response.png"):
+        assert (tmp_path / png).read_bytes()[:8] == PNG_MAGIC

@@ -44,7 +44,8 @@ def trial_csv(tmp_path_factory):
 
 def test_identify_prints_parameters_with_standard_errors_and_writes_a_ship_file(trial_csv, tmp_path):
     out = tmp_path / "mine.toml"
-    data = run_json(["identify", str(trial_csv), "--ship-file", str(out), "--like", "frigate-6", "--name", "mine"])
+    data = run_json(["identify", str(trial_csv), "--ship-file", str(out), "--like", "frigate-6",
+                     "--name", "mine"])
     for key in ("K", "T", "std_K", "std_T", "fit_percent", "rudder_offset_deg", "warnings", "nondimensional"):
         assert key in data, key
     assert abs(data["K"] - 0.08) < 4 * data["std_K"] and abs(data["T"] - 20.0) < 4 * data["std_T"]
@@ -75,7 +76,8 @@ def test_identify_reads_an_nmea_log(tmp_path):
     ("time_s,heading_deg,rudder_deg\n" + "".join(f"{t},{t},0\n" for t in range(30)), "rudder is constant"),
     ("time_s,heading_deg,rudder_deg\n" + "".join(f"{t},{t},{t % 3}\n" for t in range(5)), "too short"),
     ("time_s,heading_deg,rudder_deg\n0,x,1\n", "heading_deg 'x' is not a number"),
-    ("time_s,heading_deg,rudder_deg\n" + "".join(f"{-t},{t},{t % 3}\n" for t in range(20)), "time must increase"),
+    ("time_s,heading_deg,rudder_deg\n" + "".join(f"{-t},{t},{t % 3}\n" for t in range(20)), "time must "
+                                                                                            "increase"),
 ])
 def test_bad_trials_end_with_one_line_and_exit_2(tmp_path, capsys, content, match):
     path = tmp_path / "bad.csv"

@@ -29,7 +29,8 @@ def _voyage(n=60, step=1.0, position=(50.9, -1.4)):
     buf = io.StringIO()
     count = nmea.write_log(buf, t, psi, compass_heading, deviation, variation, rate, rudder,
                            start=dt.datetime(2026, 6, 1, 23, 59, 30, 250000), position=position, speed=7.5)
-    return buf.getvalue(), dict(t=t, psi=psi, deviation=deviation, variation=variation, rate=rate, rudder=rudder,
+    return buf.getvalue(), dict(t=t, psi=psi, deviation=deviation, variation=variation, rate=rate,
+                                rudder=rudder,
                                 compass=compass_heading), count
 
 

@@ -147,11 +147,11 @@ def test_bad_trials_give_clear_errors():
     with pytest.raises(ValueError, match="too short: 10 samples for"):
         plant.identify(plant.Trial(t[:10], 0.01 * t[:10], np.linspace(0, 0.1, 10)), "second-order")
     jitter = t + np.where(np.arange(100) == 50, 0.3, 0.0)
-    with pytest.raises(ValueError, match="uniform grid.*sample 50"):
+    with pytest.raises(ValueError, match=r"uniform grid.*sample 50"):
         plant.identify(plant.Trial(jitter, 0.01 * t, np.sin(t / 10)))
     with pytest.raises(ValueError, match="model must be one of"):
         plant.identify(plant.Trial(t, 0.01 * t, np.sin(t / 10)), "third-order")
-    with pytest.raises(TypeError, match="trial must be a plant.Trial"):
+    with pytest.raises(TypeError, match=r"trial must be a plant.Trial"):
         plant.identify({"time": t})
     with pytest.raises(ValueError, match="n1 is held fixed only in the norrbin model"):
         plant.identify(plant.Trial(t, 0.01 * t, np.sin(t / 10)), n1=-1.0)
@@ -190,7 +190,8 @@ def test_zigzag_summary_checks_its_figures():
 def test_nondimensional_forms_carry_a_ship_to_another_speed():
     st = plant.presets.get("mariner").steering
     nd = plant.nondimensional(st, 160.93, 7.7175)
-    assert nd["K'"] == pytest.approx(0.185 * 160.93 / 7.7175) and nd["T1'"] == pytest.approx(118 * 7.7175 / 160.93)
+    assert nd["K'"] == pytest.approx(0.185 * 160.93 / 7.7175)
+    assert nd["T1'"] == pytest.approx(118 * 7.7175 / 160.93)
     faster = plant.at_speed(st, 160.93, 7.7175, 10.0)
     assert plant.nondimensional(faster, 160.93, 10.0) == pytest.approx(nd)
     assert faster.K == pytest.approx(0.185 * 10 / 7.7175) and faster.T3 == pytest.approx(18.5 * 7.7175 / 10)

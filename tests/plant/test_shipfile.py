@@ -58,7 +58,8 @@ def test_degrees_are_written_with_few_digits_and_read_back_exactly():
 
 
 @pytest.mark.parametrize("edit,match", [
-    (("beam_m = 23.17", "beem_m = 23.17"), r"unknown key 'beem_m' in \[motions\]; allowed keys: roll_period_s"),
+    (("beam_m = 23.17", "beem_m = 23.17"), r"unknown key 'beem_m' in \[motions\]; allowed keys: "
+                                            "roll_period_s"),
     (("length_m = 160.93\n", ""), r"is missing the key 'length_m'"),
     (("beam_m = 23.17", "beam_m = -1.0"), r"motions\.beam_m = -1\.0 is not allowed: beam must be > 0"),
     (("rudder_limit_deg = 35.0", 'rudder_limit_deg = "35"'), r"gear\.rudder_limit_deg must be a number"),
@@ -96,9 +97,9 @@ def test_as_ship_takes_a_ship_a_preset_or_a_file(tmp_path):
     path = tmp_path / "z.toml"
     ship.to_toml(path)
     assert plant.as_ship(path) == ship and plant.as_ship(str(path)) == ship
-    with pytest.raises(ValueError, match="ship must be a plant.Ship, a preset name"):
+    with pytest.raises(ValueError, match=r"ship must be a plant.Ship, a preset name"):
         plant.as_ship("zeefakel")
-    with pytest.raises(TypeError, match="ship must be a plant.Ship"):
+    with pytest.raises(TypeError, match=r"ship must be a plant.Ship"):
         plant.as_ship(3)
 
 
@@ -111,5 +112,5 @@ def test_tune_and_the_environments_take_a_ship_file(tmp_path):
     assert autopilot.tune(str(path)).gain == pytest.approx(autopilot.tune("mariner").gain, rel=1e-12)
     env = envs.CourseKeepingEnv(ship=path)
     assert env.config.ship == plant.presets.get("mariner")
-    with pytest.raises(ValueError, match="model must be a plant.Ship, a preset name"):
+    with pytest.raises(ValueError, match=r"model must be a plant.Ship, a preset name"):
         autopilot.tune("marinr")
