@@ -214,10 +214,9 @@ def _ship_spec(text: str) -> str:
     names = plant.presets.names()
     if text in names or Path(text).is_file() or text.lower().endswith(".toml"):
         return text
-    raise argparse.ArgumentTypeError(f"unknown ship {text!r}: give a preset ({', '.join(names)}) or the "
-                                     "path of a "
-                                     "ship file (.toml; 'lubberline ship export mariner > my.toml' "
-                                     "makes one)")
+    raise argparse.ArgumentTypeError(f"unknown ship preset {text!r} and no such ship file; known presets: "
+                                     f"{', '.join(names)}; or the path of a ship file (.toml: "
+                                     "'lubberline ship export mariner > my.toml' makes one)")
 
 
 def _date(text: str) -> _dt.date | float:

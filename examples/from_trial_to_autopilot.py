@@ -221,7 +221,7 @@ def main() -> None:
         episodes=1 if SMALL else 4, duration=300.0 if SMALL else 600.0)
     print("6. deviation-impact study of the ship file with the estimated card:")
     for row in table.to_rows():
-        print(f"     course {math.degrees(row['course']):05.1f}: steady error "
+        print(f"     course {math.degrees(row['course']) % 360.0:05.1f}: steady error "
               f"{math.degrees(row['steady_error']):+.2f}"
               f" deg (deviation there {math.degrees(row['deviation']):+.2f})")
 
