@@ -275,7 +275,7 @@ def _grid(trial: Trial) -> list[_Run]:
     runs = []
     for sl, label in zip(trial.run_slices(), trial.runs, strict=True):
         t = trial.time[sl] - trial.time[sl][0]
-        h = float(np.min(np.diff(t)))
+        h = float(np.median(np.diff(t)))
         k = t / h
         index = np.round(k).astype(np.intp)
         if np.any(np.abs(k - index) > GRID_TOLERANCE):

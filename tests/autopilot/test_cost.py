@@ -188,9 +188,11 @@ def test_bad_weight_and_step():
 
 def test_bad_model_and_controller():
     ctrl = PDAutopilot(1.0, 10.0)
-    kinds = r"model must be a NomotoFirstOrder, a NomotoSecondOrder or a plant\.Ship"
+    kinds = r"model must be a NomotoFirstOrder, a NomotoSecondOrder, a plant\.Ship, a preset name"
     with pytest.raises(TypeError, match=kinds):
-        cost("mariner", ctrl)
+        cost(3.0, ctrl)
+    with pytest.raises(ValueError, match="a preset name .* or the path of a ship file"):
+        cost("queen-mary", ctrl)  # a name is a preset or a ship file (plant.as_ship)
     with pytest.raises(TypeError, match="model must be"):
         cost(control.tf([1], [1, 1, 0]), ctrl)
     with pytest.raises(TypeError, match="controller must be a PDAutopilot"):

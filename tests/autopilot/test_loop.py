@@ -64,7 +64,7 @@ def test_ship_brings_its_gear_and_name():
 
 def test_wrong_kinds_of_model():
     ctrl = PDAutopilot(1.0, 1.0)
-    for bad in ("mariner", 3.0, SteeringGear(), None):
+    for bad in (3.0, SteeringGear(), None):
         with pytest.raises(TypeError, match="model must be a NomotoFirstOrder, a NomotoSecondOrder"):
             closed_loop(bad, ctrl)
 

@@ -228,9 +228,9 @@ def test_bad_input_is_a_clear_error(kwargs: dict, error: type, match: str) -> No
 
 
 def test_bad_model_is_a_clear_error() -> None:
-    with pytest.raises(TypeError, match=r"needs a plant\.Ship or a preset name"):
+    with pytest.raises(TypeError, match=r"needs a plant\.Ship, a preset name or a ship file"):
         autopilot.tune(plant.NomotoFirstOrder(K=0.2, T=20.0), method="simulation")
-    with pytest.raises(ValueError, match="preset names"):
+    with pytest.raises(ValueError, match="a preset name"):
         autopilot.tune("titanic", method="simulation")
 
 

@@ -221,7 +221,10 @@ def test_bad_input():
     with pytest.raises(ValueError, match="step must be a non-zero"):
         tune(MARINER2, 0.1, 0.0)
     with pytest.raises(TypeError, match="model must be a NomotoFirstOrder"):
-        tune("mariner")
+        tune(3.0)
+    with pytest.raises(ValueError, match="a preset name"):
+        tune("queen-mary")
+    assert tune("mariner").gain == tune(plant.presets.get("mariner")).gain  # a preset name is a ship
     with pytest.raises(TypeError, match="model must be"):
         tune(SteeringGear())
     with pytest.raises(ValueError, match="bounds on gain must have lower < upper"):

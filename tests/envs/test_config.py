@@ -63,7 +63,7 @@ def test_randomised_card_keeps_lambda_and_j_of_a_given_magnetism():
 
 
 BAD = [
-    ({"ship": "titanic"}, ValueError, "ship must be a plant.Ship or one of the preset names"),
+    ({"ship": "titanic"}, ValueError, "ship must be a plant.Ship, a preset name"),
     ({"ship": 3}, TypeError, "ship must be a plant.Ship"),
     ({"field": "north"}, TypeError, "field must be a compass.EarthField"),
     ({"field": FIELD, "position": (50.0, 0.0)}, ValueError, "either field or position"),
