@@ -191,7 +191,7 @@ def test_bad_model_and_controller():
     kinds = r"model must be a NomotoFirstOrder, a NomotoSecondOrder, a plant\.Ship, a preset name"
     with pytest.raises(TypeError, match=kinds):
         cost(3.0, ctrl)
-    with pytest.raises(ValueError, match="a preset name .* or the path of a ship file"):
+    with pytest.raises(ValueError, match=r"a preset name .* or the path of a ship file"):
         cost("queen-mary", ctrl)  # a name is a preset or a ship file (plant.as_ship)
     with pytest.raises(TypeError, match="model must be"):
         cost(control.tf([1], [1, 1, 0]), ctrl)
