@@ -224,7 +224,7 @@ class IdentificationResult:
                      f"rad); fit {', '.join(f'{k} {v:.1f} %' for k, v in self.fit_percent.items())}. "
                      f"Length, gear, roll model and hull taken from {like.name or 'a template ship'!r}, "
                      "not identified.")
-        return replace(like, steering=self.model, speed=u, name=label, **_notes_field(like, notes))
+        return replace(like, steering=self.model, speed=u, name=label, notes=notes)
 
     def summary(self) -> str:
         """The fit as a short text: parameters with standard errors, fit per signal, warnings."""
@@ -244,17 +244,6 @@ class IdentificationResult:
                         else ""))
         lines += [f"  warning: {w}" for w in self.warnings]
         return "\n".join(lines)
-
-
-def _notes_field(like: Ship, notes: str) -> dict[str, str]:
-    """The notes keyword for dataclasses.replace, if plant.Ship has a notes field."""
-    return {"notes": notes} if "notes" in {f.name for f in _fields(like)} else {}
-
-
-def _fields(obj: object) -> tuple:
-    import dataclasses
-
-    return dataclasses.fields(obj)  # type: ignore[arg-type]
 
 
 # ============================================================================ the grid
