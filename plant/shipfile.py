@@ -88,6 +88,7 @@ KEYS: dict[str, tuple[str, str]] = {
     "centre_of_gravity": ("centre_of_gravity_m", SI),
     "rudder_force_coefficient": ("rudder_force_coefficient_per_rad", SI),
     "roll_slope_factor": ("roll_slope_factor", SI),
+    "roll_damping_quadratic": ("roll_damping_quadratic_per_rad", SI),
 }
 """Field name -> (key in the file, how its value is written: SI as is, DEGREES from rad, TEXT)."""
 
