@@ -151,11 +151,6 @@ class StepOutput:
         return self.matrix[_COST_D]
 
 
-def _state_buffer(n: int) -> plant.ShipState:
-    """A plant.ShipState whose fields are the rows of one new (11, n) matrix of zeros."""
-    return plant.ShipState(*np.zeros((len(plant.ShipState._fields), n)))
-
-
 class CoSim:
     """N co-simulated ships: their state arrays, per-episode parameters and random streams.
 
@@ -199,11 +194,9 @@ class CoSim:
         self.obs_low = -self.obs_high
         # The state at rest, heading 0 (a ship's initial state does not depend on its heading).
         self._rest = np.array(plant.initial_state(plant.ShipBatch.from_ship(c.ship, 1, c.dt)))[:, 0]
-        self._state = _state_buffer(n)
-        self._new = _state_buffer(n)  # the compiled step's state at t + dt, then swapped
-        for field, value in zip(self._state, self._rest, strict=True):
-            field[:] = value
-        self._inputs = np.zeros((n, kernel.N_INPUTS))  # the hull's scratch space
+        # plant.ShipState's fields as the rows of a matrix (the compiled step names them)
+        self._state = np.repeat(self._rest[:, None], n, axis=1)
+        self._new = np.zeros_like(self._state)  # the compiled step's state at t + dt, then swapped
         self.time = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
         self.ordered_course = np.zeros(n)
@@ -214,9 +207,8 @@ class CoSim:
         r = self.response
         # the phasors at the next step's start, advanced by the compiled step
         self._z_re, self._z_im = np.ones((n, m)), np.zeros((n, m))
-        self._sea = kernel.Seaway(self._z_re, self._z_im, r.rotation_re, r.rotation_im, r.gain_re, r.gain_im,
-                                  r.weather_helm)
-        self._memory = kernel.Memory(*np.zeros((5, n)))
+        self._sea = (self._z_re, self._z_im, r.rotation_re, r.rotation_im, r.gain_re, r.gain_im, r.weather_helm)
+        self._memory = np.zeros((len(kernel.Memory._fields), n))  # kernel.Memory's fields as rows
         self._poisson = np.zeros((n, 12))
         if not c.magnetism.is_none:
             mm, pp = c.magnetism.poisson_terms
@@ -230,8 +222,10 @@ class CoSim:
         self._typed_rngs: numba.typed.List | None = None
         self._uniform, self._k = True, 0
         self._all = np.arange(n)
-        self._sense_args = (self._poisson, self._given, self.ordered_course, self.time, self._par, self._flag,
-                            self._memory)
+        # the compiled functions take the NamedTuples as plain tuples (fast to pass: see kernel)
+        self._hull_t, self._gear_t = tuple(self._hull), tuple(self._gear)
+        self._sense_args = (self._poisson, self._given, self.ordered_course, self.time, tuple(self._par),
+                            tuple(self._flag), self._memory)
 
     def _use_threads(self) -> None:
         """Set up the choice between the serial and the threaded drivers (the same numbers either way)."""
@@ -268,7 +262,7 @@ class CoSim:
     @property
     def ship(self) -> plant.ShipState:
         """The ships' state now, accelerations included (new arrays)."""
-        s = plant.ShipState(*(np.array(f) for f in self._state))
+        s = plant.ShipState(*self._state.copy())
         acc = plant.accelerations(self.batch, s, waves=self.response, time=self.time)
         return s._replace(yaw_acceleration=acc[:, 0], roll_acceleration=acc[:, 1], pitch_acceleration=acc[:, 2])
 
@@ -332,9 +326,8 @@ class CoSim:
         waves = sample_waves_per_ship(seas, batch, own, c.wave_components, course)
         self.waves.assign(rows, waves)
         self.response.assign(rows, plant.wave_response(batch, waves))
-        for field, value in zip(self._state, self._rest, strict=True):
-            field[rows] = value
-        self._state.heading[rows] = heading0
+        self._state[:, rows] = self._rest[:, None]
+        self._state[0, rows] = heading0
         self.time[rows] = 0.0
         if k == self.n:
             self._uniform, self._k = True, 0
@@ -370,8 +363,8 @@ class CoSim:
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
             matrix = np.empty((len(kernel.INFO_FIELDS), self.n))
             threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, self._all, action,
-                        self._state, self._new, self._inputs, self._hull, self._gear, self._sea, self._typed_rngs,
-                        self._bounds, skip, self._noise, *self._sense_args, obs, kernel.Info(*matrix))
+                        self._state, self._new, self._hull_t, self._gear_t, self._sea, self._typed_rngs,
+                        self._bounds, skip, self._noise, *self._sense_args, obs, matrix)
             self._swap()
             out = StepOutput(obs, matrix)
         if self._uniform:
@@ -388,14 +381,13 @@ class CoSim:
     def _swap(self) -> None:
         """The state at t + dt becomes the state now (the old buffer takes the next step's result)."""
         self._state, self._new = self._new, self._state
-        for field in ("yaw_acceleration", "roll_acceleration", "pitch_acceleration"):
-            getattr(self._state, field)[:] = 0.0  # not kept by the compiled step: see the ship property
+        self._state[8:] = 0.0  # the accelerations are not kept by the compiled step: see the ship property
 
     def _step_split(self, action: NDArray[np.float64], skip: NDArray[np.bool_]) -> StepOutput:
         """A step whose sensing needs the accelerations (an accelerometer): the compiled gear, hull and
         clock, then compass.sensors for the inclinometer, then the compiled sensing."""
         threads.run(kernel.step_hull_parallel, kernel.step_hull, self._choice, self._chunks, action, self._state,
-                    self._new, self._inputs, self._hull, self._gear, self._sea, self.time)
+                    self._new, self._hull_t, self._gear_t, self._sea, self.time)
         self._swap()
         return self._sense(None, skip, stepping=True)
 
@@ -424,7 +416,7 @@ class CoSim:
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
         matrix = np.empty((len(kernel.INFO_FIELDS), k))
         threads.run(kernel.sense_parallel, kernel.sense, self._choice, self._chunks, rows, self._state,
-                    self._noise, *self._sense_args, stepping, obs, kernel.Info(*matrix), timing=False)
+                    self._noise, *self._sense_args, stepping, obs, matrix, timing=False)
         return StepOutput(obs, matrix)
 
     def _inclinometer_angles(self, rows: NDArray[np.int64]) -> None:

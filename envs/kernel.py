@@ -24,11 +24,15 @@ What it runs, per ship (the data path of the co-simulation):
   the step's cost (the Hermite integral of e^2 and the rudder's), the clipped observation and the
   info, written into preallocated arrays.
 
-Named structures. The compiled functions take NamedTuples (numba compiles attribute access on them
+Named structures. The compiled code works on NamedTuples (numba compiles attribute access on them
 to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
 hull's matrices a :class:`Hull`, the gear a :class:`Gear`, the compass's parameters and switches a
 :class:`Sensing` and :class:`Switches`, the per-ship memory of the last reading a :class:`Memory` and
-the info rows an :class:`Info`; no index layouts.
+the info rows an :class:`Info`; no index layouts. The drivers take them as plain tuples, and the
+state, memory and info as matrices whose rows are the fields, and name them inside: numba types a
+plain tuple or an array at a call in a fraction of a microsecond, a NamedTuple argument field by
+field in Python (about 150 us a step for these, which is the whole budget of a single
+environment's step).
 
 What is written twice, and why. The exact linear step is plant's substep matrix applied by its
 nonzero entries (plant.step multiplies it with BLAS over a batch); the wave sum, the predictor and
@@ -59,7 +63,7 @@ import numpy as np
 
 from compass.frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz
 from compass.magnetism import poisson_xyz, remove_magnetism_xyz
-from plant import seaway
+from plant import ShipState, seaway
 from plant.dynamics import N_STATES, SUBSTEP_INPUTS, lagged_rudder_end
 
 from .config import NOISE_CHANNELS
@@ -86,10 +90,11 @@ _INV_TWO_PI = 1.0 / _TWO_PI
 GIMBALLED, STRAPDOWN, TILT_COMPENSATED, CALIBRATED = 0, 1, 2, 3
 
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
-N_INPUTS = len(SUBSTEP_INPUTS)
-_IN_RUDDER_START = SUBSTEP_INPUTS.index("rudder_start")
-_IN_RUDDER_END = SUBSTEP_INPUTS.index("rudder_end")
-_IN_FORCE_YAW = SUBSTEP_INPUTS.index("force_yaw")
+# _hull_at builds the substep's inputs as a tuple in this order
+if SUBSTEP_INPUTS != ("heading", "yaw_rate", "yaw_aux", "roll", "roll_rate", "pitch", "pitch_rate", "rudder_start",
+                      "rudder_end", "force_yaw", "force_roll", "force_pitch", "yaw_nonlinear_start",
+                      "yaw_nonlinear_end", "roll_nonlinear_start", "roll_nonlinear_end"):
+    raise ImportError("plant.dynamics.SUBSTEP_INPUTS changed: envs.kernel._hull_at must follow it")
 _IN_YAW_NL = SUBSTEP_INPUTS.index("yaw_nonlinear_start")
 _IN_ROLL_NL = SUBSTEP_INPUTS.index("roll_nonlinear_start")
 
@@ -127,6 +132,37 @@ class Sensing(NamedTuple):
     high: np.ndarray  # 6 upper observation bounds
 
 
+class _SensingValues(NamedTuple):
+    """:class:`Sensing` with its arrays as tuples of numbers, made inside the compiled code (numba keeps
+    tuples of numbers in registers; reading the parameters from arrays for every ship costs four
+    times the sensing itself)."""
+
+    north: float
+    east: float
+    down: float
+    declination: float
+    cos_declination: float
+    sin_declination: float
+    mag_noise: float
+    mag_limit: float
+    mag_resolution: float
+    mag_matrix: tuple
+    mag_bias: tuple
+    roll_bias: float
+    pitch_bias: float
+    roll_noise: float
+    pitch_noise: float
+    upright: tuple
+    gyro_bias: float
+    gyro_noise: float
+    calibration: tuple
+    dt: float
+    weight: float
+    hermite: tuple
+    low: tuple
+    high: tuple
+
+
 class Switches(NamedTuple):
     """Which parts of the compass chain a configuration has."""
 
@@ -158,11 +194,9 @@ class Gear(NamedTuple):
 
 
 class Hull(NamedTuple):
-    """The batch's ship's substep (plant.ShipBatch): the substep matrix by its nonzero entries."""
+    """The batch's ship's substep (plant.ShipBatch): its matrix and nonlinear coefficients."""
 
-    values: np.ndarray  # (7, 16): row s's nonzero entries, in column order
-    index: np.ndarray  # (7, 16) int64: their columns (plant.dynamics.SUBSTEP_INPUTS)
-    count: np.ndarray  # (7,) int64: how many
+    matrix: np.ndarray  # (7, 16): plant.ShipBatch.transition, the nonlinear end columns zeroed
     yaw_end: np.ndarray  # (7,): the column of the Norrbin acceleration at the substep's end
     roll_end: np.ndarray  # (7,): the column of the quadratic roll damping's at the end
     substeps: int
@@ -412,20 +446,39 @@ def _sense_at(i, j, state, noise, poisson, given, ref, time, p, f, memory, stepp
 
 
 @_inline
-def _row(hull, u, s):
-    """Row s of the substep matrix times the inputs u, by the row's nonzero entries."""
-    acc = 0.0
-    for m in range(hull.count[s]):
-        acc += hull.values[s, m] * u[hull.index[s, m]]
-    return acc
+def _waves(i, z_re, z_im, rot_re, rot_im, gain_re, gain_im):
+    """Ship i's waves over one substep: Re(sum_k G_k z_k) for the seven states, then z_k advanced by its
+    rotation (plant.dynamics._advance_group's wave sum, on numbers)."""
+    b0 = b1 = b2 = b3 = b4 = b5 = b6 = 0.0
+    for k in range(z_re.shape[1]):
+        zr, zi = z_re[i, k], z_im[i, k]
+        b0 += gain_re[i, 0, k] * zr - gain_im[i, 0, k] * zi
+        b1 += gain_re[i, 1, k] * zr - gain_im[i, 1, k] * zi
+        b2 += gain_re[i, 2, k] * zr - gain_im[i, 2, k] * zi
+        b3 += gain_re[i, 3, k] * zr - gain_im[i, 3, k] * zi
+        b4 += gain_re[i, 4, k] * zr - gain_im[i, 4, k] * zi
+        b5 += gain_re[i, 5, k] * zr - gain_im[i, 5, k] * zi
+        b6 += gain_re[i, 6, k] * zr - gain_im[i, 6, k] * zi
+    for k in range(z_re.shape[1]):
+        zr, zi, rr, ri = z_re[i, k], z_im[i, k], rot_re[i, k], rot_im[i, k]
+        z_re[i, k] = zr * rr - zi * ri
+        z_im[i, k] = zr * ri + zi * rr
+    return b0, b1, b2, b3, b4, b5, b6
 
 
 @_inline
-def _hull_at(i, action, state, new, inputs, hull, gear, sea, time):
+def _row(t, s, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw, n_roll):
+    """Row s of the dense substep matrix t (7, 16) times the inputs (plant.dynamics.SUBSTEP_INPUTS; the
+    constant roll and pitch forcing and the nonlinear end values are zero here: the corrector adds
+    those)."""
+    return (t[s, 0] * x0 + t[s, 1] * x1 + t[s, 2] * x2 + t[s, 3] * x3 + t[s, 4] * x4 + t[s, 5] * x5
+            + t[s, 6] * x6 + t[s, 7] * rs + t[s, 8] * re + t[s, 9] * helm + t[s, 12] * n_yaw + t[s, 14] * n_roll)
+
+
+@_inline
+def _hull_at(i, action, state, new, hull, gear, sea, time):
     """plant.step of ship i (the gear, then the substeps with the waves and the nonlinear corrector) from
     ``state`` into ``new``, and its clock.
-
-    ``inputs`` (N, 16) is scratch space for the substep's inputs (plant.dynamics.SUBSTEP_INPUTS).
     """
     limit = gear.limit
     command = min(max(action[i], -1.0), 1.0) * limit
@@ -436,42 +489,34 @@ def _hull_at(i, action, state, new, inputs, hull, gear, sea, time):
                          gear.dt)
     else:
         d1 = min(max(target, d0 - gear.rate_step), d0 + gear.rate_step)
-    u = inputs[i]
-    u[0], u[1], u[2] = state.heading[i], state.yaw_rate[i], state.yaw_aux[i]
-    u[3], u[4], u[5], u[6] = state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i]
-    u[_IN_FORCE_YAW] = sea.helm[i]
+    x0, x1, x2 = state.heading[i], state.yaw_rate[i], state.yaw_aux[i]
+    x3, x4, x5, x6 = state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i]
+    helm = sea.helm[i]
     n = hull.substeps
     nonlinear = hull.cubic != 0.0 or hull.quadratic != 0.0
-    m_count = sea.z_re.shape[1]
     for step in range(n):
         if n == 1:
-            u[_IN_RUDDER_START], u[_IN_RUDDER_END] = d0, d1
+            rs, re = d0, d1
         else:  # the rudder's ramp, cut into the substeps (plant.dynamics._advance_group)
             start = d1 if gear.jumps else d0
             dd = d1 - start
-            u[_IN_RUDDER_START] = start + dd * (step / n)
-            u[_IN_RUDDER_END] = d1 if step == n - 1 else start + dd * ((step + 1) / n)
+            rs = start + dd * (step / n)
+            re = d1 if step == n - 1 else start + dd * ((step + 1) / n)
         n_yaw0 = n_roll0 = 0.0
         if nonlinear:
-            n_yaw0 = _norrbin(u[1], hull.cubic)
-            n_roll0 = _roll_quadratic(u[4], hull.quadratic)
-            u[_IN_YAW_NL], u[_IN_ROLL_NL] = n_yaw0, n_roll0
-        b0 = b1 = b2 = b3 = b4 = b5 = b6 = 0.0
-        for k in range(m_count):  # the waves: Re(G z), then z advanced by one substep
-            zr, zi = sea.z_re[i, k], sea.z_im[i, k]
-            b0 += sea.gain_re[i, 0, k] * zr - sea.gain_im[i, 0, k] * zi
-            b1 += sea.gain_re[i, 1, k] * zr - sea.gain_im[i, 1, k] * zi
-            b2 += sea.gain_re[i, 2, k] * zr - sea.gain_im[i, 2, k] * zi
-            b3 += sea.gain_re[i, 3, k] * zr - sea.gain_im[i, 3, k] * zi
-            b4 += sea.gain_re[i, 4, k] * zr - sea.gain_im[i, 4, k] * zi
-            b5 += sea.gain_re[i, 5, k] * zr - sea.gain_im[i, 5, k] * zi
-            b6 += sea.gain_re[i, 6, k] * zr - sea.gain_im[i, 6, k] * zi
-            rr, ri = sea.rot_re[i, k], sea.rot_im[i, k]
-            sea.z_re[i, k] = zr * rr - zi * ri
-            sea.z_im[i, k] = zr * ri + zi * rr
-        # the exact linear step by the matrix's nonzero entries
-        x0, x1, x2 = b0 + _row(hull, u, 0), b1 + _row(hull, u, 1), b2 + _row(hull, u, 2)
-        x3, x4, x5, x6 = b3 + _row(hull, u, 3), b4 + _row(hull, u, 4), b5 + _row(hull, u, 5), b6 + _row(hull, u, 6)
+            n_yaw0 = _norrbin(x1, hull.cubic)
+            n_roll0 = _roll_quadratic(x4, hull.quadratic)
+        b0, b1, b2, b3, b4, b5, b6 = _waves(i, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re, sea.gain_im)
+        # the exact linear step (plant.dynamics._advance_group's product, row by row)
+        t = hull.matrix
+        y0 = b0 + _row(t, 0, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
+        y1 = b1 + _row(t, 1, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
+        y2 = b2 + _row(t, 2, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
+        y3 = b3 + _row(t, 3, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
+        y4 = b4 + _row(t, 4, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
+        y5 = b5 + _row(t, 5, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
+        y6 = b6 + _row(t, 6, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
+        x0, x1, x2, x3, x4, x5, x6 = y0, y1, y2, y3, y4, y5, y6
         if nonlinear:  # predictor (accelerations held), corrector (at the predicted end)
             ye, re_ = hull.yaw_end, hull.roll_end
             n_yaw1 = _norrbin(x1 + ye[1] * n_yaw0 + re_[1] * n_roll0, hull.cubic)
@@ -483,9 +528,8 @@ def _hull_at(i, action, state, new, inputs, hull, gear, sea, time):
             x4 += ye[4] * n_yaw1 + re_[4] * n_roll1
             x5 += ye[5] * n_yaw1 + re_[5] * n_roll1
             x6 += ye[6] * n_yaw1 + re_[6] * n_roll1
-        u[0], u[1], u[2], u[3], u[4], u[5], u[6] = x0, x1, x2, x3, x4, x5, x6
-    new.heading[i], new.yaw_rate[i], new.yaw_aux[i], new.rudder[i] = u[0], u[1], u[2], d1
-    new.roll[i], new.roll_rate[i], new.pitch[i], new.pitch_rate[i] = u[3], u[4], u[5], u[6]
+    new.heading[i], new.yaw_rate[i], new.yaw_aux[i], new.rudder[i] = x0, x1, x2, d1
+    new.roll[i], new.roll_rate[i], new.pitch[i], new.pitch_rate[i] = x3, x4, x5, x6
     time[i] += gear.dt
 
 
@@ -520,31 +564,62 @@ def _draw_span(lo, hi, rows, rngs, bounds, skip, noise):
             noise[j, k] = rng.standard_normal()
 
 
+@_inline
+def _ship(m):
+    """The plant.ShipState whose fields are the rows of the (11, N) matrix m (views)."""
+    return ShipState(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10])
+
+
+@_inline
+def _named(par, flag, memory, info):
+    """The compass's Sensing and Switches from their plain tuples, Memory and Info from the rows of their
+    matrices (the drivers take plain tuples and matrices: numba types those arguments fast, a
+    NamedTuple argument costs half a microsecond a field at every call)."""
+    m, i = memory, info
+    q = Sensing(*par)
+    a, b, u, c, h, lo, hi = q.mag_matrix, q.mag_bias, q.upright, q.calibration, q.hermite, q.low, q.high
+    p = _SensingValues(q.north, q.east, q.down, q.declination, q.cos_declination, q.sin_declination, q.mag_noise,
+                       q.mag_limit, q.mag_resolution, (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]),
+                       (b[0], b[1], b[2]), q.roll_bias, q.pitch_bias, q.roll_noise, q.pitch_noise,
+                       (u[0], u[1], u[2], u[3]), q.gyro_bias, q.gyro_noise,
+                       (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11]), q.dt, q.weight,
+                       (h[0], h[1], h[2], h[3]), (lo[0], lo[1], lo[2], lo[3], lo[4], lo[5]),
+                       (hi[0], hi[1], hi[2], hi[3], hi[4], hi[5]))
+    return (p, Switches(*flag), Memory(m[0], m[1], m[2], m[3], m[4]),
+            Info(i[0], i[1], i[2], i[3], i[4], i[5], i[6], i[7], i[8], i[9], i[10], i[11], i[12], i[13]))
+
+
 @_jit
-def _sense_span(lo, hi, rows, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info):
+def _sense_span(lo, hi, rows, state, noise, poisson, given, ref, time, par, flag, memory, stepping, obs, info):
     """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[j], into obs[j] and
     column j of the info."""
+    s = _ship(state)
+    p, f, mem, inf = _named(par, flag, memory, info)
     for j in range(lo, hi):
-        _sense_at(rows[j], j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info)
+        _sense_at(rows[j], j, s, noise, poisson, given, ref, time, p, f, mem, stepping, obs, inf)
 
 
 @_jit
-def _hull_span(lo, hi, action, state, new, inputs, hull, gear, sea, time):
+def _hull_span(lo, hi, action, state, new, hull, gear, sea, time):
     """The gear and hull of ships lo..hi - 1 (into ``new``), and their clocks."""
+    s, nw, h, g, w = _ship(state), _ship(new), Hull(*hull), Gear(*gear), Seaway(*sea)
     for i in range(lo, hi):
-        _hull_at(i, action, state, new, inputs, hull, gear, sea, time)
+        _hull_at(i, action, s, nw, h, g, w, time)
 
 
 @_jit
-def _step_span(lo, hi, rows, action, state, new, inputs, hull, gear, sea, rngs, bounds, skip, noise, poisson,
-               given, ref, time, p, f, memory, obs, info):
+def _step_span(lo, hi, rows, action, state, new, hull, gear, sea, rngs, bounds, skip, noise, poisson,
+               given, ref, time, par, flag, memory, obs, info):
     """One whole step of ships lo..hi - 1 (``rows`` = 0 .. N - 1): gear, hull and waves (the state at
     t + dt into ``new``), clock; then their noise, compass, cost, observation and info."""
+    s, nw, h, g, w = _ship(state), _ship(new), Hull(*hull), Gear(*gear), Seaway(*sea)
     for i in range(lo, hi):
-        _hull_at(i, action, state, new, inputs, hull, gear, sea, time)
+        _hull_at(i, action, s, nw, h, g, w, time)
     _draw_span(lo, hi, rows, rngs, bounds, skip, noise)
-    stepping = p.dt > 0.0  # True, as a value: a literal True would compile _sense_span a second time
-    _sense_span(lo, hi, rows, new, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info)
+    p, f, mem, inf = _named(par, flag, memory, info)
+    stepping = p.dt > 0.0
+    for j in range(lo, hi):
+        _sense_at(rows[j], j, nw, noise, poisson, given, ref, time, p, f, mem, stepping, obs, inf)
 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on
@@ -564,19 +639,19 @@ def _sense_chunks(chunks, rows, state, noise, poisson, given, ref, time, p, f, m
                     memory, stepping, obs, info)
 
 
-def _hull_chunks(chunks, action, state, new, inputs, hull, gear, sea, time):
+def _hull_chunks(chunks, action, state, new, hull, gear, sea, time):
     """:func:`_hull_span` over all ships in ``chunks`` spans."""
     n = action.shape[0]
     for c in numba.prange(chunks):
-        _hull_span(c * n // chunks, (c + 1) * n // chunks, action, state, new, inputs, hull, gear, sea, time)
+        _hull_span(c * n // chunks, (c + 1) * n // chunks, action, state, new, hull, gear, sea, time)
 
 
-def _step_chunks(chunks, rows, action, state, new, inputs, hull, gear, sea, rngs, bounds, skip, noise, poisson,
+def _step_chunks(chunks, rows, action, state, new, hull, gear, sea, rngs, bounds, skip, noise, poisson,
                  given, ref, time, p, f, memory, obs, info):
     """:func:`_step_span` over all ships in ``chunks`` spans."""
     n = action.shape[0]
     for c in numba.prange(chunks):
-        _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, state, new, inputs, hull, gear, sea, rngs,
+        _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, state, new, hull, gear, sea, rngs,
                    bounds, skip, noise, poisson, given, ref, time, p, f, memory, obs, info)
 
 
@@ -616,20 +691,12 @@ def hull_of(transition, substeps, cubic, quadratic) -> Hull:
     Returns
     -------
     Hull
-        The matrix's nonzero entries by row, without the nonlinear end columns (the corrector
-        applies those), and those two columns.
+        The matrix without its nonlinear end columns (the corrector applies those), and those two
+        columns.
     """
     rows = np.array(transition, dtype=np.float64)
     yaw_end = rows[:, _IN_YAW_NL + 1].copy()
     roll_end = rows[:, _IN_ROLL_NL + 1].copy()
     rows[:, _IN_YAW_NL + 1] = 0.0
     rows[:, _IN_ROLL_NL + 1] = 0.0
-    values = np.zeros((N_STATES, N_INPUTS))
-    index = np.zeros((N_STATES, N_INPUTS), dtype=np.int64)
-    count = np.zeros(N_STATES, dtype=np.int64)
-    for out in range(N_STATES):
-        cols = np.flatnonzero(rows[out])
-        count[out] = cols.size
-        index[out, :cols.size] = cols
-        values[out, :cols.size] = rows[out, cols]
-    return Hull(values, index, count, yaw_end, roll_end, int(substeps), float(cubic), float(quadratic))
+    return Hull(np.ascontiguousarray(rows), yaw_end, roll_end, int(substeps), float(cubic), float(quadratic))

@@ -40,7 +40,7 @@ Hull, nonlinear part. The Norrbin and quadratic-damping accelerations enter the 
 linear step as further inputs held linearly over the substep (first-order hold, the
 "exponential trapezoidal rule"), their end value from a predictor (the same step with the
 start value held) and one corrector: second order in the substep h. Ships with such a term
-are advanced in ceil(dt / h_max) equal substeps with h_max = T_phi / 16
+are advanced in ceil(dt / h_max) equal substeps with h_max = T_phi / 12
 (plant.seaway.max_substep), which keeps the nonlinear part's error far below a per cent; the
 substep depends only on the ship and dt, so a ship's result does not depend on its batch.
 

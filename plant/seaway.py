@@ -217,8 +217,9 @@ def max_substep(roll_period: float) -> float:
 
     The linear part is exact for any step; the nonlinear accelerations are integrated by the
     exponential trapezoidal rule with one corrector (second order), whose error on the roll
-    damping is of order (omega_phi h)^2 / 12 relative to the damping itself: T_phi / 16 keeps
-    omega_phi h below 0.4, where it stays under 1.5 % of the (small) damping term.
+    damping is of order (omega_phi h)^2 / 12 relative to the damping itself: T_phi / 12 keeps
+    omega_phi h below 0.53, where it stays under 2.5 % of the (small) damping term, and the roll's
+    RMS and maxima within a few tenths of a per cent of a fine integration (tests).
 
     Parameters
     ----------
@@ -233,7 +234,7 @@ def max_substep(roll_period: float) -> float:
     return roll_period / SUBSTEPS_PER_ROLL_PERIOD
 
 
-SUBSTEPS_PER_ROLL_PERIOD = 16
+SUBSTEPS_PER_ROLL_PERIOD = 12
 """Substeps per natural roll period for ships with a nonlinear term (see :func:`max_substep`)."""
 
 

@@ -64,7 +64,7 @@ class _Magnetism:
 
 def _random_state(sim: CoSim, rng: np.random.Generator) -> None:
     n = sim.n
-    x = sim._state
+    x = plant.ShipState(*sim._state)  # views of the simulation's state
     x.heading[:] = rng.uniform(-4.0, 4.0, n)  # some beyond +-pi: the wraps
     x.yaw_rate[:] = rng.uniform(-0.02, 0.02, n)
     if not isinstance(sim.config.ship.steering, plant.NomotoFirstOrder):

@@ -244,7 +244,7 @@ def test_nonlinear_terms_converge_to_a_tight_ode_solution():
         return np.abs(got - ref[[0, 1, 3, 4]]) / np.abs(ref[[0, 1, 3, 4]]).max()
 
     assert error(0.5).max() < 5e-6
-    coarse, fine = error(0.6), error(0.3)  # one substep each (T_phi / 16 = 0.6 s)
+    coarse, fine = error(0.8), error(0.4)  # one substep each (T_phi / 12 = 0.8 s)
     assert np.all(fine[coarse > 1e-9] < coarse[coarse > 1e-9] / 3.0)
 
 

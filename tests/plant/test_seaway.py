@@ -165,7 +165,7 @@ def test_step_in_waves_matches_a_tight_ode_solution():
         want = sol.y[[0, 1, 3, 4, 5], 1:].T
         scale = np.abs(want).max(axis=0)
         # heading, rate and pitch are exact but for the tiny Norrbin term; roll carries the corrector's
-        # second-order error (substeps of T_phi / 16): under a per cent of its amplitude after 50 periods
+        # second-order error (substeps of T_phi / 12): under a per cent of its amplitude after 50 periods
         np.testing.assert_array_less(np.abs(np.array(got) - want).max(axis=0) / scale, [1e-6, 1e-6, 1e-2, 1e-2, 1e-9])
 
 
