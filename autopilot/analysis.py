@@ -1,6 +1,6 @@
 """Checks of a tuned loop: closed-loop poles, frequency-domain margins and step-response figures.
 
-THEORY.md section 9: the optimum of J is checked in the frequency domain
+The optimum of J is checked in the frequency domain
 (closed-loop resonance peak Mr, gain and phase margins) and by the step
 response (overshoot, rise and settling time, peak rudder).
 
@@ -45,7 +45,7 @@ _SETTLING_DECAYS = 12.0  # simulate for 12 slowest time constants: residue e^-12
 class StepFigures:
     """Step-response figures of a course change (linear loop).
 
-    Attributes
+    Parameters
     ----------
     step : float
         Course change E, rad.
@@ -58,9 +58,9 @@ class StepFigures:
     peak_time : float
         Time of the largest heading, s.
     peak_rudder : float
-        Largest |rudder angle|, rad.
+        Largest abs(rudder angle), rad.
     peak_rudder_rate : float
-        Largest |rudder rate|, rad/s (inf with an ideal gear: the rudder jumps at t = 0+).
+        Largest abs(rudder rate), rad/s (inf with an ideal gear: the rudder jumps at t = 0+).
     rudder_limit, rate_limit : float
         The ship's gear limits, rad and rad/s (inf for a bare Nomoto model).
     saturates_rudder, saturates_rate : bool
@@ -94,16 +94,16 @@ class StepFigures:
 class LoopAnalysis:
     """Poles, margins, resonance peak and step figures of one closed loop.
 
-    Attributes
+    Parameters
     ----------
     stable : bool
         All closed-loop poles in the open left half plane.
     poles : ndarray, complex
         Closed-loop poles, 1/s.
     damping : ndarray
-        Damping ratio of each pole, -Re(p) / |p|.
+        Damping ratio of each pole, -Re(p) / abs(p).
     natural_frequency : ndarray
-        |p|, rad/s.
+        abs(p), rad/s.
     gain_margin : float
         Gain margin of L (ratio; inf if the phase never crosses -180 deg). Below 1
         for a conditionally stable loop (a directionally unstable ship): then a
@@ -115,9 +115,9 @@ class LoopAnalysis:
     phase_crossover_frequency, gain_crossover_frequency : float
         Where the gain margin and the phase margin are measured, rad/s (nan if none).
     resonance_peak : float
-        Mr = max_w |T(j w)|, T = L / (1 + L).
+        Mr = max_w abs(T(j w)), T = L / (1 + L).
     resonance_frequency : float
-        Frequency of Mr, rad/s (0 when |T| peaks at w = 0).
+        Frequency of Mr, rad/s (0 when abs(T) peaks at w = 0).
     step_response : StepFigures or None
         None for an unstable loop.
     """
@@ -147,11 +147,21 @@ class LoopAnalysis:
 
 
 def resonance_peak(loop_gain: control.TransferFunction) -> tuple[float, float]:
-    """(Mr, w_r): the peak of |L / (1 + L)| over w >= 0 and where it lies, rad/s.
+    """(Mr, w_r): the peak of abs(L / (1 + L)) over w >= 0 and where it lies, rad/s.
 
     Grid of 2000 log-spaced frequencies spanning 1e-3 times the slowest to 1e3
     times the fastest pole or zero of L / (1 + L), then a bounded scalar
     refinement around the best grid point.
+
+    Parameters
+    ----------
+    loop_gain : control.TransferFunction
+        The loop gain L(s), rad/rad.
+
+    Returns
+    -------
+    tuple of two floats
+        Mr (dimensionless) and the frequency w_r where it lies, rad/s.
     """
     num = np.asarray(loop_gain.num[0][0], dtype=np.float64)
     den = np.asarray(loop_gain.den[0][0], dtype=np.float64)
@@ -201,6 +211,21 @@ def _free_response(a: NDArray[np.float64], x0: NDArray[np.float64], dt: float, n
 def step_figures(model: object, controller: PDAutopilot, step: float = DEFAULT_STEP) -> StepFigures:
     """Step-response figures of a course change ``step`` (rad) with the linear loop (module docstring).
 
+    Parameters
+    ----------
+    model : NomotoFirstOrder, NomotoSecondOrder or plant.Ship
+        The ship (a bare Nomoto model has an ideal gear).
+    controller : PDAutopilot
+        One controller (scalar parameters).
+    step : float, optional
+        Course change, rad. Default 10 deg.
+
+    Returns
+    -------
+    StepFigures
+        Overshoot, rise, peak and settling times (s), the largest rudder angle (rad) and rate
+        (rad/s), and the sampled response.
+
     Raises
     ------
     ValueError
@@ -249,10 +274,17 @@ def analyse(model: object, controller: PDAutopilot, step: float = DEFAULT_STEP) 
     Parameters
     ----------
     model : NomotoFirstOrder, NomotoSecondOrder or plant.Ship
+        The ship (a bare Nomoto model has an ideal gear).
     controller : PDAutopilot
         One controller (scalar parameters).
     step : float, optional
         Course change for the step figures, rad. Default 10 deg.
+
+    Returns
+    -------
+    LoopAnalysis
+        Poles (rad/s), damping, gain and phase margins (phase rad), Mr and its frequency (rad/s),
+        and the step figures.
     """
     _, step = check_weight_step(0.0, step)
     lp = as_linear_plant(model)

@@ -79,7 +79,7 @@ class FilterRatio:
 class PDState(NamedTuple):
     """State of a PD autopilot with a derivative filter and/or integral action.
 
-    Attributes
+    Parameters
     ----------
     rate_filtered : ndarray
         Output v of the derivative filter, rad/s (equals the measured rate when

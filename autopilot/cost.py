@@ -1,6 +1,7 @@
 """The quadratic steering cost J of a course change, exact by a Lyapunov equation.
 
-THEORY.md section 9: the autopilot is tuned to minimise
+The autopilot is tuned to minimise (the theory page 'The PD autopilot and its optimal tuning',
+docs/theory/autopilot.md)
 
     J = int_0^inf (e^2 + lambda delta^2) dt
 
@@ -24,9 +25,10 @@ naming the offending poles.
 
 With an ideal gear the PD's rudder jumps to Kp E at t = 0+ (delta is an
 output of the state, not a state); the integrand is still a quadratic form of
-x, so J stays finite, as THEORY's closed form shows.
+x, so J stays finite, as the closed form of the first-order loop shows.
 
-Sources: THEORY.md section 9; the Lyapunov form of quadratic integrals is
+Sources: the theory page 'The PD autopilot and its optimal tuning' (docs/theory/autopilot.md); the
+Lyapunov form of quadratic integrals is
 standard (e.g. K. J. Astrom, Introduction to Stochastic Control Theory (1970),
 or any LQ text).
 """
@@ -53,7 +55,7 @@ DEFAULT_WEIGHT = 0.1
 
 
 def check_weight_step(weight: object, step: object) -> tuple[float, float]:
-    """Validate the rudder weight (>= 0) and the course change (non-zero, |step| <= pi)."""
+    """Validate the rudder weight (>= 0) and the course change (non-zero, abs(step) <= pi)."""
     w = real_scalar("weight", weight, nonnegative=True)
     e = real_scalar("step", step)
     if e == 0.0 or abs(e) > math.pi:
@@ -65,7 +67,7 @@ def check_weight_step(weight: object, step: object) -> tuple[float, float]:
 class CostResult:
     """J of one course change and its parts.
 
-    Attributes
+    Parameters
     ----------
     total : float
         J = error_integral + weight * rudder_integral, rad^2 s (inf if unstable).
@@ -364,6 +366,12 @@ def batched_lyapunov(a: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[
         State matrices, stable (no two eigenvalues summing to zero).
     q : ndarray, shape (..., n, n) or (n, n)
         Symmetric right-hand sides.
+
+    Returns
+    -------
+    ndarray, shape (..., n, n)
+        The symmetric solutions X (for J: the integral of x x^T over time, in the state's unit
+        squared times s).
     """
     n = a.shape[-1]
     batch = a.shape[:-2]
@@ -383,7 +391,7 @@ class CostMap:
     ``matplotlib.pyplot.contour(derivative_times, gains, total)`` draws it.
     Unstable points have ``stable[i, j] = False`` and infinite cost.
 
-    Attributes
+    Parameters
     ----------
     gains : ndarray, shape (m,)
         Kp values.
@@ -392,6 +400,7 @@ class CostMap:
     total, error_integral, rudder_integral : ndarray, shape (m, k)
         J and its parts, rad^2 s.
     stable : ndarray of bool, shape (m, k)
+        Whether each closed loop is asymptotically stable.
     weight, step : float
         lambda and the course change E, rad.
     """
@@ -437,6 +446,7 @@ def cost_map(
     Parameters
     ----------
     model : NomotoFirstOrder, NomotoSecondOrder or plant.Ship
+        The ship (a bare Nomoto model has an ideal gear).
     gains : array_like, shape (m,)
         Kp values (> 0, finite).
     derivative_times : array_like, shape (k,)
@@ -447,6 +457,11 @@ def cost_map(
         Course change, rad (non-zero). Default 10 deg.
     derivative_filter, integral_time : optional
         As for :class:`PDAutopilot`, the same for every grid point.
+
+    Returns
+    -------
+    CostMap
+        J and its parts over the grid (rad^2 s; inf where the loop is unstable), shape (m, k).
     """
     weight, step = check_weight_step(weight, step)
     kp = real_array("gains", gains, positive=True, ndim=1)

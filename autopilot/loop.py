@@ -1,6 +1,7 @@
 """The closed steering loop as a linear state space: Nomoto plant + steering-gear lag + PD autopilot.
 
-For the linear analysis of THEORY.md section 9 the ship is a linear Nomoto
+For the linear analysis (the theory page 'The PD autopilot and its optimal tuning',
+docs/theory/autopilot.md) the ship is a linear Nomoto
 model (first or second order, plant/nomoto.py) and the steering gear is its
 first-order lag ``Tg delta' + delta = delta_c`` (plant/gear.py); the gear's
 angle and rate limits are nonlinear and left out here (the tuning reports
@@ -24,7 +25,8 @@ starts from ``x0 = -E e_e`` (ship at rest on the old course).
 Every function is batched: controller parameters may be arrays, and the
 matrices then carry their broadcast shape in front, ``(..., n, n)``.
 
-Source: THEORY.md sections 8 and 9; the realisation of the second-order
+Source: the theory pages 'Nomoto models and the steering gear' (docs/theory/steering.md) and
+'The PD autopilot and its optimal tuning' (docs/theory/autopilot.md); the realisation of the second-order
 model is plant.NomotoSecondOrder.linear_coefficients.
 """
 
@@ -47,7 +49,7 @@ from .controller import FilterRatio, PDAutopilot
 class LinearPlant(NamedTuple):
     """The linear part of a ship for the loop analysis.
 
-    Attributes
+    Parameters
     ----------
     steering : NomotoFirstOrder or NomotoSecondOrder
         Nomoto model; only its linear part (linear_coefficients) enters the loop.
@@ -87,6 +89,18 @@ def as_linear_plant(model: object, name: str = "model") -> LinearPlant:
     running (the cubic term has zero slope at r = 0, as in
     NomotoFirstOrder.linear_coefficients); ``LinearPlant.linearised`` says so.
 
+    Parameters
+    ----------
+    model : NomotoFirstOrder, NomotoSecondOrder, plant.Ship or LinearPlant
+        The ship (a bare Nomoto model has an ideal gear).
+    name : str, optional
+        The argument's name in error messages.
+
+    Returns
+    -------
+    LinearPlant
+        The linear steering model (K 1/s, time constants s) and the gear's lag (s).
+
     Raises
     ------
     TypeError
@@ -107,7 +121,7 @@ def as_linear_plant(model: object, name: str = "model") -> LinearPlant:
 class ClosedLoop:
     """Closed-loop matrices ``x' = A x``, batched over the controller's parameter shape.
 
-    Attributes
+    Parameters
     ----------
     a : ndarray, shape (..., n, n)
         Closed-loop state matrix, 1/s.
@@ -313,6 +327,12 @@ def closed_loop(model: object, controller: PDAutopilot) -> ClosedLoop:
         The ship (a bare Nomoto model has an ideal gear).
     controller : PDAutopilot
         Parameters may be arrays; the result is batched over their shape.
+
+    Returns
+    -------
+    ClosedLoop
+        The state matrix A (1/s), the command and rudder rows and the initial state of a unit
+        course change, batched over the controller's shape.
     """
     lp = as_linear_plant(model)
     if not isinstance(controller, PDAutopilot):
@@ -334,7 +354,20 @@ def closed_loop(model: object, controller: PDAutopilot) -> ClosedLoop:
 
 
 def loop_transfer_function(model: object, controller: PDAutopilot) -> control.TransferFunction:
-    """Loop gain L(s) = C(s) Gear(s) G(s), heading error to heading (rad/rad), of a single controller."""
+    """Loop gain L(s) = C(s) Gear(s) G(s) of a single controller.
+
+    Parameters
+    ----------
+    model : NomotoFirstOrder, NomotoSecondOrder, plant.Ship or LinearPlant
+        The ship (a bare Nomoto model has an ideal gear).
+    controller : PDAutopilot
+        One PD law (scalar gains).
+
+    Returns
+    -------
+    control.TransferFunction
+        L(s), heading error to heading, rad/rad (s in rad/s).
+    """
     lp = as_linear_plant(model)
     if not isinstance(controller, PDAutopilot):
         raise TypeError(f"controller must be a PDAutopilot, got {type(controller).__name__}")

@@ -2,8 +2,9 @@
 
 The analytic tuning (autopilot/tuning.py) minimises the exact J of the LINEAR loop. The real loop
 has a rudder that saturates in angle and rate, a compass with deviation, heeling error and
-noise, and waves (THEORY.md section 9: "With rudder limits, compass error and waves the loop is
-nonlinear and J is found by simulation"). This module minimises the J that the co-simulation
+noise, and waves: with rudder limits, compass error and waves the loop is nonlinear and J is
+found by simulation (the theory page 'Simulated tuning and its statistics',
+docs/theory/simulated-tuning.md). This module minimises the J that the co-simulation
 (:class:`envs.CourseKeepingVectorEnv`) measures,
 
     J_hat(Kp, Td) = (1/E) sum_e integral over episode e of (e_true^2 + lambda delta^2) dt,
@@ -31,7 +32,7 @@ and measures WHY the optimum moved: the fraction of time the rudder sits at its 
 limit, the rudder-rate RMS with and without sensor noise (a noise-free compass and gyro, same
 seeds), the heeling-error amplitude at the roll period, for both gain pairs.
 
-Sources: THEORY.md section 9; T. G. Kolda, R. M. Lewis, V. Torczon, "Optimization by direct
+Sources: T. G. Kolda, R. M. Lewis, V. Torczon, "Optimization by direct
 search: new perspectives on some classical and modern methods", SIAM Review 45 (2003) 385-482;
 common random numbers: A. M. Law, Simulation Modeling and Analysis, 5th ed. (2015), 11.2.
 """
@@ -90,7 +91,7 @@ class LoopDiagnostics:
 
     Angles in rad, rates in rad/s, J in rad^2 s. Computed by :func:`simulate_gains`.
 
-    Attributes
+    Parameters
     ----------
     gain, derivative_time : float
         The controller, Kp (rad/rad) and Td (s).
@@ -198,8 +199,10 @@ class SimulatedTuningResult(TuningResult):
     gains; ``gradient`` the relative finite-difference slopes of the simulated J on the last
     stencil; ``evaluations`` the number of candidate gain pairs simulated).
 
-    Attributes
+    Parameters
     ----------
+    method, plant, controller, cost, start, gradient, at_bound, bounds, evaluations, message
+        The fields of :class:`TuningResult`, for the simulated optimum as said above.
     analytic : TuningResult
         The analytic optimum the search started from.
     simulated : LoopDiagnostics
@@ -365,6 +368,23 @@ def simulation_env_kwargs(ship: plant.Ship, weight: float, step: float,
     Default scenario: the course change ``step`` from a uniformly drawn initial heading
     (``envs.Scenario(course_change=(step, step), either_side=False)``): the analytic tuning's
     course change, seen by the compass on every heading.
+
+    Parameters
+    ----------
+    ship : plant.Ship
+        The ship being tuned.
+    weight : float
+        The rudder weight lambda (dimensionless).
+    step : float
+        The course change of the default scenario, rad.
+    env_kwargs : mapping or None
+        Further keywords of :class:`envs.CourseKeepingVectorEnv` (not ``ship``, ``num_envs`` or
+        ``render_mode``).
+
+    Returns
+    -------
+    dict
+        The keywords, with ``ship``, ``weight`` and (unless given) ``scenario`` set.
     """
     if env_kwargs is None:
         env_kwargs = {}
@@ -388,8 +408,20 @@ def simulation_env_kwargs(ship: plant.Ship, weight: float, step: float,
 
 
 def noise_free_kwargs(env_kwargs: Mapping[str, Any], gyro: bool = True) -> dict[str, Any]:
-    """The same environment with noise-free magnetometer and inclinometer (biases kept), and rate
-    gyro too when ``gyro`` is True."""
+    """The same environment with noise-free magnetometer and inclinometer (biases kept).
+
+    Parameters
+    ----------
+    env_kwargs : mapping
+        Keywords of :class:`envs.CourseKeepingVectorEnv`.
+    gyro : bool, optional
+        Make the rate gyro noise-free too (default True).
+
+    Returns
+    -------
+    dict
+        The keywords with the sensors' noise (T, rad, rad/s) set to zero.
+    """
     cfg = envs.CourseKeepingConfig.from_keywords(**env_kwargs)
     kw = dict(env_kwargs)
     kw["magnetometer"] = dataclasses.replace(cfg.magnetometer, noise=0.0)
@@ -417,8 +449,8 @@ def simulate_gains(env_kwargs: Mapping[str, Any], gains: NDArray[np.float64] | l
         ``derivative_filter`` and ``integral_time`` of the PD (see PDAutopilot).
     noise_free : bool
         Also run the candidates with noise-free sensors, and with a noise-free compass but a
-        noisy gyro (same seeds), for :attr:`LoopDiagnostics.rudder_rate_rms_noise_free` and
-        :attr:`LoopDiagnostics.rudder_rate_rms_compass_noise_free`.
+        noisy gyro (same seeds), for ``LoopDiagnostics.rudder_rate_rms_noise_free`` and
+        ``LoopDiagnostics.rudder_rate_rms_compass_noise_free``.
 
     Returns
     -------

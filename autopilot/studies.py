@@ -29,10 +29,11 @@ each of the compass's heading modes, through a sea state, and reports per (mode,
 Modes: "gimballed", "strapdown", "tilt-compensated" and "calibrated"; the calibrated compass
 removes the magnetism estimated by a simulated swing (:func:`simulated_swing`: readings of the
 study's own magnetometer and inclinometer, with their noise, at headings all round with varying
-heel and pitch, fitted by compass.least_squares, THEORY.md section 7).
+heel and pitch, fitted by compass.least_squares; the theory page 'Estimating ship magnetism from a
+swing', docs/theory/swing.md).
 
 Batching. The environments take the ordered course and the heading mode as configuration, so
-each (course, mode) is one :class:`autopilot.rollout.RolloutGroup` (one vector environment of
+each (course, mode) is one ``autopilot.rollout.RolloutGroup`` (one vector environment of
 ``episodes`` sub-environments); groups are packed into batches of at most ``batch_size``
 sub-environments, each batch stepped in lockstep in one process. :func:`sweep` spreads the
 batches over any ``concurrent.futures.Executor``; the batches do not depend on the executor,
@@ -40,7 +41,8 @@ and each sub-environment's numbers depend only on its configuration and seed, so
 are identical whichever executor runs them.
 
 Sources: IMO resolution MSC.116(73) (2000), Performance standards for marine transmitting
-heading devices (THDs), annex 4.3.2; THEORY.md sections 5 to 7 and 9.
+heading devices (THDs), annex 4.3.2; the theory pages 'Deviation coefficients', 'Heeling error',
+'Estimating ship magnetism from a swing' and 'The PD autopilot and its optimal tuning' (docs/theory/).
 """
 
 from __future__ import annotations
@@ -103,7 +105,7 @@ DEFAULT_BATCH_SIZE = 2048
 class StudyTable:
     """Rows of named columns, values in SI units (rad, rad/s, s, rad^2 s), degrees only when shown.
 
-    Attributes
+    Parameters
     ----------
     columns : tuple of str
         Column names.
@@ -258,7 +260,7 @@ def sweep(groups: Sequence[RolloutGroup], seeds: Sequence[int], *, batch_size: i
     """Run many configurations x candidate controllers x episodes, in batches, on any executor.
 
     Each group (a configuration of the co-simulation and its candidate PD gains, see
-    :class:`autopilot.rollout.RolloutGroup`) sails every episode of ``seeds``. Groups with more
+    ``autopilot.rollout.RolloutGroup``) sails every episode of ``seeds``. Groups with more
     than ``batch_size / len(seeds)`` candidates are cut into chunks; chunks are packed in order
     into batches of at most ``batch_size`` sub-environments (None: no packing, every chunk of at
     most DEFAULT_BATCH_SIZE sub-environments is its own batch, which spreads best over an
@@ -348,7 +350,9 @@ def simulated_swing(field_: compass.EarthField, magnetism: compass.ShipMagnetism
                     magnetometer: compass.Magnetometer, inclinometer: compass.Inclinometer | None,
                     rng: np.random.Generator, *, headings: int = 24, heel: float = math.radians(5.0),
                     pitch: float = math.radians(2.0)) -> compass.SwingFit:
-    """Swing the ship and estimate its magnetism by least squares (THEORY.md section 7).
+    """Swing the ship and estimate its magnetism by least squares.
+
+    The theory page 'Estimating ship magnetism from a swing' (docs/theory/swing.md).
 
     The ship is turned through ``headings`` equally spaced true headings, heeled alternately
     +-``heel`` and pitched by ``pitch`` in a pattern that varies with heading (so the earth-field
@@ -359,9 +363,11 @@ def simulated_swing(field_: compass.EarthField, magnetism: compass.ShipMagnetism
     Parameters
     ----------
     field_ : compass.EarthField
+        The earth's field where the ship is swung (T).
     magnetism : compass.ShipMagnetism
         The ship's true magnetism.
     magnetometer : compass.Magnetometer
+        The sensor (noise and bias in T).
     inclinometer : compass.Inclinometer or None
         None: the attitude is known exactly.
     rng : numpy.random.Generator
@@ -374,6 +380,7 @@ def simulated_swing(field_: compass.EarthField, magnetism: compass.ShipMagnetism
     Returns
     -------
     compass.SwingFit
+        The estimated magnetism (S dimensionless, p in T) and its covariance.
     """
     if isinstance(headings, bool) or not isinstance(headings, Integral) or headings < 8:
         raise ValueError(f"headings must be an int >= 8, got {headings!r}")
@@ -457,7 +464,20 @@ COLUMNS = (
 
 
 def imo_dynamic_ok(amplitude: float, period: float) -> bool:
-    """MSC.116(73) 4.3.2.3: amplitude <= 1.5 deg, and <= 0.5 deg unless the period is >= 30 s."""
+    """Whether a heading oscillation meets IMO MSC.116(73) 4.3.2.3 for transmitting heading devices.
+
+    Parameters
+    ----------
+    amplitude : float
+        Amplitude of the heading error's oscillation, rad.
+    period : float
+        Its period, s (nan or inf when there is none).
+
+    Returns
+    -------
+    bool
+        True when amplitude <= 1.5 deg, and <= 0.5 deg unless the period is >= 30 s.
+    """
     if not amplitude <= IMO_DYNAMIC_LIMIT:
         return False
     slow = math.isfinite(period) and period >= IMO_DYNAMIC_MIN_PERIOD
@@ -507,8 +527,10 @@ def deviation_impact(
         Heading modes to compare, from ``MODES``. Default all four; "calibrated" uses the
         magnetism estimated by :func:`simulated_swing` (seeded from ``seed``).
     magnetism : compass.ShipMagnetism, optional
-        The ship's magnetism; or ``deviation_card`` (A..E in deg, J ratio; see
-        envs.CourseKeepingEnv). Neither: the environments' default card.
+        The ship's magnetism (S dimensionless, p in T). Neither this nor ``deviation_card``: the
+        environments' default card.
+    deviation_card : mapping or sequence of float, optional
+        Instead of ``magnetism``: A..E in deg and J as a ratio (see envs.CourseKeepingEnv).
     field : compass.EarthField, optional
         The earth's field (default: the environments' WMM field at their default position and
         date; or pass ``position``/``date`` in ``env_kwargs``).
@@ -517,7 +539,9 @@ def deviation_impact(
     episodes : int, optional
         Episodes per (mode, course) (>= 1). Default 4.
     seed : int, optional
-        First seed: episode e uses ``seed + e`` (the swing uses ``seed`` too). Or ``seeds``.
+        First seed: episode e uses ``seed + e`` (the swing uses ``seed`` too).
+    seeds : sequence of int, optional
+        Instead of ``seed``: the episodes' seeds (then ``episodes`` is their number).
     duration : float, optional
         Episode length, s. Default 600.
     settle_time : float, optional

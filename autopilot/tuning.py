@@ -1,6 +1,7 @@
 """Optimal tuning of the PD autopilot: minimise J over gain and derivative time.
 
-THEORY.md section 9: choose Kp and Td to minimise
+Choose Kp and Td to minimise (the theory page 'The PD autopilot and its optimal tuning',
+docs/theory/autopilot.md)
 ``J = int (e^2 + lambda delta^2) dt`` for a course change. ``tune`` dispatches
 on a method name; every method returns a :class:`TuningResult`.
 
@@ -16,7 +17,7 @@ exact gradient and Hessian (autopilot/cost.py, LoopCost) on the linear loop
 
        Kp = 1 / sqrt(lambda),   Td = (-c + sqrt(c^2 + 2 b Kp)) / (b Kp),   b = K/T, c = n1/T
 
-   (THEORY's "Kp = 1/sqrt(lambda) whatever K and T"). If that start leaves
+   (Kp = 1/sqrt(lambda) whatever K and T). If that start leaves
    the loop unstable (directionally unstable ships, long gear lags), a
    coarse and then a fine log-spaced cost map over the bounds (one batched
    call each) supply the best stable grid point; if none is stable, a
@@ -89,7 +90,7 @@ class TuningError(RuntimeError):
 class TuningResult:
     """The tuned autopilot and the figures to judge it.
 
-    Attributes
+    Parameters
     ----------
     method : str
         The tuning method ("analytic", ...).
@@ -204,7 +205,13 @@ def register_method(name: str, tuner: Tuner) -> None:
 
 
 def methods() -> tuple[str, ...]:
-    """Names of the registered tuning methods."""
+    """Names of the registered tuning methods.
+
+    Returns
+    -------
+    tuple of str
+        The names ``tune(method=...)`` accepts, e.g. ("analytic", "simulation").
+    """
     return tuple(_METHODS)
 
 
@@ -263,6 +270,8 @@ def tune(
     Returns
     -------
     TuningResult
+        The optimal controller (Kp, Td s), J and its parts (rad^2 s), and the loop's figures
+        (:class:`SimulatedTuningResult` for ``method="simulation"``).
 
     Raises
     ------
@@ -285,6 +294,18 @@ def first_order_optimum(steering: NomotoFirstOrder, weight: float) -> tuple[floa
 
     The LQ regulator's Riccati solution (module docstring); for weight = 0 the
     optimum is Kp -> inf, so weight must be > 0 here.
+
+    Parameters
+    ----------
+    steering : NomotoFirstOrder
+        The linear first-order model (K 1/s, T s, n1).
+    weight : float
+        The rudder weight lambda (> 0, dimensionless).
+
+    Returns
+    -------
+    tuple of two floats
+        Kp = 1 / sqrt(lambda) (rad of rudder per rad of course error) and Td, s.
 
     Raises
     ------

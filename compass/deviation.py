@@ -1,7 +1,7 @@
 """Deviation analysis: the Fourier coefficients of a deviation card and the exact forward relation.
 
-Models (THEORY.md section 5). Deviation tabulated against compass heading z is
-the Fourier series
+Models (the theory page 'Deviation coefficients', docs/theory/deviation.md). Deviation tabulated
+against compass heading z is the Fourier series
 
     dev = A + B sin z + C cos z + D sin 2z + E cos 2z + F sin 3z + G cos 3z + H sin 4z + I cos 4z + ...
 
@@ -45,7 +45,18 @@ _CLASSICAL_NAMES = ("A", "B", "C", "D", "E", "F", "G", "H", "I")
 
 
 def coefficient_names(harmonics: int) -> tuple[str, ...]:
-    """Names of the 1 + 2 harmonics coefficients: A, B, C, ..., I, then sin5, cos5, sin6, cos6, ..."""
+    """Names of the coefficients of a deviation card with ``harmonics`` harmonic pairs.
+
+    Parameters
+    ----------
+    harmonics : int
+        Harmonic pairs (>= 0).
+
+    Returns
+    -------
+    tuple of str
+        The 1 + 2 harmonics names: A, B, C, ..., I, then sin5, cos5, sin6, cos6, ...
+    """
     names = list(_CLASSICAL_NAMES[: 1 + 2 * min(harmonics, 4)])
     for k in range(5, harmonics + 1):
         names += [f"sin{k}", f"cos{k}"]
@@ -66,7 +77,7 @@ def _design(headings: NDArray[np.float64], n_coefficients: int) -> NDArray[np.fl
 class DeviationAnalysis:
     """The Fourier analysis of a deviation card (the result of :func:`analyse_deviation`).
 
-    Attributes
+    Parameters
     ----------
     coefficients : ndarray, shape (1 + 2 harmonics,)
         A, B, C, D, E, ... in rad (the approximate coefficients: in degrees, times 180/pi).
@@ -131,6 +142,8 @@ def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int
     Returns
     -------
     DeviationAnalysis
+        The coefficients (rad) in the order of :func:`coefficient_names`, the residual standard
+        deviation (rad) and the method (Fourier sums or least squares).
 
     Raises
     ------
@@ -186,7 +199,9 @@ def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int
 
 def exact_deviation(coefficients: DeviationCoefficients | Sequence[float], heading: ArrayLike,
                     reference: str = "compass") -> NDArray[np.float64] | float:
-    """Deviation from the exact coefficients A0..E0 at compass or magnetic headings (THEORY.md section 5).
+    """Deviation from the exact coefficients A0..E0 at compass or magnetic headings.
+
+    The exact relation of the theory page 'Deviation coefficients' (docs/theory/deviation.md).
 
     Parameters
     ----------
@@ -206,7 +221,7 @@ def exact_deviation(coefficients: DeviationCoefficients | Sequence[float], headi
     Raises
     ------
     ValueError
-        For a compass heading that the compass cannot show (|B0 sin z + C0 cos z| larger than the
+        For a compass heading that the compass cannot show (``abs(B0 sin z + C0 cos z)`` larger than the
         amplitude of the left-hand side: a ship magnetism that overwhelms the earth's field).
 
     Notes

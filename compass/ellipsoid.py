@@ -3,7 +3,7 @@
 Hand-held and tumbling magnetometers are calibrated without any heading
 reference: the earth's field b has a constant magnitude F wherever the sensor
 points, so the measured field b' = (I + S) b + p (THEORY.md section 3) lies on
-the ellipsoid |W (b' - p)| = F with W = (I + S)^-1. Fitting that ellipsoid to
+the ellipsoid abs(W (b' - p)) = F with W = (I + S)^-1. Fitting that ellipsoid to
 the readings gives p and W^T W, hence I + S up to an orthogonal factor, which
 this fit resolves by taking the symmetric one.
 
@@ -22,7 +22,7 @@ both failures rather than hide them:
 Method: the algebraic least-squares quadric (the smallest right singular
 vector of [x^2, y^2, z^2, 2xy, 2xz, 2yz, 2x, 2y, 2z, 1] on centred, scaled
 data) as a start, then scipy.optimize.least_squares on the geometric residuals
-|W (b'_i - p)| - F over the symmetric W and p.
+abs(W (b'_i - p)) - F over the symmetric W and p.
 
 Sources: THEORY.md section 7; the standard algebraic ellipsoid fit of
 magnetometer calibration (e.g. NXP application note AN4246 and the
@@ -59,12 +59,12 @@ class EllipsoidFitError(ValueError):
 class EllipsoidFit:
     """Result of :func:`ellipsoid_fit`.
 
-    Attributes
+    Parameters
     ----------
     magnetism : ShipMagnetism
         The estimate: symmetric soft iron S (dimensionless) and hard iron p (T).
     residual_rms : float
-        RMS of |W (b'_i - p)| - F over the readings, T.
+        RMS of abs(W (b'_i - p)) - F over the readings, T.
     condition_number : float
         Condition number of the geometric fit's Jacobian at the solution (W in
         units of 1, p in units of F): large when the coverage leaves directions
@@ -121,7 +121,7 @@ def ellipsoid_fit(measured: ArrayLike, total: float, *, refine: bool = True) -> 
     ----------
     measured : array_like, shape (n, 3)
         Measured field vectors b'_i in body axes, T, taken at many attitudes at one
-        place (constant earth field), n >= :data:`MIN_READINGS`.
+        place (constant earth field), n >= ``MIN_READINGS`` (10).
     total : float
         The earth's total intensity F at that place, T (> 0), e.g. from
         ``EarthField.total``. Without it the scale of I + S is not determined.

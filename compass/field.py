@@ -200,6 +200,16 @@ def decimal_year(date: _dt.date | float) -> float:
 
     The fraction counts whole days from 1 January over the days of that year, as NOAA's WMM
     software does (a datetime's time of day adds its fraction of a day).
+
+    Parameters
+    ----------
+    date : datetime.date, datetime.datetime or float
+        The date, or a decimal year (returned as it is).
+
+    Returns
+    -------
+    float
+        The decimal year, e.g. 2026.5 for 2 July 2026.
     """
     if isinstance(date, _dt.datetime):
         start = _dt.datetime(date.year, 1, 1, tzinfo=date.tzinfo)

@@ -1,7 +1,7 @@
 """Frames, rotations and the one angle-wrap function of the project.
 
-Conventions (THEORY.md section 1): NED earth frame (x north, y east, z down);
-body frame x forward, y starboard, z down; ZYX Euler angles with
+Conventions (the theory page 'Frames, angles and signs', docs/theory/frames.md): NED earth
+frame (x north, y east, z down); body frame x forward, y starboard, z down; ZYX Euler angles with
 R_nb = Rz(psi) Ry(theta) Rx(phi), so that a vector in body axes is
 v_b = R_nb^T v_n. Roll phi is positive starboard side down, pitch theta
 positive bow up, heading psi clockwise from north.
@@ -126,15 +126,21 @@ def level_to_body(vector_level: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> 
     """Rotate vectors from the heading-aligned level frame into body axes.
 
     This is (Ry(theta) Rx(phi))^T applied to the vector: the heel and pitch
-    part of R_nb^T, equal to THEORY.md section 2's X_phi, Y_phi, Z_phi and
-    X_th, Z_th formulas combined.
+    part of R_nb^T: the heeled and pitched field components of the theory page
+    'The earth's magnetic field' (docs/theory/earth-field.md) combined.
 
     Parameters
     ----------
     vector_level : array_like, shape (..., 3)
-        Vectors in the level frame (x forward-horizontal, y starboard-horizontal, z down).
+        Vectors in the level frame (x forward-horizontal, y starboard-horizontal, z down), in any
+        unit (T for fields).
     phi, theta : array_like
         Roll and pitch in rad.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The vectors in body axes, in the unit of ``vector_level``.
     """
     v = np.asarray(vector_level, dtype=np.float64)
     x, y, z = v[..., 0], v[..., 1], v[..., 2]
@@ -151,8 +157,21 @@ def level_to_body(vector_level: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> 
 def body_to_level(vector_body: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> NDArray[np.float64]:
     """Rotate body-axis vectors into the level frame, b_level = Ry(theta) Rx(phi) b.
 
-    The inverse of :func:`level_to_body`; THEORY.md section 4's Xh, Yh are the
-    first two components of the result.
+    The inverse of :func:`level_to_body`; the horizontal components Xh, Yh of the theory page
+    'From field to compass heading' (docs/theory/heading.md) are the first two components of the
+    result.
+
+    Parameters
+    ----------
+    vector_body : array_like, shape (..., 3)
+        Vectors in body axes, in any unit (T for fields).
+    phi, theta : array_like
+        Roll and pitch in rad.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The vectors in the level frame, in the unit of ``vector_body``.
     """
     v = np.asarray(vector_body, dtype=np.float64)
     x, y, z = v[..., 0], v[..., 1], v[..., 2]
@@ -177,10 +196,21 @@ def ned_to_body_xyz(north: ArrayLike, east: ArrayLike, down: ArrayLike,
                     cth: ArrayLike, sth: ArrayLike) -> tuple:
     """Component form of :func:`ned_to_body`, from the cosines and sines of psi, phi, theta.
 
+    Parameters
+    ----------
+    north, east, down : array_like
+        NED components of the vectors, in any unit (T for fields).
+    cpsi, spsi : array_like
+        Cosine and sine of the heading psi (dimensionless).
+    cphi, sphi : array_like
+        Cosine and sine of the roll phi (dimensionless).
+    cth, sth : array_like
+        Cosine and sine of the pitch theta (dimensionless).
+
     Returns
     -------
     tuple of three arrays (or floats)
-        Body x, y, z components, v_b = R_nb^T v_n.
+        Body x, y, z components, v_b = R_nb^T v_n, in the unit of the input.
     """
     x = cpsi * north + spsi * east
     y = cpsi * east - spsi * north
@@ -191,15 +221,45 @@ def ned_to_body_xyz(north: ArrayLike, east: ArrayLike, down: ArrayLike,
 
 def body_to_level_xy(x: ArrayLike, y: ArrayLike, z: ArrayLike, cphi: ArrayLike, sphi: ArrayLike,
                      cth: ArrayLike, sth: ArrayLike) -> tuple:
-    """Horizontal components (Xh, Yh) of Ry(theta) Rx(phi) b (THEORY.md section 4), from cosines/sines.
+    """Horizontal components (Xh, Yh) of Ry(theta) Rx(phi) b, from cosines and sines.
 
-    Xh = x cos(theta) + (y sin(phi) + z cos(phi)) sin(theta),  Yh = y cos(phi) - z sin(phi).
+    Xh = x cos(theta) + (y sin(phi) + z cos(phi)) sin(theta),  Yh = y cos(phi) - z sin(phi)
+    (the theory page 'From field to compass heading', docs/theory/heading.md).
+
+    Parameters
+    ----------
+    x, y, z : array_like
+        Body-axis components of the vectors, in any unit (T for fields).
+    cphi, sphi : array_like
+        Cosine and sine of the roll phi (dimensionless).
+    cth, sth : array_like
+        Cosine and sine of the pitch theta (dimensionless).
+
+    Returns
+    -------
+    tuple of two arrays (or floats)
+        Xh and Yh, in the unit of the input.
     """
     return cth * x + sth * (sphi * y + cphi * z), cphi * y - sphi * z
 
 
 def body_to_level_xyz(x: ArrayLike, y: ArrayLike, z: ArrayLike, cphi: ArrayLike, sphi: ArrayLike,
                       cth: ArrayLike, sth: ArrayLike) -> tuple:
-    """Component form of :func:`body_to_level`, Ry(theta) Rx(phi) b, from cosines and sines."""
+    """Component form of :func:`body_to_level`, Ry(theta) Rx(phi) b, from cosines and sines.
+
+    Parameters
+    ----------
+    x, y, z : array_like
+        Body-axis components of the vectors, in any unit (T for fields).
+    cphi, sphi : array_like
+        Cosine and sine of the roll phi (dimensionless).
+    cth, sth : array_like
+        Cosine and sine of the pitch theta (dimensionless).
+
+    Returns
+    -------
+    tuple of three arrays (or floats)
+        Level-frame x, y, z components, in the unit of the input.
+    """
     z1 = sphi * y + cphi * z
     return cth * x + sth * z1, cphi * y - sphi * z, cth * z1 - sth * x

@@ -1,6 +1,8 @@
 """From the ship's attitude to the compass heading: the electronic compass and its heading modes.
 
-The chain (THEORY.md sections 2 to 4, all pure batched functions):
+The chain (all pure batched functions; the theory pages 'The earth's magnetic field',
+'Ship magnetism: Poisson's equations' and 'From field to compass heading', docs/theory/earth-field.md,
+docs/theory/poisson.md and docs/theory/heading.md):
 
 1. the earth's field in body axes, b = R_nb^T m_n (:func:`compass.field.body_field_xyz`);
 2. the ship's magnetism, b' = (I + S) b + p (:func:`compass.magnetism.poisson_xyz`);
@@ -17,7 +19,7 @@ The chain (THEORY.md sections 2 to 4, all pure batched functions):
    - ``"calibrated"``: an estimated ship magnetism is removed first,
      b = (I + S_est)^-1 (m - p_est), then tilt-compensated.
 
-The compass heading is MAGNETIC: measured from magnetic north, as THEORY.md's zeta_c. Deviation is
+The compass heading is MAGNETIC: measured from magnetic north (zeta_c). Deviation is
 magnetic minus compass heading, zeta - zeta_c with zeta = psi - D (D the declination, east +); the
 true heading the compass indicates is zeta_c + D (:meth:`ElectronicCompass.true_heading`).
 Headings are returned in [-pi, pi).
@@ -47,7 +49,18 @@ def heading_gimballed(mx: ArrayLike, my: ArrayLike, mz: ArrayLike | None = None)
     """Heading from the reading of a level (gimballed) sensor, atan2(-m_y, m_x), rad in [-pi, pi).
 
     Computed as -atan2(m_y, m_x): the same angle, but it lands on -pi rather than +pi on the branch
-    cut, so no wrap is needed. ``mz`` is unused (accepted so that every mode takes a reading).
+    cut, so no wrap is needed.
+
+    Parameters
+    ----------
+    mx, my, mz : array_like
+        The reading in body axes, T (any common unit); ``mz`` is unused (accepted so that every
+        mode takes a reading).
+
+    Returns
+    -------
+    ndarray
+        The compass heading zeta_c, rad in [-pi, pi).
     """
     return -np.arctan2(my, mx)
 
@@ -56,14 +69,27 @@ def heading_strapdown(mx: ArrayLike, my: ArrayLike, mz: ArrayLike | None = None)
     """Heading of an uncompensated body-fixed sensor, atan2(-m_y, m_x) of the body-axis reading, rad.
 
     The formula of :func:`heading_gimballed` applied to a reading that is not level: the tilt error
-    of the vertical field stays in it. ``mz`` is unused.
+    of the vertical field stays in it.
+
+    Parameters
+    ----------
+    mx, my, mz : array_like
+        The reading in body axes, T (any common unit); ``mz`` is unused (accepted so that every
+        mode takes a reading).
+
+    Returns
+    -------
+    ndarray
+        The compass heading zeta_c, rad in [-pi, pi).
     """
     return -np.arctan2(my, mx)
 
 
 def heading_tilt_compensated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: ArrayLike,
                              pitch: ArrayLike) -> NDArray[np.float64]:
-    """Heading from a body-axis reading levelled with roll and pitch (THEORY.md section 4), rad.
+    """Heading from a body-axis reading levelled with roll and pitch, rad.
+
+    The theory page 'From field to compass heading' (docs/theory/heading.md).
 
     Parameters
     ----------
@@ -71,6 +97,11 @@ def heading_tilt_compensated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: 
         The reading in body axes, T (any common unit).
     roll, pitch : array_like
         The roll and pitch used for the compensation (measured), rad.
+
+    Returns
+    -------
+    ndarray
+        The compass heading zeta_c = atan2(-Yh, Xh), rad in [-pi, pi).
     """
     xh, yh = body_to_level_xy(mx, my, mz, np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch))
     return -np.arctan2(yh, xh)
@@ -78,7 +109,22 @@ def heading_tilt_compensated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: 
 
 def heading_calibrated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: ArrayLike, pitch: ArrayLike,
                        calibration: ShipMagnetism) -> NDArray[np.float64]:
-    """Heading after removing an estimated magnetism, b = (I + S_est)^-1 (m - p_est), then levelling, rad."""
+    """Heading after removing an estimated magnetism, b = (I + S_est)^-1 (m - p_est), then levelling.
+
+    Parameters
+    ----------
+    mx, my, mz : array_like
+        The reading in body axes, T.
+    roll, pitch : array_like
+        The roll and pitch used for the compensation (measured), rad.
+    calibration : ShipMagnetism
+        The estimated magnetism (S_est dimensionless, p_est in T) to remove.
+
+    Returns
+    -------
+    ndarray
+        The compass heading zeta_c, rad in [-pi, pi).
+    """
     x, y, z = remove_magnetism_xyz(mx, my, mz, *calibration.inverse_terms)
     return heading_tilt_compensated(x, y, z, roll, pitch)
 
@@ -97,7 +143,7 @@ def compass_heading(field: EarthField, magnetism: ShipMagnetism, magnetometer: M
         The earth's field.
     magnetism : ShipMagnetism
         The ship's magnetism at the sensor. Any object with ``is_none`` and ``poisson_terms`` (as
-        :attr:`ShipMagnetism.poisson_terms`, whose entries may be arrays broadcasting against the
+        ``ShipMagnetism.poisson_terms``, whose entries may be arrays broadcasting against the
         attitudes: one magnetism per ship) will do.
     magnetometer : Magnetometer
         The sensor.
@@ -255,7 +301,17 @@ def _broadcast_shape(**arrays: ArrayLike) -> tuple[int, ...]:
 
 
 class CompassReading(NamedTuple):
-    """One reading of an :class:`ElectronicCompass`: arrays of the broadcast shape, rad."""
+    """One reading of an :class:`ElectronicCompass`: arrays of the broadcast shape, rad.
+
+    Parameters
+    ----------
+    heading : ndarray
+        Compass (magnetic) heading zeta_c in [-pi, pi), rad.
+    roll : ndarray
+        Roll as the inclinometer measured it (the true roll when there is no inclinometer), rad.
+    pitch : ndarray
+        Pitch as the inclinometer measured it (the true pitch when there is no inclinometer), rad.
+    """
 
     heading: NDArray[np.float64]
     """Compass (magnetic) heading zeta_c in [-pi, pi)."""

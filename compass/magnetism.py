@@ -211,7 +211,7 @@ class ShipMagnetism:
 class DeviationCoefficients:
     """Exact deviation coefficients of a ship at one field (THEORY.md sections 5 and 6).
 
-    Attributes
+    Parameters
     ----------
     lambda_ : float
         Mean directive force, dimensionless.
@@ -272,6 +272,21 @@ def poisson_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, m: tuple, p: tuple)
 
 
 def remove_magnetism_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, n: tuple, p: tuple) -> tuple:
-    """Undo Poisson's equations in component form: b = n (b' - p) with n = (I + S)^-1."""
+    """Undo Poisson's equations in component form: b = n (b' - p) with n = (I + S)^-1.
+
+    Parameters
+    ----------
+    bx, by, bz : array_like
+        The field at the compass in body axes, T.
+    n : tuple of 9 floats or arrays
+        (I + S)^-1 row by row, dimensionless.
+    p : tuple of 3 floats or arrays
+        The permanent field (P, Q, R), T.
+
+    Returns
+    -------
+    tuple of three arrays
+        The earth's field in body axes (bx, by, bz), T.
+    """
     x, y, z = bx - p[0], by - p[1], bz - p[2]
     return (n[0] * x + n[1] * y + n[2] * z, n[3] * x + n[4] * y + n[5] * z, n[6] * x + n[7] * y + n[8] * z)

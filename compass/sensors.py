@@ -294,7 +294,9 @@ def accelerometer_attitude(roll: ArrayLike, pitch: ArrayLike, lever_arm: tuple[f
 
     Returns
     -------
-    (roll_measured, pitch_measured) : tuple of arrays, rad
+    roll_measured, pitch_measured : tuple of arrays
+        The roll and pitch the accelerometer indicates, rad: the true ones tilted by the ship's own
+        accelerations (turn, angular accelerations at the lever arm).
 
     Notes
     -----
@@ -323,9 +325,25 @@ def inclinometer_reading(sensor: Inclinometer, roll: ArrayLike, pitch: ArrayLike
                          rng: np.random.Generator | None, **motion: ArrayLike) -> tuple:
     """Measured (roll, pitch) in rad: the hot path of :meth:`Inclinometer.measure` (no input checks).
 
-    ``motion`` holds the keyword arguments of :func:`accelerometer_attitude` (speed, yaw_rate, ...),
-    used only when ``sensor.lever_arm`` is set. The noise of both angles comes from one
-    ``rng.normal`` call of shape (2,) + broadcast shape (roll first).
+    The noise of both angles comes from one ``rng.normal`` call of shape (2,) + broadcast shape
+    (roll first).
+
+    Parameters
+    ----------
+    sensor : Inclinometer
+        The sensor (noise, bias, optional accelerometer lever arm).
+    roll, pitch : array_like
+        True roll and pitch, rad.
+    rng : numpy.random.Generator or None
+        The noise's source (None only for a noise-free sensor).
+    **motion : array_like
+        The keyword arguments of :func:`accelerometer_attitude` (speed m/s, yaw_rate rad/s,
+        accelerations rad/s^2), used only when ``sensor.lever_arm`` is set.
+
+    Returns
+    -------
+    tuple of two arrays
+        Measured roll and pitch, rad.
     """
     shape = small_shape(roll, pitch, *motion.values())
     if shape is not None:

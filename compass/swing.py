@@ -254,7 +254,7 @@ def four_heading_covariance(horizontal: float, vertical: float, heel: float, noi
 class SwingFit:
     """Result of :func:`least_squares`: the estimated magnetism and how well it is determined.
 
-    Attributes
+    Parameters
     ----------
     magnetism : ShipMagnetism
         Estimated soft iron S (dimensionless) and hard iron p (T).
@@ -271,7 +271,7 @@ class SwingFit:
     residual_covariance : ndarray, shape (3, 3)
         Sigma_hat, T^2: the sensor noise as the fit sees it.
     condition_number : float
-        2-norm condition number of the design [b / |b|_mean, 1] (the constant
+        2-norm condition number of the design [b / mean(abs(b)), 1] (the constant
         column scaled by the mean field so the number does not depend on units);
         ``inf`` when rank-deficient.
     dof : int
@@ -391,14 +391,14 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
     ------
     ValueError, TypeError
         Wrong shapes, shapes that differ, non-finite values, fewer than
-        :data:`MIN_SAMPLES` samples, an all-zero field.
+        ``MIN_SAMPLES`` (5) samples, an all-zero field.
     UnidentifiableSwingError
         The samples lie in one plane (and ``lumped`` is False) or on a line.
 
     Warns
     -----
     PoorlyConditionedSwingWarning
-        When the condition number exceeds :data:`WARN_CONDITION`; names the
+        When the condition number exceeds ``WARN_CONDITION`` (1e6); names the
         barely separated combinations. Also for every lumped fit.
 
     Examples
@@ -519,7 +519,7 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
 class SingleHeadingBC:
     """Result of :func:`single_heading_bc`.
 
-    Attributes
+    Parameters
     ----------
     B, C : float
         The chosen exact semicircular coefficients B0, C0 (dimensionless;
@@ -590,10 +590,10 @@ def single_heading_bc(compass_heading: float, deviation: float, *, quadrantal: f
     compass_heading : float
         Compass heading z_s of the observation, rad.
     deviation : float
-        Observed deviation dev_s = magnetic - compass heading, rad, |dev_s| < pi/2.
+        Observed deviation dev_s = magnetic - compass heading, rad, abs(dev_s) < pi/2.
     quadrantal : float
         The quadrantal coefficient D0 assumed known (from a card or the
-        correctors), dimensionless, |D0| < 1; default 0.
+        correctors), dimensionless, abs(D0) < 1; default 0.
     horizontal_ratio : float, optional
         U1 = H'/(lambda H) if known (> 0).
 

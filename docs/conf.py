@@ -22,7 +22,7 @@ import lubberline_docs  # noqa: E402  (docs/_ext, put on the path just above)
 
 project = "lubberline"
 author = "The lubberline developers"
-copyright = "the lubberline developers, MIT licence"  # noqa: A001  (Sphinx's name for it)
+copyright = "the lubberline developers, MIT licence"
 release = lubberline_docs.project_version()
 version = release
 
@@ -39,7 +39,8 @@ extensions = [
 
 exclude_patterns = ["_build", "jupyter_execute", "**.ipynb_checkpoints", "_generated"]
 templates_path = ["_templates"]
-source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}  # .rst first: autosummary writes its stubs in rST
+# .rst first: autosummary writes its stubs in the first suffix
+source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
 root_doc = "index"
 
 # -- HTML: the theme of NumPy, SciPy and Matplotlib; MathJax for the math -----------------------------------

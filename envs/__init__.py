@@ -1,12 +1,13 @@
 """envs: the ship-and-compass co-simulation as Gymnasium environments.
 
-``import envs`` registers ``lubberline/CourseKeeping-v0`` with gymnasium, so that
+``import envs`` registers ``lubberline/CourseKeeping-v0`` with gymnasium, so that::
 
     gymnasium.make("lubberline/CourseKeeping-v0", **keywords)
     gymnasium.make_vec("lubberline/CourseKeeping-v0", num_envs=1024, vectorization_mode="vector_entry_point")
 
 build a :class:`CourseKeepingEnv` or a :class:`CourseKeepingVectorEnv` (keywords: see
-CourseKeepingEnv). envs imports plant and compass and knows no controller (DESIGN.md).
+CourseKeepingEnv, and the page 'Environments', docs/environments.md). envs imports plant and
+compass and knows no controller: a policy (the PD autopilot, an agent) is outside.
 """
 
 import gymnasium

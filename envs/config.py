@@ -275,32 +275,40 @@ class CourseKeepingConfig:
 
     Build it with :meth:`from_keywords` (what the environments do with their keywords).
 
-    Attributes
+    Parameters
     ----------
     ship : plant.Ship
+        The ship (steering model, gear, roll and pitch).
     field : compass.EarthField
+        The earth's field where the ship sails (T, declination rad).
     magnetism : compass.ShipMagnetism
         The ship's magnetism at the compass (the nominal one when randomised).
     deviation_card : dict or None
         The card the magnetism was built from (degrees; J ratio), or None when given directly.
     magnetometer : compass.Magnetometer
+        The magnetometer (noise, bias and range in T).
     inclinometer : compass.Inclinometer
+        The inclinometer (noise and bias in rad).
     heading_mode : str
         One of HEADING_MODES.
     calibration : compass.ShipMagnetism or None
         The estimated magnetism the "calibrated" mode removes.
     sea_state : plant.SeaState
+        The nominal sea (Hs m, Tp s, direction rad).
     dt : float
         Control period, s.
     episode_steps : int
         Steps per episode (truncation).
     scenario : Scenario
+        The initial-heading and course-change distributions, rad.
     weight : float
         lambda, 1/rad^2 * rad^2 (dimensionless weight on delta^2 against e^2).
     rate_source : str
         "gyro" or "compass".
     gyro : RateGyro
+        The rate gyro (noise and bias in rad/s) when ``rate_source`` is "gyro".
     randomise : Randomisation
+        What is drawn anew each episode (deviation card, sea state).
     wave_components : int
         Number of wave components per sub-environment.
     """

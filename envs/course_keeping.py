@@ -31,113 +31,125 @@ def check_render_mode(render_mode: object) -> str | None:
 class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """A ship on an ordered course, steered by a policy that reads an electronic compass.
 
-    Each episode the ship sails at its service speed on an initial heading with the rudder
-    amidships, the ordered course is changed (``scenario``), and the policy steers for
-    ``episode_duration`` seconds through waves (``sea_state``). The policy sees what an
-    autopilot sees: the compass, a rate of turn, the rudder angle and the roll; the reward is
-    minus the autopilot's cost, measured on the TRUE course error.
+    ## Description
 
-    The heading the policy steers by is the compass (magnetic) heading zeta_c plus the field's
-    known declination D, so it is referenced to true north like the ordered course; the
-    deviation is not corrected. A PD autopilot that holds this compass heading on the ordered
-    course therefore leaves a steady TRUE course error equal to the deviation at that heading,
-    e_true = psi - psi_ref = deviation (plus the heeling error while the ship rolls). A learned
-    policy may learn the deviation from sin and cos of the compass heading.
+    Each episode a ship sails at its service speed on an initial heading with the rudder
+    amidships; the ordered course is changed (``scenario``) and the policy steers for
+    ``episode_duration`` seconds through waves (``sea_state``). The policy sees what an autopilot
+    sees: the compass, a rate of turn, the rudder angle and the roll. The reward is minus the
+    autopilot's cost, measured on the TRUE course error, so that a learned policy and the tuned PD
+    autopilot of ``autopilot.tune`` are compared on one number, J.
 
-    ## Action space
+    The compass is a simulated three-axis electronic compass: the earth's field (WMM2025 or a
+    dipole) in the ship's axes, bent by the ship's own magnetism (Poisson's equations: deviation)
+    and by its heel (heeling error), read by a noisy magnetometer and levelled with a noisy
+    inclinometer (``heading_mode``). The heading the policy steers by is the compass (magnetic)
+    heading zeta_c plus the field's known declination D, so it is referenced to true north like
+    the ordered course; the deviation is not corrected. A PD autopilot that holds this heading on
+    the ordered course therefore keeps a steady TRUE course error equal to the deviation at that
+    heading (plus the heeling error while the ship rolls); a learned policy may learn the deviation
+    from the sine and cosine of the compass heading.
 
-    ``Box(-1, 1, (1,), float32)``: the rudder command as a fraction of the ship's rudder limit
-    (35 deg for the Mariner). Actions outside [-1, 1] are clipped; a non-finite action raises a
-    ValueError. The steering gear then moves the rudder at its rate limit towards the command.
+    The theory behind the step and the reward: the page 'The environments' step and reward'
+    (docs/theory/environment.md).
 
-    ## Observation space
+    ## Action Space
+
+    ``Box(-1.0, 1.0, (1,), float32)``: the rudder command as a fraction of the ship's rudder limit
+    (35 deg for the Mariner), positive to starboard. Actions outside [-1, 1] are clipped; a
+    non-finite action raises a ValueError. The steering gear moves the rudder at its rate limit
+    towards the command.
+
+    ## Observation Space
 
     ``Box(low, high, (6,), float32)``, each entry clipped to its bounds:
 
-    | Num | Observation                                                   | Min    | Max   | Unit  |
-    |-----|---------------------------------------------------------------|--------|-------|-------|
-    | 0   | course error as the compass shows it, wrap(zeta_c + D - psi_r) | -pi    | pi    | rad   |
-    | 1   | measured rate of turn (rate gyro, or d/dt compass heading)    | -pi/dt | pi/dt | rad/s |
-    | 2   | rudder angle delta (positive turns to starboard)              | -limit | limit | rad   |
-    | 3   | sin of the compass heading zeta_c + D                          | -1     | 1     |       |
-    | 4   | cos of the compass heading zeta_c + D                          | -1     | 1     |       |
-    | 5   | measured roll (inclinometer, starboard down positive)         | -pi/2  | pi/2  | rad   |
+    | Num | Observation                                                     | Min    | Max   | Unit  |
+    |-----|-----------------------------------------------------------------|--------|-------|-------|
+    | 0   | course error as the compass shows it, wrap(zeta_c + D - psi_ref) | -pi    | pi    | rad   |
+    | 1   | measured rate of turn (rate gyro, or d/dt of the compass heading) | -pi/dt | pi/dt | rad/s |
+    | 2   | rudder angle delta (positive turns to starboard)                | -limit | limit | rad   |
+    | 3   | sin of the compass heading zeta_c + D                           | -1     | 1     |       |
+    | 4   | cos of the compass heading zeta_c + D                           | -1     | 1     |       |
+    | 5   | measured roll (inclinometer, starboard down positive)           | -pi/2  | pi/2  | rad   |
 
-    (psi_r is the ordered course, D the field's declination, limit the rudder limit.)
+    psi_ref is the ordered course, D the field's declination, limit the rudder limit.
+
+    Each step's ``info`` holds Python floats (rad unless noted): ``time`` (s), ``true_heading``
+    psi, ``ordered_course``, ``true_error`` e_true, ``compass_heading`` zeta_c + D,
+    ``compass_error`` (observation 0 unclipped), ``deviation`` (magnetic minus compass heading of
+    the level, noise-free compass at this heading, east positive), ``heeling_error`` (noise-free
+    compass heading heeled minus upright at this heading), ``roll``, ``pitch``, ``rudder``,
+    ``cost_error`` (the step's integral of e_true^2, rad^2 s) and ``cost_rudder`` (of lambda
+    delta^2, rad^2 s).
 
     ## Rewards
 
-    Each step from t to t + dt: ``-(integral over the step of e_true^2 + lambda delta^2) dt``,
-    a Python float, with e_true = wrap(psi - psi_ref) the TRUE course error (rad) and delta the
-    rudder angle (rad); the error is integrated with the cubic Hermite interpolant of e and
-    e' = r, the rudder along the path the steering gear follows. So minus the return is the
-    J = integral (e^2 + lambda delta^2) dt of ``autopilot.cost`` and of the PD tuning.
+    Each step from t to t + dt the reward is minus the step's cost,
+    ``-(integral from t to t + dt of e_true^2 + lambda delta^2)``, a Python float in rad^2 s, with
+    e_true = wrap(psi - psi_ref) the TRUE course error and delta the rudder angle, both in rad;
+    reward = -(cost_error + cost_rudder). The error is integrated with the cubic Hermite
+    interpolant of e and e' = r, the rudder along the path the steering gear follows. Minus the
+    return is therefore the J = integral of (e^2 + lambda delta^2) dt that the PD autopilot's
+    tuning minimises.
 
-    ## Starting state
+    ## Starting State
 
-    Heading uniform in ``scenario.initial_heading``, ordered course that plus a change drawn
-    from ``scenario.course_change``; rate of turn, rudder, roll and pitch zero. The waves, and
-    with ``randomise`` the deviation card and the sea state, are drawn per episode.
+    The heading is drawn uniformly from ``scenario.initial_heading`` and the ordered course is that
+    heading plus a change drawn from ``scenario.course_change``; the rate of turn, the rudder, the
+    roll and the pitch start at zero. The waves' phases and frequencies, and with ``randomise`` the
+    deviation card and the sea state, are drawn anew each episode from the environment's
+    Generator.
 
-    ## Episode end
+    ## Episode End
 
-    No termination in normal sailing (``terminated`` is always False). Truncation after
-    ``episode_duration`` (default 600 s, 600 steps of dt = 1 s); ``gymnasium.make`` also adds
-    a TimeLimit of the registered 600 steps: for longer episodes pass ``max_episode_steps`` to
-    ``gymnasium.make`` as well.
-
-    ## Info
-
-    Python floats (rad unless noted): ``time`` (s), ``true_heading`` psi, ``ordered_course``,
-    ``true_error`` e_true, ``compass_heading`` zeta_c + D, ``compass_error`` (observation 0
-    unclipped), ``deviation`` (magnetic minus compass heading of the level, noise-free compass
-    at this heading, east positive), ``heeling_error`` (noise-free compass heading heeled minus
-    upright at this heading), ``roll``, ``pitch``, ``rudder``, ``cost_error`` (the step's
-    integral of e^2) and ``cost_rudder`` (of lambda delta^2), so reward = -(cost_error +
-    cost_rudder).
+    The episode never terminates (``terminated`` is always False: the ship has no failure state).
+    It is truncated after ``episode_duration`` (default 600 s, 600 steps of dt = 1 s);
+    ``gymnasium.make`` also adds a TimeLimit of the registered 600 steps, so for longer episodes
+    pass ``max_episode_steps`` to ``gymnasium.make`` as well.
 
     ## Arguments
 
-    render_mode : {None, "human", "rgb_array"}
-        ``rgb_array`` returns an (320, 640, 3) uint8 frame drawn headless with matplotlib's Agg.
-    ship : str or plant.Ship
-        A preset name of ``plant.presets`` (default "mariner") or a Ship. Its rudder limit
-        must be finite (the action scales it).
-    field : compass.EarthField, optional
-        The earth's field; or ``position=(latitude_deg, longitude_deg)`` and ``date``
-        (datetime.date or decimal year) for WMM2025. Default: WMM2025 at 51.0 N, 1.5 E on
-        2026-01-01.
-    magnetism : compass.ShipMagnetism, optional
-        The ship's magnetism at the compass; or ``deviation_card``: a mapping of A..E in
-        degrees (and J, dimensionless) or a sequence (A, B, C, D, E[, J]), turned into a
-        ShipMagnetism by ``ShipMagnetism.from_coefficients``. Default card A 0.5, B 3, C -2,
-        D 1.5, E 0.5 deg, J 1.
-    magnetometer : compass.Magnetometer, optional
-        Default: noise 0.05 uT per axis, range +-100 uT.
-    inclinometer : compass.Inclinometer, optional
-        Default: 0.1 deg noise on roll and pitch.
-    heading_mode : str
-        "gimballed", "strapdown", "tilt-compensated" (default) or "calibrated" (needs
-        ``calibration``, the estimated ShipMagnetism to remove).
-    sea_state : plant.SeaState, optional
-        Default: Hs 2.5 m, Tp 8 s (JONSWAP), from 045 deg.
-    dt : float
-        Control period, s (default 1.0).
-    episode_duration : float, optional
-        Episode length, s (default 600); or ``episode_steps``.
-    scenario : envs.Scenario, optional
-        Initial heading and course change distributions.
-    weight : float
-        lambda (default 0.1).
-    rate_source : {"gyro", "compass"}
-        Observation 1 from a rate gyro (``gyro``: envs.RateGyro) or the differentiated compass.
-    randomise : envs.Randomisation, True or None
-        Per-episode randomisation of the deviation coefficients and the sea state (True: a
-        moderate default).
-    wave_components : int
-        Sinusoids per sea (default 16).
+    Keywords of ``gymnasium.make("lubberline/CourseKeeping-v0", ...)``, all checked at
+    construction: an invalid one raises a ValueError or TypeError naming it.
 
-    Every invalid keyword raises a ValueError or TypeError naming it, at construction.
+    * `render_mode`: None, "human" or "rgb_array"; "rgb_array" returns a (320, 640, 3) uint8
+      frame drawn headless with matplotlib's Agg.
+    * `ship`: a preset name of ``plant.presets`` (default "mariner") or a ``plant.Ship``; its
+      rudder limit must be finite (the action scales it).
+    * `field`: the earth's field, a ``compass.EarthField``. Default: WMM2025 at 51.0 N, 1.5 E on
+      2026-01-01.
+    * `position`: instead of `field`, (latitude_deg, longitude_deg) for WMM2025.
+    * `date`: with `position`, a ``datetime.date`` or a decimal year.
+    * `magnetism`: the ship's magnetism at the compass, a ``compass.ShipMagnetism``.
+    * `deviation_card`: instead of `magnetism`, a mapping of A..E in degrees (and J,
+      dimensionless) or a sequence (A, B, C, D, E[, J]), turned into a ShipMagnetism by
+      ``ShipMagnetism.from_coefficients``. Default card A 0.5, B 3, C -2, D 1.5, E 0.5 deg, J 1.
+    * `magnetometer`: a ``compass.Magnetometer``. Default: noise 0.05 uT per axis, range +-100 uT.
+    * `inclinometer`: a ``compass.Inclinometer``. Default: 0.1 deg noise on roll and pitch.
+    * `heading_mode`: "gimballed", "strapdown", "tilt-compensated" (default) or "calibrated".
+    * `calibration`: for "calibrated", the estimated ``compass.ShipMagnetism`` to remove.
+    * `sea_state`: a ``plant.SeaState``. Default: Hs 2.5 m, Tp 8 s (JONSWAP), from 045 deg.
+    * `dt`: control period, s (default 1.0).
+    * `episode_duration`: episode length, s (default 600).
+    * `episode_steps`: instead of `episode_duration`, the episode length in steps.
+    * `scenario`: an ``envs.Scenario``, the initial-heading and course-change distributions.
+    * `weight`: lambda of the reward, dimensionless (default 0.1).
+    * `rate_source`: "gyro" (default) or "compass": observation 1 from a rate gyro or from the
+      differentiated compass heading.
+    * `gyro`: the rate gyro, an ``envs.RateGyro`` (noise and bias, rad/s).
+    * `randomise`: an ``envs.Randomisation``, True (a moderate default) or None: per-episode
+      randomisation of the deviation coefficients and the sea state.
+    * `wave_components`: sinusoids per sea (default 16).
+
+    ```python
+    import envs, gymnasium as gym
+    env = gym.make("lubberline/CourseKeeping-v0", heading_mode="strapdown", weight=0.05)
+    ```
+
+    ## Version History
+
+    * v0: Initial release (lubberline 0.1.0).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 4}

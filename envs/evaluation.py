@@ -57,6 +57,11 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
         At least two finite samples.
     confidence : float, optional
         Coverage, in (0, 1). Default 0.95.
+
+    Returns
+    -------
+    tuple of three floats
+        The mean, and the interval's low and high ends, in the unit of ``values``.
     """
     x = np.asarray(values, dtype=np.float64)
     if x.ndim != 1 or x.size < 2:
@@ -75,9 +80,10 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
 class Evaluation:
     """Per-seed results of :func:`evaluate` (arrays of shape (n,), in the order of ``seeds``).
 
-    Attributes
+    Parameters
     ----------
     seeds : tuple of int
+        The episodes' seeds, in order.
     returns : ndarray
         Sum of the rewards of each episode (rad^2 s, negative).
     cost_error : ndarray
@@ -87,7 +93,7 @@ class Evaluation:
     rms_error : ndarray
         RMS true course error over the episode, sqrt(cost_error / duration), rad.
     max_error : ndarray
-        Largest |e| over the samples t = 0, dt, ..., T, rad.
+        Largest abs(e) over the samples t = 0, dt, ..., T, rad.
     steady_error : ndarray
         Mean true course error over the steady window (signed), rad.
     steady_rms : ndarray
@@ -161,6 +167,18 @@ def paired_difference(a: Evaluation, b: Evaluation, confidence: float = 0.95) ->
 
     Both evaluations must have the same seeds in the same order (so episode i of each had the
     same scenario, waves and sensor noise draws at its reset).
+
+    Parameters
+    ----------
+    a, b : Evaluation
+        Two policies' evaluations on the same seeds.
+    confidence : float, optional
+        Coverage, in (0, 1). Default 0.95.
+
+    Returns
+    -------
+    tuple of three floats
+        Mean of J_a - J_b and its interval's low and high ends, rad^2 s.
     """
     if not isinstance(a, Evaluation) or not isinstance(b, Evaluation):
         raise TypeError(f"a and b must be Evaluations, got {type(a).__name__} and {type(b).__name__}")
@@ -205,6 +223,8 @@ def evaluate(policy: Policy, seeds: Sequence[int], *, steady_fraction: float = 0
     Returns
     -------
     Evaluation
+        Per seed: J and its parts (rad^2 s), the true course error's RMS, maximum and steady values
+        (rad), and the recorded trajectories if ``record``.
 
     Raises
     ------

@@ -130,7 +130,7 @@ class SB3VecEnv(VecEnv):
 
     # -- reset and step --------------------------------------------------------------------------------
     def reset(self) -> NDArray:
-        """Reset every sub-environment (with the seeds of :meth:`seed`, if any); return the observations."""
+        """Reset every sub-environment (seeded as given to ``seed()``, if it was); return the observations."""
         seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
         options = self._options
         if any(options):
@@ -260,8 +260,14 @@ def make_sb3_vec_env(num_envs: int, env_id: str = "lubberline/CourseKeeping-v0",
     env_id : str, optional
         Registered id (default the course-keeping env).
     render_mode : {None, "rgb_array", "human"}, optional
+        The vector environment's render mode.
     **keywords
         The environment's configuration keywords (see envs.CourseKeepingEnv).
+
+    Returns
+    -------
+    SB3VecEnv
+        A Stable-Baselines3 ``VecEnv`` stepping all ships in one batched simulation.
     """
     venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
                         render_mode=render_mode, **keywords)
@@ -281,6 +287,11 @@ def sb3_policy(model: Any, *, deterministic: bool = True,
     normalizer : stable_baselines3.common.vec_env.VecNormalize, optional
         The observation normalisation the model was trained behind; applied to each observation
         batch (its statistics frozen: ``normalize_obs`` does not update them).
+
+    Returns
+    -------
+    callable
+        Observation batch (N, 6) float32 -> actions (N, 1) float32, fractions of the rudder limit.
     """
     if not callable(getattr(model, "predict", None)):
         raise TypeError(f"model must have a predict(observation, deterministic=...) method, got "

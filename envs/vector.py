@@ -31,26 +31,71 @@ from .course_keeping import RENDER_MODES, check_render_mode
 
 
 class CourseKeepingVectorEnv(VectorEnv):
-    """``num_envs`` course-keeping ships in one batched numpy simulation.
+    """``num_envs`` course-keeping ships in one batched simulation: the native vector environment.
 
-    Observation, action, reward and info per sub-environment are those of
-    :class:`envs.CourseKeepingEnv` (see its docstring for the table and all keywords); here they
-    come as arrays with a leading axis of num_envs (observations float32 (N, 6), rewards float64
-    (N,), infos a dict of float64 (N,) arrays with gymnasium's ``_key`` masks).
+    ## Description
 
-    Parameters
-    ----------
-    num_envs : int
-        Number of sub-environments (ships), >= 1.
-    max_episode_steps : int, optional
-        Truncate after this many steps if that comes before ``episode_duration``
-        (``gymnasium.make_vec`` passes the registered 600); the episode lasts the smaller of the two.
-    render_mode : {None, "human", "rgb_array"}
-        ``rgb_array``: a tuple of one frame per sub-environment; ``human``: sub-environment 0 in a
-        window.
-    **keywords
-        The configuration keywords of CourseKeepingEnv; randomised quantities are drawn per
-        sub-environment from its own Generator.
+    The vector form of ``lubberline/CourseKeeping-v0`` (:class:`envs.CourseKeepingEnv`), built on
+    Gymnasium's CartPoleVectorEnv pattern: every sub-environment is one ship with its own compass,
+    waves and Generator, and all of them are stepped together in one compiled loop instead of one
+    Python call per ship, with the same numbers as single environments.
+    Sub-environment i is seeded with s + i by ``reset(seed=s)`` (``gymnasium.utils.seeding``, as
+    SyncVectorEnv seeds its sub-environments), so this environment and
+    ``gymnasium.make_vec(..., vectorization_mode="sync")`` give bit-identical observations, rewards
+    and infos for the same seed and actions, and num_envs = 1 equals the single environment.
+
+    ## Action Space
+
+    ``Box(-1.0, 1.0, (num_envs, 1), float32)``: per sub-environment the rudder command as a
+    fraction of the ship's rudder limit, as for the single environment.
+
+    ## Observation Space
+
+    ``Box(low, high, (num_envs, 6), float32)``: per sub-environment the six observations of the
+    single environment (compass course error, measured rate of turn, rudder angle, sin and cos of
+    the compass heading, measured roll). The infos are a dict of float64 arrays of shape
+    (num_envs,) with the single environment's keys, and Gymnasium's ``_key`` masks.
+
+    ## Rewards
+
+    float64 array (num_envs,): per sub-environment minus the step's cost, as for the single
+    environment (rad^2 s); 0 in the step that autoresets a sub-environment.
+
+    ## Starting State
+
+    As for the single environment, drawn per sub-environment from its own Generator.
+    ``reset(options={"reset_mask": mask})`` resets only the masked sub-environments (a bool array
+    of shape (num_envs,)) and clears their pending autoreset.
+
+    ## Episode End
+
+    No sub-environment terminates. Each is truncated after the smaller of ``episode_duration`` and
+    ``max_episode_steps``. Autoreset follows Gymnasium's NEXT_STEP mode: after a sub-environment
+    truncates, the next call of ``step`` resets it (ignoring its action) and returns its first
+    observation with reward 0 and terminated = truncated = False.
+
+    ## Arguments
+
+    Keywords of ``gymnasium.make_vec("lubberline/CourseKeeping-v0", num_envs=...,
+    vectorization_mode="vector_entry_point", ...)``:
+
+    * `num_envs`: number of sub-environments (ships), >= 1.
+    * `max_episode_steps`: truncate after this many steps if that comes before
+      ``episode_duration`` (``gymnasium.make_vec`` passes the registered 600).
+    * `render_mode`: None, "human" (sub-environment 0 in a window) or "rgb_array" (a tuple of one
+      frame per sub-environment).
+    * all keywords of the single environment (`ship`, `field`, `sea_state`, `randomise`, ...);
+      randomised quantities are drawn per sub-environment from its own Generator.
+
+    ```python
+    import envs, gymnasium as gym
+    vec = gym.make_vec("lubberline/CourseKeeping-v0", num_envs=1024,
+                       vectorization_mode="vector_entry_point")
+    ```
+
+    ## Version History
+
+    * v0: Initial release (lubberline 0.1.0).
     """
 
     metadata: ClassVar[dict[str, Any]] = {

@@ -56,12 +56,34 @@ def _overshoot_limit(length_over_speed: float, short_deg: float, long_deg: float
 
 
 def imo_first_overshoot_limit(length_over_speed: float) -> float:
-    """Largest first overshoot of the 10/10 zig-zag, rad, for L/V in s (MSC.137(76) 5.3.3.1)."""
+    """Largest first overshoot of the 10/10 zig-zag allowed by IMO MSC.137(76) 5.3.3.1.
+
+    Parameters
+    ----------
+    length_over_speed : float
+        L / V of the ship, s (length over service speed).
+
+    Returns
+    -------
+    float
+        The limit, rad: 10 deg for L/V < 10 s, 20 deg for L/V >= 30 s, 5 + L/(2V) deg between.
+    """
     return _overshoot_limit(length_over_speed, 10.0, 20.0, 5.0, 0.5)
 
 
 def imo_second_overshoot_limit(length_over_speed: float) -> float:
-    """Largest second overshoot of the 10/10 zig-zag, rad, for L/V in s (MSC.137(76) 5.3.3.2)."""
+    """Largest second overshoot of the 10/10 zig-zag allowed by IMO MSC.137(76) 5.3.3.2.
+
+    Parameters
+    ----------
+    length_over_speed : float
+        L / V of the ship, s (length over service speed).
+
+    Returns
+    -------
+    float
+        The limit, rad: 25 deg for L/V < 10 s, 40 deg for L/V >= 30 s, 17.5 + 0.75 L/V deg between.
+    """
     return _overshoot_limit(length_over_speed, 25.0, 40.0, 17.5, 0.75)
 
 
@@ -129,18 +151,26 @@ class _Recorder:
 class ZigZagResult:
     """Result of a zig-zag test (angles rad, times s from the first execute).
 
-    Attributes
+    Parameters
     ----------
-    rudder, change : the test's rudder angle and heading change (10/10: both 10 deg)
-    overshoots : overshoot angles after each rudder reversal (first, second, third); nan for
-        those not reached within max_time (the ship was not checked: it fails the test)
-    overshoot_times : times of the heading extremes (nan where not reached)
-    execute_times : times of the rudder orders (0 = first execute, then each reversal)
-    period : time from the first to the third reversal (one full yaw cycle), s
-    length_over_speed : L / U, s
-    first_limit, second_limit : IMO limits for the first and second overshoot, rad
-        (second_limit None for a 20/20 test; both None for other tests)
-    trajectory : the run
+    rudder, change : float
+        The test's rudder angle and heading change, rad (10/10: both 10 deg).
+    overshoots : tuple of float
+        Overshoot angles after each rudder reversal (first, second, third), rad; nan for those not
+        reached within max_time (the ship was not checked: it fails the test).
+    overshoot_times : tuple of float
+        Times of the heading extremes, s (nan where not reached).
+    execute_times : tuple of float
+        Times of the rudder orders, s (0 = first execute, then each reversal).
+    period : float
+        Time from the first to the third reversal (one full yaw cycle), s.
+    length_over_speed : float
+        L / U, s.
+    first_limit, second_limit : float or None
+        IMO limits for the first and second overshoot, rad (second_limit None for a 20/20 test;
+        both None for other tests).
+    trajectory : plant.Trajectory
+        The run (times s, angles rad, positions m).
     """
 
     rudder: float
@@ -200,6 +230,7 @@ def zigzag(
     Parameters
     ----------
     ship : Ship
+        The ship (its steering model, gear and speed).
     rudder : float, optional
         Rudder angle, rad (> 0, within the gear's limit). Default 10 deg.
     change : float, optional
@@ -308,18 +339,26 @@ def zigzag(
 class TurningCircleResult:
     """Result of a turning circle (distances m, times s from the rudder order).
 
-    Attributes
+    Parameters
     ----------
-    rudder : rudder angle, rad (positive: to starboard)
-    advance : distance along the original course at 90 deg heading change
-    transfer : distance across the original course at 90 deg heading change
-    tactical_diameter : distance across the original course at 180 deg heading change
-    steady_diameter : 2 U / |r_ss| of the steady turn the model settles in (closed form:
-        r_ss = K delta, or the stable root of n3 r^3 + n1 r = K delta); nan when the model has
-        no stable steady turn (a linear directionally unstable model diverges)
-    time_90, time_180 : times to 90 and 180 deg of heading change
-    length : ship length L
-    trajectory : the run
+    rudder : float
+        Rudder angle, rad (positive: to starboard).
+    advance : float
+        Distance along the original course at 90 deg heading change, m.
+    transfer : float
+        Distance across the original course at 90 deg heading change, m.
+    tactical_diameter : float
+        Distance across the original course at 180 deg heading change, m.
+    steady_diameter : float
+        2 U / abs(r_ss) of the steady turn the model settles in, m (closed form: r_ss = K delta, or
+        the stable root of n3 r^3 + n1 r = K delta); nan when the model has no stable steady turn
+        (a linear directionally unstable model diverges).
+    time_90, time_180 : float
+        Times to 90 and 180 deg of heading change, s.
+    length : float
+        Ship length L, m.
+    trajectory : plant.Trajectory
+        The run (times s, angles rad, positions m).
     """
 
     rudder: float
@@ -373,11 +412,24 @@ def _crossing(rec_rows: list, target: float, speed: float) -> tuple[float, float
 
 
 def steady_rate_of_turn(ship: Ship, rudder: float) -> float:
-    """Rate of turn (rad/s) of the stable steady turn with rudder angle ``rudder`` (rad), or nan.
+    """Rate of turn of the stable steady turn with a constant rudder angle.
 
     First order: the real root r of n3 r^3 + n1 r = K delta with (3 n3 r^2 + n1) / T > 0 (a
     stable equilibrium); with several, the one turning the way the rudder turns a stable ship.
     Second order (linear): K delta if the model is directionally stable, else nan.
+
+    Parameters
+    ----------
+    ship : Ship
+        The ship (its steering model).
+    rudder : float
+        Rudder angle delta, rad (positive to starboard).
+
+    Returns
+    -------
+    float
+        The steady rate of turn r, rad/s (positive to starboard); nan when no stable steady turn
+        exists.
     """
     rudder = real_scalar("rudder", rudder)
     st = ship.steering
@@ -402,6 +454,7 @@ def turning_circle(
     Parameters
     ----------
     ship : Ship
+        The ship (its steering model, gear and speed).
     rudder : float, optional
         Rudder angle, rad (non-zero, within the gear's limit; negative turns to port).
         Default: 35 deg or the gear's limit if smaller.
@@ -456,7 +509,21 @@ def turning_circle(
 
 
 def initial_turning(ship: Ship, *, dt: float = 0.1) -> float:
-    """Distance run (m) by the time the heading has changed by 10 deg with 10 deg rudder (5.3.2)."""
+    """Initial turning ability of IMO MSC.137(76) 5.3.2: distance run until a 10 deg heading change.
+
+    Parameters
+    ----------
+    ship : Ship
+        The ship (its steering model, gear and speed).
+    dt : float, optional
+        Step, s (> 0, default 0.1).
+
+    Returns
+    -------
+    float
+        Distance run along the track by the time the heading has changed by 10 deg with 10 deg of
+        rudder, m (IMO: at most 2.5 ship lengths).
+    """
     if not isinstance(ship, Ship):
         raise TypeError(f"ship must be a Ship, got {type(ship).__name__}")
     dt = real_scalar("dt", dt, positive=True)

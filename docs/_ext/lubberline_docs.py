@@ -322,7 +322,7 @@ def _public_bases(app: Sphinx, name: str, obj: object, options: object, bases: l
             bases[i] = origin
 
 
-# -- API completeness -----------------------------------------------------------------------------------------
+# -- API completeness ----------------------------------------------------------------------------------------
 def public_names() -> list[str]:
     """Every public name of the four packages, dotted: their ``__all__`` and the public modules' contents.
 
