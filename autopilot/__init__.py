@@ -1,6 +1,7 @@
 """autopilot: the PD autopilot, its tuning, studies of deviation, and the command line.
 
-Public API (THEORY.md sections 8 and 9):
+Public API (the theory pages 'Nomoto models and the steering gear' (docs/theory/steering.md)
+and 'The PD autopilot and its optimal tuning' (docs/theory/autopilot.md)):
 
 - :class:`PDAutopilot`, :class:`FilterRatio`, :class:`PDState`, :class:`PDPolicy`: the control law,
   its explicit state and its policy interface for envs/.

@@ -429,7 +429,8 @@ def steady_course_error(config: Any, ordered_course: float) -> float:
     The autopilot steers compass heading + declination onto the ordered course, so the magnetic
     compass heading is z = ordered - D and the ship's true heading is ordered + dev(z): the
     steady true course error is the deviation at that compass heading, from the exact relation
-    of THEORY.md section 5 (compass.exact_deviation) for the config's magnetism and field.
+    of the theory page 'Deviation coefficients' (docs/theory/deviation.md) (compass.exact_deviation) for the
+    config's magnetism and field.
     """
     import compass
 
@@ -876,7 +877,8 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
     roll_rms = float(np.sqrt(np.mean(run.info["roll"][:, keep] ** 2)))
     pitch = run.info["pitch"][:, keep]
     z = initial + change - field.declination
-    # THEORY.md section 6: heeling error ~ J phi cos z - I theta sin z (for the compass heading z).
+    # Heeling error ~ J phi cos z - I theta sin z for the compass heading z (the theory page
+    # 'Heeling error', docs/theory/heeling-error.md).
     heel_pred = co.J * run.info["roll"][:, keep] * math.cos(z) - co.I * pitch * math.sin(z)
     heel_pred_rms = float(np.sqrt(np.mean(heel_pred**2)))
     s = result.step_response
@@ -909,7 +911,8 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
         f"    {_deg(steady_mean):+.2f} +- {_deg(steady_ci):.2f} deg simulated (mean after {settle:g} s)",
         f"  heeling error: RMS {_deg(heel_rms):.2f} deg "
         f"(amplitude ~ {_deg(math.sqrt(2) * heel_rms):.2f} deg) at roll RMS {_deg(roll_rms):.2f} deg;",
-        f"    J phi cos z - I theta sin z (THEORY.md 6) predicts RMS {_deg(heel_pred_rms):.2f} deg",
+        f"    J phi cos z - I theta sin z (docs/theory/heeling-error.md) predicts RMS "
+        f"{_deg(heel_pred_rms):.2f} deg",
     ]
     data: dict[str, Any] = {
         "ship": "mariner", "place": place, "latitude_deg": lat, "longitude_deg": lon, "date": str(when),
@@ -1168,7 +1171,8 @@ heeling coefficient J = 1.""",
   lubberline tune tanker --json
   lubberline tune mariner --method simulation --episodes 16 --seed 1
 
-J = integral (e^2 + lambda delta^2) dt of a course change (THEORY.md section 9). The analytic
+J = integral (e^2 + lambda delta^2) dt of a course change (the theory page 'The PD autopilot
+and its optimal tuning', docs/theory/autopilot.md). The analytic
 method solves a Lyapunov equation on the linear loop (Nomoto + gear lag); a preset with a
 Norrbin term (frigates, zeefakkel) is linearised about straight running. The simulation
 method minimises J on the co-simulation (rudder limits, compass errors, waves).""",
@@ -1230,7 +1234,10 @@ def build_parser() -> argparse.ArgumentParser:
             "Simulate a ship steered by a PD autopilot that reads a deviating, heeling "
             "three-axis electronic compass. Start with 'lubberline demo'."
         ),
-        epilog="Run 'lubberline COMMAND --help' for a command's options and examples. Angles in degrees.",
+        epilog=("Run 'lubberline COMMAND --help' for a command's options and examples. Angles in degrees. "
+                "Documentation (theory, guides, API): docs/ in the source tree, as docs/theory/NAME.md; "
+                "built with 'sphinx-build -b html docs docs/_build/html', at "
+                "docs/_build/html/theory/NAME.html."),
     )
     parser.add_argument("--version", action="version", version="%(prog)s 0.1.0")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

@@ -1,7 +1,8 @@
 """The PD autopilot: the control law, its state, its transfer function and its policy.
 
 The autopilot turns the course error e = psi - psi_ref (wrapped, rad) and the
-measured rate of turn r (rad/s) into a rudder command (THEORY.md section 9)::
+measured rate of turn r (rad/s) into a rudder command (the theory page 'The PD autopilot and its
+optimal tuning', docs/theory/autopilot.md)::
 
     delta_c = -Kp (e + Td v + z / Ti),      clipped to +-rudder_limit
 

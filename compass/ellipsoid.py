@@ -2,12 +2,13 @@
 
 Hand-held and tumbling magnetometers are calibrated without any heading
 reference: the earth's field b has a constant magnitude F wherever the sensor
-points, so the measured field b' = (I + S) b + p (THEORY.md section 3) lies on
+points, so the measured field b' = (I + S) b + p (Poisson's equations) lies on
 the ellipsoid abs(W (b' - p)) = F with W = (I + S)^-1. Fitting that ellipsoid to
 the readings gives p and W^T W, hence I + S up to an orthogonal factor, which
 this fit resolves by taking the symmetric one.
 
-THEORY.md section 7 says why this is not enough on a ship, and the tests show
+The theory page 'Estimating ship magnetism from a swing' (docs/theory/swing.md)
+says why this is not enough on a ship, and the tests show
 both failures rather than hide them:
 
 * the ellipsoid determines (I + S)(I + S)^T only, so the antisymmetric parts of
@@ -24,7 +25,7 @@ vector of [x^2, y^2, z^2, 2xy, 2xz, 2yz, 2x, 2y, 2z, 1] on centred, scaled
 data) as a start, then scipy.optimize.least_squares on the geometric residuals
 abs(W (b'_i - p)) - F over the symmetric W and p.
 
-Sources: THEORY.md section 7; the standard algebraic ellipsoid fit of
+Sources: the standard algebraic ellipsoid fit of
 magnetometer calibration (e.g. NXP application note AN4246 and the
 least-squares conic fitting literature).
 """

@@ -1,6 +1,7 @@
 """The earth's magnetic field at the ship: intensities, dip and declination.
 
-Models (THEORY.md section 2): the field in NED is m_n = (H cos D, H sin D, Z),
+Models (the theory page 'The earth's magnetic field' (docs/theory/earth-field.md)): the field in NED is
+m_n = (H cos D, H sin D, Z),
 with H the horizontal intensity, Z the vertical intensity (down positive) and
 D the declination (east positive); the dip I has tan I = Z / H. Two sources of
 H, Z, D:
@@ -141,7 +142,7 @@ class EarthField:
 
     @property
     def tan_dip(self) -> float:
-        """tan I = Z / H (THEORY.md's tan(beta)), dimensionless."""
+        """tan I = Z / H, the tangent of the dip, dimensionless."""
         return self.vertical / self.horizontal
 
     @property

@@ -1,14 +1,16 @@
 """The ship's own magnetism: Poisson's equations and the exact deviation coefficients.
 
-Models (THEORY.md sections 3, 5 and 6): the field at the compass is the
+Models (the theory pages 'Ship magnetism: Poisson's equations' (docs/theory/poisson.md),
+'Deviation coefficients' (docs/theory/deviation.md) and 'Heeling error' (docs/theory/heeling-error.md)):
+the field at the compass is the
 earth's field b (body axes) plus the ship's induced (soft-iron) and permanent
 (hard-iron) magnetism, b' = (I + S) b + p, with
 S = [[a, b, c], [d, e, f], [g, h, k]] dimensionless and p = (P, Q, R) in T.
 From S, p and the earth's field follow the exact deviation coefficients
 lambda, A0..E0, the mean vertical force ratio mu and the heeling-error
 coefficients J (roll) and I (pitch). Sources: the classical theory of the
-marine compass (Poisson 1824, Archibald Smith's coefficients) as restated in
-THEORY.md, whose signs and corrected misprints this module follows.
+marine compass (Poisson 1824, Archibald Smith's coefficients), with the signs of the theory page
+'Frames, angles and signs' (docs/theory/frames.md).
 """
 
 from __future__ import annotations
@@ -94,10 +96,10 @@ class ShipMagnetism:
         field : EarthField
             The earth's field at which the coefficients hold.
         A, B, C, D, E : float
-            Exact deviation coefficients A0..E0 of THEORY.md section 5, dimensionless (for small
+            Exact deviation coefficients A0..E0, dimensionless (for small
             deviation each is about the coefficient in degrees times pi/180).
         J : float, optional
-            Heeling-error coefficient for roll (THEORY.md section 6), dimensionless (rad of deviation
+            Heeling-error coefficient for roll, dimensionless (rad of deviation
             per rad of heel, times cos of the compass heading).
         lambda_ : float, optional
             Mean directive force lambda = 1 + (a + e)/2 (> 0); a free choice, 1 by default (the
@@ -185,7 +187,10 @@ class ShipMagnetism:
         return np.stack(remove_magnetism_xyz(b[..., 0], b[..., 1], b[..., 2], *self.inverse_terms), axis=-1)
 
     def coefficients(self, field: EarthField) -> DeviationCoefficients:
-        """The exact deviation and heeling-error coefficients at ``field`` (THEORY.md sections 5, 6).
+        """The exact deviation and heeling-error coefficients at ``field``.
+
+        The theory pages 'Deviation coefficients' (docs/theory/deviation.md) and
+        'Heeling error' (docs/theory/heeling-error.md).
 
         lambda = 1 + (a + e)/2; lambda A0 = (d - b)/2; lambda B0 = c tan I + P/H;
         lambda C0 = f tan I + Q/H; lambda D0 = (a - e)/2; lambda E0 = (d + b)/2;
@@ -209,7 +214,10 @@ class ShipMagnetism:
 
 @dataclass(frozen=True)
 class DeviationCoefficients:
-    """Exact deviation coefficients of a ship at one field (THEORY.md sections 5 and 6).
+    """Exact deviation coefficients of a ship at one field.
+
+    The theory pages 'Deviation coefficients' (docs/theory/deviation.md) and 'Heeling error'
+    (docs/theory/heeling-error.md).
 
     Parameters
     ----------

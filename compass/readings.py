@@ -9,8 +9,9 @@ compass headings at the same true heading psi:
    scale errors, range and resolution kept);
 3. the NOISE-FREE UPRIGHT heading: the level ship (roll = pitch = 0, at rest) at the same psi.
 
-(3) gives the deviation now, magnetic minus compass heading (THEORY.md section 5), and (2)
-minus (3) the heeling error now (section 6). :func:`compass_readings` computes all three with THE
+(3) gives the deviation now, magnetic minus compass heading (the theory page 'Deviation
+coefficients', docs/theory/deviation.md), and (2) minus (3) the heeling error now (the theory page
+'Heeling error', docs/theory/heeling-error.md). :func:`compass_readings` computes all three with THE
 chain of :mod:`compass.heading` (its two halves, :func:`compass.heading.sensor_field`: the earth's
 field in body axes and Poisson's equations; :func:`compass.heading.levelled_reading`: the
 magnetometer and the heading of the mode), taking each cosine and sine once and sharing the heeled

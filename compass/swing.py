@@ -1,13 +1,14 @@
 """Estimating Poisson's parameters of a ship's magnetism from a swing.
 
-The ship's magnetism is Poisson's model b' = (I + S) b + p (THEORY.md section 3):
+The ship's magnetism is Poisson's model b' = (I + S) b + p (the theory page
+'Ship magnetism: Poisson's equations' (docs/theory/poisson.md)):
 b the earth's field in body axes for the ship's attitude, b' the field the
 sensor measures, S = [[a, b, c], [d, e, f], [g, h, k]] the soft-iron matrix
 and p = (P, Q, R) the permanent (hard-iron) field. This module estimates
-S and p (THEORY.md section 7) by
+S and p (the theory page 'Estimating ship magnetism from a swing' (docs/theory/swing.md)) by
 
 * :func:`four_heading`: the classical four-cardinal-heading method with a
-  three-axis sensor and one heeled reading, with THEORY.md's corrected
+  three-axis sensor and one heeled reading, with the corrected
   formulas for f and k; :func:`four_heading_covariance` says exactly how
   sensor noise propagates into its twelve estimates (badly, for the heeled
   step);
@@ -25,7 +26,7 @@ the numbers the sensor reports: a magnetometer's constant bias is absorbed in
 p and its scale and misalignment errors in S. That is what a calibration must
 remove, so it is what is estimated.
 
-Sources: THEORY.md sections 2, 3, 5 and 7 (Poisson's equations; the
+Sources: the theory pages of docs/theory/ named above (Poisson's equations; the
 four-heading method with the misprints of the source paper in f and k
 corrected; the regression and its identifiability; the single-heading
 estimate of B and C).
@@ -104,7 +105,7 @@ def parameter_vector(magnetism: ShipMagnetism) -> NDArray[np.float64]:
 
 def _four_heading_arrays(readings: NDArray[np.float64], horizontal: float, vertical: float, heel: float
                          ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """THEORY.md section 7's closed forms on validated input; returns (S, p). Affine in ``readings``."""
+    """The four-heading closed forms on validated input; returns (S, p). Affine in ``readings``."""
     (x0, y0, z0), (x90, y90, z90), (x180, y180, z180), (x270, y270, z270), (xr, yr, zr) = readings
     big_h, big_z = horizontal, vertical
     a = (x0 - x180 - 2.0 * big_h) / (2.0 * big_h)
@@ -115,7 +116,7 @@ def _four_heading_arrays(readings: NDArray[np.float64], horizontal: float, verti
     h = (z270 - z90) / (2.0 * big_h)
     # The heeled reading at heading 0 sees b_heeled = (H, Z sin(alpha), Z cos(alpha)); subtracting the
     # upright reading at heading 0 leaves only the terms in Z. The earth's own field turns into the y
-    # and z axes as well, hence (1 + e) in f and the -1 in k (THEORY.md's correction of the source).
+    # and z axes as well, hence (1 + e) in f and the -1 in k (the correction of the source's formulas).
     # cos(alpha) - 1 is computed as -2 sin^2(alpha/2) to keep its digits at small heel.
     denom = big_z * (-2.0 * math.sin(0.5 * heel) ** 2)
     s_alpha = math.sin(heel)
@@ -145,7 +146,8 @@ def _four_heading_inputs(horizontal: object, vertical: object, heel: object) -> 
 def four_heading(readings: ArrayLike, horizontal: float, vertical: float, heel: float) -> ShipMagnetism:
     """Poisson's twelve parameters from four cardinal headings and one heeled reading.
 
-    THEORY.md section 7 with its corrected formulas for f and k. With the
+    The theory page 'Estimating ship magnetism from a swing' (docs/theory/swing.md), with
+    its corrected formulas for f and k. With the
     earth's field in body axes (X, Y, Z) = (H cos zeta, -H sin zeta, Z) on a level
     ship at magnetic heading zeta, and X', Y', Z' the measured components::
 
@@ -354,7 +356,8 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
 
     Each sample i pairs the earth's field in body axes b_i (from a reference
     heading, the measured attitude and the field at the place) with the measured
-    field b'_i. Row by row, b'_ir - b_ir = S_r . b_i + p_r (THEORY.md section 7):
+    field b'_i. Row by row, b'_ir - b_ir = S_r . b_i + p_r (the theory page
+    'Estimating ship magnetism from a swing' (docs/theory/swing.md)):
     one regression of each measured axis on [b_i, 1], all three sharing the design.
 
     The regression is identifiable only if the b_i do not lie in one plane. A
@@ -556,7 +559,8 @@ def single_heading_bc(compass_heading: float, deviation: float, *, quadrantal: f
                       horizontal_ratio: float | None = None) -> SingleHeadingBC:
     """Semicircular coefficients B and C from one deviation observed at one heading.
 
-    THEORY.md section 7: on a level ship with A0 = E0 = 0, observing deviation
+    The theory page 'Estimating ship magnetism from a swing' (docs/theory/swing.md): on a
+    level ship with A0 = E0 = 0, observing deviation
     dev_s at compass heading z_s (magnetic heading zeta_s = z_s + dev_s) gives
     exactly::
 
@@ -565,8 +569,8 @@ def single_heading_bc(compass_heading: float, deviation: float, *, quadrantal: f
 
     with U1 = H'/(lambda H) and U2 = D0. One angle cannot fix two unknowns:
     every U1 gives a pair (B0, C0) that reproduces the observation exactly,
-    B0 sin z_s + C0 cos z_s = sin(dev_s) - D0 sin(2 z_s + dev_s) (section 5's
-    exact relation), and U1 moves (B0, C0) along the direction
+    B0 sin z_s + C0 cos z_s = sin(dev_s) - D0 sin(2 z_s + dev_s) (the exact
+    relation of the theory page 'Deviation coefficients'), and U1 moves (B0, C0) along the direction
     (cos z_s, -sin z_s), the component of the ship's semicircular field along
     the compass needle, which changes the directive force and not the heading.
 
@@ -581,7 +585,7 @@ def single_heading_bc(compass_heading: float, deviation: float, *, quadrantal: f
       see), so it is the smallest semicircular magnetism consistent with the
       observation; its U1 is cos(dev_s) + D0 cos(2 z_s + dev_s). To first order
       it is the minimum-norm solution of dev_s = B sin z_s + C cos z_s that
-      THEORY.md's search minimises. It is wrong by the unseen component of the
+      the classical search minimises. It is wrong by the unseen component of the
       true (B0, C0), whatever that is: a second heading (ideally 90 deg away)
       resolves it.
 

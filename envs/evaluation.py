@@ -10,7 +10,7 @@ episode), and gathers per seed:
 
 - the return (sum of the rewards) and the cost J = int_0^T (e^2 + lambda delta^2) dt split into
   its parts int e^2 dt and int lambda delta^2 dt (the environment's exact per-step integrals,
-  THEORY.md section 9), so that J = -return;
+  the theory page 'The environments' step and reward' (docs/theory/environment.md)), so that J = -return;
 - the TRUE course error e = wrap(psi - psi_ref): its RMS over the episode, sqrt(int e^2 dt / T)
   (exact, from the cost integral), its largest magnitude over the samples t = 0, dt, ..., T,
   and in the steady window (the last ``steady_fraction`` of the episode, after the course change)

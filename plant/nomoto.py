@@ -1,4 +1,6 @@
-"""Nomoto ship steering models (THEORY.md section 8).
+"""Nomoto ship steering models.
+
+The theory page 'Nomoto models and the steering gear' (docs/theory/steering.md).
 
 First order (Nomoto 1957) with the optional Norrbin (1963) nonlinearity::
 

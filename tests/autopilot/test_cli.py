@@ -384,7 +384,7 @@ def test_demo_small(tmp_path: Path) -> None:
     assert data["J_simulated_calm_perfect_compass"] > data["J_analytic"]
     assert len(data["J_simulated_per_seed"]) == 3
     assert data["J_simulated"] == pytest.approx(np.mean(data["J_simulated_per_seed"]), rel=1e-12)
-    # Steady true course error = the deviation at the ordered course (THEORY.md section 5), within the
+    # Steady true course error = the deviation at the ordered course (docs/theory/deviation.md), within the
     # waves' scatter of a 200 s mean.
     field = compass.EarthField.from_wmm(cli.DEMO_PORT[1], cli.DEMO_PORT[2], datetime.date.today())
     card = cli.DEMO_DEVIATION_CARD

@@ -1,4 +1,7 @@
-"""Tests of autopilot.cost: the Lyapunov J against THEORY's closed form, a fine simulation and LQR."""
+"""Tests of autopilot.cost: the Lyapunov J against the closed form, a fine simulation and LQR.
+
+The closed form: docs/theory/autopilot.md.
+"""
 
 from __future__ import annotations
 
@@ -28,7 +31,7 @@ TANKER = NomotoSecondOrder(-0.019, -124.1, 16.4, 46.0)
 
 
 def theory_cost(k: float, t: float, kp: float, td: float, lam: float, e: float) -> float:
-    """THEORY.md section 9, first-order Nomoto, ideal gear (n1 = 1)."""
+    """docs/theory/autopilot.md, first-order Nomoto, ideal gear (n1 = 1)."""
     a0 = k * kp / t
     a1 = (1.0 + k * kp * td) / t
     ie = (a0 + a1**2) / (2.0 * a0 * a1)

@@ -1,7 +1,7 @@
 """Tests of the deviation-impact study, its table and the executor sweeps (autopilot/studies.py).
 
 Truths: the autopilot holds the compass heading, so the steady true course error equals the
-deviation at the heading steered (and that deviation is the exact one of THEORY.md section 5);
+deviation at the heading steered (and that deviation is the exact one of docs/theory/deviation.md);
 a compass identical to the perfect one costs exactly nothing more; a noise-free swing recovers
 the magnetism exactly, so the calibrated compass has no deviation; the results do not depend
 on the executor or on the batching.

@@ -1,4 +1,4 @@
-"""Tests of autopilot.tune: THEORY's optimum, stationarity, grid search, unstable ships, errors."""
+"""Tests of autopilot.tune: the closed-form optimum, stationarity, grid search, unstable ships, errors."""
 
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def test_first_order_optimal_gain_is_one_over_sqrt_lambda(k, t, lam):
     assert res.gain == pytest.approx(1.0 / math.sqrt(lam), rel=1e-6)
     kp, td = first_order_optimum(NomotoFirstOrder(k, t), lam)
     assert res.derivative_time == pytest.approx(td, rel=1e-6)
-    # The optimum's J equals THEORY's closed form at the optimal gains.
+    # The optimum's J equals the closed form (docs/theory/autopilot.md) at the optimal gains.
     assert res.cost.total == pytest.approx(theory_cost(k, t, kp, td, lam, 0.2), rel=1e-9)
     at_result = theory_cost(k, t, res.gain, res.derivative_time, lam, 0.2)
     assert res.cost.total == pytest.approx(at_result, rel=1e-9)

@@ -101,7 +101,7 @@ def test_exact_deviation_against_the_vector_simulation(soft, hard):
 
 def test_second_order_cross_terms_of_section_5():
     """Analysing the exact deviation: B ~ B0 (1 - D0/2), C ~ C0 (1 + D0/2), D ~ D0, third and fourth
-    harmonics of order B0 D0 and D0^2 (THEORY.md section 5)."""
+    harmonics of order B0 D0 and D0^2 (docs/theory/deviation.md)."""
     mag = ShipMagnetism.from_coefficients(FIELD, B=0.02, C=0.01, D=0.05)
     co = mag.coefficients(FIELD)
     z = np.linspace(0, 2 * np.pi, 72, endpoint=False)

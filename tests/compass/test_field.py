@@ -69,7 +69,7 @@ def test_wmm_accepts_dates_and_refuses_outside_life():
 
 def test_dipole_and_derived_quantities():
     f = EarthField.dipole(49.2, 18e-6, declination=0.1)
-    assert math.degrees(f.inclination) == pytest.approx(66.6, abs=0.1)  # THEORY.md section 2: "about 66.6"
+    assert math.degrees(f.inclination) == pytest.approx(66.6, abs=0.1)  # docs/theory/earth-field.md: 66.6 deg
     assert f.vertical == pytest.approx(2 * 18e-6 * math.tan(math.radians(49.2)), rel=1e-15)
     assert f.tan_dip == pytest.approx(f.vertical / f.horizontal)
     assert f.total == pytest.approx(math.hypot(f.horizontal, f.vertical))

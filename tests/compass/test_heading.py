@@ -83,7 +83,7 @@ def test_gimballed_equals_tilt_compensated_with_perfect_inclinometer(s, p):
 @given(st.lists(st.floats(-0.2, 0.2), min_size=9, max_size=9),
        st.lists(st.floats(-10e-6, 10e-6), min_size=3, max_size=3))
 def test_pipeline_equals_vector_simulation(s, p):
-    """The component hot path against THEORY.md section 4 written with stacked vectors and matrices."""
+    """The component hot path against docs/theory/heading.md written with stacked vectors and matrices."""
     mag = ShipMagnetism(np.reshape(s, (3, 3)), p)
     psi, roll, pitch = GRID
     b_total = ned_to_body(FIELD.ned, psi, roll, pitch) @ (np.eye(3) + mag.soft).T + mag.hard

@@ -79,7 +79,7 @@ def test_coefficient_formulas_and_signs():
     assert co.mu == pytest.approx(1 + 0.1 + 3e-6 / z)
     assert co.J == pytest.approx((3e-6 / h + (0.1 + 0.04) * t) / lam)
     assert co.I == pytest.approx((3e-6 / h + (0.1 - 0.02) * t) / lam)
-    # THEORY.md's equivalent forms through mu.
+    # The equivalent forms through mu (docs/theory/heeling-error.md).
     assert co.J == pytest.approx((co.mu / co.lambda_ - 1 + co.D) * t, rel=1e-12)
     assert co.I == pytest.approx((co.mu / co.lambda_ - 1 - co.D) * t, rel=1e-12)
     deg = co.degrees()
@@ -199,7 +199,7 @@ def test_coefficients_object_is_plain():
 
 
 def test_heeling_magnet_set_at_one_latitude_errs_at_another():
-    """THEORY.md section 6: R/H (permanent) scales with 1/H, (k - e) tan I (induced) with Z/H, so a
+    """docs/theory/heeling-error.md: R/H (permanent) scales with 1/H, (k - e) tan I (induced) with Z/H, so a
     heeling magnet that cancels J at one latitude leaves a heeling error at another, as the
     simulation shows; on the magnetic equator only R acts."""
     home = EarthField.dipole(55.0, 16e-6)

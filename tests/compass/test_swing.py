@@ -91,7 +91,7 @@ def test_four_heading_recovers_all_twelve_parameters(soft, hard, h, z, z_sign, h
 
 
 def test_four_heading_source_misprints_fail_and_corrections_hold():
-    # THEORY.md section 7: the source prints e for 1 + e in f and drops the -1 in k. With the
+    # docs/theory/swing.md: the source prints e for 1 + e in f and drops the -1 in k. With the
     # misprinted formulas the noise-free readings give f off by Z sin(alpha) / (Z (cos alpha - 1))
     # (about -2/alpha) and k off by +1; the corrected ones recover both.
     truth = ship(3)
@@ -163,7 +163,7 @@ def test_four_heading_covariance_of_c_f_k_in_closed_form(heel_deg):
 
 
 def test_heel_on_east_heading_conditions_far_better():
-    # THEORY.md section 7: heeled at 090 the body z-component changes to first order (H sin alpha)
+    # docs/theory/swing.md: heeled at 090 the body z-component changes to first order (H sin alpha)
     # rather than by Z (1 - cos alpha). Same five positions as the four-heading method, 8 noisy
     # samples each, fitted by least squares: the standard errors of c, f, k shrink several-fold.
     truth, heel, sigma = ship(6), math.radians(5.0), 0.1e-6

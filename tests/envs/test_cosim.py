@@ -64,7 +64,7 @@ def test_pd_on_the_compass_leaves_the_deviation_as_true_course_error():
     reference = compass.ElectronicCompass(c.field, c.magnetism, compass.Magnetometer.perfect())
     psi = info["true_heading"][-1]
     assert dev == pytest.approx(reference.deviation(psi, 0.0, 0.0), abs=1e-12)
-    # and it is the card's deviation at that compass heading (THEORY.md section 5, exact relation)
+    # and it is the card's deviation at that compass heading (docs/theory/deviation.md, exact relation)
     zeta = compass.wrap_angle(psi - c.field.declination)
     exact = compass.exact_deviation(c.magnetism.coefficients(c.field), zeta, reference="magnetic")
     assert dev == pytest.approx(float(exact), abs=1e-9)
@@ -92,7 +92,8 @@ def test_rolling_sea_compass_oscillates_at_the_roll_period_by_the_predicted_heel
     upright = reference.heading(psi, 0.0 * psi, 0.0 * psi)
     predicted = compass.wrap_angle(reference.heading(psi, roll, pitch) - upright)
     assert np.allclose(heel, predicted, atol=1e-12, rtol=0)
-    # THEORY.md section 6: heeling error = +J phi cos z to first order (J from compass's coefficients).
+    # docs/theory/heeling-error.md: heeling error = +J phi cos z to first order (J from compass's
+    # coefficients).
     z = compass.wrap_angle(psi - field.declination)
     j = magnetism.coefficients(field).J
     slope = np.sum(heel * roll * np.cos(z)) / np.sum((roll * np.cos(z)) ** 2)
