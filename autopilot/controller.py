@@ -53,7 +53,7 @@ from ._checks import real_array, real_scalar
 
 Param = float | NDArray[np.float64]
 
-# Observation layout of envs/ (CONTRACT.md): [0] compass course error (rad),
+# Observation layout of envs/ (the page 'Environments', docs/environments.md): [0] compass course error (rad),
 # [1] measured rate of turn (rad/s), [2] rudder angle, [3] sin, [4] cos of compass heading, [5] roll.
 OBS_COURSE_ERROR = 0
 OBS_RATE_OF_TURN = 1
@@ -360,7 +360,7 @@ class PDAutopilot:
 class PDPolicy:
     """A PD autopilot as a callable from an environment observation to an action.
 
-    Observation layout (CONTRACT.md): ``obs[..., 0]`` the course error as the
+    Observation layout (docs/environments.md): ``obs[..., 0]`` the course error as the
     compass shows it (rad), ``obs[..., 1]`` the measured rate of turn (rad/s);
     the other entries are not used. The action is the command as a fraction
     of the ship's rudder limit, clipped to [-1, 1], float32, shape (1,) for one

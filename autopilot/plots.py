@@ -3,7 +3,7 @@
 Each ``*_figure`` function takes the library's results (SI units and radians, as
 everywhere in the API) and returns a :class:`matplotlib.figure.Figure`;
 :func:`save` writes it as a PNG. Degrees appear only here, on the axes: this is
-the user's edge (DESIGN.md, units).
+the user's edge (SI and radians everywhere else).
 
 The figures are built with matplotlib's object-oriented API on a bare
 ``Figure`` (no pyplot, so no global figure state and no GUI backend: saving

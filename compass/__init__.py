@@ -1,6 +1,7 @@
 """compass: the simulated three-axis electronic compass and its classical analysis.
 
-compass imports nothing else of lubberline (see DESIGN.md, layering).
+compass imports nothing else of lubberline: a compass knows nothing of hulls; plant and compass
+meet only in envs.
 """
 
 from .deviation import DeviationAnalysis, analyse_deviation, coefficient_names, exact_deviation

@@ -1,6 +1,7 @@
 """plant: the ship. Nomoto steering models, steering gear, roll and pitch, waves, presets.
 
-plant imports nothing else of lubberline (see DESIGN.md, layering).
+plant imports nothing else of lubberline: a ship model knows nothing of magnetism; plant and
+compass meet only in envs.
 """
 
 from . import presets
