@@ -1,4 +1,4 @@
-"""compass/ imports nothing of plant/, envs/ or autopilot/ (the layering: plant and compass meet only in envs)."""
+"""compass/ imports nothing of plant/, envs/ or autopilot/ (plant and compass meet only in envs)."""
 
 import ast
 from pathlib import Path
