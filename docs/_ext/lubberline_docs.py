@@ -115,6 +115,7 @@ EXTERNAL: dict[str, tuple[str, dict[str, tuple[str, str]]]] = {
         "control.margin": (_FN, "generated/control.margin.html$"),
         "control.step_info": (_FN, "generated/control.step_info.html$"),
         "control.lyap": (_FN, "generated/control.lyap.html$"),
+        "control.stability_margins": (_FN, "generated/control.stability_margins.html$"),
     }),
     "gymnasium": ("https://gymnasium.farama.org/", {
         "gymnasium.Env": (_PY, "api/env/$"),
