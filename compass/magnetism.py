@@ -121,7 +121,7 @@ class ShipMagnetism:
         Fixed by the coefficients: a = lambda (1 + D) - 1, e = lambda (1 - D) - 1 and, from A and E
         together, b = lambda (E - A), d = lambda (E + A): there is no free split of b and d once both A
         and E are given. The free choices are lambda and the two fractions above; g and h (which
-        enter no coefficient of sections 5 and 6) are set to 0. The pitch coefficient I is then fixed:
+        enter no deviation or heeling-error coefficient) are set to 0. The pitch coefficient I is then fixed:
         I = J - 2 D tan I(dip). Where the field has no vertical component the induced fractions must be 0.
         """
         if not isinstance(field, EarthField):
@@ -224,7 +224,7 @@ class DeviationCoefficients:
     lambda_ : float
         Mean directive force, dimensionless.
     A, B, C, D, E : float
-        Exact coefficients A0..E0, dimensionless (the relation of section 5 holds exactly).
+        Exact coefficients A0..E0, dimensionless (the exact deviation relation holds with them).
     mu : float or None
         Mean vertical force ratio 1 + k + R/Z (None on the magnetic equator, Z = 0).
     J, I : float
