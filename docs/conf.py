@@ -54,6 +54,8 @@ html_theme_options = {
 }
 html_sidebars = {"index": []}
 html_show_sourcelink = False
+html_static_path = ["_static"]
+html_css_files = ["lubberline.css"]
 
 # -- Markdown (MyST) -----------------------------------------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
@@ -65,6 +67,7 @@ nb_execution_mode = "force"
 nb_execution_raise_on_error = True  # an example that fails fails the build
 nb_execution_show_tb = True
 nb_execution_timeout = 300
+nb_execution_in_temp = True  # files the examples write land in a temporary directory
 nb_merge_streams = True
 nb_output_stderr = "remove-warn"
 
