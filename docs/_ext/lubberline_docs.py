@@ -98,7 +98,7 @@ EXTERNAL: dict[str, tuple[str, dict[str, tuple[str, str]]]] = {
         "numpy.float32": (_PY, "reference/arrays.scalars.html$"),
         "numpy.linalg.solve": (_FN, "reference/generated/numpy.linalg.solve.html$"),
         "numpy.linalg.lstsq": (_FN, "reference/generated/numpy.linalg.lstsq.html$"),
-        "numpy.arctan2": (_PY, "reference/generated/numpy.arctan2.html$"),
+        "numpy.arctan2": (_DATA, "reference/generated/numpy.arctan2.html$"),
     }),
     "scipy": ("https://docs.scipy.org/doc/scipy/", {
         "scipy.linalg.expm": (_FN, "reference/generated/scipy.linalg.expm.html$"),
@@ -130,7 +130,6 @@ EXTERNAL: dict[str, tuple[str, dict[str, tuple[str, str]]]] = {
     "stable_baselines3": ("https://stable-baselines3.readthedocs.io/en/master/", {
         "stable_baselines3.common.vec_env.VecEnv": (_PY, "guide/vec_envs.html$"),
         "stable_baselines3.common.vec_env.DummyVecEnv": (_PY, "guide/vec_envs.html$"),
-        "stable_baselines3.PPO": (_PY, "modules/ppo.html$"),
     }),
     "matplotlib": ("https://matplotlib.org/stable/", {
         "matplotlib.figure.Figure": (_PY, "api/_as_gen/matplotlib.figure.Figure.html$"),
