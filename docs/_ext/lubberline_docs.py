@@ -18,6 +18,11 @@ they are written to ``docs/_generated/<Class>.md``, which docs/environments.md i
 page is the docstring; in the API reference the class points to that page instead of rendering
 the Markdown as reStructuredText.
 
+Optional theory pages. The pages 'The heading observer and the seaway cost' (theory/observer.md)
+and 'Identifying a ship from sea trials; ship files; NMEA' (theory/identification.md) are written
+with other changes; the theory index's toctree lists each of them when its file is there
+(:func:`_optional_theory_pages`), so the build neither misses one nor fails without it.
+
 API completeness. At the end of reading, every name in ``__all__`` of plant, compass, envs and
 autopilot must be a documented object (``plant.step``, ``compass.EarthField``, ...), and every
 public function or class of the modules listed there (``autopilot.studies``, ...) too; a missing
@@ -322,6 +327,19 @@ def _public_bases(app: Sphinx, name: str, obj: object, options: object, bases: l
             bases[i] = origin
 
 
+# -- optional theory pages ----------------------------------------------------------------------------------
+OPTIONAL_THEORY_PAGES = ("observer", "identification")
+
+
+def _optional_theory_pages(app: Sphinx, docname: str, source: list[str]) -> None:
+    if docname != "theory/index":
+        return
+    present = [n for n in OPTIONAL_THEORY_PAGES if (Path(app.srcdir) / "theory" / f"{n}.md").exists()]
+    if present:
+        head, sep, tail = source[0].rpartition("\n```")  # the toctree's closing fence
+        source[0] = head + "".join(f"\n{n}" for n in present) + sep + tail
+
+
 # -- API completeness ----------------------------------------------------------------------------------------
 def public_names() -> list[str]:
     """Every public name of the four packages, dotted: their ``__all__`` and the public modules' contents.
@@ -387,4 +405,5 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("autodoc-skip-member", _skip_member)
     app.connect("autodoc-process-bases", _public_bases)
     app.connect("env-check-consistency", _check_api_complete)
+    app.connect("source-read", _optional_theory_pages)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
