@@ -1,6 +1,7 @@
 """The earth's magnetic field at the ship: intensities, dip and declination.
 
-Models (THEORY.md section 2): the field in NED is m_n = (H cos D, H sin D, Z),
+Models (the theory page 'The earth's magnetic field' (docs/theory/earth-field.md)): the field in NED is
+m_n = (H cos D, H sin D, Z),
 with H the horizontal intensity, Z the vertical intensity (down positive) and
 D the declination (east positive); the dip I has tan I = Z / H. Two sources of
 H, Z, D:
@@ -141,7 +142,7 @@ class EarthField:
 
     @property
     def tan_dip(self) -> float:
-        """tan I = Z / H (THEORY.md's tan(beta)), dimensionless."""
+        """tan I = Z / H, the tangent of the dip, dimensionless."""
         return self.vertical / self.horizontal
 
     @property
@@ -200,6 +201,16 @@ def decimal_year(date: _dt.date | float) -> float:
 
     The fraction counts whole days from 1 January over the days of that year, as NOAA's WMM
     software does (a datetime's time of day adds its fraction of a day).
+
+    Parameters
+    ----------
+    date : datetime.date, datetime.datetime or float
+        The date, or a decimal year (returned as it is).
+
+    Returns
+    -------
+    float
+        The decimal year, e.g. 2026.5 for 2 July 2026.
     """
     if isinstance(date, _dt.datetime):
         start = _dt.datetime(date.year, 1, 1, tzinfo=date.tzinfo)

@@ -1,14 +1,16 @@
 """The ship's own magnetism: Poisson's equations and the exact deviation coefficients.
 
-Models (THEORY.md sections 3, 5 and 6): the field at the compass is the
+Models (the theory pages 'Ship magnetism: Poisson's equations' (docs/theory/poisson.md),
+'Deviation coefficients' (docs/theory/deviation.md) and 'Heeling error' (docs/theory/heeling-error.md)):
+the field at the compass is the
 earth's field b (body axes) plus the ship's induced (soft-iron) and permanent
 (hard-iron) magnetism, b' = (I + S) b + p, with
 S = [[a, b, c], [d, e, f], [g, h, k]] dimensionless and p = (P, Q, R) in T.
 From S, p and the earth's field follow the exact deviation coefficients
 lambda, A0..E0, the mean vertical force ratio mu and the heeling-error
 coefficients J (roll) and I (pitch). Sources: the classical theory of the
-marine compass (Poisson 1824, Archibald Smith's coefficients) as restated in
-THEORY.md, whose signs and corrected misprints this module follows.
+marine compass (Poisson 1824, Archibald Smith's coefficients), with the signs of the theory page
+'Frames, angles and signs' (docs/theory/frames.md).
 """
 
 from __future__ import annotations
@@ -94,10 +96,10 @@ class ShipMagnetism:
         field : EarthField
             The earth's field at which the coefficients hold.
         A, B, C, D, E : float
-            Exact deviation coefficients A0..E0 of THEORY.md section 5, dimensionless (for small
+            Exact deviation coefficients A0..E0, dimensionless (for small
             deviation each is about the coefficient in degrees times pi/180).
         J : float, optional
-            Heeling-error coefficient for roll (THEORY.md section 6), dimensionless (rad of deviation
+            Heeling-error coefficient for roll, dimensionless (rad of deviation
             per rad of heel, times cos of the compass heading).
         lambda_ : float, optional
             Mean directive force lambda = 1 + (a + e)/2 (> 0); a free choice, 1 by default (the
@@ -119,7 +121,7 @@ class ShipMagnetism:
         Fixed by the coefficients: a = lambda (1 + D) - 1, e = lambda (1 - D) - 1 and, from A and E
         together, b = lambda (E - A), d = lambda (E + A): there is no free split of b and d once both A
         and E are given. The free choices are lambda and the two fractions above; g and h (which
-        enter no coefficient of sections 5 and 6) are set to 0. The pitch coefficient I is then fixed:
+        enter no deviation or heeling-error coefficient) are set to 0. The pitch coefficient I is then fixed:
         I = J - 2 D tan I(dip). Where the field has no vertical component the induced fractions must be 0.
         """
         if not isinstance(field, EarthField):
@@ -185,7 +187,10 @@ class ShipMagnetism:
         return np.stack(remove_magnetism_xyz(b[..., 0], b[..., 1], b[..., 2], *self.inverse_terms), axis=-1)
 
     def coefficients(self, field: EarthField) -> DeviationCoefficients:
-        """The exact deviation and heeling-error coefficients at ``field`` (THEORY.md sections 5, 6).
+        """The exact deviation and heeling-error coefficients at ``field``.
+
+        The theory pages 'Deviation coefficients' (docs/theory/deviation.md) and
+        'Heeling error' (docs/theory/heeling-error.md).
 
         lambda = 1 + (a + e)/2; lambda A0 = (d - b)/2; lambda B0 = c tan I + P/H;
         lambda C0 = f tan I + Q/H; lambda D0 = (a - e)/2; lambda E0 = (d + b)/2;
@@ -209,14 +214,17 @@ class ShipMagnetism:
 
 @dataclass(frozen=True)
 class DeviationCoefficients:
-    """Exact deviation coefficients of a ship at one field (THEORY.md sections 5 and 6).
+    """Exact deviation coefficients of a ship at one field.
 
-    Attributes
+    The theory pages 'Deviation coefficients' (docs/theory/deviation.md) and 'Heeling error'
+    (docs/theory/heeling-error.md).
+
+    Parameters
     ----------
     lambda_ : float
         Mean directive force, dimensionless.
     A, B, C, D, E : float
-        Exact coefficients A0..E0, dimensionless (the relation of section 5 holds exactly).
+        Exact coefficients A0..E0, dimensionless (the exact deviation relation holds with them).
     mu : float or None
         Mean vertical force ratio 1 + k + R/Z (None on the magnetic equator, Z = 0).
     J, I : float
@@ -272,6 +280,21 @@ def poisson_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, m: tuple, p: tuple)
 
 
 def remove_magnetism_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, n: tuple, p: tuple) -> tuple:
-    """Undo Poisson's equations in component form: b = n (b' - p) with n = (I + S)^-1."""
+    """Undo Poisson's equations in component form: b = n (b' - p) with n = (I + S)^-1.
+
+    Parameters
+    ----------
+    bx, by, bz : array_like
+        The field at the compass in body axes, T.
+    n : tuple of 9 floats or arrays
+        (I + S)^-1 row by row, dimensionless.
+    p : tuple of 3 floats or arrays
+        The permanent field (P, Q, R), T.
+
+    Returns
+    -------
+    tuple of three arrays
+        The earth's field in body axes (bx, by, bz), T.
+    """
     x, y, z = bx - p[0], by - p[1], bz - p[2]
     return (n[0] * x + n[1] * y + n[2] * z, n[3] * x + n[4] * y + n[5] * z, n[6] * x + n[7] * y + n[8] * z)
