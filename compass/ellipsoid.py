@@ -35,7 +35,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ._checks import finite_array, real_scalar
@@ -174,6 +173,8 @@ def ellipsoid_fit(measured: ArrayLike, total: float, *, refine: bool = True) -> 
     def residuals(params: NDArray[np.float64]) -> NDArray[np.float64]:
         w = _symmetric(params[:6])
         return np.linalg.norm((pts - params[6:]) @ w.T, axis=1) - 1.0
+
+    import scipy.optimize  # here, not at import: the environments import compass but never fit (0.6 s)
 
     start = np.concatenate([w0[_UPPER], centre])
     if refine:

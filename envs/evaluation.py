@@ -34,7 +34,6 @@ from numbers import Integral
 from typing import Any
 
 import numpy as np
-import scipy.stats
 from numpy.typing import ArrayLike, NDArray
 
 from .vector import CourseKeepingVectorEnv
@@ -66,6 +65,8 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
         raise ValueError("values must be finite, got non-finite entries")
     if isinstance(confidence, bool) or not isinstance(confidence, float | int) or not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must be a number in (0, 1), got {confidence!r}")
+    import scipy.stats  # here, not at import: environment workers never need it (0.7 s)
+
     mean = float(x.mean())
     half = float(scipy.stats.t.ppf(0.5 * (1.0 + confidence), x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
     return mean, mean - half, mean + half

@@ -55,13 +55,14 @@ from compass.frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz
 from compass.magnetism import poisson_xyz, remove_magnetism_xyz
 from plant import ShipState
 
+from . import compilation
 from .config import NOISE_CHANNELS
 
 # error_model numpy: a float division by zero gives inf or nan (as numpy) instead of a Python check.
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_jit = compilation.njit(nogil=True, error_model="numpy")
 # The per-ship functions are inlined into the loops (numba's own inlining: a call would copy the
 # parameter tuples for every ship, which costs a third of the step).
-_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+_inline = compilation.njit(nogil=True, error_model="numpy", inline="always")
 _ned_to_body = _inline(ned_to_body_xyz)
 _body_to_level_xy = _inline(body_to_level_xy)
 _body_to_level_xyz = _inline(body_to_level_xyz)
@@ -469,7 +470,7 @@ draw = _jit(_draw_chunks)
 sense = _jit(_sense_chunks)
 step_waves = _jit(_waves_chunks)
 step = _jit(_step_chunks)
-_parallel = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+_parallel = compilation.njit(nogil=True, error_model="numpy", parallel=True)
 draw_parallel = _parallel(_renamed(_draw_chunks, "_parallel"))
 sense_parallel = _parallel(_renamed(_sense_chunks, "_parallel"))
 step_waves_parallel = _parallel(_renamed(_waves_chunks, "_parallel"))

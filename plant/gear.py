@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
-import control
+from typing import TYPE_CHECKING
 
 from ._checks import real_scalar
+
+if TYPE_CHECKING:  # python-control is imported where a transfer function is built, not by
+    import control  # "import plant" (an environment worker never needs it)
 
 DEFAULT_RUDDER_LIMIT = math.radians(35.0)
 """Rudder angle limit of a typical merchant ship, rad (35 deg)."""
@@ -89,6 +91,8 @@ class SteeringGear:
         ``1 / (1 + T_gear s)``, or 1 for a gear without lag. The limits are
         nonlinear and left out.
         """
+        import control
+
         if self.time_constant == 0.0:
             return control.tf([1.0], [1.0])
         return control.tf([1.0], [self.time_constant, 1.0])

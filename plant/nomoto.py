@@ -26,11 +26,14 @@ Control, Wiley (2011/2021), chapter 7.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from ._checks import real_scalar
+
+if TYPE_CHECKING:  # python-control is imported where a transfer function is built, not by
+    import control  # "import plant" (an environment worker never needs it)
 
 
 @dataclass(frozen=True)
@@ -91,10 +94,14 @@ class NomotoFirstOrder:
         n1 = 1. The Norrbin cubic term is left out (it has no linearisation
         about r = 0 beyond zero).
         """
+        import control
+
         return control.tf([self.K], [self.T, self.n1, 0.0])
 
     def state_space(self) -> control.StateSpace:
         """Linear state space: states [psi, r], input delta (rad), output psi (rad)."""
+        import control
+
         a, b = self.linear_coefficients
         return control.ss(a, b, [[1.0, 0.0]], [[0.0]])
 
@@ -160,11 +167,15 @@ class NomotoSecondOrder:
 
         ``psi / delta = K (1 + T3 s) / (s (1 + T1 s)(1 + T2 s))``.
         """
+        import control
+
         den = np.polymul([self.T1, 1.0], [self.T2, 1.0])
         return control.tf([self.K * self.T3, self.K], np.polymul(den, [1.0, 0.0]))
 
     def state_space(self) -> control.StateSpace:
         """Linear state space: states [psi, r, x3], input delta (rad), output psi (rad)."""
+        import control
+
         a, b = self.linear_coefficients
         return control.ss(a, b, [[1.0, 0.0, 0.0]], [[0.0]])
 

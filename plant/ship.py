@@ -7,13 +7,15 @@ stepping of dynamics.py. Sources of the models: nomoto.py, gear.py, motions.py.
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-import control
+from typing import TYPE_CHECKING
 
 from ._checks import real_scalar
 from .gear import SteeringGear
 from .motions import ShipMotions
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder
+
+if TYPE_CHECKING:  # python-control is imported where a transfer function is built, not by
+    import control  # "import plant" (an environment worker never needs it)
 
 
 @dataclass(frozen=True)

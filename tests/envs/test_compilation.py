@@ -1,0 +1,171 @@
+"""numba's cache on an install that cannot write (envs.compilation), and what ``import envs`` loads.
+
+Each case runs in a fresh interpreter (subprocess) on a read-only copy of the four packages, with
+HOME, XDG_CACHE_HOME (and for one case TMPDIR) read-only and NUMBA_CACHE_DIR unset. As root,
+permissions do not bind (CAP_DAC_OVERRIDE), so the child runs under ``setpriv`` with the
+capabilities that bypass file permissions removed from its bounding set; where that is not
+possible the cases are skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import envs.compilation as compilation
+
+ROOT = Path(__file__).resolve().parents[2]
+PACKAGES = ("plant", "compass", "envs", "autopilot")
+DROP = "-dac_override,-dac_read_search,-fowner"
+
+# The child: import envs and autopilot, compile and call one of the kernel's cached functions (the
+# rotation compiled from compass.frames: small, so that the test compiles in a second or two, not
+# the whole step), and report the warnings, the cache decisions and numba's cache statistics.
+CHILD = r"""
+import json, sys, tempfile, warnings
+if len(sys.argv) > 1:  # the only temporary directory there is (else tempfile would find a writable /tmp)
+    tempfile.tempdir = sys.argv[1]
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    import envs
+    if len(sys.argv) == 1:  # (matplotlib, which autopilot loads, itself needs a writable directory)
+        import autopilot
+    from envs import compilation, kernel
+    x, y, z = kernel._ned_to_body(20e-6, 1e-6, 45e-6, 0.6, 0.8, 1.0, 0.0, 1.0, 0.0)
+stats = kernel._ned_to_body.stats
+print(json.dumps({
+    "file": envs.__file__,
+    "warnings": [[w.category.__name__, str(w.message)] for w in caught
+                 if issubclass(w.category, compilation.CompilationCacheWarning)],
+    "status": compilation.cache_status(),
+    "hits": stats.cache_hits and sum(stats.cache_hits.values()),
+    "misses": stats.cache_misses and sum(stats.cache_misses.values()),
+    "xyz": [x, y, z],
+    "cache": type(kernel._ned_to_body._cache).__name__,
+}))
+"""
+
+
+def _readonly(path: Path) -> None:
+    for p in [path, *path.rglob("*")]:
+        mode = p.stat().st_mode
+        p.chmod(mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
+
+
+def _writable(path: Path) -> None:
+    for p in [path, *path.rglob("*")]:
+        p.chmod(p.stat().st_mode | stat.S_IWUSR)
+
+
+def _prefix() -> list[str]:
+    """The command prefix under which file permissions bind for the child."""
+    if os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        pytest.skip("running as root and setpriv (util-linux) is missing: cannot drop CAP_DAC_OVERRIDE, so "
+                    "no directory is unwritable for the child")
+    probe = subprocess.run([setpriv, f"--bounding-set={DROP}", "--", "true"], capture_output=True)
+    if probe.returncode != 0:
+        pytest.skip(f"setpriv cannot drop capabilities here: {probe.stderr.decode().strip()}")
+    return [setpriv, f"--bounding-set={DROP}", "--"]
+
+
+@pytest.fixture
+def readonly_install(tmp_path: Path):
+    """A read-only copy of the packages, a read-only home, and a writable and an unwritable TMPDIR."""
+    site = tmp_path / "site"
+    for name in PACKAGES:
+        shutil.copytree(ROOT / name, site / name, ignore=shutil.ignore_patterns("__pycache__"))
+    home = tmp_path / "home"
+    home.mkdir()
+    tmp_ok = tmp_path / "tmp"
+    tmp_ok.mkdir()
+    tmp_ro = tmp_path / "tmp-readonly"
+    tmp_ro.mkdir()
+    for p in (site, home, tmp_ro):
+        _readonly(p)
+    prefix = _prefix()
+
+    def run(tmpdir: Path, only: bool = False) -> dict:
+        env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+        env.update(HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"), TMPDIR=str(tmpdir),
+                   PYTHONPATH=str(site), PYTHONDONTWRITEBYTECODE="1")
+        args = [*prefix, sys.executable, "-c", CHILD, *([str(tmpdir)] if only else [])]
+        proc = subprocess.run(args, cwd=site, env=env, capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        out = json.loads(proc.stdout.strip().splitlines()[-1])
+        assert out["file"] == str(site / "envs" / "__init__.py")  # the read-only copy, not the checkout
+        return out
+
+    yield site, tmp_ok, tmp_ro, run
+    for p in (site, home, tmp_ro):
+        _writable(p)
+
+
+def test_readonly_install_falls_back_to_a_temporary_cache(readonly_install):
+    site, tmp_ok, _, run = readonly_install
+    first = run(tmp_ok)
+    # One warning, naming the fallback and the variable that gives a lasting cache.
+    assert len(first["warnings"]) == 1, first["warnings"]
+    category, message = first["warnings"][0]
+    assert category == "CompilationCacheWarning"
+    assert "temporary directory" in message and "NUMBA_CACHE_DIR" in message
+    fallback = tmp_ok / f"lubberline-numba-cache-{os.getuid()}"
+    assert message.count(str(fallback)) == 1
+    kernel_source = str(site / "envs" / "kernel.py")
+    assert first["status"][kernel_source] == str(fallback)
+    assert first["status"][str(site / "compass" / "frames.py")] == str(fallback)
+    assert first["cache"] == "FunctionCache" and first["misses"] == 1 and not first["hits"]
+    assert any(fallback.rglob("*.nbi")) and any(fallback.rglob("*.nbc"))  # the cache was written there
+    # The result is the rotation's (psi with cos 0.6, sin 0.8, level): x = cN + sE, y = cE - sN, z = D.
+    expected = [0.6 * 20e-6 + 0.8 * 1e-6, 0.6 * 1e-6 - 0.8 * 20e-6, 45e-6]
+    assert first["xyz"] == pytest.approx(expected, rel=1e-15)
+    # A second process loads the machine code from the fallback instead of compiling.
+    second = run(tmp_ok)
+    assert second["hits"] == 1 and not second["misses"]
+    assert second["xyz"] == first["xyz"]
+
+
+def test_readonly_install_without_any_writable_place_compiles_without_cache(readonly_install):
+    _, _, tmp_ro, run = readonly_install
+    out = run(tmp_ro, only=True)
+    assert len(out["warnings"]) == 1, out["warnings"]
+    assert "no cache" in out["warnings"][0][1]
+    assert set(out["status"].values()) == {"none"}
+    assert out["cache"] == "NullCache" and not out["hits"]  # compiled, neither loaded nor saved
+    assert list(tmp_ro.iterdir()) == []
+
+
+def test_fallback_directory_of_another_user_is_not_trusted(tmp_path, monkeypatch):
+    # A fallback directory that others may write could hold planted machine code: a private fresh one
+    # is made instead.
+    monkeypatch.setattr(compilation.tempfile, "tempdir", str(tmp_path))
+    shared = tmp_path / f"lubberline-numba-cache-{os.getuid()}"
+    shared.mkdir(mode=0o777)
+    shared.chmod(0o777)
+    made = compilation._make_fallback_dir()
+    assert made is not None and Path(made) != shared and Path(made).parent == tmp_path
+    assert compilation._private_dir(made)
+    shared.chmod(0o700)
+    assert compilation._make_fallback_dir() == str(shared)
+
+
+def test_njit_refuses_a_cache_option():
+    with pytest.raises(TypeError, match="cache"):
+        compilation.njit(cache=False)
+
+
+def test_import_envs_loads_neither_control_nor_matplotlib():
+    code = ("import sys, envs; import gymnasium as gym; gym.make('lubberline/CourseKeeping-v0'); "
+            "print(sorted(m for m in ('control', 'matplotlib') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]"
