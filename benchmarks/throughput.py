@@ -15,7 +15,12 @@ On a shared machine the rates drift while it runs; ``--repeats R`` measures each
 alternating ours and CartPole's, and prints the median of each (the ratio of the medians), so a
 burst of load on one side does not decide the ratio.
 
-Usage: ``python benchmarks/throughput.py [--seconds 1.0] [--repeats 1]``
+``--sb3`` instead times the Stable-Baselines3 adapter (:func:`time_sb3_adapter`): one
+``SB3VecEnv.step`` beside one step of the native vector env it wraps, at 1024 ships by default
+(target: within 1.5 x), and the adapter's step with the per-step scan of the infos that SB3's
+algorithms make (``info.get("episode")`` for every sub-environment).
+
+Usage: ``python benchmarks/throughput.py [--seconds 1.0] [--repeats 1] [--sb3 [--ships 1024]]``
 """
 
 from __future__ import annotations
@@ -61,14 +66,86 @@ def _rate_vector(env: gym.vector.VectorEnv, actions: list, seconds: float) -> fl
     return n * env.num_envs / (time.perf_counter() - start)
 
 
+def _time_steps(step, actions: list, seconds: float) -> float:
+    """Mean seconds per call of ``step(action)``, cycling through ``actions`` for ``seconds``."""
+    n = 0
+    k = len(actions)
+    start = time.perf_counter()
+    stop = start + seconds
+    while True:
+        for _ in range(20):
+            step(actions[n % k])
+            n += 1
+        if time.perf_counter() >= stop:
+            break
+    return (time.perf_counter() - start) / n
+
+
+def time_sb3_adapter(num_envs: int = 1024, seconds: float = 1.0, repeats: int = 1) -> dict[str, float]:
+    """Seconds per step of the native vector env, of ``envs.SB3VecEnv`` over it, and of the adapter
+    plus SB3's per-step info scan, measured alternately ``repeats`` times (medians).
+
+    Parameters
+    ----------
+    num_envs : int
+        Ships (sub-environments).
+    seconds : float
+        Measuring time of each case in each repeat, s.
+    repeats : int
+        Alternating measurements; the medians are returned.
+
+    Returns
+    -------
+    dict
+        ``native``, ``sb3`` and ``sb3_scan``: seconds per step (medians).
+    """
+    from envs.sb3 import SB3VecEnv
+
+    rng = np.random.default_rng(0)
+    actions = [rng.uniform(-1, 1, (num_envs, 1)).astype(np.float32) for _ in range(20)]
+    native = gym.make_vec(envs.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point")
+    adapter = SB3VecEnv(gym.make_vec(envs.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point"))
+    native.reset(seed=0)
+    adapter.seed(0)
+    adapter.reset()
+
+    def scan(a):  # what SB3's _update_info_buffer does with every step's infos
+        _, _, _, infos = adapter.step(a)
+        for info in infos:
+            info.get("episode")
+            info.get("is_success")
+
+    cases = {"native": lambda a: native.step(a), "sb3": adapter.step, "sb3_scan": scan}
+    for step in cases.values():
+        _time_steps(step, actions, 0.2)  # warm up (and compile)
+    times: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(repeats):
+        for name, step in cases.items():
+            times[name].append(_time_steps(step, actions, seconds))
+    native.close()
+    adapter.close()
+    return {name: float(np.median(t)) for name, t in times.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=1.0, help="measuring time per case, s")
     parser.add_argument("--repeats", type=int, default=1,
                         help="measurements of each pair, alternating; medians are printed")
+    parser.add_argument("--sb3", action="store_true",
+                        help="time envs.SB3VecEnv.step beside the native vector env's step (only)")
+    parser.add_argument("--ships", type=int, default=1024, help="ships of the --sb3 measurement")
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    if args.sb3:
+        if args.ships < 1:
+            parser.error(f"--ships must be >= 1, got {args.ships}")
+        t = time_sb3_adapter(args.ships, args.seconds, args.repeats)
+        print(f"N = {args.ships}: native vector env {1e3 * t['native']:.3f} ms/step; SB3VecEnv "
+              f"{1e3 * t['sb3']:.3f} ms/step ({t['sb3'] / t['native']:.2f} x native; target <= 1.5 x); "
+              f"with SB3's info scan {1e3 * t['sb3_scan']:.3f} ms/step ({t['sb3_scan'] / t['native']:.2f} x)")
+        return
 
     def pair(rate, ours, a_ours, cart, a_cart):
         r = [(rate(ours, a_ours, args.seconds), rate(cart, a_cart, args.seconds))

@@ -38,8 +38,7 @@ Sources: Stable-Baselines3 2.x, ``common/vec_env/base_vec_env.py`` and ``dummy_v
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Sequence
-from copy import deepcopy
+from collections.abc import Callable, Iterator, Mapping, MutableMapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -53,14 +52,15 @@ except ImportError as exc:  # pragma: no cover - the [rl] extra is missing
     raise ImportError('envs.sb3 needs stable-baselines3: pip install "lubberline[rl]"') from exc
 
 from .cosim import INFO_KEYS
+from .vector import CourseKeepingVectorEnv
 
-__all__ = ["SB3VecEnv", "infos_to_list", "make_sb3_vec_env", "sb3_policy"]
+__all__ = ["InfoRow", "SB3VecEnv", "StepInfos", "info_row", "infos_to_list", "make_sb3_vec_env", "sb3_policy"]
 
 
-def infos_to_list(infos: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
-    """Gymnasium's vector info (a dict of arrays with ``_key`` masks) as one dict per sub-environment.
+def info_row(infos: dict[str, Any], index: int) -> dict[str, Any]:
+    """Sub-environment ``index``'s dict of gymnasium's vector info (a dict of arrays with ``_key`` masks).
 
-    Entry ``k`` goes into dict i when its mask ``infos["_k"][i]`` is True (all i when there is no
+    Entry ``k`` is present when its mask ``infos["_k"][index]`` is True (always when there is no
     mask); numpy scalars become Python scalars (float64 -> float exactly), nested dicts are
     converted likewise.
 
@@ -68,25 +68,205 @@ def infos_to_list(infos: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
     ----------
     infos : dict
         The info of ``VectorEnv.step`` or ``reset``.
-    num_envs : int
-        Number of sub-environments.
+    index : int
+        The sub-environment.
+
+    Returns
+    -------
+    dict
+        Its entries.
     """
-    out: list[dict[str, Any]] = [{} for _ in range(num_envs)]
+    out: dict[str, Any] = {}
     for key, value in infos.items():
         if key.startswith("_") and key[1:] in infos:
             continue  # a mask
         mask = infos.get(f"_{key}")
-        if isinstance(value, dict):
-            sub = infos_to_list(value, num_envs)
-            for i in range(num_envs):
-                if mask is None or mask[i]:
-                    out[i][key] = sub[i]
+        if mask is not None and not mask[index]:
             continue
-        for i in range(num_envs):
-            if mask is None or mask[i]:
-                item = value[i]
-                out[i][key] = item.item() if isinstance(item, np.generic) else item
+        if isinstance(value, dict):
+            out[key] = info_row(value, index)
+        else:
+            item = value[index]
+            out[key] = item.item() if isinstance(item, np.generic) else item
     return out
+
+
+def infos_to_list(infos: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
+    """Gymnasium's vector info (a dict of arrays with ``_key`` masks) as one dict per sub-environment.
+
+    Each dict is :func:`info_row`'s.
+
+    Parameters
+    ----------
+    infos : dict
+        The info of ``VectorEnv.step`` or ``reset``.
+    num_envs : int
+        Number of sub-environments.
+
+    Returns
+    -------
+    list of dict
+        One dict per sub-environment.
+    """
+    return [info_row(infos, i) for i in range(num_envs)]
+
+
+_DELETED = object()
+"""Marks an entry deleted from an :class:`InfoRow` (its column stays in the step's arrays)."""
+
+
+class StepInfos(Sequence):
+    """One step's infos as SB3 wants them, a dict per sub-environment, each entry read on access.
+
+    SB3's ``step`` returns a list of one dict per sub-environment; building 1024 dicts of some
+    fifteen Python floats every step costs many times the batched step itself. This sequence
+    holds the vector environment's info arrays (new arrays each step, gymnasium's contract, so
+    nothing is copied) and gives ``infos[i]``, an :class:`InfoRow`: a mutable mapping that reads
+    entry ``key`` of sub-environment i from its array when asked (``infos[i].get("episode")`` costs
+    a dict lookup, whatever the number of sub-environments) and keeps what is written into it.
+    The rows are made on first access and kept, so a row written by a wrapper (VecMonitor,
+    VecNormalize) keeps what was written.
+
+    Parameters
+    ----------
+    infos : dict
+        gymnasium's vector info: arrays (or nested dicts of them) with ``_key`` masks.
+    num_envs : int
+        Number of sub-environments.
+    extra : dict, optional
+        Further entries, an array (num_envs,) each, present in every row (e.g.
+        ``"TimeLimit.truncated"``).
+    """
+
+    __slots__ = ("_columns", "_n", "_rows")
+
+    def __init__(self, infos: dict[str, Any], num_envs: int, extra: dict[str, NDArray] | None = None) -> None:
+        columns: dict[str, tuple[Any, NDArray[np.bool_] | None]] = {}
+        for key, value in infos.items():
+            if key.startswith("_") and key[1:] in infos:
+                continue  # a mask
+            mask = infos.get(f"_{key}")
+            columns[key] = (value, None if mask is None or mask.all() else np.asarray(mask))
+        for key, value in (extra or {}).items():
+            columns[key] = (value, None)
+        self._columns = columns
+        self._n = int(num_envs)
+        self._rows: dict[int, InfoRow] = {}
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, index: int | slice) -> InfoRow | list[InfoRow]:
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(self._n))]
+        i = int(index)
+        if i < 0:
+            i += self._n
+        if not 0 <= i < self._n:
+            raise IndexError(f"sub-environment index {index} out of range for {self._n}")
+        row = self._rows.get(i)
+        if row is None:
+            row = self._rows[i] = InfoRow(self._columns, i)
+        return row
+
+    def __iter__(self) -> Iterator[InfoRow]:
+        rows = self._rows
+        for i in range(self._n):
+            row = rows.get(i)
+            if row is None:
+                row = rows[i] = InfoRow(self._columns, i)
+            yield row
+
+    def __repr__(self) -> str:
+        return repr(list(self))
+
+
+class InfoRow(MutableMapping):
+    """Sub-environment i's info of one step (see :class:`StepInfos`): a dict read on access.
+
+    Values are Python scalars (numpy scalars converted with ``.item()``, so float64 exactly),
+    nested dicts as dicts; written entries are kept in the row. ``copy()`` gives a plain dict.
+
+    Parameters
+    ----------
+    columns : dict
+        Entry name -> (array or nested info dict, mask or None).
+    index : int
+        The sub-environment.
+    """
+
+    __slots__ = ("_columns", "_i", "_own")
+
+    def __init__(self, columns: dict[str, tuple[Any, NDArray[np.bool_] | None]], index: int) -> None:
+        self._columns = columns
+        self._i = index
+        # Entries written into the row (_DELETED marks a deleted column entry); made on the first write,
+        # since SB3's per-step scan of every row must stay cheap.
+        self._own: dict[str, Any] | None = None
+
+    def _column(self, key: str) -> bool:
+        """True when the step's arrays hold ``key`` for this sub-environment."""
+        entry = self._columns.get(key)
+        return entry is not None and (entry[1] is None or bool(entry[1][self._i]))
+
+    def __getitem__(self, key: str) -> Any:
+        own = self._own
+        if own is not None and key in own:
+            value = own[key]
+            if value is _DELETED:
+                raise KeyError(key)
+            return value
+        if not self._column(key):
+            raise KeyError(key)
+        value = self._columns[key][0]
+        if isinstance(value, dict):
+            return info_row(value, self._i)
+        item = value[self._i]
+        return item.item() if isinstance(item, np.generic) else item
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        if self._own is None:
+            self._own = {}
+        self._own[key] = value
+
+    def __delitem__(self, key: str) -> None:
+        if key not in self:
+            raise KeyError(key)
+        if self._column(key):
+            self[key] = _DELETED
+        else:
+            del self._own[key]
+
+    def __iter__(self) -> Iterator[str]:
+        own = self._own or {}
+        for key in self._columns:
+            if key not in own and self._column(key):
+                yield key
+        for key, value in own.items():
+            if value is not _DELETED:
+                yield key
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+    def __contains__(self, key: object) -> bool:
+        own = self._own
+        if own is not None and key in own:
+            return own[key] is not _DELETED
+        return isinstance(key, str) and self._column(key)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        """``self[key]`` if present, else ``default`` (without raising: SB3 asks every row every step)."""
+        if self._own is None and key not in self._columns:
+            return default
+        return self[key] if key in self else default
+
+    def copy(self) -> dict[str, Any]:
+        """The row as a new plain dict."""
+        return dict(self)
+
+    def __repr__(self) -> str:
+        return repr(dict(self))
 
 
 class SB3VecEnv(VecEnv):
@@ -122,10 +302,13 @@ class SB3VecEnv(VecEnv):
             raise ValueError("venv must autoreset in NEXT_STEP mode, got "
                              f"metadata['autoreset_mode']={mode!r}")
         self.venv = venv
+        self._fresh_obs = isinstance(venv, CourseKeepingVectorEnv)
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
         self._actions: NDArray | None = None
-        # The latest info of each sub-environment (its reset info after a reset): what get_images draws.
-        self._latest: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        # The latest infos (a step's, the reset infos of the rows that finished in it, and which did):
+        # each sub-environment's latest info is what get_images draws.
+        self._latest: tuple[Sequence[Mapping[str, Any]], StepInfos | None, NDArray[np.bool_] | None] = (
+            [{} for _ in range(self.num_envs)], None, None)
         self._renderer = None
 
     # -- reset and step --------------------------------------------------------------------------------
@@ -141,7 +324,7 @@ class SB3VecEnv(VecEnv):
         else:
             obs, infos = self.venv.reset(seed=seeds)
         self.reset_infos = infos_to_list(infos, self.num_envs)
-        self._latest = [dict(d) for d in self.reset_infos]
+        self._latest = (self.reset_infos, None, None)
         self._reset_seeds()
         self._reset_options()
         return np.array(obs, copy=True)
@@ -150,8 +333,12 @@ class SB3VecEnv(VecEnv):
         """Store the actions (shape (N,) + action shape) for :meth:`step_wait`."""
         self._actions = actions
 
-    def step_wait(self) -> tuple[NDArray, NDArray[np.float32], NDArray[np.bool_], list[dict[str, Any]]]:
-        """Step all sub-environments; reset those that finished (infos hold their terminal observation)."""
+    def step_wait(self) -> tuple[NDArray, NDArray[np.float32], NDArray[np.bool_], StepInfos]:
+        """Step all sub-environments; reset those that finished (infos hold their terminal observation).
+
+        The infos are a :class:`StepInfos`: SB3's list of one dict per sub-environment, each read
+        from the step's arrays when accessed.
+        """
         if self._actions is None:
             raise RuntimeError("call step_async(actions) before step_wait()")
         actions, self._actions = self._actions, None
@@ -159,11 +346,11 @@ class SB3VecEnv(VecEnv):
         terminated = np.asarray(terminated, dtype=np.bool_)
         truncated = np.asarray(truncated, dtype=np.bool_)
         dones = terminated | truncated
-        out = infos_to_list(infos, self.num_envs)
-        obs = np.array(obs, copy=True)
-        for i in range(self.num_envs):
-            out[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-        self._latest = out
+        out = StepInfos(infos, self.num_envs, {"TimeLimit.truncated": truncated & ~terminated})
+        self._latest = (out, None, None)
+        # The native vector env's observations are a new array each step: ours to change. Another
+        # VectorEnv may hand out its own buffer (SyncVectorEnv(copy=False)), which is copied.
+        obs = np.asarray(obs) if self._fresh_obs else np.array(obs, copy=True)
         if dones.any():
             rows = np.flatnonzero(dones)
             for i in rows:
@@ -171,12 +358,12 @@ class SB3VecEnv(VecEnv):
             # Reset the finished sub-environments now (SB3's semantics); this clears their pending
             # NEXT_STEP autoreset. Seeds set by seed() wait for the next full reset(), as in DummyVecEnv.
             first, reset_infos = self.venv.reset(options={"reset_mask": dones.copy()})
-            reset_list = infos_to_list(reset_infos, self.num_envs)
+            resets = StepInfos(reset_infos, self.num_envs)
+            obs[rows] = first[rows]
             for i in rows:
-                obs[i] = first[i]
-                self.reset_infos[i] = reset_list[i]
-            self._latest = [reset_list[i] if dones[i] else out[i] for i in range(self.num_envs)]
-        return obs, np.asarray(rewards, dtype=np.float32), dones, deepcopy(out)
+                self.reset_infos[i] = resets[i]
+            self._latest = (out, resets, dones)
+        return obs, np.asarray(rewards, dtype=np.float32), dones, out
 
     def close(self) -> None:
         """Close the vector environment (and the adapter's renderer)."""
@@ -197,12 +384,14 @@ class SB3VecEnv(VecEnv):
             warnings.warn(f"The render mode is {self.render_mode}, but get_images needs 'rgb_array'",
                           stacklevel=2)
             return [None] * self.num_envs
-        if all(set(INFO_KEYS) <= set(info) for info in self._latest):
+        infos, resets, dones = self._latest
+        latest = [resets[i] if dones is not None and dones[i] else infos[i] for i in range(self.num_envs)]
+        if all(set(INFO_KEYS) <= set(info) for info in latest):
             if self._renderer is None:
                 from .render import Renderer
 
                 self._renderer = Renderer(human=False)
-            return [self._renderer.draw(info) for info in self._latest]
+            return [self._renderer.draw(info) for info in latest]
         frames = self.venv.render()
         if frames is None or len(frames) != self.num_envs:
             count = 0 if frames is None else len(frames)

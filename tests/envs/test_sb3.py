@@ -15,7 +15,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
 
 import envs
-from envs.sb3 import SB3VecEnv, infos_to_list, make_sb3_vec_env, sb3_policy
+from envs.sb3 import InfoRow, SB3VecEnv, StepInfos, info_row, infos_to_list, make_sb3_vec_env, sb3_policy
 
 ID = "lubberline/CourseKeeping-v0"
 
@@ -130,6 +130,55 @@ def test_infos_to_list_masks_and_nesting():
     out = infos_to_list(infos, 2)
     assert out == [{"a": 1.5}, {"b": {"c": 4}}]
     assert type(out[0]["a"]) is float and type(out[1]["b"]["c"]) is int
+
+
+def test_step_infos_are_rows_read_on_access_that_behave_as_dicts():
+    infos = {"a": np.array([1.5, 2.5]), "_a": np.array([True, False]),
+             "b": {"c": np.array([3, 4]), "_c": np.array([True, True])}, "_b": np.array([False, True]),
+             "t": np.array([0.25, 0.5]), "_t": np.array([True, True])}
+    lazy = StepInfos(infos, 2, {"flag": np.array([False, True])})
+    assert len(lazy) == 2 and [dict(r) for r in lazy] == [{"a": 1.5, "t": 0.25, "flag": False},
+                                                          {"b": {"c": 4}, "t": 0.5, "flag": True}]
+    assert [dict(r) for r in lazy] == [{**info_row(infos, i), "flag": bool(i)} for i in range(2)]
+    row = lazy[0]
+    assert isinstance(row, InfoRow) and lazy[0] is row and lazy[-2] is row and lazy[:1] == [row]
+    assert type(row["a"]) is float and type(row["flag"]) is bool and type(lazy[1]["b"]["c"]) is int
+    assert row.get("episode") is None and row.get("b", "absent") == "absent" and "b" not in row
+    with pytest.raises(KeyError):
+        row["b"]
+    with pytest.raises(IndexError):
+        lazy[2]
+    # Written entries are kept (VecNormalize rewrites terminal_observation in place), deleted ones gone.
+    row["terminal_observation"] = np.ones(3)
+    row["a"] = 7.0
+    del row["t"]
+    assert lazy[0]["a"] == 7.0 and "t" not in lazy[0] and row.get("t") is None and len(row) == 3
+    assert set(row) == {"a", "flag", "terminal_observation"}
+    copy = row.copy()
+    assert type(copy) is dict and copy.keys() == {"a", "flag", "terminal_observation"}
+    del row["terminal_observation"]
+    with pytest.raises(KeyError):
+        del row["terminal_observation"]
+    assert row == {"a": 7.0, "flag": False}
+    assert infos["a"][0] == 1.5  # the step's arrays are not written
+
+
+def test_infos_of_a_step_stay_as_they_were_after_later_steps():
+    # The rows read the step's own arrays, which the vector env never reuses: infos kept from every
+    # step equal DummyVecEnv's (deep-copied) ones at the end.
+    n = 2
+    ours, theirs = make_sb3_vec_env(n, episode_steps=3), _dummy(n, episode_steps=3)
+    ours.seed(3)
+    theirs.seed(3)
+    ours.reset()
+    theirs.reset()
+    kept_ours, kept_theirs = [], []
+    for _ in range(7):
+        actions = np.full((n, 1), 0.5, dtype=np.float32)
+        kept_ours.append(ours.step(actions)[3])
+        kept_theirs.append(theirs.step(actions)[3])
+    for a, b in zip(kept_ours, kept_theirs, strict=True):
+        _assert_infos_equal(list(a), b)
 
 
 def test_attributes_and_methods_act_on_the_vector_env():
