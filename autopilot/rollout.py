@@ -333,9 +333,51 @@ def make_env(env_kwargs: Mapping[str, Any], num_envs: int) -> envs.CourseKeeping
         raise ValueError(f"env_kwargs: {exc}") from exc
 
 
+def check_env_kwargs(env_kwargs: Mapping[str, Any]) -> envs.CourseKeepingConfig:
+    """Validate a group's keywords of envs.CourseKeepingVectorEnv without building the environment.
+
+    The configuration keywords are resolved by ``envs.CourseKeepingConfig.from_keywords`` (what
+    the environment does first); ``max_episode_steps`` and ``render_mode``, the vector
+    environment's own, are checked as it checks them. Building the environment (its ship batch,
+    waves and compiled-step buffers) costs some ten times more and is left to the worker.
+
+    Parameters
+    ----------
+    env_kwargs : mapping
+        The keywords (not ``num_envs``: a rollout sets it).
+
+    Returns
+    -------
+    envs.CourseKeepingConfig
+        The resolved configuration.
+
+    Raises
+    ------
+    ValueError, TypeError
+        A bad keyword, the message starting ``env_kwargs:``.
+    """
+    if not isinstance(env_kwargs, Mapping):
+        raise TypeError(f"env_kwargs must be a mapping of envs.CourseKeepingVectorEnv keywords, got "
+                        f"{env_kwargs!r}")
+    kw = dict(env_kwargs)
+    if "num_envs" in kw:
+        raise ValueError(f"env_kwargs must not hold 'num_envs' (a rollout sets it), got {kw['num_envs']!r}")
+    steps = kw.pop("max_episode_steps", None)
+    render_mode = kw.pop("render_mode", None)
+    try:
+        if steps is not None and (isinstance(steps, bool) or not isinstance(steps, Integral) or steps < 1):
+            raise ValueError(f"max_episode_steps must be None or an int >= 1, got {steps!r}")
+        envs.course_keeping.check_render_mode(render_mode)
+        return envs.CourseKeepingConfig.from_keywords(**kw)
+    except TypeError as exc:
+        raise TypeError(f"env_kwargs: {exc}") from exc
+    except ValueError as exc:
+        raise ValueError(f"env_kwargs: {exc}") from exc
+
+
 def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
                settle_time: float | None = None, on_tick: Callable[[], Any] | None = None,
-               ticks: int = 0) -> list[RolloutStats]:
+               ticks: int = 0, group_seeds: Sequence[Sequence[int]] | None = None) -> list[RolloutStats]:
     """Sail every candidate of every group through every episode; return each group's statistics.
 
     Parameters
@@ -352,6 +394,9 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
         Called ``ticks`` times, evenly spread over the episode (for a progress bar).
     ticks : int, optional
         How many times to call ``on_tick``.
+    group_seeds : sequence of sequences of int, optional
+        One seed list per group, replacing ``seeds`` for it (a sweep's piece sails some of the
+        episodes); E is then that group's number of seeds.
 
     Returns
     -------
@@ -359,9 +404,16 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
         One per group, arrays of shape (M, E).
     """
     seeds = check_seeds(seeds)
-    e = len(seeds)
+    if group_seeds is None:
+        per_group = [seeds] * len(groups)
+    else:
+        per_group = [check_seeds(s, "group_seeds") for s in group_seeds]
+        if len(per_group) != len(groups):
+            raise ValueError(f"group_seeds must hold one seed list per group ({len(groups)}), got "
+                             f"{len(per_group)}")
     built = []
-    for g in groups:
+    for g, g_seeds in zip(groups, per_group, strict=True):
+        e = len(g_seeds)
         env = make_env(g.env_kwargs, g.candidates * e)
         limit = env.config.ship.gear.rudder_limit
         kp = np.repeat(g.gains, e)
@@ -377,8 +429,8 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
     (n_steps,), (dt,) = steps, dts
     settle = 0.5 * n_steps * dt if settle_time is None else float(settle_time)
     states = []
-    for (env, _policy), g in zip(built, groups, strict=True):
-        obs, info = env.reset(seed=list(seeds) * g.candidates)
+    for (env, _policy), g, g_seeds in zip(built, groups, per_group, strict=True):
+        obs, info = env.reset(seed=list(g_seeds) * g.candidates)
         acc = _Accumulator(env, settle)
         acc.start(info)
         states.append([obs, acc])
@@ -396,7 +448,8 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
     finally:
         for env, _ in built:
             env.close()
-    return [st[1].stats(g.candidates, e) for st, g in zip(states, groups, strict=True)]
+    return [st[1].stats(g.candidates, len(g_seeds))
+            for st, g, g_seeds in zip(states, groups, per_group, strict=True)]
 
 
 def mean_confidence_interval(samples: ArrayLike, confidence: float = 0.95) -> tuple[float, float, float]:

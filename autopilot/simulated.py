@@ -41,6 +41,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from numbers import Integral, Real
 from typing import Any
@@ -58,12 +59,12 @@ from .rollout import (
     ProgressReporter,
     RolloutGroup,
     RolloutStats,
+    check_env_kwargs,
     check_seeds,
     episode_seeds,
-    make_env,
     mean_confidence_interval,
-    run_groups,
 )
+from .studies import sweep
 from .tuning import Bounds, TuningResult, register_method, tune
 
 DEFAULT_EPISODES = 8
@@ -402,7 +403,7 @@ def noise_free_kwargs(env_kwargs: Mapping[str, Any], gyro: bool = True) -> dict[
 def simulate_gains(env_kwargs: Mapping[str, Any], gains: NDArray[np.float64] | list[float],
                    derivative_times: NDArray[np.float64] | list[float], seeds: tuple[int, ...], *,
                    controller_options: Mapping[str, Any] | None = None,
-                   noise_free: bool = False) -> list[LoopDiagnostics]:
+                   noise_free: bool = False, executor: Executor | None = None) -> list[LoopDiagnostics]:
     """Measure J and the diagnostics of PD gain pairs on the co-simulation, same seeds for each.
 
     Parameters
@@ -419,6 +420,9 @@ def simulate_gains(env_kwargs: Mapping[str, Any], gains: NDArray[np.float64] | l
         Also run the candidates with noise-free sensors, and with a noise-free compass but a
         noisy gyro (same seeds), for :attr:`LoopDiagnostics.rudder_rate_rms_noise_free` and
         :attr:`LoopDiagnostics.rudder_rate_rms_compass_noise_free`.
+    executor : concurrent.futures.Executor, optional
+        Run the candidates' episodes there, cut by candidates and episodes over its workers
+        (autopilot.studies.sweep); the numbers are the same as in this process.
 
     Returns
     -------
@@ -430,7 +434,7 @@ def simulate_gains(env_kwargs: Mapping[str, Any], gains: NDArray[np.float64] | l
     if noise_free:
         groups.append(RolloutGroup(noise_free_kwargs(env_kwargs), gains, derivative_times, opts))
         groups.append(RolloutGroup(noise_free_kwargs(env_kwargs, gyro=False), gains, derivative_times, opts))
-    out = run_groups(groups, seeds)
+    out = sweep(groups, seeds, executor=executor)
     kp, td = groups[0].gains, groups[0].derivative_times
     source = envs.CourseKeepingConfig.from_keywords(**env_kwargs).rate_source
     return [LoopDiagnostics.from_stats(kp[m], td[m], out[0].candidate(m),
@@ -455,6 +459,7 @@ def tune_by_simulation(
     progress: object = None,
     start: tuple[float, float] | None = None,
     validation_seeds: object = None,
+    executor: Executor | None = None,
 ) -> SimulatedTuningResult:
     """Minimise J measured on the co-simulation; what ``tune(model, ..., method="simulation")`` calls.
 
@@ -507,6 +512,10 @@ def tune_by_simulation(
         Seeds of other episodes (none of ``seeds``) on which both gain pairs are measured at the
         end: J, its interval, the paired improvement and the diagnostics then come from
         episodes the search never saw (no selection bias). Default: the search's episodes.
+    executor : concurrent.futures.Executor, optional
+        Run each stencil's candidates and episodes on it (a process pool, a Dask cluster's
+        ``Client.get_executor()``, :class:`autopilot.ray_executor.RayExecutor`), cut over its
+        workers by candidates and episodes; the result is the same as without it.
 
     Returns
     -------
@@ -548,7 +557,10 @@ def tune_by_simulation(
     max_batches = _check_int("max_batches", max_batches, 1)
     kw = simulation_env_kwargs(ship, weight, step, env_kwargs)
     reporter = ProgressReporter(progress, 2 + math.ceil(math.log2(math.log(2.0) / math.log1p(tol))))
-    make_env(kw, 1).close()  # validate the keywords before any work (errors name env_kwargs)
+    check_env_kwargs(kw)  # validate the keywords before any work (errors name env_kwargs)
+    if executor is not None and not isinstance(executor, Executor):
+        raise TypeError(f"executor must be None or a concurrent.futures.Executor, "
+                        f"got {type(executor).__name__}")
     ctrl_opts = {"derivative_filter": derivative_filter, "integral_time": integral_time}
     analytic = tune(ship, weight, step, method="analytic", bounds=bounds, start=start, **ctrl_opts)
 
@@ -565,7 +577,8 @@ def tune_by_simulation(
         if not uniq:
             return
         th = np.exp(np.array(uniq))
-        diags = simulate_gains(kw, th[:, 0], th[:, 1], seeds_, controller_options=ctrl_opts)
+        diags = simulate_gains(kw, th[:, 0], th[:, 1], seeds_, controller_options=ctrl_opts,
+                               executor=executor)
         for p, d in zip(uniq, diags, strict=True):
             cache[key(p)] = d.cost
 
@@ -617,7 +630,8 @@ def tune_by_simulation(
     # Final measurement: both gain pairs, with and without sensor noise, same seeds.
     kp = np.array([theta[0], analytic.gain])
     td = np.array([theta[1], analytic.derivative_time])
-    sim_d, ana_d = simulate_gains(kw, kp, td, final_seeds, controller_options=ctrl_opts, noise_free=True)
+    sim_d, ana_d = simulate_gains(kw, kp, td, final_seeds, controller_options=ctrl_opts, noise_free=True,
+                                  executor=executor)
     reporter.advance()
     diff = ana_d.episode_costs - sim_d.episode_costs
     imp, imp_lo, imp_hi = mean_confidence_interval(diff, CONFIDENCE)

@@ -33,11 +33,11 @@ heel and pitch, fitted by compass.least_squares, THEORY.md section 7).
 
 Batching. The environments take the ordered course and the heading mode as configuration, so
 each (course, mode) is one :class:`autopilot.rollout.RolloutGroup` (one vector environment of
-``episodes`` sub-environments); groups are packed into batches of at most ``batch_size``
-sub-environments, each batch stepped in lockstep in one process. :func:`sweep` spreads the
-batches over any ``concurrent.futures.Executor``; the batches do not depend on the executor,
-and each sub-environment's numbers depend only on its configuration and seed, so the results
-are identical whichever executor runs them.
+``episodes`` sub-environments). :func:`sweep` cuts the groups' work by candidates and episodes
+into at least as many pieces as the executor has workers, packs them (with ``batch_size``) into
+batches stepped in lockstep in one process, and spreads the batches over any
+``concurrent.futures.Executor``; each sub-environment's numbers depend only on its configuration
+and seed, so the results are identical whichever executor runs them and however the work is cut.
 
 Sources: IMO resolution MSC.116(73) (2000), Performance standards for marine transmitting
 heading devices (THDs), annex 4.3.2; THEORY.md sections 5 to 7 and 9.
@@ -50,7 +50,7 @@ import dataclasses
 import math
 import os
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from numbers import Integral, Real
 from typing import Any
@@ -68,9 +68,9 @@ from .rollout import (
     ProgressReporter,
     RolloutGroup,
     RolloutStats,
+    check_env_kwargs,
     check_seeds,
     episode_seeds,
-    make_env,
     mean_confidence_interval,
     run_groups,
 )
@@ -212,62 +212,155 @@ class StudyTable:
 TICKS_PER_BATCH = 20
 """Progress units per batch (reported as the batch's episodes advance, when run in this process)."""
 
+Piece = tuple[RolloutGroup, int, int]
+"""Part of a group's work: the group cut to some of its candidates, and its episodes [start, stop)."""
 
-def _run_batch(batch: Sequence[RolloutGroup], seeds: tuple[int, ...],
+
+def _run_batch(batch: Sequence[Piece], seeds: tuple[int, ...],
                settle_time: float | None, on_tick: Any = None) -> list[RolloutStats]:
     """The work function of a sweep (module level, so that it pickles for a process pool)."""
-    return run_groups(batch, seeds, settle_time=settle_time, on_tick=on_tick,
+    return run_groups([g for g, _, _ in batch], seeds, group_seeds=[seeds[a:b] for _, a, b in batch],
+                      settle_time=settle_time, on_tick=on_tick,
                       ticks=TICKS_PER_BATCH if on_tick is not None else 0)
 
 
-def _split(groups: Sequence[RolloutGroup], episodes: int, batch_size: int | None
-           ) -> tuple[list[list[RolloutGroup]], list[list[tuple[int, int]]]]:
-    """Cut groups with too many candidates into chunks, then pack chunks into batches in order
-    (batch_size None: no packing, one chunk per batch).
+def executor_workers(executor: Executor | None) -> int:
+    """How many tasks ``executor`` runs at once, where it says; else the machine's CPU count.
 
-    Returns the batches and, for each, the (group index, candidate offset) of its chunks.
+    Reads ``max_workers`` or ``_max_workers`` (concurrent.futures' pools, loky,
+    :class:`autopilot.ray_executor.RayExecutor`) or, for a Dask ``distributed`` ClientExecutor, the
+    number of threads of its cluster's workers.
+
+    Parameters
+    ----------
+    executor : concurrent.futures.Executor or None
+        None: the work runs in this process, one task at a time.
+
+    Returns
+    -------
+    int
+        >= 1.
+    """
+    if executor is None:
+        return 1
+    for name in ("max_workers", "_max_workers"):
+        n = getattr(executor, name, None)
+        if isinstance(n, Integral) and not isinstance(n, bool) and n >= 1:
+            return int(n)
+    client = getattr(executor, "_client", None)  # distributed.client.ClientExecutor
+    nthreads = getattr(client, "nthreads", None)
+    if callable(nthreads):
+        try:
+            total = sum(nthreads().values())
+        except Exception:  # a client that cannot answer now: fall back to the CPU count
+            total = 0
+        if total >= 1:
+            return int(total)
+    return os.cpu_count() or 1
+
+
+def plan_sweep(groups: Sequence[RolloutGroup], episodes: int, batch_size: int | None = None,
+               min_tasks: int = 1) -> tuple[list[list[Piece]], list[list[tuple[int, int, int]]]]:
+    """Cut the groups' work into pieces by candidates AND episodes, and the pieces into batches.
+
+    A group of M candidates and E episodes is M x E sub-environments; each piece is a rectangle of
+    them (some candidates x some episodes) of at most P sub-environments, P = min(batch_size or
+    DEFAULT_BATCH_SIZE, ceil(total / min_tasks)): a group that fits stays whole, a larger one is cut
+    into runs of whole-episode candidates, and a single candidate with more than P episodes into
+    runs of episodes. So there are at least about ``min_tasks`` pieces whenever the sub-environments
+    are that many, and a sweep of few groups still keeps every worker busy. With ``batch_size``
+    given, consecutive pieces are packed into batches of at most ``batch_size`` sub-environments
+    (None: each piece is its own batch).
+
+    Parameters
+    ----------
+    groups : sequence of RolloutGroup
+    episodes : int
+        Episodes of every group (the sweep's seeds).
+    batch_size : int or None, optional
+        Largest number of sub-environments per batch.
+    min_tasks : int, optional
+        Number of pieces to aim for (the executor's workers), >= 1.
+
+    Returns
+    -------
+    batches : list of list of (RolloutGroup, int, int)
+        The pieces of each batch: the group cut to the piece's candidates, and its episodes
+        [start, stop).
+    where : list of list of (int, int, int)
+        For each piece: the group's index, its first candidate and its first episode.
     """
     pack = batch_size is not None
-    batch_size = DEFAULT_BATCH_SIZE if batch_size is None else batch_size
-    per_chunk = max(1, batch_size // episodes)
-    chunks = []
+    cap = DEFAULT_BATCH_SIZE if batch_size is None else int(batch_size)
+    total = sum(g.candidates for g in groups) * episodes
+    size = max(1, min(cap, -(-total // max(1, int(min_tasks)))))
+    pieces: list[tuple[int, int, int, Piece]] = []
     for gi, g in enumerate(groups):
-        for start in range(0, g.candidates, per_chunk):
-            stop = min(start + per_chunk, g.candidates)
-            chunk = g if (start, stop) == (0, g.candidates) else dataclasses.replace(
-                g, gains=g.gains[start:stop], derivative_times=g.derivative_times[start:stop])
-            chunks.append((gi, start, chunk))
-    batches: list[list[RolloutGroup]] = []
-    where: list[list[tuple[int, int]]] = []
-    size = batch_size + 1
-    for gi, start, chunk in chunks:
-        n = chunk.candidates * episodes
-        if not pack or size + n > batch_size:
+        if size >= episodes:
+            per, ep_runs = max(1, size // episodes), [(0, episodes)]
+        else:
+            per, ep_runs = 1, [(a, min(a + size, episodes)) for a in range(0, episodes, size)]
+        for c0 in range(0, g.candidates, per):
+            c1 = min(c0 + per, g.candidates)
+            chunk = g if (c0, c1) == (0, g.candidates) else dataclasses.replace(
+                g, gains=g.gains[c0:c1], derivative_times=g.derivative_times[c0:c1])
+            for e0, e1 in ep_runs:
+                pieces.append((gi, c0, e0, (chunk, e0, e1)))
+    batches: list[list[Piece]] = []
+    where: list[list[tuple[int, int, int]]] = []
+    used = cap + 1
+    for gi, c0, e0, piece in pieces:
+        n = piece[0].candidates * (piece[2] - piece[1])
+        if not pack or used + n > cap:
             batches.append([])
             where.append([])
-            size = 0
-        batches[-1].append(chunk)
-        where[-1].append((gi, start))
-        size += n
+            used = 0
+        batches[-1].append(piece)
+        where[-1].append((gi, c0, e0))
+        used += n
     return batches, where
+
+
+def check_groups(groups: Sequence[RolloutGroup]) -> list[envs.CourseKeepingConfig]:
+    """Validate every group's environment keywords without building an environment.
+
+    Parameters
+    ----------
+    groups : sequence of RolloutGroup
+
+    Returns
+    -------
+    list of envs.CourseKeepingConfig
+        Each group's resolved configuration.
+
+    Raises
+    ------
+    ValueError, TypeError
+        The first bad keyword, named (``env_kwargs: ...``).
+    """
+    return [check_env_kwargs(g.env_kwargs) for g in groups]
 
 
 def sweep(groups: Sequence[RolloutGroup], seeds: Sequence[int], *, batch_size: int | None = None,
           executor: Executor | None = None, settle_time: float | None = None,
-          progress: object = None) -> list[RolloutStats]:
+          progress: object = None, min_tasks: int | None = None) -> list[RolloutStats]:
     """Run many configurations x candidate controllers x episodes, in batches, on any executor.
 
     Each group (a configuration of the co-simulation and its candidate PD gains, see
-    :class:`autopilot.rollout.RolloutGroup`) sails every episode of ``seeds``. Groups with more
-    than ``batch_size / len(seeds)`` candidates are cut into chunks; chunks are packed in order
-    into batches of at most ``batch_size`` sub-environments (None: no packing, every chunk of at
-    most DEFAULT_BATCH_SIZE sub-environments is its own batch, which spreads best over an
-    executor: each configuration is its own vector environment anyway, so packing saves
-    nothing but the number of tasks); each batch is one call of a
-    module-level work function, run in this process (``executor=None``) or submitted to
-    ``executor``. The batching does not depend on the executor and every sub-environment's
-    numbers depend only on its configuration and seed, so the results are identical whichever
-    executor runs them.
+    :class:`autopilot.rollout.RolloutGroup`) sails every episode of ``seeds``. The work is cut by
+    candidates and by episodes (:func:`plan_sweep`) into at least about ``min_tasks`` pieces (the
+    executor's workers, :func:`executor_workers`), so that a sweep of one large group uses every
+    worker too; with ``batch_size`` given, consecutive pieces are packed into batches of at most
+    that many sub-environments (None: every piece of at most DEFAULT_BATCH_SIZE sub-environments
+    is its own batch, which spreads best over an executor: each configuration is its own vector
+    environment anyway, so packing saves nothing but the number of tasks). Each batch is one call
+    of a module-level work function, run in this process (``executor=None``) or submitted to
+    ``executor``; results are collected as they complete (the progress advances as they do).
+    Every sub-environment's numbers depend only on its configuration and seed, so the results are
+    identical whichever executor runs them and however the work is cut.
+
+    The configurations are validated here, before any work is sent, from their keywords alone
+    (:func:`check_groups`; no environment is built).
 
     Parameters
     ----------
@@ -280,13 +373,17 @@ def sweep(groups: Sequence[RolloutGroup], seeds: Sequence[int], *, batch_size: i
     executor : concurrent.futures.Executor, optional
         Where to run the batches: None (in this process, one after the other), a
         ProcessPoolExecutor, or any Executor, e.g. a Dask cluster's
-        ``distributed.Client(...).get_executor()``. The groups and results are pickled.
+        ``distributed.Client(...).get_executor()`` or :class:`autopilot.ray_executor.RayExecutor`.
+        The groups and results are pickled.
     settle_time : float, optional
         Start of the steady-state window of the statistics, s (default: half the episode).
     progress : callable or tqdm-like, optional
         ``progress(done, total)``, or an object with ``update(n)``; counted in ticks,
-        TICKS_PER_BATCH per batch (spread over its episodes in this process, at its end on an
-        executor).
+        TICKS_PER_BATCH per batch (spread over its episodes in this process, as each batch
+        completes on an executor).
+    min_tasks : int, optional
+        Number of pieces to cut the work into at least (>= 1); default: the executor's worker
+        count (:func:`executor_workers`), 1 without an executor.
 
     Returns
     -------
@@ -296,8 +393,8 @@ def sweep(groups: Sequence[RolloutGroup], seeds: Sequence[int], *, batch_size: i
     Raises
     ------
     ValueError, TypeError
-        No groups, bad seeds, batch_size < 1, an executor that is not an Executor, or a bad
-        configuration (from the environments).
+        No groups, bad seeds, batch_size or min_tasks < 1, an executor that is not an Executor, a
+        bad configuration (named), or (when packing) groups of different dt or episode length.
     """
     groups = list(groups)
     if not groups:
@@ -313,34 +410,46 @@ def sweep(groups: Sequence[RolloutGroup], seeds: Sequence[int], *, batch_size: i
     if executor is not None and not isinstance(executor, Executor):
         raise TypeError(f"executor must be None or a concurrent.futures.Executor, "
                         f"got {type(executor).__name__}")
+    if min_tasks is None:
+        min_tasks = executor_workers(executor)
+    elif isinstance(min_tasks, bool) or not isinstance(min_tasks, Integral) or min_tasks < 1:
+        raise ValueError(f"min_tasks must be None or an int >= 1 (pieces to cut the work into), "
+                         f"got {min_tasks!r}")
     # Validate every configuration here, in the caller's process, before any work is sent away.
-    for g in groups:
-        make_env(g.env_kwargs, 1).close()
-    batches, where = _split(groups, len(seeds), None if batch_size is None else int(batch_size))
+    configs = check_groups(groups)
+    if batch_size is not None:
+        timing = {(c.dt, c.episode_steps) for c in configs}
+        if len(timing) > 1:
+            raise ValueError(f"packed batches (batch_size={batch_size!r}) step their groups in lockstep: "
+                             "the groups must share dt and the episode length, got (dt, steps) "
+                             f"{sorted(timing)}; pass batch_size=None")
+    batches, where = plan_sweep(groups, len(seeds), None if batch_size is None else int(batch_size),
+                                int(min_tasks))
     reporter = ProgressReporter(progress, len(batches) * TICKS_PER_BATCH)
+    results: list[list[RolloutStats] | None] = [None] * len(batches)
     if executor is None:
-        results = []
-        for b in batches:
+        for k, b in enumerate(batches):
             tick = reporter.advance if progress is not None else None
-            results.append(_run_batch(b, seeds, settle_time, tick))
+            results[k] = _run_batch(b, seeds, settle_time, tick)
     else:
-        futures = [executor.submit(_run_batch, b, seeds, settle_time) for b in batches]
-        results = []
-        for f in futures:
-            results.append(f.result())
-            reporter.advance(TICKS_PER_BATCH)
-    parts: list[list[tuple[int, RolloutStats]]] = [[] for _ in groups]
-    for out, locs in zip(results, where, strict=True):
-        for st, (gi, start) in zip(out, locs, strict=True):
-            parts[gi].append((start, st))
-    merged = []
-    for p in parts:
-        p.sort(key=lambda x: x[0])
-        stats = [st for _, st in p]
-        names = RolloutStats.__dataclass_fields__
-        merged.append(stats[0] if len(stats) == 1 else RolloutStats(
-            **{k: np.concatenate([getattr(s, k) for s in stats], axis=0) for k in names}))
-    return merged
+        futures = {executor.submit(_run_batch, b, seeds, settle_time): k for k, b in enumerate(batches)}
+        try:
+            for f in as_completed(futures):
+                results[futures[f]] = f.result()
+                reporter.advance(TICKS_PER_BATCH)
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+    e = len(seeds)
+    merged: list[dict[str, NDArray[np.float64]]] = [
+        {k: np.empty((g.candidates, e)) for k in RolloutStats.__dataclass_fields__} for g in groups]
+    for out, locs, batch in zip(results, where, batches, strict=True):
+        for st, (gi, c0, e0), (chunk, _, _) in zip(out, locs, batch, strict=True):
+            for k, block in merged[gi].items():
+                value = getattr(st, k)
+                block[c0:c0 + chunk.candidates, e0:e0 + value.shape[1]] = value
+    return [RolloutStats(**m) for m in merged]
 
 
 # ----------------------------------------------------------------------------- the swing

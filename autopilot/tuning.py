@@ -257,8 +257,10 @@ def tune(
         ``episodes`` (int, default 8) or ``seeds`` (one int per episode; or ``seed``,
         the first of ``episodes`` consecutive ones, default 0), ``env_kwargs`` (keywords of
         envs.CourseKeepingVectorEnv: compass, sea state, dt, scenario, ...), ``tolerance``
-        (relative resolution of the gains, default 0.01), ``max_batches`` (default 40) and
-        ``progress`` (a callable ``progress(done, total)`` or a tqdm-like object).
+        (relative resolution of the gains, default 0.01), ``max_batches`` (default 40),
+        ``progress`` (a callable ``progress(done, total)`` or a tqdm-like object) and
+        ``executor`` (any concurrent.futures.Executor: the candidates' episodes run there, the
+        result unchanged).
 
     Returns
     -------

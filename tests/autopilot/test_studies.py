@@ -259,20 +259,28 @@ def test_heading_noise_is_the_magnetometer_noise_over_the_horizontal_field() -> 
     assert t[0]["dynamic_heading_error"] < 1e-6  # noise is not roll-induced error (the jitter heels 1e-7 rad)
 
 
-@settings(max_examples=40, deadline=None)
-@given(sizes=st.lists(st.integers(1, 9), min_size=1, max_size=6), episodes=st.integers(1, 4),
-       batch_size=st.one_of(st.none(), st.integers(1, 30)))
-def test_batching_covers_every_candidate_once_in_order(sizes: list[int], episodes: int,
-                                                       batch_size: int | None) -> None:
+@settings(max_examples=60, deadline=None)
+@given(sizes=st.lists(st.integers(1, 9), min_size=1, max_size=6), episodes=st.integers(1, 7),
+       batch_size=st.one_of(st.none(), st.integers(1, 30)), min_tasks=st.integers(1, 40))
+def test_plan_covers_every_candidate_and_episode_once(sizes: list[int], episodes: int,
+                                                      batch_size: int | None, min_tasks: int) -> None:
     groups = [RolloutGroup({"ship": QUICK}, np.arange(1.0, n + 1.0) + 10 * g, np.ones(n))
               for g, n in enumerate(sizes)]
-    batches, where = studies._split(groups, episodes, batch_size)
+    batches, where = studies.plan_sweep(groups, episodes, batch_size, min_tasks)
+    total = sum(sizes) * episodes
+    piece_cap = max(1, min(batch_size or studies.DEFAULT_BATCH_SIZE, -(-total // min_tasks)))
     seen = []
+    pieces = 0
     for batch, locs in zip(batches, where, strict=True):
-        subenvs = sum(c.candidates for c in batch) * episodes
-        # A batch never exceeds batch_size, unless one candidate's episodes alone do.
-        assert subenvs <= max(batch_size or studies.DEFAULT_BATCH_SIZE, episodes)
-        for chunk, (gi, start) in zip(batch, locs, strict=True):
-            np.testing.assert_array_equal(chunk.gains, groups[gi].gains[start:start + chunk.candidates])
-            seen.extend((gi, start + k) for k in range(chunk.candidates))
-    assert seen == [(g, k) for g, n in enumerate(sizes) for k in range(n)]
+        subenvs = sum(c.candidates * (b - a) for c, a, b in batch)
+        # A batch never exceeds batch_size (a piece never does: one candidate's episodes are cut too).
+        assert subenvs <= (batch_size or studies.DEFAULT_BATCH_SIZE)
+        for (chunk, e0, e1), (gi, c0, first) in zip(batch, locs, strict=True):
+            pieces += 1
+            assert first == e0 and 0 <= e0 < e1 <= episodes
+            assert chunk.candidates * (e1 - e0) <= piece_cap
+            np.testing.assert_array_equal(chunk.gains, groups[gi].gains[c0:c0 + chunk.candidates])
+            seen.extend((gi, c0 + k, e) for k in range(chunk.candidates) for e in range(e0, e1))
+    assert sorted(seen) == [(g, k, e) for g, n in enumerate(sizes) for k in range(n) for e in range(episodes)]
+    assert len(seen) == total  # each once
+    assert pieces >= -(-total // piece_cap)  # so about min_tasks pieces or more, where there is the work
