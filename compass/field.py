@@ -32,6 +32,10 @@ WMM2025_COEFFICIENTS_FILE = "wmm/WMM_2025.COF"
 
 _NANOTESLA = 1e-9
 
+WMM_ALTITUDE_RANGE = (-1000.0, 850_000.0)
+"""Heights above the WGS84 ellipsoid where the WMM is valid, m: 1 km below to 850 km above
+(Chulliat et al., The US/UK World Magnetic Model for 2025-2030, NOAA NCEI technical report, 2025)."""
+
 
 @dataclass(frozen=True)
 class EarthField:
@@ -99,7 +103,8 @@ class EarthField:
         date : datetime.date, datetime.datetime or float
             The date, or a decimal year such as 2027.5.
         altitude_m : float, optional
-            Height above the WGS84 ellipsoid, m (0 at sea level).
+            Height above the WGS84 ellipsoid, m (0 at sea level), within the model's domain
+            WMM_ALTITUDE_RANGE (-1 km to 850 km).
         allow_outside_model : bool, optional
             WMM2025 is valid from 2025.0 to 2030.0. Outside that a ValueError is raised unless this
             is True, in which case the model is extrapolated (its error grows quickly with time).
@@ -107,8 +112,9 @@ class EarthField:
         Raises
         ------
         ValueError
-            For a date outside the model's life (unless allowed), a position off the globe, or a
-            point where the model's horizontal intensity is zero.
+            For a date outside the model's life (unless allowed), a position off the globe, an
+            altitude outside the model's domain, or a point where the model's horizontal intensity
+            is zero.
         """
         lat = real_scalar("latitude_deg", latitude_deg)
         lon = real_scalar("longitude_deg", longitude_deg)
@@ -117,6 +123,10 @@ class EarthField:
             raise ValueError(f"latitude_deg must lie in [-90, 90] degrees, got {latitude_deg!r}")
         if not -180.0 <= lon <= 360.0:
             raise ValueError(f"longitude_deg must lie in [-180, 360] degrees, got {longitude_deg!r}")
+        low, high = WMM_ALTITUDE_RANGE
+        if not low <= alt <= high:
+            raise ValueError(f"altitude_m must lie in the WMM's domain [{low:g}, {high:g}] m (1 km below to "
+                             f"850 km above the WGS84 ellipsoid), got {altitude_m!r}")
         if not isinstance(allow_outside_model, bool):
             raise TypeError(f"allow_outside_model must be a bool, got {allow_outside_model!r}")
         year = decimal_year(date)

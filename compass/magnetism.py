@@ -121,6 +121,11 @@ class ShipMagnetism:
         and E are given. The free choices are lambda and the two fractions above; g and h (which
         enter no coefficient of sections 5 and 6) are set to 0. The pitch coefficient I is then fixed:
         I = J - 2 D tan I(dip). Where the field has no vertical component the induced fractions must be 0.
+
+        The coefficients must describe a compass: as the ship turns once, the compass heading must
+        turn once with it, always forwards (see :func:`usable_card`). Coefficients of order one or
+        more (a deviation beyond 90 deg, a permanent field stronger than the earth's horizontal
+        field) do not; they are refused, as are coefficients given in degrees by mistake.
         """
         if not isinstance(field, EarthField):
             raise TypeError(f"field must be an EarthField, got {type(field).__name__}")
@@ -136,6 +141,7 @@ class ShipMagnetism:
         if t == 0.0 and ((fi > 0 and (B or C)) or (fh > 0 and J)):
             raise ValueError("induced_fraction and heeling_induced_fraction must be 0 where the field has "
                              f"no vertical component (vertical={field.vertical!r}): nothing is induced")
+        _check_usable_card(A, B, C, D, E)
         a, e = lam * (1.0 + D) - 1.0, lam * (1.0 - D) - 1.0
         b, d = lam * (E - A), lam * (E + A)
         c = fi * lam * B / t if fi and B else 0.0
@@ -247,6 +253,58 @@ class DeviationCoefficients:
         out = {n: math.degrees(v) for n, v in zip("ABCDE", self.exact, strict=True)}
         out.update(J=self.J, I=self.I)
         return out
+
+
+_CARD_SAMPLES = 1440
+"""Magnetic headings (every 0.25 deg) at which :func:`usable_card` checks the exact relation."""
+
+
+def usable_card(A: float, B: float, C: float, D: float, E: float) -> bool:
+    """Whether exact coefficients A0..E0 give a compass heading that turns once, forwards, with the ship.
+
+    With magnetic heading zeta the exact relation (THEORY.md section 5) puts the horizontal field
+    at the compass, in the frame of the magnetic meridian, along (den, num) with
+    num = A + B sin zeta + C cos zeta + D sin 2 zeta + E cos 2 zeta and
+    den = 1 + B cos zeta - C sin zeta + D cos 2 zeta - E sin 2 zeta, so the deviation is
+    atan2(num, den) and the compass heading zeta - dev. A compass works when that heading turns
+    through exactly one revolution as zeta does, with d(zeta - dev)/d zeta > 0 everywhere (no
+    heading read twice); it fails when the curve (den, num) passes through or winds round the
+    origin (e.g. |B| >= 1: a permanent field at least the earth's horizontal field).
+    Checked on 1440 headings, with the derivative in closed form.
+
+    Parameters
+    ----------
+    A, B, C, D, E : float
+        Exact coefficients, dimensionless.
+
+    Returns
+    -------
+    bool
+    """
+    z = np.linspace(0.0, 2.0 * math.pi, _CARD_SAMPLES, endpoint=False)
+    s1, c1, s2, c2 = np.sin(z), np.cos(z), np.sin(2.0 * z), np.cos(2.0 * z)
+    num = A + B * s1 + C * c1 + D * s2 + E * c2
+    den = 1.0 + B * c1 - C * s1 + D * c2 - E * s2
+    d_num = B * c1 - C * s1 + 2.0 * D * c2 - 2.0 * E * s2
+    d_den = -B * s1 - C * c1 - 2.0 * D * s2 - 2.0 * E * c2
+    r2 = num * num + den * den
+    if not np.all(r2 > 1e-12):
+        return False
+    turning = 1.0 - (d_num * den - num * d_den) / r2  # d(zeta - dev) / d zeta
+    if not np.all(turning > 0.0):
+        return False
+    dev = np.arctan2(num, den)
+    winding = np.sum(np.angle(np.exp(1j * np.diff(np.append(dev, dev[0])))))
+    return bool(abs(winding) < math.pi)  # the deviation returns to itself without a whole turn
+
+
+def _check_usable_card(A: float, B: float, C: float, D: float, E: float) -> None:
+    if not usable_card(A, B, C, D, E):
+        raise ValueError(
+            f"the coefficients A={A!r}, B={B!r}, C={C!r}, D={D!r}, E={E!r} give no usable compass: with them "
+            "the compass heading does not turn once, forwards, as the ship turns (the exact relation "
+            "holds for a deviation within 90 deg). They are dimensionless, about the deviation in rad: "
+            "a coefficient of 10 deg is math.radians(10) = 0.1745")
 
 
 def poisson_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, m: tuple, p: tuple) -> tuple:

@@ -142,6 +142,44 @@ def _four_heading_inputs(horizontal: object, vertical: object, heel: object) -> 
     return big_h, big_z, alpha
 
 
+MAGNITUDE_RATIO_LIMIT = 10.0
+"""Largest factor between the field at the compass and the earth's field that a swing accepts.
+
+A ship's magnetism bends and scales the earth's field at a compass site (lambda of some 0.7 to
+1.3, permanent fields of a few microtesla at a compensated site): it does not multiply it by 10.
+A larger factor means readings and field in different units (microtesla against tesla: 1e6).
+"""
+
+
+def check_units(name: str, readings: NDArray[np.float64], field_name: str, field_size: float) -> None:
+    """Refuse readings whose typical magnitude is not within MAGNITUDE_RATIO_LIMIT of the field's.
+
+    Parameters
+    ----------
+    name : str
+        The readings' argument name (for the message).
+    readings : ndarray, shape (n, 3)
+        Field vectors at the compass, T.
+    field_name : str
+        The field's argument name(s) (for the message).
+    field_size : float
+        The magnitude of the earth's field they are measured in, T (> 0).
+
+    Raises
+    ------
+    ValueError
+        When the median magnitude of the readings differs from ``field_size`` by more than
+        MAGNITUDE_RATIO_LIMIT either way.
+    """
+    size = float(np.median(np.linalg.norm(readings, axis=-1)))
+    ratio = size / field_size
+    if not 1.0 / MAGNITUDE_RATIO_LIMIT <= ratio <= MAGNITUDE_RATIO_LIMIT:
+        raise ValueError(
+            f"{name} (median magnitude {size:.4g}) and {field_name} (magnitude {field_size:.4g}) differ by a "
+            f"factor of {ratio:.3g}: both must be in tesla (a ship's magnetism changes the field at the "
+            f"compass by far less than {MAGNITUDE_RATIO_LIMIT:g} times)")
+
+
 def four_heading(readings: ArrayLike, horizontal: float, vertical: float, heel: float) -> ShipMagnetism:
     """Poisson's twelve parameters from four cardinal headings and one heeled reading.
 
@@ -196,7 +234,8 @@ def four_heading(readings: ArrayLike, horizontal: float, vertical: float, heel: 
     ------
     ValueError, TypeError
         Readings not of shape (5, 3) or not finite; H <= 0; Z = 0; heel = 0 or
-        out of range.
+        out of range; readings and field of magnitudes more than
+        MAGNITUDE_RATIO_LIMIT apart (different units).
     """
     values = finite_array("readings", readings)
     if values.shape != (5, 3):
@@ -205,6 +244,7 @@ def four_heading(readings: ArrayLike, horizontal: float, vertical: float, heel: 
             f"X', Y', Z'), got shape {values.shape}"
         )
     big_h, big_z, alpha = _four_heading_inputs(horizontal, vertical, heel)
+    check_units("readings", values, "the field (horizontal, vertical)", math.hypot(big_h, big_z))
     return ShipMagnetism(*_four_heading_arrays(values, big_h, big_z, alpha))
 
 

@@ -216,6 +216,7 @@ class CourseKeepingVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs: Any) -> None:
         """Close the render window, if any."""
-        if self._renderer is not None:
+        # (getattr: gymnasium < 1.4 closes from __del__ an env whose __init__ refused its keywords.)
+        if getattr(self, "_renderer", None) is not None:
             self._renderer.close()
             self._renderer = None

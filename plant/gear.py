@@ -39,7 +39,8 @@ class SteeringGear:
     Parameters
     ----------
     rudder_limit : float, optional
-        Largest rudder angle either side, rad (> 0; +inf for none). Default 35 deg.
+        Largest rudder angle either side, rad (0 < limit <= pi/2: a rudder turned beyond 90 deg
+        steers the other way; +inf for no limit, an analysis gear). Default 35 deg.
     rate_limit : float, optional
         Largest rudder rate, rad/s (> 0; +inf for none). Default 65 deg / 28 s.
     time_constant : float, optional
@@ -55,6 +56,9 @@ class SteeringGear:
         for name in ("rudder_limit", "rate_limit"):
             value = real_scalar(name, getattr(self, name), positive=True, allow_inf=True)
             object.__setattr__(self, name, value)
+        if math.isfinite(self.rudder_limit) and self.rudder_limit > 0.5 * math.pi:
+            raise ValueError(f"rudder_limit must be at most pi/2 rad (90 deg; rad, not deg) or inf for no "
+                             f"limit, got {self.rudder_limit!r} ({math.degrees(self.rudder_limit):.4g} deg)")
         object.__setattr__(
             self, "time_constant", real_scalar("time_constant", self.time_constant, nonnegative=True)
         )

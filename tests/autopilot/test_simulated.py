@@ -33,7 +33,7 @@ MARINER = plant.presets.get("mariner")
 
 # A quick first-order ship (closed loop settles in ~40 s) with a gear that never saturates.
 LINEAR_SHIP = plant.Ship(plant.NomotoFirstOrder(K=0.2, T=20.0),
-                         plant.SteeringGear(rudder_limit=100.0, rate_limit=math.inf, time_constant=0.0),
+                         plant.SteeringGear(rudder_limit=0.5 * math.pi, rate_limit=math.inf),
                          MARINER.motions, MARINER.length, MARINER.speed, "linear")
 
 PERFECT = dict(magnetism=compass.ShipMagnetism.none(), magnetometer=compass.Magnetometer.perfect(),

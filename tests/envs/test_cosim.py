@@ -32,14 +32,14 @@ def _run(env, policy, seed=0):
 def test_pd_return_equals_the_analytic_cost(ship_name):
     """Linear loop (ideal gear, perfect compass, calm sea, small dt): -return = autopilot.cost's J."""
     ship = dataclasses.replace(plant.presets.get(ship_name),
-                               gear=plant.SteeringGear(rudder_limit=math.pi, rate_limit=math.inf))
+                               gear=plant.SteeringGear(rudder_limit=0.5 * math.pi, rate_limit=math.inf))
     step, weight = math.radians(10.0), 0.1
     pd = autopilot.tune(ship, weight=weight, step=step).controller
-    pd = autopilot.PDAutopilot(pd.gain, pd.derivative_time, rudder_limit=math.pi)
+    pd = autopilot.PDAutopilot(pd.gain, pd.derivative_time, rudder_limit=0.5 * math.pi)
     env = CourseKeepingEnv(ship=ship, magnetism=compass.ShipMagnetism.none(),
                            sea_state=plant.SeaState.calm(), dt=0.1, episode_duration=250.0,
                            scenario=Scenario.fixed(0.7, step), weight=weight, **PERFECT)
-    ret, info = _run(env, pd.policy(rudder_limit=math.pi))
+    ret, info = _run(env, pd.policy(rudder_limit=0.5 * math.pi))
     analytic = autopilot.cost(ship, pd, weight=weight, step=step)
     # The sampled loop (dt = 0.1 s) is within about 1e-4 of the continuous J: at the optimal gains J is
     # stationary, so the sampling's small shift of effort between the two parts (about 0.3 %) cancels.
