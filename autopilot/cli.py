@@ -280,21 +280,69 @@ def _field(args: argparse.Namespace, default_position: tuple[float, float] | Non
         if args.latitude is None or args.longitude is None:
             raise UserError("--latitude and --longitude must be given together")
         lat, lon = args.latitude, args.longitude
-    return _wmm(lat, lon, args.date)
+    return _wmm(lat, lon, args.date, args.allow_outside_wmm)
 
 
-def _wmm(latitude_deg: float, longitude_deg: float, date: _dt.date | float | None) -> Any:
-    """WMM2025 at a place on ``date`` (None: today), with a hint when today is outside the model's life."""
+def today() -> _dt.date:
+    """Today's date: the default date of the WMM field."""
+    return _dt.date.today()
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (the command goes on)."""
+    sys.stderr.write(f"lubberline: warning: {' '.join(message.split())}\n")
+
+
+def _as_date(when: _dt.date | float) -> str:
+    """A date or decimal year as YYYY-MM-DD (a decimal year also as itself)."""
+    if isinstance(when, _dt.date):
+        return when.isoformat()
+    year = math.floor(when)
+    start = _dt.date(year, 1, 1) if 1 <= year <= 9999 else None
+    if start is None:
+        return f"{when:g}"
+    days = (_dt.date(year + 1, 1, 1) - start).days if year < 9999 else 365
+    return f"{(start + _dt.timedelta(days=(when - year) * days)).isoformat()} ({when:g})"
+
+
+def _wmm(latitude_deg: float, longitude_deg: float, date: _dt.date | float | None,
+         allow_outside: bool = False) -> Any:
+    """WMM2025 at a place on ``date`` (None: today).
+
+    Today beyond the model's life extrapolates it with one warning line (the default must never
+    fail); an explicit date beyond it is refused unless ``allow_outside`` (--allow-outside-wmm).
+    """
     import compass
+    from compass.field import wmm_life_span
 
-    when = _dt.date.today() if date is None else date
-    try:
-        return compass.EarthField.from_wmm(latitude_deg, longitude_deg, when)
-    except ValueError as exc:
-        if date is None and "outside the life" in str(exc):
-            raise UserError(f"today ({when}) lies outside the life of the World Magnetic Model WMM2025 "
-                            "(2025.0 to 2030.0): pass --date with a date inside it") from None
-        raise
+    when = today() if date is None else date
+    start, end = wmm_life_span()
+    inside = start <= compass.decimal_year(when) <= end
+    life = f"{_as_date(float(start)).split(' ')[0]} to {_as_date(float(end)).split(' ')[0]}"
+    if not inside:
+        if date is None:
+            warn(f"today ({_as_date(when)}) lies beyond the validity of the World Magnetic Model WMM2025 "
+                 f"({life}): the field is extrapolated (its error grows with time); pass --date for a date "
+                 "within it")
+        elif not allow_outside:
+            raise UserError(f"--date {_as_date(when)} lies outside the validity of the World Magnetic Model "
+                            f"WMM2025 ({life}); pass --allow-outside-wmm to extrapolate the model anyway")
+        else:
+            warn(f"--date {_as_date(when)} lies outside WMM2025's validity ({life}): the field is "
+                 "extrapolated (--allow-outside-wmm)")
+    return compass.EarthField.from_wmm(latitude_deg, longitude_deg, when, allow_outside_model=not inside)
+
+
+def _steering_field(field: Any, args: argparse.Namespace) -> None:
+    """Refuse a field in the WMM's blackout zone (unless --allow-blackout), warn in its caution zone."""
+    h = field.horizontal / _MICRO
+    if field.in_blackout_zone and not args.allow_blackout:
+        raise UserError(f"the horizontal field here is H = {h:.3g} uT, below 2 uT (the WMM's blackout zone "
+                        "round the magnetic poles): a magnetic compass is unusable; pass --allow-blackout to "
+                        "simulate it anyway")
+    if field.in_blackout_zone or field.in_caution_zone:
+        warn(f"the horizontal field here is H = {h:.3g} uT, below 6 uT (the WMM's caution zone near the "
+             "magnetic poles): compass headings are degraded")
 
 
 def _read_csv(path: str, columns: Sequence[str]) -> dict[str, NDArray[np.float64]]:
@@ -599,16 +647,23 @@ def cmd_swing(args: argparse.Namespace, out: io.TextIOBase) -> int:
     psi, roll, pitch = (np.radians(table[c]) for c in ("heading_deg", "roll_deg", "pitch_deg"))
     earth = field.body(psi, roll, pitch)
     measured = np.column_stack([table[c] for c in ("bx_uT", "by_uT", "bz_uT")]) * _MICRO
+    _check_swing_units(table["heading_deg"], measured, field)
     notes: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", swing.PoorlyConditionedSwingWarning)
         try:
             fit = swing.least_squares(earth, measured, lumped=args.lumped)
         except swing.UnidentifiableSwingError as exc:
-            raise UserError(str(exc)) from None
+            raise UserError(str(exc).replace("pass lumped=True", "pass --lumped")) from None
+        except ValueError as exc:
+            if "singular" not in str(exc):
+                raise
+            raise UserError(f"the swing's fit is singular (I + S, the soft iron, has no inverse: {exc}); "
+                            "the readings bx_uT, by_uT, bz_uT do not follow the earth's field as the ship "
+                            "turns") from None
     for w in caught:
         if issubclass(w.category, swing.PoorlyConditionedSwingWarning):
-            notes.append(str(w.message))
+            notes.append(str(w.message).replace("lumped=True", "--lumped"))
     names = swing.PARAMETER_NAMES
     values, errors = fit.parameters, fit.standard_errors
     units = [1.0] * 9 + [_MICRO] * 3
@@ -651,6 +706,26 @@ def cmd_swing(args: argparse.Namespace, out: io.TextIOBase) -> int:
     }
     _emit(args, "\n".join(lines), data, out)
     return EXIT_OK
+
+
+def _check_swing_units(heading_deg: NDArray[np.float64], measured: NDArray[np.float64], field: Any) -> None:
+    """Refuse a swing log whose magnitudes do not fit the field at its place and date, or whose
+    headings look like radians."""
+    from compass.swing import MAGNITUDE_RATIO_LIMIT
+
+    total = field.total
+    ratio = np.linalg.norm(measured, axis=1) / total
+    bad = np.flatnonzero(~((ratio >= 1.0 / MAGNITUDE_RATIO_LIMIT) & (ratio <= MAGNITUDE_RATIO_LIMIT)))
+    if bad.size:
+        i = int(bad[0])
+        raise UserError(
+            f"reading {i + 1} (bx_uT, by_uT, bz_uT) has magnitude {ratio[i] * total / _MICRO:.4g} uT against "
+            f"the earth's field of {total / _MICRO:.4g} uT at this place and date ({bad.size} readings off "
+            f"by more than {MAGNITUDE_RATIO_LIMIT:g} times): the columns must be in microtesla")
+    if heading_deg.size >= 4 and float(np.max(np.abs(heading_deg))) <= 2.0 * math.pi:
+        raise UserError(f"heading_deg spans only {np.min(heading_deg):.3g} to {np.max(heading_deg):.3g}: a "
+                        "swing turns the ship through all headings; give the headings in degrees, not "
+                        "radians")
 
 
 def _coefficients_with_errors(fit: Any, field: Any) -> tuple[dict[str, float], dict[str, float]]:
@@ -708,6 +783,7 @@ def _env_keywords(args: argparse.Namespace, ship: Any, field: Any, initial_headi
         "episode_duration": duration,
         "scenario": envs.Scenario.fixed(initial_heading, course_change),
         "weight": args.weight,
+        "allow_blackout": args.allow_blackout,
     }
     return kw
 
@@ -767,6 +843,7 @@ def cmd_simulate(args: argparse.Namespace, out: io.TextIOBase) -> int:
     if abs(args.course_change_deg) > 180.0:
         raise UserError(f"--course-change-deg must lie within +-180 deg, got {args.course_change_deg:g}")
     field = _field(args, default_position=DEMO_PORT[1:])
+    _steering_field(field, args)
     step = change if change != 0.0 else math.radians(10.0)
     controller, tuned = _controller(args, ship, step)
     kw = _env_keywords(args, ship, field, math.radians(args.initial_heading_deg), change, args.duration_s)
@@ -844,14 +921,15 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
     if (args.latitude is None) != (args.longitude is None):
         raise UserError("--latitude and --longitude must be given together")
     place = DEMO_PORT[0] if args.latitude is None else f"{lat:g} N, {lon:g} E"
-    when = _dt.date.today() if args.date is None else args.date
-    field = _wmm(lat, lon, args.date)
+    when = today() if args.date is None else args.date
+    field = _wmm(lat, lon, args.date, args.allow_outside_wmm)
+    _steering_field(field, args)
     sea = plant.SeaState(significant_height=SEA_STATES["moderate"][0], peak_period=SEA_STATES["moderate"][1],
                          direction=math.radians(150.0))
     result = tuning.tune(ship, weight=args.weight, step=change)
     kw = {"ship": ship, "field": field, "deviation_card": DEMO_DEVIATION_CARD, "sea_state": sea,
           "dt": 1.0, "episode_duration": args.duration_s, "weight": args.weight,
-          "scenario": envs.Scenario.fixed(initial, change)}
+          "scenario": envs.Scenario.fixed(initial, change), "allow_blackout": args.allow_blackout}
     progress = Progress(2 * _progress_total(round(args.duration_s)), "demo: simulating")
     try:
         run = run_course_change(result.controller, args.episodes, args.seed, kw, progress)
@@ -1032,6 +1110,7 @@ def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
     ship = _ship(args.ship)
     courses = _courses(args)
     field = _field(args, default_position=DEMO_PORT[1:])
+    _steering_field(field, args)
     controller, _ = _controller(args, ship, math.radians(10.0))
     executor = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
     progress = Progress(1, "deviation-impact study")
@@ -1040,7 +1119,8 @@ def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
             ship, controller, courses=[math.radians(c) for c in courses], modes=args.modes,
             deviation_card=args.deviation_card, field=field, sea_state=_sea_state(args),
             episodes=args.episodes, seed=args.seed, duration=args.duration_s, dt=args.dt_s,
-            weight=args.weight, batch_size=args.batch_size, executor=executor, progress=progress)
+            weight=args.weight, batch_size=args.batch_size, executor=executor, progress=progress,
+            env_kwargs={"allow_blackout": args.allow_blackout})
     finally:
         progress.close()
         if executor is not None:
@@ -1126,12 +1206,16 @@ def _add_field(p: argparse.ArgumentParser, *, default_note: str) -> None:
                    help="vertical intensity Z, uT (down positive)")
     g.add_argument("--declination-deg", type=_finite, metavar="DEG",
                    help="declination (variation) with --horizontal-uT, deg east (default 0)")
+    g.add_argument("--allow-outside-wmm", action="store_true",
+                   help="extrapolate WMM2025 to a --date outside its validity (2025-2030)")
 
 
 def _add_sim(p: argparse.ArgumentParser, heading_mode: bool = True) -> None:
     import envs
 
     g = p.add_argument_group("co-simulation")
+    g.add_argument("--allow-blackout", action="store_true",
+                   help="sail where the horizontal field is below 2 uT (the WMM's blackout zone) anyway")
     g.add_argument("--sea", choices=tuple(SEA_STATES), default="moderate",
                    help="named sea state (default moderate: Hs 2.5 m, Tp 8 s); "
                         + ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items()))
@@ -1251,7 +1335,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--latitude", type=_finite, metavar="DEG",
                    help="another place than Southampton, deg north")
     p.add_argument("--longitude", type=_finite, metavar="DEG", help="with --latitude, deg east")
-    p.add_argument("--date", type=_date, metavar="DATE", help="date YYYY-MM-DD (default today)")
+    p.add_argument("--date", type=_date, metavar="DATE",
+                   help="date YYYY-MM-DD (default today; beyond WMM2025's validity the field is "
+                        "extrapolated)")
+    p.add_argument("--allow-outside-wmm", action="store_true",
+                   help="extrapolate WMM2025 to a --date outside its validity (2025-2030)")
+    p.add_argument("--allow-blackout", action="store_true",
+                   help="sail where the horizontal field is below 2 uT (the WMM's blackout zone) anyway")
     _add_common(p)
     p.set_defaults(func=cmd_demo)
 
@@ -1355,6 +1445,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _pole_warning() -> type[Warning]:
+    from compass import MagneticPoleWarning
+
+    return MagneticPoleWarning
+
+
 def main(argv: Sequence[str] | None = None, stdout: io.TextIOBase | None = None) -> int:
     """Run the command line; return the process exit status (0 done, 2 a user's mistake).
 
@@ -1373,10 +1469,13 @@ def main(argv: Sequence[str] | None = None, stdout: io.TextIOBase | None = None)
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help and --version
             return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USER_ERROR
-        if args.command is None:
-            parser.print_help(out)
-            return EXIT_OK
-        return args.func(args, out)
+        if args.command is None:  # a command is required: the help, as for any usage error
+            parser.print_help(sys.stderr)
+            return EXIT_USER_ERROR
+        with warnings.catch_warnings():
+            # The commands print their own one-line warning where the compass is near a magnetic pole.
+            warnings.filterwarnings("ignore", category=_pole_warning())
+            return args.func(args, out)
     except UserError as exc:
         if debug:
             raise

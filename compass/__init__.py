@@ -4,7 +4,7 @@ compass imports nothing else of lubberline (see DESIGN.md, layering).
 """
 
 from .deviation import DeviationAnalysis, analyse_deviation, coefficient_names, exact_deviation
-from .field import EarthField, body_field_xyz, decimal_year
+from .field import EarthField, MagneticPoleWarning, body_field_xyz, decimal_year
 from .frames import (
     body_to_level,
     body_to_level_xy,
@@ -41,6 +41,7 @@ __all__ = [
     "EarthField",
     "ElectronicCompass",
     "Inclinometer",
+    "MagneticPoleWarning",
     "Magnetometer",
     "ShipMagnetism",
     "accelerometer_attitude",

@@ -32,6 +32,19 @@ WMM2025_COEFFICIENTS_FILE = "wmm/WMM_2025.COF"
 
 _NANOTESLA = 1e-9
 
+BLACKOUT_HORIZONTAL = 2e-6
+"""Horizontal intensity below which a magnetic compass is unreliable, T: the WMM's "blackout zone"
+(H < 2000 nT) round the magnetic poles (Chulliat et al. 2025, NOAA NCEI technical report)."""
+
+CAUTION_HORIZONTAL = 6e-6
+"""Horizontal intensity below which a magnetic compass degrades, T: the WMM's "caution zone"
+(2000 nT <= H < 6000 nT), same source."""
+
+
+class MagneticPoleWarning(UserWarning):
+    """The horizontal field is in the WMM's caution zone (H < 6 uT): compass headings degrade."""
+
+
 WMM_ALTITUDE_RANGE = (-1000.0, 850_000.0)
 """Heights above the WGS84 ellipsoid where the WMM is valid, m: 1 km below to 850 km above
 (Chulliat et al., The US/UK World Magnetic Model for 2025-2030, NOAA NCEI technical report, 2025)."""
@@ -145,6 +158,16 @@ class EarthField:
 
     # -- derived quantities ----------------------------------------------------------------------------
     @property
+    def in_blackout_zone(self) -> bool:
+        """True when H < BLACKOUT_HORIZONTAL (2 uT): a magnetic compass is unusable here."""
+        return self.horizontal < BLACKOUT_HORIZONTAL
+
+    @property
+    def in_caution_zone(self) -> bool:
+        """True when BLACKOUT_HORIZONTAL <= H < CAUTION_HORIZONTAL (2 to 6 uT): headings degrade."""
+        return BLACKOUT_HORIZONTAL <= self.horizontal < CAUTION_HORIZONTAL
+
+    @property
     def inclination(self) -> float:
         """Dip I, rad, tan I = Z / H (positive when the field points down)."""
         return math.atan2(self.vertical, self.horizontal)
@@ -227,6 +250,18 @@ def decimal_year(date: _dt.date | float) -> float:
 
 
 @lru_cache(maxsize=1)
+def wmm_life_span() -> tuple[float, float]:
+    """The decimal years (start, end) within which WMM2025 is valid (from its coefficient file).
+
+    Returns
+    -------
+    (float, float)
+        2025.0 and 2030.0.
+    """
+    start, end = _wmm2025().life_span
+    return float(start), float(end)
+
+
 def _wmm2025():
     """The pygeomag WMM2025 model, loaded once (reading the coefficient file costs milliseconds)."""
     from pygeomag import GeoMag  # imported here: only from_wmm needs it

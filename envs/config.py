@@ -30,13 +30,17 @@ Default choices and why:
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from numbers import Integral
 from typing import Any
+
+import numpy as np
 
 import compass
 import plant
@@ -62,6 +66,13 @@ DEFAULT_DEVIATION_CARD = {"A": 0.5, "B": 3.0, "C": -2.0, "D": 1.5, "E": 0.5, "J"
 
 DEFAULT_WEIGHT = 0.1
 """Default lambda of the cost integrand e^2 + lambda delta^2."""
+
+MIN_DT = 1e-3
+"""Shortest control period, s (1 kHz, beyond any marine autopilot's loop; a shorter one makes the
+compass-differentiated rate of turn and the episode's step count meaningless)."""
+
+MAX_WEIGHT = 1e6
+"""Largest rudder weight lambda: beyond it J is the rudder's alone (and overflows towards inf)."""
 
 NOISE_CHANNELS = 6
 """Standard-normal draws per step and sub-environment: magnetometer x, y, z, roll, pitch, rate gyro."""
@@ -269,6 +280,48 @@ def _instance(name: str, value: object, cls: type, what: str) -> Any:
     return value
 
 
+def _check_horizontal_field(field_: compass.EarthField, allow_blackout: object) -> None:
+    """Refuse the WMM's blackout zone (unless allowed) and warn in its caution zone."""
+    if not isinstance(allow_blackout, bool):
+        raise TypeError(f"allow_blackout must be a bool, got {allow_blackout!r}")
+    h = field_.horizontal
+    if field_.in_blackout_zone and not allow_blackout:
+        raise ValueError(f"the field's horizontal intensity H = {h * 1e6:.3g} uT is below 2 uT (the WMM's "
+                         "blackout zone round the magnetic poles): a magnetic compass is unusable here; pass "
+                         "allow_blackout=True to simulate it anyway")
+    if field_.in_blackout_zone or field_.in_caution_zone:
+        warnings.warn(f"the field's horizontal intensity H = {h * 1e6:.3g} uT is below 6 uT (the WMM's "
+                      "caution zone near the magnetic poles): compass headings are degraded",
+                      compass.MagneticPoleWarning, stacklevel=4)
+
+
+def _check_magnetism(magnetism: compass.ShipMagnetism, field_: compass.EarthField) -> None:
+    """Refuse a ship magnetism that leaves no usable compass at this field (lambda <= 0, a wound card)."""
+    try:
+        co = magnetism.coefficients(field_)
+    except ValueError as exc:
+        raise ValueError(f"magnetism gives no usable compass at this field: {exc}") from exc
+    if not compass.magnetism.usable_card(*co.exact):
+        raise ValueError("magnetism gives no usable compass at this field: its exact coefficients "
+                         f"(A..E = {[round(math.degrees(v), 2) for v in co.exact]} deg) do not let the "
+                         "compass heading turn once, forwards, with the ship")
+
+
+def _check_range(magnetometer: compass.Magnetometer, magnetism: compass.ShipMagnetism,
+                 field_: compass.EarthField) -> None:
+    """Refuse a magnetometer whose range lies below the field at the compass on some level heading."""
+    if math.isinf(magnetometer.limit):
+        return
+    psi = np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)
+    level = np.zeros_like(psi)
+    unlimited = dataclasses.replace(magnetometer, limit=math.inf, resolution=0.0, noise=0.0)
+    biggest = float(np.max(np.abs(unlimited.measure(magnetism.apply(field_.body(psi, level, level))))))
+    if biggest >= magnetometer.limit:
+        raise ValueError(f"magnetometer.limit (its range, +-{magnetometer.limit:.4g} T) lies below the field "
+                         f"at the compass ({biggest:.4g} T on some level heading): its readings saturate and "
+                         "the heading is wrong; give a range above the field")
+
+
 @dataclass(frozen=True, eq=False)
 class CourseKeepingConfig:
     """Everything one course-keeping co-simulation needs, resolved and validated.
@@ -371,8 +424,15 @@ class CourseKeepingConfig:
         gyro: RateGyro | None = None,
         randomise: Randomisation | bool | None = None,
         wave_components: int = 16,
+        allow_blackout: bool = False,
     ) -> CourseKeepingConfig:
-        """Resolve and validate the environments' keywords (documented in CourseKeepingEnv)."""
+        """Resolve and validate the environments' keywords (documented in CourseKeepingEnv).
+
+        Where the field's horizontal intensity is below 6 uT (the WMM's caution zone round the
+        magnetic poles) a :class:`compass.MagneticPoleWarning` is emitted; below 2 uT (its
+        blackout zone, where a magnetic compass is unusable) the field is refused unless
+        ``allow_blackout=True``.
+        """
         # ship
         if isinstance(ship, str):
             names = tuple(plant.presets.names())
@@ -405,6 +465,7 @@ class CourseKeepingConfig:
                 field_ = _wmm_field(lat, lon, when)
             except (ValueError, TypeError) as exc:
                 raise type(exc)(f"position={position!r}, date={date!r}: {exc}") from exc
+        _check_horizontal_field(field_, allow_blackout)
         # magnetism
         card = None
         if magnetism is not None:
@@ -412,6 +473,7 @@ class CourseKeepingConfig:
                 raise ValueError("give either magnetism or deviation_card, not both; got magnetism="
                                  f"{magnetism!r}, deviation_card={deviation_card!r}")
             magnetism_ = _instance("magnetism", magnetism, compass.ShipMagnetism, "a compass.ShipMagnetism")
+            _check_magnetism(magnetism_, field_)
         else:
             card = _card(DEFAULT_DEVIATION_CARD if deviation_card is None else deviation_card)
             try:
@@ -427,6 +489,7 @@ class CourseKeepingConfig:
                          if inclinometer is None else
                          _instance("inclinometer", inclinometer, compass.Inclinometer,
                                    "a compass.Inclinometer"))
+        _check_range(magnetometer_, magnetism_, field_)
         mode = _choice("heading_mode", heading_mode, HEADING_MODES)
         if mode == "calibrated":
             if calibration is None:
@@ -442,6 +505,9 @@ class CourseKeepingConfig:
                _instance("sea_state", sea_state, plant.SeaState, "a plant.SeaState"))
         # time
         dt_ = _real("dt", dt, positive=True)
+        if dt_ < MIN_DT:
+            raise ValueError(f"dt must be at least {MIN_DT:g} s (a control period; the compass-"
+                             f"differentiated rate of turn divides by it), got {dt!r}")
         if dt_ > 10.0:
             raise ValueError(f"dt must be at most 10 s (a control period, not a voyage), got {dt!r}")
         if episode_steps is not None:
@@ -461,6 +527,9 @@ class CourseKeepingConfig:
         scenario_ = (Scenario() if scenario is None else
                      _instance("scenario", scenario, Scenario, "an envs.Scenario"))
         weight_ = _real("weight", weight, nonnegative=True)
+        if weight_ > MAX_WEIGHT:
+            raise ValueError(f"weight must be at most {MAX_WEIGHT:g} (lambda, the rudder's weight against "
+                             f"the course error's), got {weight!r}")
         rate = _choice("rate_source", rate_source, RATE_SOURCES)
         gyro_ = RateGyro() if gyro is None else _instance("gyro", gyro, RateGyro, "an envs.RateGyro")
         if randomise is None or randomise is False:

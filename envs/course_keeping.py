@@ -28,6 +28,44 @@ def check_render_mode(render_mode: object) -> str | None:
     return render_mode
 
 
+def float_actions(name: str, value: object) -> NDArray[np.float64]:
+    """Rudder commands ``value`` as a float64 array, or a TypeError naming ``name``.
+
+    Numbers (ints, floats, or an object array holding numbers) are accepted; strings, booleans,
+    None and objects that are not numbers are refused, before anything is stepped.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message ("action", "actions").
+    value : array_like
+        The commands, fractions of the rudder limit.
+
+    Returns
+    -------
+    ndarray of float64
+        Same shape as ``value``.
+
+    Raises
+    ------
+    TypeError
+        When ``value`` does not hold numbers.
+    """
+    raw = np.asarray(value)
+    if raw.dtype.kind in "iuf":
+        return raw.astype(np.float64, copy=False)
+    if raw.dtype.kind == "O":
+        try:
+            converted = raw.astype(np.float64)
+        except (TypeError, ValueError):
+            converted = None
+        if converted is not None and all(isinstance(v, int | float | np.integer | np.floating)
+                                         and not isinstance(v, bool | np.bool_) for v in raw.flat):
+            return converted
+    raise TypeError(f"{name} must hold numbers (rudder commands, fractions of the limit in [-1, 1]), got "
+                    f"{value!r} (a {type(value).__name__} of dtype {raw.dtype})")
+
+
 class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """A ship on an ordered course, steered by a policy that reads an electronic compass.
 
@@ -106,14 +144,18 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     field : compass.EarthField, optional
         The earth's field; or ``position=(latitude_deg, longitude_deg)`` and ``date``
         (datetime.date or decimal year) for WMM2025. Default: WMM2025 at 51.0 N, 1.5 E on
-        2026-01-01.
+        2026-01-01. Where the horizontal intensity is below 6 uT (near the magnetic poles) a
+        compass.MagneticPoleWarning is emitted; below 2 uT the field is refused unless
+        ``allow_blackout=True``.
     magnetism : compass.ShipMagnetism, optional
         The ship's magnetism at the compass; or ``deviation_card``: a mapping of A..E in
         degrees (and J, dimensionless) or a sequence (A, B, C, D, E[, J]), turned into a
         ShipMagnetism by ``ShipMagnetism.from_coefficients``. Default card A 0.5, B 3, C -2,
-        D 1.5, E 0.5 deg, J 1.
+        D 1.5, E 0.5 deg, J 1. Refused when it leaves no usable compass at the field
+        (lambda <= 0, or a compass heading that does not turn once with the ship).
     magnetometer : compass.Magnetometer, optional
-        Default: noise 0.05 uT per axis, range +-100 uT.
+        Default: noise 0.05 uT per axis, range +-100 uT; a range below the field at the compass
+        is refused.
     inclinometer : compass.Inclinometer, optional
         Default: 0.1 deg noise on roll and pitch.
     heading_mode : str
@@ -122,13 +164,13 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     sea_state : plant.SeaState, optional
         Default: Hs 2.5 m, Tp 8 s (JONSWAP), from 045 deg.
     dt : float
-        Control period, s (default 1.0).
+        Control period, s (default 1.0; from 1e-3 to 10).
     episode_duration : float, optional
         Episode length, s (default 600); or ``episode_steps``.
     scenario : envs.Scenario, optional
         Initial heading and course change distributions.
     weight : float
-        lambda (default 0.1).
+        lambda (default 0.1; from 0 to 1e6).
     rate_source : {"gyro", "compass"}
         Observation 1 from a rate gyro (``gyro``: envs.RateGyro) or the differentiated compass.
     randomise : envs.Randomisation, True or None
@@ -136,6 +178,8 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         moderate default).
     wave_components : int
         Sinusoids per sea (default 16).
+    allow_blackout : bool
+        Simulate a field in the WMM's blackout zone (H < 2 uT) anyway (default False).
 
     Every invalid keyword raises a ValueError or TypeError naming it, at construction.
     """
@@ -172,7 +216,7 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Advance one control period dt with the rudder command ``action`` (fraction of the limit)."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64)
+        a = float_actions("action", action)
         if a.size != 1:
             raise ValueError(f"action must hold one number (shape (1,)), got shape {a.shape}")
         a = a.reshape(1)

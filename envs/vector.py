@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from .config import CourseKeepingConfig
 from .cosim import INFO_KEYS, CoSim
-from .course_keeping import RENDER_MODES, check_render_mode
+from .course_keeping import RENDER_MODES, check_render_mode, float_actions
 
 
 class CourseKeepingVectorEnv(VectorEnv):
@@ -111,9 +111,19 @@ class CourseKeepingVectorEnv(VectorEnv):
         batch; the infos hold the reset sub-environments (masks ``_key`` say which).
         """
         seeds = self._seeds(seed)
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"options must be None or a dict (the only key is 'reset_mask'), got {options!r}")
+        unknown = sorted(set(options or {}) - {"reset_mask"})
+        if unknown:
+            raise ValueError(f"options has unknown keys {unknown}; the only one is 'reset_mask' (a bool "
+                             f"array of shape ({self.num_envs},))")
+        mask = None if options is None else options.get("reset_mask")
+        if (mask is not None and isinstance(mask, np.ndarray) and mask.dtype == np.bool_
+                and mask.shape == (self.num_envs,) and self._started and not mask.any()):
+            # Nothing to reset (as gymnasium's SyncVectorEnv): the current batch, no infos.
+            return self._last_obs.copy(), {}
         if isinstance(seed, Integral) and not isinstance(seed, bool):
             super().reset(seed=int(seed))
-        mask = None if options is None else options.get("reset_mask")
         if mask is not None:
             if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
                 raise ValueError("options['reset_mask'] must be a bool numpy array of shape "
@@ -161,7 +171,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         """Step every sub-environment; those that truncated at the last step are reset instead."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(actions, dtype=np.float64)
+        a = float_actions("actions", actions)
         if a.size != self.num_envs:
             raise ValueError(f"actions must hold {self.num_envs} numbers (shape ({self.num_envs}, 1)), "
                              f"got shape {a.shape}")

@@ -109,10 +109,11 @@ def test_help_of_each_command_has_examples(command: str, capsys: pytest.CaptureF
     assert "--json" in out
 
 
-def test_no_command_prints_help() -> None:
+def test_no_command_prints_help_and_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
     code, text = run([])
-    assert code == 0
-    assert "demo" in text and "swing" in text
+    assert code == cli.EXIT_USER_ERROR and text == ""
+    err = capsys.readouterr().err
+    assert err.startswith("usage: lubberline") and "demo" in err and "swing" in err
 
 
 @pytest.mark.parametrize(
@@ -141,16 +142,19 @@ def test_user_errors_give_one_line_and_exit_2(argv: list[str], fragments: tuple[
     assert_one_line_error(capsys, code, *fragments)
 
 
-def test_today_outside_the_field_model_asks_for_a_date(monkeypatch: pytest.MonkeyPatch,
-                                                       capsys: pytest.CaptureFixture[str]) -> None:
-    class After(datetime.date):
-        @classmethod
-        def today(cls) -> datetime.date:
-            return datetime.date(2031, 1, 1)
-
-    monkeypatch.setattr(cli._dt, "date", After)
-    code = cli.main(["demo", "--no-plot"])
-    assert_one_line_error(capsys, code, "today (2031-01-01)", "pass --date")
+def test_today_beyond_the_field_model_extrapolates_with_one_warning(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    # The README's first command must keep working after WMM2025's life: the default date extrapolates.
+    monkeypatch.setattr(cli, "today", lambda: datetime.date(2031, 1, 1))
+    code = cli.main(["demo", "--no-plot", "--episodes", "1", "--duration-s", "30", "--json"])
+    captured = capsys.readouterr()
+    assert code == cli.EXIT_OK
+    assert captured.err.count("\n") == 1
+    assert captured.err.startswith("lubberline: warning: today (2031-01-01)")
+    assert "extrapolated" in captured.err and "2030-01-01" in captured.err
+    assert json.loads(captured.out)["field"]["horizontal_uT"] == pytest.approx(
+        compass.EarthField.from_wmm(cli.DEMO_PORT[1], cli.DEMO_PORT[2], datetime.date(2031, 1, 1),
+                                    allow_outside_model=True).horizontal * 1e6, rel=1e-12)
 
 
 def test_debug_environment_variable_shows_the_traceback(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -316,7 +320,8 @@ def test_level_swing_needs_lumped(tmp_path: Path, capsys: pytest.CaptureFixture[
     write_swing(path, level=True)
     field_args = ["--horizontal-uT", str(FIELD_UT[0]), "--vertical-uT", str(FIELD_UT[1])]
     code = cli.main(["swing", str(path), *field_args])
-    assert_one_line_error(capsys, code, "one plane", "lumped")
+    err = assert_one_line_error(capsys, code, "one plane", "pass --lumped")
+    assert "lumped=True" not in err
     data = run_json(["swing", str(path), *field_args, "--lumped"])
     assert len(data["lumped"]) == 3 and data["warnings"]
     assert data["parameters"]["c"] == 0.0
