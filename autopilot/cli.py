@@ -75,6 +75,11 @@ SEA_STATES: dict[str, tuple[float, float]] = {
 SWING_COLUMNS = ("heading_deg", "roll_deg", "pitch_deg", "bx_uT", "by_uT", "bz_uT")
 """Columns of the swing CSV (see ``lubberline swing --help``)."""
 
+SWING_MIN_SINGULAR_VALUE = 0.1
+"""Smallest singular value of a swing's fitted I + S that ``lubberline swing`` accepts: a ship's soft
+iron scales the field at the compass by some 0.5 to 1.5 (lambda and mu), so a value below 0.1 means
+readings that do not follow the earth's field (a fit that is, for the compass, singular)."""
+
 DEVIATION_COLUMNS = ("heading_deg", "deviation_deg")
 """Columns of the deviation CSV (see ``lubberline deviation --help``)."""
 
@@ -661,6 +666,12 @@ def cmd_swing(args: argparse.Namespace, out: io.TextIOBase) -> int:
             raise UserError(f"the swing's fit is singular (I + S, the soft iron, has no inverse: {exc}); "
                             "the readings bx_uT, by_uT, bz_uT do not follow the earth's field as the ship "
                             "turns") from None
+    smallest = float(np.linalg.svd(np.eye(3) + fit.magnetism.soft, compute_uv=False).min())
+    if smallest < SWING_MIN_SINGULAR_VALUE:
+        raise UserError(f"the swing's fit is singular: I + S (the soft iron) has a singular value of "
+                        f"{smallest:.3g} (a ship's is of order 1; below {SWING_MIN_SINGULAR_VALUE:g} the "
+                        "compass would not see the earth's field); the readings bx_uT, by_uT, bz_uT do not "
+                        "follow the earth's field as the ship turns")
     for w in caught:
         if issubclass(w.category, swing.PoorlyConditionedSwingWarning):
             notes.append(str(w.message).replace("lumped=True", "--lumped"))
