@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import itertools
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -546,5 +547,15 @@ class CourseKeepingConfig:
                      calibration=calibration, sea_state=sea, dt=dt_, episode_steps=steps,
                      scenario=scenario_, weight=weight_, rate_source=rate, gyro=gyro_, randomise=rand,
                      wave_components=int(wave_components))
+        if rand.randomises_deviation:
+            # Each reset rebuilds the magnetism from coefficients drawn in this box: refuse, now, a box
+            # whose corners are cards that are no compass (from_coefficients would refuse them mid-run).
+            nominal = np.array(config.nominal_coefficients)
+            for signs in itertools.product((-1.0, 1.0), repeat=5):
+                corner = nominal + rand.deviation * np.array(signs)
+                if not compass.magnetism.usable_card(*corner):
+                    raise ValueError(f"randomise.deviation={rand.deviation!r} rad moves the coefficients "
+                                     "A..E to cards that are no compass (e.g. "
+                                     f"{np.round(np.degrees(corner), 1)} deg): give a smaller deviation")
         return config
 

@@ -121,6 +121,8 @@ def test_steering_gear_refuses_a_rudder_limit_beyond_90_degrees() -> None:
     ({"position": POLE, "date": 2026.0}, ValueError,
      r"below 2 uT \(the WMM's blackout zone.*allow_blackout=True"),
     ({"allow_blackout": "yes"}, TypeError, "allow_blackout must be a bool"),
+    ({"randomise": envs.Randomisation(deviation=0.45), "deviation_card": [0.0, 25.0, 20.0, 0.0, 0.0]},
+     ValueError, r"randomise\.deviation=0\.45 rad moves the coefficients A\.\.E to cards that are no "),
 ])
 def test_environments_refuse_nonsense_at_construction(keywords, error, match) -> None:
     with pytest.raises(error, match=match):
