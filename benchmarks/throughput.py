@@ -51,21 +51,6 @@ def _rate_single(env: gym.Env, actions: list, seconds: float) -> float:
     return n / (time.perf_counter() - start)
 
 
-def _rate_vector(env: gym.vector.VectorEnv, actions: list, seconds: float) -> float:
-    env.reset(seed=0)
-    n = 0
-    k = len(actions)
-    start = time.perf_counter()
-    stop = start + seconds
-    while True:
-        for _ in range(20):
-            env.step(actions[n % k])
-            n += 1
-        if time.perf_counter() >= stop:
-            break
-    return n * env.num_envs / (time.perf_counter() - start)
-
-
 def _time_steps(step, actions: list, seconds: float) -> float:
     """Mean seconds per call of ``step(action)``, cycling through ``actions`` for ``seconds``."""
     n = 0
@@ -79,6 +64,11 @@ def _time_steps(step, actions: list, seconds: float) -> float:
         if time.perf_counter() >= stop:
             break
     return (time.perf_counter() - start) / n
+
+
+def _rate_vector(env: gym.vector.VectorEnv, actions: list, seconds: float) -> float:
+    env.reset(seed=0)
+    return env.num_envs / _time_steps(env.step, actions, seconds)
 
 
 def time_sb3_adapter(num_envs: int = 1024, seconds: float = 1.0, repeats: int = 1) -> dict[str, float]:
