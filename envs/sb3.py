@@ -16,7 +16,8 @@ SB3's semantics, which differ from gymnasium's (SB3 docs, "Vectorized Environmen
   ``truncated and not terminated`` (SB3 bootstraps the value of a truncated episode from it);
   the reset's own info is in ``reset_infos[i]``;
 - ``infos`` is a list of one dict per sub-environment (gymnasium gives one dict of arrays
-  with ``_key`` masks);
+  with ``_key`` masks); here a :class:`StepInfos`, a sequence whose dicts read the step's arrays
+  when asked, so that a step of a thousand ships builds no thousand dicts;
 - ``seed(s)`` takes effect at the next ``reset()``, sub-environment i getting s + i;
 - rewards are float32 (as DummyVecEnv's buffer).
 
