@@ -308,19 +308,33 @@ def _check_magnetism(magnetism: compass.ShipMagnetism, field_: compass.EarthFiel
                          "compass heading turn once, forwards, with the ship")
 
 
+class MagnetometerRangeWarning(UserWarning):
+    """The magnetometer's range lies below the field at the compass on some headings or axes."""
+
+
 def _check_range(magnetometer: compass.Magnetometer, magnetism: compass.ShipMagnetism,
                  field_: compass.EarthField) -> None:
-    """Refuse a magnetometer whose range lies below the field at the compass on some level heading."""
+    """Refuse a magnetometer whose x or y axis saturates on every level heading (the heading is then
+    meaningless); warn where an axis saturates on some headings, or only the vertical one (heeled
+    headings are then wrong)."""
     if math.isinf(magnetometer.limit):
         return
     psi = np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)
     level = np.zeros_like(psi)
     unlimited = dataclasses.replace(magnetometer, limit=math.inf, resolution=0.0, noise=0.0)
-    biggest = float(np.max(np.abs(unlimited.measure(magnetism.apply(field_.body(psi, level, level))))))
-    if biggest >= magnetometer.limit:
-        raise ValueError(f"magnetometer.limit (its range, +-{magnetometer.limit:.4g} T) lies below the field "
-                         f"at the compass ({biggest:.4g} T on some level heading): its readings saturate and "
-                         "the heading is wrong; give a range above the field")
+    reading = np.abs(unlimited.measure(magnetism.apply(field_.body(psi, level, level))))
+    over = reading >= magnetometer.limit
+    horizontal = over[:, 0] | over[:, 1]
+    where = (f"magnetometer.limit (its range, +-{magnetometer.limit:.4g} T) lies below the field at the "
+             f"compass (up to {float(np.max(reading)):.4g} T on an axis, level)")
+    if horizontal.all():
+        raise ValueError(f"{where}: its x or y axis saturates on every heading and the heading is "
+                         "meaningless; give a range above the field")
+    if over.any():
+        share = 100.0 * np.count_nonzero(over.any(axis=1)) / psi.size
+        warnings.warn(f"{where}: readings saturate on {share:.0f} % of the level headings (the vertical axis "
+                      f"{'too' if horizontal.any() else 'alone'}), and the heading is wrong there or when "
+                      "heeled", MagnetometerRangeWarning, stacklevel=4)
 
 
 @dataclass(frozen=True, eq=False)

@@ -154,8 +154,9 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         D 1.5, E 0.5 deg, J 1. Refused when it leaves no usable compass at the field
         (lambda <= 0, or a compass heading that does not turn once with the ship).
     magnetometer : compass.Magnetometer, optional
-        Default: noise 0.05 uT per axis, range +-100 uT; a range below the field at the compass
-        is refused.
+        Default: noise 0.05 uT per axis, range +-100 uT. A range below the field at the compass
+        is refused where the x or y axis saturates on every level heading, and is an
+        envs.config.MagnetometerRangeWarning where an axis saturates on some.
     inclinometer : compass.Inclinometer, optional
         Default: 0.1 deg noise on roll and pitch.
     heading_mode : str

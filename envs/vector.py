@@ -112,11 +112,8 @@ class CourseKeepingVectorEnv(VectorEnv):
         """
         seeds = self._seeds(seed)
         if options is not None and not isinstance(options, dict):
-            raise TypeError(f"options must be None or a dict (the only key is 'reset_mask'), got {options!r}")
-        unknown = sorted(set(options or {}) - {"reset_mask"})
-        if unknown:
-            raise ValueError(f"options has unknown keys {unknown}; the only one is 'reset_mask' (a bool "
-                             f"array of shape ({self.num_envs},))")
+            raise TypeError(f"options must be None or a dict (its key 'reset_mask' is read, others are "
+                            f"ignored), got {options!r}")
         mask = None if options is None else options.get("reset_mask")
         if (mask is not None and isinstance(mask, np.ndarray) and mask.dtype == np.bool_
                 and mask.shape == (self.num_envs,) and self._started and not mask.any()):

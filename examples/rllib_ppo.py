@@ -10,7 +10,8 @@ the registered vector entry point) instead of a SyncVectorEnv of single environm
 of ``env_config`` are the environment's keywords (see envs.CourseKeepingEnv).
 
 Install: ``pip install torch==2.13.0 && pip install -e ".[ray]"`` (Ray RLlib pins gymnasium
-1.2.x, which lubberline supports). Run: ``python examples/rllib_ppo.py --iterations 20``.
+1.2.x, which lubberline supports). Run: ``python examples/rllib_ppo.py --iterations 20``; set
+LUBBERLINE_EXAMPLE_SMALL=1 for a quick run, as the tests do.
 
 Sources: Ray RLlib documentation (Ray 2.x), "Environments" (gymnasium vector environments,
 ``gym_env_vectorize_mode``) and "PPO" (``PPOConfig``).
@@ -19,11 +20,15 @@ Sources: Ray RLlib documentation (Ray 2.x), "Environments" (gymnasium vector env
 from __future__ import annotations
 
 import argparse
+import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 ENV_ID = "envs:lubberline/CourseKeeping-v0"
 """The id RLlib's runners make: the module to import (envs), a colon, the registered id."""
+
+SMALL = os.environ.get("LUBBERLINE_EXAMPLE_SMALL", "") not in ("", "0")
+"""A quick run (2 iterations of 8 ships, 40-step episodes), as the tests do."""
 
 
 def ppo_config(num_envs: int = 64, episode_steps: int = 600, env_config: Mapping[str, Any] | None = None,
@@ -87,6 +92,8 @@ def main(argv: Sequence[str] | None = None) -> list[float]:
     parser.add_argument("--minibatch", type=int, default=512, help="SGD minibatch (default 512)")
     parser.add_argument("--epochs", type=int, default=6, help="passes over each batch (default 6)")
     parser.add_argument("--cpus", type=int, default=2, help="CPUs of the local Ray instance (default 2)")
+    if SMALL:
+        parser.set_defaults(iterations=2, envs=8, episode_steps=40, minibatch=80, epochs=2)
     args = parser.parse_args(argv)
     for name in ("iterations", "envs", "episode_steps", "minibatch", "epochs", "cpus"):
         if getattr(args, name) < 1:

@@ -113,7 +113,8 @@ def test_steering_gear_refuses_a_rudder_limit_beyond_90_degrees() -> None:
     ({"weight": 1e308}, ValueError, r"weight must be at most 1e\+06"),
     ({"magnetometer": compass.Magnetometer(limit=1e-9)}, ValueError,
      r"magnetometer\.limit \(its range, \+-1e-09 T\) lies below the field at the compass"),
-    ({"magnetometer": compass.Magnetometer(limit=40e-6)}, ValueError, r"magnetometer\.limit"),
+    ({"magnetometer": compass.Magnetometer(limit=5e-6)}, ValueError,
+     r"magnetometer\.limit .* x or y axis saturates on every heading"),
     ({"magnetism": compass.ShipMagnetism(-2.0 * np.eye(3), np.zeros(3))}, ValueError,
      r"magnetism gives no usable compass at this field: the mean directive force lambda"),
     ({"magnetism": compass.ShipMagnetism(np.zeros((3, 3)), [30e-6, 0.0, 0.0])}, ValueError,
@@ -129,6 +130,14 @@ def test_environments_refuse_nonsense_at_construction(keywords, error, match) ->
         envs.CourseKeepingConfig.from_keywords(**keywords)
     with pytest.raises(error, match=match):
         envs.CourseKeepingVectorEnv(num_envs=2, **keywords)
+
+
+def test_a_magnetometer_that_saturates_on_some_axes_is_a_warning() -> None:
+    warning = envs.config.MagnetometerRangeWarning
+    with pytest.warns(warning, match=r"saturate on 100 % .* vertical axis alone"):
+        envs.CourseKeepingConfig.from_keywords(magnetometer=compass.Magnetometer(limit=50e-6))  # vertical
+    with pytest.warns(warning, match="vertical axis too"):
+        envs.CourseKeepingConfig.from_keywords(magnetometer=compass.Magnetometer(limit=15e-6))
 
 
 def test_the_nearest_valid_inputs_are_accepted() -> None:
@@ -157,8 +166,6 @@ def test_vector_reset_refuses_bad_options_and_an_empty_mask_resets_nothing() -> 
     obs, _ = vec.reset(seed=0)
     with pytest.raises(TypeError, match=r"options must be None or a dict .* got \[1, 2\]"):
         vec.reset(seed=0, options=[1, 2])
-    with pytest.raises(ValueError, match=r"options has unknown keys \['mask'\]"):
-        vec.reset(options={"mask": none})
     with pytest.raises(ValueError, match=r"options\['reset_mask'\] must be a bool numpy array"):
         vec.reset(options={"reset_mask": [True, False, True]})
     same, infos = vec.reset(options={"reset_mask": none})  # as gymnasium's SyncVectorEnv: nothing reset
