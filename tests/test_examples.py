@@ -19,7 +19,9 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # budget) by tests/test_rl_examples.py; every other example runs here as it is.
 CHECKED = {"tune_ship.py", "swing_and_calibrate.py", "deviation_study.py"}
 RL_TESTED = {"train_ppo.py", "fixed_magnetism_experiment.py"}
-OTHERS = [s for s in SCRIPTS if s.name not in CHECKED | RL_TESTED]
+# Examples of an optional extra, tested (or skipped with the reason) in a file of their own.
+OWN_TEST = {"rllib_ppo.py": "test_rllib_example.py"}
+OTHERS = [s for s in SCRIPTS if s.name not in CHECKED | RL_TESTED | set(OWN_TEST)]
 
 
 def run_example(script: Path, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -37,6 +39,8 @@ def test_every_example_runs_somewhere(tmp_path: Path) -> None:
     rl_tests = (Path(__file__).resolve().parent / "test_rl_examples.py").read_text()
     for name in RL_TESTED & names:
         assert f'_load("{name.removesuffix(".py")}")' in rl_tests, name
+    for name, test in OWN_TEST.items():
+        assert name.removesuffix(".py") in (Path(__file__).resolve().parent / test).read_text(), name
     for script in OTHERS:  # any other example: it must at least run cleanly
         run_example(script, cwd=tmp_path)
 
