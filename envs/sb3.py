@@ -147,7 +147,7 @@ class StepInfos(Sequence):
             if key.startswith("_") and key[1:] in infos:
                 continue  # a mask
             mask = infos.get(f"_{key}")
-            columns[key] = (value, None if mask is None or mask.all() else np.asarray(mask))
+            columns[key] = (value, mask)  # (read per row when asked: no pass over the masks each step)
         for key, value in (extra or {}).items():
             columns[key] = (value, None)
         self._columns = columns
