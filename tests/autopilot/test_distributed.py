@@ -37,10 +37,14 @@ def here():
     return sweep(GROUPS, SEEDS), deviation_impact(QUICK, autopilot.tune(QUICK), **STUDY)
 
 
+@pytest.fixture(scope="module")
+def distributed():
+    return pytest.importorskip("distributed", reason='Dask is the optional extra [dask]: '
+                               'pip install "lubberline[dask]"')
+
+
 @pytest.mark.parametrize("processes", [True, False], ids=["processes", "threads"])
-def test_dask_local_cluster_gives_the_same_results(here, processes) -> None:
-    distributed = pytest.importorskip("distributed", reason='Dask is the optional extra [dask]: '
-                                      'pip install "lubberline[dask]"')
+def test_dask_local_cluster_gives_the_same_results(distributed, here, processes) -> None:
     sweep_here, study_here = here
     # Worker processes talk over TCP on the loopback; threads in this process over Dask's in-process
     # transport (no socket).
@@ -75,7 +79,7 @@ def ray_instance():
         ray.shutdown()
 
 
-def test_ray_executor_gives_the_same_results(here, ray_instance) -> None:
+def test_ray_executor_gives_the_same_results(ray_instance, here) -> None:
     from autopilot.ray_executor import RayExecutor
 
     sweep_here, study_here = here
