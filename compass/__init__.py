@@ -5,7 +5,7 @@ meet only in envs.
 """
 
 from .deviation import DeviationAnalysis, analyse_deviation, coefficient_names, exact_deviation
-from .field import EarthField, body_field_xyz, decimal_year
+from .field import EarthField, MagneticPoleWarning, body_field_xyz, decimal_year
 from .frames import (
     body_to_level,
     body_to_level_xy,
@@ -42,6 +42,7 @@ __all__ = [
     "EarthField",
     "ElectronicCompass",
     "Inclinometer",
+    "MagneticPoleWarning",
     "Magnetometer",
     "ShipMagnetism",
     "accelerometer_attitude",

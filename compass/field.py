@@ -33,6 +33,23 @@ WMM2025_COEFFICIENTS_FILE = "wmm/WMM_2025.COF"
 
 _NANOTESLA = 1e-9
 
+BLACKOUT_HORIZONTAL = 2e-6
+"""Horizontal intensity below which a magnetic compass is unreliable, T: the WMM's "blackout zone"
+(H < 2000 nT) round the magnetic poles (Chulliat et al. 2025, NOAA NCEI technical report)."""
+
+CAUTION_HORIZONTAL = 6e-6
+"""Horizontal intensity below which a magnetic compass degrades, T: the WMM's "caution zone"
+(2000 nT <= H < 6000 nT), same source."""
+
+
+class MagneticPoleWarning(UserWarning):
+    """The horizontal field is in the WMM's caution zone (H < 6 uT): compass headings degrade."""
+
+
+WMM_ALTITUDE_RANGE = (-1000.0, 850_000.0)
+"""Heights above the WGS84 ellipsoid where the WMM is valid, m: 1 km below to 850 km above
+(Chulliat et al., The US/UK World Magnetic Model for 2025-2030, NOAA NCEI technical report, 2025)."""
+
 
 @dataclass(frozen=True)
 class EarthField:
@@ -100,7 +117,8 @@ class EarthField:
         date : datetime.date, datetime.datetime or float
             The date, or a decimal year such as 2027.5.
         altitude_m : float, optional
-            Height above the WGS84 ellipsoid, m (0 at sea level).
+            Height above the WGS84 ellipsoid, m (0 at sea level), within the model's domain
+            WMM_ALTITUDE_RANGE (-1 km to 850 km).
         allow_outside_model : bool, optional
             WMM2025 is valid from 2025.0 to 2030.0. Outside that a ValueError is raised unless this
             is True, in which case the model is extrapolated (its error grows quickly with time).
@@ -108,8 +126,9 @@ class EarthField:
         Raises
         ------
         ValueError
-            For a date outside the model's life (unless allowed), a position off the globe, or a
-            point where the model's horizontal intensity is zero.
+            For a date outside the model's life (unless allowed), a position off the globe, an
+            altitude outside the model's domain, or a point where the model's horizontal intensity
+            is zero.
         """
         lat = real_scalar("latitude_deg", latitude_deg)
         lon = real_scalar("longitude_deg", longitude_deg)
@@ -118,6 +137,10 @@ class EarthField:
             raise ValueError(f"latitude_deg must lie in [-90, 90] degrees, got {latitude_deg!r}")
         if not -180.0 <= lon <= 360.0:
             raise ValueError(f"longitude_deg must lie in [-180, 360] degrees, got {longitude_deg!r}")
+        low, high = WMM_ALTITUDE_RANGE
+        if not low <= alt <= high:
+            raise ValueError(f"altitude_m must lie in the WMM's domain [{low:g}, {high:g}] m (1 km below to "
+                             f"850 km above the WGS84 ellipsoid), got {altitude_m!r}")
         if not isinstance(allow_outside_model, bool):
             raise TypeError(f"allow_outside_model must be a bool, got {allow_outside_model!r}")
         year = decimal_year(date)
@@ -135,6 +158,16 @@ class EarthField:
         return cls(h, result.z * _NANOTESLA, math.atan2(result.y, result.x))
 
     # -- derived quantities ----------------------------------------------------------------------------
+    @property
+    def in_blackout_zone(self) -> bool:
+        """True when H < BLACKOUT_HORIZONTAL (2 uT): a magnetic compass is unusable here."""
+        return self.horizontal < BLACKOUT_HORIZONTAL
+
+    @property
+    def in_caution_zone(self) -> bool:
+        """True when BLACKOUT_HORIZONTAL <= H < CAUTION_HORIZONTAL (2 to 6 uT): headings degrade."""
+        return BLACKOUT_HORIZONTAL <= self.horizontal < CAUTION_HORIZONTAL
+
     @property
     def inclination(self) -> float:
         """Dip I, rad, tan I = Z / H (positive when the field points down)."""
@@ -228,6 +261,18 @@ def decimal_year(date: _dt.date | float) -> float:
 
 
 @lru_cache(maxsize=1)
+def wmm_life_span() -> tuple[float, float]:
+    """The decimal years (start, end) within which WMM2025 is valid (from its coefficient file).
+
+    Returns
+    -------
+    (float, float)
+        2025.0 and 2030.0.
+    """
+    start, end = _wmm2025().life_span
+    return float(start), float(end)
+
+
 def _wmm2025():
     """The pygeomag WMM2025 model, loaded once (reading the coefficient file costs milliseconds)."""
     from pygeomag import GeoMag  # imported here: only from_wmm needs it

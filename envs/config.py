@@ -30,14 +30,19 @@ Default choices and why:
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
+import itertools
 import math
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from numbers import Integral
 from typing import Any
+
+import numpy as np
 
 import compass
 import plant
@@ -63,6 +68,13 @@ DEFAULT_DEVIATION_CARD = {"A": 0.5, "B": 3.0, "C": -2.0, "D": 1.5, "E": 0.5, "J"
 
 DEFAULT_WEIGHT = 0.1
 """Default lambda of the cost integrand e^2 + lambda delta^2."""
+
+MIN_DT = 1e-3
+"""Shortest control period, s (1 kHz, beyond any marine autopilot's loop; a shorter one makes the
+compass-differentiated rate of turn and the episode's step count meaningless)."""
+
+MAX_WEIGHT = 1e6
+"""Largest rudder weight lambda: beyond it J is the rudder's alone (and overflows towards inf)."""
 
 NOISE_CHANNELS = 6
 """Standard-normal draws per step and sub-environment: magnetometer x, y, z, roll, pitch, rate gyro."""
@@ -270,6 +282,62 @@ def _instance(name: str, value: object, cls: type, what: str) -> Any:
     return value
 
 
+def _check_horizontal_field(field_: compass.EarthField, allow_blackout: object) -> None:
+    """Refuse the WMM's blackout zone (unless allowed) and warn in its caution zone."""
+    if not isinstance(allow_blackout, bool):
+        raise TypeError(f"allow_blackout must be a bool, got {allow_blackout!r}")
+    h = field_.horizontal
+    if field_.in_blackout_zone and not allow_blackout:
+        raise ValueError(f"the field's horizontal intensity H = {h * 1e6:.3g} uT is below 2 uT (the WMM's "
+                         "blackout zone round the magnetic poles): a magnetic compass is unusable here; pass "
+                         "allow_blackout=True to simulate it anyway")
+    if field_.in_blackout_zone or field_.in_caution_zone:
+        warnings.warn(f"the field's horizontal intensity H = {h * 1e6:.3g} uT is below 6 uT (the WMM's "
+                      "caution zone near the magnetic poles): compass headings are degraded",
+                      compass.MagneticPoleWarning, stacklevel=4)
+
+
+def _check_magnetism(magnetism: compass.ShipMagnetism, field_: compass.EarthField) -> None:
+    """Refuse a ship magnetism that leaves no usable compass at this field (lambda <= 0, a wound card)."""
+    try:
+        co = magnetism.coefficients(field_)
+    except ValueError as exc:
+        raise ValueError(f"magnetism gives no usable compass at this field: {exc}") from exc
+    if not compass.magnetism.usable_card(*co.exact):
+        raise ValueError("magnetism gives no usable compass at this field: its exact coefficients "
+                         f"(A..E = {[round(math.degrees(v), 2) for v in co.exact]} deg) do not let the "
+                         "compass heading turn once, forwards, with the ship")
+
+
+class MagnetometerRangeWarning(UserWarning):
+    """The magnetometer's range lies below the field at the compass on some headings or axes."""
+
+
+def _check_range(magnetometer: compass.Magnetometer, magnetism: compass.ShipMagnetism,
+                 field_: compass.EarthField) -> None:
+    """Refuse a magnetometer whose x or y axis saturates on every level heading (the heading is then
+    meaningless); warn where an axis saturates on some headings, or only the vertical one (heeled
+    headings are then wrong)."""
+    if math.isinf(magnetometer.limit):
+        return
+    psi = np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)
+    level = np.zeros_like(psi)
+    unlimited = dataclasses.replace(magnetometer, limit=math.inf, resolution=0.0, noise=0.0)
+    reading = np.abs(unlimited.measure(magnetism.apply(field_.body(psi, level, level))))
+    over = reading >= magnetometer.limit
+    horizontal = over[:, 0] | over[:, 1]
+    where = (f"magnetometer.limit (its range, +-{magnetometer.limit:.4g} T) lies below the field at the "
+             f"compass (up to {float(np.max(reading)):.4g} T on an axis, level)")
+    if horizontal.all():
+        raise ValueError(f"{where}: its x or y axis saturates on every heading and the heading is "
+                         "meaningless; give a range above the field")
+    if over.any():
+        share = 100.0 * np.count_nonzero(over.any(axis=1)) / psi.size
+        warnings.warn(f"{where}: readings saturate on {share:.0f} % of the level headings (the vertical axis "
+                      f"{'too' if horizontal.any() else 'alone'}), and the heading is wrong there or when "
+                      "heeled", MagnetometerRangeWarning, stacklevel=4)
+
+
 @dataclass(frozen=True, eq=False)
 class CourseKeepingConfig:
     """Everything one course-keeping co-simulation needs, resolved and validated.
@@ -380,8 +448,15 @@ class CourseKeepingConfig:
         gyro: RateGyro | None = None,
         randomise: Randomisation | bool | None = None,
         wave_components: int = 16,
+        allow_blackout: bool = False,
     ) -> CourseKeepingConfig:
-        """Resolve and validate the environments' keywords (documented in CourseKeepingEnv)."""
+        """Resolve and validate the environments' keywords (documented in CourseKeepingEnv).
+
+        Where the field's horizontal intensity is below 6 uT (the WMM's caution zone round the
+        magnetic poles) a :class:`compass.MagneticPoleWarning` is emitted; below 2 uT (its
+        blackout zone, where a magnetic compass is unusable) the field is refused unless
+        ``allow_blackout=True``.
+        """
         # ship
         ship_ = plant.as_ship(ship, "ship")  # a Ship, a preset name or a ship file's path
         if not math.isfinite(ship_.gear.rudder_limit):
@@ -407,6 +482,7 @@ class CourseKeepingConfig:
                 field_ = _wmm_field(lat, lon, when)
             except (ValueError, TypeError) as exc:
                 raise type(exc)(f"position={position!r}, date={date!r}: {exc}") from exc
+        _check_horizontal_field(field_, allow_blackout)
         # magnetism
         card = None
         if magnetism is not None:
@@ -414,6 +490,7 @@ class CourseKeepingConfig:
                 raise ValueError("give either magnetism or deviation_card, not both; got magnetism="
                                  f"{magnetism!r}, deviation_card={deviation_card!r}")
             magnetism_ = _instance("magnetism", magnetism, compass.ShipMagnetism, "a compass.ShipMagnetism")
+            _check_magnetism(magnetism_, field_)
         else:
             card = _card(DEFAULT_DEVIATION_CARD if deviation_card is None else deviation_card)
             try:
@@ -429,6 +506,7 @@ class CourseKeepingConfig:
                          if inclinometer is None else
                          _instance("inclinometer", inclinometer, compass.Inclinometer,
                                    "a compass.Inclinometer"))
+        _check_range(magnetometer_, magnetism_, field_)
         mode = _choice("heading_mode", heading_mode, HEADING_MODES)
         if mode == "calibrated":
             if calibration is None:
@@ -444,6 +522,9 @@ class CourseKeepingConfig:
                _instance("sea_state", sea_state, plant.SeaState, "a plant.SeaState"))
         # time
         dt_ = _real("dt", dt, positive=True)
+        if dt_ < MIN_DT:
+            raise ValueError(f"dt must be at least {MIN_DT:g} s (a control period; the compass-"
+                             f"differentiated rate of turn divides by it), got {dt!r}")
         if dt_ > 10.0:
             raise ValueError(f"dt must be at most 10 s (a control period, not a voyage), got {dt!r}")
         if episode_steps is not None:
@@ -463,6 +544,9 @@ class CourseKeepingConfig:
         scenario_ = (Scenario() if scenario is None else
                      _instance("scenario", scenario, Scenario, "an envs.Scenario"))
         weight_ = _real("weight", weight, nonnegative=True)
+        if weight_ > MAX_WEIGHT:
+            raise ValueError(f"weight must be at most {MAX_WEIGHT:g} (lambda, the rudder's weight against "
+                             f"the course error's), got {weight!r}")
         rate = _choice("rate_source", rate_source, RATE_SOURCES)
         gyro_ = RateGyro() if gyro is None else _instance("gyro", gyro, RateGyro, "an envs.RateGyro")
         if randomise is None or randomise is False:
@@ -479,5 +563,15 @@ class CourseKeepingConfig:
                      calibration=calibration, sea_state=sea, dt=dt_, episode_steps=steps,
                      scenario=scenario_, weight=weight_, rate_source=rate, gyro=gyro_, randomise=rand,
                      wave_components=int(wave_components))
+        if rand.randomises_deviation:
+            # Each reset rebuilds the magnetism from coefficients drawn in this box: refuse, now, a box
+            # whose corners are cards that are no compass (from_coefficients would refuse them mid-run).
+            nominal = np.array(config.nominal_coefficients)
+            for signs in itertools.product((-1.0, 1.0), repeat=5):
+                corner = nominal + rand.deviation * np.array(signs)
+                if not compass.magnetism.usable_card(*corner):
+                    raise ValueError(f"randomise.deviation={rand.deviation!r} rad moves the coefficients "
+                                     "A..E to cards that are no compass (e.g. "
+                                     f"{np.round(np.degrees(corner), 1)} deg): give a smaller deviation")
         return config
 

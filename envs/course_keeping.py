@@ -28,6 +28,44 @@ def check_render_mode(render_mode: object) -> str | None:
     return render_mode
 
 
+def float_actions(name: str, value: object) -> NDArray[np.float64]:
+    """Rudder commands ``value`` as a float64 array, or a TypeError naming ``name``.
+
+    Numbers (ints, floats, or an object array holding numbers) are accepted; strings, booleans,
+    None and objects that are not numbers are refused, before anything is stepped.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message ("action", "actions").
+    value : array_like
+        The commands, fractions of the rudder limit.
+
+    Returns
+    -------
+    ndarray of float64
+        Same shape as ``value``.
+
+    Raises
+    ------
+    TypeError
+        When ``value`` does not hold numbers.
+    """
+    raw = np.asarray(value)
+    if raw.dtype.kind in "iuf":
+        return raw.astype(np.float64, copy=False)
+    if raw.dtype.kind == "O":
+        try:
+            converted = raw.astype(np.float64)
+        except (TypeError, ValueError):
+            converted = None
+        if converted is not None and all(isinstance(v, int | float | np.integer | np.floating)
+                                         and not isinstance(v, bool | np.bool_) for v in raw.flat):
+            return converted
+    raise TypeError(f"{name} must hold numbers (rudder commands, fractions of the limit in [-1, 1]), got "
+                    f"{value!r} (a {type(value).__name__} of dtype {raw.dtype})")
+
+
 class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """A ship on an ordered course, steered by a policy that reads an electronic compass.
 
@@ -119,29 +157,38 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
       (TOML, ``plant.Ship.from_toml``) or a ``plant.Ship``; its
       rudder limit must be finite (the action scales it).
     * `field`: the earth's field, a ``compass.EarthField``. Default: WMM2025 at 51.0 N, 1.5 E on
-      2026-01-01.
+      2026-01-01. Where its horizontal intensity is below 6 uT (near the magnetic poles) a
+      ``compass.MagneticPoleWarning`` is emitted; below 2 uT (the WMM's blackout zone) it is
+      refused unless `allow_blackout` is True.
     * `position`: instead of `field`, (latitude_deg, longitude_deg) for WMM2025.
     * `date`: with `position`, a ``datetime.date`` or a decimal year.
     * `magnetism`: the ship's magnetism at the compass, a ``compass.ShipMagnetism``.
     * `deviation_card`: instead of `magnetism`, a mapping of A..E in degrees (and J,
       dimensionless) or a sequence (A, B, C, D, E[, J]), turned into a ShipMagnetism by
       ``ShipMagnetism.from_coefficients``. Default card A 0.5, B 3, C -2, D 1.5, E 0.5 deg, J 1.
+      Either is refused when it leaves no usable compass at the field (lambda <= 0, or a compass
+      heading that does not turn once with the ship).
     * `magnetometer`: a ``compass.Magnetometer``. Default: noise 0.05 uT per axis, range +-100 uT.
+      A range that the field saturates on every level heading (x or y axis) is refused; on some
+      headings, an ``envs.config.MagnetometerRangeWarning``.
     * `inclinometer`: a ``compass.Inclinometer``. Default: 0.1 deg noise on roll and pitch.
     * `heading_mode`: "gimballed", "strapdown", "tilt-compensated" (default) or "calibrated".
     * `calibration`: for "calibrated", the estimated ``compass.ShipMagnetism`` to remove.
     * `sea_state`: a ``plant.SeaState``. Default: Hs 2.5 m, Tp 8 s (JONSWAP), from 045 deg.
-    * `dt`: control period, s (default 1.0).
+    * `dt`: control period, s (default 1.0; from 1e-3 to 10). The ship's motion in waves does
+      not depend on it (the waves are integrated exactly).
     * `episode_duration`: episode length, s (default 600).
     * `episode_steps`: instead of `episode_duration`, the episode length in steps.
     * `scenario`: an ``envs.Scenario``, the initial-heading and course-change distributions.
-    * `weight`: lambda of the reward, dimensionless (default 0.1).
+    * `weight`: lambda of the reward, dimensionless (default 0.1; from 0 to 1e6).
     * `rate_source`: "gyro" (default) or "compass": observation 1 from a rate gyro or from the
       differentiated compass heading.
     * `gyro`: the rate gyro, an ``envs.RateGyro`` (noise and bias, rad/s).
     * `randomise`: an ``envs.Randomisation``, True (a moderate default) or None: per-episode
       randomisation of the deviation coefficients and the sea state.
     * `wave_components`: sinusoids per sea (default 16).
+    * `allow_blackout`: simulate a field in the WMM's blackout zone (H < 2 uT) anyway (default
+      False).
 
     ```python
     import envs, gymnasium as gym
@@ -185,7 +232,7 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Advance one control period dt with the rudder command ``action`` (fraction of the limit)."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64)
+        a = float_actions("action", action)
         if a.size != 1:
             raise ValueError(f"action must hold one number (shape (1,)), got shape {a.shape}")
         a = a.reshape(1)
