@@ -6,7 +6,8 @@ Prints the time per call of
   calm water and with a wave forcing, at N = 1, 64, 1024 and 4096 ships;
 - ``plant.wave_forcing`` (32 components) at the reference course (heading=None) and at the
   current heading;
-- the Norrbin frigate (quadratic roll damping, lagged gear: substeps with the nonlinear corrector) at N = 1 and 1024;
+- the Norrbin frigate (quadratic roll damping, lagged gear: substeps with the nonlinear corrector)
+  at N = 1 and 1024;
 - gymnasium's ``CartPoleEnv.step`` (unwrapped) and ``CartPoleVectorEnv.step`` at the same N;
 
 and the ratio CartPole time / plant time (> 1: plant.step is faster than CartPole's step).

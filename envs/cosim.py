@@ -1,6 +1,6 @@
 """The batched co-simulation of N ships, each steered by a policy that reads its compass.
 
-One step (DESIGN.md, "One step of the co-simulation"), the leading axis the ship:
+One step of the co-simulation, the leading axis the ship:
 
     rudder command --> gear and ship in the waves (plant.step: the exact linear step, the waves'
                        exact gains of plant.wave_response, the nonlinear corrector)
@@ -12,8 +12,8 @@ One step (DESIGN.md, "One step of the co-simulation"), the leading axis the ship
 The step runs compiled (envs/kernel.py: one loop over the ships, in numba's threads for large
 batches) with plant's own substep matrices, wave gains and nonlinear accelerations and compass/'s
 component formulas; an accelerometer's angles come from compass.sensors.inclinometer_model.
-tests/envs/test_kernel.py checks the compiled step against those numpy functions. This module keeps the per-episode parameters, the state arrays and the Generators,
-and draws the episodes at the resets.
+tests/envs/test_kernel.py checks the compiled step against those numpy functions. This module keeps
+the per-episode parameters, the state arrays and the Generators, and draws the episodes at the resets.
 
 Heading reference. The heading the policy steers by is the compass (magnetic) heading plus
 the field's known declination D, zeta_c + D, referenced to true north like the ordered
@@ -207,7 +207,8 @@ class CoSim:
         r = self.response
         # the phasors at the next step's start, advanced by the compiled step
         self._z_re, self._z_im = np.ones((n, m)), np.zeros((n, m))
-        self._sea = (self._z_re, self._z_im, r.rotation_re, r.rotation_im, r.gain_re, r.gain_im, r.weather_helm)
+        self._sea = (self._z_re, self._z_im, r.rotation_re, r.rotation_im, r.gain_re, r.gain_im,
+                     r.weather_helm)
         self._memory = np.zeros((len(kernel.Memory._fields), n))  # kernel.Memory's fields as rows
         self._poisson = np.zeros((n, 12))
         if not c.magnetism.is_none:
@@ -264,7 +265,8 @@ class CoSim:
         """The ships' state now, accelerations included (new arrays)."""
         s = plant.ShipState(*self._state.copy())
         acc = plant.accelerations(self.batch, s, waves=self.response, time=self.time)
-        return s._replace(yaw_acceleration=acc[:, 0], roll_acceleration=acc[:, 1], pitch_acceleration=acc[:, 2])
+        return s._replace(yaw_acceleration=acc[:, 0], roll_acceleration=acc[:, 1],
+                          pitch_acceleration=acc[:, 2])
 
     # -- random numbers --------------------------------------------------------------------------------
     def _take_generators(self, rows: Sequence[int], rngs: Sequence[np.random.Generator]) -> None:
@@ -386,8 +388,8 @@ class CoSim:
     def _step_split(self, action: NDArray[np.float64], skip: NDArray[np.bool_]) -> StepOutput:
         """A step whose sensing needs the accelerations (an accelerometer): the compiled gear, hull and
         clock, then compass.sensors for the inclinometer, then the compiled sensing."""
-        threads.run(kernel.step_hull_parallel, kernel.step_hull, self._choice, self._chunks, action, self._state,
-                    self._new, self._hull_t, self._gear_t, self._sea, self.time)
+        threads.run(kernel.step_hull_parallel, kernel.step_hull, self._choice, self._chunks, action,
+                    self._state, self._new, self._hull_t, self._gear_t, self._sea, self.time)
         self._swap()
         return self._sense(None, skip, stepping=True)
 

@@ -48,8 +48,9 @@ spans and run them one after the other, or (the ``_parallel`` builds) on numba's
 are independent, so both give the same numbers bit for bit. A ship's numbers do not depend on the
 batch either: a single environment is the batch of one.
 
-Compilation takes a few tens of seconds on first use; numba caches the machine code beside this
-file (``cache=True``), so later processes load it in a fraction of a second.
+Compilation takes about a minute on first use; numba caches the machine code (envs.compilation:
+beside this file, or where that cannot be written, in a private temporary directory), so later
+processes load it in a fraction of a second.
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ import numpy as np
 from compass.frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz
 from compass.magnetism import poisson_xyz, remove_magnetism_xyz
 from plant import ShipState, seaway
-from plant.dynamics import N_STATES, SUBSTEP_INPUTS, lagged_rudder_end
+from plant.dynamics import SUBSTEP_INPUTS, lagged_rudder_end
 
 from . import compilation
 from .config import NOISE_CHANNELS
@@ -91,11 +92,11 @@ _INV_TWO_PI = 1.0 / _TWO_PI
 GIMBALLED, STRAPDOWN, TILT_COMPENSATED, CALIBRATED = 0, 1, 2, 3
 
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
-# _hull_at builds the substep's inputs as a tuple in this order
-if SUBSTEP_INPUTS != ("heading", "yaw_rate", "yaw_aux", "roll", "roll_rate", "pitch", "pitch_rate", "rudder_start",
-                      "rudder_end", "force_yaw", "force_roll", "force_pitch", "yaw_nonlinear_start",
-                      "yaw_nonlinear_end", "roll_nonlinear_start", "roll_nonlinear_end"):
-    raise ImportError("plant.dynamics.SUBSTEP_INPUTS changed: envs.kernel._hull_at must follow it")
+# _row takes the substep's inputs by name in this order
+if SUBSTEP_INPUTS != ("heading", "yaw_rate", "yaw_aux", "roll", "roll_rate", "pitch", "pitch_rate",
+                      "rudder_start", "rudder_end", "force_yaw", "force_roll", "force_pitch",
+                      "yaw_nonlinear_start", "yaw_nonlinear_end", "roll_nonlinear_start", "roll_nonlinear_end"):
+    raise ImportError("plant.dynamics.SUBSTEP_INPUTS changed: envs.kernel._row must follow it")
 _IN_YAW_NL = SUBSTEP_INPUTS.index("yaw_nonlinear_start")
 _IN_ROLL_NL = SUBSTEP_INPUTS.index("roll_nonlinear_start")
 
@@ -473,7 +474,8 @@ def _row(t, s, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw, n_roll):
     constant roll and pitch forcing and the nonlinear end values are zero here: the corrector adds
     those)."""
     return (t[s, 0] * x0 + t[s, 1] * x1 + t[s, 2] * x2 + t[s, 3] * x3 + t[s, 4] * x4 + t[s, 5] * x5
-            + t[s, 6] * x6 + t[s, 7] * rs + t[s, 8] * re + t[s, 9] * helm + t[s, 12] * n_yaw + t[s, 14] * n_roll)
+            + t[s, 6] * x6 + t[s, 7] * rs + t[s, 8] * re + t[s, 9] * helm + t[s, 12] * n_yaw
+            + t[s, 14] * n_roll)
 
 
 @_inline
@@ -507,7 +509,8 @@ def _hull_at(i, action, state, new, hull, gear, sea, time):
         if nonlinear:
             n_yaw0 = _norrbin(x1, hull.cubic)
             n_roll0 = _roll_quadratic(x4, hull.quadratic)
-        b0, b1, b2, b3, b4, b5, b6 = _waves(i, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re, sea.gain_im)
+        b0, b1, b2, b3, b4, b5, b6 = _waves(i, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re,
+                                            sea.gain_im)
         # the exact linear step (plant.dynamics._advance_group's product, row by row)
         t = hull.matrix
         y0 = b0 + _row(t, 0, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
@@ -579,11 +582,13 @@ def _named(par, flag, memory, info):
     m, i = memory, info
     q = Sensing(*par)
     a, b, u, c, h, lo, hi = q.mag_matrix, q.mag_bias, q.upright, q.calibration, q.hermite, q.low, q.high
-    p = _SensingValues(q.north, q.east, q.down, q.declination, q.cos_declination, q.sin_declination, q.mag_noise,
-                       q.mag_limit, q.mag_resolution, (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]),
+    p = _SensingValues(q.north, q.east, q.down, q.declination, q.cos_declination, q.sin_declination,
+                       q.mag_noise, q.mag_limit, q.mag_resolution,
+                       (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]),
                        (b[0], b[1], b[2]), q.roll_bias, q.pitch_bias, q.roll_noise, q.pitch_noise,
                        (u[0], u[1], u[2], u[3]), q.gyro_bias, q.gyro_noise,
-                       (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11]), q.dt, q.weight,
+                       (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11]),
+                       q.dt, q.weight,
                        (h[0], h[1], h[2], h[3]), (lo[0], lo[1], lo[2], lo[3], lo[4], lo[5]),
                        (hi[0], hi[1], hi[2], hi[3], hi[4], hi[5]))
     return (p, Switches(*flag), Memory(m[0], m[1], m[2], m[3], m[4]),
@@ -591,7 +596,8 @@ def _named(par, flag, memory, info):
 
 
 @_jit
-def _sense_span(lo, hi, rows, state, noise, poisson, given, ref, time, par, flag, memory, stepping, obs, info):
+def _sense_span(lo, hi, rows, state, noise, poisson, given, ref, time, par, flag, memory, stepping, obs,
+                info):
     """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[j], into obs[j] and
     column j of the info."""
     s = _ship(state)
@@ -636,8 +642,8 @@ def _sense_chunks(chunks, rows, state, noise, poisson, given, ref, time, p, f, m
     """:func:`_sense_span` over the ships ``rows`` in ``chunks`` spans."""
     n = rows.shape[0]
     for c in numba.prange(chunks):
-        _sense_span(c * n // chunks, (c + 1) * n // chunks, rows, state, noise, poisson, given, ref, time, p, f,
-                    memory, stepping, obs, info)
+        _sense_span(c * n // chunks, (c + 1) * n // chunks, rows, state, noise, poisson, given, ref, time, p,
+                    f, memory, stepping, obs, info)
 
 
 def _hull_chunks(chunks, action, state, new, hull, gear, sea, time):

@@ -137,7 +137,8 @@ class ThreadChoice:
         self.parallel = False
 
 
-def run(parallel_driver, serial_driver, choice: ThreadChoice, chunks: int, *args, timing: bool = True) -> None:
+def run(parallel_driver, serial_driver, choice: ThreadChoice, chunks: int, *args,
+        timing: bool = True) -> None:
     """Run a compiled driver over ``chunks`` spans: the parallel build or the serial one, as ``choice`` says.
 
     The parallel build is taken only with :data:`parallel_lock` free; otherwise (and when serial is

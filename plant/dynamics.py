@@ -371,14 +371,15 @@ class ShipBatch:
             jumps = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
             groups.append(_Group(gt, None if len(members) == 1 else ix, _padded(len(idx)), int(count),
                                  cubic, quad, cubic != 0.0 or quad != 0.0, jumps))
-        for arr in (transition, phi, counts, rudder_limit, rate, lag_index, nonlinear_index, a_c, b_c, bf_c, nl):
+        for arr in (transition, phi, counts, rudder_limit, rate, lag_index, nonlinear_index, a_c, b_c, bf_c,
+                    nl):
             arr.setflags(write=False)
         neg = -rudder_limit
         neg.setflags(write=False)
         rate_step = rate * dt
         rate_step.setflags(write=False)
-        return cls(ships, dt, transition, phi, counts, rudder_limit, neg, rate_step, lag_index, nonlinear_index,
-                   (a_c, b_c, bf_c, nl), tuple(groups), lagd)
+        return cls(ships, dt, transition, phi, counts, rudder_limit, neg, rate_step, lag_index,
+                   nonlinear_index, (a_c, b_c, bf_c, nl), tuple(groups), lagd)
 
     @classmethod
     def from_ship(cls, ship: Ship, n: int, dt: float) -> ShipBatch:
@@ -759,9 +760,9 @@ def _check_inputs(batch: ShipBatch, state: ShipState, u: FloatArray, forcing: Fo
         if not isinstance(waves, WaveResponse):
             raise TypeError(f"waves must be a plant.WaveResponse or None, got {type(waves).__name__}")
         if waves.frequency.shape[0] != n or not np.array_equal(waves.substep, batch.dt / batch.substeps):
-            raise ValueError("waves must be the WaveResponse of this batch (plant.wave_response(batch, ...)): "
-                             f"it holds {waves.frequency.shape[0]} ships with substeps {waves.substep}, the batch "
-                             f"{n} with {batch.dt / batch.substeps}")
+            raise ValueError("waves must be the WaveResponse of this batch (plant.wave_response(batch, "
+                             f"...)): it holds {waves.frequency.shape[0]} ships with substeps "
+                             f"{waves.substep}, the batch {n} with {batch.dt / batch.substeps}")
         t = np.asarray(time, dtype=np.float64) if not isinstance(time, str) else None
         if t is None or t.shape not in ((), shape) or not np.isfinite(t).all():
             raise ValueError(f"time must be a finite number or an array of shape ({n},), got {time!r}")

@@ -548,5 +548,5 @@ def _check_steps(max_time: float, dt: float) -> None:
     """Refuse a manoeuvre whose max_time / dt exceeds plant.simulate's MAX_STEPS (a unit mistake in dt)."""
     steps = max_time / dt
     if steps > MAX_STEPS:
-        raise ValueError(f"max_time / dt must be at most {MAX_STEPS:,} steps, got max_time {max_time:g} s and "
-                         f"dt {dt!r} s ({steps:,.0f} steps): is dt in seconds?")
+        raise ValueError(f"max_time / dt must be at most {MAX_STEPS:,} steps, got max_time {max_time:g} s "
+                         f"and dt {dt!r} s ({steps:,.0f} steps): is dt in seconds?")

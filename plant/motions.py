@@ -145,7 +145,8 @@ class ShipMotions:
         _in_range("roll_period", self.roll_period, *ROLL_PERIOD_RANGE, "s")
         _in_range("pitch_period", self.pitch_period, *PITCH_PERIOD_RANGE, "s")
         if not self.roll_damping < 1.0:
-            raise ValueError(f"roll_damping must be in [0, 1) (an oscillating roll), got {self.roll_damping!r}")
+            raise ValueError(f"roll_damping must be in [0, 1) (an oscillating roll), got "
+                             f"{self.roll_damping!r}")
         _in_range("pitch_damping", self.pitch_damping, 0.0, 2.0, "")
         _in_range("roll_damping_quadratic", self.roll_damping_quadratic, 0.0, 5.0, "1/rad")
         if self.metacentric_height > self.beam:

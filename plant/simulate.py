@@ -119,8 +119,8 @@ def simulate(
         duration = real_scalar("duration", duration, positive=True)
         n = max(1, round(duration / dt))
         if n > MAX_STEPS:
-            raise ValueError(f"duration / dt must be at most {MAX_STEPS:,} steps, got duration {duration!r} s "
-                             f"and dt {dt!r} s ({n:,} steps): is dt in seconds?")
+            raise ValueError(f"duration / dt must be at most {MAX_STEPS:,} steps, got duration "
+                             f"{duration!r} s and dt {dt!r} s ({n:,} steps): is dt in seconds?")
         if callable(rudder_command):
             commands = np.array([float(rudder_command(k * dt)) for k in range(n)])
             commands = finite_array("rudder_command", commands)

@@ -539,12 +539,14 @@ def wave_response(batch: ShipBatch, waves: WaveComponents) -> WaveResponse:
     omega = waves.encounter_frequency
     gains = wave_gains(batch, omega, weights, h)
     rotation, _ = seaway.rotation_and_integral(omega, h[:, None])
-    return WaveResponse(omega.copy(), waves.phase.copy(), weights, waves.weather_helm.copy(), h.astype(np.float64),
+    return WaveResponse(omega.copy(), waves.phase.copy(), weights, waves.weather_helm.copy(),
+                        h.astype(np.float64),
                         np.ascontiguousarray(gains.real), np.ascontiguousarray(gains.imag),
                         rotation.real.copy(), rotation.imag.copy())
 
 
-def wave_gains(batch: ShipBatch, omega: FloatArray, weights: FloatArray, h: FloatArray) -> NDArray[np.complex128]:
+def wave_gains(batch: ShipBatch, omega: FloatArray, weights: FloatArray,
+               h: FloatArray) -> NDArray[np.complex128]:
     """The complex gains (N, 7, M) of every ship's states over its substep ``h`` (s, (N,)).
 
     Parameters

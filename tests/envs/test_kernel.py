@@ -107,7 +107,8 @@ def test_one_step_equals_the_numpy_composition(name):
 
     # the ship: plant.step in the same waves, over the same step
     limit = cfg.ship.gear.rudder_limit
-    expected = plant.step(sim.batch, before, np.clip(action, -1.0, 1.0) * limit, waves=sim.response, time=time0)
+    expected = plant.step(sim.batch, before, np.clip(action, -1.0, 1.0) * limit, waves=sim.response,
+                          time=time0)
     for field, a, b in zip(plant.ShipState._fields, sim.ship, expected, strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15, err_msg=field)
     # the phasors advanced to the new time

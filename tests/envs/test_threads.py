@@ -9,7 +9,6 @@ import subprocess
 import sys
 import textwrap
 
-import numpy as np
 import pytest
 
 from envs import threads
@@ -48,7 +47,8 @@ def test_small_batches_serial_mode_and_bad_variable():
         threads.ThreadChoice(10, mode="fast")
     os.environ["LUBBERLINE_THREADS"] = "fast"
     try:
-        with pytest.raises(ValueError, match="LUBBERLINE_THREADS must be one of auto, serial, parallel, got 'fast'"):
+        with pytest.raises(ValueError, match="LUBBERLINE_THREADS must be one of auto, serial, parallel, "
+                                             "got 'fast'"):
             threads.mode_from_environment()
     finally:
         del os.environ["LUBBERLINE_THREADS"]

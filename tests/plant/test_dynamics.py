@@ -236,7 +236,8 @@ def test_nonlinear_terms_converge_to_a_tight_ode_solution():
         d[4] -= quad * abs(x[4]) * x[4]
         return d
 
-    ref = scipy.integrate.solve_ivp(rhs, (0, 60), np.zeros(7), rtol=1e-12, atol=1e-14, method="DOP853").y[:, -1]
+    ref = scipy.integrate.solve_ivp(rhs, (0, 60), np.zeros(7), rtol=1e-12, atol=1e-14,
+                                    method="DOP853").y[:, -1]
 
     def error(dt):
         s = _run(plant.ShipBatch.from_ship(ideal, 1, dt), np.full((round(60 / dt), 1), 0.3))[-1]

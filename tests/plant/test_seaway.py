@@ -135,7 +135,6 @@ def test_step_in_waves_matches_a_tight_ode_solution():
     """plant.step (dt 2 s, substeps, corrector) against DOP853 on the nonlinear model with the sinusoids."""
     ship = presets.get("zeefakkel")
     ideal = dataclasses.replace(ship, gear=plant.SteeringGear.ideal())
-    seas, comps = _sea_batch(ideal, n_dirs=1, dt=2.0)
     comps = plant.sample_waves(plant.SeaState(2.5, 8.0, direction=math.radians(100)),
                                plant.ShipBatch.from_ship(ideal, 1, 2.0), np.random.default_rng(5), 12)
     a, b, bf = continuous_model(ideal)
@@ -166,7 +165,8 @@ def test_step_in_waves_matches_a_tight_ode_solution():
         scale = np.abs(want).max(axis=0)
         # heading, rate and pitch are exact but for the tiny Norrbin term; roll carries the corrector's
         # second-order error (substeps of T_phi / 12): under a per cent of its amplitude after 50 periods
-        np.testing.assert_array_less(np.abs(np.array(got) - want).max(axis=0) / scale, [1e-6, 1e-6, 1e-2, 1e-2, 1e-9])
+        np.testing.assert_array_less(np.abs(np.array(got) - want).max(axis=0) / scale,
+                                     [1e-6, 1e-6, 1e-2, 1e-2, 1e-9])
 
 
 def _free_decay(motions, amplitude, duration, dt=0.1):
@@ -187,7 +187,8 @@ def test_free_roll_decay_gives_the_period_and_the_extinction_curve(name):
     dt = 0.02
     roll = _free_decay(m, math.radians(10.0), 6 * m.roll_period, dt)
     # extrema by parabolic interpolation
-    k = np.flatnonzero((np.abs(roll[1:-1]) >= np.abs(roll[:-2])) & (np.abs(roll[1:-1]) > np.abs(roll[2:]))) + 1
+    mag = np.abs(roll)
+    k = np.flatnonzero((mag[1:-1] >= mag[:-2]) & (mag[1:-1] > mag[2:])) + 1
     y0, y1, y2 = np.abs(roll[k - 1]), np.abs(roll[k]), np.abs(roll[k + 1])
     off = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)
     t = (k + off) * dt
@@ -225,7 +226,8 @@ def test_roll_excitation_scales_with_the_roll_slope_factor():
     for r in (0.4, 0.8):
         ship = dataclasses.replace(base, motions=dataclasses.replace(base.motions, roll_slope_factor=r))
         seas = [plant.SeaState(2.5, 8.0, direction=math.radians(90.0))]
-        comps = plant.sample_waves(seas, plant.ShipBatch.from_ship(ship, 1, 1.0), np.random.default_rng(2), 16)
+        batch = plant.ShipBatch.from_ship(ship, 1, 1.0)
+        comps = plant.sample_waves(seas, batch, np.random.default_rng(2), 16)
         rms.append(np.sqrt((_run(ship, comps, 1.0, 300.0)[:, 0] ** 2).mean()))
     assert rms[1] / rms[0] == pytest.approx(2.0, rel=1e-9)
 
@@ -263,7 +265,8 @@ def test_roll_in_a_moderate_sea_stays_in_the_envelope(name):
 
 @pytest.mark.parametrize(("name", "low", "high"), [("mariner", 0.2, 6.0), ("frigate-9", 0.5, 4.0)])
 def test_beam_sea_rms_roll_is_that_of_ships_of_this_size(name, low, high):
-    """Beam seas Hs 2.5 m: RMS roll inside what ships operate in (NORDFORSK 1987: 6 deg merchant, 4 deg naval)."""
+    """Beam seas Hs 2.5 m: RMS roll inside what ships operate in (NORDFORSK 1987: 6 deg merchant, 4 deg
+    naval)."""
     ship = presets.get(name)
     seas = [plant.SeaState(2.5, 8.0, direction=math.radians(90.0))] * 4
     batch = plant.ShipBatch.from_ship(ship, 4, 1.0)
