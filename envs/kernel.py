@@ -95,7 +95,8 @@ N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 # _row takes the substep's inputs by name in this order
 if SUBSTEP_INPUTS != ("heading", "yaw_rate", "yaw_aux", "roll", "roll_rate", "pitch", "pitch_rate",
                       "rudder_start", "rudder_end", "force_yaw", "force_roll", "force_pitch",
-                      "yaw_nonlinear_start", "yaw_nonlinear_end", "roll_nonlinear_start", "roll_nonlinear_end"):
+                      "yaw_nonlinear_start", "yaw_nonlinear_end", "roll_nonlinear_start",
+                      "roll_nonlinear_end"):
     raise ImportError("plant.dynamics.SUBSTEP_INPUTS changed: envs.kernel._row must follow it")
 _IN_YAW_NL = SUBSTEP_INPUTS.index("yaw_nonlinear_start")
 _IN_ROLL_NL = SUBSTEP_INPUTS.index("roll_nonlinear_start")
