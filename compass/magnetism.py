@@ -271,7 +271,8 @@ def usable_card(A: float, B: float, C: float, D: float, E: float) -> bool:
     """Whether exact coefficients A0..E0 give a compass heading that turns once, forwards, with the ship.
 
     With magnetic heading zeta the exact relation (the theory page 'Deviation coefficients',
-    docs/theory/deviation.md) puts the horizontal field at the compass, in the frame of the magnetic meridian, along (den, num) with
+    docs/theory/deviation.md) puts the horizontal field at the compass, in the frame of the magnetic
+    meridian, along (den, num) with
     num = A + B sin zeta + C cos zeta + D sin 2 zeta + E cos 2 zeta and
     den = 1 + B cos zeta - C sin zeta + D cos 2 zeta - E sin 2 zeta, so the deviation is
     atan2(num, den) and the compass heading zeta - dev. A compass works when that heading turns
