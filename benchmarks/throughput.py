@@ -20,12 +20,17 @@ burst of load on one side does not decide the ratio.
 (target: within 1.5 x), and the adapter's step with the per-step scan of the infos that SB3's
 algorithms make (``info.get("episode")`` for every sub-environment).
 
-Usage: ``python benchmarks/throughput.py [--seconds 1.0] [--repeats 1] [--sb3 [--ships 1024]]``
+``--load K`` runs K CPU-bound busy processes during the measurement (each a spinning Python loop,
+as a learner beside the environments keeps a core busy) and says so in the output.
+
+Usage: ``python benchmarks/throughput.py [--seconds 1.0] [--repeats 1] [--load K] [--sb3 [--ships 1024]]``
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import multiprocessing
 import time
 
 import gymnasium as gym
@@ -125,9 +130,47 @@ def main() -> None:
     parser.add_argument("--sb3", action="store_true",
                         help="time envs.SB3VecEnv.step beside the native vector env's step (only)")
     parser.add_argument("--ships", type=int, default=1024, help="ships of the --sb3 measurement")
+    parser.add_argument("--load", type=int, default=0, metavar="K",
+                        help="run K CPU-bound busy processes during the measurement (a learner's load)")
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    if args.load < 0:
+        parser.error(f"--load must be >= 0, got {args.load}")
+    with busy_processes(args.load):
+        _measure(args, parser)
+
+
+@contextlib.contextmanager
+def busy_processes(k: int):
+    """K processes that spin on the CPU (a pure Python loop) while the block runs, then stop.
+
+    Each stops by itself after an hour at the latest, should this process die without ending it.
+    """
+    procs = [multiprocessing.get_context("spawn").Process(target=_spin, args=(3600.0,), daemon=True)
+             for _ in range(k)]
+    for p in procs:
+        p.start()
+    if k:
+        time.sleep(0.5)  # let them reach the CPU
+        print(f"load: {k} busy process{'es' if k > 1 else ''} running during the measurement")
+    try:
+        yield
+    finally:
+        for p in procs:
+            p.terminate()
+            p.join(5)
+
+
+def _spin(seconds: float) -> None:
+    stop = time.perf_counter() + seconds
+    x = 0
+    while time.perf_counter() < stop:
+        for _ in range(100_000):
+            x += 1
+
+
+def _measure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
     if args.sb3:
         if args.ships < 1:
             parser.error(f"--ships must be >= 1, got {args.ships}")
