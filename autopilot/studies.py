@@ -277,6 +277,7 @@ def plan_sweep(groups: Sequence[RolloutGroup], episodes: int, batch_size: int | 
     Parameters
     ----------
     groups : sequence of RolloutGroup
+        The configurations of the sweep, each with its M candidate controllers.
     episodes : int
         Episodes of every group (the sweep's seeds).
     batch_size : int or None, optional
@@ -329,6 +330,7 @@ def check_groups(groups: Sequence[RolloutGroup]) -> list[envs.CourseKeepingConfi
     Parameters
     ----------
     groups : sequence of RolloutGroup
+        The configurations whose ``env_kwargs`` are checked.
 
     Returns
     -------

@@ -685,6 +685,7 @@ def accelerations(batch: ShipBatch, state: ShipState, forcing: Forcing | None = 
     Parameters
     ----------
     batch : ShipBatch
+        The ships (N of them) whose model's right-hand side is evaluated.
     state : ShipState
         Its accelerations are not used.
     forcing : Forcing, optional

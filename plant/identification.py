@@ -93,7 +93,7 @@ class PoorlyExcitedTrialWarning(UserWarning):
 class IdentificationResult:
     """The identified steering model and how well the trial determined it.
 
-    Attributes
+    Parameters
     ----------
     model : NomotoFirstOrder or NomotoSecondOrder
         The identified model, usable wherever plant's models are (a plant.Ship's steering).
@@ -508,6 +508,8 @@ def identify(
     Returns
     -------
     IdentificationResult
+        The fitted model (K 1/s, T s, ...; SI), its parameters' covariance, the residuals (rad,
+        rad/s), the fit per signal (%) and the cautions of a poorly excited trial.
 
     Raises
     ------

@@ -207,7 +207,22 @@ def norrbin_acceleration(yaw_rate, coefficient):
 
 
 def phasor_at(frequency: FloatArray, phase: FloatArray, time) -> ComplexArray:
-    """z = exp(i (omega t + eps)) of every component at time ``time`` (s, scalar or (N, 1))."""
+    """z = exp(i (omega t + eps)) of every component at time ``time``.
+
+    Parameters
+    ----------
+    frequency : (N, M) array
+        omega, the components' encounter frequencies, rad/s.
+    phase : (N, M) array
+        eps, the components' phases at t = 0, rad.
+    time : float or (N, 1) array
+        t, s (one time per ship as a column).
+
+    Returns
+    -------
+    (N, M) complex array
+        The unit phasors z, dimensionless.
+    """
     theta = frequency * time + phase
     return np.cos(theta) + 1j * np.sin(theta)
 
@@ -239,7 +254,22 @@ SUBSTEPS_PER_ROLL_PERIOD = 12
 
 
 def substeps(dt: float, nonlinear: bool, roll_period: float) -> int:
-    """Number of equal substeps of a step dt (s): 1 for a linear ship, else ceil(dt / max_substep)."""
+    """Number of equal substeps of a step dt: 1 for a linear ship, else ceil(dt / max_substep).
+
+    Parameters
+    ----------
+    dt : float
+        The step, s.
+    nonlinear : bool
+        Whether the ship has a nonlinear term (quadratic roll damping or a Norrbin coefficient).
+    roll_period : float
+        T_phi, s (sets :func:`max_substep`).
+
+    Returns
+    -------
+    int
+        The number of substeps, at least 1.
+    """
     if not nonlinear:
         return 1
     return max(1, math.ceil(dt / max_substep(roll_period) - 1e-9))

@@ -350,6 +350,7 @@ def as_ship(value: object, name: str = "ship") -> Ship:
     Returns
     -------
     plant.Ship
+        ``value`` itself, the named preset, or the ship the file describes (SI units).
 
     Raises
     ------

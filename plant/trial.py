@@ -313,6 +313,7 @@ def sampled_zigzag(
     Parameters
     ----------
     ship : Ship
+        The ship sailed (its steering, gear and speed U, m/s, set the record).
     rudder : float, optional
         Rudder angle, rad (> 0). Default 10 deg.
     change : float, optional

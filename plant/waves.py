@@ -517,6 +517,7 @@ def wave_response(batch: ShipBatch, waves: WaveComponents) -> WaveResponse:
     Parameters
     ----------
     batch : ShipBatch
+        The ships (N of them); their step dt and substeps set the substep h = dt / substeps, s.
     waves : WaveComponents
         From :func:`sample_waves` (or :func:`sample_waves_per_ship`) for this batch.
 

@@ -147,7 +147,7 @@ class ZigZagSummary:
 class ZigZagNomoto:
     """K and T from a zig-zag's summary figures.
 
-    Attributes
+    Parameters
     ----------
     model : NomotoFirstOrder
         The first-order model fitted to the summary (K 1/s, T s).
@@ -195,6 +195,8 @@ def nomoto_from_zigzag(summary: ZigZagSummary, like: Ship | None = None) -> ZigZ
     Returns
     -------
     ZigZagNomoto
+        The fitted first-order model (K 1/s, T s), the direct estimate of K (1/s) and the RMS
+        misfit of the fit (rad, s).
 
     Raises
     ------
