@@ -92,16 +92,31 @@ class ShipState(NamedTuple):
     (after copying it), which saves gathering the fields; build states by hand or with
     ``_replace`` freely, they take the general path.
 
-    Attributes
+    Parameters
     ----------
-    heading : psi, rad, continuous (not wrapped).
-    yaw_rate : r, rad/s.
-    yaw_aux : third state of the second-order Nomoto model, x3 = r' - K T3/(T1 T2) delta,
-        rad/s^2 (0 for first-order ships).
-    rudder : actual rudder angle delta, rad.
-    roll, roll_rate : phi (starboard down +), rad; p, rad/s.
-    pitch, pitch_rate : theta (bow up +), rad; q, rad/s.
-    yaw_acceleration, roll_acceleration, pitch_acceleration : r', p', q', rad/s^2.
+    heading : (N,) array
+        psi, rad, continuous (not wrapped).
+    yaw_rate : (N,) array
+        r, rad/s.
+    yaw_aux : (N,) array
+        Third state of the second-order Nomoto model, x3 = r' - K T3/(T1 T2) delta, rad/s^2
+        (0 for first-order ships).
+    rudder : (N,) array
+        Actual rudder angle delta, rad.
+    roll : (N,) array
+        phi (starboard down +), rad.
+    roll_rate : (N,) array
+        p, rad/s.
+    pitch : (N,) array
+        theta (bow up +), rad.
+    pitch_rate : (N,) array
+        q, rad/s.
+    yaw_acceleration : (N,) array
+        r', rad/s^2.
+    roll_acceleration : (N,) array
+        p', rad/s^2.
+    pitch_acceleration : (N,) array
+        q', rad/s^2.
     """
 
     heading: FloatArray
@@ -120,11 +135,14 @@ class ShipState(NamedTuple):
 class Forcing(NamedTuple):
     """External forcing of N ships over one step; each field a float64 array (N,).
 
-    Attributes
+    Parameters
     ----------
-    yaw : equivalent rudder angle of the yaw moment (waves, wind, weather helm), rad.
-    roll : equivalent static roll angle (wave slope), rad.
-    pitch : equivalent static pitch angle, rad.
+    yaw : (N,) array
+        Equivalent rudder angle of the yaw moment (waves, wind, weather helm), rad.
+    roll : (N,) array
+        Equivalent static roll angle (wave slope), rad.
+    pitch : (N,) array
+        Equivalent static pitch angle, rad.
     """
 
     yaw: FloatArray
@@ -148,13 +166,27 @@ class Forcing(NamedTuple):
 def continuous_model(ship: Ship) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Linear continuous-time model of one ship: x' = A x + b_delta delta + B_f f.
 
+    The states are x = [psi, r, x3, phi, p, theta, q] (rad, rad/s, rad/s^2, rad, rad/s, rad,
+    rad/s; x3 is 0 for a first-order ship). The nonlinear terms are not included: the Norrbin
+    cubic term adds -n3 r^3 / T to row 1 and the quadratic roll damping -b_phi |p| p to row 4
+    (plant.seaway.norrbin_acceleration, plant.seaway.roll_quadratic_acceleration).
+
+    Parameters
+    ----------
+    ship : Ship
+        The ship: its steering model, the heel gains of its rudder and turn, and its roll and
+        pitch oscillators (plant.ShipMotions).
+
     Returns
     -------
     A : (7, 7) array
-    b_delta : (7,) array, rudder input
-    B_f : (7, 3) array, forcing input [yaw, roll, pitch]
-
-    The Norrbin cubic term (if any) is not included: x' gains -n3 r^3 / T in row 1.
+        The state matrix: each entry in 1/s, 1/s^2 or 1/s^3, the units of the row's derivative per
+        unit of the column's state.
+    b_delta : (7,) array
+        The rudder input: each state's derivative per rad of rudder angle.
+    B_f : (7, 3) array
+        The forcing input [yaw, roll, pitch] (equivalent rudder angle and static roll and pitch
+        angles, rad, as in :class:`Forcing`): each state's derivative per rad of forcing.
     """
     a = np.zeros((N_STATES, N_STATES))
     b = np.zeros(N_STATES)
@@ -280,6 +312,18 @@ class ShipBatch:
         Ships whose gear has a lag.
     nonlinear_index : (K,) int array
         Ships with a Norrbin term or quadratic roll damping.
+    _neg_limit : (N,) array
+        Internal: minus ``rudder_limit``, rad (the lower bound of the rudder clip).
+    _continuous : tuple of arrays
+        Internal: each ship's continuous model (:func:`continuous_model`: A (N, 7, 7), b_delta
+        (N, 7), B_f (N, 7, 3)) and its nonlinear coefficients (N, 2): n3 / T in s, b_phi in 1/rad.
+    _groups : tuple
+        Internal: one group per distinct ship (its transposed substep matrix, its rows in the
+        batch, its substeps and nonlinear coefficients), stepped by one matrix product.
+    _lag : dict
+        Internal: the lagged gears' precomputed constants (1 / T_g in 1/s, the rate limit times
+        dt in rad, its inverse in s/rad, the switch error in rad, exp(-dt / T_g)); empty if no
+        ship's gear has a lag.
     """
 
     ships: tuple[Ship, ...]
@@ -430,9 +474,12 @@ def initial_state(
 ) -> ShipState:
     """State of ``batch``'s ships at rest in roll and pitch, on a steady (linear) turn.
 
+    The second-order model's x3 is set for r' = 0 (x3 = -K T3 / (T1 T2) delta).
+
     Parameters
     ----------
     batch : ShipBatch
+        The N ships.
     heading : float or (N,) array
         psi, rad.
     yaw_rate : float or (N,) array
@@ -440,7 +487,12 @@ def initial_state(
     rudder : float or (N,) array
         Rudder angle, rad, within each ship's rudder limit.
 
-    The second-order model's x3 is set for r' = 0 (x3 = -K T3 / (T1 T2) delta).
+    Returns
+    -------
+    ShipState
+        Heading psi (rad), yaw rate r (rad/s), x3 (rad/s^2), rudder (rad), the static heel phi
+        (rad), zero roll rate, pitch and pitch rate, and the accelerations r', p', q' (rad/s^2)
+        of the model at that state with the rudder held and no forcing.
     """
     if not isinstance(batch, ShipBatch):
         raise TypeError(f"batch must be a ShipBatch, got {type(batch).__name__}")

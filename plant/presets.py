@@ -88,13 +88,27 @@ def _mariner_motions() -> ShipMotions:
 
 
 def mariner() -> Ship:
-    """Mariner class cargo ship, second-order Nomoto (Chislett & Stroem-Tejsen 1965)."""
+    """Mariner class cargo ship, second-order Nomoto (Chislett & Stroem-Tejsen 1965).
+
+    Returns
+    -------
+    Ship
+        K = 0.185 1/s, T1 = 118 s, T2 = 7.8 s, T3 = 18.5 s; L = 160.93 m, U = 7.7175 m/s (15 kn);
+        the default steering gear; roll period 15.2 s (estimate), named "mariner".
+    """
     return Ship(NomotoSecondOrder(K=0.185, T1=118.0, T2=7.8, T3=18.5), SteeringGear(), _mariner_motions(),
                 _MARINER_L, _MARINER_U, "mariner")
 
 
 def mariner_first_order() -> Ship:
-    """Mariner class cargo ship, first-order Nomoto T = T1 + T2 - T3 = 107.3 s."""
+    """Mariner class cargo ship, first-order Nomoto T = T1 + T2 - T3 = 107.3 s.
+
+    Returns
+    -------
+    Ship
+        K = 0.185 1/s, T = 107.3 s and the hull, speed and gear of :func:`mariner`, named
+        "mariner-first-order".
+    """
     return Ship(NomotoFirstOrder(K=0.185, T=107.3), SteeringGear(), _mariner_motions(),
                 _MARINER_L, _MARINER_U, "mariner-first-order")
 
@@ -133,7 +147,25 @@ def _rudder_force_estimate(length: float, beam: float, draught: float) -> float:
 
 
 def frigate(speed: float = 9.0) -> Ship:
-    """Frigate of van Amerongen (1982), Norrbin model at 6, 9 or 12 m/s."""
+    """Frigate of van Amerongen (1982), Norrbin model at 6, 9 or 12 m/s.
+
+    Parameters
+    ----------
+    speed : float, optional
+        U, m/s: one of the published points 6, 9 (default) or 12.
+
+    Returns
+    -------
+    Ship
+        L = 100 m, the Norrbin model of that speed (K 1/s, T s, n3 s^2: see the module's
+        sources), a gear of 30 deg, 10 deg/s and 1 s lag; named "frigate-6", "frigate-9" or
+        "frigate-12".
+
+    Raises
+    ------
+    ValueError
+        ``speed`` not one of the published points.
+    """
     if speed not in _FRIGATE:
         raise ValueError(f"speed must be one of {sorted(_FRIGATE)} m/s (the published points), got {speed!r}")
     k, t, n3 = _FRIGATE[speed]
@@ -143,7 +175,14 @@ def frigate(speed: float = 9.0) -> Ship:
 
 # ---------------------------------------------------------------- small vessel
 def zeefakkel() -> Ship:
-    """Zeefakkel, 45 m survey vessel (van Amerongen 1982), Norrbin model at 5 m/s."""
+    """Zeefakkel, 45 m survey vessel (van Amerongen 1982), Norrbin model at 5 m/s.
+
+    Returns
+    -------
+    Ship
+        K = 0.50 1/s, T = 31 s, n3 = 0.4 s^2; L = 45 m, U = 5 m/s; a gear of 30 deg, 10 deg/s and
+        1 s lag; roll period 7.2 s (estimate), named "zeefakkel".
+    """
     b, d, gm = 8.0, 2.5, 0.8  # beam published (zeefakkel.m); draught and GM estimates
     motions = ShipMotions(
         roll_period=ShipMotions.roll_period_estimate(b, gm),  # 7.2 s
@@ -160,7 +199,15 @@ def zeefakkel() -> Ship:
 
 # ---------------------------------------------------------------- unstable tanker
 def tanker() -> Ship:
-    """Fully loaded oil tanker, directionally unstable second-order Nomoto (T1 < 0)."""
+    """Fully loaded oil tanker, directionally unstable second-order Nomoto (T1 < 0).
+
+    Returns
+    -------
+    Ship
+        K = -0.019 1/s, T1 = -124.1 s, T2 = 16.4 s, T3 = 46.0 s; L = 350 m, U = 8.1 m/s (typical
+        values, see the module's sources); the default gear; roll period 19.7 s (estimate),
+        named "tanker".
+    """
     # Hull: estimates for a 350 m VLCC (beam 55 m, draught 20 m, block 0.83, GM 5 m, KG 16 m).
     l_, b, d, gm = 350.0, 55.0, 20.0, 5.0
     motions = ShipMotions(
@@ -188,12 +235,35 @@ _PRESETS: dict[str, Callable[[], Ship]] = {
 
 
 def names() -> list[str]:
-    """Names of the presets, for :func:`get`."""
+    """Names of the presets, for :func:`get`.
+
+    Returns
+    -------
+    list of str
+        "mariner", "mariner-first-order", "frigate-6", "frigate-9", "frigate-12", "zeefakkel",
+        "tanker".
+    """
     return list(_PRESETS)
 
 
 def get(name: str) -> Ship:
-    """The preset ship called ``name``; ValueError listing the known names otherwise."""
+    """The preset ship called ``name``.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`names`.
+
+    Returns
+    -------
+    Ship
+        A new Ship of that preset (SI units).
+
+    Raises
+    ------
+    ValueError
+        An unknown name; the message lists the known ones.
+    """
     if not isinstance(name, str) or name not in _PRESETS:
         raise ValueError(f"unknown ship preset {name!r}; known presets: {', '.join(_PRESETS)}")
     return _PRESETS[name]()

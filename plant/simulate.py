@@ -36,15 +36,26 @@ FloatArray = NDArray[np.float64]
 class Trajectory:
     """Time series of one ship, sampled at t = 0, dt, 2 dt, ... (n + 1 samples).
 
-    Attributes
+    Parameters
     ----------
-    t : time, s
-    psi : heading, rad (continuous, not wrapped)
-    r : rate of turn, rad/s
-    rudder : rudder angle, rad
-    command : rudder command over the step that starts at each sample, rad (last: repeated)
-    roll, pitch : rad
-    x, y : track of midships, north and east, m
+    t : (n + 1,) array
+        Time, s.
+    psi : (n + 1,) array
+        Heading, rad (continuous, not wrapped).
+    r : (n + 1,) array
+        Rate of turn, rad/s.
+    rudder : (n + 1,) array
+        Rudder angle, rad.
+    command : (n + 1,) array
+        Rudder command over the step that starts at each sample, rad (last: repeated).
+    roll : (n + 1,) array
+        Roll angle phi (starboard down +), rad.
+    pitch : (n + 1,) array
+        Pitch angle theta (bow up +), rad.
+    x : (n + 1,) array
+        Track of midships, north, m.
+    y : (n + 1,) array
+        Track of midships, east, m.
     """
 
     t: FloatArray

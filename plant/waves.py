@@ -213,16 +213,31 @@ def length_factor(x: FloatArray) -> FloatArray:
 class WaveComponents:
     """Sampled wave components for N ships, M each; arrays (N, M) unless noted.
 
-    Attributes
+    Build with :func:`sample_waves` or :func:`sample_waves_per_ship`.
+
+    Parameters
     ----------
-    amplitude : a, m
-    frequency : omega, rad/s
-    wavenumber : k = omega^2 / g, rad/m
-    direction : direction the waves travel towards, rad, NED (the sea's direction + pi)
-    encounter_frequency : omega_e at the reference course, rad/s
-    phase : eps, rad
-    course : (N,) reference course, rad
-    weather_helm : (N,) constant yaw forcing, rad
+    amplitude : (N, M) array
+        a, m.
+    frequency : (N, M) array
+        omega, rad/s.
+    wavenumber : (N, M) array
+        k = omega^2 / g, rad/m.
+    direction : (N, M) array
+        Direction the waves travel towards, rad, NED (the sea's direction + pi).
+    encounter_frequency : (N, M) array
+        omega_e at the reference course, rad/s.
+    phase : (N, M) array
+        eps, rad.
+    course : (N,) array
+        Reference course, rad.
+    weather_helm : (N,) array
+        Constant yaw forcing (equivalent rudder angle), rad.
+    _coef : dict of str to (N, M) array
+        Internal: the forcing coefficients of every component: "slope" a k (rad), "kb" and "kl"
+        k B / 2 and k L / 2 (dimensionless), "roll" and "yaw" the roll and yaw forcing before
+        the directional factors (rad), and "w_roll", "w_pitch", "w_yaw" the weights at the
+        reference course (rad).
     """
 
     amplitude: FloatArray
@@ -277,6 +292,7 @@ def sample_waves(
     sea_states : SeaState or sequence of N SeaState
         One sea for all ships, or one per ship.
     batch : ShipBatch
+        The N ships (their speed, m/s, sets the encounter frequencies; their hulls the forcing).
     rng : numpy.random.Generator
         Source of all randomness (frequencies within their bins and phases).
     n_components : int, optional
@@ -287,6 +303,8 @@ def sample_waves(
     Returns
     -------
     WaveComponents
+        M components per ship, of equal energy: amplitudes (m), frequencies and encounter
+        frequencies (rad/s), wavenumbers (rad/m), directions and phases (rad).
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
@@ -344,12 +362,21 @@ def sample_waves_per_ship(
     Parameters
     ----------
     sea_states : SeaState or sequence of N SeaState
+        One sea for all ships, or one per ship.
     batch : ShipBatch
+        The N ships (their speed, m/s, sets the encounter frequencies; their hulls the forcing).
     rngs : sequence of N numpy.random.Generator
+        Ship i's source of randomness (frequencies within their bins and phases).
     n_components : int, optional
         M, sinusoids per ship (>= 1), default 32.
     course : float or (N,) array, optional
         Reference course for the encounter frequencies, rad.
+
+    Returns
+    -------
+    WaveComponents
+        M components per ship, as :func:`sample_waves` gives them: amplitudes (m), frequencies
+        and encounter frequencies (rad/s), wavenumbers (rad/m), directions and phases (rad).
     """
     seas, n, m, crs = _check_sampling(sea_states, batch, n_components, course)
     rngs = list(rngs)
@@ -583,6 +610,7 @@ def wave_forcing(
     Parameters
     ----------
     batch : ShipBatch
+        The N ships the waves were sampled for.
     waves : WaveComponents
         From :func:`sample_waves` for this batch.
     t : float or (N, 1) array
@@ -614,6 +642,26 @@ def wave_forcing_from_phase(
     evaluating them anew each step, which is most of the cost of :func:`wave_forcing`;
     ``wave_forcing(batch, waves, t, heading)`` is exactly this function with
     ``np.sin(theta), np.cos(theta)``.
+
+    Parameters
+    ----------
+    batch : ShipBatch
+        The N ships the waves were sampled for.
+    waves : WaveComponents
+        From :func:`sample_waves` for this batch.
+    sin_phase : (N, M) array
+        sin(theta) of every component, dimensionless.
+    cos_phase : (N, M) array
+        cos(theta) of every component, dimensionless.
+    heading : (N,) array or None, optional
+        Current headings psi, rad, for the directional factors; None uses the reference course
+        (as in :func:`wave_forcing`).
+
+    Returns
+    -------
+    Forcing
+        yaw (equivalent rudder angle, rad, with the weather helm), roll and pitch (equivalent
+        static angles, rad).
     """
     c = waves._coef
     sin_t, cos_t = sin_phase, cos_phase

@@ -25,33 +25,6 @@ PACKAGES = ("plant", "compass", "envs", "autopilot")
 # Returns section, or a return value without a description.
 REQUIRED = {"GL08", "PR01", "PR02", "PR07", "RT01", "RT03"}
 
-# To be documented by the seaway change: these names are defined in modules that the seaway rewrite
-# replaces (plant/dynamics.py, plant/waves.py, plant/simulate.py, plant/presets.py); their docstrings
-# come with that change. Empty this list when it merges; the test fails for a name listed here that
-# already passes, so the list cannot outlive its reason.
-TO_BE_DOCUMENTED_BY_THE_SEAWAY_CHANGE = {
-    "plant.Forcing",
-    "plant.ShipBatch",
-    "plant.ShipState",
-    "plant.continuous_model",
-    "plant.initial_state",
-    "plant.Trajectory",
-    "plant.WaveComponents",
-    "plant.sample_waves",
-    "plant.sample_waves_per_ship",
-    "plant.wave_forcing",
-    "plant.wave_forcing_from_phase",
-    "plant.presets.mariner",
-    "plant.presets.mariner_first_order",
-    "plant.presets.frigate",
-    "plant.presets.zeefakkel",
-    "plant.presets.tanker",
-    "plant.presets.names",
-    "plant.presets.get",
-}
-SEAWAY_MODULES = {"plant.dynamics", "plant.waves", "plant.motions", "plant.simulate", "plant.presets",
-                  "envs.kernel", "envs.cosim"}
-
 GYMNASIUM_CLASSES = ("envs.CourseKeepingEnv", "envs.CourseKeepingVectorEnv")
 GYMNASIUM_SECTIONS = ("Description", "Action Space", "Observation Space", "Rewards", "Starting State",
                       "Episode End", "Arguments", "Version History")
@@ -98,17 +71,10 @@ def test_the_walk_finds_the_public_api():
             "autopilot.studies.deviation_impact", "plant.presets.get"} <= set(NAMES)
 
 
-@pytest.mark.parametrize("dotted", [n for n in NAMES if n not in TO_BE_DOCUMENTED_BY_THE_SEAWAY_CHANGE])
+@pytest.mark.parametrize("dotted", NAMES)
 def test_parameters_and_returns_documented(dotted):
     failures = _failures(dotted)
     assert not failures, f"{dotted}: " + "; ".join(failures)
-
-
-@pytest.mark.parametrize("dotted", sorted(TO_BE_DOCUMENTED_BY_THE_SEAWAY_CHANGE))
-def test_skipped_names_are_the_seaway_change_s_and_still_undocumented(dotted):
-    obj = _resolve(dotted)
-    assert inspect.getmodule(obj).__name__ in SEAWAY_MODULES, f"{dotted} is not in a seaway module"
-    assert _failures(dotted), f"{dotted} passes now: remove it from TO_BE_DOCUMENTED_BY_THE_SEAWAY_CHANGE"
 
 
 def _sections(doc: str) -> list[str]:
