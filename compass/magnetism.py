@@ -125,9 +125,9 @@ class ShipMagnetism:
         I = J - 2 D tan I(dip). Where the field has no vertical component the induced fractions must be 0.
 
         The coefficients must describe a compass: as the ship turns once, the compass heading must
-        turn once with it, always forwards (see :func:`usable_card`). Coefficients of order one or
-        more (a deviation beyond 90 deg, a permanent field stronger than the earth's horizontal
-        field) do not; they are refused, as are coefficients given in degrees by mistake.
+        turn once with it, always forwards (see ``compass.magnetism.usable_card``). Coefficients of
+        order one or more (a deviation beyond 90 deg, a permanent field stronger than the earth's
+        horizontal field) do not; they are refused, as are coefficients given in degrees by mistake.
         """
         if not isinstance(field, EarthField):
             raise TypeError(f"field must be an EarthField, got {type(field).__name__}")

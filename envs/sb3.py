@@ -183,7 +183,7 @@ class StepInfos(Sequence):
 
 
 class InfoRow(MutableMapping):
-    """Sub-environment i's info of one step (see :class:`StepInfos`): a dict read on access.
+    """Sub-environment i's info of one step (see :class:`envs.sb3.StepInfos`): a dict read on access.
 
     Values are Python scalars (numpy scalars converted with ``.item()``, so float64 exactly),
     nested dicts as dicts; written entries are kept in the row. ``copy()`` gives a plain dict.
@@ -337,7 +337,7 @@ class SB3VecEnv(VecEnv):
     def step_wait(self) -> tuple[NDArray, NDArray[np.float32], NDArray[np.bool_], StepInfos]:
         """Step all sub-environments; reset those that finished (infos hold their terminal observation).
 
-        The infos are a :class:`StepInfos`: SB3's list of one dict per sub-environment, each read
+        The infos are a :class:`envs.sb3.StepInfos`: SB3's list of one dict per sub-environment, each read
         from the step's arrays when accessed.
         """
         if self._actions is None:

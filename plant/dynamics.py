@@ -168,7 +168,7 @@ def continuous_model(ship: Ship) -> tuple[FloatArray, FloatArray, FloatArray]:
 
     The states are x = [psi, r, x3, phi, p, theta, q] (rad, rad/s, rad/s^2, rad, rad/s, rad,
     rad/s; x3 is 0 for a first-order ship). The nonlinear terms are not included: the Norrbin
-    cubic term adds -n3 r^3 / T to row 1 and the quadratic roll damping -b_phi |p| p to row 4
+    cubic term adds -n3 r^3 / T to row 1 and the quadratic roll damping -b_phi abs(p) p to row 4
     (plant.seaway.norrbin_acceleration, plant.seaway.roll_quadratic_acceleration).
 
     Parameters
@@ -299,7 +299,7 @@ class ShipBatch:
     dt : float
         Step, s.
     transition : (N, 7, 16) array
-        Each ship's substep matrix (:func:`substep_matrices`, columns SUBSTEP_INPUTS).
+        Each ship's substep matrix (``plant.dynamics.substep_matrices``, columns SUBSTEP_INPUTS).
     phi : (N, 7, 7) array
         Each ship's exp(A h) for its substep h.
     substeps : (N,) int array

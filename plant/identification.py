@@ -109,7 +109,7 @@ class IdentificationResult:
     residuals : dict of str to ndarray
         "heading" (rad) and, when measured, "rate" (rad/s): model minus measurement per sample.
     fit_percent : dict of str to float
-        Per signal, 100 (1 - |y - y_model| / |y - mean_run(y)|): 100 % a perfect fit (the
+        Per signal, 100 (1 - norm(y - y_model) / norm(y - mean_run(y))): 100 % a perfect fit (the
         normalised-RMSE fit of Ljung's System Identification Toolbox, ``compare``).
     noise_std : dict of str to float
         The weights' noise levels s_psi (rad), s_r (rad/s) after the last pass: the residual RMS.

@@ -119,7 +119,7 @@ class ShipMotions:
         2.3.4), clipped to [0.1, 1].
     roll_damping_quadratic : float, optional
         Quadratic roll damping b_phi, 1/rad, in [0, 5] (default 0: linear damping only): the
-        roll acceleration -b_phi |p| p of eddies and bilge keels. 0.5 to 1 for ships with
+        roll acceleration -b_phi abs(p) p of eddies and bilge keels. 0.5 to 1 for ships with
         bilge keels (:func:`quadratic_roll_damping` from an equivalent damping ratio).
     """
 

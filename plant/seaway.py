@@ -171,7 +171,7 @@ def step_gains(phasors, rotation, e1, phi):
 
 
 def roll_quadratic_acceleration(roll_rate, coefficient):
-    """Roll acceleration of the quadratic damping, -b_phi |p| p, rad/s^2.
+    """Roll acceleration of the quadratic damping, -b_phi abs(p) p, rad/s^2.
 
     Parameters
     ----------

@@ -69,7 +69,7 @@ class Ship:
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Ship:
-        """Read a ship file (TOML; the format of :mod:`plant.shipfile`), every key checked.
+        """Read a ship file (TOML; the format of ``plant.shipfile``), every key checked.
 
         Parameters
         ----------

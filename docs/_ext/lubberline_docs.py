@@ -89,6 +89,7 @@ EXTERNAL: dict[str, tuple[str, dict[str, tuple[str, str]]]] = {
         "datetime.date": (_PY, "library/datetime.html$"),
         "pathlib.Path": (_PY, "library/pathlib.html$"),
         "collections.abc.Mapping": (_PY, "library/collections.abc.html$"),
+        "collections.abc.MutableMapping": (_PY, "library/collections.abc.html$"),
         "collections.abc.Sequence": (_PY, "library/collections.abc.html$"),
         "collections.abc.Callable": (_PY, "library/collections.abc.html$"),
     }),
