@@ -563,6 +563,18 @@ class CourseKeepingConfig:
                      calibration=calibration, sea_state=sea, dt=dt_, episode_steps=steps,
                      scenario=scenario_, weight=weight_, rate_source=rate, gyro=gyro_, randomise=rand,
                      wave_components=int(wave_components))
+        if rand.randomises_sea:
+            # Each reset builds a SeaState from the drawn values: refuse, now, a box whose steepest corner
+            # (the largest Hs with the shortest Tp) breaks (plant.SeaState would refuse it mid-run).
+            heights, periods = rand.significant_wave_height, rand.peak_period
+            hs = sea.significant_height if heights is None else heights[1]
+            tp = sea.peak_period if periods is None else periods[0]
+            wavelength = plant.waves.GRAVITY * tp**2 / (2.0 * math.pi)
+            if hs > plant.waves.MAX_STEEPNESS * wavelength:
+                raise ValueError(f"randomise draws seas of Hs up to {hs:g} m with Tp down to {tp:g} s, "
+                                 "steeper than breaking (Hs must be at most 1/7 of g Tp^2 / (2 pi) = "
+                                 f"{wavelength:.4g} m): narrow randomise.significant_wave_height or "
+                                 "randomise.peak_period")
         if rand.randomises_deviation:
             # Each reset rebuilds the magnetism from coefficients drawn in this box: refuse, now, a box
             # whose corners are cards that are no compass (from_coefficients would refuse them mid-run).

@@ -261,3 +261,30 @@ def test_cli_swing_checks_magnitudes_headings_and_a_singular_fit(tmp_path, capsy
     one_line_error(capsys, code, "heading_deg spans only 0 to 6.02", "not radians")
     code, _ = run(_swing_csv(tmp_path / "flat.csv", constant=True))
     one_line_error(capsys, code, "the swing's fit is singular", "bx_uT, by_uT, bz_uT")
+
+
+
+def test_a_randomised_sea_that_would_break_is_refused_at_construction():
+    steep = envs.Randomisation(significant_wave_height=(1.0, 10.0), peak_period=(3.0, 8.0))
+    with pytest.raises(ValueError, match="randomise draws seas of Hs up to 10 m with Tp down to 3 s"):
+        envs.CourseKeepingEnv(randomise=steep)
+    envs.CourseKeepingEnv(randomise=envs.Randomisation(significant_wave_height=(1.0, 2.0),
+                                                       peak_period=(3.0, 8.0)))
+
+
+def test_a_breaking_sea_and_a_simulation_of_too_many_steps_are_refused():
+    with pytest.raises(ValueError, match="significant_height must be at most 1/7 of the peak wavelength"):
+        plant.SeaState(1000.0)
+    ship = plant.presets.get("mariner")
+    with pytest.raises(ValueError, match="duration / dt must be at most 10,000,000 steps"):
+        plant.simulate(ship, 0.1, dt=1e-12, duration=600.0)
+    with pytest.raises(ValueError, match="max_time / dt must be at most 10,000,000 steps"):
+        plant.zigzag(ship, 0.17, dt=1e-7)
+
+
+def test_a_nan_set_into_a_stepped_state_is_refused():
+    batch = plant.ShipBatch.from_ship(plant.presets.get("mariner"), 2, 1.0)
+    state = plant.step(batch, plant.initial_state(batch), 0.1)
+    state.heading[0] = np.nan
+    with pytest.raises(ValueError, match=r"state\.heading must be finite"):
+        plant.step(batch, state, 0.1, check=True)
