@@ -25,22 +25,22 @@ up to 9 minutes when the cores were shared with other heavy work. A training is 
 for a given ``--seed`` and simulation code; results differ between seeds (and after last-bit
 changes of the simulation, by as much).
 
-Measured (default env, 64 test seeds, 95 % Student-t intervals; 2026-12-13, HEAD 6ff8a80, the
-compiled step of envs/kernel.py; the PD is Kp 3.58, Td 11.8 s, J = 7.27 [5.94, 8.61]):
+Measured (default env, 64 test seeds, 95 % Student-t intervals; 2026-12-17, on the seaway physics of
+plant.seaway: the waves integrated exactly, roll damped linearly and quadratically; the PD is Kp 3.58,
+Td 11.8 s, J = 6.80 [5.51, 8.09]; training 543 to 773 s on the machine shared with other work):
 
-    seed 0: PPO J = 7.72 [6.11, 9.32]; PPO - PD = +0.44 [-0.21, +1.09] (paired)
-    seed 1: PPO J = 5.96 [4.69, 7.22]; PPO - PD = -1.32 [-1.75, -0.89]
-    seed 2: PPO J = 6.10 [4.81, 7.39]; PPO - PD = -1.17 [-1.61, -0.73]
+    seed 0: PPO J = 5.74 [4.48, 6.99]; PPO - PD = -1.06 [-1.40, -0.72] (paired)
+    seed 1: PPO J = 5.63 [4.43, 6.84]; PPO - PD = -1.17 [-1.49, -0.85]
+    seed 2: PPO J = 8.89 [7.12, 10.67]; PPO - PD = +2.09 [+1.39, +2.80]
 
-So PPO, in under a minute and a half, steers about as well as the analytically tuned PD on J, or
-better (significantly in two seeds of three), and differently: 30 to 55 % of the PD's rudder
-effort (int lambda delta^2 0.32 to 0.58 against 1.10 rad^2 s), mostly a larger error in the turn,
-and a smaller steady true error (0.8 to 1.8 deg against 2.4 deg): the default env's deviation card
-(A 0.5, B 3, C -2, D 1.5, E 0.5 deg) is the same in every episode, and the agent learns part of
-it (the PD's steady true error equals the deviation, slope 1.0 over the seeds; the agent's slope
-is 0.20, 0.12, 0.23). On the numpy step before envs/kernel.py (noise streams that differ after
-each ship's first episode, the observed sin and cos of the heading in the last bit) the same
-seeds gave 7.04, 6.28 and 7.39: the spread between seeds is the spread between such runs.
+So PPO steers better than the analytically tuned PD on J in two seeds of three, with 23 to 45 % of
+the PD's rudder effort (int lambda delta^2 0.20 to 0.40 against 0.89 rad^2 s) and a smaller steady
+true error in those two (1.1 to 1.2 deg against 2.4 deg: the default env's deviation card (A 0.5,
+B 3, C -2, D 1.5, E 0.5 deg) is the same in every episode, and the agent learns part of it: its
+slope of the steady true error on the deviation is 0.09 and 0.36, the PD's 1.0); the third seed
+learned little of the card (slope 0.87) and loses on the turn. On the earlier physics (held
+mid-step wave forcing, linear roll damping) the same seeds gave 7.72, 5.96 and 6.10 against the PD's
+7.27: the spread between seeds is the spread between such runs.
 examples/fixed_magnetism_experiment.py makes the point with a larger deviation.
 
 Outputs in ``--out``: ``ppo_course_keeping.zip`` (the SB3 model), ``vecnormalize.pkl`` (its
