@@ -1,0 +1,171 @@
+"""What an environment's sensors tell the autopilot: the noise of its compass heading and rate, its heeling error.
+
+The wave filters and the seaway cost need numbers for the measurement noise and for the compass's
+heeling error at the roll period. This module takes them from an environment configuration
+(:class:`envs.CourseKeepingConfig`) rather than from a formula restated here:
+
+- :func:`sensor_noise`: the standard deviation of the compass heading's noise on a course, by
+  reading the configured compass (its magnetometer and inclinometer with their noise, its heading
+  mode and ship magnetism: compass.ElectronicCompass) many times on the level ship and taking the
+  spread of the readings; the rate gyro's is its configured noise (or none: a "compass" rate
+  source has no gyro);
+- :func:`expected_heeling_error`: the RMS of the heeling error (noise-free compass heading heeled
+  minus upright, the environments' ``info["heeling_error"]``) the configured compass shows on a
+  course in the configured sea, measured on the co-simulation itself with a plain PD keeping the
+  course (the roll is the waves', whatever the rudder does).
+
+Both are estimates from samples, with a fixed seed (deterministic): 20,000 readings give the noise
+to about 0.5 %, two 600 s episodes the heeling error to a few per cent.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+import compass
+import envs
+
+from ._checks import real_scalar
+
+NOISE_SAMPLES = 20000
+"""Compass readings per noise estimate."""
+
+HEELING_SETTLE = 60.0
+"""Seconds left out at the start of each heeling-error episode (the roll builds up from rest)."""
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """White-noise standard deviations of the measurements the autopilot uses.
+
+    Parameters
+    ----------
+    heading : float
+        Compass heading, rad per sample (>= 0).
+    rate : float
+        Rate gyro, rad/s per sample (>= 0); 0 without a gyro.
+    rate_gyro : bool
+        Whether the rate of turn comes from a gyro (else from the differenced compass heading).
+    """
+
+    heading: float
+    rate: float
+    rate_gyro: bool
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "heading", real_scalar("heading", self.heading, nonnegative=True))
+        object.__setattr__(self, "rate", real_scalar("rate", self.rate, nonnegative=True))
+        if not isinstance(self.rate_gyro, bool):
+            raise TypeError(f"rate_gyro must be a bool, got {self.rate_gyro!r}")
+
+
+def _check_config(config: object) -> envs.CourseKeepingConfig:
+    if not isinstance(config, envs.CourseKeepingConfig):
+        raise TypeError(f"config must be an envs.CourseKeepingConfig, got {type(config).__name__}")
+    return config
+
+
+def sensor_noise(config: envs.CourseKeepingConfig, course: float = 0.0, samples: int = NOISE_SAMPLES,
+                 seed: int = 0) -> SensorNoise:
+    """The compass heading's and the rate gyro's noise in the configuration, on ``course``.
+
+    Parameters
+    ----------
+    config : envs.CourseKeepingConfig
+    course : float, optional
+        True heading of the level ship, rad. Default 0.
+    samples : int, optional
+        Readings of the compass (>= 100). Default 20,000.
+    seed : int, optional
+        Seed of the readings' noise. Default 0.
+
+    Returns
+    -------
+    SensorNoise
+    """
+    cfg = _check_config(config)
+    psi = real_scalar("course", course)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 100:
+        raise ValueError(f"samples must be an int >= 100, got {samples!r}")
+    cmp = compass.ElectronicCompass(cfg.field, cfg.magnetism, cfg.magnetometer, cfg.inclinometer,
+                                    cfg.heading_mode, cfg.calibration)
+    heads = np.asarray(cmp.heading(np.full(samples, psi), np.zeros(samples), np.zeros(samples),
+                                   np.random.default_rng(seed)))
+    centre = float(np.angle(np.mean(np.exp(1j * heads))))
+    spread = float(np.std(compass.wrap_angle(heads - centre)))
+    gyro = cfg.rate_source == "gyro"
+    return SensorNoise(spread, cfg.gyro.noise if gyro else 0.0, gyro)
+
+
+def expected_heeling_error(config: envs.CourseKeepingConfig, course: float = 0.0, controller: object = None,
+                           episodes: int = 2, duration: float = 600.0, seed: int = 0) -> float:
+    """RMS of the compass's heeling error on ``course`` in the configuration's sea, rad.
+
+    Runs ``episodes`` episodes of ``duration`` s of the co-simulation on the course (no course
+    change; the compass's sensors noise-free, since the heeling error is defined without noise),
+    steered by ``controller`` (default: the ship's analytic PD optimum), and takes the RMS of
+    ``info["heeling_error"]`` after the first 60 s.
+
+    Parameters
+    ----------
+    config : envs.CourseKeepingConfig
+    course : float, optional
+        Ordered course, rad. Default 0.
+    controller : PDAutopilot or FilteredPD, optional
+        What keeps the course.
+    episodes : int, optional
+        >= 1. Default 2 (seeds ``seed``, ``seed + 1``).
+    duration : float, optional
+        s (> 60). Default 600.
+    seed : int, optional
+        First seed. Default 0.
+
+    Returns
+    -------
+    float
+        rad (0 in calm water or for a compass without heeling error).
+    """
+    from .tuning import tune
+
+    cfg = _check_config(config)
+    psi = real_scalar("course", course)
+    duration = real_scalar("duration", duration, positive=True)
+    if duration <= HEELING_SETTLE:
+        raise ValueError(f"duration must exceed {HEELING_SETTLE:g} s, got {duration!r}")
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be an int >= 1, got {episodes!r}")
+    if cfg.sea_state.significant_height == 0.0:
+        return 0.0
+    if controller is None:
+        steering = cfg.ship.steering
+        model = cfg.ship if steering.is_linear else dataclasses.replace(
+            cfg.ship, steering=dataclasses.replace(steering, n3=0.0))
+        result = tune(model)
+        controller = result.controller
+    kw = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
+    kw.pop("episode_steps")
+    card = kw.pop("deviation_card")
+    if card is not None:
+        kw.pop("magnetism")
+        kw["deviation_card"] = card
+    kw.update(magnetometer=dataclasses.replace(cfg.magnetometer, noise=0.0),
+              inclinometer=None if cfg.inclinometer is None else
+              dataclasses.replace(cfg.inclinometer, roll_noise=0.0, pitch_noise=0.0),
+              scenario=envs.Scenario.fixed(psi, 0.0), episode_duration=duration)
+    env = envs.CourseKeepingVectorEnv(num_envs=episodes, **kw)
+    try:
+        policy = controller.policy(rudder_limit=cfg.rudder_limit, dt=cfg.dt)
+        obs, info = env.reset(seed=seed)
+        total, count = 0.0, 0
+        for _ in range(env.max_episode_steps):
+            obs, _, _, _, info = env.step(policy(obs))
+            if info["time"][0] > HEELING_SETTLE:
+                total += float(np.sum(info["heeling_error"] ** 2))
+                count += episodes
+    finally:
+        env.close()
+    return math.sqrt(total / count) if count else 0.0
