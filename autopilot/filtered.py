@@ -248,6 +248,23 @@ class FilteredPDPolicy:
         return self._mats
 
     def __call__(self, observation: ArrayLike) -> NDArray[np.float32]:
+        """The actions for ``observation`` ((6,) or (N, 6)): the PD on the filtered observation."""
+        filtered = self.filter(observation)
+        return self._pd(filtered)
+
+    def filter(self, observation: ArrayLike) -> NDArray[np.float64]:
+        """Advance the wave filters by one sample; the observation with the PD's inputs in columns 0 and 1.
+
+        Parameters
+        ----------
+        observation : array_like, shape (6,) or (N, 6)
+
+        Returns
+        -------
+        ndarray, float64, the shape of ``observation``
+            Column 0 the filtered course error (rad), column 1 the filtered rate of turn (rad/s), the
+            rest as observed.
+        """
         obs = real_array("observation", observation)
         single = obs.ndim == 1
         if obs.ndim not in (1, 2) or obs.shape[-1] != OBS_SIZE:
@@ -289,5 +306,4 @@ class FilteredPDPolicy:
         filtered = obs2.copy()
         filtered[:, OBS_COURSE_ERROR] = u[:, 0]
         filtered[:, OBS_RATE_OF_TURN] = u[:, 1]
-        action = self._pd(filtered[0] if single else filtered)
-        return action
+        return filtered[0] if single else filtered

@@ -380,6 +380,76 @@ class SeawayProblem:
         """The :class:`SeawayCost` of the PD ``controller`` in this problem."""
         return cost_of_loop(self.loop(controller), self.sea_state.weather_helm)
 
+    def course_change(self, controller: PDAutopilot, step: float, loop: SeawayLoop | None = None
+                      ) -> tuple[float, float, float]:
+        """J = int (e^2 + lambda delta^2) dt of a course change of ``step`` rad on the sampled loop, no waves or noise.
+
+        The ship starts at rest on the old course (e = -step, r = 0, rudder amidships), the wave filter
+        at rest on that first measurement (its ``initial_state``), the PD's derivative filter on the
+        filtered rate, its integral zero: the start of an environment's episode. With X_{k+1} = A X_k
+        and the step's cost ``X_k^T Z^T W Z X_k``, J = X_0^T P X_0 with P = A^T P A + Z^T W Z
+        (scipy.linalg.solve_discrete_lyapunov). Unlike autopilot.cost (the continuous loop), this J
+        includes the sampling and the wave filter.
+
+        Parameters
+        ----------
+        controller : PDAutopilot
+        step : float
+            Course change, rad.
+        loop : SeawayLoop, optional
+            The loop of ``controller`` if already built.
+
+        Returns
+        -------
+        (float, float, float)
+            J, int e^2 dt, lambda int delta^2 dt (rad^2 s); inf if the loop is unstable.
+        """
+        loop = self.loop(controller) if loop is None else loop
+        if not np.all(np.abs(np.linalg.eigvals(loop.a)) < 1.0):
+            return math.inf, math.inf, math.inf
+        x0 = self._start_state(controller, loop, real_scalar("step", step))
+        zw = loop.z_state.T @ loop.w @ loop.z_state
+        p = scipy.linalg.solve_discrete_lyapunov(loop.a.T, 0.5 * (zw + zw.T))
+        total = float(x0 @ p @ x0)
+        nc = self.nc
+        # the rudder's share: the same sum with the rudder term's matrix alone (the ramp's or the hold's)
+        rudder_w = _rudder_step_matrix(self.dt, self.jumps, nc)
+        zr = loop.z_state.T @ rudder_w @ loop.z_state
+        pr = scipy.linalg.solve_discrete_lyapunov(loop.a.T, 0.5 * (zr + zr.T))
+        rudder = self.weight * float(x0 @ pr @ x0)
+        return total, total - rudder, rudder
+
+    def _start_state(self, controller: PDAutopilot, loop: SeawayLoop, step: float) -> FloatArray:
+        """X_0 of a course change (see :meth:`course_change`)."""
+        n = loop.n_states
+        x0 = np.zeros(n)
+        x0[0] = -step
+        m0 = np.array([-step, 0.0, 0.0])
+        labels = loop.labels
+        if self.filter_matrices.n_states:
+            first = labels.index("filter0")
+            s0 = self.wave_filter.initial_state(m0)[0]
+            x0[first:first + s0.size] = s0
+        if "pd_rate" in labels:  # PDPolicy starts its filter on the first filtered rate
+            mats = self.filter_matrices
+            s = x0[labels.index("filter0"):labels.index("filter0") + mats.n_states] if mats.n_states else np.zeros(0)
+            x0[labels.index("pd_rate")] = float(mats.c[1] @ s + mats.d[1] @ m0)
+        if "last_compass_error" in labels:  # the first compass rate is 0 (nothing to difference)
+            x0[labels.index("last_compass_error")] = -step
+        return x0
+
+
+def _rudder_step_matrix(dt: float, held: bool, nc: int) -> FloatArray:
+    """The matrix of int delta^2 dt over a step in z = [x_c, delta, slope]: the ramp's or the held command's."""
+    w = np.zeros((nc + 2, nc + 2))
+    if held:
+        w[nc, nc] = dt
+    else:  # int_0^dt (d + s t)^2 dt = d^2 dt + d s dt^2 + s^2 dt^3 / 3
+        w[nc, nc] = dt
+        w[nc, nc + 1] = w[nc + 1, nc] = 0.5 * dt * dt
+        w[nc + 1, nc + 1] = dt**3 / 3.0
+    return w
+
 
 def _split(controller: object) -> tuple[PDAutopilot, object]:
     """(the PD, its wave filter or None) of a PDAutopilot or a FilteredPD."""

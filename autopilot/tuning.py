@@ -253,7 +253,11 @@ def tune(
     **options
         Passed to the method. analytic: ``derivative_filter`` (None, Tf in s or
         FilterRatio) and ``integral_time`` (None or Ti in s), held fixed;
-        ``start`` (Kp, Td) to override the closed-form start. simulation: also
+        ``start`` (Kp, Td) to override the closed-form start; ``sea_state`` (a plant.SeaState) tunes
+        for a seaway instead, with ``objective`` ("course-change", "seaway" or "both", the default),
+        ``wave_filter`` (a HeadingObserver or NotchFilter, or None), ``keeping_time`` (s), ``course``
+        (rad), ``dt`` (s), ``noise`` (SensorNoise) and ``resonances``: see autopilot/seaway_tuning.py,
+        which returns a SeawayTuningResult. simulation: also
         ``episodes`` (int, default 8) or ``seeds`` (one int per episode; or ``seed``,
         the first of ``episodes`` consecutive ones, default 0), ``env_kwargs`` (keywords of
         envs.CourseKeepingVectorEnv: compass, sea state, dt, scenario, ...), ``tolerance``
@@ -420,7 +424,15 @@ def _tune_analytic(
     derivative_filter: float | FilterRatio | None = None,
     integral_time: float | None = None,
     start: tuple[float, float] | None = None,
+    **seaway: object,
 ) -> TuningResult:
+    if seaway:  # sea_state, objective, wave_filter, ...: autopilot/seaway_tuning.py
+        if seaway.get("sea_state") is None:
+            raise ValueError(f"{sorted(seaway)} tune for a seaway and need sea_state=<plant.SeaState>")
+        from .seaway_tuning import tune_for_seaway
+
+        return tune_for_seaway(model, weight, step, bounds, derivative_filter=derivative_filter,
+                               integral_time=integral_time, start=start, **seaway)
     lp = as_linear_plant(model)
     ctrl_kwargs = {"derivative_filter": derivative_filter, "integral_time": integral_time}
     probe = PDAutopilot(1.0, 1.0, **ctrl_kwargs)  # validates the fixed settings before any work
