@@ -314,13 +314,14 @@ class ShapingFilter:
 
     def spectral_density(self, omega: ArrayLike) -> FloatArray:
         """The fitted one-sided spectrum at ``omega`` (rad/s, >= 0), rad^2 s/rad."""
-        w = np.atleast_1d(real_array("omega", omega, nonnegative=True))
+        w = np.atleast_1d(real_array("omega", omega, nonnegative=True)).ravel()
         out = np.zeros(w.shape)
         if self.order:
             eye = np.eye(self.order)
-            for i, x in enumerate(w.ravel()):
-                h = self.c @ np.linalg.solve(1j * x * eye - self.a, self.b)
-                out.flat[i] = float(np.sum(np.abs(h) ** 2)) / math.pi
+            for lo in range(0, w.size, 2048):  # batched solves, in chunks that keep the stack small
+                x = w[lo:lo + 2048]
+                h = self.c @ np.linalg.solve(1j * x[:, None, None] * eye - self.a, self.b)
+                out[lo:lo + x.size] = np.sum(np.abs(h) ** 2, axis=(1, 2)) / math.pi
         return out.reshape(np.shape(omega)) if np.ndim(omega) else out
 
     def fitted_variance(self) -> float:
