@@ -31,7 +31,7 @@ scale: the energy, which is what the steering cost integrates), so that the yaw 
 output of a linear filter driven by unit-intensity white noise, as in Fossen's linear wave
 response approximation (T. I. Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control,
 Wiley (2011), 8.2.3 "linear state-space models" of wave spectra; the seaway's steering cost of
-autopilot/seaway_cost.py uses it). The fit reports its relative L2 error and its variance error.
+autopilot/course_keeping_cost.py uses it). The fit reports its relative L2 error and its variance error.
 
 Units: rad/s for frequencies, rad for the equivalent rudder angle, spectra in rad^2 s/rad
 (variance = integral of the spectrum over omega from 0 to infinity).
@@ -39,6 +39,7 @@ Units: rad/s for frequencies, rad for the equivalent rudder angle, spectra in ra
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -292,7 +293,8 @@ class ShapingFilter:
     relative_error : float
         sqrt(sum (S_fit - S)^2) / sqrt(sum S^2) over the spectrum's bins (0 for no forcing).
     weighted_error : float
-        The same with the fit's frequency weighting (see :func:`fit_shaping_filter`).
+        The same with the fit's weighting q(omega) (see :func:`fit_shaping_filter`): the relative
+        error of the course-error variance of a generic steering loop.
     variance_error : float
         (variance of f - the spectrum's variance) / the spectrum's variance (0 for no forcing).
     variance : float
@@ -336,9 +338,9 @@ class ShapingFilter:
         return control.ss(self.a, self.b, self.c, np.zeros((1, self.b.shape[1])))
 
 
-LOW_FREQUENCY_WEIGHT = 0.3
-"""Corner of the fit's frequency weighting, as a fraction of the peak encounter frequency."""
-
+LOOP_BANDWIDTH = 0.2
+"""Corner omega_b of the fit's weighting, as a fraction of the peak encounter frequency (module docstring of
+:func:`fit_shaping_filter`)."""
 
 def _kernels(omega: FloatArray, omega_n: FloatArray, zeta: FloatArray, band_pass: bool) -> FloatArray:
     """Spectra, peak or DC normalised to 1, of the fourth-order kernels at ``omega``: (len(omega), k).
@@ -365,56 +367,56 @@ def _kernel_realisation(omega_n: float, zeta: float, band_pass: bool, gain: floa
         a[j + 1, j] = -omega_n**2
         a[j + 1, j + 1] = -2.0 * zeta * omega_n
     first = 2.0 * zeta * omega_n if band_pass else omega_n**2
-    if band_pass:  # the first section's output first * y1' drives the second
-        a[3, 1] = first
-    else:  # first * y1
-        a[3, 0] = first
+    # the first section's output (first * y1' or first * y1) drives the second
+    a[3, 1 if band_pass else 0] = first
     b = np.zeros(4)
     b[1] = 1.0
     c = np.zeros(4)
-    if band_pass:
-        c[3] = gain * first
-    else:
-        c[2] = gain * first
+    c[3 if band_pass else 2] = gain * first
     return a, b, c
 
 
 def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_RESONANCES) -> ShapingFilter:
     """Fit a rational spectrum to ``spectrum`` by weighted least squares; a ShapingFilter.
 
-    Model: a sum of ``resonances`` independent fourth-order band-pass kernels and one low-pass
-    kernel, each driven by its own white noise::
+    Model: a sum of independent fourth-order kernels, each driven by its own white noise: ``resonances``
+    band-pass kernels, one more band-pass kernel started in the low frequencies and one low-pass
+    kernel (damping 0.7)::
 
         S_fit(omega) = sum_i g_i^2 |(2 zeta_i w_i j omega)^2 / D_i(j omega)^2|^2 / pi
-                     + g_0^2 |w_0^4 / D_0(j omega)^2|^2 / pi,      D_i(s) = s^2 + 2 zeta_i w_i s + w_i^2
+                     + g_0^2 |w_0^4 / D_0(j omega)^2|^2 / pi,        D_i(s) = s^2 + 2 zeta_i w_i s + w_i^2
 
-    non-negative and stable for every parameter value. Fourth-order kernels fall off as omega^4
-    below their resonance: a second-order model's omega^2 skirt would put wave energy into the
-    steering loop's bandwidth, where it costs course error about a thousand times more than at
-    the wave frequency (the PD's course error follows the forcing with gain 1/Kp below its
-    bandwidth, and as the heading, ~omega^-2, above it). The low-pass kernel (damping 0.7) keeps the
-    energy that following and quartering seas fold to omega_e -> 0.
+    non-negative and stable for every parameter value.
 
-    Least squares on the spectrum, weighted by ``q(omega) = omega_p / sqrt(omega^2 + (0.3 omega_p)^2)``
-    (omega_p the peak encounter frequency; the weighting favours the low frequencies for the
-    reason above): for given resonances (w_i, zeta_i) the weighted residual is linear in the
-    g_i^2 >= 0, solved by scipy.optimize.nnls (variable projection, Golub and Pereyra, SIAM J.
-    Numer. Anal. 10 (1973) 413); the resonances then minimise it by
-    scipy.optimize.least_squares in log(w_i), log(zeta_i), starting from the strongest kernels of
-    an NNLS fit over a dictionary of 41 resonances spread over the spectrum (two widths; the
-    better result is kept).
+    Why fourth order and why weighted: a steering loop turns the forcing into course error with a
+    gain that falls by orders of magnitude from the loop's bandwidth to the wave frequency (a PD's
+    course error follows the forcing with gain 1/Kp below its bandwidth omega_b and like the heading,
+    ~omega^-2 in amplitude, above it: about 7000 times less power at the wave frequency than at 0.03
+    rad/s for the Mariner). Energy a fit misplaces into the low frequencies, a second-order model's
+    omega^2 skirt or the low-frequency tail that following and quartering seas fold to small
+    omega_e, counts that much more. So the kernels fall off as omega^4 below their resonance, and
+    the least squares on the spectrum weight each bin's residual by the generic loop gain
+    ``q(omega) = 1 / (1 + (omega / omega_b)^2)^2``, omega_b = 0.2 omega_p (omega_p the peak
+    encounter frequency), which makes the weighted residual the error of the course-error variance
+    the fit predicts. (On the Mariner's closed loops of tests/autopilot/test_seaway_cost.py this
+    cuts the cost error of an unweighted fit from 15 % to 2 %.)
+
+    For given resonances (w_i, zeta_i) the weighted residual is linear in the g_i^2 >= 0, solved by
+    scipy.optimize.nnls (variable projection, Golub and Pereyra, SIAM J. Numer. Anal. 10 (1973)
+    413); the resonances then minimise it by scipy.optimize.least_squares in log(w_i), log(zeta_i),
+    starting from the strongest kernels of an NNLS fit over a dictionary of 41 resonances spread over
+    the spectrum (two widths; the better result is kept).
 
     Parameters
     ----------
     spectrum : YawForcingSpectrum
     resonances : int, optional
-        Number of band-pass kernels (1 to 8). Default 4: 4 x 4 + 4 = 20 states.
+        Band-pass kernels of the wave-frequency band (1 to 8). Default 4: 4 (4 + 2) = 24 states.
 
     Returns
     -------
     ShapingFilter
-        With the fit's relative L2 error (plain and weighted) and variance error. A spectrum that
-        is zero everywhere gives a filter with no states (no forcing).
+        With the fit's relative L2 errors (plain and weighted) and its variance error. A spectrum that is zero everywhere gives a filter with no states.
     """
     if not isinstance(spectrum, YawForcingSpectrum):
         raise TypeError(f"spectrum must be a YawForcingSpectrum, got {type(spectrum).__name__}")
@@ -423,14 +425,14 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
     var = spectrum.variance
     if not var > 0.0:
         return ShapingFilter(np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((1, 0)), 0.0, 0.0, 0.0, 0.0)
-    k = int(resonances)
     w, d = spectrum.frequency, spectrum.density
+    peak = spectrum.peak_encounter_frequency or float(w[np.argmax(d)])
+    corner = LOOP_BANDWIDTH * peak
+    q = 1.0 / (1.0 + (w / corner) ** 2) ** 2
     scale = float(np.max(d))
-    target = d / scale
-    corner = spectrum.peak_encounter_frequency if spectrum.peak_encounter_frequency > 0 else float(w[np.argmax(d)])
-    q = corner / np.sqrt(w * w + (LOW_FREQUENCY_WEIGHT * corner) ** 2)
-    qt = q * target
+    qt = q * d / scale
     lowest, highest = spectrum.bin_width, float(w[-1])
+    k = int(resonances) + 1  # the wave-frequency kernels and one started low
 
     def design(u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float]:
         v = np.clip(u, -50.0, 50.0)  # exp of a wild trial step stays finite
@@ -441,10 +443,10 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
                                 _kernels(w, np.array([w0]), np.array([_LOW_PASS_DAMPING]), False)], axis=1)
         return basis, wn, zeta, w0
 
-    def residual(u: FloatArray) -> FloatArray:
+    def solve(u: FloatArray) -> tuple[FloatArray, FloatArray]:
         basis = design(u)[0] * q[:, None]
         coef, _ = scipy.optimize.nnls(basis, qt, maxiter=50 * basis.shape[1])
-        return basis @ coef - qt
+        return coef, basis @ coef - qt
 
     cdf = np.cumsum(d) / np.sum(d)
     lo = float(np.interp(1e-4, cdf, w))
@@ -456,28 +458,34 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
         zeta0 = np.minimum(width * spacing / centres, 0.7)
         basis = _kernels(w, centres, zeta0, True) * q[:, None]
         coef, _ = scipy.optimize.nnls(basis, qt, maxiter=50 * basis.shape[1])
-        strongest = np.argsort(coef * basis.sum(axis=0))[::-1][:k]
-        u0 = np.concatenate([np.log(centres[strongest]), np.log(zeta0[strongest]), [math.log(spacing)]])
-        res = scipy.optimize.least_squares(residual, u0, method="trf", max_nfev=60 * u0.size)
+        strongest = np.argsort(coef * basis.sum(axis=0))[::-1][:k - 1]
+        u0 = np.concatenate([np.log(centres[strongest]), [math.log(corner)], np.log(zeta0[strongest]),
+                             [math.log(0.5)], [math.log(corner)]])
+        res = scipy.optimize.least_squares(lambda u: solve(u)[1], u0, method="trf", max_nfev=80 * u0.size)
         if best is None or res.cost < best.cost:
             best = res
     basis, wn, zeta, w0 = design(best.x)
-    coef, _ = scipy.optimize.nnls(basis * q[:, None], qt, maxiter=50 * basis.shape[1])
-    fitted = basis @ coef * scale
-    rel = math.sqrt(float(np.sum((fitted - d) ** 2)) / float(np.sum(d * d)))
-    weighted = math.sqrt(float(np.sum((q * (fitted - d)) ** 2)) / float(np.sum((q * d) ** 2)))
-    blocks = [(wn[i], zeta[i], True, coef[i]) for i in range(k)] + [(w0, _LOW_PASS_DAMPING, False, coef[k])]
-    blocks = [blk for blk in blocks if blk[3] > 0.0]
-    n = 4 * len(blocks)
+    coef = solve(best.x)[0] * scale
+    kernels = [(float(wn[i]), float(zeta[i]), True, float(coef[i])) for i in range(k)]
+    kernels.append((w0, _LOW_PASS_DAMPING, False, float(coef[k])))
+    kernels = [kn for kn in kernels if kn[3] > 0.0]
+    n = 4 * len(kernels)
     a = np.zeros((n, n))
-    b = np.zeros((n, len(blocks)))
+    b = np.zeros((n, len(kernels)))
     c = np.zeros((1, n))
-    for j, (omega_n, z, band_pass, g2) in enumerate(blocks):
-        # |H|^2 / pi = g2 scale |kernel|^2  ->  H = sqrt(pi g2 scale) kernel
-        ak, bk, ck = _kernel_realisation(float(omega_n), float(z), band_pass, math.sqrt(math.pi * g2 * scale))
+    fitted = np.zeros_like(d)
+    for j, (omega_n, z, band_pass, g2) in enumerate(kernels):
+        # |H|^2 / pi = g2 |kernel|^2  ->  H = sqrt(pi g2) kernel
+        ak, bk, ck = _kernel_realisation(omega_n, z, band_pass, math.sqrt(math.pi * g2))
         sl = slice(4 * j, 4 * j + 4)
         a[sl, sl] = ak
         b[sl, j] = bk
         c[0, sl] = ck
-    out = ShapingFilter(a, b, c, rel, weighted, 0.0, var)
-    return ShapingFilter(a, b, c, rel, weighted, out.fitted_variance() / var - 1.0, var)
+        fitted += g2 * _kernels(w, np.array([omega_n]), np.array([z]), band_pass)[:, 0]
+
+    def error(weight: FloatArray) -> float:
+        ref = float(np.sum((weight * d) ** 2))
+        return math.sqrt(float(np.sum((weight * (fitted - d)) ** 2)) / ref) if ref > 0.0 else 0.0
+
+    out = ShapingFilter(a, b, c, error(np.ones_like(d)), error(q), 0.0, var)
+    return dataclasses.replace(out, variance_error=out.fitted_variance() / var - 1.0)

@@ -14,7 +14,7 @@ filter, integral time and wave filter held fixed, one of (OBJECTIVES):
 
 The search is scipy.optimize.minimize's Nelder-Mead in (log Kp, log Td) within the bounds, from the
 analytic course-change optimum (autopilot.tune's analytic method, the continuous loop without
-waves), every evaluation one discrete Lyapunov solve of the sampled loop (autopilot/seaway_cost.py,
+waves), every evaluation one discrete Lyapunov solve of the sampled loop (autopilot/course_keeping_cost.py,
 SeawayProblem: the gain-independent parts built once). An unstable loop has infinite cost. The
 result reports the relative slopes of the objective at the optimum (central differences) and
 says when the optimum sits on a bound.
@@ -38,7 +38,7 @@ from .cost import cost
 from .filtered import FilteredPD
 from .loop import as_linear_plant
 from .seaway import DEFAULT_RESONANCES
-from .seaway_cost import SeawayCost, SeawayProblem, cost_of_loop
+from .course_keeping_cost import SeawayCost, SeawayProblem, cost_of_loop
 from .sensors import SensorNoise
 from .tuning import Bounds, TuningError, TuningResult, tune
 

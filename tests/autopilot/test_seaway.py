@@ -91,7 +91,7 @@ def test_shaping_filter_fits_the_spectrum(direction_deg, course_deg):
     sea = plant.SeaState(4.0, 10.0, direction=math.radians(direction_deg))
     spec = seaway.yaw_forcing_spectrum(MARINER, sea, math.radians(course_deg))
     fit = seaway.fit_shaping_filter(spec)
-    assert fit.order == 4 * fit.b.shape[1]
+    assert fit.order == 4 * fit.b.shape[1] <= 24
     assert np.all(np.linalg.eigvals(fit.a).real < 0.0)
     # the state space's spectrum is the fitted one: its integral is the Lyapunov variance
     dense = np.linspace(0.0, 6.0 * spec.frequency[-1], 60001)
@@ -99,8 +99,9 @@ def test_shaping_filter_fits_the_spectrum(direction_deg, course_deg):
     assert integral == pytest.approx(fit.fitted_variance(), rel=2e-3)
     rel = np.sqrt(np.sum((fit.spectral_density(spec.frequency) - spec.density) ** 2) / np.sum(spec.density**2))
     assert rel == pytest.approx(fit.relative_error, rel=1e-9)
-    assert fit.relative_error < 0.12
-    assert abs(fit.variance_error) < 0.05
+    assert fit.weighted_error < 0.1
+    assert fit.relative_error < 0.25
+    assert abs(fit.variance_error) < 0.2
     assert fit.variance == spec.variance
 
 
