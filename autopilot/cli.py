@@ -72,6 +72,17 @@ SEA_STATES: dict[str, tuple[float, float]] = {
 """Named sea states: (significant wave height m, peak period s), WMO sea state code 0, 3, 4, 5, 6
 (upper end of the code's wave-height band, a typical peak period)."""
 
+SEAWAY_SETTLE = 200.0
+"""Seconds left out at the start of each episode when ``tune --sea`` measures the seaway cost."""
+
+DEFAULT_WAVE_COMPONENTS = 64
+"""Sinusoids of the command line's seas. The environments' 16 (plant.sample_waves's equal-energy bins)
+put a sixteenth of the sea's energy into the top bin, up to 4 omega_p, whose frequency in following
+and quartering seas folds to an encounter frequency near zero: a slow yaw moment of several degrees
+of equivalent rudder that the sea's spectrum does not have (the Mariner's rough-sea course change,
+seed 0, keeps 6 deg RMS course error with 16 components behind the observer, 2.3 deg with 64). 64
+components make that bin four times narrower."""
+
 SWING_COLUMNS = ("heading_deg", "roll_deg", "pitch_deg", "bx_uT", "by_uT", "bz_uT")
 """Columns of the swing CSV (see ``lubberline swing --help``)."""
 
@@ -450,9 +461,14 @@ def cmd_tune(args: argparse.Namespace, out: io.TextIOBase) -> int:
                         f"{args.step_deg:g}")
     analytic = None
     extra: dict[str, Any] = {}
+    if args.sea is not None or args.wave_height_m is not None or args.peak_period_s is not None:
+        if args.method != "analytic":
+            raise UserError("--sea tunes for the seaway on the linear loop (analytic); --method simulation "
+                            "is the calm-water course change's tuning on the co-simulation: give one of them")
+        return _tune_seaway(args, ship, step, out)
     if args.method == "analytic":
         model, linearised = _linear_ship(ship)
-        result = tuning.tune(model, weight=args.weight, step=step)
+        result = tuning.tune(model, weight=args.weight, step=step, **_pd_options(args))
         text = result.summary()
     else:
         _load_simulated()
@@ -485,6 +501,85 @@ def cmd_tune(args: argparse.Namespace, out: io.TextIOBase) -> int:
 
         path = [(kp, td) for kp, td, *_ in getattr(result, "history", ())]
         fig = plots.tuning_figure(result, analytic=analytic, search_path=path)
+        data["plot"] = _save_figure(fig, args.plot)
+        text += f"\nfigure: {data['plot']}"
+    _emit(args, text, data, out)
+    return EXIT_OK
+
+
+def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextIOBase) -> int:
+    """``lubberline tune SHIP --sea ...``: the gains for the sea, the seaway cost predicted and simulated."""
+    import compass
+    import envs
+
+    from . import tuning
+    from .notch import NotchFilter
+    from .observer import HeadingObserver
+    from .sensors import sensor_noise
+
+    sea = _sea_state(args)
+    course = math.radians(args.course_deg)
+    # The seaway cost's loop: sensor noise, no deviation or heeling error (a compass without ship magnetism).
+    kw: dict[str, Any] = {"ship": ship, "sea_state": sea, "dt": args.dt_s, "weight": args.weight,
+                          "magnetism": compass.ShipMagnetism.none(), "scenario": envs.Scenario.fixed(course, 0.0),
+                          "episode_duration": args.duration_s, "wave_components": args.wave_components}
+    config = envs.CourseKeepingConfig.from_keywords(**kw)
+    noise = sensor_noise(config, course)
+    kind = _wave_filter_kind(args, sea)
+    if kind == "kalman":  # without ship magnetism the compass has no heeling error to model
+        wave_filter = HeadingObserver.from_config(config, course, heeling_error=0.0)
+    elif kind == "notch":
+        wave_filter = NotchFilter(ship, sea, args.dt_s, course)
+    else:
+        wave_filter = None
+    result = tuning.tune(ship, weight=args.weight, step=step, sea_state=sea, objective=args.objective,
+                         wave_filter=wave_filter, keeping_time=args.keeping_time_s, course=course, dt=args.dt_s,
+                         noise=noise, **_pd_options(args))
+    settle = min(SEAWAY_SETTLE, 0.5 * args.duration_s)
+    progress = Progress(_progress_total(round(args.duration_s / args.dt_s)), "measuring the seaway cost")
+    try:
+        run = run_course_change(result.autopilot, args.episodes, args.seed, kw, progress)
+    finally:
+        progress.close()
+    keep = run.time > settle
+    per_episode = (run.info["cost_error"][:, keep] + run.info["cost_rudder"][:, keep]).sum(axis=1) / (
+        np.sum(keep) * args.dt_s)
+    sim_mean, sim_half = _mean_ci(per_episode)
+    limit = config.rudder_limit
+    at_limit = float(np.mean(np.abs(run.info["rudder"][:, keep]) >= limit * (1 - 1e-3)))
+    s = result.seaway
+    deg = _deg
+    text = result.summary() + "\n" + "\n".join([
+        f"  seaway cost predicted {s.total:.4g} rad^2 (J per second: RMS course error {deg(s.error_rms):.2f} deg, "
+        f"rudder {deg(s.rudder_rms):.2f} deg, rudder rate {deg(s.rudder_rate_rms):.3f} deg/s)",
+        f"  seaway cost simulated {sim_mean:.4g} +- {0.0 if math.isnan(sim_half) else sim_half:.2g} rad^2 (95 %, "
+        f"{args.episodes} episodes of {args.duration_s:g} s keeping {args.course_deg:g} deg after {settle:g} s, "
+        f"a compass without ship magnetism, {args.wave_components} wave components; rudder at its limit "
+        f"{100 * at_limit:.2f} % of the time)",
+    ])
+    data = _tuning_data(result, args.ship, not ship.steering.is_linear)
+    data.update({
+        "objective": result.objective, "objective_value": result.objective_value,
+        "keeping_time_s": result.keeping_time, "course_deg": args.course_deg, "wave_filter": kind,
+        "sea": {"name": args.sea, "significant_height_m": sea.significant_height, "peak_period_s": sea.peak_period,
+                "from_deg": args.waves_from_deg},
+        "seaway_cost_predicted": s.total, "seaway_cost_simulated": sim_mean,
+        "seaway_cost_simulated_ci95": [sim_mean - sim_half, sim_mean + sim_half] if math.isfinite(sim_half) else None,
+        "seaway_cost_simulated_per_episode": per_episode,
+        "seaway_error_rms_deg": deg(s.error_rms), "seaway_rudder_rms_deg": deg(s.rudder_rms),
+        "seaway_rudder_rate_rms_deg_s": deg(s.rudder_rate_rms),
+        "simulated_time_at_rudder_limit_fraction": at_limit,
+        "shaping_filter": {"states": s.shaping.order, "relative_error": s.shaping.relative_error,
+                           "weighted_error": s.shaping.weighted_error,
+                           "variance_error": s.shaping.variance_error},
+        "calm_optimum": {"gain": result.analytic.gain, "derivative_time_s": result.analytic.derivative_time,
+                         "seaway_cost_predicted": result.analytic_seaway.total},
+        "episodes": args.episodes, "seed": args.seed, "duration_s": args.duration_s,
+    })
+    if args.plot is not None:
+        from . import plots
+
+        fig = plots.tuning_figure(result)
         data["plot"] = _save_figure(fig, args.plot)
         text += f"\nfigure: {data['plot']}"
     _emit(args, text, data, out)
@@ -686,7 +781,7 @@ def _coefficients_with_errors(fit: Any, field: Any) -> tuple[dict[str, float], d
 def _sea_state(args: argparse.Namespace) -> Any:
     import plant
 
-    hs, tp = SEA_STATES[args.sea]
+    hs, tp = SEA_STATES["calm" if args.sea is None else args.sea]
     if args.wave_height_m is not None:
         hs = args.wave_height_m
     if args.peak_period_s is not None:
@@ -708,6 +803,7 @@ def _env_keywords(args: argparse.Namespace, ship: Any, field: Any, initial_headi
         "episode_duration": duration,
         "scenario": envs.Scenario.fixed(initial_heading, course_change),
         "weight": args.weight,
+        "wave_components": args.wave_components,
     }
     return kw
 
@@ -720,10 +816,71 @@ def _controller(args: argparse.Namespace, ship: Any, step: float) -> tuple[Any, 
     if (args.kp is None) != (args.td is None):
         raise UserError("--kp and --td must be given together (or neither, for the analytic optimum)")
     model, _ = _linear_ship(ship)
+    options = _pd_options(args)
     if args.kp is not None:
-        return PDAutopilot(args.kp, args.td, rudder_limit=ship.gear.rudder_limit), None
-    result = tuning.tune(model, weight=args.weight, step=step)
+        return PDAutopilot(args.kp, args.td, rudder_limit=ship.gear.rudder_limit, **options), None
+    result = tuning.tune(model, weight=args.weight, step=step, **options)
     return result.controller, result
+
+
+WAVE_FILTERS = ("none", "notch", "kalman")
+"""Choices of --wave-filter: the plain PD, a notch at the encounter frequency, the Kalman heading observer."""
+
+
+def _pd_options(args: argparse.Namespace) -> dict[str, Any]:
+    """--derivative-filter (Tf, s) and --integral-time (Ti, s) as PDAutopilot keywords."""
+    return {"derivative_filter": args.derivative_filter, "integral_time": args.integral_time}
+
+
+def _wave_filter_kind(args: argparse.Namespace, sea: Any) -> str:
+    """--wave-filter, or its default: the Kalman observer when the sea has waves, else none."""
+    if args.wave_filter is None:
+        return "kalman" if sea.significant_height > 0.0 else "none"
+    if args.wave_filter != "none" and sea.significant_height == 0.0:
+        raise UserError(f"--wave-filter {args.wave_filter} needs a sea with waves; this sea has none (significant "
+                        "wave height 0): use --wave-filter none or a --sea with waves")
+    return args.wave_filter
+
+
+def _autopilot(args: argparse.Namespace, pd: Any, env_keywords: Mapping[str, Any], course: float
+               ) -> tuple[Any, dict[str, Any]]:
+    """The PD behind the --wave-filter chosen, designed for the environment's configuration and ``course``.
+
+    Returns the controller (PDAutopilot or FilteredPD) and a description for the output.
+    """
+    import envs
+
+    from .filtered import FilteredPD
+    from .notch import NotchFilter
+    from .observer import HeadingObserver
+
+    config = envs.CourseKeepingConfig.from_keywords(**env_keywords)
+    kind = _wave_filter_kind(args, config.sea_state)
+    info: dict[str, Any] = {"wave_filter": kind}
+    if kind == "none":
+        return pd, info
+    if kind == "notch":
+        wf = NotchFilter(config.ship, config.sea_state, config.dt, course)
+        info.update(wave_frequency_rad_s=wf.wave_frequency, notch_damping=wf.damping)
+    else:
+        wf = HeadingObserver.from_config(config, course)
+        info.update(wave_frequency_rad_s=wf.wave_frequency, wave_damping=wf.wave_damping,
+                    heading_noise_deg=_deg(wf.heading_noise), rate_gyro=wf.rate_gyro,
+                    heeling_error_model_deg=_deg(wf.heeling_error))
+    return FilteredPD(pd, wf), info
+
+
+def _filter_line(info: Mapping[str, Any]) -> str:
+    """One line saying which wave filter the autopilot steers behind."""
+    kind = info["wave_filter"]
+    if kind == "none":
+        return "  wave filter: none (the PD acts on the measured course error and rate)"
+    if kind == "notch":
+        return (f"  wave filter: notch at the encounter frequency {info['wave_frequency_rad_s']:.3f} rad/s "
+                f"(damping {info['notch_damping']:g})")
+    return (f"  wave filter: Kalman heading observer, wave model at {info['wave_frequency_rad_s']:.3f} rad/s, "
+            f"compass noise {info['heading_noise_deg']:.2f} deg, heeling-error model "
+            f"{info['heeling_error_model_deg']:.2f} deg RMS" + ("" if info["rate_gyro"] else ", no rate gyro"))
 
 
 def _run_summary(run: Run, row: int, settle_from: float) -> dict[str, float]:
@@ -757,6 +914,8 @@ def _run_summary(run: Run, row: int, settle_from: float) -> dict[str, float]:
         "rudder_max_deg": _deg(float(np.max(np.abs(rud)))),
         "rudder_rate_rms_deg_s": _deg(float(np.sqrt(np.mean(rate[keep[1:]] ** 2)))),
         "time_at_rudder_limit_s": float(np.sum(np.abs(rud[1:]) >= limit * (1 - 1e-3)) * run.config.dt),
+        "time_at_rudder_limit_after_60s_s": float(np.sum((np.abs(rud[1:]) >= limit * (1 - 1e-3)) & (t[1:] > 60.0))
+                                                  * run.config.dt),
     }
 
 
@@ -768,8 +927,9 @@ def cmd_simulate(args: argparse.Namespace, out: io.TextIOBase) -> int:
         raise UserError(f"--course-change-deg must lie within +-180 deg, got {args.course_change_deg:g}")
     field = _field(args, default_position=DEMO_PORT[1:])
     step = change if change != 0.0 else math.radians(10.0)
-    controller, tuned = _controller(args, ship, step)
+    pd, tuned = _controller(args, ship, step)
     kw = _env_keywords(args, ship, field, math.radians(args.initial_heading_deg), change, args.duration_s)
+    controller, filter_info = _autopilot(args, pd, kw, math.radians(args.initial_heading_deg) + change)
     progress = Progress(_progress_total(round(args.duration_s / args.dt_s)), "simulating")
     try:
         run = run_course_change(controller, 1, args.seed, kw, progress)
@@ -787,12 +947,14 @@ def cmd_simulate(args: argparse.Namespace, out: io.TextIOBase) -> int:
         f"{args.duration_s:g} s, {args.sea} sea (Hs {sea.significant_height:g} m, Tp {sea.peak_period:g} s, "
         f"from {args.waves_from_deg:g} deg), {args.heading_mode} compass",
         f"  autopilot Kp = {kp:.4g}, Td = {td:.4g} s" + ("  (analytic optimum)" if tuned is not None else ""),
+        _filter_line(filter_info),
         f"  J = {s['J']:.4g} rad^2 s  (int e^2 = {s['J_error']:.4g}, "
         f"lambda int delta^2 = {s['J_rudder']:.4g})"
         + (f";  analytic J of the linear loop {tuned.cost.total:.4g}"
            if tuned is not None and change else ""),
         f"  overshoot {100 * s['overshoot']:.1f} %   peak rudder {s['rudder_max_deg']:.1f} deg   "
-        f"{s['time_at_rudder_limit_s']:g} s at the gear limit",
+        f"{s['time_at_rudder_limit_s']:g} s at the gear limit ({s['time_at_rudder_limit_after_60s_s']:g} s after "
+        "the first 60 s)",
         f"  after {settle:g} s: mean true course error {s['mean_true_error_deg']:+.2f} deg "
         f"(deviation there {_deg(predicted):+.2f} deg), RMS {s['rms_true_error_deg']:.2f} deg; "
         f"compass course error mean {s['mean_compass_error_deg']:+.2f}, "
@@ -807,7 +969,7 @@ def cmd_simulate(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "heading_mode": args.heading_mode, "seed": args.seed,
         "sea": {"name": args.sea, "significant_height_m": sea.significant_height,
                 "peak_period_s": sea.peak_period, "from_deg": args.waves_from_deg},
-        "gain": kp, "derivative_time_s": td,
+        "gain": kp, "derivative_time_s": td, **filter_info,
         "J_analytic": tuned.cost.total if tuned is not None and change else None,
         "steady_error_predicted_deg": _deg(predicted), "settle_s": settle, **s,
     }
@@ -848,15 +1010,16 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
     field = _wmm(lat, lon, args.date)
     sea = plant.SeaState(significant_height=SEA_STATES["moderate"][0], peak_period=SEA_STATES["moderate"][1],
                          direction=math.radians(150.0))
-    result = tuning.tune(ship, weight=args.weight, step=change)
+    result = tuning.tune(ship, weight=args.weight, step=change, **_pd_options(args))
     kw = {"ship": ship, "field": field, "deviation_card": DEMO_DEVIATION_CARD, "sea_state": sea,
           "dt": 1.0, "episode_duration": args.duration_s, "weight": args.weight,
-          "scenario": envs.Scenario.fixed(initial, change)}
+          "scenario": envs.Scenario.fixed(initial, change), "wave_components": DEFAULT_WAVE_COMPONENTS}
+    controller, filter_info = _autopilot(args, result.controller, kw, initial + change)
     progress = Progress(2 * _progress_total(round(args.duration_s)), "demo: simulating")
     try:
-        run = run_course_change(result.controller, args.episodes, args.seed, kw, progress)
+        run = run_course_change(controller, args.episodes, args.seed, kw, progress)
         # The same course change in calm water with a perfect compass: what the gear limits alone do.
-        calm = run_course_change(result.controller, 1, args.seed,
+        calm = run_course_change(controller, 1, args.seed,
                                  {**kw, "sea_state": plant.SeaState.calm(), "deviation_card": None,
                                   "magnetism": compass.ShipMagnetism.none(),
                                   "magnetometer": compass.Magnetometer.perfect(),
@@ -894,6 +1057,7 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "",
         f"  PD autopilot, analytic optimum for lambda = {args.weight:g}:  Kp = {result.gain:.3f}   "
         f"Td = {result.derivative_time:.2f} s",
+        _filter_line(filter_info),
         f"    phase margin {result.analysis.phase_margin_deg:.1f} deg, "
         f"Mr {result.analysis.resonance_peak:.3f}"
         + (f"; the linear 60 deg step: overshoot {100 * s.overshoot:.1f} %, would need "
@@ -919,7 +1083,7 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "course_change_deg": 60.0, "initial_heading_deg": 0.0, "weight": args.weight,
         "sea": {"significant_height_m": sea.significant_height, "peak_period_s": sea.peak_period,
                 "from_deg": 150.0},
-        "gain": result.gain, "derivative_time_s": result.derivative_time,
+        "gain": result.gain, "derivative_time_s": result.derivative_time, **filter_info,
         "phase_margin_deg": result.analysis.phase_margin_deg,
         "J_analytic": result.cost.total, "J_simulated_calm_perfect_compass": float(calm.cost[0]),
         "J_simulated": j_mean, "J_simulated_ci95": j_ci, "J_simulated_per_seed": run.cost,
@@ -994,6 +1158,7 @@ _STUDY_TEXT_COLUMNS = (
     ("heeling_amplitude", "heeling ampl", "deg", "{:.2f}"),
     ("static_heading_error", "static", "deg", "{:+.2f}"),
     ("dynamic_heading_error", "dynamic", "deg", "{:.2f}"), ("imo", "IMO", "", "{}"),
+    ("rudder_from_compass", "rudder from compass", "deg", "{:.2f}"),
 )
 
 
@@ -1033,14 +1198,18 @@ def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
     courses = _courses(args)
     field = _field(args, default_position=DEMO_PORT[1:])
     controller, _ = _controller(args, ship, math.radians(10.0))
+    sea = _sea_state(args)
+    kind = _wave_filter_kind(args, sea)
     executor = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
     progress = Progress(1, "deviation-impact study")
     try:
         table = studies.deviation_impact(
             ship, controller, courses=[math.radians(c) for c in courses], modes=args.modes,
-            deviation_card=args.deviation_card, field=field, sea_state=_sea_state(args),
+            deviation_card=args.deviation_card, field=field, sea_state=sea,
             episodes=args.episodes, seed=args.seed, duration=args.duration_s, dt=args.dt_s,
-            weight=args.weight, batch_size=args.batch_size, executor=executor, progress=progress)
+            weight=args.weight, batch_size=args.batch_size, executor=executor, progress=progress,
+            wave_filter=None if kind == "none" else kind,
+            env_kwargs={"wave_components": args.wave_components})
     finally:
         progress.close()
         if executor is not None:
@@ -1057,12 +1226,18 @@ def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
             "imo_pass": int(np.sum(sub["imo"])), "courses": len(sub),
         }
         m = per_mode[mode]
+        heel_gain = sub["heeling_to_rudder"]
+        m["rudder_from_compass_deg"] = _deg(float(np.sqrt(np.mean(sub["rudder_from_compass"] ** 2))))
+        m["heeling_to_rudder"] = float(np.nanmean(heel_gain)) if np.any(np.isfinite(heel_gain)) else None
         lines.append(f"  {mode:<17} steady error up to {m['max_abs_steady_error_deg']:.2f} deg (measured - "
                      f"deviation within {m['max_abs_steady_error_minus_deviation_deg']:.2f} deg), J up "
                      f"{m['mean_cost_increase']:+.3g} rad^2 s on average, IMO heading limits met on "
-                     f"{m['imo_pass']} of {m['courses']} courses")
+                     f"{m['imo_pass']} of {m['courses']} courses; the compass adds "
+                     f"{m['rudder_from_compass_deg']:.2f} deg RMS of rudder motion"
+                     + ("" if m["heeling_to_rudder"] is None else
+                        f" ({m['heeling_to_rudder']:.2f} deg of rudder per deg of heeling error)"))
     data: dict[str, Any] = {"ship": args.ship, "gain": float(controller.gain),
-                            "derivative_time_s": float(controller.derivative_time),
+                            "derivative_time_s": float(controller.derivative_time), "wave_filter": kind,
                             "courses_deg": courses, "modes": args.modes, "episodes": args.episodes,
                             "seed": args.seed, "duration_s": args.duration_s, "summary": per_mode,
                             "rows": _edge_rows(table)}
@@ -1128,6 +1303,17 @@ def _add_field(p: argparse.ArgumentParser, *, default_note: str) -> None:
                    help="declination (variation) with --horizontal-uT, deg east (default 0)")
 
 
+def _add_autopilot(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("autopilot")
+    g.add_argument("--wave-filter", choices=WAVE_FILTERS, default=None,
+                   help="what the PD steers behind: kalman (the heading observer, the default in a sea), notch "
+                        "(at the encounter frequency) or none (the plain PD, the default in calm water)")
+    g.add_argument("--derivative-filter", type=_positive, metavar="S",
+                   help="time constant Tf of the PD's derivative filter, s (default none)")
+    g.add_argument("--integral-time", type=_positive, metavar="S",
+                   help="integral time Ti of the PD, s (default: no integral action)")
+
+
 def _add_sim(p: argparse.ArgumentParser, heading_mode: bool = True) -> None:
     import envs
 
@@ -1140,6 +1326,9 @@ def _add_sim(p: argparse.ArgumentParser, heading_mode: bool = True) -> None:
     g.add_argument("--peak-period-s", type=_positive, metavar="S", help="peak period, overrides --sea")
     g.add_argument("--waves-from-deg", type=_finite, default=150.0, metavar="DEG",
                    help="direction the waves come from, deg true (default 150)")
+    g.add_argument("--wave-components", type=_count(1, 256), default=DEFAULT_WAVE_COMPONENTS, metavar="N",
+                   help=f"sinusoids of the sea (default {DEFAULT_WAVE_COMPONENTS}; the environments' own "
+                        "default is 16)")
     if heading_mode:
         g.add_argument("--heading-mode", choices=[m for m in envs.HEADING_MODES if m != "calibrated"],
                        default="tilt-compensated", help="how the compass computes its heading (default "
@@ -1252,6 +1441,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="another place than Southampton, deg north")
     p.add_argument("--longitude", type=_finite, metavar="DEG", help="with --latitude, deg east")
     p.add_argument("--date", type=_date, metavar="DATE", help="date YYYY-MM-DD (default today)")
+    _add_autopilot(p)
     _add_common(p)
     p.set_defaults(func=cmd_demo)
 
@@ -1271,6 +1461,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration-s", type=_positive, default=600.0, metavar="S",
                    help="simulation: episode length (default 600 s)")
     p.add_argument("--plot", type=_png, metavar="FILE", help="write the J contour and the Bode plot (PNG)")
+    g = p.add_argument_group("seaway", "With --sea the gains are tuned for that sea (the linear loop sampled at "
+                             "--dt-s, with its wave filter), and the seaway cost is measured on --episodes "
+                             "episodes of --duration-s of course keeping.")
+    g.add_argument("--sea", choices=tuple(SEA_STATES), default=None,
+                   help="named sea state to tune for (default: none, the calm course change); "
+                        + ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items()))
+    g.add_argument("--wave-height-m", type=_nonnegative, metavar="M", help="significant wave height, overrides --sea")
+    g.add_argument("--peak-period-s", type=_positive, metavar="S", help="peak period, overrides --sea")
+    g.add_argument("--waves-from-deg", type=_finite, default=150.0, metavar="DEG",
+                   help="direction the waves come from, deg true (default 150)")
+    g.add_argument("--course-deg", type=_finite, default=30.0, metavar="DEG",
+                   help="the course kept, deg true (default 30: the waves from 120 deg off the bow)")
+    g.add_argument("--objective", choices=("course-change", "seaway", "both"), default="both",
+                   help="minimise the course change's J, the seaway cost, or J + T_k x seaway cost (default both)")
+    g.add_argument("--keeping-time-s", type=_positive, default=600.0, metavar="S",
+                   help="T_k of --objective both: course keeping per course change (default 600 s)")
+    g.add_argument("--dt-s", type=_positive, default=1.0, metavar="S", help="control period (default 1 s)")
+    g.add_argument("--wave-components", type=_count(1, 256), default=DEFAULT_WAVE_COMPONENTS, metavar="N",
+                   help=f"sinusoids of the simulated sea (default {DEFAULT_WAVE_COMPONENTS})")
+    _add_autopilot(p)
     _add_common(p)
     p.set_defaults(func=cmd_tune)
 
@@ -1293,6 +1503,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", type=_png, metavar="FILE",
                    help="write course, course error and rudder vs time (PNG)")
     _add_sim(p)
+    _add_autopilot(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
     _add_common(p)
     p.set_defaults(func=cmd_simulate)
@@ -1349,6 +1560,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", type=_png, metavar="FILE",
                    help="write course error against ordered course (PNG)")
     _add_sim(p, heading_mode=False)
+    _add_autopilot(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
     _add_common(p)
     p.set_defaults(func=cmd_study)

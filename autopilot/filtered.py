@@ -48,7 +48,8 @@ class FilteredPD:
     Parameters
     ----------
     controller : PDAutopilot
-        The PD law (scalar gains; its derivative filter and integral act on the filter's output).
+        The PD law (its derivative filter and integral act on the filter's output). Array gains steer a
+        batch of ships (one per ship, as for PDAutopilot); the seaway cost needs scalar ones.
     wave_filter : HeadingObserver or NotchFilter
         The filter, designed for the ship, sea and control period the autopilot will sail.
 
@@ -56,8 +57,6 @@ class FilteredPD:
     ------
     TypeError
         Other types.
-    ValueError
-        A controller with array gains.
     """
 
     controller: PDAutopilot
@@ -69,9 +68,6 @@ class FilteredPD:
         if not isinstance(self.wave_filter, WAVE_FILTERS):
             raise TypeError(f"wave_filter must be a HeadingObserver or a NotchFilter, got "
                             f"{type(self.wave_filter).__name__}")
-        if self.controller.shape != ():
-            raise ValueError(f"controller must have scalar gains behind a wave filter, got shape "
-                             f"{self.controller.shape}")
 
     @property
     def gain(self) -> float:

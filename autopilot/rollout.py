@@ -35,6 +35,7 @@ import envs
 from compass.frames import wrap_angle
 
 from .controller import PDAutopilot, PDPolicy
+from .filtered import FilteredPD
 
 SATURATION_TOLERANCE = 1e-9
 """Relative closeness to a gear limit counted as saturated (the gear clips exactly at its limit)."""
@@ -141,12 +142,16 @@ class RolloutGroup:
     controller_options : mapping, optional
         Further :class:`PDAutopilot` keywords shared by the candidates (``derivative_filter``,
         ``integral_time``); the rudder limit is always the ship's.
+    wave_filter : HeadingObserver or NotchFilter, optional
+        A wave filter the candidates steer behind (autopilot.FilteredPD), designed for this
+        configuration's ship, sea and dt; None (default): the plain PD.
     """
 
     env_kwargs: Mapping[str, Any]
     gains: NDArray[np.float64]
     derivative_times: NDArray[np.float64]
     controller_options: Mapping[str, Any] = field(default_factory=dict)
+    wave_filter: Any = None
 
     def __post_init__(self) -> None:
         kp = np.atleast_1d(np.asarray(self.gains, dtype=np.float64))
@@ -367,7 +372,11 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
         kp = np.repeat(g.gains, e)
         td = np.repeat(g.derivative_times, e)
         ctrl = PDAutopilot(kp, td, rudder_limit=limit, **g.controller_options)
-        policy = PDPolicy(ctrl, rudder_limit=limit, dt=env.config.dt)
+        if g.wave_filter is None:
+            policy = PDPolicy(ctrl, rudder_limit=limit, dt=env.config.dt)
+        else:
+            policy = FilteredPD(ctrl, g.wave_filter).policy(rudder_limit=limit, dt=env.config.dt,
+                                                            ship=env.config.ship)
         built.append((env, policy))
     steps = {env.max_episode_steps for env, _ in built}
     dts = {env.config.dt for env, _ in built}

@@ -119,8 +119,9 @@ class SeawayTuningResult(TuningResult):
             f"  {'  RMS rudder rate (deg/s)':26s} {deg(a.rudder_rate_rms):13.4g} {deg(s.rudder_rate_rms):13.4g}",
             f"  {'course-change J (rad^2 s)':26s} {self.analytic.cost.total:13.5g} {self.cost.total:13.5g}"
             "  (continuous loop)",
-            f"  shaping filter: {s.shaping.order} states, spectrum fit error {100 * s.shaping.relative_error:.1f} %"
-            f" (L2), variance {100 * s.shaping.variance_error:+.1f} %",
+            f"  shaping filter: {s.shaping.order} states, spectrum fit error {100 * s.shaping.relative_error:.1f} % "
+            f"(L2; {100 * s.shaping.weighted_error:.1f} % weighted by a steering loop's gain), variance "
+            f"{100 * s.shaping.variance_error:+.1f} %",
             f"  {self.message}",
         ]
         return "\n".join(lines)

@@ -26,6 +26,14 @@ each of the compass's heading modes, through a sea state, and reports per (mode,
   not a "dynamic error caused by roll, pitch or acceleration" in the resolution's sense, and a
   heading device filters it; it is reported apart, not judged.)
 
+- what the compass's errors do to the rudder: ``rudder_from_compass``, the RMS rudder motion above
+  the perfect compass's on the same seeds (sqrt of the difference of the mean square rudder angles;
+  the deviation shifts the course, not the rudder, so this is the heeling error's and the noise's
+  share), and ``heeling_to_rudder``, that divided by the heeling error's RMS: the gain from the
+  heeling error at the roll period to the rudder (about Kp for a plain PD, whose proportional
+  term passes it; a wave filter that models it, autopilot.HeadingObserver with a heeling error,
+  keeps it off the rudder). ``wave_filter`` runs the study with the autopilot behind a filter.
+
 Modes: "gimballed", "strapdown", "tilt-compensated" and "calibrated"; the calibrated compass
 removes the magnetism estimated by a simulated swing (:func:`simulated_swing`: readings of the
 study's own magnetometer and inclinometer, with their noise, at headings all round with varying
@@ -64,6 +72,9 @@ import plant
 from compass.frames import wrap_angle
 
 from .controller import PDAutopilot
+from .filtered import FilteredPD
+from .notch import NotchFilter
+from .observer import HeadingObserver
 from .rollout import (
     ProgressReporter,
     RolloutGroup,
@@ -405,6 +416,8 @@ def _steady_deviation(cmp: compass.ElectronicCompass, course: float) -> float:
 def _controller(autopilot: object) -> PDAutopilot:
     if isinstance(autopilot, TuningResult):
         autopilot = autopilot.controller
+    if isinstance(autopilot, FilteredPD):
+        autopilot = autopilot.controller
     if not isinstance(autopilot, PDAutopilot):
         raise TypeError(f"autopilot must be a PDAutopilot or a TuningResult, got {type(autopilot).__name__}")
     if autopilot.shape != ():
@@ -444,6 +457,30 @@ def _modes(modes: object) -> tuple[str, ...]:
     return out
 
 
+WAVE_FILTER_KINDS = ("kalman", "notch")
+"""The wave filters a study designs per configuration and course (see :func:`deviation_impact`)."""
+
+
+def _filter_name(wave_filter: object) -> str:
+    if wave_filter is None:
+        return "no wave filter"
+    if isinstance(wave_filter, str):
+        return {"kalman": "Kalman heading observer", "notch": "notch filter"}[wave_filter]
+    return type(wave_filter).__name__
+
+
+def _group_filter(wave_filter: object, env_kwargs: Mapping[str, Any], course: float) -> object:
+    """The wave filter of one study group: designed for its configuration and course, or as given."""
+    if wave_filter is None or isinstance(wave_filter, HeadingObserver | NotchFilter):
+        return wave_filter
+    config = envs.CourseKeepingConfig.from_keywords(**env_kwargs)
+    if config.sea_state.significant_height == 0.0:
+        raise ValueError(f"wave_filter={wave_filter!r} needs a sea with waves; the study's sea_state has none")
+    if wave_filter == "notch":
+        return NotchFilter(config.ship, config.sea_state, config.dt, course)
+    return HeadingObserver.from_config(config, course)
+
+
 COLUMNS = (
     ("mode", ""), ("course", "rad"), ("deviation", "rad"), ("steady_error", "rad"),
     ("steady_error_std", "rad"), ("rms_error", "rad"), ("rudder_rms", "rad"), ("rudder_rate_rms", "rad/s"),
@@ -452,6 +489,7 @@ COLUMNS = (
     ("heeling_period", "s"), ("static_heading_error", "rad"), ("dynamic_heading_error", "rad"),
     ("heading_noise", "rad"),
     ("imo_static", ""), ("imo_dynamic", ""), ("imo", ""),
+    ("rudder_from_compass", "rad"), ("heeling_to_rudder", "1"),
 )
 """The columns of a deviation-impact table and their units (see :func:`deviation_impact`)."""
 
@@ -486,6 +524,7 @@ def deviation_impact(
     batch_size: int | None = None,
     executor: Executor | None = None,
     progress: object = None,
+    wave_filter: str | HeadingObserver | NotchFilter | None = None,
 ) -> StudyTable:
     """The deviation-impact study: steering errors and costs per heading mode and ordered course.
 
@@ -538,6 +577,13 @@ def deviation_impact(
         Spread the batches over processes or a cluster (see :func:`sweep`); results identical.
     progress : callable or tqdm-like, optional
         ``progress(done, total)``, or an object with ``update(n)`` (see :func:`sweep`).
+    wave_filter : {"kalman", "notch"}, HeadingObserver, NotchFilter or None, optional
+        The autopilot steers behind a wave filter (autopilot.FilteredPD): "kalman" designs a
+        HeadingObserver for each heading mode's (and the perfect compass's) configuration and course
+        (HeadingObserver.from_config: the noise and the heeling error of that compass on that
+        course), "notch" a NotchFilter per course; an instance is used as given (redesigned per course
+        by the policy). Default None: the plain PD (or ``autopilot``'s own filter if it is a
+        FilteredPD).
 
     Returns
     -------
@@ -551,6 +597,11 @@ def deviation_impact(
         Unknown mode, empty course list, episodes < 1, both magnetism and deviation_card, a
         controller with array gains, or any invalid environment keyword.
     """
+    if wave_filter is None and isinstance(autopilot, FilteredPD):
+        wave_filter = autopilot.wave_filter
+    if not (wave_filter is None or wave_filter in WAVE_FILTER_KINDS or isinstance(wave_filter, HeadingObserver | NotchFilter)):
+        raise ValueError(f"wave_filter must be None, one of {list(WAVE_FILTER_KINDS)}, a HeadingObserver or a "
+                         f"NotchFilter, got {wave_filter!r}")
     ctrl = _controller(autopilot)
     courses_ = _courses(courses)
     modes_ = _modes(modes)
@@ -602,10 +653,12 @@ def deviation_impact(
     groups, labels = [], []
     for course in courses_:
         scen = envs.Scenario.fixed(course, 0.0)
-        groups.append(RolloutGroup(dict(perfect, scenario=scen), kp, td, opts))
+        kw = dict(perfect, scenario=scen)
+        groups.append(RolloutGroup(kw, kp, td, opts, _group_filter(wave_filter, kw, course)))
         labels.append(("perfect", course))
         for m in modes_:
-            groups.append(RolloutGroup(dict(base, scenario=scen, **mode_kwargs[m]), kp, td, opts))
+            kw = dict(base, scenario=scen, **mode_kwargs[m])
+            groups.append(RolloutGroup(kw, kp, td, opts, _group_filter(wave_filter, kw, course)))
             labels.append((m, course))
     stats = sweep(groups, seeds_, batch_size=batch_size, executor=executor, settle_time=settle_time,
                   progress=progress)
@@ -631,6 +684,10 @@ def deviation_impact(
             ok_static = bool(abs(static) <= IMO_STATIC_LIMIT)
             ok_dynamic = imo_dynamic_ok(dynamic, period)
             steady = s.true_error_mean.ravel()
+            # what the compass's errors add to the rudder's motion: the rudder variance above the perfect
+            # compass's on the same seeds (the same waves), and per unit of heeling error
+            excess = math.sqrt(max(float(np.mean(s.rudder_rms ** 2) - np.mean(p.rudder_rms ** 2)), 0.0))
+            heel_rms = math.sqrt(heel_var)
             rows.append((
                 m, course, _steady_deviation(cmp, course), float(np.mean(steady)),
                 float(np.std(steady, ddof=1)) if steady.size > 1 else 0.0,
@@ -638,10 +695,11 @@ def deviation_impact(
                 float(np.sqrt(np.mean(s.rudder_rate_rms ** 2))), mean, low, high, float(np.mean(jp)), inc,
                 inc / float(np.mean(jp)) if np.mean(jp) > 0 else math.nan,
                 dynamic, period, static, dynamic, noise, ok_static, ok_dynamic, ok_static and ok_dynamic,
+                excess, excess / heel_rms if heel_rms > 0.0 else math.nan,
             ))
     metadata = {
         "title": (f"Deviation impact: {config.ship.name or 'ship'}, Kp = {float(ctrl.gain):.4g}, "
-                  f"Td = {float(ctrl.derivative_time):.4g} s, "
+                  f"Td = {float(ctrl.derivative_time):.4g} s, {_filter_name(wave_filter)}, "
                   f"Hs = {config.sea_state.significant_height:g} m, {len(seeds_)} episodes of "
                   f"{config.episode_duration:g} s (steady after {settle_time:g} s)"),
         "ship": config.ship.name, "gain": float(ctrl.gain), "derivative_time": float(ctrl.derivative_time),
@@ -649,6 +707,7 @@ def deviation_impact(
         "deviation_card": config.deviation_card, "sea_state": config.sea_state, "dt": config.dt,
         "duration": config.episode_duration, "settle_time": settle_time, "seeds": seeds_,
         "swing": swing_fit,
+        "wave_filter": _filter_name(wave_filter),
         "imo": ("IMO MSC.116(73) annex 4.3.2: static <= 1.0 deg; dynamic amplitude <= 1.5 deg, "
                 "and <= 0.5 deg unless its period is >= 30 s"),
     }
