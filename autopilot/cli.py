@@ -1226,9 +1226,11 @@ def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
             "imo_pass": int(np.sum(sub["imo"])), "courses": len(sub),
         }
         m = per_mode[mode]
-        heel_gain = sub["heeling_to_rudder"]
-        m["rudder_from_compass_deg"] = _deg(float(np.sqrt(np.mean(sub["rudder_from_compass"] ** 2))))
-        m["heeling_to_rudder"] = float(np.nanmean(heel_gain)) if np.any(np.isfinite(heel_gain)) else None
+        # over the courses: the RMS rudder motion the compass adds, per RMS heeling error
+        added = float(np.sqrt(np.mean(sub["rudder_from_compass"] ** 2)))
+        heel = float(np.sqrt(np.mean((sub["heeling_amplitude"] / math.sqrt(2.0)) ** 2)))
+        m["rudder_from_compass_deg"] = _deg(added)
+        m["heeling_to_rudder"] = added / heel if heel > 0.0 else None
         lines.append(f"  {mode:<17} steady error up to {m['max_abs_steady_error_deg']:.2f} deg (measured - "
                      f"deviation within {m['max_abs_steady_error_minus_deviation_deg']:.2f} deg), J up "
                      f"{m['mean_cost_increase']:+.3g} rad^2 s on average, IMO heading limits met on "

@@ -40,6 +40,7 @@ Units: rad/s for frequencies, rad for the equivalent rudder angle, spectra in ra
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -61,8 +62,9 @@ FloatArray = NDArray[np.float64]
 DEFAULT_RESONANCES = 4
 """Band-pass resonances of the shaping filter fitted to the yaw-forcing spectrum by default."""
 
-_QUADRATURE_POINTS = 40001
-"""Frequencies of the quadrature grid over the sampled band (the spectra vary on 0.01 omega_p)."""
+_QUADRATURE_POINTS = 20001
+"""Frequencies of the quadrature grid over the sampled band (spacing 1.75e-4 omega_p; the spectra vary on
+0.01 omega_p)."""
 
 _DEFAULT_BINS = 800
 """Bins of |omega_e| for the folded spectrum."""
@@ -202,6 +204,24 @@ class YawForcingSpectrum:
         return float(np.sum((w * self.density)[keep]) * self.bin_width)
 
 
+@functools.lru_cache(maxsize=32)
+def _sea_quadrature(sea: plant.SeaState) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The quadrature grid over the sampled band, the spectrum on it renormalised to m0, the cells (read-only).
+
+    The same for every course, so a wave filter designed for many courses computes it once.
+    """
+    lo, hi = sea.frequency_range()
+    omega = np.linspace(lo, hi, _QUADRATURE_POINTS)
+    cell = np.gradient(omega)
+    dens = sea.spectral_density(omega) if sea.significant_height > 0.0 else np.zeros_like(omega)
+    total = float(np.sum(dens * cell))
+    if total > 0.0:
+        dens = dens * (sea.m0 / total)
+    for arr in (omega, dens, cell):
+        arr.setflags(write=False)
+    return omega, dens, cell
+
+
 def yaw_forcing_spectrum(ship: plant.Ship, sea_state: plant.SeaState, course: float = 0.0,
                          bins: int = _DEFAULT_BINS) -> YawForcingSpectrum:
     """The spectrum of the wave yaw moment (equivalent rudder) met by ``ship`` on ``course``.
@@ -230,8 +250,7 @@ def yaw_forcing_spectrum(ship: plant.Ship, sea_state: plant.SeaState, course: fl
     if isinstance(bins, bool) or not isinstance(bins, int | np.integer) or bins < 16:
         raise ValueError(f"bins must be an int >= 16, got {bins!r}")
     mu = relative_wave_direction(sea, course)
-    lo, hi = sea.frequency_range()
-    omega = np.linspace(lo, hi, _QUADRATURE_POINTS)
+    omega, dens, cell = _sea_quadrature(sea)
     oe = np.abs(omega - omega * omega / GRAVITY * s.speed * math.cos(mu))
     top = float(np.max(oe)) * (1.0 + 1e-9)
     edges = np.linspace(0.0, top, int(bins) + 1)
@@ -241,9 +260,6 @@ def yaw_forcing_spectrum(ship: plant.Ship, sea_state: plant.SeaState, course: fl
     # sin(mu) cos(mu) = sin(2 mu) / 2 vanishes in head, following and beam seas (to rounding here).
     if sea.significant_height == 0.0 or abs(math.sin(2.0 * mu)) < NO_YAW_TOLERANCE:
         return YawForcingSpectrum(centres, np.zeros(int(bins)), width, mu, peak)
-    dens = sea.spectral_density(omega)
-    cell = np.gradient(omega)
-    dens = dens * (sea.m0 / float(np.sum(dens * cell)))
     c = _yaw_forcing_transfer(s, omega, mu)
     energy, _ = np.histogram(oe, edges, weights=c * c * dens * cell)
     return YawForcingSpectrum(centres, energy / width, width, mu, peak)

@@ -17,7 +17,7 @@ SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # Scripts with a test of their own below run there; the RL examples are run (in-process, on a tiny
 # budget) by tests/test_rl_examples.py; every other example runs here as it is.
-CHECKED = {"tune_ship.py", "swing_and_calibrate.py", "deviation_study.py"}
+CHECKED = {"tune_ship.py", "swing_and_calibrate.py", "deviation_study.py", "seaway_comparison.py"}
 RL_TESTED = {"train_ppo.py", "fixed_magnetism_experiment.py"}
 OTHERS = [s for s in SCRIPTS if s.name not in CHECKED | RL_TESTED]
 
@@ -74,3 +74,21 @@ def test_deviation_study_prints_each_mode_and_writes_its_table(tmp_path: Path) -
         assert abs(float(steady) - float(deviation)) < 1.0, (mode, deviation, steady)
     assert csv.read_text().splitlines()[0].startswith("mode,course_deg,deviation_deg")
     assert png.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_seaway_comparison_quick_table(tmp_path: Path) -> None:
+    import json
+
+    out_json = tmp_path / "table.json"
+    out = run_example(EXAMPLES / "seaway_comparison.py", "--quick", "--json", str(out_json), cwd=tmp_path).stdout
+    data = json.loads(out_json.read_text())
+    assert data["seeds"] == [1000, 1001, 1002, 1003] and data["duration_s"] == 200.0
+    policies = ("plain PD", "PD + derivative filter", "PD + notch", "PD + Kalman")
+    assert set(data["table"]) == {"moderate", "rough", "very-rough"}
+    for sea, rows in data["table"].items():
+        assert tuple(rows) == policies, sea
+        for name, r in rows.items():
+            assert r["J_low"] <= r["J"] <= r["J_high"], (sea, name)
+            assert f"| {name} |" in out
+        # behind the observer the rudder moves less than the plain PD's
+        assert rows["PD + Kalman"]["rudder_rate_rms_deg_s"] < rows["plain PD"]["rudder_rate_rms_deg_s"]

@@ -22,6 +22,7 @@ import compass
 import envs
 import plant
 from autopilot import cli
+from autopilot import FilteredPD, HeadingObserver, NotchFilter
 from autopilot.controller import PDAutopilot
 from autopilot.tuning import tune
 
@@ -345,16 +346,28 @@ def test_swing_field_errors(tmp_path: Path, extra: list[str], fragment: str,
 
 
 # ----------------------------------------------------------------------------- simulate and demo
-def test_simulate_json_equals_a_direct_rollout() -> None:
+@pytest.mark.parametrize("wave_filter", ["none", "kalman", "notch"])
+def test_simulate_json_equals_a_direct_rollout(wave_filter: str) -> None:
     data = run_json(["simulate", "mariner", "--course-change-deg", "30", "--duration-s", "120", "--seed", "4",
-                     "--sea", "slight", "--kp", "2.5", "--td", "12"])
+                     "--sea", "slight", "--kp", "2.5", "--td", "12", "--wave-filter", wave_filter,
+                     "--wave-components", "16", "--derivative-filter", "3", "--integral-time", "500"])
     ship = plant.presets.get("mariner")
-    env = envs.CourseKeepingVectorEnv(
-        num_envs=1, ship=ship, position=cli.DEMO_PORT[1:], date=datetime.date.today(),
-        deviation_card=cli.DEMO_DEVIATION_CARD, episode_duration=120.0,
-        sea_state=plant.SeaState(1.0, 5.5, math.radians(150.0)),
-        scenario=envs.Scenario.fixed(0.0, math.radians(30.0)))
-    policy = PDAutopilot(2.5, 12.0, rudder_limit=ship.gear.rudder_limit).policy()
+    kw = dict(ship=ship, position=cli.DEMO_PORT[1:], date=datetime.date.today(),
+              deviation_card=cli.DEMO_DEVIATION_CARD, episode_duration=120.0,
+              sea_state=plant.SeaState(1.0, 5.5, math.radians(150.0)),
+              scenario=envs.Scenario.fixed(0.0, math.radians(30.0)))
+    env = envs.CourseKeepingVectorEnv(num_envs=1, **kw)
+    pd = PDAutopilot(2.5, 12.0, rudder_limit=ship.gear.rudder_limit, derivative_filter=3.0, integral_time=500.0)
+    course = math.radians(30.0)
+    if wave_filter == "kalman":
+        observer = HeadingObserver.from_config(envs.CourseKeepingConfig.from_keywords(**kw), course)
+        policy = FilteredPD(pd, observer).policy()
+        assert data["heeling_error_model_deg"] == pytest.approx(math.degrees(observer.heeling_error), rel=1e-12)
+    elif wave_filter == "notch":
+        policy = FilteredPD(pd, NotchFilter(ship, kw["sea_state"], 1.0, course)).policy()
+    else:
+        policy = pd.policy(dt=1.0)
+    assert data["wave_filter"] == wave_filter
     obs, _ = env.reset(seed=4)
     total, rudder = 0.0, []
     for _ in range(120):
@@ -455,7 +468,9 @@ def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:
         ship, tune(ship).controller, courses=[math.radians(90.0), math.radians(270.0)],
         modes=["gimballed", "calibrated"], deviation_card=cli.DEMO_DEVIATION_CARD,
         field=compass.EarthField.from_wmm(*cli.DEMO_PORT[1:], datetime.date.today()),
-        sea_state=plant.SeaState(1.0, 5.5, math.radians(150.0)), episodes=1, seed=2, duration=120.0)
+        sea_state=plant.SeaState(1.0, 5.5, math.radians(150.0)), episodes=1, seed=2, duration=120.0,
+        wave_filter="kalman", env_kwargs={"wave_components": cli.DEFAULT_WAVE_COMPONENTS})
+    assert data["wave_filter"] == "kalman"
     assert len(data["rows"]) == len(table) == 4
     for got, want in zip(data["rows"], table.to_rows(), strict=True):
         assert got["mode"] == want["mode"]
@@ -478,6 +493,14 @@ def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:
         (["study", "--courses", "4", "--courses-deg", "0,90"], "not both"),
         (["study", "--courses-deg", "0,ninety"], "--courses-deg"),
         (["study", "--courses", "0"], "--courses"),
+        (["study", "--sea", "calm", "--wave-filter", "kalman"], "--wave-filter kalman needs a sea with waves"),
+        (["simulate", "mariner", "--sea", "calm", "--wave-filter", "notch"], "--wave-filter notch needs a sea"),
+        (["tune", "mariner", "--sea", "calm", "--wave-filter", "kalman"], "--wave-filter kalman needs a sea"),
+        (["simulate", "mariner", "--wave-filter", "ekf"], "--wave-filter"),
+        (["simulate", "mariner", "--integral-time", "-3"], "--integral-time"),
+        (["simulate", "mariner", "--derivative-filter", "nan"], "--derivative-filter"),
+        (["tune", "mariner", "--sea", "rough", "--method", "simulation"], "--method simulation"),
+        (["tune", "mariner", "--sea", "rough", "--dt-s", "20"], "dt"),
     ],
 )
 def test_study_user_errors(argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str]) -> None:
@@ -510,3 +533,39 @@ def test_jsonable_maps_numpy_and_non_finite_values() -> None:
     expected = {"a": 1.5, "b": [1, 2], "c": None, "d": [True, None], "e": [1.0, 2.0], "3": 7}
     assert cli.jsonable(value) == expected
     json.dumps(cli.jsonable(value), allow_nan=False)
+
+
+def test_tune_for_a_rough_sea_reports_the_seaway_cost_predicted_and_simulated() -> None:
+    data = run_json(["tune", "mariner", "--sea", "rough", "--episodes", "4", "--duration-s", "600"])
+    ship = plant.presets.get("mariner")
+    sea = plant.SeaState(4.0, 10.0, math.radians(150.0))
+    assert data["wave_filter"] == "kalman" and data["objective"] == "both"
+    config = envs.CourseKeepingConfig.from_keywords(
+        ship=ship, sea_state=sea, magnetism=compass.ShipMagnetism.none(), wave_components=64)
+    from autopilot.sensors import sensor_noise
+
+    course = math.radians(30.0)
+    ref = tune(ship, sea_state=sea, course=course, noise=sensor_noise(config, course),
+               wave_filter=HeadingObserver.from_config(config, course, heeling_error=0.0))
+    assert data["gain"] == pytest.approx(ref.gain, rel=1e-9)
+    assert data["derivative_time_s"] == pytest.approx(ref.derivative_time, rel=1e-9)
+    assert data["seaway_cost_predicted"] == pytest.approx(ref.seaway.total, rel=1e-9)
+    low, high = data["seaway_cost_simulated_ci95"]
+    assert low <= data["seaway_cost_simulated"] <= high
+    assert np.mean(data["seaway_cost_simulated_per_episode"]) == pytest.approx(data["seaway_cost_simulated"])
+    # the prediction within the simulation's spread (4 short episodes: a wide interval)
+    assert low - 0.25 * data["seaway_cost_predicted"] <= data["seaway_cost_predicted"] <= high + 0.25 * \
+        data["seaway_cost_predicted"]
+    assert data["simulated_time_at_rudder_limit_fraction"] == 0.0
+
+
+def test_simulate_rough_course_change_settles_behind_the_observer() -> None:
+    """The issue's target on the current physics: settles, 2x less rudder rate than the plain PD, no saturation."""
+    argv = ["simulate", "mariner", "--course-change-deg", "30", "--sea", "rough"]
+    kalman = run_json(argv)
+    plain = run_json([*argv, "--wave-filter", "none"])
+    assert kalman["wave_filter"] == "kalman" and plain["wave_filter"] == "none"
+    assert kalman["rms_true_error_deg"] <= 3.0
+    assert kalman["rudder_rate_rms_deg_s"] <= 0.5 * plain["rudder_rate_rms_deg_s"]
+    assert kalman["time_at_rudder_limit_after_60s_s"] == 0.0
+    assert plain["rms_true_error_deg"] > 3.0  # what the observer is for

@@ -238,3 +238,37 @@ def test_discretise_is_exact_for_a_ramp_and_white_noise():
     grid = np.linspace(0.0, 2.0, 4001)
     q_num = np.trapezoid([scipy.linalg.expm(a * s) @ g @ g.T @ scipy.linalg.expm(a.T * s) for s in grid], grid, axis=0)
     np.testing.assert_allclose(q, q_num, rtol=1e-6)
+
+
+def test_sensor_noise_is_what_the_environments_compass_shows():
+    course = math.radians(40.0)
+    kw = dict(sea_state=plant.SeaState.calm(), scenario=envs.Scenario.fixed(course, 0.0), episode_duration=300.0)
+    config = envs.CourseKeepingConfig.from_keywords(**kw)
+    noise = autopilot.sensor_noise(config, course)
+    assert noise.rate_gyro and noise.rate == config.gyro.noise
+    env = envs.CourseKeepingVectorEnv(num_envs=8, **kw)
+    pd = autopilot.tune(MARINER).controller
+    policy = pd.policy()
+    obs, _ = env.reset(seed=0)
+    parts = []
+    for _ in range(300):
+        obs, _, _, _, info = env.step(policy(obs))
+        # compass heading = psi - deviation + heeling error + noise (envs.cosim)
+        parts.append(compass.wrap_angle(info["compass_heading"] - info["true_heading"] + info["deviation"]
+                                        - info["heeling_error"]))
+    measured = float(np.std(np.array(parts)))
+    assert measured == pytest.approx(noise.heading, rel=0.04)
+    no_gyro = autopilot.sensor_noise(envs.CourseKeepingConfig.from_keywords(rate_source="compass", **kw), course)
+    assert not no_gyro.rate_gyro and no_gyro.rate == 0.0
+
+
+def test_observer_from_config_takes_the_configurations_sensors_and_heeling_error():
+    kw = dict(sea_state=ROUGH, rate_source="compass")
+    config = envs.CourseKeepingConfig.from_keywords(**kw)
+    obsv = autopilot.HeadingObserver.from_config(config, COURSE)
+    assert not obsv.rate_gyro and obsv.model.c.shape == (1, obsv.model.n_states)
+    assert obsv.heading_noise == pytest.approx(autopilot.sensor_noise(config, COURSE).heading)
+    assert obsv.heeling_error == pytest.approx(autopilot.expected_heeling_error(config, COURSE))
+    assert obsv.heeling_error > math.radians(1.0)  # the default card's J = 1 in a rough sea
+    calm_cfg = envs.CourseKeepingConfig.from_keywords(sea_state=ROUGH, magnetism=compass.ShipMagnetism.none())
+    assert autopilot.expected_heeling_error(calm_cfg, COURSE) == 0.0  # no ship magnetism, exact tilt compensation
