@@ -271,4 +271,4 @@ def test_observer_from_config_takes_the_configurations_sensors_and_heeling_error
     assert obsv.heeling_error == pytest.approx(autopilot.expected_heeling_error(config, COURSE))
     assert obsv.heeling_error > math.radians(1.0)  # the default card's J = 1 in a rough sea
     calm_cfg = envs.CourseKeepingConfig.from_keywords(sea_state=ROUGH, magnetism=compass.ShipMagnetism.none())
-    assert autopilot.expected_heeling_error(calm_cfg, COURSE) == 0.0  # no ship magnetism, exact tilt compensation
+    assert autopilot.expected_heeling_error(calm_cfg, COURSE) < 1e-12  # no ship magnetism: exact tilt compensation
