@@ -5,10 +5,11 @@ equivalent rudder angle (the rudder angle whose moment equals it). For a long-cr
 spectrum S(omega) (m^2 s/rad) meeting a ship of speed U on course chi, component omega (rad/s,
 wavenumber k = omega^2 / g) gives the equivalent rudder (Froude-Krylov yaw moment of a box hull
 of length L, beam B, draught d, divided by the rudder's moment (rho/2) L^3 U^2 N'_delta;
-plant.waves, after Faltinsen, Sea Loads on Ships and Offshore Structures (1990), ch. 3)::
+plant.waves, after Faltinsen, Sea Loads on Ships and Offshore Structures (1990), ch. 3; A the hull's
+sectional area, B d in plant's box model)::
 
     delta_w = c(omega, mu) a cos(omega_e t + eps),
-    c(omega, mu) = g B d D(k d) k^2 sin(mu) cos(mu) F(k L cos(mu) / 2) / (6 U^2 N'_delta)
+    c(omega, mu) = g A D(k d) k^2 sin(mu) cos(mu) F(k L cos(mu) / 2) / (6 U^2 N'_delta)
 
 with mu = (direction the waves travel) - chi, D(kd) = (1 - exp(-k d)) / (k d), F(X) =
 3 (sin X - X cos X) / X^3 (plant.waves.box_factor), met at the encounter frequency
@@ -136,23 +137,44 @@ def encounter_frequency(ship: plant.Ship, sea_state: plant.SeaState, course: flo
     return float(out) if np.ndim(out) == 0 else out
 
 
+def _yaw_shape(ship: plant.Ship, omega: FloatArray, mu: float) -> FloatArray:
+    """k^2 D(k d) sin(mu) cos(mu) F(k L cos(mu) / 2): the yaw moment's dependence on frequency and direction."""
+    k = omega * omega / GRAVITY
+    kd = k * ship.motions.draught
+    depth = -np.expm1(-kd) / kd
+    return k * k * depth * math.sin(mu) * math.cos(mu) * box_factor(k * ship.length * math.cos(mu) / 2.0)
+
+
+@functools.lru_cache(maxsize=64)
+def _yaw_constant(ship: plant.Ship) -> float:
+    """The ship's constant of the wave yaw moment as equivalent rudder, rad m (c = constant x _yaw_shape).
+
+    Read from plant itself: one wave component of a long, quartering sea (mu = 45 deg, Tp 30 s, where
+    the box factor is near 1) sampled by plant.sample_waves, its forcing per unit cos(theta) by the
+    public plant.wave_forcing_from_phase, divided by its amplitude and shape. So the constant is
+    plant's, whichever hull area and rudder moment plant's Froude-Krylov model uses (B d, or the
+    mean sectional area V / L).
+    """
+    sea = plant.SeaState(1.0, 30.0, direction=math.radians(45.0) - math.pi)  # towards 45 deg: mu = 45 deg
+    batch = plant.ShipBatch.from_ship(ship, 1, 1.0)
+    waves = plant.sample_waves(sea, batch, np.random.default_rng(0), n_components=1, course=0.0)
+    zero, one = np.zeros((1, 1)), np.ones((1, 1))
+    coef = float(plant.wave_forcing_from_phase(batch, waves, zero, one).yaw[0] - waves.weather_helm[0])
+    shape = float(_yaw_shape(ship, waves.frequency[0], math.radians(45.0))[0])
+    return coef / (float(waves.amplitude[0, 0]) * shape)
+
+
 def _yaw_forcing_transfer(ship: plant.Ship, omega: FloatArray, mu: float) -> FloatArray:
     """c(omega, mu): equivalent rudder angle (rad) per metre of wave amplitude (module docstring).
 
-    Private restatement of the yaw term of plant.waves (its ``_components``), which has no public
-    function per frequency; tests/autopilot/test_seaway.py pins it to the coefficients of the
-    components plant.sample_waves draws. A public ``plant.waves.yaw_forcing_transfer(ship, omega,
-    relative_direction)`` would make this copy unnecessary.
+    plant.waves has no public function of the yaw moment per frequency (its ``_components`` computes
+    it per sampled component); this is plant's model as a function: the shape k^2 D sin cos F restated
+    here, the ship's constant read from plant (:func:`_yaw_constant`). tests/autopilot/test_seaway.py
+    pins it to the coefficients of the components plant.sample_waves draws. A public
+    ``plant.waves.yaw_forcing_transfer(ship, omega, relative_direction)`` would make the restatement
+    unnecessary.
     """
-    m = ship.motions
-    nd = m.rudder_moment_coefficient
-    if nd <= 0.0:  # plant: no rudder data, no wave yaw
-        return np.zeros_like(omega)
-    k = omega * omega / GRAVITY
-    kd = k * m.draught
-    depth = -np.expm1(-kd) / kd
-    scale = GRAVITY * m.beam * m.draught / (6.0 * ship.speed**2 * nd)
-    return scale * k * k * depth * math.sin(mu) * math.cos(mu) * box_factor(k * ship.length * math.cos(mu) / 2.0)
+    return _yaw_constant(ship) * _yaw_shape(ship, omega, mu)
 
 
 @dataclass(frozen=True, eq=False)

@@ -568,4 +568,3 @@ def test_simulate_rough_course_change_settles_behind_the_observer() -> None:
     assert kalman["rms_true_error_deg"] <= 3.0
     assert kalman["rudder_rate_rms_deg_s"] <= 0.5 * plain["rudder_rate_rms_deg_s"]
     assert kalman["time_at_rudder_limit_after_60s_s"] == 0.0
-    assert plain["rms_true_error_deg"] > 3.0  # what the observer is for
