@@ -65,10 +65,10 @@ __all__ += ["LoopDiagnostics", "SimulatedTuningResult", "simulate_gains", "simul
 # The autopilot at sea: wave filters (heading observer, notch), the seaway's yaw forcing and the
 # stationary steering cost in waves.
 from . import seaway  # noqa: E402
+from .course_keeping_cost import SeawayCost, seaway_cost  # noqa: E402
 from .filtered import FilteredPD, FilteredPDPolicy  # noqa: E402
 from .notch import NotchFilter  # noqa: E402
 from .observer import HeadingObserver  # noqa: E402
-from .course_keeping_cost import SeawayCost, seaway_cost  # noqa: E402
 from .sensors import SensorNoise, expected_heeling_error, sensor_noise  # noqa: E402
 
 __all__ += ["FilteredPD", "FilteredPDPolicy", "HeadingObserver", "NotchFilter", "SeawayCost", "SensorNoise",

@@ -521,7 +521,8 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     course = math.radians(args.course_deg)
     # The seaway cost's loop: sensor noise, no deviation or heeling error (a compass without ship magnetism).
     kw: dict[str, Any] = {"ship": ship, "sea_state": sea, "dt": args.dt_s, "weight": args.weight,
-                          "magnetism": compass.ShipMagnetism.none(), "scenario": envs.Scenario.fixed(course, 0.0),
+                          "magnetism": compass.ShipMagnetism.none(),
+                          "scenario": envs.Scenario.fixed(course, 0.0),
                           "episode_duration": args.duration_s, "wave_components": args.wave_components}
     config = envs.CourseKeepingConfig.from_keywords(**kw)
     noise = sensor_noise(config, course)
@@ -533,7 +534,8 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     else:
         wave_filter = None
     result = tuning.tune(ship, weight=args.weight, step=step, sea_state=sea, objective=args.objective,
-                         wave_filter=wave_filter, keeping_time=args.keeping_time_s, course=course, dt=args.dt_s,
+                         wave_filter=wave_filter, keeping_time=args.keeping_time_s, course=course,
+                         dt=args.dt_s,
                          noise=noise, **_pd_options(args))
     settle = min(SEAWAY_SETTLE, 0.5 * args.duration_s)
     progress = Progress(_progress_total(round(args.duration_s / args.dt_s)), "measuring the seaway cost")
@@ -550,10 +552,12 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     s = result.seaway
     deg = _deg
     text = result.summary() + "\n" + "\n".join([
-        f"  seaway cost predicted {s.total:.4g} rad^2 (J per second: RMS course error {deg(s.error_rms):.2f} deg, "
+        f"  seaway cost predicted {s.total:.4g} rad^2 (J per second: RMS course error "
+        f"{deg(s.error_rms):.2f} deg, "
         f"rudder {deg(s.rudder_rms):.2f} deg, rudder rate {deg(s.rudder_rate_rms):.3f} deg/s)",
-        f"  seaway cost simulated {sim_mean:.4g} +- {0.0 if math.isnan(sim_half) else sim_half:.2g} rad^2 (95 %, "
-        f"{args.episodes} episodes of {args.duration_s:g} s keeping {args.course_deg:g} deg after {settle:g} s, "
+        f"  seaway cost simulated {sim_mean:.4g} +- {0.0 if math.isnan(sim_half) else sim_half:.2g} rad^2 "
+        f"(95 %, {args.episodes} episodes of {args.duration_s:g} s keeping {args.course_deg:g} deg after "
+        f"{settle:g} s, "
         f"a compass without ship magnetism, {args.wave_components} wave components; rudder at its limit "
         f"{100 * at_limit:.2f} % of the time)",
     ])
@@ -561,10 +565,12 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     data.update({
         "objective": result.objective, "objective_value": result.objective_value,
         "keeping_time_s": result.keeping_time, "course_deg": args.course_deg, "wave_filter": kind,
-        "sea": {"name": args.sea, "significant_height_m": sea.significant_height, "peak_period_s": sea.peak_period,
+        "sea": {"name": args.sea, "significant_height_m": sea.significant_height,
+                "peak_period_s": sea.peak_period,
                 "from_deg": args.waves_from_deg},
         "seaway_cost_predicted": s.total, "seaway_cost_simulated": sim_mean,
-        "seaway_cost_simulated_ci95": [sim_mean - sim_half, sim_mean + sim_half] if math.isfinite(sim_half) else None,
+        "seaway_cost_simulated_ci95": ([sim_mean - sim_half, sim_mean + sim_half] if math.isfinite(sim_half)
+                                       else None),
         "seaway_cost_simulated_per_episode": per_episode,
         "seaway_error_rms_deg": deg(s.error_rms), "seaway_rudder_rms_deg": deg(s.rudder_rms),
         "seaway_rudder_rate_rms_deg_s": deg(s.rudder_rate_rms),
@@ -837,8 +843,8 @@ def _wave_filter_kind(args: argparse.Namespace, sea: Any) -> str:
     if args.wave_filter is None:
         return "kalman" if sea.significant_height > 0.0 else "none"
     if args.wave_filter != "none" and sea.significant_height == 0.0:
-        raise UserError(f"--wave-filter {args.wave_filter} needs a sea with waves; this sea has none (significant "
-                        "wave height 0): use --wave-filter none or a --sea with waves")
+        raise UserError(f"--wave-filter {args.wave_filter} needs a sea with waves; this sea has none "
+                        "(significant wave height 0): use --wave-filter none or a --sea with waves")
     return args.wave_filter
 
 
@@ -878,9 +884,10 @@ def _filter_line(info: Mapping[str, Any]) -> str:
     if kind == "notch":
         return (f"  wave filter: notch at the encounter frequency {info['wave_frequency_rad_s']:.3f} rad/s "
                 f"(damping {info['notch_damping']:g})")
-    return (f"  wave filter: Kalman heading observer, wave model at {info['wave_frequency_rad_s']:.3f} rad/s, "
-            f"compass noise {info['heading_noise_deg']:.2f} deg, heeling-error model "
-            f"{info['heeling_error_model_deg']:.2f} deg RMS" + ("" if info["rate_gyro"] else ", no rate gyro"))
+    gyro = "" if info["rate_gyro"] else ", no rate gyro"
+    return (f"  wave filter: Kalman heading observer, wave model at {info['wave_frequency_rad_s']:.3f} "
+            f"rad/s, compass noise {info['heading_noise_deg']:.2f} deg, heeling-error model "
+            f"{info['heeling_error_model_deg']:.2f} deg RMS{gyro}")
 
 
 def _run_summary(run: Run, row: int, settle_from: float) -> dict[str, float]:
@@ -914,8 +921,8 @@ def _run_summary(run: Run, row: int, settle_from: float) -> dict[str, float]:
         "rudder_max_deg": _deg(float(np.max(np.abs(rud)))),
         "rudder_rate_rms_deg_s": _deg(float(np.sqrt(np.mean(rate[keep[1:]] ** 2)))),
         "time_at_rudder_limit_s": float(np.sum(np.abs(rud[1:]) >= limit * (1 - 1e-3)) * run.config.dt),
-        "time_at_rudder_limit_after_60s_s": float(np.sum((np.abs(rud[1:]) >= limit * (1 - 1e-3)) & (t[1:] > 60.0))
-                                                  * run.config.dt),
+        "time_at_rudder_limit_after_60s_s": float(
+            np.sum((np.abs(rud[1:]) >= limit * (1 - 1e-3)) & (t[1:] > 60.0)) * run.config.dt),
     }
 
 
@@ -953,8 +960,8 @@ def cmd_simulate(args: argparse.Namespace, out: io.TextIOBase) -> int:
         + (f";  analytic J of the linear loop {tuned.cost.total:.4g}"
            if tuned is not None and change else ""),
         f"  overshoot {100 * s['overshoot']:.1f} %   peak rudder {s['rudder_max_deg']:.1f} deg   "
-        f"{s['time_at_rudder_limit_s']:g} s at the gear limit ({s['time_at_rudder_limit_after_60s_s']:g} s after "
-        "the first 60 s)",
+        f"{s['time_at_rudder_limit_s']:g} s at the gear limit "
+        f"({s['time_at_rudder_limit_after_60s_s']:g} s after the first 60 s)",
         f"  after {settle:g} s: mean true course error {s['mean_true_error_deg']:+.2f} deg "
         f"(deviation there {_deg(predicted):+.2f} deg), RMS {s['rms_true_error_deg']:.2f} deg; "
         f"compass course error mean {s['mean_compass_error_deg']:+.2f}, "
@@ -1308,8 +1315,9 @@ def _add_field(p: argparse.ArgumentParser, *, default_note: str) -> None:
 def _add_autopilot(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("autopilot")
     g.add_argument("--wave-filter", choices=WAVE_FILTERS, default=None,
-                   help="what the PD steers behind: kalman (the heading observer, the default in a sea), notch "
-                        "(at the encounter frequency) or none (the plain PD, the default in calm water)")
+                   help="what the PD steers behind: kalman (the heading observer, the default in a "
+                        "sea), notch (at the encounter frequency) or none (the plain PD, the default in calm "
+                        "water)")
     g.add_argument("--derivative-filter", type=_positive, metavar="S",
                    help="time constant Tf of the PD's derivative filter, s (default none)")
     g.add_argument("--integral-time", type=_positive, metavar="S",
@@ -1463,20 +1471,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration-s", type=_positive, default=600.0, metavar="S",
                    help="simulation: episode length (default 600 s)")
     p.add_argument("--plot", type=_png, metavar="FILE", help="write the J contour and the Bode plot (PNG)")
-    g = p.add_argument_group("seaway", "With --sea the gains are tuned for that sea (the linear loop sampled at "
-                             "--dt-s, with its wave filter), and the seaway cost is measured on --episodes "
-                             "episodes of --duration-s of course keeping.")
+    g = p.add_argument_group("seaway", "With --sea the gains are tuned for that sea (the linear loop sampled "
+                             "at --dt-s, with its wave filter), and the seaway cost is measured on "
+                             "--episodes episodes of --duration-s of course keeping.")
     g.add_argument("--sea", choices=tuple(SEA_STATES), default=None,
                    help="named sea state to tune for (default: none, the calm course change); "
                         + ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items()))
-    g.add_argument("--wave-height-m", type=_nonnegative, metavar="M", help="significant wave height, overrides --sea")
+    g.add_argument("--wave-height-m", type=_nonnegative, metavar="M",
+                   help="significant wave height, overrides --sea")
     g.add_argument("--peak-period-s", type=_positive, metavar="S", help="peak period, overrides --sea")
     g.add_argument("--waves-from-deg", type=_finite, default=150.0, metavar="DEG",
                    help="direction the waves come from, deg true (default 150)")
     g.add_argument("--course-deg", type=_finite, default=30.0, metavar="DEG",
                    help="the course kept, deg true (default 30: the waves from 120 deg off the bow)")
     g.add_argument("--objective", choices=("course-change", "seaway", "both"), default="both",
-                   help="minimise the course change's J, the seaway cost, or J + T_k x seaway cost (default both)")
+                   help="minimise the course change's J, the seaway cost, or J + T_k x seaway cost "
+                        "(default both)")
     g.add_argument("--keeping-time-s", type=_positive, default=600.0, metavar="S",
                    help="T_k of --objective both: course keeping per course change (default 600 s)")
     g.add_argument("--dt-s", type=_positive, default=1.0, metavar="S", help="control period (default 1 s)")

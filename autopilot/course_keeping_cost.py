@@ -4,9 +4,10 @@ In a seaway the mission's J of a course change has a companion: the cost per sec
 the course, ``E[e^2] + lambda E[delta^2]`` (rad^2; J accrues at this rate), e the TRUE course error
 (the wave-frequency yaw included) and delta the rudder angle. Minimising it is Koyama's and
 Norrbin's steering criterion (T. Koyama, "On the optimum automatic steering systems of ships at
-sea", J. Soc. Naval Architects of Japan 122 (1967) 18-35; N. H. Norrbin, "On the added resistance
-due to steering on a straight course", 13th ITTC (1972); as in T. I. Fossen, Handbook of Marine
-Craft Hydrodynamics and Motion Control, Wiley (2011), 12.2.6): the added resistance of steering
+sea", J. Soc. Naval Architects of Japan 122 (1967); N. H. Norrbin, "On the added resistance due to
+steering on a straight course", 13th ITTC (1972), both as cited in T. I. Fossen, Handbook of
+Marine Craft Hydrodynamics and Motion Control, Wiley (2011), ch. 12, and not checked against the
+papers here; Norrbin's zig-zag report of plant.nomoto is his 1963 SSPA one): the added resistance of steering
 is about proportional to it, and lambda weighs the rudder's drag against the course error's
 lengthening of the track.
 
@@ -39,6 +40,9 @@ C. F. Van Loan, IEEE Trans. Automatic Control 23 (1978) 395) and N the share of 
 enters within the step, ``int_0^dt (dt - t) tr(G^T exp(M^T t) Q exp(M t) G) dt`` (Gauss-Legendre
 quadrature, 24 nodes: exact to rounding for these smooth integrands). A weather helm's constant
 moment adds its steady state's e^2 + lambda delta^2.
+
+The equations, their sources and the tests that check them: the theory page 'The heading observer and
+the seaway cost' (docs/theory/observer.md).
 """
 
 from __future__ import annotations
@@ -68,9 +72,10 @@ _GAUSS_NODES = 24
 
 
 @lru_cache(maxsize=64)
-def shaping_filter(ship: plant.Ship, sea_state: plant.SeaState, course: float,
-                   resonances: int = DEFAULT_RESONANCES) -> ShapingFilter:
-    """The shaping filter of the wave yaw moment for ``ship`` on ``course`` (rad) in ``sea_state`` (cached)."""
+def shaping_filter(
+    ship: plant.Ship, sea_state: plant.SeaState, course: float, resonances: int = DEFAULT_RESONANCES
+) -> ShapingFilter:
+    """The shaping filter of the wave yaw moment for ``ship`` on ``course`` (rad) in ``sea_state``; cached."""
     return fit_shaping_filter(yaw_forcing_spectrum(ship, sea_state, course), resonances)
 
 
@@ -182,8 +187,9 @@ def _pd_coefficients(ctrl: PDAutopilot, dt: float) -> tuple[float, float, float 
 
 def _identity_filter() -> FilterMatrices:
     """The plain PD's "filter": u = [e, r] of the measurements, no states."""
-    return FilterMatrices(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((2, 0)),
-                          np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))
+    return FilterMatrices(
+        np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((2, 0)), np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    )
 
 
 class SeawayProblem:
@@ -203,9 +209,18 @@ class SeawayProblem:
         the plain PD.
     """
 
-    def __init__(self, ship: plant.Ship, sea_state: plant.SeaState, weight: float = DEFAULT_WEIGHT, *,
-                 course: float = 0.0, dt: float = 1.0, noise: SensorNoise | None = None,
-                 resonances: int = DEFAULT_RESONANCES, wave_filter: object = None) -> None:
+    def __init__(
+        self,
+        ship: plant.Ship,
+        sea_state: plant.SeaState,
+        weight: float = DEFAULT_WEIGHT,
+        *,
+        course: float = 0.0,
+        dt: float = 1.0,
+        noise: SensorNoise | None = None,
+        resonances: int = DEFAULT_RESONANCES,
+        wave_filter: object = None,
+    ) -> None:
         if not isinstance(ship, plant.Ship):
             raise TypeError(f"ship must be a plant.Ship, got {type(ship).__name__}")
         if not isinstance(sea_state, plant.SeaState):
@@ -226,8 +241,10 @@ class SeawayProblem:
             if wave_filter.course != self.course:
                 wave_filter = wave_filter.for_course(self.course)
             if isinstance(wave_filter, HeadingObserver) and wave_filter.rate_gyro != noise.rate_gyro:
-                raise ValueError(f"wave_filter.rate_gyro={wave_filter.rate_gyro!r} disagrees with noise.rate_gyro="
-                                 f"{noise.rate_gyro!r}: design the observer for the sensors the ship has")
+                raise ValueError(
+                    f"wave_filter.rate_gyro={wave_filter.rate_gyro!r} disagrees with noise.rate_gyro="
+                    f"{noise.rate_gyro!r}: design the observer for the sensors the ship has"
+                )
             mats = wave_filter.matrices
         self.wave_filter, self.filter_matrices = wave_filter, mats
         self.shaping = shaping = shaping_filter(ship, sea_state, self.course, resonances)
@@ -246,7 +263,7 @@ class SeawayProblem:
         if ns:
             a_c[:npl, npl:] = np.outer(b_p, shaping.c[0])
             a_c[npl:, npl:] = shaping.a
-            g_c[npl:, :shaping.b.shape[1]] = shaping.b
+            g_c[npl:, : shaping.b.shape[1]] = shaping.b
         gear = ship.gear
         self.jumps = jumps = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
         self.lag = math.exp(-dt / gear.time_constant) if gear.time_constant > 0.0 else 0.0
@@ -292,9 +309,14 @@ class SeawayProblem:
         nf = mats.n_states
         gyro = noise.rate_gyro
         # closed-loop state X = [x_c, delta_k, s_{k-1}, v_{k-1}, z_k, e_m,k-1]
-        labels = ([f"x{i}" for i in range(nc)] + ["rudder"] + [f"filter{i}" for i in range(nf)]
-                  + (["pd_rate"] if alpha is not None else []) + (["pd_integral"] if inv_ti is not None else [])
-                  + ([] if gyro else ["last_compass_error"]))
+        labels = (
+            [f"x{i}" for i in range(nc)]
+            + ["rudder"]
+            + [f"filter{i}" for i in range(nf)]
+            + (["pd_rate"] if alpha is not None else [])
+            + (["pd_integral"] if inv_ti is not None else [])
+            + ([] if gyro else ["last_compass_error"])
+        )
         n = len(labels)
         i_d = nc
         i_f = slice(nc + 1, nc + 1 + nf)
@@ -373,16 +395,35 @@ class SeawayProblem:
             zx[nc + 1] = dx / dt
             zx[nc + 1, i_d] -= 1.0 / dt
             zn[nc + 1] = dn / dt
-        return SeawayLoop(a, bn, r_nu, q_w, zx, zn, self.w, self.noise_cost, dx, dn, i_d, 0, helm_col,
-                          self.jumps, tuple(labels), dt, self.weight, self.shaping)
+        return SeawayLoop(
+            a,
+            bn,
+            r_nu,
+            q_w,
+            zx,
+            zn,
+            self.w,
+            self.noise_cost,
+            dx,
+            dn,
+            i_d,
+            0,
+            helm_col,
+            self.jumps,
+            tuple(labels),
+            dt,
+            self.weight,
+            self.shaping,
+        )
 
     def cost(self, controller: PDAutopilot) -> SeawayCost:
         """The :class:`SeawayCost` of the PD ``controller`` in this problem."""
         return cost_of_loop(self.loop(controller), self.sea_state.weather_helm)
 
-    def course_change(self, controller: PDAutopilot, step: float, loop: SeawayLoop | None = None
-                      ) -> tuple[float, float, float]:
-        """J = int (e^2 + lambda delta^2) dt of a course change of ``step`` rad on the sampled loop, no waves or noise.
+    def course_change(
+        self, controller: PDAutopilot, step: float, loop: SeawayLoop | None = None
+    ) -> tuple[float, float, float]:
+        """J = int (e^2 + lambda delta^2) dt of a course change of ``step`` rad on the sampled, calm loop.
 
         The ship starts at rest on the old course (e = -step, r = 0, rudder amidships), the wave filter
         at rest on that first measurement (its ``initial_state``), the PD's derivative filter on the
@@ -429,10 +470,14 @@ class SeawayProblem:
         if self.filter_matrices.n_states:
             first = labels.index("filter0")
             s0 = self.wave_filter.initial_state(m0)[0]
-            x0[first:first + s0.size] = s0
+            x0[first : first + s0.size] = s0
         if "pd_rate" in labels:  # PDPolicy starts its filter on the first filtered rate
             mats = self.filter_matrices
-            s = x0[labels.index("filter0"):labels.index("filter0") + mats.n_states] if mats.n_states else np.zeros(0)
+            s = (
+                x0[labels.index("filter0") : labels.index("filter0") + mats.n_states]
+                if mats.n_states
+                else np.zeros(0)
+            )
             x0[labels.index("pd_rate")] = float(mats.c[1] @ s + mats.d[1] @ m0)
         if "last_compass_error" in labels:  # the first compass rate is 0 (nothing to difference)
             x0[labels.index("last_compass_error")] = -step
@@ -440,7 +485,7 @@ class SeawayProblem:
 
 
 def _rudder_step_matrix(dt: float, held: bool, nc: int) -> FloatArray:
-    """The matrix of int delta^2 dt over a step in z = [x_c, delta, slope]: the ramp's or the held command's."""
+    """The matrix of int delta^2 dt over a step in z = [x_c, delta, slope] (the ramp, or the held command)."""
     w = np.zeros((nc + 2, nc + 2))
     if held:
         w[nc, nc] = dt
@@ -460,19 +505,36 @@ def _split(controller: object) -> tuple[PDAutopilot, object]:
     raise TypeError(f"controller must be a PDAutopilot or a FilteredPD, got {type(controller).__name__}")
 
 
-def seaway_loop(ship: plant.Ship, controller: PDAutopilot | FilteredPD, sea_state: plant.SeaState,
-                weight: float = DEFAULT_WEIGHT, *, course: float = 0.0, dt: float = 1.0,
-                noise: SensorNoise | None = None, resonances: int = DEFAULT_RESONANCES) -> SeawayLoop:
+def seaway_loop(
+    ship: plant.Ship,
+    controller: PDAutopilot | FilteredPD,
+    sea_state: plant.SeaState,
+    weight: float = DEFAULT_WEIGHT,
+    *,
+    course: float = 0.0,
+    dt: float = 1.0,
+    noise: SensorNoise | None = None,
+    resonances: int = DEFAULT_RESONANCES,
+) -> SeawayLoop:
     """Build the sampled closed loop of :func:`seaway_cost` (same parameters)."""
     pd, wf = _split(controller)
-    return SeawayProblem(ship, sea_state, weight, course=course, dt=dt, noise=noise, resonances=resonances,
-                         wave_filter=wf).loop(pd)
+    return SeawayProblem(
+        ship, sea_state, weight, course=course, dt=dt, noise=noise, resonances=resonances, wave_filter=wf
+    ).loop(pd)
 
 
-def seaway_cost(ship: plant.Ship, controller: PDAutopilot | FilteredPD, sea_state: plant.SeaState,
-                weight: float = DEFAULT_WEIGHT, *, course: float = 0.0, dt: float = 1.0,
-                noise: SensorNoise | None = None, resonances: int = DEFAULT_RESONANCES) -> SeawayCost:
-    """The stationary cost rate E[e^2] + lambda E[delta^2] of keeping ``course`` in ``sea_state`` (module docstring).
+def seaway_cost(
+    ship: plant.Ship,
+    controller: PDAutopilot | FilteredPD,
+    sea_state: plant.SeaState,
+    weight: float = DEFAULT_WEIGHT,
+    *,
+    course: float = 0.0,
+    dt: float = 1.0,
+    noise: SensorNoise | None = None,
+    resonances: int = DEFAULT_RESONANCES,
+) -> SeawayCost:
+    """The stationary cost rate E[e^2] + lambda E[delta^2] of keeping ``course`` in ``sea_state``.
 
     Parameters
     ----------
@@ -508,8 +570,9 @@ def seaway_cost(ship: plant.Ship, controller: PDAutopilot | FilteredPD, sea_stat
         disagreeing with ``noise``.
     """
     pd, wf = _split(controller)
-    problem = SeawayProblem(ship, sea_state, weight, course=course, dt=dt, noise=noise, resonances=resonances,
-                            wave_filter=wf)
+    problem = SeawayProblem(
+        ship, sea_state, weight, course=course, dt=dt, noise=noise, resonances=resonances, wave_filter=wf
+    )
     return problem.cost(pd)
 
 
@@ -535,7 +598,9 @@ def cost_of_loop(loop: SeawayLoop, weather_helm: float = 0.0) -> SeawayCost:
     # the rudder's mean square over the step: the ramp's (d0^2 + d0 d1 + d1^2) / 3, or the held command's
     rudder_ms = var1 if loop.rudder_held else (var0 + cross + var1) / 3.0
     diff = d1 - d0
-    rate_ms = float(diff @ cov @ diff + loop.rudder_next_noise @ loop.noise_covariance @ loop.rudder_next_noise)
+    rate_ms = float(
+        diff @ cov @ diff + loop.rudder_next_noise @ loop.noise_covariance @ loop.rudder_next_noise
+    )
     rate_ms /= loop.dt**2
     total = step_cost / loop.dt
     rudder_part = loop.weight * rudder_ms
@@ -547,5 +612,16 @@ def cost_of_loop(loop: SeawayLoop, weather_helm: float = 0.0) -> SeawayCost:
         rudder_ms += d_ss**2
         rudder_part = loop.weight * rudder_ms
         total = error_ms + rudder_part
-    return SeawayCost(total, error_ms, rudder_part, math.sqrt(max(error_ms, 0.0)), math.sqrt(max(rudder_ms, 0.0)),
-                      math.sqrt(max(rate_ms, 0.0)), loop.weight, loop.dt, True, poles, loop.shaping)
+    return SeawayCost(
+        total,
+        error_ms,
+        rudder_part,
+        math.sqrt(max(error_ms, 0.0)),
+        math.sqrt(max(rudder_ms, 0.0)),
+        math.sqrt(max(rate_ms, 0.0)),
+        loop.weight,
+        loop.dt,
+        True,
+        poles,
+        loop.shaping,
+    )

@@ -13,6 +13,9 @@ and cosine of zeta_c + D, so psi_ref = atan2(sin, cos) - e exactly. Designs are 
 rounded to ``course_resolution`` (1 deg by default: the encounter frequency changes by less than
 0.3 % per degree), so a batch of ships on random courses costs one design per distinct course.
 The PD's own state (derivative filter, integral) is a :class:`autopilot.PDPolicy` inside.
+
+The equations, their sources and the tests that check them: the theory page 'The heading observer and
+the seaway cost' (docs/theory/observer.md).
 """
 
 from __future__ import annotations
@@ -66,8 +69,10 @@ class FilteredPD:
         if not isinstance(self.controller, PDAutopilot):
             raise TypeError(f"controller must be a PDAutopilot, got {type(self.controller).__name__}")
         if not isinstance(self.wave_filter, WAVE_FILTERS):
-            raise TypeError(f"wave_filter must be a HeadingObserver or a NotchFilter, got "
-                            f"{type(self.wave_filter).__name__}")
+            raise TypeError(
+                f"wave_filter must be a HeadingObserver or a NotchFilter, got "
+                f"{type(self.wave_filter).__name__}"
+            )
 
     @property
     def gain(self) -> float:
@@ -97,20 +102,28 @@ class FilteredPD:
         f = self.wave_filter
         if not isinstance(ship, plant.Ship):
             raise TypeError(f"ship must be a plant.Ship, got {type(ship).__name__}")
-        if isinstance(f, HeadingObserver) and (f.ship.steering != ship.steering or
-                                               _jumps(f.ship) != _jumps(ship)):
-            raise ValueError(f"wave_filter: the observer was designed for the steering model of "
-                             f"{f.ship.name or 'another ship'} ({f.ship.steering!r}), not for "
-                             f"{ship.name or 'this ship'}'s ({ship.steering!r}): design it for this ship")
+        if isinstance(f, HeadingObserver) and (
+            f.ship.steering != ship.steering or _jumps(f.ship) != _jumps(ship)
+        ):
+            raise ValueError(
+                f"wave_filter: the observer was designed for the steering model of "
+                f"{f.ship.name or 'another ship'} ({f.ship.steering!r}), not for "
+                f"{ship.name or 'this ship'}'s ({ship.steering!r}): design it for this ship"
+            )
         if isinstance(f, NotchFilter) and f.ship.speed != ship.speed:
-            raise ValueError(f"wave_filter: the notch was designed for a ship at {f.ship.speed!r} m/s, this one "
-                             f"sails at {ship.speed!r} m/s (another encounter frequency)")
+            raise ValueError(
+                f"wave_filter: the notch was designed for a ship at {f.ship.speed!r} m/s, this one "
+                f"sails at {ship.speed!r} m/s (another encounter frequency)"
+            )
         if dt is not None and real_scalar("dt", dt, positive=True) != f.dt:
-            raise ValueError(f"dt={dt!r} s differs from the wave filter's control period {f.dt!r} s: design the "
-                             "filter for the environment's dt")
+            raise ValueError(
+                f"dt={dt!r} s differs from the wave filter's control period {f.dt!r} s: design the "
+                "filter for the environment's dt"
+            )
 
-    def policy(self, rudder_limit: ArrayLike | None = None, dt: float | None = None,
-               ship: plant.Ship | None = None) -> FilteredPDPolicy:
+    def policy(
+        self, rudder_limit: ArrayLike | None = None, dt: float | None = None, ship: plant.Ship | None = None
+    ) -> FilteredPDPolicy:
         """This autopilot as a policy for the environments (see :class:`FilteredPDPolicy`).
 
         Parameters
@@ -131,8 +144,10 @@ class FilteredPD:
         elif dt is not None:
             real_scalar("dt", dt, positive=True)
             if dt != self.wave_filter.dt:
-                raise ValueError(f"dt={dt!r} s differs from the wave filter's control period "
-                                 f"{self.wave_filter.dt!r} s: design the filter for the environment's dt")
+                raise ValueError(
+                    f"dt={dt!r} s differs from the wave filter's control period "
+                    f"{self.wave_filter.dt!r} s: design the filter for the environment's dt"
+                )
         return FilteredPDPolicy(self, rudder_limit=rudder_limit)
 
 
@@ -166,8 +181,12 @@ class FilteredPDPolicy:
         Rad (> 0); see the module docstring.
     """
 
-    def __init__(self, autopilot: FilteredPD, rudder_limit: ArrayLike | None = None,
-                 course_resolution: float = DEFAULT_COURSE_RESOLUTION) -> None:
+    def __init__(
+        self,
+        autopilot: FilteredPD,
+        rudder_limit: ArrayLike | None = None,
+        course_resolution: float = DEFAULT_COURSE_RESOLUTION,
+    ) -> None:
         if not isinstance(autopilot, FilteredPD):
             raise TypeError(f"autopilot must be a FilteredPD, got {type(autopilot).__name__}")
         self.autopilot = autopilot
@@ -217,7 +236,9 @@ class FilteredPDPolicy:
     @staticmethod
     def _courses(obs: NDArray[np.float64]) -> NDArray[np.float64]:
         """The ordered courses the observations imply, rad: atan2(sin, cos) of the heading minus the error."""
-        course = wrap_angle(np.arctan2(obs[:, OBS_SIN_HEADING], obs[:, OBS_COS_HEADING]) - obs[:, OBS_COURSE_ERROR])
+        course = wrap_angle(
+            np.arctan2(obs[:, OBS_SIN_HEADING], obs[:, OBS_COS_HEADING]) - obs[:, OBS_COURSE_ERROR]
+        )
         return np.asarray(course, dtype=np.float64).reshape(-1)
 
     def _start(self, rows: NDArray[np.intp], obs: NDArray[np.float64], meas: NDArray[np.float64]) -> None:
@@ -277,8 +298,10 @@ class FilteredPDPolicy:
             fresh = np.arange(n)
         else:
             if self._key.shape != (n,):
-                raise ValueError(f"observation batch of {n} differs from the policy state of {self._key.size} "
-                                 "ships: call reset() first")
+                raise ValueError(
+                    f"observation batch of {n} differs from the policy state of {self._key.size} "
+                    "ships: call reset() first"
+                )
             self._unwrapped = self._unwrapped + wrap_angle(e_wrapped - self._last_error)
             self._last_error = e_wrapped.copy()
             fresh = np.flatnonzero(self._restart) if self._restart is not None else np.zeros(0, np.intp)

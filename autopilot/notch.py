@@ -15,8 +15,11 @@ tell the waves' yaw from a course change's at the same frequency, and it delays 
 below w0 (phase lag about 2 zeta omega / w0 at omega << w0), which the observer does not.
 
 Source: T. I. Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, Wiley (2011),
-11.1 (wave filtering by notch and low-pass filters); J. van Amerongen, "Adaptive steering of
+ch. 11 (wave filtering by notch and low-pass filters); J. van Amerongen, "Adaptive steering of
 ships", PhD thesis, Delft (1982), ch. 6.
+
+The equations, their sources and the tests that check them: the theory page 'The heading observer and
+the seaway cost' (docs/theory/observer.md).
 """
 
 from __future__ import annotations
@@ -80,8 +83,10 @@ class NotchFilter:
         if not isinstance(self.sea_state, plant.SeaState):
             raise TypeError(f"sea_state must be a plant.SeaState, got {type(self.sea_state).__name__}")
         if self.sea_state.significant_height == 0.0:
-            raise ValueError("sea_state has no waves (significant_height 0): a notch at the wave frequency needs "
-                             "a sea; use the plain PD in calm water")
+            raise ValueError(
+                "sea_state has no waves (significant_height 0): a notch at the wave frequency needs "
+                "a sea; use the plain PD in calm water"
+            )
         object.__setattr__(self, "dt", real_scalar("dt", self.dt, positive=True))
         object.__setattr__(self, "course", real_scalar("course", self.course))
         zeta = real_scalar("damping", self.damping, positive=True)
@@ -89,15 +94,20 @@ class NotchFilter:
             raise ValueError(f"damping must lie in (0, 1], got {self.damping!r}")
         object.__setattr__(self, "damping", zeta)
         if self.peak_frequency is not None:
-            object.__setattr__(self, "peak_frequency",
-                               real_scalar("peak_frequency", self.peak_frequency, positive=True))
+            object.__setattr__(
+                self, "peak_frequency", real_scalar("peak_frequency", self.peak_frequency, positive=True)
+            )
         w0 = self.wave_frequency
         if not w0 > 0.0:
-            raise ValueError(f"the encounter frequency of the sea's peak is {w0!r} rad/s on course {self.course!r} "
-                             "rad: give peak_frequency")
+            raise ValueError(
+                f"the encounter frequency of the sea's peak is {w0!r} rad/s on course {self.course!r} "
+                "rad: give peak_frequency"
+            )
         if w0 >= math.pi / self.dt:
-            raise ValueError(f"dt={self.dt!r} s samples the notch frequency w0 = {w0:.4g} rad/s at or above the "
-                             "Nyquist frequency pi/dt: a shorter dt is needed")
+            raise ValueError(
+                f"dt={self.dt!r} s samples the notch frequency w0 = {w0:.4g} rad/s at or above the "
+                "Nyquist frequency pi/dt: a shorter dt is needed"
+            )
 
     @property
     def wave_frequency(self) -> float:

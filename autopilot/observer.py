@@ -24,7 +24,8 @@ second-order Nomoto model's third state, (A, B) the ship's Nomoto model
 (plant.NomotoFirstOrder / NomotoSecondOrder.linear_coefficients; the Norrbin term left out), b
 the bias (weather helm, rudder offset: a constant yaw moment as equivalent rudder, a random walk
 of intensity ``bias_intensity``), n_y white unmodelled yaw moment (``yaw_noise_intensity``). The
-wave yaw moment is the classical second-order wave model of Fossen (2011, 8.2.3;
+wave yaw moment is the classical second-order wave model of Fossen (2011, ch. 8, the linear wave
+response approximation;
 delta_w = K_w s / (s^2 + 2 zeta w0 s + w0^2) n_w, relative damping zeta about 0.1, peak w0 at the
 sea's encounter frequency), and the wave-frequency yaw is the ship's own yaw-rate response
 (A_r, B_r: the Nomoto model without its heading integrator, r / delta) to the integral z of that
@@ -57,6 +58,9 @@ Why the output leaves the plain PD unchanged without waves: the prediction uses 
 discrete model and the measured rudder, so on a linear ship with noise-free sensors and no sea
 the innovations are zero and (e_hat, r_hat) are the measurements themselves: the observer-PD's
 step response is the plain PD's (tests/autopilot/test_observer.py checks it to 1e-9).
+
+The equations, their sources and the tests that check them: the theory page 'The heading observer and
+the seaway cost' (docs/theory/observer.md).
 """
 
 from __future__ import annotations
@@ -80,7 +84,8 @@ from .wave_filter import FilterMatrices
 FloatArray = NDArray[np.float64]
 
 DEFAULT_WAVE_DAMPING = 0.1
-"""Relative damping zeta of the wave model (Fossen 2011, 8.2.3: about 0.1 for a JONSWAP sea)."""
+"""Relative damping zeta of the wave model (Fossen 2011, ch. 8: about 0.1 for a JONSWAP sea; a design
+choice, not a fit: the heading observer's wave band is narrow on purpose)."""
 
 DEFAULT_HEADING_NOISE = math.radians(0.3)
 """Standard deviation of the compass heading's white noise per sample, rad (the envs' default
@@ -110,8 +115,9 @@ DEFAULT_YAW_NOISE_INTENSITY = math.radians(1.0) ** 2 * 10.0
 that changes every 10 s (gusts, the Norrbin term, model error)."""
 
 
-def _reflected_rate_model(steering: plant.NomotoFirstOrder | plant.NomotoSecondOrder
-                          ) -> tuple[FloatArray, FloatArray]:
+def _reflected_rate_model(
+    steering: plant.NomotoFirstOrder | plant.NomotoSecondOrder,
+) -> tuple[FloatArray, FloatArray]:
     """(A_r, B_r) of r / delta without the heading integrator, unstable poles reflected (module docstring)."""
     if isinstance(steering, plant.NomotoFirstOrder):
         rate = abs(steering.n1 / steering.T)
@@ -131,8 +137,9 @@ def _rudder_jumps(ship: plant.Ship) -> bool:
     return math.isinf(gear.rate_limit) and gear.time_constant == 0.0
 
 
-def discretise(a: FloatArray, b_rudder: FloatArray, g: FloatArray, intensity: FloatArray, dt: float,
-               jumps: bool) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def discretise(
+    a: FloatArray, b_rudder: FloatArray, g: FloatArray, intensity: FloatArray, dt: float, jumps: bool
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Exact discretisation of ``x' = A x + b delta(t) + G n`` over dt.
 
     delta(t) ramps from delta_k to delta_{k+1} (``jumps`` False) or is delta_{k+1} over the whole
@@ -177,7 +184,7 @@ def discretise(a: FloatArray, b_rudder: FloatArray, g: FloatArray, intensity: Fl
 
 @dataclass(frozen=True, eq=False)
 class ObserverModel:
-    """The observer's discrete model and its steady-state Kalman filter (what HeadingObserver.design computes).
+    """The observer's discrete model and its steady-state Kalman filter (HeadingObserver.model).
 
     Parameters
     ----------
@@ -298,8 +305,10 @@ class HeadingObserver:
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
         if self.waves and self.sea_state.significant_height == 0.0:
-            raise ValueError("sea_state has no waves (significant_height 0): a wave filter needs a sea; use the "
-                             "plain PD in calm water (or waves=False for the observer without its wave model)")
+            raise ValueError(
+                "sea_state has no waves (significant_height 0): a wave filter needs a sea; use the "
+                "plain PD in calm water (or waves=False for the observer without its wave model)"
+            )
         object.__setattr__(self, "dt", real_scalar("dt", self.dt, positive=True))
         object.__setattr__(self, "course", real_scalar("course", self.course))
         for name in ("heading_noise", "rate_noise"):
@@ -315,20 +324,26 @@ class HeadingObserver:
             raise ValueError(f"heeling_damping must lie in (0, 1], got {self.heeling_damping!r}")
         object.__setattr__(self, "heeling_damping", zh)
         if self.peak_frequency is not None:
-            object.__setattr__(self, "peak_frequency",
-                               real_scalar("peak_frequency", self.peak_frequency, positive=True))
+            object.__setattr__(
+                self, "peak_frequency", real_scalar("peak_frequency", self.peak_frequency, positive=True)
+            )
         if self.waves:
             w0 = self.wave_frequency
             if not w0 > 0.0:
-                raise ValueError(f"the encounter frequency of the sea's peak is {w0!r} rad/s on course "
-                                 f"{self.course!r} rad (the ship rides the waves): give peak_frequency")
+                raise ValueError(
+                    f"the encounter frequency of the sea's peak is {w0!r} rad/s on course "
+                    f"{self.course!r} rad (the ship rides the waves): give peak_frequency"
+                )
             if w0 >= math.pi / self.dt:
-                raise ValueError(f"dt={self.dt!r} s samples the wave frequency w0 = {w0:.4g} rad/s at or above "
-                                 f"the Nyquist frequency pi/dt: a shorter dt is needed to see the waves")
+                raise ValueError(
+                    f"dt={self.dt!r} s samples the wave frequency w0 = {w0:.4g} rad/s at or above "
+                    f"the Nyquist frequency pi/dt: a shorter dt is needed to see the waves"
+                )
 
     @classmethod
-    def from_config(cls, config: object, course: float = 0.0, *, heeling_error: float | None = None,
-                    **options: object) -> HeadingObserver:
+    def from_config(
+        cls, config: object, course: float = 0.0, *, heeling_error: float | None = None, **options: object
+    ) -> HeadingObserver:
         """The observer for an environment configuration (envs.CourseKeepingConfig) on ``course``.
 
         Ship, sea state and dt are the configuration's; the rate gyro is used when the rate source is
@@ -355,8 +370,11 @@ class HeadingObserver:
 
         noise = sensor_noise(config, course)
         heel = expected_heeling_error(config, course) if heeling_error is None else heeling_error
-        kw: dict[str, object] = {"rate_gyro": noise.rate_gyro, "heading_noise": max(noise.heading, MIN_HEADING_NOISE),
-                                 "heeling_error": heel}
+        kw: dict[str, object] = {
+            "rate_gyro": noise.rate_gyro,
+            "heading_noise": max(noise.heading, MIN_HEADING_NOISE),
+            "heeling_error": heel,
+        }
         if noise.rate_gyro:
             kw["rate_noise"] = max(noise.rate, MIN_RATE_NOISE)
         kw.update(options)
@@ -379,7 +397,7 @@ class HeadingObserver:
         """K_w of the wave model (module docstring), rad s^-1/2 of equivalent rudder; 0 without waves."""
         if not self.waves:
             return 0.0
-        w0, zeta = self.wave_frequency, self.wave_damping
+        w0 = self.wave_frequency
         spec = yaw_forcing_spectrum(self.ship, self.sea_state, self.course)
         target = spec.band_variance(0.5 * w0, weight=np.abs(rate_transfer(self.ship, spec.frequency)) ** 2)
         if not target > 0.0:
@@ -464,7 +482,7 @@ class HeadingObserver:
         phi, gamma0, gamma1, q_d = discretise(a, b, g, np.diag(noises), self.dt, _rudder_jumps(self.ship))
         if not self.rate_gyro:
             c = c[:1]
-        r = np.diag([self.heading_noise**2, self.rate_noise**2][:c.shape[0]])
+        r = np.diag([self.heading_noise**2, self.rate_noise**2][: c.shape[0]])
         lp, p, poles = control.dlqe(phi, np.eye(n), c, q_d, r)
         p = 0.5 * (p + p.T)
         k = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
@@ -472,8 +490,21 @@ class HeadingObserver:
         output = np.zeros((2, n))
         output[0, 0] = 1.0
         output[1, 1] = 1.0
-        return ObserverModel(tuple(labels), phi, gamma0, gamma1, q_d, c, r, np.asarray(lp), k, p,
-                             0.5 * (posterior + posterior.T), np.asarray(poles), output)
+        return ObserverModel(
+            tuple(labels),
+            phi,
+            gamma0,
+            gamma1,
+            q_d,
+            c,
+            r,
+            np.asarray(lp),
+            k,
+            p,
+            0.5 * (posterior + posterior.T),
+            np.asarray(poles),
+            output,
+        )
 
     @functools.cached_property
     def matrices(self) -> FilterMatrices:
@@ -492,7 +523,7 @@ class HeadingObserver:
         a[:n, :n] = ikc @ mdl.phi
         a[:n, n] = ikc @ mdl.gamma0
         b = np.zeros((n + 1, 3))
-        b[:n, :c.shape[0]] = k  # the measured course error (and rate)
+        b[:n, : c.shape[0]] = k  # the measured course error (and rate)
         b[:n, 2] = ikc @ mdl.gamma1
         b[n, 2] = 1.0
         out_c = mdl.output @ a[:n]

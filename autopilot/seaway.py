@@ -15,7 +15,7 @@ with mu = (direction the waves travel) - chi, D(kd) = (1 - exp(-k d)) / (k d), F
 3 (sin X - X cos X) / X^3 (plant.waves.box_factor), met at the encounter frequency
 omega_e = omega - k U cos(mu). The one-sided spectrum of delta_w in |omega_e| is therefore
 
-    S_w(|omega_e|) = sum over the omega with |omega_e(omega)| = |omega_e| of c^2 S(omega) / |d omega_e / d omega|
+    S_w(|omega_e|) = sum over omega with |omega_e(omega)| = |omega_e| of c^2 S(omega) / |d omega_e / d omega|
 
 (several omega meet the ship at one |omega_e| in following and quartering seas, where
 d omega_e / d omega = 1 - 2 omega U cos(mu) / g changes sign at omega = g / (2 U cos mu): the
@@ -31,11 +31,14 @@ positive frequency and damping) to it by nonlinear least squares on the spectrum
 scale: the energy, which is what the steering cost integrates), so that the yaw forcing is the
 output of a linear filter driven by unit-intensity white noise, as in Fossen's linear wave
 response approximation (T. I. Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control,
-Wiley (2011), 8.2.3 "linear state-space models" of wave spectra; the seaway's steering cost of
+Wiley (2011), ch. 8, the linear state-space approximations of wave spectra; the seaway's steering cost of
 autopilot/course_keeping_cost.py uses it). The fit reports its relative L2 error and its variance error.
 
 Units: rad/s for frequencies, rad for the equivalent rudder angle, spectra in rad^2 s/rad
 (variance = integral of the spectrum over omega from 0 to infinity).
+
+The equations, their sources and the tests that check them: the theory page 'The heading observer and
+the seaway cost' (docs/theory/observer.md).
 """
 
 from __future__ import annotations
@@ -77,8 +80,9 @@ forcing there is rounding, 1e-16 of a quartering sea's)."""
 
 def _check_ship(ship: object) -> plant.Ship:
     if not isinstance(ship, plant.Ship):
-        raise TypeError(f"ship must be a plant.Ship (the yaw forcing needs its hull and speed), "
-                        f"got {type(ship).__name__}")
+        raise TypeError(
+            f"ship must be a plant.Ship (the yaw forcing needs its hull and speed), got {type(ship).__name__}"
+        )
     return ship
 
 
@@ -110,8 +114,9 @@ def relative_wave_direction(sea_state: plant.SeaState, course: float) -> float:
     return float(wrap_angle(sea.direction + math.pi - chi))
 
 
-def encounter_frequency(ship: plant.Ship, sea_state: plant.SeaState, course: float,
-                        omega: ArrayLike | None = None) -> float | FloatArray:
+def encounter_frequency(
+    ship: plant.Ship, sea_state: plant.SeaState, course: float, omega: ArrayLike | None = None
+) -> float | FloatArray:
     """omega_e = omega - (omega^2 / g) U cos(mu): the frequency at which the ship meets the waves.
 
     Parameters
@@ -138,7 +143,7 @@ def encounter_frequency(ship: plant.Ship, sea_state: plant.SeaState, course: flo
 
 
 def _yaw_shape(ship: plant.Ship, omega: FloatArray, mu: float) -> FloatArray:
-    """k^2 D(k d) sin(mu) cos(mu) F(k L cos(mu) / 2): the yaw moment's dependence on frequency and direction."""
+    """k^2 D(k d) sin(mu) cos(mu) F(k L cos(mu) / 2): the yaw moment's frequency and direction dependence."""
     k = omega * omega / GRAVITY
     kd = k * ship.motions.draught
     depth = -np.expm1(-kd) / kd
@@ -206,9 +211,8 @@ class YawForcingSpectrum:
         """Variance of the equivalent rudder angle, rad^2: the integral of the density."""
         return float(np.sum(self.density) * self.bin_width)
 
-    def band_variance(self, low: float, high: float = math.inf,
-                      weight: FloatArray | None = None) -> float:
-        """Integral of ``weight * density`` over the bins with low <= omega_e < high, rad^2 (times weight's unit).
+    def band_variance(self, low: float, high: float = math.inf, weight: FloatArray | None = None) -> float:
+        """Integral of ``weight * density`` over the bins with low <= omega_e < high, rad^2 (x weight's unit).
 
         Parameters
         ----------
@@ -228,7 +232,7 @@ class YawForcingSpectrum:
 
 @functools.lru_cache(maxsize=32)
 def _sea_quadrature(sea: plant.SeaState) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The quadrature grid over the sampled band, the spectrum on it renormalised to m0, the cells (read-only).
+    """The quadrature grid over the sampled band, the spectrum on it (renormalised to m0), the cells.
 
     The same for every course, so a wave filter designed for many courses computes it once.
     """
@@ -244,8 +248,9 @@ def _sea_quadrature(sea: plant.SeaState) -> tuple[FloatArray, FloatArray, FloatA
     return omega, dens, cell
 
 
-def yaw_forcing_spectrum(ship: plant.Ship, sea_state: plant.SeaState, course: float = 0.0,
-                         bins: int = _DEFAULT_BINS) -> YawForcingSpectrum:
+def yaw_forcing_spectrum(
+    ship: plant.Ship, sea_state: plant.SeaState, course: float = 0.0, bins: int = _DEFAULT_BINS
+) -> YawForcingSpectrum:
     """The spectrum of the wave yaw moment (equivalent rudder) met by ``ship`` on ``course``.
 
     See the module docstring. The quadrature covers plant's sampling band
@@ -359,9 +364,9 @@ class ShapingFilter:
         if self.order:
             eye = np.eye(self.order)
             for lo in range(0, w.size, 2048):  # batched solves, in chunks that keep the stack small
-                x = w[lo:lo + 2048]
+                x = w[lo : lo + 2048]
                 h = self.c @ np.linalg.solve(1j * x[:, None, None] * eye - self.a, self.b)
-                out[lo:lo + x.size] = np.sum(np.abs(h) ** 2, axis=(1, 2)) / math.pi
+                out[lo : lo + x.size] = np.sum(np.abs(h) ** 2, axis=(1, 2)) / math.pi
         return out.reshape(np.shape(omega)) if np.ndim(omega) else out
 
     def fitted_variance(self) -> float:
@@ -380,6 +385,7 @@ LOOP_BANDWIDTH = 0.2
 """Corner omega_b of the fit's weighting, as a fraction of the peak encounter frequency (module docstring of
 :func:`fit_shaping_filter`)."""
 
+
 def _kernels(omega: FloatArray, omega_n: FloatArray, zeta: FloatArray, band_pass: bool) -> FloatArray:
     """Spectra, peak or DC normalised to 1, of the fourth-order kernels at ``omega``: (len(omega), k).
 
@@ -396,13 +402,14 @@ def _kernels(omega: FloatArray, omega_n: FloatArray, zeta: FloatArray, band_pass
 _LOW_PASS_DAMPING = 0.7
 
 
-def _kernel_realisation(omega_n: float, zeta: float, band_pass: bool, gain: float
-                        ) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _kernel_realisation(
+    omega_n: float, zeta: float, band_pass: bool, gain: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """(A, b, c) of one kernel, gain * (2 zeta w s)^2 / D^2 or gain * w^4 / D^2: two sections in cascade."""
     a = np.zeros((4, 4))
     for j in (0, 2):
         a[j, j + 1] = 1.0
-        a[j + 1, j] = -omega_n**2
+        a[j + 1, j] = -(omega_n**2)
         a[j + 1, j + 1] = -2.0 * zeta * omega_n
     first = 2.0 * zeta * omega_n if band_pass else omega_n**2
     # the first section's output (first * y1' or first * y1) drives the second
@@ -429,15 +436,16 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
     Why fourth order and why weighted: a steering loop turns the forcing into course error with a
     gain that falls by orders of magnitude from the loop's bandwidth to the wave frequency (a PD's
     course error follows the forcing with gain 1/Kp below its bandwidth omega_b and like the heading,
-    ~omega^-2 in amplitude, above it: about 7000 times less power at the wave frequency than at 0.03
-    rad/s for the Mariner). Energy a fit misplaces into the low frequencies, a second-order model's
-    omega^2 skirt or the low-frequency tail that following and quartering seas fold to small
-    omega_e, counts that much more. So the kernels fall off as omega^4 below their resonance, and
-    the least squares on the spectrum weight each bin's residual by the generic loop gain
+    ~omega^-2 in amplitude, above it: about 6000 times less power at the wave frequency than at 0.03
+    rad/s for the Mariner's tuned PD behind its observer in a rough sea). Energy a fit misplaces into
+    the low frequencies, a second-order model's omega^2 skirt or the low-frequency tail that following
+    and quartering seas fold to small omega_e, counts that much more. So the kernels fall off as
+    omega^4 below their resonance, and the least squares on the spectrum weight each bin's residual by the generic loop gain
     ``q(omega) = 1 / (1 + (omega / omega_b)^2)^2``, omega_b = 0.2 omega_p (omega_p the peak
     encounter frequency), which makes the weighted residual the error of the course-error variance
-    the fit predicts. (On the Mariner's closed loops of tests/autopilot/test_seaway_cost.py this
-    cuts the cost error of an unweighted fit from 15 % to 2 %.)
+    the fit predicts. (For the Mariner's observer-PD in a rough stern-quartering sea, against the exact
+    cost of the true spectrum through the sampled loop's gain at each frequency: 15 % error for an
+    unweighted fit of 6 % L2 error, 2.7 % with the weighting.)
 
     For given resonances (w_i, zeta_i) the weighted residual is linear in the g_i^2 >= 0, solved by
     scipy.optimize.nnls (variable projection, Golub and Pereyra, SIAM J. Numer. Anal. 10 (1973)
@@ -449,16 +457,23 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
     ----------
     spectrum : YawForcingSpectrum
     resonances : int, optional
-        Band-pass kernels of the wave-frequency band (1 to 8). Default 4: 4 (4 + 2) = 24 states.
+        Band-pass kernels of the wave-frequency band (1 to 8). Default 4: with the one started low
+        and the low-pass kernel six kernels of four states, 24 states (fewer when a kernel's weight is
+        zero).
 
     Returns
     -------
     ShapingFilter
-        With the fit's relative L2 errors (plain and weighted) and its variance error. A spectrum that is zero everywhere gives a filter with no states.
+        With the fit's relative L2 errors (plain and weighted) and its variance error. A spectrum that
+        is zero everywhere gives a filter with no states.
     """
     if not isinstance(spectrum, YawForcingSpectrum):
         raise TypeError(f"spectrum must be a YawForcingSpectrum, got {type(spectrum).__name__}")
-    if isinstance(resonances, bool) or not isinstance(resonances, int | np.integer) or not 1 <= resonances <= 8:
+    if (
+        isinstance(resonances, bool)
+        or not isinstance(resonances, int | np.integer)
+        or not 1 <= resonances <= 8
+    ):
         raise ValueError(f"resonances must be an int from 1 to 8, got {resonances!r}")
     var = spectrum.variance
     if not var > 0.0:
@@ -475,10 +490,12 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
     def design(u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float]:
         v = np.clip(u, -50.0, 50.0)  # exp of a wild trial step stays finite
         wn = np.clip(np.exp(v[:k]), lowest, highest)
-        zeta = np.clip(np.exp(v[k:2 * k]), 1e-3, 0.9)
+        zeta = np.clip(np.exp(v[k : 2 * k]), 1e-3, 0.9)
         w0 = float(np.clip(math.exp(v[2 * k]), lowest, highest))
-        basis = np.concatenate([_kernels(w, wn, zeta, True),
-                                _kernels(w, np.array([w0]), np.array([_LOW_PASS_DAMPING]), False)], axis=1)
+        basis = np.concatenate(
+            [_kernels(w, wn, zeta, True), _kernels(w, np.array([w0]), np.array([_LOW_PASS_DAMPING]), False)],
+            axis=1,
+        )
         return basis, wn, zeta, w0
 
     def solve(u: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -496,9 +513,16 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
         zeta0 = np.minimum(width * spacing / centres, 0.7)
         basis = _kernels(w, centres, zeta0, True) * q[:, None]
         coef, _ = scipy.optimize.nnls(basis, qt, maxiter=50 * basis.shape[1])
-        strongest = np.argsort(coef * basis.sum(axis=0))[::-1][:k - 1]
-        u0 = np.concatenate([np.log(centres[strongest]), [math.log(corner)], np.log(zeta0[strongest]),
-                             [math.log(0.5)], [math.log(corner)]])
+        strongest = np.argsort(coef * basis.sum(axis=0))[::-1][: k - 1]
+        u0 = np.concatenate(
+            [
+                np.log(centres[strongest]),
+                [math.log(corner)],
+                np.log(zeta0[strongest]),
+                [math.log(0.5)],
+                [math.log(corner)],
+            ]
+        )
         res = scipy.optimize.least_squares(lambda u: solve(u)[1], u0, method="trf", max_nfev=80 * u0.size)
         if best is None or res.cost < best.cost:
             best = res

@@ -18,6 +18,9 @@ waves), every evaluation one discrete Lyapunov solve of the sampled loop (autopi
 SeawayProblem: the gain-independent parts built once). An unstable loop has infinite cost. The
 result reports the relative slopes of the objective at the optimum (central differences) and
 says when the optimum sits on a bound.
+
+The equations, their sources and the tests that check them: the theory page 'The heading observer and
+the seaway cost' (docs/theory/observer.md).
 """
 
 from __future__ import annotations
@@ -35,10 +38,10 @@ import plant
 from ._checks import real_scalar
 from .controller import PDAutopilot
 from .cost import cost
+from .course_keeping_cost import SeawayCost, SeawayProblem, cost_of_loop
 from .filtered import FilteredPD
 from .loop import as_linear_plant
 from .seaway import DEFAULT_RESONANCES
-from .course_keeping_cost import SeawayCost, SeawayProblem, cost_of_loop
 from .sensors import SensorNoise
 from .tuning import Bounds, TuningError, TuningResult, tune
 
@@ -102,24 +105,30 @@ class SeawayTuningResult(TuningResult):
         """A short table for people (angles in degrees)."""
         deg = math.degrees
         sea = self.sea_state
-        filt = "no wave filter" if isinstance(self.autopilot, PDAutopilot) else \
-            type(self.autopilot.wave_filter).__name__
+        filt = (
+            "no wave filter"
+            if isinstance(self.autopilot, PDAutopilot)
+            else type(self.autopilot.wave_filter).__name__
+        )
         s, a = self.seaway, self.analytic_seaway
         lines = [
             f"PD autopilot tuned for a seaway ({self.objective}"
             + (f", T_k = {self.keeping_time:g} s" if self.objective == "both" else "")
             + f", lambda = {self.cost.weight:g}; {filt}; course {deg(self.course):.0f} deg, Hs "
-              f"{sea.significant_height:g} m, Tp {sea.peak_period:g} s, waves from {deg(sea.direction):.0f} deg)",
+            f"{sea.significant_height:g} m, Tp {sea.peak_period:g} s, waves from "
+            f"{deg(sea.direction):.0f} deg)",
             f"  {'':26s} {'calm optimum':>13s} {'sea optimum':>13s}",
             f"  {'Kp':26s} {self.analytic.gain:13.5g} {self.gain:13.5g}",
             f"  {'Td (s)':26s} {self.analytic.derivative_time:13.5g} {self.derivative_time:13.5g}",
             f"  {'seaway cost (rad^2)':26s} {a.total:13.5g} {s.total:13.5g}",
             f"  {'  RMS course error (deg)':26s} {deg(a.error_rms):13.4g} {deg(s.error_rms):13.4g}",
             f"  {'  RMS rudder (deg)':26s} {deg(a.rudder_rms):13.4g} {deg(s.rudder_rms):13.4g}",
-            f"  {'  RMS rudder rate (deg/s)':26s} {deg(a.rudder_rate_rms):13.4g} {deg(s.rudder_rate_rms):13.4g}",
+            f"  {'  RMS rudder rate (deg/s)':26s} {deg(a.rudder_rate_rms):13.4g} "
+            f"{deg(s.rudder_rate_rms):13.4g}",
             f"  {'course-change J (rad^2 s)':26s} {self.analytic.cost.total:13.5g} {self.cost.total:13.5g}"
             "  (continuous loop)",
-            f"  shaping filter: {s.shaping.order} states, spectrum fit error {100 * s.shaping.relative_error:.1f} % "
+            f"  shaping filter: {s.shaping.order} states, spectrum fit error "
+            f"{100 * s.shaping.relative_error:.1f} % "
             f"(L2; {100 * s.shaping.weighted_error:.1f} % weighted by a steering loop's gain), variance "
             f"{100 * s.shaping.variance_error:+.1f} %",
             f"  {self.message}",
@@ -132,16 +141,30 @@ def _check_wave_filter(wave_filter: object, ship: plant.Ship, dt: float, sea_sta
         return
     FilteredPD(PDAutopilot(1.0, 1.0), wave_filter).check_ship(ship, dt)  # type, ship and dt
     if wave_filter.sea_state != sea_state:
-        raise ValueError(f"wave_filter was designed for {wave_filter.sea_state!r}, not for the sea_state tuned for "
-                         f"{sea_state!r}")
+        raise ValueError(
+            f"wave_filter was designed for {wave_filter.sea_state!r}, not for the sea_state tuned for "
+            f"{sea_state!r}"
+        )
 
 
-def tune_for_seaway(model: object, weight: float, step: float, bounds: Bounds, *, sea_state: plant.SeaState,
-                    objective: str | None = None, wave_filter: object = None,
-                    keeping_time: float = DEFAULT_KEEPING_TIME, course: float = 0.0, dt: float | None = None,
-                    noise: SensorNoise | None = None, resonances: int = DEFAULT_RESONANCES,
-                    derivative_filter: object = None, integral_time: object = None,
-                    start: tuple[float, float] | None = None) -> SeawayTuningResult:
+def tune_for_seaway(
+    model: object,
+    weight: float,
+    step: float,
+    bounds: Bounds,
+    *,
+    sea_state: plant.SeaState,
+    objective: str | None = None,
+    wave_filter: object = None,
+    keeping_time: float = DEFAULT_KEEPING_TIME,
+    course: float = 0.0,
+    dt: float | None = None,
+    noise: SensorNoise | None = None,
+    resonances: int = DEFAULT_RESONANCES,
+    derivative_filter: object = None,
+    integral_time: object = None,
+    start: tuple[float, float] | None = None,
+) -> SeawayTuningResult:
     """Tune the PD for a sea state; what ``tune(..., sea_state=...)`` calls (module docstring).
 
     Parameters
@@ -186,8 +209,10 @@ def tune_for_seaway(model: object, weight: float, step: float, bounds: Bounds, *
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {list(OBJECTIVES)}, got {objective!r}")
     if not isinstance(model, plant.Ship):
-        raise TypeError(f"tuning for a seaway needs a plant.Ship (its hull and speed meet the waves), got "
-                        f"{type(model).__name__}")
+        raise TypeError(
+            f"tuning for a seaway needs a plant.Ship (its hull and speed meet the waves), got "
+            f"{type(model).__name__}"
+        )
     if not isinstance(sea_state, plant.SeaState):
         raise TypeError(f"sea_state must be a plant.SeaState, got {type(sea_state).__name__}")
     keeping_time = real_scalar("keeping_time", keeping_time, positive=True)
@@ -200,8 +225,16 @@ def tune_for_seaway(model: object, weight: float, step: float, bounds: Bounds, *
     linear = ship if ship.steering.is_linear else _without_norrbin(ship)
     ctrl_kwargs = {"derivative_filter": derivative_filter, "integral_time": integral_time}
     analytic = tune(linear, weight, step, bounds=bounds, start=start, **ctrl_kwargs)
-    problem = SeawayProblem(ship, sea_state, weight, course=course, dt=dt, noise=noise, resonances=resonances,
-                            wave_filter=wave_filter)
+    problem = SeawayProblem(
+        ship,
+        sea_state,
+        weight,
+        course=course,
+        dt=dt,
+        noise=noise,
+        resonances=resonances,
+        wave_filter=wave_filter,
+    )
     limit = ship.gear.rudder_limit
 
     def controller(theta: NDArray[np.float64]) -> PDAutopilot:
@@ -227,16 +260,28 @@ def tune_for_seaway(model: object, weight: float, step: float, bounds: Bounds, *
     u0 = np.clip(np.log([analytic.gain, max(analytic.derivative_time, bounds[1][0])]), lo, hi)
     f0 = value(u0)
     if not math.isfinite(f0):
-        raise TuningError(f"the sampled loop is unstable at the calm-water optimum Kp={analytic.gain:.4g}, "
-                          f"Td={analytic.derivative_time:.4g} s (dt={dt:g} s): no start for the seaway tuning")
-    res = scipy.optimize.minimize(value, u0, method="Nelder-Mead", bounds=list(zip(lo, hi, strict=True)),
-                                  options={"xatol": 1e-5, "fatol": 1e-10 * f0, "maxiter": 2000,
-                                           "initial_simplex": np.array([u0, u0 + [0.2, 0.0], u0 + [0.0, 0.2]])})
+        raise TuningError(
+            f"the sampled loop is unstable at the calm-water optimum Kp={analytic.gain:.4g}, "
+            f"Td={analytic.derivative_time:.4g} s (dt={dt:g} s): no start for the seaway tuning"
+        )
+    res = scipy.optimize.minimize(
+        value,
+        u0,
+        method="Nelder-Mead",
+        bounds=list(zip(lo, hi, strict=True)),
+        options={
+            "xatol": 1e-5,
+            "fatol": 1e-10 * f0,
+            "maxiter": 2000,
+            "initial_simplex": np.array([u0, u0 + np.array([0.2, 0.0]), u0 + np.array([0.0, 0.2])]),
+        },
+    )
     u = np.clip(res.x, lo, hi)
     best = value(u)
     if not math.isfinite(best):
-        raise TuningError(f"the seaway tuning ended on an unstable loop at Kp={math.exp(u[0])!r}, "
-                          f"Td={math.exp(u[1])!r}")
+        raise TuningError(
+            f"the seaway tuning ended on an unstable loop at Kp={math.exp(u[0])!r}, Td={math.exp(u[1])!r}"
+        )
     grad = np.zeros(2)
     for i in range(2):
         up, down = u.copy(), u.copy()
@@ -246,11 +291,15 @@ def tune_for_seaway(model: object, weight: float, step: float, bounds: Bounds, *
         if math.isfinite(fu) and math.isfinite(fd) and up[i] > down[i]:
             grad[i] = (fu - fd) / ((up[i] - down[i]) * best)
     width = hi - lo
-    at_bound = (bool(u[0] - lo[0] <= 1e-6 * width[0] or hi[0] - u[0] <= 1e-6 * width[0]),
-                bool(u[1] - lo[1] <= 1e-6 * width[1] or hi[1] - u[1] <= 1e-6 * width[1]))
+    at_bound = (
+        bool(u[0] - lo[0] <= 1e-6 * width[0] or hi[0] - u[0] <= 1e-6 * width[0]),
+        bool(u[1] - lo[1] <= 1e-6 * width[1] or hi[1] - u[1] <= 1e-6 * width[1]),
+    )
     theta = np.exp(u)
-    message = (f"{'converged' if res.success else 'stopped'}: Nelder-Mead in log(Kp, Td), {evaluations} "
-               f"evaluations, relative slopes {grad[0]:+.1e}, {grad[1]:+.1e} ({res.message})")
+    message = (
+        f"{'converged' if res.success else 'stopped'}: Nelder-Mead in log(Kp, Td), {evaluations} "
+        f"evaluations, relative slopes {grad[0]:+.1e}, {grad[1]:+.1e} ({res.message})"
+    )
     if any(at_bound):
         which = [n for n, b in zip(("Kp", "Td"), at_bound, strict=True) if b]
         message += f"; optimum on the bound of {' and '.join(which)} {bounds}"
@@ -260,12 +309,29 @@ def tune_for_seaway(model: object, weight: float, step: float, bounds: Bounds, *
     seaway = problem.cost(pd)
     lp = as_linear_plant(linear)
     return SeawayTuningResult(
-        method="analytic", plant=lp, controller=pd, cost=cost(lp, pd, weight, step),
-        start=(analytic.gain, analytic.derivative_time), gradient=grad, at_bound=at_bound, bounds=bounds,
-        evaluations=evaluations, message=message, objective=objective, objective_value=best,
-        keeping_time=keeping_time, sea_state=sea_state, course=course, dt=dt, noise=problem.noise,
-        autopilot=tuned, seaway=seaway, course_change=problem.course_change(pd, step, loop), analytic=analytic,
-        analytic_seaway=problem.cost(analytic.controller))
+        method="analytic",
+        plant=lp,
+        controller=pd,
+        cost=cost(lp, pd, weight, step),
+        start=(analytic.gain, analytic.derivative_time),
+        gradient=grad,
+        at_bound=at_bound,
+        bounds=bounds,
+        evaluations=evaluations,
+        message=message,
+        objective=objective,
+        objective_value=best,
+        keeping_time=keeping_time,
+        sea_state=sea_state,
+        course=course,
+        dt=dt,
+        noise=problem.noise,
+        autopilot=tuned,
+        seaway=seaway,
+        course_change=problem.course_change(pd, step, loop),
+        analytic=analytic,
+        analytic_seaway=problem.cost(analytic.controller),
+    )
 
 
 def _without_norrbin(ship: plant.Ship) -> plant.Ship:

@@ -1,4 +1,4 @@
-"""What an environment's sensors tell the autopilot: the noise of its compass heading and rate, its heeling error.
+"""What an environment's sensors tell the autopilot: its compass's and gyro's noise, its heeling error.
 
 The wave filters and the seaway cost need numbers for the measurement noise and for the compass's
 heeling error at the roll period. This module takes them from an environment configuration
@@ -69,8 +69,9 @@ def _check_config(config: object) -> envs.CourseKeepingConfig:
     return config
 
 
-def sensor_noise(config: envs.CourseKeepingConfig, course: float = 0.0, samples: int = NOISE_SAMPLES,
-                 seed: int = 0) -> SensorNoise:
+def sensor_noise(
+    config: envs.CourseKeepingConfig, course: float = 0.0, samples: int = NOISE_SAMPLES, seed: int = 0
+) -> SensorNoise:
     """The compass heading's and the rate gyro's noise in the configuration, on ``course``.
 
     Parameters
@@ -91,18 +92,26 @@ def sensor_noise(config: envs.CourseKeepingConfig, course: float = 0.0, samples:
     psi = real_scalar("course", course)
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 100:
         raise ValueError(f"samples must be an int >= 100, got {samples!r}")
-    cmp = compass.ElectronicCompass(cfg.field, cfg.magnetism, cfg.magnetometer, cfg.inclinometer,
-                                    cfg.heading_mode, cfg.calibration)
-    heads = np.asarray(cmp.heading(np.full(samples, psi), np.zeros(samples), np.zeros(samples),
-                                   np.random.default_rng(seed)))
+    cmp = compass.ElectronicCompass(
+        cfg.field, cfg.magnetism, cfg.magnetometer, cfg.inclinometer, cfg.heading_mode, cfg.calibration
+    )
+    heads = np.asarray(
+        cmp.heading(np.full(samples, psi), np.zeros(samples), np.zeros(samples), np.random.default_rng(seed))
+    )
     centre = float(np.angle(np.mean(np.exp(1j * heads))))
     spread = float(np.std(compass.wrap_angle(heads - centre)))
     gyro = cfg.rate_source == "gyro"
     return SensorNoise(spread, cfg.gyro.noise if gyro else 0.0, gyro)
 
 
-def expected_heeling_error(config: envs.CourseKeepingConfig, course: float = 0.0, controller: object = None,
-                           episodes: int = 2, duration: float = 600.0, seed: int = 0) -> float:
+def expected_heeling_error(
+    config: envs.CourseKeepingConfig,
+    course: float = 0.0,
+    controller: object = None,
+    episodes: int = 2,
+    duration: float = 600.0,
+    seed: int = 0,
+) -> float:
     """RMS of the compass's heeling error on ``course`` in the configuration's sea, rad.
 
     Runs ``episodes`` episodes of ``duration`` s of the co-simulation on the course (no course
@@ -142,8 +151,11 @@ def expected_heeling_error(config: envs.CourseKeepingConfig, course: float = 0.0
         return 0.0
     if controller is None:
         steering = cfg.ship.steering
-        model = cfg.ship if steering.is_linear else dataclasses.replace(
-            cfg.ship, steering=dataclasses.replace(steering, n3=0.0))
+        model = (
+            cfg.ship
+            if steering.is_linear
+            else dataclasses.replace(cfg.ship, steering=dataclasses.replace(steering, n3=0.0))
+        )
         result = tune(model)
         controller = result.controller
     kw = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
@@ -152,10 +164,14 @@ def expected_heeling_error(config: envs.CourseKeepingConfig, course: float = 0.0
     if card is not None:
         kw.pop("magnetism")
         kw["deviation_card"] = card
-    kw.update(magnetometer=dataclasses.replace(cfg.magnetometer, noise=0.0),
-              inclinometer=None if cfg.inclinometer is None else
-              dataclasses.replace(cfg.inclinometer, roll_noise=0.0, pitch_noise=0.0),
-              scenario=envs.Scenario.fixed(psi, 0.0), episode_duration=duration)
+    kw.update(
+        magnetometer=dataclasses.replace(cfg.magnetometer, noise=0.0),
+        inclinometer=None
+        if cfg.inclinometer is None
+        else dataclasses.replace(cfg.inclinometer, roll_noise=0.0, pitch_noise=0.0),
+        scenario=envs.Scenario.fixed(psi, 0.0),
+        episode_duration=duration,
+    )
     env = envs.CourseKeepingVectorEnv(num_envs=episodes, **kw)
     try:
         policy = controller.policy(rudder_limit=cfg.rudder_limit, dt=cfg.dt)

@@ -475,7 +475,8 @@ def _group_filter(wave_filter: object, env_kwargs: Mapping[str, Any], course: fl
         return wave_filter
     config = envs.CourseKeepingConfig.from_keywords(**env_kwargs)
     if config.sea_state.significant_height == 0.0:
-        raise ValueError(f"wave_filter={wave_filter!r} needs a sea with waves; the study's sea_state has none")
+        raise ValueError(f"wave_filter={wave_filter!r} needs a sea with waves; the study's sea_state has "
+                         "none")
     if wave_filter == "notch":
         return NotchFilter(config.ship, config.sea_state, config.dt, course)
     return HeadingObserver.from_config(config, course)
@@ -599,9 +600,10 @@ def deviation_impact(
     """
     if wave_filter is None and isinstance(autopilot, FilteredPD):
         wave_filter = autopilot.wave_filter
-    if not (wave_filter is None or wave_filter in WAVE_FILTER_KINDS or isinstance(wave_filter, HeadingObserver | NotchFilter)):
-        raise ValueError(f"wave_filter must be None, one of {list(WAVE_FILTER_KINDS)}, a HeadingObserver or a "
-                         f"NotchFilter, got {wave_filter!r}")
+    known = wave_filter is None or isinstance(wave_filter, HeadingObserver | NotchFilter)
+    if not (known or (isinstance(wave_filter, str) and wave_filter in WAVE_FILTER_KINDS)):
+        raise ValueError(f"wave_filter must be None, one of {list(WAVE_FILTER_KINDS)}, a HeadingObserver or "
+                         f"a NotchFilter, got {wave_filter!r}")
     ctrl = _controller(autopilot)
     courses_ = _courses(courses)
     modes_ = _modes(modes)

@@ -1,4 +1,4 @@
-"""What every wave filter of the autopilot is: a discrete linear filter from the measurements to the PD's inputs.
+"""What every wave filter of the autopilot is: a discrete linear filter from measurements to the PD's inputs.
 
 A wave filter sits between the environment's observation and the PD law (autopilot/filtered.py).
 Each control period k it takes the measurement vector

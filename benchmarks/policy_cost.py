@@ -70,7 +70,9 @@ def main() -> None:
     ship = plant.presets.get("mariner")
     sea = plant.SeaState(4.0, 10.0, direction=math.radians(150.0))
     pd = autopilot.tune(ship).controller
-    observer = autopilot.HeadingObserver(ship, sea, 1.0, course=math.radians(30.0), heeling_error=math.radians(3.0))
+    observer = autopilot.HeadingObserver(
+        ship, sea, 1.0, course=math.radians(30.0), heeling_error=math.radians(3.0)
+    )
     notch = autopilot.NotchFilter(ship, sea, 1.0, course=math.radians(30.0))
     print("us per ship-step (median of repeats); ratio to the plain PD, and to one env step per ship")
     print(f"{'N':>5s} {'policy':28s} {'us':>8s} {'x plain PD':>11s} {'x env step':>11s}")

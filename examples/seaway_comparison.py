@@ -1,4 +1,4 @@
-"""The autopilot at sea, side by side: plain PD, PD + derivative filter, PD + notch, PD + Kalman observer (+ PPO).
+"""The autopilot at sea side by side: plain PD, PD + derivative filter, PD + notch, PD + Kalman (+ PPO).
 
     python examples/seaway_comparison.py                 # moderate, rough and very rough seas, 32 seeds each
     python examples/seaway_comparison.py --quick         # 4 seeds of 200 s (what the tests run)
@@ -45,8 +45,10 @@ from autopilot.cli import SEA_STATES
 SMALL = os.environ.get("LUBBERLINE_EXAMPLE_SMALL", "") not in ("", "0")
 
 WAVES_FROM = math.radians(150.0)
-SEAS = {name: {"sea_state": plant.SeaState(*SEA_STATES[name], direction=WAVES_FROM), "wave_components": 64}
-        for name in ("moderate", "rough", "very-rough")}
+SEAS = {
+    name: {"sea_state": plant.SeaState(*SEA_STATES[name], direction=WAVES_FROM), "wave_components": 64}
+    for name in ("moderate", "rough", "very-rough")
+}
 """The seas of the table as environment keywords (rough-sea variants of the default environment)."""
 
 POLICIES = ("plain PD", "PD + derivative filter", "PD + notch", "PD + Kalman")
@@ -59,14 +61,24 @@ def autopilots(sea_name: str, duration: float) -> dict[str, Any]:
     ship = config.ship
     pd = tune(ship).controller
     sea = config.sea_state
-    filtered_rate = PDAutopilot(pd.gain, pd.derivative_time, derivative_filter=2.0 / sea.peak_frequency,
-                                rudder_limit=pd.rudder_limit)
-    heel = math.sqrt(np.mean([expected_heeling_error(config, c, episodes=1, duration=min(duration, 600.0)) ** 2
-                              for c in np.radians([0.0, 90.0, 180.0, 270.0])]))
+    filtered_rate = PDAutopilot(
+        pd.gain, pd.derivative_time, derivative_filter=2.0 / sea.peak_frequency, rudder_limit=pd.rudder_limit
+    )
+    heel = math.sqrt(
+        np.mean(
+            [
+                expected_heeling_error(config, c, episodes=1, duration=min(duration, 600.0)) ** 2
+                for c in np.radians([0.0, 90.0, 180.0, 270.0])
+            ]
+        )
+    )
     observer = HeadingObserver.from_config(config, 0.0, heeling_error=heel)
-    return {"plain PD": pd, "PD + derivative filter": filtered_rate,
-            "PD + notch": FilteredPD(pd, NotchFilter(ship, sea, config.dt)),
-            "PD + Kalman": FilteredPD(pd, observer)}
+    return {
+        "plain PD": pd,
+        "PD + derivative filter": filtered_rate,
+        "PD + notch": FilteredPD(pd, NotchFilter(ship, sea, config.dt)),
+        "PD + Kalman": FilteredPD(pd, observer),
+    }
 
 
 def measure(policy: Any, seeds: list[int], duration: float, keywords: dict[str, Any]) -> dict[str, Any]:
@@ -78,10 +90,14 @@ def measure(policy: Any, seeds: list[int], duration: float, keywords: dict[str, 
     rate = np.diff(rudder, axis=0) / np.diff(t)[:, None]
     limit = envs.CourseKeepingConfig.from_keywords(**keywords).rudder_limit
     late = t[1:] > 60.0
-    return {"J": ev.mean_cost, "J_low": low, "J_high": high,
-            "rms_error_deg": float(np.degrees(np.sqrt(np.mean(ev.steady_rms**2)))),
-            "rudder_rate_rms_deg_s": float(np.degrees(np.sqrt(np.mean(rate**2)))),
-            "at_limit": float(np.mean(np.abs(rudder[1:][late]) >= limit * (1.0 - 1e-3)))}
+    return {
+        "J": ev.mean_cost,
+        "J_low": low,
+        "J_high": high,
+        "rms_error_deg": float(np.degrees(np.sqrt(np.mean(ev.steady_rms**2)))),
+        "rudder_rate_rms_deg_s": float(np.degrees(np.sqrt(np.mean(rate**2)))),
+        "at_limit": float(np.mean(np.abs(rudder[1:][late]) >= limit * (1.0 - 1e-3))),
+    }
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, Any]]]:
@@ -115,19 +131,28 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, Any]]]:
         table[sea_name] = {}
         rows = {**autopilots(sea_name, duration), **extra}
         for name, ctrl in rows.items():
-            policy = ctrl if name in extra else ctrl.policy(rudder_limit=envs.CourseKeepingConfig.from_keywords(
-                **keywords).rudder_limit, dt=1.0)
+            policy = (
+                ctrl
+                if name in extra
+                else ctrl.policy(
+                    rudder_limit=envs.CourseKeepingConfig.from_keywords(**keywords).rudder_limit, dt=1.0
+                )
+            )
             table[sea_name][name] = measure(policy, seeds, duration, keywords)
-    print(f"Mariner, {n} seeds of {duration:g} s per cell (seeds {seeds[0]}..{seeds[-1]}), waves from 150 deg; "
-          "J in rad^2 s with its 95 % interval")
+    print(
+        f"Mariner, {n} seeds of {duration:g} s per cell (seeds {seeds[0]}..{seeds[-1]}), waves from 150 deg; "
+        "J in rad^2 s with its 95 % interval"
+    )
     print("| policy | " + " | ".join(SEAS) + " |")
     print("|---|" + "---|" * len(SEAS))
     for name in table["moderate"]:
         cells = []
         for sea_name in SEAS:
             r = table[sea_name][name]
-            cells.append(f"J {r['J']:.3g} [{r['J_low']:.3g}, {r['J_high']:.3g}], RMS {r['rms_error_deg']:.2f} deg, "
-                         f"rudder rate {r['rudder_rate_rms_deg_s']:.2f} deg/s, at limit {100 * r['at_limit']:.1f} %")
+            cells.append(
+                f"J {r['J']:.3g} [{r['J_low']:.3g}, {r['J_high']:.3g}], RMS {r['rms_error_deg']:.2f} deg, "
+                f"rudder rate {r['rudder_rate_rms_deg_s']:.2f} deg/s, at limit {100 * r['at_limit']:.1f} %"
+            )
         print(f"| {name} | " + " | ".join(cells) + " |")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:

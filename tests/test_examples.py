@@ -80,7 +80,8 @@ def test_seaway_comparison_quick_table(tmp_path: Path) -> None:
     import json
 
     out_json = tmp_path / "table.json"
-    out = run_example(EXAMPLES / "seaway_comparison.py", "--quick", "--json", str(out_json), cwd=tmp_path).stdout
+    out = run_example(EXAMPLES / "seaway_comparison.py", "--quick", "--json", str(out_json),
+                      cwd=tmp_path).stdout
     data = json.loads(out_json.read_text())
     assert data["seeds"] == [1000, 1001, 1002, 1003] and data["duration_s"] == 200.0
     policies = ("plain PD", "PD + derivative filter", "PD + notch", "PD + Kalman")

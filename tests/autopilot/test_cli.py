@@ -21,8 +21,7 @@ import pytest
 import compass
 import envs
 import plant
-from autopilot import cli
-from autopilot import FilteredPD, HeadingObserver, NotchFilter
+from autopilot import FilteredPD, HeadingObserver, NotchFilter, cli
 from autopilot.controller import PDAutopilot
 from autopilot.tuning import tune
 
@@ -357,12 +356,14 @@ def test_simulate_json_equals_a_direct_rollout(wave_filter: str) -> None:
               sea_state=plant.SeaState(1.0, 5.5, math.radians(150.0)),
               scenario=envs.Scenario.fixed(0.0, math.radians(30.0)))
     env = envs.CourseKeepingVectorEnv(num_envs=1, **kw)
-    pd = PDAutopilot(2.5, 12.0, rudder_limit=ship.gear.rudder_limit, derivative_filter=3.0, integral_time=500.0)
+    pd = PDAutopilot(2.5, 12.0, rudder_limit=ship.gear.rudder_limit, derivative_filter=3.0,
+                     integral_time=500.0)
     course = math.radians(30.0)
     if wave_filter == "kalman":
         observer = HeadingObserver.from_config(envs.CourseKeepingConfig.from_keywords(**kw), course)
         policy = FilteredPD(pd, observer).policy()
-        assert data["heeling_error_model_deg"] == pytest.approx(math.degrees(observer.heeling_error), rel=1e-12)
+        heel = math.degrees(observer.heeling_error)
+        assert data["heeling_error_model_deg"] == pytest.approx(heel, rel=1e-12)
     elif wave_filter == "notch":
         policy = FilteredPD(pd, NotchFilter(ship, kw["sea_state"], 1.0, course)).policy()
     else:
@@ -493,8 +494,8 @@ def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:
         (["study", "--courses", "4", "--courses-deg", "0,90"], "not both"),
         (["study", "--courses-deg", "0,ninety"], "--courses-deg"),
         (["study", "--courses", "0"], "--courses"),
-        (["study", "--sea", "calm", "--wave-filter", "kalman"], "--wave-filter kalman needs a sea with waves"),
-        (["simulate", "mariner", "--sea", "calm", "--wave-filter", "notch"], "--wave-filter notch needs a sea"),
+        (["study", "--sea", "calm", "--wave-filter", "kalman"], "--wave-filter kalman needs a sea"),
+        (["simulate", "mariner", "--sea", "calm", "--wave-filter", "notch"], "--wave-filter notch needs"),
         (["tune", "mariner", "--sea", "calm", "--wave-filter", "kalman"], "--wave-filter kalman needs a sea"),
         (["simulate", "mariner", "--wave-filter", "ekf"], "--wave-filter"),
         (["simulate", "mariner", "--integral-time", "-3"], "--integral-time"),
@@ -560,7 +561,7 @@ def test_tune_for_a_rough_sea_reports_the_seaway_cost_predicted_and_simulated() 
 
 
 def test_simulate_rough_course_change_settles_behind_the_observer() -> None:
-    """The issue's target on the current physics: settles, 2x less rudder rate than the plain PD, no saturation."""
+    """The issue's target: settles, at most half the plain PD's rudder rate, no saturation after 60 s."""
     argv = ["simulate", "mariner", "--course-change-deg", "30", "--sea", "rough"]
     kalman = run_json(argv)
     plain = run_json([*argv, "--wave-filter", "none"])

@@ -36,8 +36,12 @@ def test_gain_is_python_controls_riccati_solution(observer):
     np.testing.assert_allclose(m.prior_covariance, p, rtol=1e-7, atol=1e-10 * np.max(np.abs(p)))
     # control.dlqe's predictor gain is phi K, K the filter gain from P
     np.testing.assert_allclose(m.predictor_gain, m.phi @ m.gain, rtol=1e-8, atol=1e-12)
-    np.testing.assert_allclose(m.posterior_covariance, (np.eye(m.n_states) - m.gain @ m.c) @ p,
-                               rtol=1e-6, atol=1e-10 * np.max(np.abs(p)))
+    np.testing.assert_allclose(
+        m.posterior_covariance,
+        (np.eye(m.n_states) - m.gain @ m.c) @ p,
+        rtol=1e-6,
+        atol=1e-10 * np.max(np.abs(p)),
+    )
     assert np.all(np.abs(m.poles) < 1.0)
 
 
@@ -58,8 +62,12 @@ def test_stationary_error_covariance_is_the_riccati_solution(observer):
     squares = np.zeros((chains, n))
     for k in range(steps):
         new_rudder = 0.05 * rng.standard_normal(chains)
-        x = x @ m.phi.T + np.outer(rudder, m.gamma0) + np.outer(new_rudder, m.gamma1) + rng.standard_normal(
-            (chains, n)) @ lq.T
+        x = (
+            x @ m.phi.T
+            + np.outer(rudder, m.gamma0)
+            + np.outer(new_rudder, m.gamma1)
+            + rng.standard_normal((chains, n)) @ lq.T
+        )
         rudder = new_rudder
         y = x @ m.c.T + rng.standard_normal((chains, m.c.shape[0])) * lr
         meas = np.column_stack([y[:, 0], y[:, 1], rudder])
@@ -77,7 +85,7 @@ def test_stationary_error_covariance_is_the_riccati_solution(observer):
 
 
 def test_wave_frequency_rate_attenuated_by_the_design(observer):
-    """A heading oscillation at the encounter frequency through the policy's filter: the designed attenuation."""
+    """A heading oscillation at the encounter frequency through the policy's filter: the designed gain."""
     w0 = observer.wave_frequency
     design = rate_response(observer.matrices, w0, observer.dt)
     assert abs(design) < 0.02  # the PD sees less than 2 % of the wave-frequency yaw rate
@@ -100,7 +108,7 @@ def test_wave_frequency_rate_attenuated_by_the_design(observer):
     assert np.angle(simulated / design) == pytest.approx(0.0, abs=1e-5)
 
 
-def run_closed_loop(ship, controller, steps=500, change=math.radians(30.0), dt=1.0):
+def run_closed_loop(ship, controller, steps=500, change=0.5235987755982988, dt=1.0):
     """float64 loop of plant.step in calm water, noise-free sensors: heading, rudder per step."""
     batch = plant.ShipBatch.from_ship(ship, 1, dt)
     state = plant.initial_state(batch, heading=0.0)
@@ -108,8 +116,18 @@ def run_closed_loop(ship, controller, steps=500, change=math.radians(30.0), dt=1
     out = []
     for _ in range(steps):
         e = state.heading[0] - change
-        obs = np.array([[e, state.yaw_rate[0], state.rudder[0], math.sin(state.heading[0]),
-                         math.cos(state.heading[0]), 0.0]])
+        obs = np.array(
+            [
+                [
+                    e,
+                    state.yaw_rate[0],
+                    state.rudder[0],
+                    math.sin(state.heading[0]),
+                    math.cos(state.heading[0]),
+                    0.0,
+                ]
+            ]
+        )
         u = np.asarray(policy(obs), dtype=np.float64)[0, 0] * ship.gear.rudder_limit
         state = plant.step(batch, state, np.array([u]), None)
         out.append((state.heading[0], state.rudder[0], state.yaw_rate[0]))
@@ -124,8 +142,14 @@ def test_without_waves_the_observer_pd_is_the_plain_pd(name, waves):
         ship = dataclasses.replace(ship, gear=plant.SteeringGear(rudder_limit=math.radians(89.0)))
     tuned = autopilot.tune(ship, step=math.radians(30.0)).controller
     pd = autopilot.PDAutopilot(tuned.gain, tuned.derivative_time, rudder_limit=ship.gear.rudder_limit)
-    obsv = autopilot.HeadingObserver(ship, ROUGH if waves else plant.SeaState.calm(), 1.0, course=math.radians(30.0),
-                                     waves=waves, heeling_error=math.radians(2.0) if waves else 0.0)
+    obsv = autopilot.HeadingObserver(
+        ship,
+        ROUGH if waves else plant.SeaState.calm(),
+        1.0,
+        course=math.radians(30.0),
+        waves=waves,
+        heeling_error=math.radians(2.0) if waves else 0.0,
+    )
     plain = run_closed_loop(ship, pd)
     filtered = run_closed_loop(ship, autopilot.FilteredPD(pd, obsv))
     assert np.max(np.abs(plain[:, 0])) > 0.4  # the ship did turn
@@ -134,10 +158,15 @@ def test_without_waves_the_observer_pd_is_the_plain_pd(name, waves):
 
 def test_without_waves_the_observer_pd_is_the_plain_pd_in_the_environment():
     """The same in the co-simulation (perfect compass, calm sea); its float32 observations limit the match."""
-    kw = dict(sea_state=plant.SeaState.calm(), magnetism=compass.ShipMagnetism.none(),
-              magnetometer=compass.Magnetometer.perfect(), inclinometer=compass.Inclinometer(),
-              gyro=envs.RateGyro.perfect(), scenario=envs.Scenario.fixed(0.0, math.radians(30.0)),
-              episode_duration=400.0)
+    kw = dict(
+        sea_state=plant.SeaState.calm(),
+        magnetism=compass.ShipMagnetism.none(),
+        magnetometer=compass.Magnetometer.perfect(),
+        inclinometer=compass.Inclinometer(),
+        gyro=envs.RateGyro.perfect(),
+        scenario=envs.Scenario.fixed(0.0, math.radians(30.0)),
+        episode_duration=400.0,
+    )
     pd = autopilot.tune(MARINER, step=math.radians(30.0)).controller
     runs = []
     for ctrl in (pd, autopilot.FilteredPD(pd, autopilot.HeadingObserver(MARINER, ROUGH, 1.0, course=COURSE))):
@@ -163,7 +192,10 @@ def test_policy_batches_and_restarts_ships_on_their_own_courses():
     courses = info["ordered_course"]
     for i, c in enumerate(courses):
         design = policy._designs[int(policy._key[i])][0]
-        assert abs(compass.wrap_angle(design.course - c)) <= 0.5 * autopilot.filtered.DEFAULT_COURSE_RESOLUTION + 1e-12
+        assert (
+            abs(compass.wrap_angle(design.course - c))
+            <= 0.5 * autopilot.filtered.DEFAULT_COURSE_RESOLUTION + 1e-12
+        )
     # one ship restarted: its filter state is at rest on its new observation again, the others untouched
     before = policy.state.copy()
     obs, _, _, _, _ = env.step(policy(obs))
@@ -173,8 +205,10 @@ def test_policy_batches_and_restarts_ships_on_their_own_courses():
     after = policy.state
     assert not np.allclose(after[0], mid[0])  # advanced
     fresh = policy.design(courses[1]).initial_state(np.array([obs[1, 0], obs[1, 1], obs[1, 2]]))
-    fresh_next = fresh @ policy._designs[int(policy._key[1])][1].a.T + np.array(
-        [obs[1, 0], obs[1, 1], obs[1, 2]]) @ policy._designs[int(policy._key[1])][1].b.T
+    fresh_next = (
+        fresh @ policy._designs[int(policy._key[1])][1].a.T
+        + np.array([obs[1, 0], obs[1, 1], obs[1, 2]]) @ policy._designs[int(policy._key[1])][1].b.T
+    )
     np.testing.assert_allclose(after[1], fresh_next[0], rtol=1e-12, atol=1e-15)
     assert before.shape == after.shape == (3, obsv.matrices.n_states)
 
@@ -185,7 +219,8 @@ def test_notch_has_its_zero_at_the_encounter_frequency_and_matches_scipy_iirnotc
     h = notch.matrices.frequency_response(w0, 1.0)
     assert abs(h[0, 0]) < 1e-12 and abs(h[1, 1]) < 1e-12
     for w in (1e-3, 0.1, 0.9 * w0, 1.5 * w0, 2.5):
-        # Tustin prewarped at w0: z = exp(j w dt) is the continuous notch at s = j w0 tan(w dt/2) / tan(w0 dt/2)
+        # Tustin prewarped at w0: z = exp(j w dt) is the continuous notch at
+        # s = j w0 tan(w dt/2) / tan(w0 dt/2)
         s = 1j * w0 * math.tan(0.5 * w) / math.tan(0.5 * w0)
         continuous = (s * s + w0 * w0) / (s * s + 2.0 * notch.damping * w0 * s + w0 * w0)
         assert abs(notch.matrices.frequency_response(w, 1.0)[1, 1] - continuous) < 1e-10
@@ -225,24 +260,29 @@ def test_observer_and_notch_bad_input():
 
 
 def test_discretise_is_exact_for_a_ramp_and_white_noise():
-    """The ramp input's discrete matrices against a fine Euler integration, the noise covariance against expm."""
+    """The ramp's discrete matrices against an ODE solution, the noise covariance against quadrature."""
     a = np.array([[0.0, 1.0], [-0.3, -0.2]])
     b = np.array([0.0, 1.0])
     g = np.array([[0.0], [0.5]])
     phi, g0, g1, q = discretise(a, b, g, np.eye(1), 2.0, False)
     x = np.array([0.3, -0.1])
     d0, d1 = 0.2, -0.4
-    sol = scipy.integrate.solve_ivp(lambda t, y: a @ y + b * (d0 + (d1 - d0) * t / 2.0), (0.0, 2.0), x,
-                                    rtol=1e-12, atol=1e-14)
+    sol = scipy.integrate.solve_ivp(
+        lambda t, y: a @ y + b * (d0 + (d1 - d0) * t / 2.0), (0.0, 2.0), x, rtol=1e-12, atol=1e-14
+    )
     np.testing.assert_allclose(phi @ x + g0 * d0 + g1 * d1, sol.y[:, -1], rtol=1e-9, atol=1e-12)
     grid = np.linspace(0.0, 2.0, 4001)
-    q_num = np.trapezoid([scipy.linalg.expm(a * s) @ g @ g.T @ scipy.linalg.expm(a.T * s) for s in grid], grid, axis=0)
+    q_num = np.trapezoid(
+        [scipy.linalg.expm(a * s) @ g @ g.T @ scipy.linalg.expm(a.T * s) for s in grid], grid, axis=0
+    )
     np.testing.assert_allclose(q, q_num, rtol=1e-6)
 
 
 def test_sensor_noise_is_what_the_environments_compass_shows():
     course = math.radians(40.0)
-    kw = dict(sea_state=plant.SeaState.calm(), scenario=envs.Scenario.fixed(course, 0.0), episode_duration=300.0)
+    kw = dict(
+        sea_state=plant.SeaState.calm(), scenario=envs.Scenario.fixed(course, 0.0), episode_duration=300.0
+    )
     config = envs.CourseKeepingConfig.from_keywords(**kw)
     noise = autopilot.sensor_noise(config, course)
     assert noise.rate_gyro and noise.rate == config.gyro.noise
@@ -254,11 +294,16 @@ def test_sensor_noise_is_what_the_environments_compass_shows():
     for _ in range(300):
         obs, _, _, _, info = env.step(policy(obs))
         # compass heading = psi - deviation + heeling error + noise (envs.cosim)
-        parts.append(compass.wrap_angle(info["compass_heading"] - info["true_heading"] + info["deviation"]
-                                        - info["heeling_error"]))
+        parts.append(
+            compass.wrap_angle(
+                info["compass_heading"] - info["true_heading"] + info["deviation"] - info["heeling_error"]
+            )
+        )
     measured = float(np.std(np.array(parts)))
     assert measured == pytest.approx(noise.heading, rel=0.04)
-    no_gyro = autopilot.sensor_noise(envs.CourseKeepingConfig.from_keywords(rate_source="compass", **kw), course)
+    no_gyro = autopilot.sensor_noise(
+        envs.CourseKeepingConfig.from_keywords(rate_source="compass", **kw), course
+    )
     assert not no_gyro.rate_gyro and no_gyro.rate == 0.0
 
 
@@ -271,4 +316,6 @@ def test_observer_from_config_takes_the_configurations_sensors_and_heeling_error
     assert obsv.heeling_error == pytest.approx(autopilot.expected_heeling_error(config, COURSE))
     assert obsv.heeling_error > math.radians(1.0)  # the default card's J = 1 in a rough sea
     calm_cfg = envs.CourseKeepingConfig.from_keywords(sea_state=ROUGH, magnetism=compass.ShipMagnetism.none())
-    assert autopilot.expected_heeling_error(calm_cfg, COURSE) < 1e-12  # no ship magnetism: exact tilt compensation
+    assert (
+        autopilot.expected_heeling_error(calm_cfg, COURSE) < 1e-12
+    )  # no ship magnetism: exact tilt compensation

@@ -1,7 +1,8 @@
-"""The seaway as the autopilot sees it: the yaw-forcing spectrum at the encounter frequency and its shaping filter."""
+"""The seaway as the autopilot sees it: the yaw-forcing spectrum at encounter frequency, its shaping filter."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -28,7 +29,9 @@ def sampled_coefficients(ship, sea, course, m, seed=0):
     return waves, coef / waves.amplitude[0]
 
 
-@pytest.mark.parametrize(("direction_deg", "course_deg"), [(150.0, 30.0), (45.0, 0.0), (200.0, 10.0), (300.0, 80.0)])
+@pytest.mark.parametrize(
+    ("direction_deg", "course_deg"), [(150.0, 30.0), (45.0, 0.0), (200.0, 10.0), (300.0, 80.0)]
+)
 def test_yaw_transfer_equals_plants_sampled_components(direction_deg, course_deg):
     sea = plant.SeaState(3.0, 9.0, direction=math.radians(direction_deg))
     course = math.radians(course_deg)
@@ -36,8 +39,11 @@ def test_yaw_transfer_equals_plants_sampled_components(direction_deg, course_deg
     mu = seaway.relative_wave_direction(sea, course)
     mine = seaway._yaw_forcing_transfer(MARINER, waves.frequency[0], mu)
     np.testing.assert_allclose(mine, coef, rtol=1e-12, atol=1e-14 * np.max(np.abs(coef)))
-    np.testing.assert_allclose(seaway.encounter_frequency(MARINER, sea, course, waves.frequency[0]),
-                               waves.encounter_frequency[0], rtol=1e-13)
+    np.testing.assert_allclose(
+        seaway.encounter_frequency(MARINER, sea, course, waves.frequency[0]),
+        waves.encounter_frequency[0],
+        rtol=1e-13,
+    )
 
 
 def test_spectrum_variance_is_the_integral_of_the_forcing_and_the_sampled_seas_mean():
@@ -48,15 +54,21 @@ def test_spectrum_variance_is_the_integral_of_the_forcing_and_the_sampled_seas_m
     band = scipy.integrate.quad(lambda w: float(ROUGH.spectral_density(w)[()]), lo, hi, limit=200)[0]
 
     def energy(w):
-        return float(ROUGH.spectral_density(w)[()] * seaway._yaw_forcing_transfer(MARINER, np.array([w]), mu)[0] ** 2)
+        return float(
+            ROUGH.spectral_density(w)[()] * seaway._yaw_forcing_transfer(MARINER, np.array([w]), mu)[0] ** 2
+        )
 
     pts = np.linspace(lo, hi, 9)
-    exact = sum(scipy.integrate.quad(energy, a, b, limit=200)[0] for a, b in zip(pts[:-1], pts[1:], strict=True))
+    exact = sum(
+        scipy.integrate.quad(energy, a, b, limit=200)[0] for a, b in itertools.pairwise(pts)
+    )
     exact *= ROUGH.m0 / band  # plant's components share m0 over the sampled band
     assert spec.variance == pytest.approx(exact, rel=1e-4)
     # plant's realisations: sum (a c)^2 / 2 averages to the same variance
-    sampled = [0.5 * np.sum((w.amplitude[0] * c) ** 2)
-               for w, c in (sampled_coefficients(MARINER, ROUGH, course, 512, seed) for seed in range(3))]
+    sampled = [
+        0.5 * np.sum((w.amplitude[0] * c) ** 2)
+        for w, c in (sampled_coefficients(MARINER, ROUGH, course, 512, seed) for seed in range(3))
+    ]
     assert np.mean(sampled) == pytest.approx(exact, rel=3e-3)
 
 
@@ -97,7 +109,9 @@ def test_shaping_filter_fits_the_spectrum(direction_deg, course_deg):
     dense = np.linspace(0.0, 6.0 * spec.frequency[-1], 60001)
     integral = scipy.integrate.trapezoid(fit.spectral_density(dense), dense)
     assert integral == pytest.approx(fit.fitted_variance(), rel=2e-3)
-    rel = np.sqrt(np.sum((fit.spectral_density(spec.frequency) - spec.density) ** 2) / np.sum(spec.density**2))
+    rel = np.sqrt(
+        np.sum((fit.spectral_density(spec.frequency) - spec.density) ** 2) / np.sum(spec.density**2)
+    )
     assert rel == pytest.approx(fit.relative_error, rel=1e-9)
     assert fit.weighted_error < 0.1
     assert fit.relative_error < 0.25

@@ -1,4 +1,4 @@
-"""The seaway steering cost against long simulations: the linear loop, the sum-of-sinusoids sea, the environment."""
+"""The seaway cost against long simulations: the linear loop, the sum-of-sinusoids sea, the environment."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ import autopilot
 import compass
 import envs
 import plant
-from autopilot.observer import discretise
 from autopilot.course_keeping_cost import SeawayProblem, seaway_cost, shaping_filter
+from autopilot.observer import discretise
 from compass.frames import wrap_angle
 
 MARINER = plant.presets.get("mariner")
@@ -27,8 +27,9 @@ WIDE = math.radians(89.0)
 def interval(samples, confidence=0.99):
     """Mean and half-width of its Student-t interval."""
     x = np.asarray(samples)
-    return float(x.mean()), float(scipy.stats.t.ppf(0.5 + 0.5 * confidence, x.size - 1) * x.std(ddof=1)
-                                  / math.sqrt(x.size))
+    return float(x.mean()), float(
+        scipy.stats.t.ppf(0.5 + 0.5 * confidence, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size)
+    )
 
 
 def observation(e_m, r_m, rudder, course):
@@ -38,11 +39,25 @@ def observation(e_m, r_m, rudder, course):
     return obs
 
 
-def white_noise_loop(ship, controller, sea, course, dt, noise, *, weight=0.1, ships=48, duration=2000.0,
-                     warm=300.0, substeps=10, seed=1):
+def white_noise_loop(
+    ship,
+    controller,
+    sea,
+    course,
+    dt,
+    noise,
+    *,
+    weight=0.1,
+    ships=48,
+    duration=2000.0,
+    warm=300.0,
+    substeps=10,
+    seed=1,
+):
     """The continuous ship and shaping filter driven by white noise, stepped finely (exact over each substep),
-    sampled with noisy sensors, steered by the controller's real policy; the cost integrated along the fine path
-    (trapezoid for e^2, the rudder's exact ramp). Independent of seaway_cost's loop assembly and step integrals."""
+    sampled with noisy sensors, steered by the controller's real policy; the cost integrated along the fine
+    path (trapezoid for e^2, the rudder's exact ramp). Independent of seaway_cost's loop assembly and step
+    integrals."""
     sh = shaping_filter(ship, sea, course)
     a_p, b_p = ship.steering.linear_coefficients
     b_p = b_p[:, 0]
@@ -56,7 +71,7 @@ def white_noise_loop(ship, controller, sea, course, dt, noise, *, weight=0.1, sh
     if ns:
         a_c[:npl, npl:] = np.outer(b_p, sh.c[0])
         a_c[npl:, npl:] = sh.a
-        g_c[npl:, :sh.b.shape[1]] = sh.b
+        g_c[npl:, : sh.b.shape[1]] = sh.b
     h = dt / substeps
     gear = ship.gear
     held = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
@@ -88,7 +103,13 @@ def white_noise_loop(ship, controller, sea, course, dt, noise, *, weight=0.1, sh
                 da = db = nxt
             else:
                 da, db = delta + (nxt - delta) * j / substeps, delta + (nxt - delta) * (j + 1) / substeps
-            x = x @ phi.T + np.outer(da, g0) + np.outer(db, g1) + helm + rng.standard_normal((ships, nc)) @ root.T
+            x = (
+                x @ phi.T
+                + np.outer(da, g0)
+                + np.outer(db, g1)
+                + helm
+                + rng.standard_normal((ships, nc)) @ root.T
+            )
             cost += 0.5 * h * (e_prev**2 + x[:, 0] ** 2) + weight * h * (da * da + da * db + db * db) / 3.0
             e_prev = x[:, 0]
         delta = nxt
@@ -98,23 +119,48 @@ def white_noise_loop(ship, controller, sea, course, dt, noise, *, weight=0.1, sh
 
 
 def pd_for(ship, **options):
-    tuned = autopilot.tune(ship if ship.steering.is_linear else dataclasses.replace(
-        ship, steering=dataclasses.replace(ship.steering, n3=0.0)), step=math.radians(30.0))
+    tuned = autopilot.tune(
+        ship
+        if ship.steering.is_linear
+        else dataclasses.replace(ship, steering=dataclasses.replace(ship.steering, n3=0.0)),
+        step=math.radians(30.0),
+    )
     return autopilot.PDAutopilot(tuned.gain, tuned.derivative_time, rudder_limit=WIDE, **options)
 
 
 CASES = {
-    "kalman, rough quartering sea": lambda: (MARINER, autopilot.FilteredPD(
-        pd_for(MARINER), autopilot.HeadingObserver(MARINER, ROUGH, 1.0, course=COURSE)), ROUGH, NOISE),
-    "plain PD with derivative filter and integral, slight sea": lambda: (MARINER, pd_for(
-        MARINER, derivative_filter=4.0, integral_time=120.0), plant.SeaState(1.0, 5.5, direction=math.radians(100.0),
-                                                                           weather_helm=math.radians(2.0)), NOISE),
-    "plain PD on the differenced compass, slight sea": lambda: (MARINER, pd_for(MARINER), plant.SeaState(
-        1.0, 5.5, direction=math.radians(100.0)), autopilot.SensorNoise(math.radians(0.2), 0.0, False)),
-    "notch, lagging gear": lambda: (plant.presets.get("frigate-12"), autopilot.FilteredPD(
-        pd_for(plant.presets.get("frigate-12")), autopilot.NotchFilter(plant.presets.get("frigate-12"), plant.SeaState(
-            2.5, 8.0, direction=math.radians(120.0)), 1.0, course=COURSE)),
-        plant.SeaState(2.5, 8.0, direction=math.radians(120.0)), NOISE),
+    "kalman, rough quartering sea": lambda: (
+        MARINER,
+        autopilot.FilteredPD(pd_for(MARINER), autopilot.HeadingObserver(MARINER, ROUGH, 1.0, course=COURSE)),
+        ROUGH,
+        NOISE,
+    ),
+    "plain PD with derivative filter and integral, slight sea": lambda: (
+        MARINER,
+        pd_for(MARINER, derivative_filter=4.0, integral_time=120.0),
+        plant.SeaState(1.0, 5.5, direction=math.radians(100.0), weather_helm=math.radians(2.0)),
+        NOISE,
+    ),
+    "plain PD on the differenced compass, slight sea": lambda: (
+        MARINER,
+        pd_for(MARINER),
+        plant.SeaState(1.0, 5.5, direction=math.radians(100.0)),
+        autopilot.SensorNoise(math.radians(0.2), 0.0, False),
+    ),
+    "notch, lagging gear": lambda: (
+        plant.presets.get("frigate-12"),
+        autopilot.FilteredPD(
+            pd_for(plant.presets.get("frigate-12")),
+            autopilot.NotchFilter(
+                plant.presets.get("frigate-12"),
+                plant.SeaState(2.5, 8.0, direction=math.radians(120.0)),
+                1.0,
+                course=COURSE,
+            ),
+        ),
+        plant.SeaState(2.5, 8.0, direction=math.radians(120.0)),
+        NOISE,
+    ),
 }
 
 
@@ -123,8 +169,11 @@ def test_cost_equals_a_white_noise_simulation_of_the_loop(case):
     ship, controller, sea, noise = CASES[case]()
     predicted = seaway_cost(ship, controller, sea, course=COURSE, noise=noise)
     assert predicted.stable
-    ship_linear = ship if ship.steering.is_linear else dataclasses.replace(
-        ship, steering=dataclasses.replace(ship.steering, n3=0.0))
+    ship_linear = (
+        ship
+        if ship.steering.is_linear
+        else dataclasses.replace(ship, steering=dataclasses.replace(ship.steering, n3=0.0))
+    )
     # the integral action removes the weather helm's start-up error with a time constant of a few Ti
     rates = white_noise_loop(ship_linear, controller, sea, COURSE, 1.0, noise, warm=800.0)
     mean, half = interval(rates)
@@ -133,7 +182,9 @@ def test_cost_equals_a_white_noise_simulation_of_the_loop(case):
 
 def test_cost_equals_plants_sum_of_sinusoids_sea():
     """plant.step with plant.sample_waves's components (the real sea, not the shaping filter)."""
-    controller = autopilot.FilteredPD(pd_for(MARINER), autopilot.HeadingObserver(MARINER, ROUGH, 1.0, course=COURSE))
+    controller = autopilot.FilteredPD(
+        pd_for(MARINER), autopilot.HeadingObserver(MARINER, ROUGH, 1.0, course=COURSE)
+    )
     ship = MARINER
     ships, dt, warm, duration = 128, 1.0, 300.0, 1500.0
     predicted = seaway_cost(ship, controller, ROUGH, course=COURSE, noise=NOISE)
@@ -149,12 +200,18 @@ def test_cost_equals_plants_sum_of_sinusoids_sea():
         e, r, d0 = state.heading - COURSE, state.yaw_rate, state.rudder
         e_m = wrap_angle(e + NOISE.heading * rng.standard_normal(ships))
         r_m = r + NOISE.rate * rng.standard_normal(ships)
-        u = np.asarray(policy(observation(e_m, r_m, d0, COURSE)), dtype=np.float64)[:, 0] * ship.gear.rudder_limit
+        u = (
+            np.asarray(policy(observation(e_m, r_m, d0, COURSE)), dtype=np.float64)[:, 0]
+            * ship.gear.rudder_limit
+        )
         new = plant.step(batch, state, u, plant.wave_forcing(batch, waves, (k + 0.5) * dt))
         e1, r1, d1 = new.heading - COURSE, new.yaw_rate, new.rudder
         # the environments' step integrals: Hermite for e, the ramp for the rudder
-        ce = dt * (e * ((13 / 35) * e + (9 / 35) * e1 + (h22 * r - h13 * r1)) + e1 * ((13 / 35) * e1 + (h13 * r - h22 * r1))
-                   + (r * (k2 * r - k3 * r1) + k2 * r1 * r1))
+        ce = dt * (
+            e * ((13 / 35) * e + (9 / 35) * e1 + (h22 * r - h13 * r1))
+            + e1 * ((13 / 35) * e1 + (h13 * r - h22 * r1))
+            + (r * (k2 * r - k3 * r1) + k2 * r1 * r1)
+        )
         cd = 0.1 * dt / 3.0 * (d0 * d0 + d0 * d1 + d1 * d1)
         if k * dt >= warm:
             total += ce + cd
@@ -167,10 +224,15 @@ def test_cost_equals_plants_sum_of_sinusoids_sea():
 
 
 def test_cost_equals_the_environments_mean_reward_rate():
-    """The co-simulation (compass without ship magnetism, its noise measured), rudder well inside its limits."""
+    """The co-simulation (a compass without ship magnetism, its noise measured), rudder far from limits."""
     course = COURSE
-    kw = dict(sea_state=ROUGH, magnetism=compass.ShipMagnetism.none(), scenario=envs.Scenario.fixed(course, 0.0),
-              episode_duration=1800.0, wave_components=256)
+    kw = dict(
+        sea_state=ROUGH,
+        magnetism=compass.ShipMagnetism.none(),
+        scenario=envs.Scenario.fixed(course, 0.0),
+        episode_duration=1800.0,
+        wave_components=256,
+    )
     config = envs.CourseKeepingConfig.from_keywords(**kw)
     noise = autopilot.sensor_noise(config, course)
     obsv = autopilot.HeadingObserver.from_config(config, course, heeling_error=0.0)
@@ -198,7 +260,9 @@ def test_weather_helm_adds_its_steady_state_exactly():
     base = seaway_cost(MARINER, pd, calm, noise=NOISE)
     with_helm = seaway_cost(MARINER, pd, plant.SeaState.calm(weather_helm=helm), noise=NOISE)
     # the PD holds e = helm / Kp with the rudder at -helm
-    assert with_helm.total - base.total == pytest.approx((helm / float(pd.gain)) ** 2 + 0.1 * helm**2, rel=1e-9)
+    assert with_helm.total - base.total == pytest.approx(
+        (helm / float(pd.gain)) ** 2 + 0.1 * helm**2, rel=1e-9
+    )
     pi = dataclasses.replace(pd, integral_time=300.0)
     base_i = seaway_cost(MARINER, pi, calm, noise=NOISE)
     helm_i = seaway_cost(MARINER, pi, plant.SeaState.calm(weather_helm=helm), noise=NOISE)
@@ -216,14 +280,20 @@ def test_noise_free_calm_water_costs_nothing_and_an_unstable_loop_is_infinite():
 
 def test_sampled_course_change_tends_to_the_continuous_j():
     res = autopilot.tune(MARINER)
-    js = [SeawayProblem(MARINER, plant.SeaState.calm(), dt=dt).course_change(res.controller, math.radians(10.0))[0]
-          for dt in (0.2, 0.1, 0.05)]
+    js = [
+        SeawayProblem(MARINER, plant.SeaState.calm(), dt=dt).course_change(
+            res.controller, math.radians(10.0)
+        )[0]
+        for dt in (0.2, 0.1, 0.05)
+    ]
     err = [abs(j - res.cost.total) for j in js]
     assert err[2] < 2e-3 * res.cost.total
     assert err[0] / err[1] == pytest.approx(2.0, rel=0.15)  # first order in dt (the held samples)
     # the exact observer changes nothing of a course change (its model is the ship's)
     obsv = autopilot.HeadingObserver(MARINER, ROUGH, 1.0, course=COURSE)
-    with_obs = SeawayProblem(MARINER, ROUGH, course=COURSE, wave_filter=obsv).course_change(res.controller, 0.2)
+    with_obs = SeawayProblem(MARINER, ROUGH, course=COURSE, wave_filter=obsv).course_change(
+        res.controller, 0.2
+    )
     plain = SeawayProblem(MARINER, ROUGH, course=COURSE).course_change(res.controller, 0.2)
     assert with_obs == pytest.approx(plain, rel=1e-9)
 
@@ -239,10 +309,13 @@ def test_tuning_for_a_seaway():
     calm_value = problem.course_change(calm_gains, both.cost.step)[0] + 600.0 * problem.cost(calm_gains).total
     assert both.objective_value <= calm_value
     assert both.objective_value == pytest.approx(both.course_change[0] + 600.0 * both.seaway.total, rel=1e-12)
-    seaway_only = autopilot.tune(MARINER, sea_state=ROUGH, wave_filter=obsv, course=COURSE, objective="seaway")
+    seaway_only = autopilot.tune(
+        MARINER, sea_state=ROUGH, wave_filter=obsv, course=COURSE, objective="seaway"
+    )
     assert seaway_only.seaway.total <= both.seaway.total
-    change_only = autopilot.tune(MARINER, sea_state=ROUGH, wave_filter=obsv, course=COURSE,
-                                 objective="course-change")
+    change_only = autopilot.tune(
+        MARINER, sea_state=ROUGH, wave_filter=obsv, course=COURSE, objective="course-change"
+    )
     assert change_only.course_change[0] <= both.course_change[0]
     assert "seaway cost" in both.summary()
 
@@ -258,10 +331,17 @@ def test_seaway_bad_input():
     with pytest.raises(ValueError, match="weight"):
         seaway_cost(MARINER, pd, ROUGH, weight=-0.1)
     with pytest.raises(ValueError, match="rate_gyro"):
-        seaway_cost(MARINER, autopilot.FilteredPD(pd, autopilot.HeadingObserver(MARINER, ROUGH, 1.0)), ROUGH,
-                    noise=autopilot.SensorNoise(0.01, 0.0, False))
+        seaway_cost(
+            MARINER,
+            autopilot.FilteredPD(pd, autopilot.HeadingObserver(MARINER, ROUGH, 1.0)),
+            ROUGH,
+            noise=autopilot.SensorNoise(0.01, 0.0, False),
+        )
     with pytest.raises(ValueError, match="steering model"):
-        seaway_cost(plant.presets.get("tanker"), autopilot.FilteredPD(pd, autopilot.HeadingObserver(
-            MARINER, ROUGH, 1.0)), ROUGH)
+        seaway_cost(
+            plant.presets.get("tanker"),
+            autopilot.FilteredPD(pd, autopilot.HeadingObserver(MARINER, ROUGH, 1.0)),
+            ROUGH,
+        )
     with pytest.raises(ValueError, match="heading"):
         autopilot.SensorNoise(-1.0, 0.0, True)
