@@ -440,12 +440,12 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
     rad/s for the Mariner's tuned PD behind its observer in a rough sea). Energy a fit misplaces into
     the low frequencies, a second-order model's omega^2 skirt or the low-frequency tail that following
     and quartering seas fold to small omega_e, counts that much more. So the kernels fall off as
-    omega^4 below their resonance, and the least squares on the spectrum weight each bin's residual by the generic loop gain
-    ``q(omega) = 1 / (1 + (omega / omega_b)^2)^2``, omega_b = 0.2 omega_p (omega_p the peak
-    encounter frequency), which makes the weighted residual the error of the course-error variance
-    the fit predicts. (For the Mariner's observer-PD in a rough stern-quartering sea, against the exact
-    cost of the true spectrum through the sampled loop's gain at each frequency: 15 % error for an
-    unweighted fit of 6 % L2 error, 2.7 % with the weighting.)
+    omega^4 below their resonance, and the least squares on the spectrum weight each bin's residual
+    by the generic loop gain ``q(omega) = 1 / (1 + (omega / omega_b)^2)^2``, omega_b = 0.2 omega_p
+    (omega_p the peak encounter frequency), which makes the weighted residual about the error of the
+    course-error variance the fit predicts. (For the Mariner's observer-PD in a rough
+    stern-quartering sea, against the exact cost of the true spectrum through the sampled loop's gain
+    at each frequency: 15 % error for an unweighted fit of 6 % L2 error, 2.7 % with the weighting.)
 
     For given resonances (w_i, zeta_i) the weighted residual is linear in the g_i^2 >= 0, solved by
     scipy.optimize.nnls (variable projection, Golub and Pereyra, SIAM J. Numer. Anal. 10 (1973)

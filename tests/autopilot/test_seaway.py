@@ -1,4 +1,4 @@
-"""The seaway as the autopilot sees it: the yaw-forcing spectrum at encounter frequency, its shaping filter."""
+"""The seaway as the autopilot sees it: the yaw moment's encounter-frequency spectrum, its shaping filter."""
 
 from __future__ import annotations
 
