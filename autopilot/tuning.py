@@ -424,15 +424,26 @@ def _tune_analytic(
     derivative_filter: float | FilterRatio | None = None,
     integral_time: float | None = None,
     start: tuple[float, float] | None = None,
-    **seaway: object,
+    sea_state: object = None,
+    objective: str | None = None,
+    wave_filter: object = None,
+    keeping_time: float | None = None,
+    course: float | None = None,
+    dt: float | None = None,
+    noise: object = None,
+    resonances: int | None = None,
 ) -> TuningResult:
-    if seaway:  # sea_state, objective, wave_filter, ...: autopilot/seaway_tuning.py
-        if seaway.get("sea_state") is None:
+    seaway = {k: v for k, v in (("objective", objective), ("wave_filter", wave_filter),
+                                ("keeping_time", keeping_time), ("course", course), ("dt", dt),
+                                ("noise", noise), ("resonances", resonances)) if v is not None}
+    if sea_state is not None or seaway:  # tuning for a seaway: autopilot/seaway_tuning.py
+        if sea_state is None:
             raise ValueError(f"{sorted(seaway)} tune for a seaway and need sea_state=<plant.SeaState>")
         from .seaway_tuning import tune_for_seaway
 
-        return tune_for_seaway(model, weight, step, bounds, derivative_filter=derivative_filter,
-                               integral_time=integral_time, start=start, **seaway)
+        return tune_for_seaway(model, weight, step, bounds, sea_state=sea_state,
+                               derivative_filter=derivative_filter, integral_time=integral_time, start=start,
+                               **seaway)
     lp = as_linear_plant(model)
     ctrl_kwargs = {"derivative_filter": derivative_filter, "integral_time": integral_time}
     probe = PDAutopilot(1.0, 1.0, **ctrl_kwargs)  # validates the fixed settings before any work
