@@ -9,6 +9,11 @@ Public API (THEORY.md sections 8 and 9):
 - :func:`tune`: the optimal gain and derivative time (``method="analytic"``; other methods register
   with :func:`register_method`), a :class:`TuningResult`.
 - :func:`analyse`: poles, damping, margins, resonance peak and step-response figures of a loop.
+- At sea: :class:`HeadingObserver` (the Kalman wave filter), :class:`NotchFilter`, :class:`FilteredPD`
+  (the PD behind either, and its batched policy), :func:`seaway_cost` (the stationary cost of course
+  keeping in waves), ``tune(..., sea_state=...)``, :func:`sensor_noise` and
+  :func:`expected_heeling_error` (from an environment's configuration), :mod:`autopilot.seaway` (the
+  wave yaw moment's spectrum and its shaping filter).
 """
 
 from .analysis import LoopAnalysis, StepFigures, analyse, resonance_peak, step_figures

@@ -10,8 +10,10 @@ unwrapped course error (the filter is linear and must not see the +-pi jump of a
 and the filter design for that ship's course. The course is read from the first observation of
 an episode: the observation holds the compass course error e = zeta_c + D - psi_ref and the sine
 and cosine of zeta_c + D, so psi_ref = atan2(sin, cos) - e exactly. Designs are cached per course
-rounded to ``course_resolution`` (1 deg by default: the encounter frequency changes by less than
-0.3 % per degree), so a batch of ships on random courses costs one design per distinct course.
+rounded to ``course_resolution`` (1 deg by default: the encounter frequency of the sea's peak moves
+by omega_p^2 U sin(mu) / g per radian of course, about 1 % per degree for the Mariner in a rough sea),
+so a batch of ships on random courses costs one design per distinct course (a few hundredths of a
+second each).
 The PD's own state (derivative filter, integral) is a :class:`autopilot.PDPolicy` inside.
 
 The equations, their sources and the tests that check them: the theory page 'The heading observer and

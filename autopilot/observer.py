@@ -99,6 +99,9 @@ DEFAULT_RATE_NOISE = math.radians(0.02)
 MIN_HEADING_NOISE = math.radians(0.01)
 """Smallest heading noise :meth:`HeadingObserver.from_config` designs for, rad (a noise-free compass)."""
 
+NO_HEELING_ERROR = 1e-6
+"""A measured heeling error below this (rad) is the rounding of an exact compensation: no model of it."""
+
 MIN_RATE_NOISE = math.radians(0.001)
 """Smallest rate-gyro noise :meth:`HeadingObserver.from_config` designs for, rad/s."""
 
@@ -370,6 +373,8 @@ class HeadingObserver:
 
         noise = sensor_noise(config, course)
         heel = expected_heeling_error(config, course) if heeling_error is None else heeling_error
+        if heel < NO_HEELING_ERROR:  # an exact tilt compensation's rounding: no heeling-error model
+            heel = 0.0
         kw: dict[str, object] = {
             "rate_gyro": noise.rate_gyro,
             "heading_noise": max(noise.heading, MIN_HEADING_NOISE),
