@@ -271,11 +271,13 @@ def test_discretise_is_exact_for_a_ramp_and_white_noise():
         lambda t, y: a @ y + b * (d0 + (d1 - d0) * t / 2.0), (0.0, 2.0), x, rtol=1e-12, atol=1e-14
     )
     np.testing.assert_allclose(phi @ x + g0 * d0 + g1 * d1, sol.y[:, -1], rtol=1e-9, atol=1e-12)
-    grid = np.linspace(0.0, 2.0, 4001)
-    q_num = np.trapezoid(
-        [scipy.linalg.expm(a * s) @ g @ g.T @ scipy.linalg.expm(a.T * s) for s in grid], grid, axis=0
-    )
-    np.testing.assert_allclose(q, q_num, rtol=1e-6)
+    grid = np.linspace(0.0, 2.0, 401)
+    lam, vec = np.linalg.eig(a)  # exp(A t) = V exp(Lambda t) V^-1, independent of discretise's expm
+    inv = np.linalg.inv(vec)
+    e_at = np.real(np.einsum("ij,tj,jk->tik", vec, np.exp(np.outer(grid, lam)), inv))
+    integrand = e_at @ (g @ g.T) @ np.transpose(e_at, (0, 2, 1))
+    q_num = scipy.integrate.simpson(integrand, x=grid, axis=0)
+    np.testing.assert_allclose(q, q_num, rtol=1e-7)
 
 
 def test_sensor_noise_is_what_the_environments_compass_shows():

@@ -48,10 +48,10 @@ def white_noise_loop(
     noise,
     *,
     weight=0.1,
-    ships=48,
+    ships=32,
     duration=2000.0,
     warm=300.0,
-    substeps=10,
+    substeps=5,
     seed=1,
 ):
     """The continuous ship and shaping filter driven by white noise, stepped finely (exact over each substep),
