@@ -1312,6 +1312,20 @@ def _add_field(p: argparse.ArgumentParser, *, default_note: str) -> None:
                    help="declination (variation) with --horizontal-uT, deg east (default 0)")
 
 
+def _add_sea(g: Any, default: str | None, sea_help: str) -> None:
+    """The sea's options (--sea, its overrides, the waves' direction and --wave-components) in group ``g``."""
+    named = ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items())
+    g.add_argument("--sea", choices=tuple(SEA_STATES), default=default, help=f"{sea_help}; {named}")
+    g.add_argument("--wave-height-m", type=_nonnegative, metavar="M",
+                   help="significant wave height, overrides --sea")
+    g.add_argument("--peak-period-s", type=_positive, metavar="S", help="peak period, overrides --sea")
+    g.add_argument("--waves-from-deg", type=_finite, default=150.0, metavar="DEG",
+                   help="direction the waves come from, deg true (default 150)")
+    g.add_argument("--wave-components", type=_count(1, 256), default=DEFAULT_WAVE_COMPONENTS, metavar="N",
+                   help=f"sinusoids of the sea (default {DEFAULT_WAVE_COMPONENTS}; the environments' own "
+                        "default is 16)")
+
+
 def _add_autopilot(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("autopilot")
     g.add_argument("--wave-filter", choices=WAVE_FILTERS, default=None,
@@ -1328,17 +1342,7 @@ def _add_sim(p: argparse.ArgumentParser, heading_mode: bool = True) -> None:
     import envs
 
     g = p.add_argument_group("co-simulation")
-    g.add_argument("--sea", choices=tuple(SEA_STATES), default="moderate",
-                   help="named sea state (default moderate: Hs 2.5 m, Tp 8 s); "
-                        + ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items()))
-    g.add_argument("--wave-height-m", type=_nonnegative, metavar="M",
-                   help="significant wave height, overrides --sea")
-    g.add_argument("--peak-period-s", type=_positive, metavar="S", help="peak period, overrides --sea")
-    g.add_argument("--waves-from-deg", type=_finite, default=150.0, metavar="DEG",
-                   help="direction the waves come from, deg true (default 150)")
-    g.add_argument("--wave-components", type=_count(1, 256), default=DEFAULT_WAVE_COMPONENTS, metavar="N",
-                   help=f"sinusoids of the sea (default {DEFAULT_WAVE_COMPONENTS}; the environments' own "
-                        "default is 16)")
+    _add_sea(g, "moderate", "named sea state (default moderate: Hs 2.5 m, Tp 8 s)")
     if heading_mode:
         g.add_argument("--heading-mode", choices=[m for m in envs.HEADING_MODES if m != "calibrated"],
                        default="tilt-compensated", help="how the compass computes its heading (default "
@@ -1366,18 +1370,27 @@ heeling coefficient J = 1.""",
   lubberline tune mariner --weight 0.5 --step-deg 20 --plot tune.png
   lubberline tune tanker --json
   lubberline tune mariner --method simulation --episodes 16 --seed 1
+  lubberline tune mariner --sea rough --json
+  lubberline tune mariner --sea rough --course-deg 60 --objective seaway --wave-filter notch
 
 J = integral (e^2 + lambda delta^2) dt of a course change (THEORY.md section 9). The analytic
 method solves a Lyapunov equation on the linear loop (Nomoto + gear lag); a preset with a
 Norrbin term (frigates, zeefakkel) is linearised about straight running. The simulation
-method minimises J on the co-simulation (rudder limits, compass errors, waves).""",
+method minimises J on the co-simulation (rudder limits, compass errors, waves). With --sea the
+gains are tuned for that sea on the sampled loop behind the wave filter (the Kalman heading
+observer by default): --objective both minimises J + T_k x the seaway cost (E[e^2] + lambda
+E[delta^2], rad^2, J per second of course keeping); the seaway cost is then measured on the
+co-simulation (a compass without ship magnetism, as the linear loop assumes).""",
     "simulate": """examples:
   lubberline simulate mariner
   lubberline simulate mariner --course-change-deg 30 --sea rough --plot run.png
   lubberline simulate frigate-9 --kp 2 --td 10 --heading-mode strapdown --json
+  lubberline simulate mariner --course-change-deg 30 --sea rough --wave-filter none
 
 Headings are true, in degrees clockwise from north; the compass heading plotted is the
-magnetic compass heading plus the variation, as the autopilot steers by it.""",
+magnetic compass heading plus the variation, as the autopilot steers by it. In a sea the PD steers
+behind the Kalman heading observer (--wave-filter kalman, designed for the ship, the sea, the
+compass's noise and its heeling error on the new course); --wave-filter none is the plain PD.""",
     "deviation": """examples:
   lubberline deviation card.csv
   lubberline deviation card.csv --harmonics 4 --plot card.png --json
@@ -1474,14 +1487,7 @@ def build_parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("seaway", "With --sea the gains are tuned for that sea (the linear loop sampled "
                              "at --dt-s, with its wave filter), and the seaway cost is measured on "
                              "--episodes episodes of --duration-s of course keeping.")
-    g.add_argument("--sea", choices=tuple(SEA_STATES), default=None,
-                   help="named sea state to tune for (default: none, the calm course change); "
-                        + ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items()))
-    g.add_argument("--wave-height-m", type=_nonnegative, metavar="M",
-                   help="significant wave height, overrides --sea")
-    g.add_argument("--peak-period-s", type=_positive, metavar="S", help="peak period, overrides --sea")
-    g.add_argument("--waves-from-deg", type=_finite, default=150.0, metavar="DEG",
-                   help="direction the waves come from, deg true (default 150)")
+    _add_sea(g, None, "named sea state to tune for (default: none, the calm course change)")
     g.add_argument("--course-deg", type=_finite, default=30.0, metavar="DEG",
                    help="the course kept, deg true (default 30: the waves from 120 deg off the bow)")
     g.add_argument("--objective", choices=("course-change", "seaway", "both"), default="both",
@@ -1490,8 +1496,6 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--keeping-time-s", type=_positive, default=600.0, metavar="S",
                    help="T_k of --objective both: course keeping per course change (default 600 s)")
     g.add_argument("--dt-s", type=_positive, default=1.0, metavar="S", help="control period (default 1 s)")
-    g.add_argument("--wave-components", type=_count(1, 256), default=DEFAULT_WAVE_COMPONENTS, metavar="N",
-                   help=f"sinusoids of the simulated sea (default {DEFAULT_WAVE_COMPONENTS})")
     _add_autopilot(p)
     _add_common(p)
     p.set_defaults(func=cmd_tune)

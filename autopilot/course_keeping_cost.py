@@ -61,7 +61,7 @@ from ._checks import real_scalar
 from .controller import FilterRatio, PDAutopilot
 from .cost import DEFAULT_WEIGHT
 from .filtered import FilteredPD
-from .observer import DEFAULT_HEADING_NOISE, DEFAULT_RATE_NOISE, HeadingObserver, discretise
+from .observer import DEFAULT_HEADING_NOISE, DEFAULT_RATE_NOISE, HeadingObserver, discretise, rudder_held
 from .seaway import DEFAULT_RESONANCES, ShapingFilter, fit_shaping_filter, yaw_forcing_spectrum
 from .sensors import SensorNoise
 from .wave_filter import FilterMatrices
@@ -247,25 +247,12 @@ class SeawayProblem:
                 )
             mats = wave_filter.matrices
         self.wave_filter, self.filter_matrices = wave_filter, mats
-        self.shaping = shaping = shaping_filter(ship, sea_state, self.course, resonances)
+        self.shaping = shaping_filter(ship, sea_state, self.course, resonances)
 
-        # continuous ship + shaping filter, x_c = [e, r, (x3), x_s]
-        a_p, b_p = ship.steering.linear_coefficients
-        b_p = b_p[:, 0]
-        npl = a_p.shape[0]
-        ns = shaping.order
-        nc = self.nc = npl + ns
-        a_c = np.zeros((nc, nc))
-        a_c[:npl, :npl] = a_p
-        b_c = np.zeros(nc)
-        b_c[:npl] = b_p
-        g_c = np.zeros((nc, max(shaping.b.shape[1], 1)))
-        if ns:
-            a_c[:npl, npl:] = np.outer(b_p, shaping.c[0])
-            a_c[npl:, npl:] = shaping.a
-            g_c[npl:, : shaping.b.shape[1]] = shaping.b
+        a_c, b_c, g_c = self.continuous_model()
+        nc = self.nc = a_c.shape[0]
         gear = ship.gear
-        self.jumps = jumps = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
+        self.jumps = jumps = rudder_held(ship)
         self.lag = math.exp(-dt / gear.time_constant) if gear.time_constant > 0.0 else 0.0
         eye = np.eye(g_c.shape[1])
         self.phi, self.gamma0, self.gamma1, self.q_c = discretise(a_c, b_c, g_c, eye, dt, jumps)
@@ -295,6 +282,29 @@ class SeawayProblem:
             e = scipy.linalg.expm(m * ti) @ g
             noise_cost += 0.5 * dt * wi * (dt - ti) * float(np.trace(e.T @ qz @ e))
         self.noise_cost = noise_cost
+
+    def continuous_model(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(A, b, G) of the ship and the shaping filter: x' = A x + b delta + G w, x = [e, r, (x3), x_s].
+
+        The ship's linear Nomoto model, driven by the rudder and by the shaping filter's output (the
+        wave yaw moment as equivalent rudder), the shaping filter driven by the white noises w.
+        """
+        shaping = self.shaping
+        a_p, b_p = self.ship.steering.linear_coefficients
+        b_p = b_p[:, 0]
+        npl = a_p.shape[0]
+        ns = shaping.order
+        nc = npl + ns
+        a_c = np.zeros((nc, nc))
+        a_c[:npl, :npl] = a_p
+        b_c = np.zeros(nc)
+        b_c[:npl] = b_p
+        g_c = np.zeros((nc, max(shaping.b.shape[1], 1)))
+        if ns:
+            a_c[:npl, npl:] = np.outer(b_p, shaping.c[0])
+            a_c[npl:, npl:] = shaping.a
+            g_c[npl:, : shaping.b.shape[1]] = shaping.b
+        return a_c, b_c, g_c
 
     def loop(self, controller: PDAutopilot) -> SeawayLoop:
         """The closed loop with the PD ``controller`` (scalar gains) behind this problem's wave filter."""

@@ -34,7 +34,7 @@ from compass.frames import wrap_angle
 from ._checks import real_array, real_scalar
 from .controller import OBS_COURSE_ERROR, OBS_RATE_OF_TURN, OBS_SIZE, PDAutopilot, PDPolicy
 from .notch import NotchFilter
-from .observer import HeadingObserver
+from .observer import HeadingObserver, rudder_held
 
 OBS_RUDDER = 2
 OBS_SIN_HEADING = 3
@@ -105,7 +105,7 @@ class FilteredPD:
         if not isinstance(ship, plant.Ship):
             raise TypeError(f"ship must be a plant.Ship, got {type(ship).__name__}")
         if isinstance(f, HeadingObserver) and (
-            f.ship.steering != ship.steering or _jumps(f.ship) != _jumps(ship)
+            f.ship.steering != ship.steering or rudder_held(f.ship) != rudder_held(ship)
         ):
             raise ValueError(
                 f"wave_filter: the observer was designed for the steering model of "
@@ -151,11 +151,6 @@ class FilteredPD:
                     f"{self.wave_filter.dt!r} s: design the filter for the environment's dt"
                 )
         return FilteredPDPolicy(self, rudder_limit=rudder_limit)
-
-
-def _jumps(ship: plant.Ship) -> bool:
-    g = ship.gear
-    return math.isinf(g.rate_limit) and g.time_constant == 0.0
 
 
 class FilteredPDPolicy:

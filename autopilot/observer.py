@@ -134,7 +134,7 @@ def _reflected_rate_model(
     return a[1:, 1:].copy(), b[1:].copy()
 
 
-def _rudder_jumps(ship: plant.Ship) -> bool:
+def rudder_held(ship: plant.Ship) -> bool:
     """plant.step holds the command over the step for a gear without rate limit and lag, else ramps."""
     gear = ship.gear
     return math.isinf(gear.rate_limit) and gear.time_constant == 0.0
@@ -484,7 +484,7 @@ class HeadingObserver:
             a[h:, h:] = a_h
             g[h:, -1] = g_h
             c[0, h] = 1.0  # the compass sees the heeling error, the gyro does not
-        phi, gamma0, gamma1, q_d = discretise(a, b, g, np.diag(noises), self.dt, _rudder_jumps(self.ship))
+        phi, gamma0, gamma1, q_d = discretise(a, b, g, np.diag(noises), self.dt, rudder_held(self.ship))
         if not self.rate_gyro:
             c = c[:1]
         r = np.diag([self.heading_noise**2, self.rate_noise**2][: c.shape[0]])

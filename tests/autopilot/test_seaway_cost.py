@@ -13,8 +13,8 @@ import autopilot
 import compass
 import envs
 import plant
-from autopilot.course_keeping_cost import SeawayProblem, seaway_cost, shaping_filter
-from autopilot.observer import discretise
+from autopilot.course_keeping_cost import SeawayProblem, seaway_cost
+from autopilot.observer import discretise, rudder_held
 from compass.frames import wrap_angle
 
 MARINER = plant.presets.get("mariner")
@@ -56,25 +56,13 @@ def white_noise_loop(
 ):
     """The continuous ship and shaping filter driven by white noise, stepped finely (exact over each substep),
     sampled with noisy sensors, steered by the controller's real policy; the cost integrated along the fine
-    path (trapezoid for e^2, the rudder's exact ramp). Independent of seaway_cost's loop assembly and step
-    integrals."""
-    sh = shaping_filter(ship, sea, course)
-    a_p, b_p = ship.steering.linear_coefficients
-    b_p = b_p[:, 0]
-    npl, ns = a_p.shape[0], sh.order
-    nc = npl + ns
-    a_c = np.zeros((nc, nc))
-    a_c[:npl, :npl] = a_p
-    b_c = np.zeros(nc)
-    b_c[:npl] = b_p
-    g_c = np.zeros((nc, max(sh.b.shape[1], 1)))
-    if ns:
-        a_c[:npl, npl:] = np.outer(b_p, sh.c[0])
-        a_c[npl:, npl:] = sh.a
-        g_c[npl:, : sh.b.shape[1]] = sh.b
+    path (trapezoid for e^2, the rudder's exact ramp). It shares seaway_cost's continuous model only, not its
+    discrete loop, Lyapunov equation or step integrals."""
+    a_c, b_c, g_c = SeawayProblem(ship, sea, course=course, dt=dt).continuous_model()
+    nc = a_c.shape[0]
     h = dt / substeps
     gear = ship.gear
-    held = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
+    held = rudder_held(ship)
     lag = math.exp(-dt / gear.time_constant) if gear.time_constant > 0 else 0.0
     phi, g0, g1, q = discretise(a_c, b_c, g_c, np.eye(g_c.shape[1]), h, held)
     helm = sea.weather_helm * discretise(a_c, b_c, g_c, np.eye(g_c.shape[1]), h, True)[2]  # a constant moment
