@@ -1234,10 +1234,12 @@ def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
         }
         m = per_mode[mode]
         # over the courses: the RMS rudder motion the compass adds, per RMS heeling error
+        # (where the heeling error exceeds the sensor noise: below it the ratio measures the noise)
         added = float(np.sqrt(np.mean(sub["rudder_from_compass"] ** 2)))
         heel = float(np.sqrt(np.mean((sub["heeling_amplitude"] / math.sqrt(2.0)) ** 2)))
+        noise = float(np.sqrt(np.mean(sub["heading_noise"] ** 2)))
         m["rudder_from_compass_deg"] = _deg(added)
-        m["heeling_to_rudder"] = added / heel if heel > 0.0 else None
+        m["heeling_to_rudder"] = added / heel if heel > noise else None
         lines.append(f"  {mode:<17} steady error up to {m['max_abs_steady_error_deg']:.2f} deg (measured - "
                      f"deviation within {m['max_abs_steady_error_minus_deviation_deg']:.2f} deg), J up "
                      f"{m['mean_cost_increase']:+.3g} rad^2 s on average, IMO heading limits met on "

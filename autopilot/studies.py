@@ -30,8 +30,9 @@ each of the compass's heading modes, through a sea state, and reports per (mode,
   the perfect compass's on the same seeds (sqrt of the difference of the mean square rudder angles;
   the deviation shifts the course, not the rudder, so this is the heeling error's and the noise's
   share), and ``heeling_to_rudder``, that divided by the heeling error's RMS: the gain from the
-  heeling error at the roll period to the rudder (about Kp for a plain PD, whose proportional
-  term passes it; a wave filter that models it, autopilot.HeadingObserver with a heeling error,
+  heeling error at the roll period to the rudder (given where the heeling error exceeds the sensor
+  noise ``heading_noise``, nan otherwise: below it the ratio measures the noise; about Kp for a plain
+  PD whose rudder stays inside its limits, its proportional term passing the heeling error; a wave filter that models it, autopilot.HeadingObserver with a heeling error,
   keeps it off the rudder). ``wave_filter`` runs the study with the autopilot behind a filter.
 
 Modes: "gimballed", "strapdown", "tilt-compensated" and "calibrated"; the calibrated compass
@@ -697,7 +698,7 @@ def deviation_impact(
                 float(np.sqrt(np.mean(s.rudder_rate_rms ** 2))), mean, low, high, float(np.mean(jp)), inc,
                 inc / float(np.mean(jp)) if np.mean(jp) > 0 else math.nan,
                 dynamic, period, static, dynamic, noise, ok_static, ok_dynamic, ok_static and ok_dynamic,
-                excess, excess / heel_rms if heel_rms > 0.0 else math.nan,
+                excess, excess / heel_rms if heel_rms > noise else math.nan,
             ))
     metadata = {
         "title": (f"Deviation impact: {config.ship.name or 'ship'}, Kp = {float(ctrl.gain):.4g}, "
