@@ -31,9 +31,10 @@ each of the compass's heading modes, through a sea state, and reports per (mode,
   the deviation shifts the course, not the rudder, so this is the heeling error's and the noise's
   share), and ``heeling_to_rudder``, that divided by the heeling error's RMS: the gain from the
   heeling error at the roll period to the rudder (given where the heeling error exceeds the sensor
-  noise ``heading_noise``, nan otherwise: below it the ratio measures the noise; about Kp for a plain
-  PD whose rudder stays inside its limits, its proportional term passing the heeling error; a wave filter that models it, autopilot.HeadingObserver with a heeling error,
-  keeps it off the rudder). ``wave_filter`` runs the study with the autopilot behind a filter.
+  noise ``heading_noise``, nan otherwise: below it the ratio measures the noise). A plain PD passes
+  the heeling error to the rudder through Kp (1 + Td s), far more than the gear's rate limit lets the
+  rudder follow; a wave filter that models it (autopilot.HeadingObserver with a heeling error) keeps
+  it off the rudder. ``wave_filter`` runs the study with the autopilot behind a filter.
 
 Modes: "gimballed", "strapdown", "tilt-compensated" and "calibrated"; the calibrated compass
 removes the magnetism estimated by a simulated swing (:func:`simulated_swing`: readings of the
