@@ -9,8 +9,8 @@ offshore rigs", IEEE Control Systems Magazine 29(6) (2009) 32-46). The classical
 Kalman filter on the ship's steering model plus a narrow-band model of the wave motion and a
 slowly varying bias (S. Saelid, N. A. Jenssen and J. G. Balchen, "Design and analysis of a
 dynamic positioning system based on Kalman filtering and optimal control", IEEE Trans.
-Automatic Control 28(3) (1983) 331-339; W. Holzhueter, "Course control of ships in a seaway"
-(1997), on the same structure for heading). This module builds it for a plant.Ship.
+Automatic Control 28(3) (1983) 331-339; the page numbers and the Fossen-Perez volume as cited in
+Fossen (2011), not checked against the papers here). This module builds it for a plant.Ship.
 
 Model (continuous time, states in this order)::
 
