@@ -10,6 +10,11 @@ and 'The PD autopilot and its optimal tuning' (docs/theory/autopilot.md)):
 - :func:`tune`: the optimal gain and derivative time (``method="analytic"``; other methods register
   with :func:`register_method`), a :class:`TuningResult`.
 - :func:`analyse`: poles, damping, margins, resonance peak and step-response figures of a loop.
+- At sea: :class:`HeadingObserver` (the Kalman wave filter), :class:`NotchFilter`, :class:`FilteredPD`
+  (the PD behind either, and its batched policy), :func:`seaway_cost` (the stationary cost of course
+  keeping in waves), ``tune(..., sea_state=...)``, :func:`sensor_noise` and
+  :func:`expected_heeling_error` (from an environment's configuration), :mod:`autopilot.seaway` (the
+  wave yaw moment's spectrum and its shaping filter).
 """
 
 from .analysis import LoopAnalysis, StepFigures, analyse, resonance_peak, step_figures
@@ -62,3 +67,15 @@ from . import simulated, studies  # registers the "simulation" tuning method
 from .simulated import LoopDiagnostics, SimulatedTuningResult, simulate_gains
 
 __all__ += ["LoopDiagnostics", "SimulatedTuningResult", "simulate_gains", "simulated", "studies"]
+
+# The autopilot at sea: wave filters (heading observer, notch), the seaway's yaw forcing and the
+# stationary steering cost in waves.
+from . import seaway  # noqa: E402
+from .course_keeping_cost import SeawayCost, seaway_cost  # noqa: E402
+from .filtered import FilteredPD, FilteredPDPolicy  # noqa: E402
+from .notch import NotchFilter  # noqa: E402
+from .observer import HeadingObserver  # noqa: E402
+from .sensors import SensorNoise, expected_heeling_error, sensor_noise  # noqa: E402
+
+__all__ += ["FilteredPD", "FilteredPDPolicy", "HeadingObserver", "NotchFilter", "SeawayCost", "SensorNoise",
+            "expected_heeling_error", "seaway", "seaway_cost", "sensor_noise"]

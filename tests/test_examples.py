@@ -19,7 +19,8 @@ SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # Scripts with a test of their own below run there; the RL examples are run (in-process, on a tiny
 # budget) by tests/test_rl_examples.py; every other example runs here as it is.
-CHECKED = {"tune_ship.py", "swing_and_calibrate.py", "deviation_study.py", "from_trial_to_autopilot.py"}
+CHECKED = {"tune_ship.py", "swing_and_calibrate.py", "deviation_study.py", "from_trial_to_autopilot.py",
+           "seaway_comparison.py"}
 RL_TESTED = {"train_ppo.py", "fixed_magnetism_experiment.py"}
 # Examples of an optional extra, tested (or skipped with the reason) in a file of their own.
 OWN_TEST = {"rllib_ppo.py": "test_rllib_example.py"}
@@ -97,3 +98,22 @@ def test_from_trial_to_autopilot_identifies_tunes_and_writes_its_files(tmp_path:
     assert abs(td) < 2.0  # gains tuned on the identified ship within 2 % of the true ship's
     for png in ("trial_fit.png", "step_response.png"):
         assert (tmp_path / png).read_bytes()[:8] == PNG_MAGIC
+
+
+def test_seaway_comparison_quick_table(tmp_path: Path) -> None:
+    import json
+
+    out_json = tmp_path / "table.json"
+    out = run_example(EXAMPLES / "seaway_comparison.py", "--quick", "--json", str(out_json),
+                      cwd=tmp_path).stdout
+    data = json.loads(out_json.read_text())
+    assert data["seeds"] == [1000, 1001, 1002, 1003] and data["duration_s"] == 200.0
+    policies = ("plain PD", "PD + derivative filter", "PD + notch", "PD + Kalman")
+    assert set(data["table"]) == {"moderate", "rough", "very-rough"}
+    for sea, rows in data["table"].items():
+        assert tuple(rows) == policies, sea
+        for name, r in rows.items():
+            assert r["J_low"] <= r["J"] <= r["J_high"], (sea, name)
+            assert f"| {name} |" in out
+        # behind the observer the rudder moves less than the plain PD's
+        assert rows["PD + Kalman"]["rudder_rate_rms_deg_s"] < rows["plain PD"]["rudder_rate_rms_deg_s"]
