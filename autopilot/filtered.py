@@ -172,6 +172,8 @@ class FilteredPDPolicy:
     Parameters
     ----------
     autopilot : FilteredPD
+        The wave filter and PD controller to run; its filter's control period ``dt`` (s) is the
+        policy's.
     rudder_limit : float or array_like, optional
         Rad (> 0); default the controller's.
     course_resolution : float, optional

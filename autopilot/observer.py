@@ -273,6 +273,13 @@ class HeadingObserver:
         Intensity of the white unmodelled yaw moment, rad^2 s (>= 0). Default (1 deg)^2 x 10 s.
     waves : bool, optional
         True (default): with the wave model. False: LF model and bias only (for a calm sea).
+    heeling_error : float, optional
+        RMS of the compass's heeling error, rad (>= 0). Default 0: no heeling-error model. When
+        positive, the filter carries a second-order model of it at the ship's roll frequency
+        (seen by the compass, not by the gyro), with this stationary standard deviation.
+    heeling_damping : float, optional
+        Relative damping of the heeling-error model, in (0, 1]. Default 0.2 (a band about
+        0.4 omega_phi wide around the roll frequency omega_phi).
 
     Raises
     ------

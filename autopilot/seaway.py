@@ -122,7 +122,9 @@ def encounter_frequency(
     Parameters
     ----------
     ship : plant.Ship
+        The ship; its speed U, m/s, enters the Doppler shift.
     sea_state : plant.SeaState
+        The sea: its peak period and direction (the waves' direction of travel, rad).
     course : float
         The ship's course, rad.
     omega : float or array_like, optional
@@ -260,11 +262,13 @@ def yaw_forcing_spectrum(
     Parameters
     ----------
     ship : plant.Ship
+        The ship: its speed (m/s), length and draught (m) and rudder data set the yaw moment.
     sea_state : plant.SeaState
+        The sea: significant height (m), peak period (s), direction (rad) and spectrum shape.
     course : float, optional
         The ship's course, rad (true). Default 0.
     bins : int, optional
-        Number of |omega_e| bins (>= 16). Default 400.
+        Number of |omega_e| bins (>= 16). Default 800.
 
     Returns
     -------
@@ -301,6 +305,8 @@ def rate_transfer(ship: plant.Ship, omega: ArrayLike) -> NDArray[np.complex128]:
     Parameters
     ----------
     ship : plant.Ship
+        The ship whose steering model (plant.NomotoFirstOrder or plant.NomotoSecondOrder; K in
+        1/s, time constants in s) is evaluated.
     omega : array_like
         Frequencies, rad/s.
 
@@ -456,6 +462,8 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
     Parameters
     ----------
     spectrum : YawForcingSpectrum
+        The spectrum to fit (density in rad^2 s/rad over |omega_e| in rad/s), as
+        :func:`yaw_forcing_spectrum` returns it.
     resonances : int, optional
         Band-pass kernels of the wave-frequency band (1 to 8). Default 4: with the one started low
         and the low-pass kernel six kernels of four states, 24 states (fewer when a kernel's weight is

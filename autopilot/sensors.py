@@ -77,6 +77,8 @@ def sensor_noise(
     Parameters
     ----------
     config : envs.CourseKeepingConfig
+        The environment's configuration: its compass (field, ship's magnetism, magnetometer,
+        inclinometer, heading mode, calibration) and its rate source and gyro.
     course : float, optional
         True heading of the level ship, rad. Default 0.
     samples : int, optional
@@ -87,6 +89,9 @@ def sensor_noise(
     Returns
     -------
     SensorNoise
+        Standard deviation of the compass heading about its circular mean, rad per sample; the
+        rate gyro's noise, rad/s per sample (0 when the rate source is the differenced compass
+        heading); and whether the rate comes from a gyro.
     """
     cfg = _check_config(config)
     psi = real_scalar("course", course)
@@ -122,21 +127,24 @@ def expected_heeling_error(
     Parameters
     ----------
     config : envs.CourseKeepingConfig
+        The environment's configuration (ship, sea, compass, time step); its sensors' noise is set
+        to zero and its scenario to a fixed course for the measurement.
     course : float, optional
         Ordered course, rad. Default 0.
     controller : PDAutopilot or FilteredPD, optional
-        What keeps the course.
+        What keeps the course. Default None: the PD that :func:`autopilot.tune` finds for the
+        configuration's ship (with the Norrbin term n3 set to 0 for a nonlinear gear).
     episodes : int, optional
-        >= 1. Default 2 (seeds ``seed``, ``seed + 1``).
+        Number of episodes run side by side (>= 1). Default 2 (seeds ``seed``, ``seed + 1``).
     duration : float, optional
-        s (> 60). Default 600.
+        Length of each episode, s (> 60). Default 600.
     seed : int, optional
         First seed. Default 0.
 
     Returns
     -------
     float
-        rad (0 in calm water or for a compass without heeling error).
+        RMS heeling error, rad (0 in calm water or for a compass without heeling error).
     """
     from .tuning import tune
 
