@@ -62,7 +62,7 @@ class NotchFilter:
     damping : float, optional
         zeta of the notch's poles, in (0, 1]. Default 0.5.
     peak_frequency : float, optional
-        w0, rad/s (> 0, below pi / dt). Default: |omega_e| of the sea's peak frequency on ``course``.
+        w0, rad/s (> 0, below pi / dt). Default: abs(omega_e) of the sea's peak frequency on ``course``.
 
     Raises
     ------

@@ -240,7 +240,7 @@ class HeadingObserver:
     """Kalman filter of the ship's low-frequency heading and rate of turn in a seaway (module docstring).
 
     A frozen set of parameters; the design (discrete model, gains) is computed once on first use
-    (:attr:`model`, :attr:`matrices`). Pass it to :class:`autopilot.FilteredPD` to steer on it.
+    (``model``, ``matrices``). Pass it to :class:`autopilot.FilteredPD` to steer on it.
 
     Parameters
     ----------
@@ -265,7 +265,7 @@ class HeadingObserver:
     wave_damping : float, optional
         Relative damping zeta of the wave model, in (0, 1]. Default 0.1.
     peak_frequency : float, optional
-        w0, rad/s (> 0, below the Nyquist frequency pi / dt). Default: |omega_e| at the sea's peak
+        w0, rad/s (> 0, below the Nyquist frequency pi / dt). Default: abs(omega_e) at the sea's peak
         frequency on ``course``.
     bias_intensity : float, optional
         Random-walk intensity of the bias, rad^2/s (>= 0). Default (1 deg)^2 / 600 s.
@@ -395,7 +395,7 @@ class HeadingObserver:
     # ------------------------------------------------------------------ the design
     @property
     def wave_frequency(self) -> float:
-        """w0, rad/s: ``peak_frequency`` or |omega_e| of the sea's peak frequency on the course."""
+        """w0, rad/s: ``peak_frequency`` or abs(omega_e) of the sea's peak frequency on the course."""
         if self.peak_frequency is not None:
             return self.peak_frequency
         return abs(float(encounter_frequency(self.ship, self.sea_state, self.course)))

@@ -1,6 +1,6 @@
 """The seaway as the autopilot sees it: the wave yaw moment's spectrum at the encounter frequency.
 
-The waves of :mod:`plant.waves` turn the ship by a yaw moment that plant expresses as an
+The waves of plant's wave model (``plant.waves``) turn the ship by a yaw moment that plant expresses as an
 equivalent rudder angle (the rudder angle whose moment equals it). For a long-crested sea of
 spectrum S(omega) (m^2 s/rad) meeting a ship of speed U on course chi, component omega (rad/s,
 wavenumber k = omega^2 / g) gives the equivalent rudder (Froude-Krylov yaw moment of a box hull
@@ -13,16 +13,16 @@ sectional area, B d in plant's box model)::
 
 with mu = (direction the waves travel) - chi, D(kd) = (1 - exp(-k d)) / (k d), F(X) =
 3 (sin X - X cos X) / X^3 (plant.waves.box_factor), met at the encounter frequency
-omega_e = omega - k U cos(mu). The one-sided spectrum of delta_w in |omega_e| is therefore
+omega_e = omega - k U cos(mu). The one-sided spectrum of delta_w in abs(omega_e) is therefore
 
-    S_w(|omega_e|) = sum over omega with |omega_e(omega)| = |omega_e| of c^2 S(omega) / |d omega_e / d omega|
+    S_w(abs(omega_e)) = sum over omega with abs(omega_e(omega)) = abs(omega_e) of c^2 S(omega) / abs(d omega_e / d omega)
 
-(several omega meet the ship at one |omega_e| in following and quartering seas, where
+(several omega meet the ship at one abs(omega_e) in following and quartering seas, where
 d omega_e / d omega = 1 - 2 omega U cos(mu) / g changes sign at omega = g / (2 U cos mu): the
 spectrum "folds" and has an integrable singularity there). :func:`yaw_forcing_spectrum`
 computes it by quadrature: the energy c^2 S(omega) d omega of a fine grid over the frequency band
 plant samples (``SeaState.frequency_range``, renormalised to m0 = Hs^2 / 16 as plant's equal-energy
-components are) is collected into bins of |omega_e|, which handles the folding and the singularity
+components are) is collected into bins of abs(omega_e), which handles the folding and the singularity
 without a Jacobian.
 
 :func:`fit_shaping_filter` fits a rational spectrum ``|H(j omega)|^2 / pi`` of chosen even order
@@ -71,10 +71,10 @@ _QUADRATURE_POINTS = 20001
 0.01 omega_p)."""
 
 _DEFAULT_BINS = 800
-"""Bins of |omega_e| for the folded spectrum."""
+"""Bins of abs(omega_e) for the folded spectrum."""
 
 NO_YAW_TOLERANCE = 1e-12
-"""|sin 2 mu| below which the seas are head, following or beam seas: no wave yaw moment (plant's
+"""abs(sin 2 mu) below which the seas are head, following or beam seas: no wave yaw moment (plant's
 forcing there is rounding, 1e-16 of a quartering sea's)."""
 
 
@@ -134,7 +134,7 @@ def encounter_frequency(
     -------
     float or ndarray
         omega_e, rad/s (negative where the ship overtakes the waves; the ship then meets them at
-        |omega_e|).
+        abs(omega_e)).
     """
     s = _check_ship(ship)
     sea = _check_sea(sea_state)
@@ -191,7 +191,7 @@ class YawForcingSpectrum:
     Parameters
     ----------
     frequency : ndarray, shape (n,)
-        Bin centres of |omega_e|, rad/s, equally spaced from 0.
+        Bin centres of abs(omega_e), rad/s, equally spaced from 0.
     density : ndarray, shape (n,)
         Mean spectral density in each bin, rad^2 s/rad (rad of equivalent rudder).
     bin_width : float
@@ -199,7 +199,7 @@ class YawForcingSpectrum:
     mu : float
         Relative wave direction the spectrum was computed for, rad.
     peak_encounter_frequency : float
-        |omega_e| of the sea's peak frequency 2 pi / Tp, rad/s.
+        abs(omega_e) of the sea's peak frequency 2 pi / Tp, rad/s.
     """
 
     frequency: FloatArray
@@ -221,7 +221,7 @@ class YawForcingSpectrum:
         low, high : float
             The band, rad/s.
         weight : ndarray, optional
-            A factor per bin (e.g. |r / delta (j omega_e)|^2 for the yaw rate's variance).
+            A factor per bin (e.g. abs(r / delta (j omega_e))^2 for the yaw rate's variance).
 
         Returns
         -------
@@ -268,7 +268,7 @@ def yaw_forcing_spectrum(
     course : float, optional
         The ship's course, rad (true). Default 0.
     bins : int, optional
-        Number of |omega_e| bins (>= 16). Default 800.
+        Number of abs(omega_e) bins (>= 16). Default 800.
 
     Returns
     -------
@@ -462,7 +462,7 @@ def fit_shaping_filter(spectrum: YawForcingSpectrum, resonances: int = DEFAULT_R
     Parameters
     ----------
     spectrum : YawForcingSpectrum
-        The spectrum to fit (density in rad^2 s/rad over |omega_e| in rad/s), as
+        The spectrum to fit (density in rad^2 s/rad over abs(omega_e) in rad/s), as
         :func:`yaw_forcing_spectrum` returns it.
     resonances : int, optional
         Band-pass kernels of the wave-frequency band (1 to 8). Default 4: with the one started low
