@@ -15,7 +15,9 @@ with mu = (direction the waves travel) - chi, D(kd) = (1 - exp(-k d)) / (k d), F
 3 (sin X - X cos X) / X^3 (plant.waves.box_factor), met at the encounter frequency
 omega_e = omega - k U cos(mu). The one-sided spectrum of delta_w in abs(omega_e) is therefore
 
-    S_w(abs(omega_e)) = sum over omega with abs(omega_e(omega)) = abs(omega_e) of c^2 S(omega) / abs(d omega_e / d omega)
+    S_w(W) = sum over omega with abs(omega_e(omega)) = W of c^2 S(omega) / abs(d omega_e / d omega)
+
+at W = abs(omega_e)
 
 (several omega meet the ship at one abs(omega_e) in following and quartering seas, where
 d omega_e / d omega = 1 - 2 omega U cos(mu) / g changes sign at omega = g / (2 U cos mu): the
