@@ -17,9 +17,7 @@ omega_e = omega - k U cos(mu). The one-sided spectrum of delta_w in abs(omega_e)
 
     S_w(W) = sum over omega with abs(omega_e(omega)) = W of c^2 S(omega) / abs(d omega_e / d omega)
 
-at W = abs(omega_e)
-
-(several omega meet the ship at one abs(omega_e) in following and quartering seas, where
+at W = abs(omega_e) (several omega meet the ship at one abs(omega_e) in following and quartering seas, where
 d omega_e / d omega = 1 - 2 omega U cos(mu) / g changes sign at omega = g / (2 U cos mu): the
 spectrum "folds" and has an integrable singularity there). :func:`yaw_forcing_spectrum`
 computes it by quadrature: the energy c^2 S(omega) d omega of a fine grid over the frequency band
