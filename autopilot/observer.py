@@ -240,7 +240,7 @@ class HeadingObserver:
     """Kalman filter of the ship's low-frequency heading and rate of turn in a seaway (module docstring).
 
     A frozen set of parameters; the design (discrete model, gains) is computed once on first use
-    (:attr:`model`, :attr:`matrices`). Pass it to :class:`autopilot.FilteredPD` to steer on it.
+    (``model``, ``matrices``). Pass it to :class:`autopilot.FilteredPD` to steer on it.
 
     Parameters
     ----------
@@ -265,7 +265,7 @@ class HeadingObserver:
     wave_damping : float, optional
         Relative damping zeta of the wave model, in (0, 1]. Default 0.1.
     peak_frequency : float, optional
-        w0, rad/s (> 0, below the Nyquist frequency pi / dt). Default: |omega_e| at the sea's peak
+        w0, rad/s (> 0, below the Nyquist frequency pi / dt). Default: abs(omega_e) at the sea's peak
         frequency on ``course``.
     bias_intensity : float, optional
         Random-walk intensity of the bias, rad^2/s (>= 0). Default (1 deg)^2 / 600 s.
@@ -273,6 +273,13 @@ class HeadingObserver:
         Intensity of the white unmodelled yaw moment, rad^2 s (>= 0). Default (1 deg)^2 x 10 s.
     waves : bool, optional
         True (default): with the wave model. False: LF model and bias only (for a calm sea).
+    heeling_error : float, optional
+        RMS of the compass's heeling error, rad (>= 0). Default 0: no heeling-error model. When
+        positive, the filter carries a second-order model of it at the ship's roll frequency
+        (seen by the compass, not by the gyro), with this stationary standard deviation.
+    heeling_damping : float, optional
+        Relative damping of the heeling-error model, in (0, 1]. Default 0.2 (a band about
+        0.4 omega_phi wide around the roll frequency omega_phi).
 
     Raises
     ------
@@ -388,7 +395,7 @@ class HeadingObserver:
     # ------------------------------------------------------------------ the design
     @property
     def wave_frequency(self) -> float:
-        """w0, rad/s: ``peak_frequency`` or |omega_e| of the sea's peak frequency on the course."""
+        """w0, rad/s: ``peak_frequency`` or abs(omega_e) of the sea's peak frequency on the course."""
         if self.peak_frequency is not None:
             return self.peak_frequency
         return abs(float(encounter_frequency(self.ship, self.sea_state, self.course)))
