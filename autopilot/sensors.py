@@ -180,7 +180,9 @@ def expected_heeling_error(
         scenario=envs.Scenario.fixed(psi, 0.0),
         episode_duration=duration,
     )
-    env = envs.CourseKeepingVectorEnv(num_envs=episodes, **kw)
+    # the configuration was accepted, so its field was too (a field in the WMM's blackout zone only with
+    # allow_blackout, which a configuration does not keep)
+    env = envs.CourseKeepingVectorEnv(num_envs=episodes, allow_blackout=True, **kw)
     try:
         policy = controller.policy(rudder_limit=cfg.rudder_limit, dt=cfg.dt)
         obs, info = env.reset(seed=seed)
