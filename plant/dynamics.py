@@ -659,15 +659,7 @@ def step(
     d1 = _clip(target, d0 - batch.rate_step, d0 + batch.rate_step)
     if batch.lag_index.size:
         d1 = _lagged_gear(batch, d0, target, d1)
-    f_const = np.zeros((n, 3))
-    if forcing is not None:
-        f_const[:] = np.array(forcing).T
-    z_re = z_im = None
-    if waves is not None:
-        f_const[:, 0] += waves.weather_helm
-        t = np.asarray(time, dtype=np.float64)
-        z = seaway.phasor_at(waves.frequency, waves.phase, t[:, None] if t.ndim == 1 else t)
-        z_re, z_im = z.real.copy(), z.imag.copy()
+    f_const, z_re, z_im = _forcing_inputs(n, forcing, waves, time)
     x = np.array([state[k] for k in STATE_FIELDS], dtype=np.float64).T  # (n, 7)
     for g in batch._groups:
         idx = g.rows
@@ -752,17 +744,24 @@ def accelerations(batch: ShipBatch, state: ShipState, forcing: Forcing | None = 
     (N, 3) array
         r', p', q', rad/s^2.
     """
-    n = batch.n
     x = np.array([state[k] for k in STATE_FIELDS], dtype=np.float64).T
-    f_const = np.zeros((n, 3)) if forcing is None else np.array(forcing, dtype=np.float64).T
-    z_re = z_im = None
-    if waves is not None:
-        f_const = f_const.copy()
-        f_const[:, 0] += waves.weather_helm
-        t = np.asarray(time, dtype=np.float64)
-        z = seaway.phasor_at(waves.frequency, waves.phase, t[:, None] if t.ndim == 1 else t)
-        z_re, z_im = z.real, z.imag
+    f_const, z_re, z_im = _forcing_inputs(batch.n, forcing, waves, time)
     return _accelerations(batch, x, np.asarray(state.rudder, dtype=np.float64), f_const, waves, z_re, z_im)
+
+
+def _forcing_inputs(n: int, forcing: Forcing | None, waves: object | None, time: ArrayLike
+                    ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
+    """The constant forcing (n, 3), the weather helm of ``waves`` added, and the waves' phasors at
+    ``time`` as real and imaginary parts (n, M) (None without waves), new arrays."""
+    f_const = np.zeros((n, 3))
+    if forcing is not None:
+        f_const[:] = np.array(forcing, dtype=np.float64).T
+    if waves is None:
+        return f_const, None, None
+    f_const[:, 0] += waves.weather_helm
+    t = np.asarray(time, dtype=np.float64)
+    z = seaway.phasor_at(waves.frequency, waves.phase, t[:, None] if t.ndim == 1 else t)
+    return f_const, z.real.copy(), z.imag.copy()
 
 
 def _accelerations(batch: ShipBatch, x: FloatArray, rudder: FloatArray, f_const: FloatArray,
