@@ -9,6 +9,7 @@ formulas in envs.cosim's docstring. The parallel build must equal the serial one
 import copy
 import dataclasses
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -96,7 +97,7 @@ def test_one_step_equals_the_numpy_composition(name):
     sim = CoSim(cfg, n)
     rngs = [np.random.default_rng(100 + i) for i in range(n)]
     sim.reset(np.arange(n), rngs)
-    _random_state(sim, np.random.default_rng(hash(name) % 2**32))
+    _random_state(sim, np.random.default_rng(zlib.crc32(name.encode())))
     before = sim.ship
     time0 = sim.time.copy()
     last = np.array(sim._memory)
@@ -110,7 +111,10 @@ def test_one_step_equals_the_numpy_composition(name):
     expected = plant.step(sim.batch, before, np.clip(action, -1.0, 1.0) * limit, waves=sim.response,
                           time=time0)
     for field, a, b in zip(plant.ShipState._fields, sim.ship, expected, strict=True):
-        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15, err_msg=field)
+        # the accelerations are sums that nearly cancel, evaluated from the phasors at t + dt (the
+        # simulation's are computed afresh, plant.step's rotated): rounding relative to their terms
+        atol = 1e-12 * np.abs(b).max() if field.endswith("acceleration") else 1e-15
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=atol, err_msg=field)
     # the phasors advanced to the new time
     theta = sim.response.frequency * sim.time[:, None] + sim.response.phase
     np.testing.assert_allclose(sim._z_re, np.cos(theta), rtol=0, atol=1e-12)
