@@ -8,7 +8,8 @@ Prints steps per second (sub-environment steps: num_envs x vector steps) of
 - the vector environment through ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``
   at 1, 64, 1024 and 4096 ships beside CartPole's ``CartPoleVectorEnv`` at the same sizes;
 
-and the ratio ours / CartPole's (targets: >= 0.3 for the single env and for the vector env at 1024).
+and the ratio ours / CartPole's (targets: >= 0.5 for the single env; >= 0.3 for the vector env at
+1024 ships on an idle machine, >= 0.2 with one competing busy process).
 Actions are drawn beforehand; episodes (and CartPole's terminations) autoreset as in training.
 
 On a shared machine the rates drift while it runs; ``--repeats R`` measures each pair R times,
@@ -20,10 +21,15 @@ burst of load on one side does not decide the ratio.
 (target: within 1.5 x), and the adapter's step with the per-step scan of the infos that SB3's
 algorithms make (``info.get("episode")`` for every sub-environment).
 
+``--large`` instead times large batches (:func:`time_large_batches`): a reset of all ships of a
+vector env of 4,096 and of 65,536 ships (target: under 0.5 s at 65,536) beside CartPoleVectorEnv's,
+and a step's cost per ship at both sizes (target: no worse at 65,536 than at 4,096).
+
 ``--load K`` runs K CPU-bound busy processes during the measurement (each a spinning Python loop,
 as a learner beside the environments keeps a core busy) and says so in the output.
 
-Usage: ``python benchmarks/throughput.py [--seconds 1.0] [--repeats 1] [--load K] [--sb3 [--ships 1024]]``
+Usage: ``python benchmarks/throughput.py [--seconds 1.0] [--repeats 1] [--load K]
+[--sb3 [--ships 1024] | --large]``
 """
 
 from __future__ import annotations
@@ -122,6 +128,49 @@ def time_sb3_adapter(num_envs: int = 1024, seconds: float = 1.0, repeats: int = 
     return {name: float(np.median(t)) for name, t in times.items()}
 
 
+def time_large_batches(sizes: tuple[int, ...] = (4096, 65536), seconds: float = 1.0,
+                       repeats: int = 3) -> list[dict[str, float]]:
+    """Reset and step times of large vector environments beside CartPoleVectorEnv's.
+
+    Parameters
+    ----------
+    sizes : tuple of int
+        Numbers of ships.
+    seconds : float
+        Stepping time per size, s.
+    repeats : int
+        Resets timed per size (the median is kept).
+
+    Returns
+    -------
+    list of dict
+        Per size: ``ships``, ``reset`` and ``cart_reset`` (s, a reset of every sub-environment with
+        a seed), ``step_per_ship`` and ``cart_step_per_ship`` (s).
+    """
+    rng = np.random.default_rng(0)
+    out = []
+    for n in sizes:
+        ours = gym.make_vec(envs.ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
+        cart = gym.make_vec("CartPole-v1", num_envs=n, vectorization_mode="vector_entry_point")
+        resets = {}
+        for name, env in (("reset", ours), ("cart_reset", cart)):
+            env.reset(seed=0)  # the first reset compiles or allocates
+            times = []
+            for k in range(repeats):
+                start = time.perf_counter()
+                env.reset(seed=k + 1)
+                times.append(time.perf_counter() - start)
+            resets[name] = float(np.median(times))
+        a_ours = [rng.uniform(-1, 1, (n, 1)).astype(np.float32) for _ in range(4)]
+        a_cart = [rng.integers(0, 2, n) for _ in range(4)]
+        step = 1.0 / _rate_vector(ours, a_ours, seconds)
+        cart_step = 1.0 / _rate_vector(cart, a_cart, seconds)
+        out.append({"ships": n, **resets, "step_per_ship": step, "cart_step_per_ship": cart_step})
+        ours.close()
+        cart.close()
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=1.0, help="measuring time per case, s")
@@ -130,6 +179,8 @@ def main() -> None:
     parser.add_argument("--sb3", action="store_true",
                         help="time envs.SB3VecEnv.step beside the native vector env's step (only)")
     parser.add_argument("--ships", type=int, default=1024, help="ships of the --sb3 measurement")
+    parser.add_argument("--large", action="store_true",
+                        help="time resets and steps of 4,096 and 65,536 ships (only)")
     parser.add_argument("--load", type=int, default=0, metavar="K",
                         help="run K CPU-bound busy processes during the measurement (a learner's load)")
     args = parser.parse_args()
@@ -179,6 +230,17 @@ def _measure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
               f"{1e3 * t['sb3']:.3f} ms/step ({t['sb3'] / t['native']:.2f} x native; target <= 1.5 x); "
               f"with SB3's info scan {1e3 * t['sb3_scan']:.3f} ms/step ({t['sb3_scan'] / t['native']:.2f} x)")
         return
+    if args.large:
+        rows = time_large_batches(seconds=args.seconds, repeats=max(3, args.repeats))
+        print(f"{'ships':>6s} {'reset s':>8s} {'Cart reset s':>12s} {'us/ship-step':>13s} {'Cart us':>8s}")
+        for r in rows:
+            print(f"{r['ships']:6d} {r['reset']:8.3f} {r['cart_reset']:12.4f} "
+                  f"{1e6 * r['step_per_ship']:13.3f} {1e6 * r['cart_step_per_ship']:8.4f}")
+        first, last = rows[0], rows[-1]
+        ratio = last["step_per_ship"] / first["step_per_ship"]
+        print(f"per-ship step cost at {last['ships']} / at {first['ships']}: {ratio:.2f} (target <= 1); "
+              f"reset of {last['ships']}: {last['reset']:.3f} s (target < 0.5 s)")
+        return
 
     def pair(rate, ours, a_ours, cart, a_cart):
         r = [(rate(ours, a_ours, args.seconds), rate(cart, a_cart, args.seconds))
@@ -213,7 +275,8 @@ def _measure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
           f"{'us/step ours':>13s} {'us/step Cart':>13s} {'ratio':>6s}")
     for name, n, a, b in rows:
         print(f"{name:34s} {n:5d} {a:19,.0f} {b:17,.0f} {1e6 * n / a:13.1f} {1e6 * n / b:13.1f} {a / b:6.3f}")
-    print("targets: single env ratio >= 0.3; vector env at N = 1024 ratio >= 0.3")
+    print("targets: single env ratio >= 0.5; vector env at N = 1024 ratio >= 0.3 idle, >= 0.2 with one "
+          "busy process")
 
 
 if __name__ == "__main__":

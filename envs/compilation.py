@@ -32,6 +32,7 @@ import inspect
 import os
 import stat
 import tempfile
+import types
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -157,6 +158,56 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
             numba.config.CACHE_DIR = saved
 
     return decorate
+
+
+def with_globals(func: Callable[..., Any], **names: Any) -> Callable[..., Any]:
+    """``func`` with some of the global names its code reads bound to other objects.
+
+    numba compiles a function's calls of the functions it finds among its globals; a formula
+    written for numpy and numbers alike that calls another such formula is compiled from its own
+    source by binding that name to the other formula's compiled dispatcher.
+
+    Parameters
+    ----------
+    func : callable
+        A plain Python function.
+    **names
+        Global name -> the object it stands for in the copy.
+
+    Returns
+    -------
+    callable
+        A new function with ``func``'s code, name, defaults and documentation.
+    """
+    clone = types.FunctionType(func.__code__, {**func.__globals__, **names}, func.__name__, func.__defaults__,
+                               func.__closure__)
+    clone.__qualname__ = func.__qualname__
+    clone.__doc__ = func.__doc__
+    clone.__module__ = func.__module__
+    return clone
+
+
+def renamed(func: Callable[..., Any], suffix: str) -> Callable[..., Any]:
+    """``func`` under another name: numba caches a compiled function by its qualified name, so a
+    second build of one function (the parallel build of a driver) needs a name of its own.
+
+    Parameters
+    ----------
+    func : callable
+        A plain Python function.
+    suffix : str
+        Appended to its name and qualified name.
+
+    Returns
+    -------
+    callable
+        A new function with ``func``'s code, globals, defaults and documentation.
+    """
+    clone = types.FunctionType(func.__code__, func.__globals__, func.__name__ + suffix, func.__defaults__,
+                               func.__closure__)
+    clone.__qualname__ = func.__qualname__ + suffix
+    clone.__doc__ = func.__doc__
+    return clone
 
 
 def cache_status() -> dict[str, str]:

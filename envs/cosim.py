@@ -13,7 +13,8 @@ The step runs compiled (envs/kernel.py: one loop over the ships, in numba's thre
 batches) with plant's own substep matrices, wave gains and nonlinear accelerations and compass/'s
 component formulas; an accelerometer's angles come from compass.sensors.inclinometer_model.
 tests/envs/test_kernel.py checks the compiled step against those numpy functions. This module keeps
-the per-episode parameters, the state arrays and the Generators, and draws the episodes at the resets.
+the per-episode parameters, the state arrays and the ships' random streams, and draws the episodes at the
+resets.
 
 Heading reference. The heading the policy steers by is the compass (magnetic) heading plus
 the field's known declination D, zeta_c + D, referenced to true north like the ordered
@@ -42,13 +43,14 @@ delta(t + dt); for a gear without rate limit or lag the command held over the st
 step where the error crosses +-pi (the ship 180 deg off course) e is integrated along its
 continuous continuation, which overstates that step's cost by at most 2 pi |d psi| dt.
 
-Random numbers. Each ship (sub-environment) owns a numpy Generator. At its reset it draws, in
-this order: the scenario (3 uniforms), the randomisation (8 uniforms) and its wave components
-(plant.waves.sample_waves_per_ship: the draws of a one-ship plant.sample_waves); then each
-reading (the reset's and every step's) draws 6 standard normals from it (magnetometer x, y, z,
-inclinometer roll and pitch, rate gyro), in the compiled step (numba's Generator methods are
-numpy's algorithms on the Generator's own bit generator: the numbers of rng.standard_normal(6)).
-So a ship's stream is the same whether it is stepped alone or in a batch of any size.
+Random numbers. Each ship (sub-environment) has its own counter-based stream (envs.streams:
+Philox4x64-10 keyed by the ship's seed, counted by episode and reading). At its reset it takes the
+episode's uniforms, in this order: the scenario (3), the randomisation (8) and its wave components
+(2 M: plant.waves_from_uniforms); each reading (the reset's and every step's) takes 6 standard
+normals (magnetometer x, y, z, inclinometer roll and pitch, rate gyro), drawn in the compiled step.
+A number depends only on the seed, the episode and its place in the episode, so a ship's stream is
+the same whether it is stepped alone or in a batch of any size, and a reset of many ships costs
+no generator objects.
 """
 
 from __future__ import annotations
@@ -57,8 +59,8 @@ import math
 import os
 from collections.abc import Sequence
 from dataclasses import replace
+from numbers import Integral
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -67,10 +69,10 @@ from compass.frames import wrap_angle
 from compass.readings import upright_level
 from compass.sensors import inclinometer_model
 from plant.dynamics import nonlinear_coefficients
-from plant.waves import sample_waves_per_ship
 
-from . import kernel, threads
+from . import kernel, streams, threads
 from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
+from .episode_sea import EpisodeSeas
 
 PARALLEL_MIN = threads.PARALLEL_MIN
 """Ships from which a step may run on numba's threads (envs.threads: the choice is timed as it runs)."""
@@ -99,6 +101,9 @@ INFO_KEYS = (
 
 OBS_SIZE = 6
 """Observation length: error, rate, rudder, sin, cos, roll."""
+
+EPISODE_UNIFORMS = 11
+"""Uniforms an episode takes before its waves' 2 M: the scenario's 3, then the randomisation's 8."""
 
 
 _REWARD = kernel.INFO_FIELDS.index("reward")
@@ -184,7 +189,6 @@ class CoSim:
         # The compiled step covers every ship; an accelerometer's angles come from compass.sensors
         # between the hull and the sensing (_step_split).
         self._accelerometer = c.inclinometer is not None and c.inclinometer.is_accelerometer
-        self._one = n == 1
         self._use_threads()
         self._randomised_magnetism = c.randomise.randomises_deviation
         self._randomised_sea = c.randomise.randomises_sea
@@ -201,9 +205,8 @@ class CoSim:
         self.steps = np.zeros(n, dtype=np.int64)
         self.ordered_course = np.zeros(n)
         m = c.wave_components
-        calm = plant.sample_waves(plant.SeaState.calm(), self.batch, np.random.default_rng(0), m)
-        self.waves = calm
-        self.response = plant.wave_response(self.batch, calm)
+        self._episode_seas = EpisodeSeas(self.batch)
+        self.response = _calm_response(n, m, c.dt / float(self.batch.substeps[0]))  # until the first reset
         r = self.response
         # the phasors at the next step's start, advanced by the compiled step
         self._z_re, self._z_im = np.ones((n, m)), np.zeros((n, m))
@@ -215,12 +218,14 @@ class CoSim:
             mm, pp = c.magnetism.poisson_terms
             self._poisson[:] = np.concatenate((mm, pp))
         self._given = np.zeros((4, n if self._accelerometer else 1))
-        # The step's standard normals (kernel.N_NOISE per ship, drawn in the compiled step from each ship's
-        # Generator), and the ships about to be reset (they draw none).
+        # The step's standard normals (kernel.N_NOISE per ship, drawn in the compiled step), and each
+        # ship's stream (envs.streams): its key (the seed's low and high words), its episodes since the
+        # seed and its readings since the episode's reset; keyed says which ships have a seed yet.
         self._noise = np.zeros((n, NOISE_CHANNELS))
-        self._no_skip = np.zeros(n, dtype=np.bool_)
-        self._rngs: list[np.random.Generator | None] = [None] * n  # as in the typed list (and kept alive)
-        self._typed_rngs: numba.typed.List | None = None
+        self._keys = np.zeros((2, n), dtype=np.uint64)
+        self._episodes = np.zeros(n, dtype=np.uint64)
+        self._readings = np.zeros(n, dtype=np.uint64)
+        self._keyed = np.zeros(n, dtype=np.bool_)
         self._uniform, self._k = True, 0
         self._all = np.arange(n)
         # the compiled functions take the NamedTuples as plain tuples (fast to pass: see kernel)
@@ -234,31 +239,14 @@ class CoSim:
         self._choice = threads.ThreadChoice(n)
         if _forked:
             self._choice.leave()
+        # the compiled drivers cut the batch into this many spans (the serial build runs them in turn)
         self._chunks = self._choice.threads if self._choice.possible else 1
-        # ships bounds[c] .. bounds[c + 1] - 1 form chunk c of the compiled drivers (the serial build runs
-        # the same chunks one after the other)
-        self._bounds = np.array([c * n // self._chunks for c in range(self._chunks + 1)], dtype=np.int64)
 
-    def _leave_threads(self) -> None:
-        """Step serially from now on (a simulation inherited by a forked process)."""
-        self._use_threads()
-        if self._typed_rngs is not None:  # the chunks changed: new typed lists
-            self._typed_rngs = None
-            self._take_generators(range(self.n), self._rngs)
-
-    # Pickling and copying (gymnasium users deep-copy environments): numba's typed lists cannot be
-    # pickled, so the Generators travel as the plain list and the typed lists are made again.
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        del state["_typed_rngs"]
-        return state
-
+    # Pickling and copying (gymnasium users deep-copy environments): the copy times its own choice of
+    # threads (the original's timings belong to its process).
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._typed_rngs = None
         self._use_threads()
-        if self._rngs[0] is not None:  # reset before: every ship has its Generator
-            self._take_generators(range(self.n), self._rngs)
 
     @property
     def ship(self) -> plant.ShipState:
@@ -269,20 +257,42 @@ class CoSim:
                           pitch_acceleration=acc[:, 2])
 
     # -- random numbers --------------------------------------------------------------------------------
-    def _take_generators(self, rows: Sequence[int], rngs: Sequence[np.random.Generator]) -> None:
-        """Hand ships ``rows``' Generators to the compiled step: numba typed lists, one per chunk of ships
-        (kernel._draw_span), ship i's at [c][i - bounds[c]]."""
-        if self._typed_rngs is None:  # the first reset resets every ship
-            self._rngs = [rngs[i] for i in range(self.n)]
-            b = self._bounds
-            self._typed_rngs = numba.typed.List([numba.typed.List(self._rngs[b[c]:b[c + 1]])
-                                                 for c in range(self._chunks)])
-            return
-        for i in rows:
-            if rngs[i] is not self._rngs[i]:
-                self._rngs[i] = rngs[i]
-                c = int(np.searchsorted(self._bounds, i, side="right")) - 1
-                self._typed_rngs[c][i - int(self._bounds[c])] = rngs[i]
+    def _seed(self, rows: NDArray[np.int64], seeds: int | Sequence[int | None] | None) -> None:
+        """Key the streams of ships ``rows`` for the episodes they start (envs.streams).
+
+        A ship given a seed s is keyed by s and starts its episode 0; a ship given None starts its
+        next episode, or, never seeded, is keyed by fresh entropy (the ships seeded together so by
+        consecutive values). ``seeds``: None (None for all), an int s (ship i gets s + i) or a
+        sequence indexed by ship of ints or None. Nothing changes if a seed is refused.
+        """
+        if seeds is None:
+            given = np.zeros(len(rows), dtype=np.bool_)
+        elif isinstance(seeds, Integral) and not isinstance(seeds, bool):
+            first = streams.check_seed("seed", seeds)
+            given = np.ones(len(rows), dtype=np.bool_)
+            keys = streams.consecutive_keys(first, rows)
+        else:
+            if isinstance(seeds, str | bytes) or not isinstance(seeds, Sequence) or len(seeds) != self.n:
+                raise TypeError(f"seeds must be None, an int or a sequence of {self.n} ints or None, "
+                                f"got {type(seeds).__name__}")
+            chosen = [seeds[i] for i in rows]
+            given = np.array([v is not None for v in chosen], dtype=np.bool_)
+            keys = np.zeros((2, len(rows)), dtype=np.uint64)
+            for j in np.flatnonzero(given):
+                keys[:, j] = streams.consecutive_keys(streams.check_seed(f"seeds[{rows[j]}]", chosen[j]),
+                                                      np.zeros(1, dtype=np.int64))[:, 0]
+        if given.any():
+            self._keys[:, rows[given]] = keys[:, given]
+        started = rows[given]
+        continuing = rows[~given & self._keyed[rows]]
+        fresh = rows[~given & ~self._keyed[rows]]
+        if fresh.size:
+            self._keys[:, fresh] = streams.consecutive_keys(streams.fresh_seed(), np.arange(fresh.size))
+        self._episodes[continuing] += np.uint64(1)
+        self._episodes[started] = 0
+        self._episodes[fresh] = 0
+        self._keyed[rows] = True
+        self._readings[rows] = 0
 
     def _to_arrays(self) -> None:
         """Leave the uniform bookkeeping: per-ship step counts from here on."""
@@ -291,43 +301,41 @@ class CoSim:
             self._uniform = False
 
     # -- episodes --------------------------------------------------------------------------------------
-    def reset(self, rows: NDArray[np.intp], rngs: Sequence[np.random.Generator]) -> StepOutput:
-        """Start a new episode for the ships ``rows`` (sorted indices), each with its own Generator.
+    def reset(self, rows: NDArray[np.intp], seeds: int | Sequence[int | None] | None = None) -> StepOutput:
+        """Start a new episode for the ships ``rows`` (sorted indices).
 
-        ``rngs[i]`` is ship i's Generator (indexed by ship). Returns the first observations, zero
-        costs and the infos of the reset ships (leading axis len(rows)).
+        ``seeds``: None (each ship starts its stream's next episode; a ship never seeded is seeded
+        from fresh entropy), an int s (ship i is seeded s + i) or a sequence indexed by ship of ints
+        (0 <= s < 2**128) or None. Returns the first observations, zero costs and the infos of the
+        reset ships (leading axis len(rows)).
         """
         if self._choice.possible and _forked:
-            self._leave_threads()
+            self._use_threads()
         c = self.config
         sc, rand = c.scenario, c.randomise
         rows = np.asarray(rows, dtype=np.int64)
         k = len(rows)
+        self._seed(rows, seeds)
         if k != self.n:
             self._to_arrays()
-        self._take_generators(rows.tolist(), rngs)
-        heading0 = np.empty(k)
-        change = np.empty(k)
-        seas = []
-        own = [rngs[i] for i in rows]
-        for j, i in enumerate(rows):
-            rng = own[j]
-            u = rng.random(11)  # the scenario's 3 uniforms, then the randomisation's 8 (one call)
-            heading0[j] = sc.initial_heading[0] + (sc.initial_heading[1] - sc.initial_heading[0]) * u[0]
-            ch = sc.course_change[0] + (sc.course_change[1] - sc.course_change[0]) * u[1]
-            change[j] = -ch if sc.either_side and u[2] < 0.5 else ch
-            v = u[3:]
-            seas.append(replace(c.sea_state, **_drawn_sea(rand, v[5:])) if self._randomised_sea
-                        else c.sea_state)
-            if self._randomised_magnetism:
-                mm, pp = c.magnetism_for(rand.deviation * (2.0 * v[:5] - 1.0)).poisson_terms
+        u = np.empty((k, EPISODE_UNIFORMS + 2 * c.wave_components))
+        streams.episode_uniforms(self._keys, self._episodes, rows, u)
+        heading0 = sc.initial_heading[0] + (sc.initial_heading[1] - sc.initial_heading[0]) * u[:, 0]
+        ch = sc.course_change[0] + (sc.course_change[1] - sc.course_change[0]) * u[:, 1]
+        change = np.where(u[:, 2] < 0.5, -ch, ch) if sc.either_side else ch
+        v = u[:, 3:EPISODE_UNIFORMS]  # the randomisation's: 5 deviation coefficients, then 3 of the sea
+        seas = ([replace(c.sea_state, **_drawn_sea(rand, v[j, 5:])) for j in range(k)] if self._randomised_sea
+                else c.sea_state)
+        if self._randomised_magnetism:
+            for j, i in enumerate(rows):
+                mm, pp = c.magnetism_for(rand.deviation * (2.0 * v[j, :5] - 1.0)).poisson_terms
                 self._poisson[i] = (*mm, *pp)
         heading0 = wrap_angle(heading0)
         course = wrap_angle(heading0 + change)
-        batch = self.batch if k == self.n else plant.ShipBatch.from_ship(c.ship, k, self.dt)
-        waves = sample_waves_per_ship(seas, batch, own, c.wave_components, course)
-        self.waves.assign(rows, waves)
-        self.response.assign(rows, plant.wave_response(batch, waves))
+        # the waves (plant.waves_from_uniforms, then plant.wave_response, compiled) and their phasors at t = 0
+        self._episode_seas.draw(rows, seas if self._randomised_sea else [seas] * k, course,
+                                u[:, EPISODE_UNIFORMS:], self.response, self._z_re, self._z_im, self._choice,
+                                self._chunks)
         self._state[:, rows] = self._rest[:, None]
         self._state[0, rows] = heading0
         self.time[rows] = 0.0
@@ -335,8 +343,7 @@ class CoSim:
             self._uniform, self._k = True, 0
         self.steps[rows] = 0
         self.ordered_course[rows] = course
-        self._anchor_phases(rows)
-        return self._sense(rows, None, stepping=False)
+        return self._sense(rows, stepping=False)
 
     def _anchor_phases(self, rows: NDArray[np.intp]) -> None:
         """The phasors of ships ``rows`` at their present time, evaluated exactly."""
@@ -346,27 +353,18 @@ class CoSim:
         self._z_im[rows] = np.sin(theta)
 
     # -- stepping --------------------------------------------------------------------------------------
-    def step(self, action: NDArray[np.float64], rngs: Sequence[np.random.Generator],
-             skip: NDArray[np.bool_] | None = None) -> StepOutput:
-        """Advance every ship by dt with rudder commands ``action`` (fractions of the limit, float64 (N,)).
-
-        ``rngs``: the ships' Generators, those of their last reset (for one ship it may have been replaced
-        since: the environment's np_random can be). Ships flagged in ``skip`` are about to be reset by
-        the caller: they are stepped (their results are discarded) but draw no random numbers.
-        """
+    def step(self, action: NDArray[np.float64]) -> StepOutput:
+        """Advance every ship by dt with rudder commands ``action`` (fractions of the limit, float64 (N,))."""
         if self._choice.possible and _forked:
-            self._leave_threads()
-        if self._one and rngs[0] is not self._rngs[0]:
-            self._take_generators((0,), rngs)
-        skip = self._no_skip if skip is None else skip
+            self._use_threads()
         if self._accelerometer:
-            out = self._step_split(action, skip)
+            out = self._step_split(action)
         else:
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
             matrix = np.empty((len(kernel.INFO_FIELDS), self.n))
             threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, self._all, action,
-                        self._state, self._new, self._hull_t, self._gear_t, self._sea, self._typed_rngs,
-                        self._bounds, skip, self._noise, *self._sense_args, obs, matrix)
+                        self._state, self._new, self._hull_t, self._gear_t, self._sea, self._keys,
+                        self._episodes, self._readings, self._noise, *self._sense_args, obs, matrix)
             self._swap()
             out = StepOutput(obs, matrix)
         if self._uniform:
@@ -385,13 +383,13 @@ class CoSim:
         self._state, self._new = self._new, self._state
         self._state[8:] = 0.0  # the accelerations are not kept by the compiled step: see the ship property
 
-    def _step_split(self, action: NDArray[np.float64], skip: NDArray[np.bool_]) -> StepOutput:
+    def _step_split(self, action: NDArray[np.float64]) -> StepOutput:
         """A step whose sensing needs the accelerations (an accelerometer): the compiled gear, hull and
         clock, then compass.sensors for the inclinometer, then the compiled sensing."""
         threads.run(kernel.step_hull_parallel, kernel.step_hull, self._choice, self._chunks, action,
                     self._state, self._new, self._hull_t, self._gear_t, self._sea, self.time)
         self._swap()
-        return self._sense(None, skip, stepping=True)
+        return self._sense(None, stepping=True)
 
     @property
     def common_steps(self) -> int | None:
@@ -404,15 +402,13 @@ class CoSim:
             return np.full(self.n, self._k >= max_steps)
         return self.steps >= max_steps
 
-    def _sense(self, rows: NDArray[np.int64] | None, skip: NDArray[np.bool_] | None,
-               stepping: bool) -> StepOutput:
+    def _sense(self, rows: NDArray[np.int64] | None, stepping: bool) -> StepOutput:
         """Noise, sensors, observation, cost and info of all ships (``rows`` None) or of ships ``rows``."""
         if rows is None:
             rows = self._all
-        skip = self._no_skip if skip is None else skip
         k = len(rows)
-        threads.run(kernel.draw_parallel, kernel.draw, self._choice, self._chunks, rows, self._typed_rngs,
-                    self._bounds, skip, self._noise, timing=False)
+        threads.run(kernel.draw_parallel, kernel.draw, self._choice, self._chunks, rows, self._keys,
+                    self._episodes, self._readings, self._noise, timing=False)
         if self._accelerometer:
             self._inclinometer_angles(rows)
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
@@ -436,6 +432,13 @@ class CoSim:
         g = self._given
         g[0, rows], g[1, rows] = inclinometer_model(sensor, s.roll, s.pitch, w, motion)
         g[2, rows], g[3, rows] = inclinometer_model(sensor, s.roll, s.pitch, None, motion)
+
+
+def _calm_response(n: int, m: int, substep: float) -> plant.WaveResponse:
+    """The wave response of a calm sea for n ships of m components (zero weights and gains)."""
+    zeros = np.zeros((n, m))
+    return plant.WaveResponse(zeros, zeros.copy(), np.zeros((n, 3, m)), np.zeros(n), np.full(n, substep),
+                              np.zeros((n, 7, m)), np.zeros((n, 7, m)), np.ones((n, m)), zeros.copy())
 
 
 def _parameters(c: CourseKeepingConfig) -> tuple[kernel.Sensing, kernel.Switches]:

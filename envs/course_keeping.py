@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from .config import CourseKeepingConfig
 from .cosim import CoSim
+from .streams import check_seed
 
 RENDER_MODES = ("human", "rgb_array")
 
@@ -136,8 +137,11 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     The heading is drawn uniformly from ``scenario.initial_heading`` and the ordered course is that
     heading plus a change drawn from ``scenario.course_change``; the rate of turn, the rudder, the
     roll and the pitch start at zero. The waves' phases and frequencies, and with ``randomise`` the
-    deviation card and the sea state, are drawn anew each episode from the environment's
-    Generator.
+    deviation card and the sea state, are drawn anew each episode from the environment's random
+    stream: counter-based (envs.streams, Philox4x64-10), keyed by the seed of ``reset(seed=s)``
+    and counted by episode, so each later ``reset()`` starts the next episode of that seed's
+    stream, and a never-seeded environment is seeded from the operating system's entropy. The
+    simulation does not draw from ``np_random`` (gymnasium's Generator stays the user's).
 
     ## Episode End
 
@@ -217,9 +221,12 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[NDArray[np.float32], dict[str, float]]:
-        """Start an episode; ``seed`` seeds the environment's Generator (``options`` unused)."""
+        """Start an episode; ``seed`` (an integer 0 <= s < 2**128) seeds the environment's random stream
+        and gymnasium's ``np_random`` (``options`` unused)."""
+        if seed is not None:
+            check_seed("seed", seed)
         super().reset(seed=seed)
-        out = self._sim.reset(self._rows, (self.np_random,))
+        out = self._sim.reset(self._rows, seed)
         self._started = True
         info = out.floats  # one ship: the info as Python floats (a new dict)
         self._last_info = info
@@ -238,7 +245,7 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         a = a.reshape(1)
         if not math.isfinite(a[0]):
             raise ValueError(f"action must be finite, got {action!r}")
-        out = self._sim.step(a, (self.np_random,))
+        out = self._sim.step(a)
         info = out.floats  # one ship: the info as Python floats (a new dict)
         self._last_info = info
         reward = -(info["cost_error"] + info["cost_rudder"])

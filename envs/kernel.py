@@ -14,7 +14,8 @@ What it runs, per ship (the data path of the co-simulation):
   phasors advanced by their rotation, and for a ship with a Norrbin term or quadratic roll damping
   the predictor and corrector of plant.step with plant.seaway's accelerations (compiled from
   their source);
-- the noise (:func:`_draw_span`): six standard normals from the ship's own numpy Generator;
+- the noise (:func:`_draw_span`): six standard normals from the ship's own counter-based stream
+  (envs.streams: Philox4x64 keyed by its seed, counted by episode and reading);
 - the compass (:func:`sense_ship`): the inclinometer (bias and noise; an accelerometer's angles come
   precomputed by compass.sensors), the earth's field in body axes and Poisson's equations
   (compass.frames.ned_to_body_xyz, compass.magnetism.poisson_xyz, compiled from their own source),
@@ -56,7 +57,6 @@ processes load it in a fraction of a second.
 from __future__ import annotations
 
 import math
-import types
 from typing import NamedTuple
 
 import numba
@@ -67,7 +67,7 @@ from compass.magnetism import poisson_xyz, remove_magnetism_xyz
 from plant import ShipState, seaway
 from plant.dynamics import SUBSTEP_INPUTS, lagged_rudder_end
 
-from . import compilation
+from . import compilation, streams
 from .config import NOISE_CHANNELS
 
 # error_model numpy: a float division by zero gives inf or nan (as numpy) instead of a Python check.
@@ -83,6 +83,8 @@ _remove = _inline(remove_magnetism_xyz)
 _norrbin = _inline(seaway.norrbin_acceleration)
 _roll_quadratic = _inline(seaway.roll_quadratic_acceleration)
 _lagged_end = _inline(lagged_rudder_end)
+_reading_normals = streams.reading_normals
+_ONE = np.uint64(1)
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -540,33 +542,14 @@ def _hull_at(i, action, state, new, hull, gear, sea, time):
 
 # The loops, over a span [lo, hi) of ships. Each compiles once, with the per-ship functions inlined.
 @_jit
-def _draw_span(lo, hi, rows, rngs, bounds, skip, noise):
+def _draw_span(lo, hi, rows, keys, episodes, readings, noise):
     """The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,
-    inclinometer roll, pitch, rate gyro), from each ship's own Generator; zeros for a ship flagged in
-    ``skip`` (about to be reset: it draws nothing).
-
-    ``rngs``: a list of lists of Generators, ship i's Generator at rngs[c][i - bounds[c]] for the chunk
-    c with bounds[c] <= i < bounds[c + 1] (a thread then touches its own lists only: their reference
-    counts would otherwise be contended). numba's Generator methods are numpy's algorithms on the
-    Generator's own bit generator (its state advances as numpy's would), so these are the numbers
-    ``rng.standard_normal(6)`` gives.
-    """
-    c = 0
-    chunk = rngs[0]
+    inclinometer roll, pitch, rate gyro), from each ship's stream (envs.streams: its key, episode and
+    reading count, which then advances by one)."""
     for j in range(lo, hi):
         i = rows[j]
-        if skip[i]:
-            for k in range(N_NOISE):
-                noise[j, k] = 0.0
-            continue
-        if not bounds[c] <= i < bounds[c + 1]:
-            c = 0
-            while bounds[c + 1] <= i:
-                c += 1
-            chunk = rngs[c]
-        rng = chunk[i - bounds[c]]
-        for k in range(N_NOISE):
-            noise[j, k] = rng.standard_normal()
+        _reading_normals(keys[0, i], keys[1, i], episodes[i], readings[i], noise, j)
+        readings[i] += _ONE
 
 
 @_inline
@@ -616,14 +599,14 @@ def _hull_span(lo, hi, action, state, new, hull, gear, sea, time):
 
 
 @_jit
-def _step_span(lo, hi, rows, action, state, new, hull, gear, sea, rngs, bounds, skip, noise, poisson,
-               given, ref, time, par, flag, memory, obs, info):
+def _step_span(lo, hi, rows, action, state, new, hull, gear, sea, keys, episodes, readings, noise,
+               poisson, given, ref, time, par, flag, memory, obs, info):
     """One whole step of ships lo..hi - 1 (``rows`` = 0 .. N - 1): gear, hull and waves (the state at
     t + dt into ``new``), clock; then their noise, compass, cost, observation and info."""
     s, nw, h, g, w = _ship(state), _ship(new), Hull(*hull), Gear(*gear), Seaway(*sea)
     for i in range(lo, hi):
         _hull_at(i, action, s, nw, h, g, w, time)
-    _draw_span(lo, hi, rows, rngs, bounds, skip, noise)
+    _draw_span(lo, hi, rows, keys, episodes, readings, noise)
     p, f, mem, inf = _named(par, flag, memory, info)
     stepping = p.dt > 0.0
     for j in range(lo, hi):
@@ -632,11 +615,11 @@ def _step_span(lo, hi, rows, action, state, new, hull, gear, sea, rngs, bounds, 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on
 # numba's threads (compiled with parallel=True; the ships are independent, so the numbers are the same).
-def _draw_chunks(chunks, rows, rngs, bounds, skip, noise):
+def _draw_chunks(chunks, rows, keys, episodes, readings, noise):
     """:func:`_draw_span` over the ships ``rows`` in ``chunks`` spans."""
     n = rows.shape[0]
     for c in numba.prange(chunks):
-        _draw_span(c * n // chunks, (c + 1) * n // chunks, rows, rngs, bounds, skip, noise)
+        _draw_span(c * n // chunks, (c + 1) * n // chunks, rows, keys, episodes, readings, noise)
 
 
 def _sense_chunks(chunks, rows, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info):
@@ -654,23 +637,13 @@ def _hull_chunks(chunks, action, state, new, hull, gear, sea, time):
         _hull_span(c * n // chunks, (c + 1) * n // chunks, action, state, new, hull, gear, sea, time)
 
 
-def _step_chunks(chunks, rows, action, state, new, hull, gear, sea, rngs, bounds, skip, noise, poisson,
-                 given, ref, time, p, f, memory, obs, info):
+def _step_chunks(chunks, rows, action, state, new, hull, gear, sea, keys, episodes, readings, noise,
+                 poisson, given, ref, time, p, f, memory, obs, info):
     """:func:`_step_span` over all ships in ``chunks`` spans."""
     n = action.shape[0]
     for c in numba.prange(chunks):
-        _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, state, new, hull, gear, sea, rngs,
-                   bounds, skip, noise, poisson, given, ref, time, p, f, memory, obs, info)
-
-
-def _renamed(func, suffix):
-    """``func`` under another name: numba caches a compiled function by its qualified name, so the
-    parallel build of a driver needs a name of its own."""
-    clone = types.FunctionType(func.__code__, func.__globals__, func.__name__ + suffix, func.__defaults__,
-                               func.__closure__)
-    clone.__qualname__ = func.__qualname__ + suffix
-    clone.__doc__ = func.__doc__
-    return clone
+        _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, state, new, hull, gear, sea, keys,
+                   episodes, readings, noise, poisson, given, ref, time, p, f, memory, obs, info)
 
 
 draw = _jit(_draw_chunks)
@@ -678,10 +651,10 @@ sense = _jit(_sense_chunks)
 step_hull = _jit(_hull_chunks)
 step = _jit(_step_chunks)
 _parallel = compilation.njit(nogil=True, error_model="numpy", parallel=True)
-draw_parallel = _parallel(_renamed(_draw_chunks, "_parallel"))
-sense_parallel = _parallel(_renamed(_sense_chunks, "_parallel"))
-step_hull_parallel = _parallel(_renamed(_hull_chunks, "_parallel"))
-step_parallel = _parallel(_renamed(_step_chunks, "_parallel"))
+draw_parallel = _parallel(compilation.renamed(_draw_chunks, "_parallel"))
+sense_parallel = _parallel(compilation.renamed(_sense_chunks, "_parallel"))
+step_hull_parallel = _parallel(compilation.renamed(_hull_chunks, "_parallel"))
+step_parallel = _parallel(compilation.renamed(_step_chunks, "_parallel"))
 
 
 def hull_of(transition, substeps, cubic, quadratic) -> Hull:

@@ -1,11 +1,12 @@
 """CourseKeepingVectorEnv: N ships stepped together in numpy, on gymnasium's CartPoleVectorEnv pattern.
 
 The same batched co-simulation as the single environment (:mod:`envs.cosim`), at N =
-num_envs. Sub-environment i owns a numpy Generator: ``reset(seed=s)`` seeds it with s + i
-(gymnasium.utils.seeding.np_random, exactly as SyncVectorEnv seeds its sub-environments and
-as the single environment seeds itself), so this vector environment and
-``gymnasium.make_vec(..., vectorization_mode="sync")`` give bit-identical observations, rewards
-and info numbers for the same seed and actions, and num_envs = 1 equals the single environment.
+num_envs. Sub-environment i has its own random stream (envs.streams: counter-based, keyed by its
+seed): ``reset(seed=s)`` seeds it with s + i, exactly as SyncVectorEnv seeds its sub-environments,
+and a single environment seeded s + i draws the same numbers episode by episode, so this vector
+environment and ``gymnasium.make_vec(..., vectorization_mode="sync")`` give bit-identical
+observations, rewards and info numbers for the same seed and actions, and num_envs = 1 equals the
+single environment.
 
 Autoreset follows gymnasium 1.x's NEXT_STEP mode: after a sub-environment truncates, the next
 call of :meth:`step` resets it (ignoring its action) and returns its first observation with
@@ -20,7 +21,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from .config import CourseKeepingConfig
 from .cosim import INFO_KEYS, CoSim
 from .course_keeping import RENDER_MODES, check_render_mode, float_actions
+from .streams import SEED_LIMIT, check_seed
 
 
 class CourseKeepingVectorEnv(VectorEnv):
@@ -37,10 +38,11 @@ class CourseKeepingVectorEnv(VectorEnv):
 
     The vector form of ``lubberline/CourseKeeping-v0`` (:class:`envs.CourseKeepingEnv`), built on
     Gymnasium's CartPoleVectorEnv pattern: every sub-environment is one ship with its own compass,
-    waves and Generator, and all of them are stepped together in one compiled loop instead of one
+    waves and random stream, and all of them are stepped together in one compiled loop instead of one
     Python call per ship, with the same numbers as single environments.
-    Sub-environment i is seeded with s + i by ``reset(seed=s)`` (``gymnasium.utils.seeding``, as
-    SyncVectorEnv seeds its sub-environments), so this environment and
+    Sub-environment i is seeded with s + i by ``reset(seed=s)`` (as SyncVectorEnv seeds its
+    sub-environments; the streams are those of the single environment, envs.streams), so this
+    environment and
     ``gymnasium.make_vec(..., vectorization_mode="sync")`` give bit-identical observations, rewards
     and infos for the same seed and actions, and num_envs = 1 equals the single environment.
 
@@ -63,7 +65,7 @@ class CourseKeepingVectorEnv(VectorEnv):
 
     ## Starting State
 
-    As for the single environment, drawn per sub-environment from its own Generator.
+    As for the single environment, drawn per sub-environment from its own stream.
     ``reset(options={"reset_mask": mask})`` resets only the masked sub-environments (a bool array
     of shape (num_envs,)) and clears their pending autoreset.
 
@@ -85,7 +87,7 @@ class CourseKeepingVectorEnv(VectorEnv):
     * `render_mode`: None, "human" (sub-environment 0 in a window) or "rgb_array" (a tuple of one
       frame per sub-environment).
     * all keywords of the single environment (`ship`, `field`, `sea_state`, `randomise`, ...);
-      randomised quantities are drawn per sub-environment from its own Generator.
+      randomised quantities are drawn per sub-environment from its own stream.
 
     ```python
     import envs, gymnasium as gym
@@ -121,7 +123,6 @@ class CourseKeepingVectorEnv(VectorEnv):
         self.single_observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.config.dt)))
-        self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)
         self._all = np.arange(self.num_envs, dtype=np.intp)
         self._started = False
@@ -131,31 +132,30 @@ class CourseKeepingVectorEnv(VectorEnv):
         self._true.setflags(write=False)
 
     # -- seeding ---------------------------------------------------------------------------------------
-    def _seeds(self, seed: int | list[int | None] | None) -> list[int | None]:
+    def _check_seed(self, seed: int | list[int | None] | None) -> int | list[int | None] | None:
+        """``seed`` checked (envs.streams: integers 0 <= s < 2**128), before anything changes."""
         if seed is None:
-            return [None] * self.num_envs
+            return None
         if isinstance(seed, Integral) and not isinstance(seed, bool):
-            return [int(seed) + i for i in range(self.num_envs)]
+            if not 0 <= int(seed) <= SEED_LIMIT - self.num_envs:
+                raise ValueError(f"seed must be an integer from 0 to 2**128 - num_envs ({self.num_envs}: "
+                                 f"sub-environment i is seeded seed + i), got {seed}")
+            return int(seed)
         if isinstance(seed, list | tuple) and len(seed) == self.num_envs:
-            return list(seed)
+            return [None if s is None else check_seed(f"seed[{i}]", s) for i, s in enumerate(seed)]
         raise ValueError(f"seed must be None, an int or a list of {self.num_envs} ints or None, got {seed!r}")
-
-    def _generator(self, i: int, seed: int | None) -> np.random.Generator:
-        """Sub-environment i's Generator after a reset with ``seed`` (as gymnasium.Env.reset does)."""
-        if seed is not None or self._rngs[i] is None:
-            self._rngs[i] = seeding.np_random(seed)[0]
-        return self._rngs[i]
 
     # -- the API ---------------------------------------------------------------------------------------
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
               ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Reset all sub-environments, or those in ``options["reset_mask"]`` (a bool array (N,)).
 
-        ``seed``: None (continue each Generator; fresh entropy the first time), an int s
-        (sub-environment i gets s + i) or a list of N ints or None. Returns the full observation
-        batch; the infos hold the reset sub-environments (masks ``_key`` say which).
+        ``seed``: None (each sub-environment starts its stream's next episode; fresh entropy the first
+        time), an int s (sub-environment i gets s + i) or a list of N ints (0 <= s < 2**128) or None.
+        Returns the full observation batch; the infos hold the reset sub-environments (masks ``_key``
+        say which).
         """
-        seeds = self._seeds(seed)
+        seeds = self._check_seed(seed)
         if options is not None and not isinstance(options, dict):
             raise TypeError(f"options must be None or a dict (its key 'reset_mask' is read, others are "
                             f"ignored), got {options!r}")
@@ -177,10 +177,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         else:
             rows = self._all
             mask = self._true
-        rngs = self._rngs
-        for i in rows:
-            self._generator(int(i), seeds[i])
-        out = self._sim.reset(rows, rngs)
+        out = self._sim.reset(rows, seeds)
         self._prev_done[rows] = False
         self._started = True
         if len(rows) == self.num_envs:
@@ -224,7 +221,7 @@ class CourseKeepingVectorEnv(VectorEnv):
             a = np.where(done, 0.0, a)  # the action of a sub-environment being reset is ignored
         if not np.isfinite(a).all():
             raise ValueError(f"actions must be finite, got {actions!r}")
-        out = self._sim.step(a, self._rngs, done if any_done else None)
+        out = self._sim.step(a)
         obs = out.observation
         reward = out.reward
         terminated = np.zeros(self.num_envs, dtype=np.bool_)
@@ -232,7 +229,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         info = out.info  # rows of a matrix made for this step: ours to hand out
         if any_done:
             rows = np.flatnonzero(done)
-            first = self._sim.reset(rows, self._rngs)
+            first = self._sim.reset(rows)
             obs[rows] = first.observation
             reward[rows] = 0.0
             truncated[rows] = False

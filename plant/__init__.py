@@ -34,6 +34,7 @@ from .waves import (
     wave_forcing,
     wave_forcing_from_phase,
     wave_response,
+    waves_from_uniforms,
 )
 from .zigzag_analysis import ZigZagNomoto, ZigZagSummary, nomoto_from_zigzag
 
@@ -73,6 +74,7 @@ __all__ = [
     "wave_forcing",
     "wave_forcing_from_phase",
     "wave_response",
+    "waves_from_uniforms",
     "zigzag",
 ]
 

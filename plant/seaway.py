@@ -163,11 +163,14 @@ def step_gains(phasors, rotation, e1, phi):
     """
     x_r, x_3, x_phi, x_p, x_th, x_q = phasors
     f = phi  # the free motion of the forced oscillation's initial value: Phi X (column 0, psi, unused)
-    free = [f[s, 1] * x_r + f[s, 2] * x_3 + f[s, 3] * x_phi + f[s, 4] * x_p + f[s, 5] * x_th + f[s, 6] * x_q
-            for s in range(N_STATES)]
-    return (e1 * x_r - free[0], rotation * x_r - free[1], rotation * x_3 - free[2],
-            rotation * x_phi - free[3], rotation * x_p - free[4], rotation * x_th - free[5],
-            rotation * x_q - free[6])
+
+    def free(s):  # row s of Phi X (a function, not a list: numba keeps its values in registers)
+        return (f[s, 1] * x_r + f[s, 2] * x_3 + f[s, 3] * x_phi + f[s, 4] * x_p + f[s, 5] * x_th
+                + f[s, 6] * x_q)
+
+    return (e1 * x_r - free(0), rotation * x_r - free(1), rotation * x_3 - free(2),
+            rotation * x_phi - free(3), rotation * x_p - free(4), rotation * x_th - free(5),
+            rotation * x_q - free(6))
 
 
 def roll_quadratic_acceleration(roll_rate, coefficient):

@@ -385,16 +385,58 @@ def sample_waves_per_ship(
     for i, r in enumerate(rngs):
         if not isinstance(r, np.random.Generator):
             raise TypeError(f"rngs[{i}] must be a numpy.random.Generator, got {type(r).__name__}")
-    jitter = np.empty((n, m))
-    phase = np.empty((n, m))
-    two_pi = 2.0 * math.pi
-    for i, r in enumerate(rngs):
-        # The draws of sample_waves for a batch of one, in its order, in one call: m uniforms for the
-        # jitter, then m for the phases (Generator.uniform(0, 2 pi) is 0 + 2 pi u of the same u).
-        u = r.random(2 * m)
-        jitter[i] = u[:m]
-        phase[i] = 0.0 + two_pi * u[m:]
-    return _components(seas, batch, crs, jitter, phase)
+    # The draws of sample_waves for a batch of one, in its order: m uniforms for the jitter, then m
+    # for the phases (Generator.uniform(0, 2 pi) is 0 + 2 pi u of the same u).
+    uniforms = np.array([r.random(2 * m) for r in rngs]).reshape(n, 2 * m)
+    return _from_uniforms(seas, batch, crs, uniforms)
+
+
+def waves_from_uniforms(
+    sea_states: SeaState | Sequence[SeaState],
+    batch: ShipBatch,
+    uniforms: ArrayLike,
+    course: ArrayLike = 0.0,
+) -> WaveComponents:
+    """The wave components of each ship's sea from random numbers drawn elsewhere.
+
+    Row i of the result is what :func:`sample_waves` of a one-ship batch gives for a Generator
+    whose first 2 M uniforms are ``uniforms[i]``: the caller chooses the source (the environments
+    use counter-based streams, envs.streams).
+
+    Parameters
+    ----------
+    sea_states : SeaState or sequence of N SeaState
+        One sea for all ships, or one per ship.
+    batch : ShipBatch
+        The N ships (their speed, m/s, sets the encounter frequencies; their hulls the forcing).
+    uniforms : (N, 2 M) array
+        Numbers in [0, 1): per ship, M positions of the frequencies within their equal-energy bins,
+        then M phases as fractions of a turn.
+    course : float or (N,) array, optional
+        Reference course for the encounter frequencies, rad.
+
+    Returns
+    -------
+    WaveComponents
+        M components per ship, as :func:`sample_waves` gives them: amplitudes (m), frequencies
+        and encounter frequencies (rad/s), wavenumbers (rad/m), directions and phases (rad).
+    """
+    u = np.asarray(uniforms, dtype=np.float64)
+    if u.ndim != 2 or u.shape[1] < 2 or u.shape[1] % 2:
+        raise ValueError(f"uniforms must have shape (N, 2 M) with M >= 1, got shape {u.shape}")
+    if not ((u >= 0.0) & (u < 1.0)).all():
+        raise ValueError("uniforms must lie in [0, 1)")
+    seas, _, _, crs = _check_sampling(sea_states, batch, u.shape[1] // 2, course)
+    if u.shape[0] != batch.n:
+        raise ValueError(f"uniforms must have one row per ship ({batch.n}), got {u.shape[0]}")
+    return _from_uniforms(seas, batch, crs, u)
+
+
+def _from_uniforms(seas: list[SeaState], batch: ShipBatch, crs: FloatArray,
+                   uniforms: FloatArray) -> WaveComponents:
+    """The components from (N, 2 M) uniforms: the jitter within the bins, then the phases / 2 pi."""
+    m = uniforms.shape[1] // 2
+    return _components(seas, batch, crs, uniforms[:, :m], 0.0 + 2.0 * math.pi * uniforms[:, m:])
 
 
 @functools.lru_cache(maxsize=256)
@@ -427,39 +469,88 @@ def _components(seas: list[SeaState], batch: ShipBatch, crs: FloatArray, jitter:
         rows = members[0] if len(members) == 1 else np.array(members)
         omega[rows] = np.interp((np.arange(m) + jitter[rows]) / m, cdf, grid)
         amp[rows] = math.sqrt(2.0 * m0 / m)
-    k = omega**2 / GRAVITY
     towards = np.array([s.direction + math.pi for s in seas])[:, None] * np.ones((1, m))
-    speed = np.array([s.speed for s in batch.ships])[:, None]
     mu_ref = towards - crs[:, None]
-    omega_e = omega - k * speed * np.cos(mu_ref)
+    hull = [a[:, None] for a in component_hull(batch)]
+    k, omega_e, slope, kb, kl, roll, yaw, w_roll, w_pitch, w_yaw = component_forcing(omega, amp, mu_ref,
+                                                                                      *hull)
+    coef = dict(slope=slope, kb=kb, kl=kl, roll=roll, yaw=yaw, w_roll=w_roll, w_pitch=w_pitch, w_yaw=w_yaw)
+    helm = np.array([s.weather_helm for s in seas])
+    return WaveComponents(amp, omega, k, towards, omega_e, phase, crs, helm, coef)
 
+
+def component_hull(batch: ShipBatch) -> tuple[FloatArray, ...]:
+    """The hull quantities :func:`component_forcing` takes, per ship of ``batch`` ((N,) arrays each).
+
+    Parameters
+    ----------
+    batch : ShipBatch
+        The N ships.
+
+    Returns
+    -------
+    tuple of 6 (N,) arrays
+        Speed U (m/s), half beam B / 2 and half length L / 2 (m), draught d (m), the roll slope
+        factor r (dimensionless) and the yaw moment's scale g (V / L) / (6 U^2 N_delta) (s^2/m;
+        0 for a ship without rudder data: no wave yaw).
+    """
     mot = [s.motions for s in batch.ships]
-    half_beam = np.array([mo.beam / 2.0 for mo in mot])[:, None]
-    half_length = np.array([s.length / 2.0 for s in batch.ships])[:, None]
-    draught = np.array([mo.draught for mo in mot])[:, None]
-    r_eff = np.array([mo.roll_slope_factor for mo in mot])[:, None]
-    nd = np.array([mo.rudder_moment_coefficient for mo in mot])[:, None]
+    speed = np.array([s.speed for s in batch.ships])
+    half_beam = np.array([mo.beam / 2.0 for mo in mot])
+    half_length = np.array([s.length / 2.0 for s in batch.ships])
+    draught = np.array([mo.draught for mo in mot])
+    r_eff = np.array([mo.roll_slope_factor for mo in mot])
+    nd = np.array([mo.rudder_moment_coefficient for mo in mot])
     # equivalent rudder of the Froude-Krylov yaw moment; no rudder data -> no wave yaw
     safe_nd = np.where(nd > 0, nd, 1.0)
     # the sections' Froude-Krylov force is rho A a_fluid with A the mean sectional area V / L (a box of
     # the ship's displacement, not of B d: the fine ends carry little of the moment)
-    area = np.array([mo.displacement / s.length for mo, s in zip(mot, batch.ships, strict=True)])[:, None]
+    area = np.array([mo.displacement / s.length for mo, s in zip(mot, batch.ships, strict=True)])
     yaw_scale = np.where(nd > 0, GRAVITY * area / (6.0 * speed**2 * safe_nd), 0.0)
+    return speed, half_beam, half_length, draught, r_eff, yaw_scale
+
+
+def component_forcing(omega, amplitude, mu, speed, half_beam, half_length, draught, roll_slope_factor,
+                      yaw_scale):
+    """Wavenumber, encounter frequency and forcing coefficients of wave components.
+
+    Elementwise arithmetic only, so that it works on numbers and arrays alike: plant computes a
+    batch's components with numpy, the environments compile it for theirs (numba).
+
+    Parameters
+    ----------
+    omega : float or array
+        Wave frequencies, rad/s.
+    amplitude : float or array
+        Amplitudes a, m.
+    mu : float or array
+        Direction the waves travel towards relative to the reference course, rad (0: following).
+    speed, half_beam, half_length, draught, roll_slope_factor, yaw_scale : float or array
+        :func:`component_hull` of the ship.
+
+    Returns
+    -------
+    tuple
+        k (rad/m), omega_e = omega - k U cos mu (rad/s), the slope a k, k B / 2, k L / 2, the roll
+        and yaw forcing before the directional factors (rad), and the weights at mu: roll
+        -r a k sin mu F(k B sin mu / 2) sin X / X, pitch a k cos mu F(X), yaw (equivalent rudder)
+        sin mu cos mu F(X) times the yaw forcing, X = k L cos mu / 2 (rad).
+    """
+    k = omega**2 / GRAVITY
+    omega_e = omega - k * speed * np.cos(mu)
     kd = k * draught
     depth = -np.expm1(-kd) / kd
-    slope = amp * k
-    coef = dict(
-        slope=slope, kb=k * half_beam, kl=k * half_length, roll=-r_eff * slope,
-        yaw=yaw_scale * slope * k * depth,
-    )
-    # weights at the reference course, for the fast evaluation (heading=None)
-    s_mu, c_mu = np.sin(mu_ref), np.cos(mu_ref)
-    fl = box_factor(coef["kl"] * c_mu)
-    coef["w_roll"] = coef["roll"] * s_mu * box_factor(coef["kb"] * s_mu) * length_factor(coef["kl"] * c_mu)
-    coef["w_pitch"] = slope * c_mu * fl
-    coef["w_yaw"] = coef["yaw"] * s_mu * c_mu * fl
-    helm = np.array([s.weather_helm for s in seas])
-    return WaveComponents(amp, omega, k, towards, omega_e, phase, crs, helm, coef)
+    slope = amplitude * k
+    kb = k * half_beam
+    kl = k * half_length
+    roll = -roll_slope_factor * slope
+    yaw = yaw_scale * slope * k * depth
+    s_mu, c_mu = np.sin(mu), np.cos(mu)
+    fl = box_factor(kl * c_mu)
+    w_roll = roll * s_mu * box_factor(kb * s_mu) * length_factor(kl * c_mu)
+    w_pitch = slope * c_mu * fl
+    w_yaw = yaw * s_mu * c_mu * fl
+    return k, omega_e, slope, kb, kl, roll, yaw, w_roll, w_pitch, w_yaw
 
 
 @dataclass(frozen=True, eq=False)

@@ -178,6 +178,31 @@ def test_vector_reset_refuses_bad_options_and_an_empty_mask_resets_nothing() -> 
     np.testing.assert_array_equal(vec.step(action)[0], fresh.step(action)[0])
 
 
+@pytest.mark.parametrize(("seed", "error", "match"), [
+    (-1, ValueError, r"seed must be an integer from 0 to 2\*\*128 - num_envs \(3"),
+    (2**128 - 2, ValueError, r"seed must be an integer from 0 to 2\*\*128 - num_envs"),
+    ([0, -5, 1], ValueError, r"seed\[1\] must be an integer from 0 to 2\*\*128 - 1, got -5"),
+    ([0, 1.5, 1], TypeError, r"seed\[1\] must be None or an integer, got float 1.5"),
+    ([0, 1], ValueError, r"seed must be None, an int or a list of 3 ints or None"),
+])
+def test_vector_reset_refuses_bad_seeds_before_changing_anything(seed, error, match) -> None:
+    """Seeds key Philox streams (envs.streams): integers 0 <= s < 2**128, sub-environment i gets s + i."""
+    vec = envs.CourseKeepingVectorEnv(num_envs=3, episode_steps=8)
+    vec.reset(seed=4)
+    with pytest.raises(error, match=match):
+        vec.reset(seed=seed)
+    fresh = envs.CourseKeepingVectorEnv(num_envs=3, episode_steps=8)
+    fresh.reset(seed=4)
+    action = np.full((3, 1), 0.3, dtype=np.float32)
+    np.testing.assert_array_equal(vec.step(action)[0], fresh.step(action)[0])
+
+
+@pytest.mark.parametrize(("seed", "error"), [(-3, ValueError), (2**128, ValueError), (2.0, TypeError)])
+def test_single_reset_refuses_bad_seeds(seed, error) -> None:
+    with pytest.raises(error, match="seed must be"):
+        envs.CourseKeepingEnv().reset(seed=seed)
+
+
 @pytest.mark.parametrize("bad", [
     np.array([[0.1], [None], [0.2]], dtype=object), np.array([["0.1"], ["0.2"], ["0.3"]]),
     np.array([[True], [False], [True]]), [[0.1], ["x"], [0.2]],

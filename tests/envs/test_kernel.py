@@ -19,12 +19,25 @@ import envs.cosim
 import plant
 from compass.frames import wrap_angle
 from compass.readings import compass_readings
-from envs import RateGyro, kernel
+from envs import RateGyro, kernel, streams
 from envs.config import CourseKeepingConfig
 from envs.cosim import INFO_KEYS, CoSim
 
 SENSOR_ERRORS = {"noise": 2e-7, "bias": (1e-6, -2e-6, 5e-7), "resolution": 5e-8,
                  "matrix": [[1.02, 0.01, 0.0], [-0.01, 0.98, 0.02], [0.0, 0.03, 1.01]]}
+def reading_normals(seed: int, episode: int, reading: int) -> np.ndarray:
+    """The six normals of a reading by numpy alone: numpy's Philox at the reading's counter (numpy
+    advances the counter before it draws: start one below), its doubles, Box-Muller in pairs."""
+    words = []
+    for part in (0, 1):
+        counter = reading + (episode << 64) + (streams.READING << 128) + (part << 192)
+        words.extend(np.random.Philox(counter=counter - 1, key=seed).random_raw(4).tolist())
+    u = (np.array(words[:6], dtype=np.uint64) >> np.uint64(11)) * 2.0**-53
+    radius = np.sqrt(-2.0 * np.log1p(-u[0::2]))
+    angle = 2.0 * np.pi * u[1::2]
+    return np.column_stack((radius * np.cos(angle), radius * np.sin(angle))).ravel()
+
+
 CASES = {
     "default": {},
     "gimballed": {"heading_mode": "gimballed"},
@@ -95,16 +108,15 @@ def test_one_step_equals_the_numpy_composition(name):
     cfg = CourseKeepingConfig.from_keywords(**CASES[name])
     n = 37
     sim = CoSim(cfg, n)
-    rngs = [np.random.default_rng(100 + i) for i in range(n)]
-    sim.reset(np.arange(n), rngs)
+    sim.reset(np.arange(n), 100)
     _random_state(sim, np.random.default_rng(zlib.crc32(name.encode())))
     before = sim.ship
     time0 = sim.time.copy()
     last = np.array(sim._memory)
-    clones = [copy.deepcopy(r) for r in rngs]
+    readings = sim._readings.copy()
     action = np.random.default_rng(1).uniform(-1.3, 1.3, n)
 
-    out = sim.step(action, rngs)
+    out = sim.step(action)
 
     # the ship: plant.step in the same waves, over the same step
     limit = cfg.ship.gear.rudder_limit
@@ -120,10 +132,10 @@ def test_one_step_equals_the_numpy_composition(name):
     np.testing.assert_allclose(sim._z_re, np.cos(theta), rtol=0, atol=1e-12)
     np.testing.assert_allclose(sim._z_im, np.sin(theta), rtol=0, atol=1e-12)
 
-    # the compass at the new state, with the numbers numpy's Generators draw
+    # the compass at the new state, with the numbers of the ships' streams (numpy's Philox)
     s = sim.ship
-    z = np.array([c.standard_normal(6) for c in clones])
-    assert [c.bit_generator.state for c in clones] == [r.bit_generator.state for r in rngs]
+    z = np.array([reading_normals(100 + i, 0, int(readings[i])) for i in range(n)])
+    np.testing.assert_array_equal(sim._readings, readings + 1)
     magnetism = _Magnetism(sim._poisson) if cfg.randomise.randomises_deviation else cfg.magnetism
     motion = {}
     if cfg.inclinometer.is_accelerometer:
@@ -163,31 +175,25 @@ def test_one_step_equals_the_numpy_composition(name):
     assert np.abs(out.observation - obs).max() < 1e-6  # float32 rounding only
 
 
-def test_the_draws_are_numpys_and_skipped_ships_draw_nothing():
+def test_the_compiled_draws_are_the_streams_numbers():
+    """kernel.draw gives each ship the normals of its own (key, episode, reading), then counts the reading."""
     n = 9
-    rngs = [np.random.default_rng(i) for i in range(n)]
-    clones = [copy.deepcopy(r) for r in rngs]
-    typed, bounds = _chunked(rngs, 3)
+    seeds = [0, 1, 7, 2**64 - 1, 2**64, 2**127 + 12345, 3, 4, 5]
+    keys = np.concatenate([streams.consecutive_keys(s, np.zeros(1, dtype=np.int64)) for s in seeds], axis=1)
+    episodes = np.arange(n, dtype=np.uint64) * np.uint64(3)
+    readings = np.arange(n, dtype=np.uint64) + np.uint64(2**40)
     rows = np.array([0, 2, 3, 5, 8])
-    skip = np.zeros(n, dtype=np.bool_)
-    skip[3] = True
-    noise = np.full((n, 6), np.nan)
-    kernel.draw(1, rows, typed, bounds, skip, noise)
+    noise = np.full((len(rows), 6), np.nan)
+    before = readings.copy()
+    kernel.draw(1, rows, keys, episodes, readings, noise)
     for j, i in enumerate(rows):
-        if skip[i]:
-            assert (noise[j] == 0.0).all()
-        else:
-            np.testing.assert_array_equal(noise[j], clones[i].standard_normal(6))
-    assert [r.bit_generator.state for r in rngs] == [c.bit_generator.state for c in clones]
-
-
-def _chunked(rngs, chunks):
-    import numba
-
-    n = len(rngs)
-    bounds = np.array([c * n // chunks for c in range(chunks + 1)], dtype=np.int64)
-    typed = numba.typed.List([numba.typed.List(rngs[bounds[c]:bounds[c + 1]]) for c in range(chunks)])
-    return typed, bounds
+        # the same words and uniforms (tests/envs/test_streams.py); libm's and numpy's log, cos and sin
+        # may differ in the last bit
+        want = reading_normals(seeds[i], int(episodes[i]), int(before[i]))
+        np.testing.assert_allclose(noise[j], want, rtol=1e-15, atol=1e-16)
+    counted = before.copy()
+    counted[rows] += np.uint64(1)
+    np.testing.assert_array_equal(readings, counted)
 
 
 @pytest.mark.parametrize("keywords", [{}, {"ship": "mariner-first-order", "randomise": True}])
@@ -204,46 +210,41 @@ def test_parallel_build_equals_the_serial_one(keywords, monkeypatch):
     rows = np.arange(n)
     runs = []
     for sim in (parallel, serial):
-        rngs = [np.random.default_rng(7 + i) for i in range(n)]
-        outs = [sim.reset(rows, rngs)]
+        outs = [sim.reset(rows, 7)]
         actions = np.random.default_rng(3).uniform(-1.0, 1.0, (10, n))
-        for k, a in enumerate(actions):
-            skip = np.zeros(n, dtype=np.bool_)
-            skip[::5] = k == 6  # some ships "about to be reset" at one step
-            outs.append(sim.step(a, rngs, skip))
+        outs.extend(sim.step(a) for a in actions)
         part = np.array([3, 4, 200, n - 1])
-        outs.append(sim.reset(part, rngs))
-        outs.append(sim.step(actions[0], rngs))
+        outs.append(sim.reset(part))
+        outs.append(sim.step(actions[0]))
         runs.append(outs)
     for a, b in zip(*runs, strict=True):
         np.testing.assert_array_equal(a.observation, b.observation)
         np.testing.assert_array_equal(a.matrix, b.matrix)
 
 
-def test_the_single_env_draws_from_its_current_np_random():
-    """gymnasium lets a user replace env.np_random between steps: the compiled step must follow it."""
+def test_the_single_env_draws_from_its_seeds_stream_not_from_np_random():
+    """The simulation's numbers are the seed's stream (envs.streams): replacing or drawing from gymnasium's
+    np_random between steps changes nothing, the seed does."""
     from envs import CourseKeepingEnv
 
     runs = []
-    for replace in (False, True):
+    for meddle in (False, True):
         env = CourseKeepingEnv()
         env.reset(seed=0)
         env.step(np.zeros(1, dtype=np.float32))
-        if replace:
+        if meddle:
+            env.np_random.random(100)
             env.np_random = np.random.default_rng(99)
         runs.append(env.step(np.zeros(1, dtype=np.float32))[0])
-    reference = CourseKeepingEnv()
-    reference.reset(seed=0)
-    reference.step(np.zeros(1, dtype=np.float32))
-    # the same Generator object with its state replaced: the compiled step reads the state in place
-    reference.np_random.bit_generator.state = np.random.default_rng(99).bit_generator.state
-    expected = reference.step(np.zeros(1, dtype=np.float32))[0]
-    assert not np.array_equal(runs[0], runs[1])
-    np.testing.assert_array_equal(runs[1], expected)
+    other = CourseKeepingEnv()
+    other.reset(seed=1)
+    other.step(np.zeros(1, dtype=np.float32))
+    np.testing.assert_array_equal(runs[1], runs[0])
+    assert not np.array_equal(other.step(np.zeros(1, dtype=np.float32))[0], runs[0])
 
 
 @pytest.mark.parametrize("n", [1, envs.cosim.PARALLEL_MIN])
-def test_environments_copy_and_pickle_with_their_generators(n):
+def test_environments_copy_and_pickle_with_their_streams(n):
     import pickle
 
     from envs import CourseKeepingEnv, CourseKeepingVectorEnv

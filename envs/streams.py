@@ -1,0 +1,238 @@
+"""The environments' random numbers: counter-based streams keyed by the seed, one per ship.
+
+Every random number a ship's episode uses is a pure function of four integers, computed where it
+is needed instead of read from a generator's state:
+
+    block = Philox4x64-10(counter = (index, episode, purpose, part), key = seed)
+
+Philox4x64-10 (Salmon, Moraes, Dror & Shaw 2011, "Parallel random numbers: as easy as 1, 2, 3",
+SC'11) is the counter-based generator numpy ships as ``numpy.random.Philox``: a keyed bijection of
+a 256-bit counter into four 64-bit words, ten rounds of multiply-and-xor. It passes the BigCrush
+battery for any key, consecutive keys and counters included, so ships seeded s, s + 1, ... have
+independent streams. It is written here in numba's subset (the kernel draws the readings'
+normals inside its compiled loop) and tests/envs/test_streams.py pins it to numpy's Philox word
+for word.
+
+The counter's words:
+
+- ``purpose`` :data:`EPISODE` (the draws at a reset: the scenario, the randomisation, the wave
+  components, 4 uniforms a block, ``index`` the block) or :data:`READING` (the sensors' noise,
+  ``index`` the reading: 0 at the reset, k after the k-th step; ``part`` 0 and 1 give the eight
+  words of which six are used);
+- ``episode``: episodes since the ship was last seeded (0 after ``reset(seed=s)``, then one more
+  at every reset without a seed, an autoreset included).
+
+The key is the seed, an integer 0 <= s < 2**128 (its low and high 64-bit words). A vector
+environment's sub-environment i is seeded s + i, so it draws exactly what a single environment
+seeded s + i draws, episode by episode, whatever the batch's size and whichever ships reset
+together. A ship never seeded is keyed by fresh entropy from the operating system
+(``numpy.random.SeedSequence``).
+
+Uniforms are numpy's doubles of a 64-bit word, (w >> 11) 2**-53 in [0, 1); standard normals come
+in pairs by the Box-Muller transform (Box & Muller 1958) of two uniforms u, v:
+sqrt(-2 ln(1 - u)) (cos 2 pi v, sin 2 pi v).
+
+Why not one numpy Generator per ship: creating 65,536 Generators and reaching them from
+compiled code (numba's typed lists) took seconds at a reset of a large batch; keys and counters
+are two arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import compilation
+from .config import NOISE_CHANNELS
+
+_jit = compilation.njit(nogil=True, error_model="numpy")
+_inline = compilation.njit(nogil=True, error_model="numpy", inline="always")
+
+EPISODE = 0
+"""Counter purpose of the draws at a reset."""
+READING = 1
+"""Counter purpose of the sensors' noise of a reading."""
+
+SEED_LIMIT = 2**128
+"""Seeds are integers 0 <= s < SEED_LIMIT (Philox's 128-bit key)."""
+
+# Philox4x64's multipliers and Weyl increments (Salmon et al. 2011, Table 2; numpy's philox.h).
+_M0 = np.uint64(0xD2E7470EE14C6C93)
+_M1 = np.uint64(0xCA5A826395121157)
+_W0 = np.uint64(0x9E3779B97F4A7C15)
+_W1 = np.uint64(0xBB67AE8584CAA73B)
+# numba types a mixed uint64 and int64 expression as float64: every constant is a uint64
+_LOW32 = np.uint64(0xFFFFFFFF)
+_32 = np.uint64(32)
+_11 = np.uint64(11)
+_EPISODE = np.uint64(EPISODE)
+_READING = np.uint64(READING)
+_ZERO = np.uint64(0)
+_ONE = np.uint64(1)
+_DOUBLE = 1.0 / 9007199254740992.0  # 2**-53
+_TWO_PI = 2.0 * math.pi
+
+if NOISE_CHANNELS != 6:
+    raise ImportError("envs.streams.reading_normals draws six normals a reading: follow NOISE_CHANNELS")
+
+
+@_inline
+def _mulhilo(a, b):
+    """The high and low 64-bit words of the 128-bit product a b (uint64), from 32-bit halves."""
+    a_lo, a_hi = a & _LOW32, a >> _32
+    b_lo, b_hi = b & _LOW32, b >> _32
+    low_low = a_lo * b_lo
+    low_high = a_lo * b_hi
+    high_low = a_hi * b_lo
+    middle = (low_low >> _32) + (low_high & _LOW32) + (high_low & _LOW32)
+    high = a_hi * b_hi + (low_high >> _32) + (high_low >> _32) + (middle >> _32)
+    return high, a * b
+
+
+@_inline
+def philox(c0, c1, c2, c3, k0, k1):
+    """Philox4x64-10 of the counter (c0, c1, c2, c3) under the key (k0, k1), all uint64.
+
+    Parameters
+    ----------
+    c0, c1, c2, c3 : numpy.uint64
+        The counter's words, c0 the lowest.
+    k0, k1 : numpy.uint64
+        The key's words, k0 the lowest.
+
+    Returns
+    -------
+    tuple of 4 numpy.uint64
+        The block: what ``numpy.random.Philox(counter=c - 1, key=k).random_raw(4)`` returns
+        (numpy advances the counter before it draws).
+    """
+    for _ in range(10):
+        high0, low0 = _mulhilo(_M0, c0)
+        high1, low1 = _mulhilo(_M1, c2)
+        c0, c1, c2, c3 = high1 ^ c1 ^ k0, low1, high0 ^ c3 ^ k1, low0
+        k0 += _W0
+        k1 += _W1
+    return c0, c1, c2, c3
+
+
+@_inline
+def uniform(word):
+    """numpy's double in [0, 1) of a 64-bit word: its top 53 bits times 2**-53."""
+    return (word >> _11) * _DOUBLE
+
+
+@_inline
+def normal_pair(u, v):
+    """Two independent standard normals from two uniforms in [0, 1) (Box-Muller)."""
+    radius = math.sqrt(-2.0 * math.log1p(-u))
+    angle = _TWO_PI * v
+    return radius * math.cos(angle), radius * math.sin(angle)
+
+
+@_inline
+def reading_normals(k0, k1, episode, reading, out, j):
+    """The six standard normals of a ship's reading into out[j, 0:6].
+
+    Parameters
+    ----------
+    k0, k1 : numpy.uint64
+        The ship's key (its seed's low and high words).
+    episode, reading : numpy.uint64
+        Episodes since the seed, readings since the episode's reset (0 at the reset).
+    out : (n, 6) float64 array
+        Receives the normals in row j: magnetometer x, y, z, inclinometer roll, pitch, rate gyro.
+    j : int
+        The row.
+    """
+    a0, a1, a2, a3 = philox(reading, episode, _READING, _ZERO, k0, k1)
+    b0, b1, _, _ = philox(reading, episode, _READING, _ONE, k0, k1)
+    out[j, 0], out[j, 1] = normal_pair(uniform(a0), uniform(a1))
+    out[j, 2], out[j, 3] = normal_pair(uniform(a2), uniform(a3))
+    out[j, 4], out[j, 5] = normal_pair(uniform(b0), uniform(b1))
+
+
+@_jit
+def episode_uniforms(keys, episodes, rows, out):
+    """The uniforms of the episodes starting now for the ships ``rows``.
+
+    Parameters
+    ----------
+    keys : (2, N) uint64 array
+        The ships' keys (low, high words).
+    episodes : (N,) uint64 array
+        Their episode counts.
+    rows : (k,) int64 array
+        The ships that reset.
+    out : (k, count) float64 array
+        Receives ship rows[j]'s first ``count`` uniforms of its episode in row j (block b holds
+        uniforms 4 b to 4 b + 3).
+    """
+    count = out.shape[1]
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        k0, k1, episode = keys[0, i], keys[1, i], episodes[i]
+        for b in range((count + 3) // 4):
+            block = philox(np.uint64(b), episode, _EPISODE, _ZERO, k0, k1)
+            for q in range(min(4, count - 4 * b)):
+                out[j, 4 * b + q] = uniform(block[q])
+
+
+def check_seed(name: str, seed: object) -> int:
+    """``seed`` as a Python int, refused unless an integer 0 <= seed < 2**128.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message.
+    seed : object
+        The value to check.
+
+    Returns
+    -------
+    int
+        The seed.
+
+    Raises
+    ------
+    TypeError
+        If ``seed`` is not an integer (bool included).
+    ValueError
+        If it is negative or not below 2**128.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, Integral):
+        raise TypeError(f"{name} must be None or an integer, got {type(seed).__name__} {seed!r}")
+    s = int(seed)
+    if not 0 <= s < SEED_LIMIT:
+        raise ValueError(f"{name} must be an integer from 0 to 2**128 - 1, got {s}")
+    return s
+
+
+def fresh_seed() -> int:
+    """A seed of 128 bits of the operating system's entropy (numpy.random.SeedSequence)."""
+    return int(np.random.SeedSequence().entropy) % SEED_LIMIT
+
+
+def consecutive_keys(first: int, indices: NDArray[np.integer]) -> NDArray[np.uint64]:
+    """The keys of the seeds first + i for the ship indices ``indices``, modulo 2**128.
+
+    Parameters
+    ----------
+    first : int
+        A seed, 0 <= first < 2**128.
+    indices : (k,) integer array
+        Non-negative offsets.
+
+    Returns
+    -------
+    (2, k) uint64 array
+        The low and high words of each seed.
+    """
+    offsets = np.asarray(indices, dtype=np.uint64)
+    low0 = np.uint64(first & 0xFFFFFFFFFFFFFFFF)
+    high0 = np.uint64(first >> 64)
+    low = low0 + offsets  # wraps modulo 2**64
+    high = high0 + (low < low0).astype(np.uint64)  # the carry (wraps at 2**128)
+    return np.stack((low, high))
