@@ -362,9 +362,12 @@ class CoSim:
         else:
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
             matrix = np.empty((len(kernel.INFO_FIELDS), self.n))
-            threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, self._all, action,
-                        self._state, self._new, self._hull_t, self._gear_t, self._sea, self._keys,
-                        self._episodes, self._readings, self._noise, *self._sense_args, obs, matrix)
+            args = (self._all, action, self._state, self._new, self._hull_t, self._gear_t, self._sea,
+                    self._keys, self._episodes, self._readings, self._noise, *self._sense_args, obs, matrix)
+            if self._choice.possible:
+                threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, *args)
+            else:  # a small batch (a single environment): serial, nothing to time
+                kernel.step(1, *args)
             self._swap()
             out = StepOutput(obs, matrix)
         if self._uniform:
@@ -380,8 +383,9 @@ class CoSim:
 
     def _swap(self) -> None:
         """The state at t + dt becomes the state now (the old buffer takes the next step's result)."""
+        # (rows 8-10, the accelerations, stay zero in both buffers: the compiled step neither reads nor
+        # writes them; the ship property computes them)
         self._state, self._new = self._new, self._state
-        self._state[8:] = 0.0  # the accelerations are not kept by the compiled step: see the ship property
 
     def _step_split(self, action: NDArray[np.float64]) -> StepOutput:
         """A step whose sensing needs the accelerations (an accelerometer): the compiled gear, hull and

@@ -43,6 +43,9 @@ import math
 from numbers import Integral
 
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from . import compilation
@@ -65,8 +68,6 @@ _M1 = np.uint64(0xCA5A826395121157)
 _W0 = np.uint64(0x9E3779B97F4A7C15)
 _W1 = np.uint64(0xBB67AE8584CAA73B)
 # numba types a mixed uint64 and int64 expression as float64: every constant is a uint64
-_LOW32 = np.uint64(0xFFFFFFFF)
-_32 = np.uint64(32)
 _11 = np.uint64(11)
 _EPISODE = np.uint64(EPISODE)
 _READING = np.uint64(READING)
@@ -79,17 +80,20 @@ if NOISE_CHANNELS != 6:
     raise ImportError("envs.streams.reading_normals draws six normals a reading: follow NOISE_CHANNELS")
 
 
-@_inline
-def _mulhilo(a, b):
-    """The high and low 64-bit words of the 128-bit product a b (uint64), from 32-bit halves."""
-    a_lo, a_hi = a & _LOW32, a >> _32
-    b_lo, b_hi = b & _LOW32, b >> _32
-    low_low = a_lo * b_lo
-    low_high = a_lo * b_hi
-    high_low = a_hi * b_lo
-    middle = (low_low >> _32) + (low_high & _LOW32) + (high_low & _LOW32)
-    high = a_hi * b_hi + (low_high >> _32) + (high_low >> _32) + (middle >> _32)
-    return high, a * b
+@intrinsic
+def _mulhilo(typingctx, a, b):
+    """The high and low 64-bit words of the 128-bit product a b of two uint64 (one machine multiply:
+    LLVM's 128-bit integers, which numba's own arithmetic does not reach)."""
+    signature = types.UniTuple(types.uint64, 2)(types.uint64, types.uint64)
+
+    def codegen(context, builder, sig, args):
+        wide = ir.IntType(128)
+        product = builder.mul(builder.zext(args[0], wide), builder.zext(args[1], wide))
+        high = builder.trunc(builder.lshr(product, ir.Constant(wide, 64)), ir.IntType(64))
+        low = builder.trunc(product, ir.IntType(64))
+        return context.make_tuple(builder, sig.return_type, (high, low))
+
+    return signature, codegen
 
 
 @_inline
