@@ -21,6 +21,13 @@ without a cache (each process compiles again). Either fallback emits ONE
 variable that would give a lasting cache (``NUMBA_CACHE_DIR``). :func:`cache_status` says what was
 decided for each source file.
 
+What a cached function depends on. numba checks a cached function against a hash of its own source
+file only, but the kernel inlines functions of plant/, compass/ and other envs/ modules (the wave
+gains, the rotations, the random streams): after an edit of one of those (a developer's editable
+install) numba would load the old machine code without a word. So every function decorated here is
+cached under the hash of its own file AND of every Python file of the packages plant, compass and
+envs (:func:`source_hash`): a change anywhere in them compiles again.
+
 The fallback directory is used only if it is this user's and writable by nobody else (a directory
 that someone else could write could hold machine code that this process would load); otherwise a
 fresh private directory is made (:func:`tempfile.mkdtemp`) for this process.
@@ -28,6 +35,8 @@ fresh private directory is made (:func:`tempfile.mkdtemp`) for this process.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import inspect
 import os
 import stat
@@ -144,7 +153,7 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
     def decorate(func: Callable[..., Any]) -> Any:
         decision = _decide(func)
         if decision == "numba":
-            return numba.njit(cache=True, **options)(func)
+            return _stamp_with_sources(numba.njit(cache=True, **options)(func))
         if decision == "none":
             return numba.njit(cache=False, **options)(func)
         # numba's first locator is NUMBA_CACHE_DIR's; pointed at the fallback only while this
@@ -153,11 +162,60 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
         saved = numba.config.CACHE_DIR
         numba.config.CACHE_DIR = decision
         try:
-            return numba.njit(cache=True, **options)(func)
+            return _stamp_with_sources(numba.njit(cache=True, **options)(func))
         finally:
             numba.config.CACHE_DIR = saved
 
     return decorate
+
+
+_PACKAGES = ("plant", "compass", "envs")
+"""The packages whose source the compiled functions may inline."""
+
+
+@functools.lru_cache(maxsize=1)
+def source_hash() -> bytes:
+    """SHA-256 of the contents of every Python file of the packages in _PACKAGES (once per process).
+
+    Returns
+    -------
+    bytes
+        The digest; it changes when any of those files changes.
+    """
+    return tree_hash(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def tree_hash(root: str) -> bytes:
+    """SHA-256 of the names and contents of the Python files of the packages in _PACKAGES under ``root``.
+
+    Parameters
+    ----------
+    root : str
+        The directory holding the packages.
+
+    Returns
+    -------
+    bytes
+        The digest.
+    """
+    digest = hashlib.sha256()
+    for package in _PACKAGES:
+        for folder, dirs, files in sorted(os.walk(os.path.join(root, package))):
+            dirs.sort()
+            for name in sorted(files):
+                if name.endswith(".py"):
+                    path = os.path.join(folder, name)
+                    digest.update(os.path.relpath(path, root).encode())
+                    with open(path, "rb") as f:
+                        digest.update(hashlib.sha256(f.read()).digest())
+    return digest.digest()
+
+
+def _stamp_with_sources(dispatcher: Any) -> Any:
+    """Make ``dispatcher``'s cache index check :func:`source_hash` besides its own file's hash."""
+    cache_file = dispatcher._cache._cache_file  # numba's IndexDataCacheFile (numba >= 0.59)
+    cache_file._source_stamp = (cache_file._source_stamp, source_hash())
+    return dispatcher
 
 
 def with_globals(func: Callable[..., Any], **names: Any) -> Callable[..., Any]:

@@ -169,3 +169,20 @@ def test_import_envs_loads_neither_control_nor_matplotlib():
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
+
+
+def test_a_cached_function_is_checked_against_every_file_it_may_inline(tmp_path):
+    """numba hashes a function's own file only; the kernel inlines plant's, compass's and envs' code, so
+    the cache index carries the hash of all of them, and an edit of any one changes it."""
+    from envs import kernel
+
+    assert kernel.step._cache._cache_file._source_stamp[1] == compilation.source_hash()
+    root = os.path.dirname(os.path.dirname(os.path.abspath(compilation.__file__)))
+    for package in ("plant", "compass", "envs"):
+        shutil.copytree(os.path.join(root, package), tmp_path / package,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    before = compilation.tree_hash(str(tmp_path))
+    assert before == compilation.source_hash()
+    with open(tmp_path / "plant" / "seaway.py", "a") as f:
+        f.write("\n# an edit\n")
+    assert compilation.tree_hash(str(tmp_path)) != before
