@@ -13,11 +13,28 @@ loads (2010/2021), section 3.5.5):
   integration so that m0 = Hs^2 / 16 holds exactly (Hs = 4 sqrt(m0)).
 
 Realisation. The sea is long-crested (all components from one direction) and is a sum
-of M sinusoids whose frequencies split the spectrum into M bins of equal energy, each
-frequency drawn uniformly in probability within its bin, each amplitude sqrt(2 m0 / M) and
-each phase uniform in [0, 2 pi), all drawn from the Generator passed in; so the
-components' variance sum(a^2 / 2) equals m0 exactly, and the random frequencies avoid
+of M sinusoids over the band [0.5, 4] omega_p, one per bin of the spectrum. The bins hold equal
+energy where the spectrum is dense, but none spans a frequency ratio above
+rho = 8^(1.5 / M) (``bin_ratio_limit``: 1.22 for M = 16, 1.05 for 64); a bin that reaches that
+ratio ends there and holds only the energy it spans, so the thin tails are cut into narrower
+bins of less energy and the bins around the peak share the rest equally. Each component's
+frequency is drawn uniformly in probability (cumulative energy) within its bin, its amplitude is
+sqrt(2 E_j) with E_j the bin's energy, its phase uniform in [0, 2 pi), all drawn from the
+Generator passed in: the components' variance sum(a^2 / 2) equals m0 exactly, the expected
+energy of the realisation at every frequency is the spectrum's, and the random frequencies avoid
 the periodicity of an equally spaced comb.
+
+Why the ratio limit: a component stands for its whole bin at one frequency, and its encounter
+frequency omega - k U cos(mu) sweeps, across the bin, a range about as wide as the bin (near the
+frequency g / (U cos mu) that following and quartering seas meet at omega_e = 0). With bins of equal
+energy alone the top bin of 16 spans 1.86 to 4 omega_p with a sixteenth of the energy: in a stern-
+quartering sea its one sinusoid lands near omega_e = 0 in a few episodes in a hundred and acts for
+the whole episode as a constant yaw moment that the continuous sea spreads over a wide band. The
+expected forcing is the same either way; what the limit removes is most of that scatter between
+episodes (the 99th percentile of a PD-steered ship's course-error variance over seeds, 4.4 times the
+continuous sea's with equal energy, 2.3 with the limit, 16 components; tests/plant/test_waves.py and
+benchmarks/sparse_sea.py). The exponent 1.5 is the best of 1 to 3 on that figure and on the scatter of
+the roll variance, which too few components near the peak would raise.
 
 Encounter. Deep-water waves, k = omega^2 / g. With mu the angle from the ship's heading to
 the direction the waves travel (mu = 0 following, pi head seas, -pi/2 waves from
@@ -75,6 +92,13 @@ MAX_STEEPNESS = 1.0 / 7.0
 real seas stay below about 1/15 (DNV-RP-C205, 3.5.5.4)."""
 
 FloatArray = NDArray[np.float64]
+
+_BAND = (0.5, 4.0)
+"""The sampled frequency band, in multiples of the peak frequency omega_p (SeaState.frequency_range)."""
+
+BIN_RATIO_EXPONENT = 1.5
+"""The widest sampling bin spans the frequency ratio (omega_max / omega_min)^(BIN_RATIO_EXPONENT / M):
+one and a half times the width of M geometric bins over the band (module docstring, 'Realisation')."""
 
 
 @dataclass(frozen=True)
@@ -153,7 +177,7 @@ class SeaState:
 
     def frequency_range(self) -> tuple[float, float]:
         """Frequency band used for sampling, rad/s: [0.5, 4] omega_p (tail energy < 0.5 %)."""
-        return 0.5 * self.peak_frequency, 4.0 * self.peak_frequency
+        return _BAND[0] * self.peak_frequency, _BAND[1] * self.peak_frequency
 
 
 def _shape_raw(w: FloatArray, wp: float, kind: str, gamma: float) -> FloatArray:
@@ -303,8 +327,8 @@ def sample_waves(
     Returns
     -------
     WaveComponents
-        M components per ship, of equal energy: amplitudes (m), frequencies and encounter
-        frequencies (rad/s), wavenumbers (rad/m), directions and phases (rad).
+        M components per ship, one per sampling bin (module docstring): amplitudes (m), frequencies
+        and encounter frequencies (rad/s), wavenumbers (rad/m), directions and phases (rad).
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
@@ -411,6 +435,71 @@ def _quantiles(peak_period: float, spectrum: str, gamma: float) -> tuple[FloatAr
     return cdf, grid
 
 
+def bin_ratio_limit(n_components: int) -> float:
+    """The largest ratio of upper to lower frequency of a sampling bin with ``n_components`` components.
+
+    Parameters
+    ----------
+    n_components : int
+        M, components per ship (>= 1).
+
+    Returns
+    -------
+    float
+        rho = (omega_max / omega_min)^(BIN_RATIO_EXPONENT / M) over the sampled band [0.5, 4] omega_p,
+        dimensionless: 1.22 for M = 16, 1.10 for 32, 1.05 for 64 (module docstring).
+    """
+    if isinstance(n_components, bool) or not isinstance(n_components, int | np.integer) or n_components < 1:
+        raise ValueError(f"n_components must be a positive integer, got {n_components!r}")
+    lo, hi = _BAND
+    return (hi / lo) ** (BIN_RATIO_EXPONENT / int(n_components))
+
+
+def _bin_edges(cdf: FloatArray, grid: FloatArray, energy: float, ratio: float, limit: int) -> list[float]:
+    """Cumulative energies of the bin edges: each bin holds ``energy``, or spans ``ratio``, whichever is less.
+
+    Stops after ``limit`` + 1 bins (more than the search needs to know).
+    """
+    edges = [0.0]
+    while edges[-1] < 1.0 and len(edges) <= limit + 1:
+        f = edges[-1]
+        widest = float(np.interp(ratio * float(np.interp(f, cdf, grid)), grid, cdf))
+        edges.append(min(1.0, f + energy, widest))
+    return edges
+
+
+@functools.lru_cache(maxsize=256)
+def _bins(spectrum: str, gamma: float, m: int) -> tuple[FloatArray, FloatArray]:
+    """The m sampling bins in cumulative energy: (lower edge, energy share) of each, read-only arrays.
+
+    Each bin holds the same energy E, except where that bin would span more than the frequency ratio
+    bin_ratio_limit(m); there it ends at that ratio and holds less. E is the smallest energy that makes
+    m bins cover the band: found by bisection, as the number of bins falls by one at a time while E grows
+    (every edge is a continuous, non-decreasing function of E). In cumulative energy the bins do not
+    depend on the peak period (the spectrum's shape is a function of omega / omega_p), so they are
+    computed once per shape and M.
+    """
+    cdf, grid = _quantiles(2.0 * math.pi, spectrum, gamma)  # omega_p = 1
+    ratio = bin_ratio_limit(m)
+    low, high = 0.0, 1.0  # m bins of energy 1 / m at most, of the ratio alone at E = 1: ceil(m / 1.5) <= m
+    for _ in range(200):
+        mid = 0.5 * (low + high)
+        if len(_bin_edges(cdf, grid, mid, ratio, m)) - 1 > m:
+            low = mid
+        else:
+            high = mid
+        if high - low <= 1e-15:
+            break
+    edges = np.array(_bin_edges(cdf, grid, high, ratio, m))
+    if edges.size != m + 1:
+        raise RuntimeError(f"internal error: {edges.size - 1} sampling bins for {m} components")
+    edges[-1] = 1.0
+    lower, share = edges[:-1].copy(), np.diff(edges)
+    lower.setflags(write=False)
+    share.setflags(write=False)
+    return lower, share
+
+
 def _components(seas: list[SeaState], batch: ShipBatch, crs: FloatArray, jitter: FloatArray,
                 phase: FloatArray) -> WaveComponents:
     """The wave components from the random draws (jitter within the bins, phases), (N, M) each."""
@@ -425,8 +514,9 @@ def _components(seas: list[SeaState], batch: ShipBatch, crs: FloatArray, jitter:
     for (peak_period, spectrum, gamma, m0), members in groups.items():
         cdf, grid = _quantiles(peak_period, spectrum, gamma)
         rows = members[0] if len(members) == 1 else np.array(members)
-        omega[rows] = np.interp((np.arange(m) + jitter[rows]) / m, cdf, grid)
-        amp[rows] = math.sqrt(2.0 * m0 / m)
+        lower, share = _bins(spectrum, gamma, m)
+        omega[rows] = np.interp(lower + jitter[rows] * share, cdf, grid)
+        amp[rows] = np.sqrt(2.0 * m0 * share)
     k = omega**2 / GRAVITY
     towards = np.array([s.direction + math.pi for s in seas])[:, None] * np.ones((1, m))
     speed = np.array([s.speed for s in batch.ships])[:, None]
