@@ -455,17 +455,21 @@ def bin_ratio_limit(n_components: int) -> float:
     return (hi / lo) ** (BIN_RATIO_EXPONENT / int(n_components))
 
 
-def _bin_edges(cdf: FloatArray, grid: FloatArray, energy: float, ratio: float, limit: int) -> list[float]:
-    """Cumulative energies of the bin edges: each bin holds ``energy``, or spans ``ratio``, whichever is less.
+def _bin_edges(cdf: FloatArray, widest: FloatArray, energy: FloatArray, limit: int) -> FloatArray:
+    """Cumulative energies of the bin edges for each trial ``energy`` E, (rows, len(E)).
 
-    Stops after ``limit`` + 1 bins (more than the search needs to know).
+    Each bin holds E or ends where it spans the ratio limit, whichever comes first; ``widest`` is that
+    end as a function of the bin's start, tabulated at the cumulative energies ``cdf`` of the grid. Rows
+    past the band's end repeat 1; stops after ``limit`` + 1 bins (more than the search needs to know).
     """
-    edges = [0.0]
-    while edges[-1] < 1.0 and len(edges) <= limit + 1:
-        f = edges[-1]
-        widest = float(np.interp(ratio * float(np.interp(f, cdf, grid)), grid, cdf))
-        edges.append(min(1.0, f + energy, widest))
-    return edges
+    f = np.zeros_like(energy)
+    rows = [f]
+    for _ in range(limit + 1):
+        if np.all(f >= 1.0):
+            break
+        f = np.minimum(1.0, np.minimum(f + energy, np.interp(f, cdf, widest)))
+        rows.append(f)
+    return np.array(rows)
 
 
 @functools.lru_cache(maxsize=256)
@@ -474,26 +478,31 @@ def _bins(spectrum: str, gamma: float, m: int) -> tuple[FloatArray, FloatArray]:
 
     Each bin holds the same energy E, except where that bin would span more than the frequency ratio
     bin_ratio_limit(m); there it ends at that ratio and holds less. E is the smallest energy that makes
-    m bins cover the band: found by bisection, as the number of bins falls by one at a time while E grows
-    (every edge is a continuous, non-decreasing function of E). In cumulative energy the bins do not
-    depend on the peak period (the spectrum's shape is a function of omega / omega_p), so they are
-    computed once per shape and M.
+    m bins cover the band. It lies in [1 / m, 1] (no bin holds more than E; at E = 1 the ratio alone
+    makes ceil(m / 1.5) <= m bins), and the number of bins falls by one at a time as E grows (every edge
+    is a continuous, non-decreasing function of E): a search over 256 trial energies at a time narrows
+    the bracket to 1e-14. In cumulative energy the bins do not depend on the peak period (the
+    spectrum's shape is a function of omega / omega_p), so they are computed once per shape and M.
     """
     cdf, grid = _quantiles(2.0 * math.pi, spectrum, gamma)  # omega_p = 1
-    ratio = bin_ratio_limit(m)
-    low, high = 0.0, 1.0  # m bins of energy 1 / m at most, of the ratio alone at E = 1: ceil(m / 1.5) <= m
-    for _ in range(200):
-        mid = 0.5 * (low + high)
-        if len(_bin_edges(cdf, grid, mid, ratio, m)) - 1 > m:
-            low = mid
-        else:
-            high = mid
-        if high - low <= 1e-15:
-            break
-    edges = np.array(_bin_edges(cdf, grid, high, ratio, m))
+    widest = np.interp(bin_ratio_limit(m) * grid, grid, cdf)  # where a bin from each grid point would end
+
+    def count(energy: FloatArray) -> FloatArray:
+        edges = _bin_edges(cdf, widest, energy, m)
+        return np.sum(edges[:-1] < 1.0, axis=0)  # bins that start before the band's end
+
+    low, high = 1.0 / m, 1.0
+    if count(np.array([low]))[0] > m:
+        while high - low > 1e-14 * high:
+            trial = np.linspace(low, high, 257)
+            first = int(np.argmax(count(trial) <= m))  # count(high) <= m: first exists, and is > 0
+            low, high = trial[first - 1], trial[first]
+    else:
+        high = low  # equal energy alone: no bin reaches the ratio
+    edges = _bin_edges(cdf, widest, np.array([high]), m)[:, 0]
+    edges = edges[: int(np.argmax(edges >= 1.0)) + 1]
     if edges.size != m + 1:
         raise RuntimeError(f"internal error: {edges.size - 1} sampling bins for {m} components")
-    edges[-1] = 1.0
     lower, share = edges[:-1].copy(), np.diff(edges)
     lower.setflags(write=False)
     share.setflags(write=False)
