@@ -13,7 +13,9 @@ measures it for the bins plant uses (equal energy, no bin wider than the frequen
   ship); mean and 99th percentile over the seeds, the worst case of the ships and directions;
 - roll: the linear roll variance (equivalent damping at 5 deg) from each sampled sea, divided by that of a
   4000-component sea of the same spectrum; waves from 60, 90, 120, 150 deg; 1st and 99th percentile;
-- frozen energy: the largest fraction of the sea's energy that one episode meets at |omega_e| < 0.02 rad/s.
+- frozen energy: the largest fraction of the sea's energy that one episode meets at |omega_e| < 0.02 rad/s,
+  over the ships and directions whose frozen frequency g / (U cos mu) lies in 1.86 to 4 omega_p (where
+  the continuous sea holds little energy; nearer the peak a frozen wave of much energy is the sea's own).
 
 With ``--simulate`` it also steers the Mariner, frigate-9 and the zeefakkel through 1200 s episodes of
 the environment (envs.CourseKeepingVectorEnv, no ship magnetism) behind the Kalman heading observer and
@@ -41,6 +43,19 @@ SHIPS = ("mariner", "frigate-9", "frigate-12", "zeefakkel")
 YAW_DIRECTIONS = (105.0, 120.0, 135.0, 150.0, 165.0)
 ROLL_DIRECTIONS = (60.0, 90.0, 120.0, 150.0)
 SEA = (2.5, 8.0)
+
+
+def _freezes_in_the_tail(name: str, from_deg: float) -> bool:
+    """Whether the frequency g / (U cos mu) that meets the ship at omega_e = 0 lies in 1.86 to 4 omega_p.
+
+    That is the top bin of 16 equal-energy bins: there the continuous sea holds little energy.
+    """
+    along = presets.get(name).speed * math.cos(math.radians(from_deg) + math.pi)  # the ship heads 0
+    sea = plant.SeaState(*SEA)
+    return along > 0.0 and 1.86 < 9.81 / along / sea.peak_frequency < 4.0
+
+
+TAIL_FREEZES = [(n, d) for n in SHIPS for d in YAW_DIRECTIONS if _freezes_in_the_tail(n, d)]
 
 
 def _equal_energy(spectrum: str, gamma: float, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -134,7 +149,7 @@ def roll_ratio(name: str, from_deg: float, m: int, seeds: int) -> np.ndarray:
 
 
 def table(seeds: int) -> None:
-    exponents = (1.0, 1.25, 1.5, 2.0, 3.0)
+    exponents = (1.1, 1.25, 1.5, 2.0, 3.0)  # 1 or less: geometric bins alone, or none fit
     rules = [("equal energy alone", None)] + [(f"ratio limit, exponent {e:g}", e) for e in exponents]
     print(f"Hs {SEA[0]} m, Tp {SEA[1]} s, {seeds} seeds; ships {', '.join(SHIPS)}")
     print(f"{'M':>3} {'bins':28s} {'course: worst mean':>19} {'worst p99':>10} {'median p99':>11} "
@@ -144,8 +159,7 @@ def table(seeds: int) -> None:
             with Bins(exponent):
                 course = [course_ratio(n, d, m, seeds) for n in SHIPS for d in YAW_DIRECTIONS]
                 roll = [roll_ratio(n, d, m, seeds) for n in SHIPS for d in ROLL_DIRECTIONS]
-                frozen = max(float(frozen_fraction(n, d, m, 4 * seeds).max()) for n in SHIPS
-                             for d in YAW_DIRECTIONS)
+                frozen = max(float(frozen_fraction(n, d, m, 4 * seeds).max()) for n, d in TAIL_FREEZES)
             mean_dev = max(abs(float(c.mean()) - 1.0) for c in course)
             p99 = [float(np.percentile(c, 99)) for c in course]
             print(f"{m:3d} {label:28s} {1.0 + mean_dev:19.3f} {max(p99):10.2f} {float(np.median(p99)):11.2f} "

@@ -27,14 +27,18 @@ the periodicity of an equally spaced comb.
 Why the ratio limit: a component stands for its whole bin at one frequency, and its encounter
 frequency omega - k U cos(mu) sweeps, across the bin, a range about as wide as the bin (near the
 frequency g / (U cos mu) that following and quartering seas meet at omega_e = 0). With bins of equal
-energy alone the top bin of 16 spans 1.86 to 4 omega_p with a sixteenth of the energy: in a stern-
-quartering sea its one sinusoid lands near omega_e = 0 in a few episodes in a hundred and acts for
-the whole episode as a constant yaw moment that the continuous sea spreads over a wide band. The
-expected forcing is the same either way; what the limit removes is most of that scatter between
-episodes (the 99th percentile of a PD-steered ship's course-error variance over seeds, 4.4 times the
-continuous sea's with equal energy, 2.3 with the limit, 16 components; tests/plant/test_waves.py and
-benchmarks/sparse_sea.py). The exponent 1.5 is the best of 1 to 3 on that figure and on the scatter of
-the roll variance, which too few components near the peak would raise.
+energy alone the top bin of 16 spans 1.86 to 4 omega_p with a sixteenth of the energy: in stern-
+quartering seas its one sinusoid lands within 0.02 rad/s of omega_e = 0 in up to 9 episodes in a
+hundred (Hs 2.5 m, Tp 8 s; the Mariner, frigate-9 and the zeefakkel) and acts for the whole episode
+as a nearly constant yaw moment, while the continuous sea spreads that energy over a wide band of
+omega_e. The expected forcing is the same either way; what the limit removes is most of the scatter
+between episodes: the 99th percentile over seeds of a PD-steered ship's course-error variance is 4.4
+times the continuous sea's with equal energy alone, 2.3 with the limit (16 components, waves from 105
+to 165 deg; tests/plant/test_waves.py and benchmarks/sparse_sea.py). The exponent 1.5 is a
+compromise: smaller ones (down to 1.1) lower that scatter further while the roll's stays about the
+same, but leave few components of equal energy about the peak (3 of 16 at 1.1, each a sixth of the
+sea: a sea of a few large sinusoids); 1.5 keeps 9 of 16 there, larger exponents give back the tails'
+scatter.
 
 Encounter. Deep-water waves, k = omega^2 / g. With mu the angle from the ship's heading to
 the direction the waves travel (mu = 0 following, pi head seas, -pi/2 waves from
