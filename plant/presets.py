@@ -177,6 +177,37 @@ def frigate(speed: float = 9.0) -> Ship:
 def zeefakkel() -> Ship:
     """Zeefakkel, 45 m survey vessel (van Amerongen 1982), Norrbin model at 5 m/s.
 
+    The steering model and the length and beam are published (van Amerongen 1982, as in the MSS
+    toolbox's zeefakkel.m, which calls the ship a recreational craft; the thesis is where to confirm
+    her type); the hull's roll data are estimates, checked against what ships of her size give:
+
+    - roll period 7.2 s from GM 0.8 m (estimate) and k_xx = 0.4 B. For small ships the IMO rolling
+      period test (IMO Res. A.749(18), Code on Intact Stability (1993), annex 3, ships up to 70 m:
+      GM = (f B / T)^2, f = 0.73 to 0.88 +- 0.05 for coasters and fishing vessels) implies
+      k_xx = 0.36 to 0.44 B, i.e. 6.6 to 7.9 s at this GM; the weather criterion's formula
+      (IMO 2008 IS Code, part A, 2.3.4) gives 7.6 s.
+    - roll damping: linear 0.07, equivalent 0.12 at 10 deg. The simplified Ikeda method
+      (Y. Kawahara, K. Maekawa and Y. Ikeda (2011), "A simple prediction formula of roll damping of
+      conventional cargo ships on the basis of Ikeda's method and its limitation", in Contemporary
+      Ideas on Ship Stability and Capsizing in Waves, Springer, doi:10.1007/978-94-007-1482-3_26)
+      with Ikeda's lift and forward-speed wave damping (ITTC Recommended Procedure 7.5-02-07-04.5
+      (2011)), for L 45 m, B 8 m, d 2.5 m, C_B 0.5, midship coefficient 0.85 to 0.95, G 0.7 m
+      above the waterline, omega 0.87 rad/s and 5 m/s, gives a linear part (waves, lift, friction)
+      of 0.057 to 0.081 and an equivalent ratio at 10 deg of 0.09 to 0.17 with bilge keels 0.25 to
+      0.4 m deep over 25 to 35 % of the length (0.064 to 0.087 without). The 51.5 m naval vessel of
+      M. Blanke and A. Christensen (1993), "Rudder-roll damping autopilot robustness to
+      sway-yaw-roll couplings", 10th Ship Control Systems Symposium, Ottawa (its coefficients as
+      adapted by T. Perez in the MSS toolbox's navalvessel.m: B 8.6 m, d 2.3 m, GM 1.1 m), has roll
+      period 5.6 s, linear damping 0.082 at 5 m/s and 0.092 equivalent at 10 deg. The linear 0.07
+      is the middle of these.
+    - the roll slope factor is the weather criterion's r = 0.73 + 0.6 OG / d = 0.90.
+
+    In Hs 2.5 m, Tp 8 s with the rudder amidships she rolls to about 23 deg, beyond the 20 deg the
+    larger presets stay under: every roll period these data allow lies under the steep part of the
+    sea (the wave slope's spectrum, omega^4 S, above half its peak from 0.94 to 1.78 omega_p), and of
+    the damping they allow only the largest bilge keels bring her under 20 deg (docs/theory/seaway.md,
+    "The zeefakkel's roll").
+
     Returns
     -------
     Ship
@@ -186,8 +217,9 @@ def zeefakkel() -> Ship:
     b, d, gm = 8.0, 2.5, 0.8  # beam published (zeefakkel.m); draught and GM estimates
     motions = ShipMotions(
         roll_period=ShipMotions.roll_period_estimate(b, gm),  # 7.2 s
-        # estimate: a small hull with bilge keels large for its beam, Fn 0.24
-        **_roll_damping(0.05, 0.12),
+        # the simplified Ikeda method's linear part at Fn 0.24, and its equivalent ratio with bilge keels
+        # of moderate size (see the docstring)
+        **_roll_damping(0.07, 0.12),
         pitch_period=2.0 * math.pi * math.sqrt(2.0 * d / 9.81),
         pitch_damping=0.4,
         beam=b, draught=d, displacement=0.5 * 45.0 * b * d, metacentric_height=gm, centre_of_gravity=3.2,

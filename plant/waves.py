@@ -35,10 +35,11 @@ omega_e. The expected forcing is the same either way; what the limit removes is 
 between episodes: the 99th percentile over seeds of a PD-steered ship's course-error variance is 4.4
 times the continuous sea's with equal energy alone, 2.3 with the limit (16 components, waves from 105
 to 165 deg; tests/plant/test_waves.py and benchmarks/sparse_sea.py). The exponent 1.5 is a
-compromise: smaller ones (down to 1.1) lower that scatter further while the roll's stays about the
-same, but leave few components of equal energy about the peak (3 of 16 at 1.1, each a sixth of the
-sea: a sea of a few large sinusoids); 1.5 keeps 9 of 16 there, larger exponents give back the tails'
-scatter.
+compromise: smaller ones (down to 1.1) lower that scatter, and the roll's, a little more, but freeze
+more energy (an episode meets up to 6.1 % of the sea at |omega_e| < 0.02 rad/s at 1.1, 3.6 % at 1.5,
+12.5 % with equal energy alone) and leave few components of equal energy about the peak (3 of 16 at
+1.1, each a sixth of the sea: a sea of a few large sinusoids); 1.5 keeps 9 of 16 there, larger
+exponents give back the tails' scatter.
 
 Encounter. Deep-water waves, k = omega^2 / g. With mu the angle from the ship's heading to
 the direction the waves travel (mu = 0 following, pi head seas, -pi/2 waves from

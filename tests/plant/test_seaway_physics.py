@@ -17,7 +17,7 @@ import plant
 from plant import presets, seaway
 from plant.dynamics import continuous_model
 
-STABLE = [n for n in presets.names() if n != "tanker"]  # the tanker is directionally unstable
+STABLE = [n for n in presets.names() if presets.get(n).steering.directionally_stable]
 
 
 def _linear(ship: plant.Ship) -> plant.Ship:
@@ -245,13 +245,36 @@ def test_roll_excitation_is_averaged_over_the_length():
     np.testing.assert_allclose(c["w_roll"], want, rtol=1e-12)
 
 
+def test_every_preset_but_the_tanker_is_directionally_stable():
+    """The envelope's 'directionally stable' presets: with the rudder fixed a yaw rate dies out.
+
+    Linear part: the poles of r / delta in the left half plane (T > 0 with n1 = 1, or T1, T2 > 0). Norrbin
+    models: n1 > 0 and n3 >= 0, so T r' = -(n1 r + n3 r^3) opposes every rate, however large.
+    """
+    assert STABLE == [n for n in presets.names() if n != "tanker"]
+    for name in presets.names():
+        st = presets.get(name).steering
+        a, _ = st.linear_coefficients
+        poles = np.linalg.eigvals(a)
+        rate_poles = poles[np.abs(poles) > 1e-12]  # the heading's integrator aside
+        assert (name in STABLE) == bool(np.all(rate_poles.real < 0)), name
+        if isinstance(st, plant.NomotoFirstOrder) and name in STABLE:
+            assert st.n1 > 0 and st.n3 >= 0 and st.T > 0, name
+
+
 @pytest.mark.parametrize("name", STABLE)
 def test_roll_in_a_moderate_sea_stays_in_the_envelope(name):
     """Rudder amidships, Hs 2.5 m, Tp 8 s, waves from every 30 deg, 3 seeds, 1200 s.
 
-    Maximum roll below 10 deg for the Mariner and 20 deg for the frigates. The 45 m zeefakkel, whose
-    estimated roll period (7.2 s) meets the sea's peak period, rolls more (beam seas about 20 deg,
-    the quarter about 25 deg): its bound here is the 30 deg its quadratic damping keeps it under.
+    Maximum roll below 10 deg for the Mariner (6.0 deg) and 20 deg for the frigates (13.8 to 16.8 deg).
+    The 45 m zeefakkel rolls to 22.8 deg (22.3 in beam seas), and her bound is 30 deg: every roll period
+    that published data for ships of her size allow (5.6 to 7.9 s: the IMO rolling period test's
+    coefficients for ships up to 70 m, IMO Res. A.749(18) annex 3; the 51.5 m naval vessel of Blanke &
+    Christensen 1993) lies under the steep part of this sea's wave slope (omega^4 S above half its peak
+    from 0.94 to 1.78 omega_p), and of the damping the simplified Ikeda method (Kawahara, Maekawa & Ikeda
+    2011) gives her hull only the largest bilge keels bring her under 20 deg (18.9 deg; moderate keels
+    21 to 27, none 33, the naval vessel's damping 31). The evidence and the table: docs/theory/seaway.md,
+    "The zeefakkel's roll".
     """
     ship = presets.get(name)
     dirs = np.radians(np.arange(0, 360, 30))
