@@ -76,12 +76,10 @@ SEAWAY_SETTLE = 200.0
 """Seconds left out at the start of each episode when ``tune --sea`` measures the seaway cost."""
 
 DEFAULT_WAVE_COMPONENTS = 64
-"""Sinusoids of the command line's seas. The environments' 16 (plant.sample_waves's equal-energy bins)
-put a sixteenth of the sea's energy into the top bin, up to 4 omega_p, whose frequency in following
-and quartering seas folds to an encounter frequency near zero: a slow yaw moment of several degrees
-of equivalent rudder that the sea's spectrum does not have (the Mariner's rough-sea course change,
-seed 0, keeps 6 deg RMS course error with 16 components behind the observer, 2.3 deg with 64). 64
-components make that bin four times narrower."""
+"""Sinusoids of the command line's seas (the environments' default is 16). One run of the command line
+is one seed, and a sea of few sinusoids scatters between seeds: in stern-quartering seas the 99th
+percentile over seeds of a PD-steered ship's course-error variance is 2.3 times the continuous sea's
+with 16 components and 1.4 times with 64 (benchmarks/sparse_sea.py; plant.waves's sampling bins)."""
 
 SWING_COLUMNS = ("heading_deg", "roll_deg", "pitch_deg", "bx_uT", "by_uT", "bz_uT")
 """Columns of the swing CSV (see ``lubberline swing --help``)."""

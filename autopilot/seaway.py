@@ -21,7 +21,7 @@ at W = abs(omega_e) (several omega meet the ship at one abs(omega_e) in followin
 d omega_e / d omega = 1 - 2 omega U cos(mu) / g changes sign at omega = g / (2 U cos mu): the
 spectrum "folds" and has an integrable singularity there). :func:`yaw_forcing_spectrum`
 computes it by quadrature: the energy c^2 S(omega) d omega of a fine grid over the frequency band
-plant samples (``SeaState.frequency_range``, renormalised to m0 = Hs^2 / 16 as plant's equal-energy
+plant samples (``SeaState.frequency_range``, renormalised to m0 = Hs^2 / 16 as plant's
 components are) is collected into bins of abs(omega_e), which handles the folding and the singularity
 without a Jacobian.
 
