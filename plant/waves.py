@@ -484,10 +484,12 @@ def _bins(spectrum: str, gamma: float, m: int) -> tuple[FloatArray, FloatArray]:
     Each bin holds the same energy E, except where that bin would span more than the frequency ratio
     bin_ratio_limit(m); there it ends at that ratio and holds less. E is the smallest energy that makes
     m bins cover the band. It lies in [1 / m, 1] (no bin holds more than E; at E = 1 the ratio alone
-    makes ceil(m / 1.5) <= m bins), and the number of bins falls by one at a time as E grows (every edge
-    is a continuous, non-decreasing function of E): a search over 256 trial energies at a time narrows
-    the bracket to 1e-14. In cumulative energy the bins do not depend on the peak period (the
-    spectrum's shape is a function of omega / omega_p), so they are computed once per shape and M.
+    makes ceil(m / BIN_RATIO_EXPONENT) <= m bins), and the number of bins falls by one at a time as E
+    grows (every edge is a continuous, non-decreasing function of E): a search over 256 trial energies
+    at a time narrows the bracket to 1e-14. The end of a bin at the ratio is interpolated between the
+    grid's points, so the ratio holds to a few 1e-5. In cumulative energy the bins do not depend on the
+    peak period (the spectrum's shape is a function of omega / omega_p), so they are computed once per
+    shape and M.
     """
     cdf, grid = _quantiles(2.0 * math.pi, spectrum, gamma)  # omega_p = 1
     widest = np.interp(bin_ratio_limit(m) * grid, grid, cdf)  # where a bin from each grid point would end

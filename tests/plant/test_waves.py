@@ -176,6 +176,7 @@ def test_sparse_sea_course_error_scatter(name):
 
     def loop(s):
         return np.reshape(feedback(np.ravel(s)), np.shape(s))
+
     batch = plant.ShipBatch.from_ship(ship, 400, 1.0)
     for from_deg in (105.0, 120.0, 135.0, 150.0, 165.0):
         sea = plant.SeaState(2.5, 8.0, direction=math.radians(from_deg))
