@@ -15,8 +15,8 @@ for word.
 
 The counter's words:
 
-- ``purpose`` :data:`EPISODE` (the draws at a reset: the scenario, the randomisation, the wave
-  components, 4 uniforms a block, ``index`` the block) or :data:`READING` (the sensors' noise,
+- ``purpose`` ``EPISODE`` (the draws at a reset: the scenario, the randomisation, the wave
+  components, 4 uniforms a block, ``index`` the block) or ``READING`` (the sensors' noise,
   ``index`` the reading: 0 at the reset, k after the k-th step; ``part`` 0 and 1 give the eight
   words of which six are used);
 - ``episode``: episodes since the ship was last seeded (0 after ``reset(seed=s)``, then one more

@@ -439,7 +439,7 @@ def waves_from_uniforms(
     batch : ShipBatch
         The N ships (their speed, m/s, sets the encounter frequencies; their hulls the forcing).
     uniforms : (N, 2 M) array
-        Numbers in [0, 1): per ship, M positions of the frequencies within their equal-energy bins,
+        Numbers in [0, 1): per ship, M positions of the frequencies within their sampling bins,
         then M phases as fractions of a turn.
     course : float or (N,) array, optional
         Reference course for the encounter frequencies, rad.
