@@ -6,16 +6,21 @@
     gymnasium.make_vec("lubberline/CourseKeeping-v0", num_envs=1024, vectorization_mode="vector_entry_point")
 
 build a :class:`CourseKeepingEnv` or a :class:`CourseKeepingVectorEnv` (keywords: see
-CourseKeepingEnv, and the page 'Environments', docs/environments.md). envs imports plant and
-compass and knows no controller: a policy (the PD autopilot, an agent) is outside.
+CourseKeepingEnv, and the page 'Environments', docs/environments.md), and its rough-sea variant
+``lubberline/CourseKeepingRough-v0`` (:data:`ROUGH_ENV_ID`): the same environment with the
+keyword ``sea_state=ROUGH_SEA_STATE`` (Hs 4 m, Tp 10 s, from the default sea's direction), every
+other keyword as the default and given the same way. envs imports plant and compass and knows no
+controller: a policy (the PD autopilot, an agent) is outside.
 """
 
 import gymnasium
 
 from .config import (
     DEFAULT_DEVIATION_CARD,
+    DEFAULT_SEA_STATE,
     HEADING_MODES,
     RATE_SOURCES,
+    ROUGH_SEA_STATE,
     CourseKeepingConfig,
     Randomisation,
     RateGyro,
@@ -28,6 +33,9 @@ from .vector import CourseKeepingVectorEnv
 ENV_ID = "lubberline/CourseKeeping-v0"
 """The registered id."""
 
+ROUGH_ENV_ID = "lubberline/CourseKeepingRough-v0"
+"""The rough-sea variant's registered id: ENV_ID with ``sea_state=ROUGH_SEA_STATE``."""
+
 MAX_EPISODE_STEPS = 600
 """Registered episode length in steps (600 s at the default dt = 1 s)."""
 
@@ -38,14 +46,25 @@ if ENV_ID not in gymnasium.registry:  # importing twice (or reloading) must not 
         vector_entry_point="envs.vector:CourseKeepingVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
+if ROUGH_ENV_ID not in gymnasium.registry:
+    gymnasium.register(
+        id=ROUGH_ENV_ID,
+        entry_point="envs.course_keeping:CourseKeepingEnv",
+        vector_entry_point="envs.vector:CourseKeepingVectorEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+        kwargs={"sea_state": ROUGH_SEA_STATE},
+    )
 
 __all__ = [
     "DEFAULT_DEVIATION_CARD",
+    "DEFAULT_SEA_STATE",
     "ENV_ID",
     "HEADING_MODES",
     "INFO_KEYS",
     "MAX_EPISODE_STEPS",
     "RATE_SOURCES",
+    "ROUGH_ENV_ID",
+    "ROUGH_SEA_STATE",
     "CoSim",
     "CourseKeepingConfig",
     "CourseKeepingEnv",

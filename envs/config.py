@@ -69,6 +69,16 @@ DEFAULT_DEVIATION_CARD = {"A": 0.5, "B": 3.0, "C": -2.0, "D": 1.5, "E": 0.5, "J"
 DEFAULT_WEIGHT = 0.1
 """Default lambda of the cost integrand e^2 + lambda delta^2."""
 
+DEFAULT_SEA_STATE = plant.SeaState(significant_height=2.5, peak_period=8.0, direction=math.radians(45.0))
+"""Default sea: moderate (WMO sea state 4, Hs 2.5 m, Tp 8 s), waves from 045 deg."""
+
+ROUGH_SEA_STATE = dataclasses.replace(DEFAULT_SEA_STATE, significant_height=4.0, peak_period=10.0)
+"""The sea of the rough-sea environment: rough (WMO sea state 5, Hs 4 m, Tp 10 s), from the default
+sea's direction. The initial heading is drawn from the whole compass card, so every encounter angle
+is sailed in either sea; keeping the direction (and the number of wave components) makes an
+episode of the rough sea the default's episode with the same seed (initial heading, course change,
+wave phases, sensor noise) in higher waves, and the two environments compare seed by seed."""
+
 MIN_DT = 1e-3
 """Shortest control period, s (1 kHz, beyond any marine autopilot's loop; a shorter one makes the
 compass-differentiated rate of turn and the episode's step count meaningless)."""
@@ -517,7 +527,7 @@ class CourseKeepingConfig:
             raise ValueError(f'calibration is used only with heading_mode="calibrated", got heading_mode='
                              f"{mode!r} and calibration={calibration!r}")
         # sea
-        sea = (plant.SeaState(significant_height=2.5, peak_period=8.0, direction=math.radians(45.0))
+        sea = (DEFAULT_SEA_STATE
                if sea_state is None else
                _instance("sea_state", sea_state, plant.SeaState, "a plant.SeaState"))
         # time

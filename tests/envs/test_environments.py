@@ -6,6 +6,7 @@ partial resets), and at num_envs = 1 the single environment.
 """
 
 import copy
+import dataclasses
 import warnings
 
 import gymnasium as gym
@@ -50,6 +51,57 @@ def test_registration_make_and_make_vec():
     assert reward.shape == (16,) and reward.dtype == np.float64
     assert set(INFO_KEYS) <= set(info) and all(info[f"_{k}"].all() for k in INFO_KEYS)
     assert vec.unwrapped.max_episode_steps == 600
+
+
+def test_rough_sea_id_is_the_default_env_in_a_rough_sea():
+    from autopilot.cli import SEA_STATES  # the command line's named seas: "rough" is the same sea
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        env = gym.make(envs.ROUGH_ENV_ID)
+        check_env(env.unwrapped)
+        sb3_check_env(CourseKeepingEnv(sea_state=envs.ROUGH_SEA_STATE))
+    assert [str(w.message) for w in caught] == []
+    assert isinstance(env.unwrapped, CourseKeepingEnv)
+    assert env.spec.max_episode_steps == envs.MAX_EPISODE_STEPS
+    rough, default = env.unwrapped.config, gym.make(ENV_ID).unwrapped.config
+    sea = rough.sea_state
+    assert (sea.significant_height, sea.peak_period) == SEA_STATES["rough"] == (4.0, 10.0)
+    assert sea == dataclasses.replace(envs.DEFAULT_SEA_STATE, significant_height=4.0, peak_period=10.0)
+    assert default.sea_state == envs.DEFAULT_SEA_STATE != sea
+    others = [f.name for f in dataclasses.fields(rough) if f.name != "sea_state"]
+    assert [n for n in others if getattr(rough, n) != getattr(default, n)] == []
+    # A keyword given to make overrides the registered one, as for any id.
+    assert gym.make(envs.ROUGH_ENV_ID, sea_state=envs.DEFAULT_SEA_STATE).unwrapped.config.sea_state == \
+        envs.DEFAULT_SEA_STATE
+    # The same seed draws the same episode as the default env's, in higher waves: initial heading,
+    # ordered course and wave phases equal; wave variance (4 / 2.5)^2 times the default's.
+    a, b = gym.make(ENV_ID).unwrapped, env.unwrapped
+    _, info_a = a.reset(seed=4)
+    _, info_b = b.reset(seed=4)
+    for key in ("true_heading", "ordered_course"):
+        assert info_a[key] == info_b[key]
+    wa, wb = a._sim.waves, b._sim.waves
+    np.testing.assert_array_equal(wa.phase, wb.phase)
+    assert (wb.amplitude**2).sum() / (wa.amplitude**2).sum() == pytest.approx((4.0 / 2.5) ** 2, rel=1e-12)
+
+
+def test_rough_sea_id_vector_entry_point_equals_sync():
+    n = 4
+    vec = gym.make_vec(envs.ROUGH_ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                       episode_steps=20)
+    sync = gym.make_vec(envs.ROUGH_ENV_ID, num_envs=n, vectorization_mode="sync", episode_steps=20)
+    assert isinstance(vec.unwrapped, CourseKeepingVectorEnv)
+    assert vec.unwrapped.config.sea_state == envs.ROUGH_SEA_STATE
+    actions = np.random.default_rng(4).uniform(-1, 1, (45, n, 1)).astype(np.float32)
+    a = _rollout(vec, 3, actions)
+    assert _equal(a, _rollout(sync, 3, actions))
+    assert sum(bool(r[3].any()) for r in a[1:]) == 2  # through two autoresets
+    # The rough sea rolls the ships more than the default's on the same seeds and actions.
+    default = _rollout(gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                                    episode_steps=20), 3, actions)
+    roll = [np.sqrt(np.mean([r[-1]["roll"] ** 2 for r in run[1:]])) for run in (a, default)]
+    assert roll[0] > roll[1]
 
 
 def test_single_env_step_types_and_truncation():
