@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.integrate
 
 pytest.importorskip("stable_baselines3")
 
@@ -93,3 +94,52 @@ def test_card_corrected_pd_removes_the_deviation_from_the_error_it_steers():
     np.testing.assert_allclose(plain.steady_error, plain.steady_deviation, atol=np.radians(0.05))
     assert np.abs(plain.steady_deviation).min() > np.radians(1.0)
     np.testing.assert_allclose(fixed.steady_error, 0.0, atol=np.radians(0.05))
+
+
+def test_rms_course_change_is_the_mean_square_of_the_uniform_draw():
+    train_ppo = _load("train_ppo")
+    scenario = envs.Scenario.from_degrees(course_change_deg=(5.0, 45.0))
+    a, b = np.radians([5.0, 45.0])
+    mean_square = scipy.integrate.quad(lambda c: c * c, a, b)[0] / (b - a)
+    assert train_ppo.rms_course_change(scenario) == pytest.approx(np.sqrt(mean_square), rel=1e-12)
+    assert train_ppo.rms_course_change(envs.Scenario.fixed(0.0, 0.3)) == pytest.approx(0.3, rel=1e-15)
+
+
+def test_observer_pd_baseline_is_none_in_calm_water():
+    import plant
+
+    train_ppo = _load("train_ppo")
+    assert train_ppo.observer_pd({"sea_state": plant.SeaState.calm(), "episode_steps": 50}) is None
+
+
+def test_train_ppo_in_the_rough_sea_compares_with_the_observer_pd(tmp_path, capsys):
+    import autopilot
+
+    train_ppo = _load("train_ppo")
+    results = train_ppo.main(["--env-id", envs.ROUGH_ENV_ID, "--timesteps", "1024", "--envs", "8",
+                              "--eval-seeds", "3", "--eval-every", "1024", "--episode-steps", "50",
+                              "--out", str(tmp_path)])
+    printed = capsys.readouterr().out
+    assert results["env_id"] == envs.ROUGH_ENV_ID
+    assert results["env_keywords"]["sea_state"] == repr(envs.ROUGH_SEA_STATE)
+    # The observer-PD is the one tuned for the rough sea, evaluated on the same test seeds.
+    keywords = {"sea_state": envs.ROUGH_SEA_STATE, "episode_steps": 50}
+    seaway = train_ppo.observer_pd(keywords)
+    assert isinstance(seaway.autopilot, autopilot.FilteredPD)
+    assert isinstance(seaway.autopilot.wave_filter, autopilot.HeadingObserver)
+    assert seaway.autopilot.wave_filter.sea_state == envs.ROUGH_SEA_STATE
+    observer = results["observer_pd"]
+    assert observer["gain"] == seaway.tuned.gain
+    assert observer["derivative_time"] == seaway.tuned.derivative_time
+    config = envs.CourseKeepingConfig.from_keywords(**keywords)
+    seeds = list(range(train_ppo.TEST_SEED0, train_ppo.TEST_SEED0 + 3))
+    ev = evaluate(seaway.policy(config), seeds, **keywords)
+    assert ev.mean_cost == pytest.approx(observer["mean_J"], rel=1e-12)
+    # Paired differences of the means, and the row printed for the README.
+    diff = results["ppo_minus_observer_pd"]["mean"]
+    assert diff == pytest.approx(results["ppo"]["mean_J"] - observer["mean_J"], rel=1e-9)
+    assert observer["rudder_rate_rms_deg_s"] > 0.0 and results["pd"]["rudder_rate_rms_deg_s"] > 0.0
+    row = results["readme_row"]
+    assert row.startswith("| CourseKeepingRough-v0 | 0 | ") and row.count("|") == 8
+    assert f"{diff:+.2f} [" in row and row in printed
+    assert "PPO - observer-PD: " in printed and "observer-PD (Kp " in printed
