@@ -357,6 +357,26 @@ class PDAutopilot:
         return PDPolicy(self, rudder_limit=rudder_limit, dt=dt)
 
 
+class HoldsPD:
+    """The gains of the :class:`PDAutopilot` an object holds as ``controller``, read as its own.
+
+    Shared by the objects built round one PD (autopilot.FilteredPD, autopilot.TuningResult): their
+    ``gain`` and ``derivative_time`` are the controller's, never a copy that could go stale.
+    """
+
+    controller: PDAutopilot
+
+    @property
+    def gain(self) -> float:
+        """Kp of the PD, rad/rad (of a tuning result: the optimum)."""
+        return float(self.controller.gain)
+
+    @property
+    def derivative_time(self) -> float:
+        """Td of the PD, s (of a tuning result: the optimum)."""
+        return float(self.controller.derivative_time)
+
+
 class PDPolicy:
     """A PD autopilot as a callable from an environment observation to an action.
 

@@ -515,24 +515,6 @@ def _split(controller: object) -> tuple[PDAutopilot, object]:
     raise TypeError(f"controller must be a PDAutopilot or a FilteredPD, got {type(controller).__name__}")
 
 
-def seaway_loop(
-    ship: plant.Ship,
-    controller: PDAutopilot | FilteredPD,
-    sea_state: plant.SeaState,
-    weight: float = DEFAULT_WEIGHT,
-    *,
-    course: float = 0.0,
-    dt: float = 1.0,
-    noise: SensorNoise | None = None,
-    resonances: int = DEFAULT_RESONANCES,
-) -> SeawayLoop:
-    """Build the sampled closed loop of :func:`seaway_cost` (same parameters)."""
-    pd, wf = _split(controller)
-    return SeawayProblem(
-        ship, sea_state, weight, course=course, dt=dt, noise=noise, resonances=resonances, wave_filter=wf
-    ).loop(pd)
-
-
 def seaway_cost(
     ship: plant.Ship,
     controller: PDAutopilot | FilteredPD,

@@ -32,7 +32,7 @@ import plant
 from compass.frames import wrap_angle
 
 from ._checks import real_array, real_scalar
-from .controller import OBS_COURSE_ERROR, OBS_RATE_OF_TURN, OBS_SIZE, PDAutopilot, PDPolicy
+from .controller import OBS_COURSE_ERROR, OBS_RATE_OF_TURN, OBS_SIZE, HoldsPD, PDAutopilot, PDPolicy
 from .notch import NotchFilter
 from .observer import HeadingObserver, rudder_held
 
@@ -47,7 +47,7 @@ WAVE_FILTERS = (HeadingObserver, NotchFilter)
 
 
 @dataclass(frozen=True, eq=False)
-class FilteredPD:
+class FilteredPD(HoldsPD):
     """A PD autopilot acting on the output of a wave filter.
 
     Parameters
@@ -75,16 +75,6 @@ class FilteredPD:
                 f"wave_filter must be a HeadingObserver or a NotchFilter, got "
                 f"{type(self.wave_filter).__name__}"
             )
-
-    @property
-    def gain(self) -> float:
-        """Kp of the PD, rad/rad."""
-        return float(self.controller.gain)
-
-    @property
-    def derivative_time(self) -> float:
-        """Td of the PD, s."""
-        return float(self.controller.derivative_time)
 
     @property
     def rudder_limit(self) -> float:

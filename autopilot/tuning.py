@@ -59,7 +59,7 @@ from plant.nomoto import NomotoFirstOrder
 
 from ._checks import real_scalar
 from .analysis import LoopAnalysis, StepFigures, analyse
-from .controller import FilterRatio, PDAutopilot
+from .controller import FilterRatio, HoldsPD, PDAutopilot
 from .cost import (
     DEFAULT_STEP,
     DEFAULT_WEIGHT,
@@ -87,7 +87,7 @@ class TuningError(RuntimeError):
 
 
 @dataclass(frozen=True)
-class TuningResult:
+class TuningResult(HoldsPD):
     """The tuned autopilot and the figures to judge it.
 
     Parameters
@@ -135,16 +135,6 @@ class TuningResult:
         stays fast.
         """
         return analyse(self.plant, self.controller, self.cost.step)
-
-    @property
-    def gain(self) -> float:
-        """Optimal Kp (rad/rad)."""
-        return float(self.controller.gain)
-
-    @property
-    def derivative_time(self) -> float:
-        """Optimal Td, s."""
-        return float(self.controller.derivative_time)
 
     @property
     def step_response(self) -> StepFigures | None:
