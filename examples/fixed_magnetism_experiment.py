@@ -126,6 +126,22 @@ def conditions() -> dict[str, dict[str, Any]]:
     }
 
 
+def table(results: dict[str, Any]) -> str:
+    """The write-up's table for one condition: J, PPO - PD, steady |true error| and slope per policy."""
+    rows = [("PD (trusts compass)", results["pd"], None)]
+    if "observer_pd" in results:
+        rows.append(("observer-PD", results["observer_pd"], None))
+    rows += [(name, r, None) for name, r in results.get("baselines", {}).items()]
+    rows.append((f"PPO seed {results['seed']}", results["ppo"], results["ppo_minus_pd"]))
+    lines = [f"    {'policy':<21}{'J':<23}{'PPO - PD (paired)':<27}{'steady |e|':<13}slope"]
+    for name, r, diff in rows:
+        j = f"{r['mean_J']:5.2f} [{r['J_low']:5.2f}, {r['J_high']:5.2f}]"
+        d = "" if diff is None else f"{diff['mean']:+5.2f} [{diff['low']:+5.2f}, {diff['high']:+5.2f}]"
+        lines.append(f"    {name:<21}{j:<23}{d:<27}{r['steady_abs_error_deg']:4.2f} deg    "
+                     f"{r['steady_error_on_deviation_slope']:4.2f}")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     small = SMALL_DEFAULTS if SMALL else {}
@@ -153,6 +169,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                             eval_every=args.eval_every, out=args.out / name, env_keywords=keywords,
                             title=f"PPO, deviation card {CARD} deg, {name}",
                             baselines={"PD with the card": corrected})
+        print(f"condition {name} (mean |deviation| in the steady window "
+              f"{summary[name]['pd']['steady_abs_deviation_deg']:.2f} deg):")
+        print(table(summary[name]))
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary
 

@@ -74,7 +74,15 @@ def test_fixed_magnetism_experiment_runs_one_condition(tmp_path, capsys):
     assert set(summary) == {"fixed"}
     assert "PD with the card" in summary["fixed"]["baselines"]
     assert (tmp_path / "fixed" / "learning_curve.png").exists()
-    assert "--- condition fixed" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "--- condition fixed" in printed
+    # The write-up's table: one line per policy, PPO's with its paired difference to the PD.
+    fixed = summary["fixed"]
+    assert experiment.table(fixed) in printed
+    lines = experiment.table(fixed).splitlines()
+    assert [line.strip().split("  ")[0] for line in lines[1:]] == [
+        "PD (trusts compass)", "observer-PD", "PD with the card", "PPO seed 0"]
+    assert f"{fixed['ppo_minus_pd']['mean']:+5.2f} [" in lines[-1]
 
 
 def test_card_corrected_pd_removes_the_deviation_from_the_error_it_steers():
