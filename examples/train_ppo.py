@@ -1,15 +1,27 @@
 """Train PPO (Stable-Baselines3, CPU) to steer the Mariner and compare it with the tuned PD autopilot.
 
-The agent trains on ``lubberline/CourseKeeping-v0`` through :class:`envs.sb3.SB3VecEnv` (SB3's
-VecEnv over the native, batched numpy vector env: all ships stepped in one call), behind SB3's
+The agent trains on ``lubberline/CourseKeeping-v0`` (or ``--env-id lubberline/CourseKeepingRough-v0``,
+the same env in a rough sea, Hs 4 m, Tp 10 s) through :class:`envs.sb3.SB3VecEnv` (SB3's VecEnv
+over the native, batched numpy vector env: all ships stepped in one call), behind SB3's
 VecNormalize (observations and rewards scaled by running statistics: the rate of turn is
 ~1e-3 rad/s, the course error ~0.1-0.5 rad) and VecMonitor (episode returns). Every
 ``--eval-every`` steps the current deterministic policy is evaluated on fixed validation seeds
-(the learning curve); at the end the policy and the normalisation statistics are saved, and the
-agent and the PD autopilot tuned by ``autopilot.tune`` for the same ship and lambda (run as a
-policy, trusting the compass) are evaluated on the same test seeds with
-:func:`envs.evaluation.evaluate`: mean J with a 95 % Student-t interval each, and the paired
-difference.
+(the learning curve); at the end the policy and the normalisation statistics are saved, and three
+policies are evaluated on the same test seeds with :func:`envs.evaluation.evaluate`:
+
+- the agent;
+- the plain PD: the autopilot tuned analytically by ``autopilot.tune`` for the same ship and
+  lambda (calm water), acting on the measured course error and rate, trusting the compass;
+- the observer-PD (:func:`observer_pd`; left out in calm water and with ``--no-observer``): the PD
+  behind ``autopilot.HeadingObserver`` (the Kalman wave filter), tuned for the env's sea with
+  ``autopilot.tune(..., sea_state=..., wave_filter=observer)``, the baseline an agent in a seaway
+  must beat.
+
+Each gets mean J with a 95 % Student-t interval and the RMS rudder rate; PPO's paired differences
+to both PDs have their intervals too. The last printed line is the training's row of the README's
+table (also ``results.json["readme_row"]``). One command per training seed measures it all::
+
+    python examples/train_ppo.py --env-id lubberline/CourseKeepingRough-v0 --seed 0 --out ppo_rough0
 
 Usage (2 CPU cores)::
 
