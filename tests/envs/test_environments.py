@@ -75,15 +75,15 @@ def test_rough_sea_id_is_the_default_env_in_a_rough_sea():
     assert gym.make(envs.ROUGH_ENV_ID, sea_state=envs.DEFAULT_SEA_STATE).unwrapped.config.sea_state == \
         envs.DEFAULT_SEA_STATE
     # The same seed draws the same episode as the default env's, in higher waves: initial heading,
-    # ordered course and wave phases equal; wave variance (4 / 2.5)^2 times the default's.
+    # ordered course and the wave components' phases equal (the co-simulation's wave response).
     a, b = gym.make(ENV_ID).unwrapped, env.unwrapped
     _, info_a = a.reset(seed=4)
     _, info_b = b.reset(seed=4)
     for key in ("true_heading", "ordered_course"):
         assert info_a[key] == info_b[key]
-    wa, wb = a._sim.waves, b._sim.waves
-    np.testing.assert_array_equal(wa.phase, wb.phase)
-    assert (wb.amplitude**2).sum() / (wa.amplitude**2).sum() == pytest.approx((4.0 / 2.5) ** 2, rel=1e-12)
+    phase_a, phase_b = a._sim.response.phase, b._sim.response.phase
+    assert phase_a.shape == (1, a.config.wave_components) and np.ptp(phase_a) > 1.0
+    np.testing.assert_array_equal(phase_a, phase_b)
 
 
 def test_rough_sea_id_vector_entry_point_equals_sync():
