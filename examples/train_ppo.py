@@ -37,22 +37,33 @@ up to 9 minutes when the cores were shared with other heavy work. A training is 
 for a given ``--seed`` and simulation code; results differ between seeds (and after last-bit
 changes of the simulation, by as much).
 
-Measured (default env, 64 test seeds, 95 % Student-t intervals; 2026-12-17, on the seaway physics of
-plant.seaway: the waves integrated exactly, roll damped linearly and quadratically; the PD is Kp 3.58,
-Td 11.8 s, J = 6.80 [5.51, 8.09]; training 543 to 773 s on the machine shared with other work):
+Measured (64 test seeds, 95 % Student-t intervals, paired differences; 2026-12-17, on the seaway
+physics of plant.seaway and the environments' counter-based random streams; training 292 to 977 s a
+run on the machine shared with other work). The plain PD is Kp 3.58, Td 11.8 s; the observer-PD
+Kp 3.35, Td 12.3 s (default env) and Kp 3.30, Td 11.8 s (rough sea):
 
-    seed 0: PPO J = 5.74 [4.48, 6.99]; PPO - PD = -1.06 [-1.40, -0.72] (paired)
-    seed 1: PPO J = 5.63 [4.43, 6.84]; PPO - PD = -1.17 [-1.49, -0.85]
-    seed 2: PPO J = 8.89 [7.12, 10.67]; PPO - PD = +2.09 [+1.39, +2.80]
+    default env (PPO J, then PPO - plain PD and PPO - observer-PD, paired):
+      plain PD J = 7.51 [6.23, 8.80], observer-PD 7.05 [5.84, 8.26]
+      seed 0: PPO J = 9.80 [8.27, 11.33]; - PD +2.29 [+1.47, +3.10]; - observer-PD +2.75 [+1.96, +3.54]
+      seed 1: PPO J = 7.20 [5.78, 8.63];  - PD -0.31 [-0.74, +0.12]; - observer-PD +0.16 [-0.24, +0.55]
+      seed 2: PPO J = 7.26 [5.88, 8.65];  - PD -0.25 [-0.62, +0.12]; - observer-PD +0.21 [-0.13, +0.55]
+    rough sea (--env-id lubberline/CourseKeepingRough-v0):
+      plain PD J = 8.05 [6.68, 9.42], observer-PD 7.19 [5.96, 8.43]
+      seed 0: PPO J = 8.82 [7.27, 10.38]; - PD +0.77 [+0.07, +1.48]; - observer-PD +1.63 [+0.98, +2.28]
+      seed 1: PPO J = 8.57 [6.95, 10.19]; - PD +0.52 [+0.04, +1.00]; - observer-PD +1.38 [+0.89, +1.87]
+      seed 2: PPO J = 6.74 [5.41, 8.07];  - PD -1.31 [-1.62, -0.99]; - observer-PD -0.45 [-0.70, -0.21]
 
-So PPO steers better than the analytically tuned PD on J in two seeds of three, with 23 to 45 % of
-the PD's rudder effort (int lambda delta^2 0.20 to 0.40 against 0.89 rad^2 s) and a smaller steady
-true error in those two (1.1 to 1.2 deg against 2.4 deg: the default env's deviation card (A 0.5,
-B 3, C -2, D 1.5, E 0.5 deg) is the same in every episode, and the agent learns part of it: its
-slope of the steady true error on the deviation is 0.09 and 0.36, the PD's 1.0); the third seed
-learned little of the card (slope 0.87) and loses on the turn. On the earlier physics (held
-mid-step wave forcing, linear roll damping) the same seeds gave 7.72, 5.96 and 6.10 against the PD's
-7.27: the spread between seeds is the spread between such runs.
+So one training in six (the rough sea's seed 2) beats the observer-PD, two are level with both PDs
+and three lose. Every agent learns part of the deviation card (the default env's, A 0.5, B 3, C -2,
+D 1.5, E 0.5 deg, is the same in every episode): its steady true error is 0.7 to 2.0 deg against
+the PDs' 2.6 deg in five trainings of six (slope on the deviation 0.07 to 0.35, the PD's 1.0), with
+a fifth to a half of the PD's rudder effort (int lambda delta^2 0.22 to 0.55 against 0.97 and
+1.18 rad^2 s); the losing ones are slower through the course change (int e^2 8.3 to 9.6 against
+6.4 to 6.9 rad^2 s). In the rough sea PPO moves the rudder as fast as the plain PD (RMS rudder rate
+2.0 against 2.1 deg/s; the observer-PD 0.92). Before the counter-based streams the same default-env
+seeds gave 5.74, 5.63 and 8.89 against the PD's 6.80, and on the earlier physics (held mid-step wave
+forcing, linear roll damping) 7.72, 5.96 and 6.10 against 7.27: the spread between trainings is the
+size of the differences measured.
 examples/fixed_magnetism_experiment.py makes the point with a larger deviation.
 
 Outputs in ``--out``: ``ppo_course_keeping.zip`` (the SB3 model), ``vecnormalize.pkl`` (its
