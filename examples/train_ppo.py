@@ -42,16 +42,16 @@ physics of plant.seaway and the environments' counter-based random streams; trai
 run on the machine shared with other work). The plain PD is Kp 3.58, Td 11.8 s; the observer-PD
 Kp 3.35, Td 12.3 s (default env) and Kp 3.30, Td 11.8 s (rough sea):
 
-    default env (PPO J, then PPO - plain PD and PPO - observer-PD, paired):
+    default env (PPO J; vs: PPO minus the plain PD and the observer-PD, paired):
       plain PD J = 7.51 [6.23, 8.80], observer-PD 7.05 [5.84, 8.26]
-      seed 0: PPO J = 9.80 [8.27, 11.33]; - PD +2.29 [+1.47, +3.10]; - observer-PD +2.75 [+1.96, +3.54]
-      seed 1: PPO J = 7.20 [5.78, 8.63];  - PD -0.31 [-0.74, +0.12]; - observer-PD +0.16 [-0.24, +0.55]
-      seed 2: PPO J = 7.26 [5.88, 8.65];  - PD -0.25 [-0.62, +0.12]; - observer-PD +0.21 [-0.13, +0.55]
+      seed 0: PPO J = 9.80 [8.27, 11.33]; vs PD +2.29 [+1.47, +3.10]; vs observer-PD +2.75 [+1.96, +3.54]
+      seed 1: PPO J = 7.20 [5.78, 8.63];  - PD -0.31 [-0.74, +0.12]; vs observer-PD +0.16 [-0.24, +0.55]
+      seed 2: PPO J = 7.26 [5.88, 8.65];  - PD -0.25 [-0.62, +0.12]; vs observer-PD +0.21 [-0.13, +0.55]
     rough sea (--env-id lubberline/CourseKeepingRough-v0):
       plain PD J = 8.05 [6.68, 9.42], observer-PD 7.19 [5.96, 8.43]
-      seed 0: PPO J = 8.82 [7.27, 10.38]; - PD +0.77 [+0.07, +1.48]; - observer-PD +1.63 [+0.98, +2.28]
-      seed 1: PPO J = 8.57 [6.95, 10.19]; - PD +0.52 [+0.04, +1.00]; - observer-PD +1.38 [+0.89, +1.87]
-      seed 2: PPO J = 6.74 [5.41, 8.07];  - PD -1.31 [-1.62, -0.99]; - observer-PD -0.45 [-0.70, -0.21]
+      seed 0: PPO J = 8.82 [7.27, 10.38]; vs PD +0.77 [+0.07, +1.48]; vs observer-PD +1.63 [+0.98, +2.28]
+      seed 1: PPO J = 8.57 [6.95, 10.19]; vs PD +0.52 [+0.04, +1.00]; vs observer-PD +1.38 [+0.89, +1.87]
+      seed 2: PPO J = 6.74 [5.41, 8.07];  - PD -1.31 [-1.62, -0.99]; vs observer-PD -0.45 [-0.70, -0.21]
 
 So one training in six (the rough sea's seed 2) beats the observer-PD, two are level with both PDs
 and three lose. Every agent learns part of the deviation card (the default env's, A 0.5, B 3, C -2,
