@@ -1,17 +1,18 @@
 """The sea of each new episode, compiled: wave components from the ships' uniforms, and their step gains.
 
 At a reset every ship draws its wave components (plant.waves_from_uniforms: M frequencies within
-the spectrum's equal-energy bins, M phases) and the co-simulation needs their exact step gains
+the spectrum's sampling bins, M phases) and the co-simulation needs their exact step gains
 (plant.wave_response). Written in numpy, over a batch of 65,536 ships of 16 components, that is
 some sixty passes over a million complex numbers (seconds); here one compiled loop computes
 each component in registers, from plant's own formulas compiled from their source:
 plant.waves.component_forcing (wavenumber, encounter frequency, directional weights),
 plant.seaway.state_phasors, rotation_and_integral and step_gains (the exact increment of the
 linear ship over a substep). What is restated is the bookkeeping only: the interpolation of a
-bin's frequency in the spectrum's cumulative energy (np.interp, as plant.waves._components), the
-amplitude sqrt(2 m0 / M), the phase 2 pi u, the phasor at t = 0, and plant.waves.box_factor and
-length_factor for numbers (plant's are written for arrays). tests/envs/test_episode_sea.py
-pins the result to plant.waves_from_uniforms followed by plant.wave_response.
+frequency in the spectrum's cumulative energy within its bin (np.interp in the bins of
+plant.waves._bins, as plant.waves._components), the amplitude sqrt(2 m0 E_j) of a bin of energy
+share E_j, the phase 2 pi u, the phasor at t = 0, and plant.waves.box_factor and length_factor for
+numbers (plant's are written for arrays). tests/envs/test_episode_sea.py pins the result to
+plant.waves_from_uniforms followed by plant.wave_response.
 
 The results are written into the co-simulation's arrays at the resetting ships' rows, so a
 partial reset copies nothing else.
@@ -73,21 +74,22 @@ def _interp(x, xp, fp):
 
 
 @_jit
-def _seas_span(lo, hi, rows, uniforms, group, cdf, grid, m0, towards, course, hull, yaw, roll, pitch, phi, h,
-               frequency, phase, weights, gain_re, gain_im, rot_re, rot_im, z_re, z_im):
+def _seas_span(lo, hi, rows, uniforms, group, cdf, grid, lower, share, m0, towards, course, hull, yaw, roll,
+               pitch, phi, h, frequency, phase, weights, gain_re, gain_im, rot_re, rot_im, z_re, z_im):
     """Components and gains of ships rows[j], lo <= j < hi, from uniforms[j] (the jitter's M, then the
-    phases' M) into row rows[j] of the outputs. ``group[j]``: the row of ``cdf``/``grid`` of ship j's
-    spectrum; ``m0``, ``towards``, ``course``: its sea's variance (m^2), the direction its waves travel
-    towards and its reference course (rad)."""
+    phases' M) into row rows[j] of the outputs. ``group[j]``: the row of ``cdf``/``grid`` (the cumulative
+    energy and its frequencies) and of ``lower``/``share`` (the bins' lower edges and energy shares) of
+    ship j's spectrum; ``m0``, ``towards``, ``course``: its sea's variance (m^2), the direction its waves
+    travel towards and its reference course (rad)."""
     m = frequency.shape[1]
     speed, half_beam, half_length, draught, r_eff, yaw_scale = hull
     for j in range(lo, hi):
         i = rows[j]
         g = group[j]
-        amp = math.sqrt(2.0 * m0[j] / m)
         mu = towards[j] - course[j]
         for q in range(m):
-            omega = _interp((q + uniforms[j, q]) / m, cdf[g], grid[g])
+            omega = _interp(lower[g, q] + uniforms[j, q] * share[g, q], cdf[g], grid[g])
+            amp = np.sqrt(2.0 * m0[j] * share[g, q])
             _, omega_e, _, _, _, _, _, w_roll, w_pitch, w_yaw = _forcing(
                 omega, amp, mu, speed, half_beam, half_length, draught, r_eff, yaw_scale)
             x = _phasors(omega_e, w_yaw, w_roll, w_pitch, yaw, roll, pitch)
@@ -108,15 +110,15 @@ def _seas_span(lo, hi, rows, uniforms, group, cdf, grid, m0, towards, course, hu
             z_im[i, q] = math.sin(eps)
 
 
-def _seas_chunks(chunks, rows, uniforms, group, cdf, grid, m0, towards, course, hull, yaw, roll, pitch, phi,
-                 h, frequency, phase, weights, gain_re, gain_im, rot_re, rot_im, z_re, z_im):
+def _seas_chunks(chunks, rows, uniforms, group, cdf, grid, lower, share, m0, towards, course, hull, yaw, roll,
+                 pitch, phi, h, frequency, phase, weights, gain_re, gain_im, rot_re, rot_im, z_re, z_im):
     """:func:`_seas_span` over the ships ``rows`` in ``chunks`` spans (one after the other, or on numba's
     threads in the parallel build: the ships are independent, the numbers the same)."""
     n = rows.shape[0]
     for c in numba.prange(chunks):
-        _seas_span(c * n // chunks, (c + 1) * n // chunks, rows, uniforms, group, cdf, grid, m0, towards,
-                   course, hull, yaw, roll, pitch, phi, h, frequency, phase, weights, gain_re, gain_im,
-                   rot_re, rot_im, z_re, z_im)
+        _seas_span(c * n // chunks, (c + 1) * n // chunks, rows, uniforms, group, cdf, grid, lower, share,
+                   m0, towards, course, hull, yaw, roll, pitch, phi, h, frequency, phase, weights, gain_re,
+                   gain_im, rot_re, rot_im, z_re, z_im)
 
 
 _seas = _jit(_seas_chunks)
@@ -174,9 +176,13 @@ class EpisodeSeas:
         group = np.zeros(k, dtype=np.int64)
         for j, s in enumerate(seas[:1] if one else seas):
             group[j] = groups.setdefault((s.peak_period, s.spectrum, s.gamma), len(groups))
+        m = response.frequency.shape[1]
         tables = [plant.waves._quantiles(*key) for key in groups]
+        bins = [plant.waves._bins(spectrum, gamma, m) for _, spectrum, gamma in groups]
         cdf = np.array([t[0] for t in tables])
         grid = np.array([t[1] for t in tables])
+        lower = np.array([b[0] for b in bins])
+        share = np.array([b[1] for b in bins])
         if one:
             m0 = np.full(k, seas[0].m0)
             towards = np.full(k, seas[0].direction + math.pi)
@@ -186,9 +192,9 @@ class EpisodeSeas:
             towards = np.array([s.direction + math.pi for s in seas])
             helm = np.array([s.weather_helm for s in seas])
         r = response
-        args = (rows, uniforms, group, cdf, grid, m0, towards, course, self._hull, self._yaw, self._roll,
-                self._pitch, self._phi, self._h, r.frequency, r.phase, r.weights, r.gain_re, r.gain_im,
-                r.rotation_re, r.rotation_im, z_re, z_im)
+        args = (rows, uniforms, group, cdf, grid, lower, share, m0, towards, course, self._hull, self._yaw,
+                self._roll, self._pitch, self._phi, self._h, r.frequency, r.phase, r.weights, r.gain_re,
+                r.gain_im, r.rotation_re, r.rotation_im, z_re, z_im)
         if choice is None:
             _seas(1, *args)
         else:

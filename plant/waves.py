@@ -13,11 +13,33 @@ loads (2010/2021), section 3.5.5):
   integration so that m0 = Hs^2 / 16 holds exactly (Hs = 4 sqrt(m0)).
 
 Realisation. The sea is long-crested (all components from one direction) and is a sum
-of M sinusoids whose frequencies split the spectrum into M bins of equal energy, each
-frequency drawn uniformly in probability within its bin, each amplitude sqrt(2 m0 / M) and
-each phase uniform in [0, 2 pi), all drawn from the Generator passed in; so the
-components' variance sum(a^2 / 2) equals m0 exactly, and the random frequencies avoid
+of M sinusoids over the band [0.5, 4] omega_p, one per bin of the spectrum. The bins hold equal
+energy where the spectrum is dense, but none spans a frequency ratio above
+rho = 8^(1.5 / M) (``bin_ratio_limit``: 1.22 for M = 16, 1.05 for 64); a bin that reaches that
+ratio ends there and holds only the energy it spans, so the thin tails are cut into narrower
+bins of less energy and the bins around the peak share the rest equally. Each component's
+frequency is drawn uniformly in probability (cumulative energy) within its bin, its amplitude is
+sqrt(2 E_j) with E_j the bin's energy, its phase uniform in [0, 2 pi), all drawn from the
+Generator passed in: the components' variance sum(a^2 / 2) equals m0 exactly, the expected
+energy of the realisation at every frequency is the spectrum's, and the random frequencies avoid
 the periodicity of an equally spaced comb.
+
+Why the ratio limit: a component stands for its whole bin at one frequency, and its encounter
+frequency omega - k U cos(mu) sweeps, across the bin, a range about as wide as the bin (near the
+frequency g / (U cos mu) that following and quartering seas meet at omega_e = 0). With bins of equal
+energy alone the top bin of 16 spans 1.86 to 4 omega_p with a sixteenth of the energy: in stern-
+quartering seas its one sinusoid lands within 0.02 rad/s of omega_e = 0 in up to 9 episodes in a
+hundred (Hs 2.5 m, Tp 8 s; the Mariner, frigate-9 and the zeefakkel) and acts for the whole episode
+as a nearly constant yaw moment, while the continuous sea spreads that energy over a wide band of
+omega_e. The expected forcing is the same either way; what the limit removes is most of the scatter
+between episodes: the 99th percentile over seeds of a PD-steered ship's course-error variance is 4.4
+times the continuous sea's with equal energy alone, 2.3 with the limit (16 components, waves from 105
+to 165 deg; tests/plant/test_waves.py and benchmarks/sparse_sea.py). The exponent 1.5 is a
+compromise: smaller ones (down to 1.1) lower that scatter, and the roll's, a little more, but freeze
+more energy (an episode meets up to 6.1 % of the sea at |omega_e| < 0.02 rad/s at 1.1, 3.6 % at 1.5,
+12.5 % with equal energy alone) and leave few components of equal energy about the peak (3 of 16 at
+1.1, each a sixth of the sea: a sea of a few large sinusoids); 1.5 keeps 9 of 16 there, larger
+exponents give back the tails' scatter.
 
 Encounter. Deep-water waves, k = omega^2 / g. With mu the angle from the ship's heading to
 the direction the waves travel (mu = 0 following, pi head seas, -pi/2 waves from
@@ -75,6 +97,13 @@ MAX_STEEPNESS = 1.0 / 7.0
 real seas stay below about 1/15 (DNV-RP-C205, 3.5.5.4)."""
 
 FloatArray = NDArray[np.float64]
+
+_BAND = (0.5, 4.0)
+"""The sampled frequency band, in multiples of the peak frequency omega_p (SeaState.frequency_range)."""
+
+BIN_RATIO_EXPONENT = 1.5
+"""The widest sampling bin spans the frequency ratio (omega_max / omega_min)^(BIN_RATIO_EXPONENT / M):
+one and a half times the width of M geometric bins over the band (module docstring, 'Realisation')."""
 
 
 @dataclass(frozen=True)
@@ -153,7 +182,7 @@ class SeaState:
 
     def frequency_range(self) -> tuple[float, float]:
         """Frequency band used for sampling, rad/s: [0.5, 4] omega_p (tail energy < 0.5 %)."""
-        return 0.5 * self.peak_frequency, 4.0 * self.peak_frequency
+        return _BAND[0] * self.peak_frequency, _BAND[1] * self.peak_frequency
 
 
 def _shape_raw(w: FloatArray, wp: float, kind: str, gamma: float) -> FloatArray:
@@ -303,8 +332,8 @@ def sample_waves(
     Returns
     -------
     WaveComponents
-        M components per ship, of equal energy: amplitudes (m), frequencies and encounter
-        frequencies (rad/s), wavenumbers (rad/m), directions and phases (rad).
+        M components per ship, one per sampling bin (module docstring): amplitudes (m), frequencies
+        and encounter frequencies (rad/s), wavenumbers (rad/m), directions and phases (rad).
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
@@ -410,7 +439,7 @@ def waves_from_uniforms(
     batch : ShipBatch
         The N ships (their speed, m/s, sets the encounter frequencies; their hulls the forcing).
     uniforms : (N, 2 M) array
-        Numbers in [0, 1): per ship, M positions of the frequencies within their equal-energy bins,
+        Numbers in [0, 1): per ship, M positions of the frequencies within their sampling bins,
         then M phases as fractions of a turn.
     course : float or (N,) array, optional
         Reference course for the encounter frequencies, rad.
@@ -453,6 +482,82 @@ def _quantiles(peak_period: float, spectrum: str, gamma: float) -> tuple[FloatAr
     return cdf, grid
 
 
+def bin_ratio_limit(n_components: int) -> float:
+    """The largest ratio of upper to lower frequency of a sampling bin with ``n_components`` components.
+
+    Parameters
+    ----------
+    n_components : int
+        M, components per ship (>= 1).
+
+    Returns
+    -------
+    float
+        rho = (omega_max / omega_min)^(BIN_RATIO_EXPONENT / M) over the sampled band [0.5, 4] omega_p,
+        dimensionless: 1.22 for M = 16, 1.10 for 32, 1.05 for 64 (module docstring).
+    """
+    if isinstance(n_components, bool) or not isinstance(n_components, int | np.integer) or n_components < 1:
+        raise ValueError(f"n_components must be a positive integer, got {n_components!r}")
+    lo, hi = _BAND
+    return (hi / lo) ** (BIN_RATIO_EXPONENT / int(n_components))
+
+
+def _bin_edges(cdf: FloatArray, widest: FloatArray, energy: FloatArray, limit: int) -> FloatArray:
+    """Cumulative energies of the bin edges for each trial ``energy`` E, (rows, len(E)).
+
+    Each bin holds E or ends where it spans the ratio limit, whichever comes first; ``widest`` is that
+    end as a function of the bin's start, tabulated at the cumulative energies ``cdf`` of the grid. Rows
+    past the band's end repeat 1; stops after ``limit`` + 1 bins (more than the search needs to know).
+    """
+    f = np.zeros_like(energy)
+    rows = [f]
+    for _ in range(limit + 1):
+        if np.all(f >= 1.0):
+            break
+        f = np.minimum(1.0, np.minimum(f + energy, np.interp(f, cdf, widest)))
+        rows.append(f)
+    return np.array(rows)
+
+
+@functools.lru_cache(maxsize=256)
+def _bins(spectrum: str, gamma: float, m: int) -> tuple[FloatArray, FloatArray]:
+    """The m sampling bins in cumulative energy: (lower edge, energy share) of each, read-only arrays.
+
+    Each bin holds the same energy E, except where that bin would span more than the frequency ratio
+    bin_ratio_limit(m); there it ends at that ratio and holds less. E is the smallest energy that makes
+    m bins cover the band. It lies in [1 / m, 1] (no bin holds more than E; at E = 1 the ratio alone
+    makes ceil(m / BIN_RATIO_EXPONENT) <= m bins), and the number of bins falls by one at a time as E
+    grows (every edge is a continuous, non-decreasing function of E): a search over 256 trial energies
+    at a time narrows the bracket to 1e-14. The end of a bin at the ratio is interpolated between the
+    grid's points, so the ratio holds to a few 1e-5. In cumulative energy the bins do not depend on the
+    peak period (the spectrum's shape is a function of omega / omega_p), so they are computed once per
+    shape and M.
+    """
+    cdf, grid = _quantiles(2.0 * math.pi, spectrum, gamma)  # omega_p = 1
+    widest = np.interp(bin_ratio_limit(m) * grid, grid, cdf)  # where a bin from each grid point would end
+
+    def count(energy: FloatArray) -> FloatArray:
+        edges = _bin_edges(cdf, widest, energy, m)
+        return np.sum(edges[:-1] < 1.0, axis=0)  # bins that start before the band's end
+
+    low, high = 1.0 / m, 1.0
+    if count(np.array([low]))[0] > m:
+        while high - low > 1e-14 * high:
+            trial = np.linspace(low, high, 257)
+            first = int(np.argmax(count(trial) <= m))  # count(high) <= m: first exists, and is > 0
+            low, high = trial[first - 1], trial[first]
+    else:
+        high = low  # equal energy alone: no bin reaches the ratio
+    edges = _bin_edges(cdf, widest, np.array([high]), m)[:, 0]
+    edges = edges[: int(np.argmax(edges >= 1.0)) + 1]
+    if edges.size != m + 1:
+        raise RuntimeError(f"internal error: {edges.size - 1} sampling bins for {m} components")
+    lower, share = edges[:-1].copy(), np.diff(edges)
+    lower.setflags(write=False)
+    share.setflags(write=False)
+    return lower, share
+
+
 def _components(seas: list[SeaState], batch: ShipBatch, crs: FloatArray, jitter: FloatArray,
                 phase: FloatArray) -> WaveComponents:
     """The wave components from the random draws (jitter within the bins, phases), (N, M) each."""
@@ -467,8 +572,9 @@ def _components(seas: list[SeaState], batch: ShipBatch, crs: FloatArray, jitter:
     for (peak_period, spectrum, gamma, m0), members in groups.items():
         cdf, grid = _quantiles(peak_period, spectrum, gamma)
         rows = members[0] if len(members) == 1 else np.array(members)
-        omega[rows] = np.interp((np.arange(m) + jitter[rows]) / m, cdf, grid)
-        amp[rows] = math.sqrt(2.0 * m0 / m)
+        lower, share = _bins(spectrum, gamma, m)
+        omega[rows] = np.interp(lower + jitter[rows] * share, cdf, grid)
+        amp[rows] = np.sqrt(2.0 * m0 * share)
     towards = np.array([s.direction + math.pi for s in seas])[:, None] * np.ones((1, m))
     mu_ref = towards - crs[:, None]
     hull = [a[:, None] for a in component_hull(batch)]
