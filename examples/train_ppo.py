@@ -38,32 +38,33 @@ for a given ``--seed`` and simulation code; results differ between seeds (and af
 changes of the simulation, by as much).
 
 Measured (64 test seeds, 95 % Student-t intervals, paired differences; 2026-12-17, on the seaway
-physics of plant.seaway and the environments' counter-based random streams; training 292 to 977 s a
-run on the machine shared with other work). The plain PD is Kp 3.58, Td 11.8 s; the observer-PD
-Kp 3.35, Td 12.3 s (default env) and Kp 3.30, Td 11.8 s (rough sea):
+physics of plant.seaway, the environments' counter-based random streams and the sampling bins' ratio
+limit; training 237 to 273 s a run on the machine shared with other work). The plain PD is Kp 3.58,
+Td 11.8 s; the observer-PD Kp 3.35, Td 12.3 s (default env) and Kp 3.30, Td 11.8 s (rough sea):
 
     default env (PPO J; vs: PPO minus the plain PD and the observer-PD, paired):
-      plain PD J = 7.51 [6.23, 8.80], observer-PD 7.05 [5.84, 8.26]
-      seed 0: PPO J = 9.80 [8.27, 11.33]; vs PD +2.29 [+1.47, +3.10]; vs observer-PD +2.75 [+1.96, +3.54]
-      seed 1: PPO J = 7.20 [5.78, 8.63];  - PD -0.31 [-0.74, +0.12]; vs observer-PD +0.16 [-0.24, +0.55]
-      seed 2: PPO J = 7.26 [5.88, 8.65];  - PD -0.25 [-0.62, +0.12]; vs observer-PD +0.21 [-0.13, +0.55]
+      plain PD J = 7.60 [6.28, 8.91], observer-PD 7.16 [5.93, 8.39]
+      seed 0: PPO J = 8.09 [6.62, 9.56]; vs PD +0.49 [+0.04, +0.95]; vs observer-PD +0.93 [+0.50, +1.36]
+      seed 1: PPO J = 8.09 [6.58, 9.60]; vs PD +0.49 [+0.08, +0.90]; vs observer-PD +0.93 [+0.51, +1.35]
+      seed 2: PPO J = 7.27 [5.86, 8.68]; vs PD -0.33 [-0.70, +0.05]; vs observer-PD +0.11 [-0.22, +0.44]
     rough sea (--env-id lubberline/CourseKeepingRough-v0):
-      plain PD J = 8.05 [6.68, 9.42], observer-PD 7.19 [5.96, 8.43]
-      seed 0: PPO J = 8.82 [7.27, 10.38]; vs PD +0.77 [+0.07, +1.48]; vs observer-PD +1.63 [+0.98, +2.28]
-      seed 1: PPO J = 8.57 [6.95, 10.19]; vs PD +0.52 [+0.04, +1.00]; vs observer-PD +1.38 [+0.89, +1.87]
-      seed 2: PPO J = 6.74 [5.41, 8.07];  - PD -1.31 [-1.62, -0.99]; vs observer-PD -0.45 [-0.70, -0.21]
+      plain PD J = 8.08 [6.75, 9.41], observer-PD 7.16 [5.92, 8.40]
+      seed 0: PPO J = 8.41 [6.90, 9.92]; vs PD +0.33 [-0.33, +0.99]; vs observer-PD +1.25 [+0.67, +1.83]
+      seed 1: PPO J = 8.33 [6.70, 9.95]; vs PD +0.25 [-0.32, +0.81]; vs observer-PD +1.17 [+0.63, +1.70]
+      seed 2: PPO J = 7.42 [5.96, 8.88]; vs PD -0.66 [-1.10, -0.22]; vs observer-PD +0.26 [-0.13, +0.65]
 
-So one training in six (the rough sea's seed 2) beats the observer-PD, two are level with both PDs
-and three lose. Every agent learns part of the deviation card (the default env's, A 0.5, B 3, C -2,
-D 1.5, E 0.5 deg, is the same in every episode): its steady true error is 0.7 to 2.0 deg against
-the PDs' 2.6 deg in five trainings of six (slope on the deviation 0.07 to 0.35, the PD's 1.0), with
-a fifth to a half of the PD's rudder effort (int lambda delta^2 0.22 to 0.55 against 0.97 and
-1.18 rad^2 s); the losing ones are slower through the course change (int e^2 8.3 to 9.6 against
-6.4 to 6.9 rad^2 s). In the rough sea PPO moves the rudder as fast as the plain PD (RMS rudder rate
-2.0 against 2.1 deg/s; the observer-PD 0.92). Before the counter-based streams the same default-env
-seeds gave 5.74, 5.63 and 8.89 against the PD's 6.80, and on the earlier physics (held mid-step wave
-forcing, linear roll damping) 7.72, 5.96 and 6.10 against 7.27: the spread between trainings is the
-size of the differences measured.
+So no training beats the observer-PD (two are level with it, four lose), and one beats the plain PD.
+Every agent learns part of the deviation card (the default env's, A 0.5, B 3, C -2, D 1.5, E 0.5
+deg, is the same in every episode): its steady true error is 0.5 to 2.2 deg against the PDs' 2.6 deg
+(slope on the deviation -0.03 to 0.44, the PD's 1.0), with a fifth to a half of the PD's rudder
+effort (int lambda delta^2 0.21 to 0.57 against 0.99 and 1.23 rad^2 s), but it is slower through the
+course change (int e^2 6.9 to 8.0 against 6.4 to 6.9 rad^2 s). In the rough sea PPO moves the rudder
+as fast as the plain PD (RMS rudder rate 1.9 to 2.1 against 2.1 deg/s; the observer-PD 0.93). Before
+the sampling bins' ratio limit (lubberline d053731) the same seeds gave 9.80, 7.20 and 7.26 against
+the plain PD's 7.51 (default) and 8.82, 8.57 and 6.74 against 8.05 (rough); before the counter-based
+streams 5.74, 5.63 and 8.89 against 6.80; on the earlier physics (held mid-step wave forcing, linear
+roll damping) 7.72, 5.96 and 6.10 against 7.27: the spread between trainings is the size of the
+differences measured.
 examples/fixed_magnetism_experiment.py makes the point with a larger deviation.
 
 Outputs in ``--out``: ``ppo_course_keeping.zip`` (the SB3 model), ``vecnormalize.pkl`` (its
