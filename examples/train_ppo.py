@@ -37,22 +37,34 @@ up to 9 minutes when the cores were shared with other heavy work. A training is 
 for a given ``--seed`` and simulation code; results differ between seeds (and after last-bit
 changes of the simulation, by as much).
 
-Measured (default env, 64 test seeds, 95 % Student-t intervals; 2026-12-17, on the seaway physics of
-plant.seaway: the waves integrated exactly, roll damped linearly and quadratically; the PD is Kp 3.58,
-Td 11.8 s, J = 6.80 [5.51, 8.09]; training 543 to 773 s on the machine shared with other work):
+Measured (64 test seeds, 95 % Student-t intervals, paired differences; 2026-12-17, on the seaway
+physics of plant.seaway, the environments' counter-based random streams and the sampling bins' ratio
+limit; training 237 to 273 s a run on the machine shared with other work). The plain PD is Kp 3.58,
+Td 11.8 s; the observer-PD Kp 3.35, Td 12.3 s (default env) and Kp 3.30, Td 11.8 s (rough sea):
 
-    seed 0: PPO J = 5.74 [4.48, 6.99]; PPO - PD = -1.06 [-1.40, -0.72] (paired)
-    seed 1: PPO J = 5.63 [4.43, 6.84]; PPO - PD = -1.17 [-1.49, -0.85]
-    seed 2: PPO J = 8.89 [7.12, 10.67]; PPO - PD = +2.09 [+1.39, +2.80]
+    default env (PPO J; vs: PPO minus the plain PD and the observer-PD, paired):
+      plain PD J = 7.60 [6.28, 8.91], observer-PD 7.16 [5.93, 8.39]
+      seed 0: PPO J = 8.09 [6.62, 9.56]; vs PD +0.49 [+0.04, +0.95]; vs observer-PD +0.93 [+0.50, +1.36]
+      seed 1: PPO J = 8.09 [6.58, 9.60]; vs PD +0.49 [+0.08, +0.90]; vs observer-PD +0.93 [+0.51, +1.35]
+      seed 2: PPO J = 7.27 [5.86, 8.68]; vs PD -0.33 [-0.70, +0.05]; vs observer-PD +0.11 [-0.22, +0.44]
+    rough sea (--env-id lubberline/CourseKeepingRough-v0):
+      plain PD J = 8.08 [6.75, 9.41], observer-PD 7.16 [5.92, 8.40]
+      seed 0: PPO J = 8.41 [6.90, 9.92]; vs PD +0.33 [-0.33, +0.99]; vs observer-PD +1.25 [+0.67, +1.83]
+      seed 1: PPO J = 8.33 [6.70, 9.95]; vs PD +0.25 [-0.32, +0.81]; vs observer-PD +1.17 [+0.63, +1.70]
+      seed 2: PPO J = 7.42 [5.96, 8.88]; vs PD -0.66 [-1.10, -0.22]; vs observer-PD +0.26 [-0.13, +0.65]
 
-So PPO steers better than the analytically tuned PD on J in two seeds of three, with 23 to 45 % of
-the PD's rudder effort (int lambda delta^2 0.20 to 0.40 against 0.89 rad^2 s) and a smaller steady
-true error in those two (1.1 to 1.2 deg against 2.4 deg: the default env's deviation card (A 0.5,
-B 3, C -2, D 1.5, E 0.5 deg) is the same in every episode, and the agent learns part of it: its
-slope of the steady true error on the deviation is 0.09 and 0.36, the PD's 1.0); the third seed
-learned little of the card (slope 0.87) and loses on the turn. On the earlier physics (held
-mid-step wave forcing, linear roll damping) the same seeds gave 7.72, 5.96 and 6.10 against the PD's
-7.27: the spread between seeds is the spread between such runs.
+So no training beats the observer-PD (two are level with it, four lose), and one beats the plain PD.
+Every agent learns part of the deviation card (the default env's, A 0.5, B 3, C -2, D 1.5, E 0.5
+deg, is the same in every episode): its steady true error is 0.5 to 2.2 deg against the PDs' 2.6 deg
+(slope on the deviation -0.03 to 0.44, the PD's 1.0), with a fifth to a half of the PD's rudder
+effort (int lambda delta^2 0.21 to 0.57 against 0.99 and 1.23 rad^2 s), but it is slower through the
+course change (int e^2 6.9 to 8.0 against 6.4 to 6.9 rad^2 s). In the rough sea PPO moves the rudder
+as fast as the plain PD (RMS rudder rate 1.9 to 2.1 against 2.1 deg/s; the observer-PD 0.93). Before
+the sampling bins' ratio limit (lubberline d053731) the same seeds gave 9.80, 7.20 and 7.26 against
+the plain PD's 7.51 (default) and 8.82, 8.57 and 6.74 against 8.05 (rough); before the counter-based
+streams 5.74, 5.63 and 8.89 against 6.80; on the earlier physics (held mid-step wave forcing, linear
+roll damping) 7.72, 5.96 and 6.10 against 7.27: the spread between trainings is the size of the
+differences measured.
 examples/fixed_magnetism_experiment.py makes the point with a larger deviation.
 
 Outputs in ``--out``: ``ppo_course_keeping.zip`` (the SB3 model), ``vecnormalize.pkl`` (its
