@@ -79,40 +79,72 @@ def _run(ship, comps, dt, duration, controller=None, ships=None):
     return np.array(out)  # (samples, 3, ships)
 
 
+DTS = (0.1, 0.5, 1.0, 2.0)
+"""The steps compared, s; the first is the reference. Every preset takes one substep up to 0.5 s and
+more from 1 s on (plant.seaway.substeps). The corrector's error is second order in the substep, so
+at the 0.1 s reference it is a hundredth of that of a 1 s substep, and a finer reference would only
+run the same one-substep path again."""
+
+
+@pytest.fixture(scope="module")
+def motions_at_every_dt():
+    """Roll, pitch and yaw rate every 2 s over 300 s at each dt of DTS, both steerings in one batch.
+
+    Eight ships of each preset with the rudder amidships (the tanker, directionally unstable, left
+    out) and eight of each with a PD holding the course, waves from every 45 deg. The ships of a
+    batch are stepped independently (tests/plant/test_dynamics.py checks a batch of different ships
+    against separate runs bit for bit), so one batch gives both cases at the price of one.
+
+    Returns
+    -------
+    steering : ndarray of str, shape (ships,)
+        "amidships" or "pd" per ship.
+    runs : dict
+        dt -> states, shape (samples, 3, ships).
+    """
+    import autopilot
+
+    dirs = np.radians(np.arange(0, 360, 45))
+    ships, seas, steering, gain, td = [], [], [], [], []
+    for case, names in (("amidships", STABLE), ("pd", presets.names())):
+        for name in names:
+            ship = presets.get(name)
+            if case == "pd":
+                # an ideal gear: the command every 2 s is the rudder, so the rudder path is the same at
+                # every dt (a rate-limited ramp that ends inside a step is held to first order, an
+                # O(dt^2) difference that plant.dynamics documents and that is not what this test is
+                # about); each ship's analytic optimum for lambda = 10: a calm PD whose rudder stays
+                # inside its limits, so that the runs differ only by the plant's integration
+                tuned = autopilot.tune(ship, weight=10.0)
+                ship = dataclasses.replace(ship, gear=plant.SteeringGear.ideal())
+            ships += [ship] * len(dirs)
+            seas += [plant.SeaState(2.5, 8.0, direction=d) for d in dirs]
+            steering += [case] * len(dirs)
+            gain += [tuned.gain if case == "pd" else 0.0] * len(dirs)
+            td += [tuned.derivative_time if case == "pd" else 0.0] * len(dirs)
+    batch = plant.ShipBatch.from_ships(ships, 1.0)
+    comps = plant.sample_waves(seas, batch, np.random.default_rng(3), 16, course=0.0)
+    gain, td = np.array(gain), np.array(td)
+
+    def controller(s):
+        return -gain * (s.heading + td * s.yaw_rate)  # zero for the ships steered amidships
+
+    runs = {dt: _run(None, comps, dt, 300.0, controller, ships) for dt in DTS}
+    return np.array(steering), runs
+
+
 @pytest.mark.parametrize("steering", ["amidships", "pd"])
-def test_motions_do_not_depend_on_dt(steering):
-    """RMS and maximum of roll, pitch and yaw rate at dt = 0.05 ... 2 s agree within 2 %: every preset,
+def test_motions_do_not_depend_on_dt(steering, motions_at_every_dt):
+    """RMS and maximum of roll, pitch and yaw rate at dt = 0.1 ... 2 s agree within 2 %: every preset,
     waves from every 45 deg, the rudder amidships (the tanker, directionally unstable, only steered) or a
     PD holding the course.
 
     All runs are compared at the instants they share (every 2 s), so the maxima are those of the
     same instants: the continuous motion is the same whatever the step.
     """
-    names = presets.names() if steering == "pd" else STABLE
-    ships = [presets.get(name) for name in names for _ in range(8)]
-    if steering == "pd":
-        # an ideal gear: the command every 2 s is the rudder, so the rudder path is the same at every dt
-        # (a rate-limited ramp that ends inside a step is held to first order, an O(dt^2) difference
-        # that plant.dynamics documents and that is not what this test is about)
-        ships = [dataclasses.replace(s, gear=plant.SteeringGear.ideal()) for s in ships]
-    dirs = np.radians(np.arange(0, 360, 45))
-    seas = [plant.SeaState(2.5, 8.0, direction=d) for _ in names for d in dirs]
-    batch = plant.ShipBatch.from_ships(ships, 1.0)
-    comps = plant.sample_waves(seas, batch, np.random.default_rng(3), 16, course=0.0)
-    controller = None
-    if steering == "pd":
-        import autopilot
-
-        # each ship's analytic optimum for lambda = 10: a calm PD whose rudder stays inside its limits,
-        # so that the runs differ only by the plant's integration
-        tuned = {name: autopilot.tune(presets.get(name), weight=10.0) for name in names}
-        gain = np.repeat([tuned[name].gain for name in names], 8)
-        td = np.repeat([tuned[name].derivative_time for name in names], 8)
-
-        def controller(s):
-            return -gain * (s.heading + td * s.yaw_rate)
-    runs = {dt: _run(None, comps, dt, 300.0, controller, ships) for dt in (0.05, 0.1, 0.5, 1.0, 2.0)}
-    ref = runs[0.05]
+    cases, all_runs = motions_at_every_dt
+    runs = {dt: got[:, :, cases == steering] for dt, got in all_runs.items()}
+    ref = runs[DTS[0]]
     ref_rms = np.sqrt((ref**2).mean(axis=0))
     ref_max = np.abs(ref).max(axis=0)
     big = ref_rms > 1e-3 * ref_rms.max(axis=1, keepdims=True)  # leave out motions the sea does not excite
@@ -180,11 +212,24 @@ def _free_decay(motions, amplitude, duration, dt=0.1):
     return np.array(roll)
 
 
-@pytest.mark.parametrize("name", presets.names())
+def _distinct_motions() -> list[str]:
+    """The first preset of each distinct roll and pitch model (the frigate's speeds share one)."""
+    first: list[str] = []
+    for name in presets.names():
+        if all(presets.get(name).motions != presets.get(other).motions for other in first):
+            first.append(name)
+    return first
+
+
+@pytest.mark.parametrize("name", _distinct_motions())
 def test_free_roll_decay_gives_the_period_and_the_extinction_curve(name):
-    """Free decay from 10 deg: the natural period, and the decrement pi zeta phi + (4/3) b phi^2 per swing."""
+    """Free decay from 10 deg: the natural period, and the decrement pi zeta phi + (4/3) b phi^2 per swing.
+
+    Sampled every 0.05 s (at least 140 samples a period): the parabolic interpolation of the extrema
+    errs far less than the 1 % and 5 % compared.
+    """
     m = presets.get(name).motions
-    dt = 0.02
+    dt = 0.05
     roll = _free_decay(m, math.radians(10.0), 6 * m.roll_period, dt)
     # extrema by parabolic interpolation
     mag = np.abs(roll)
