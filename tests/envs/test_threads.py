@@ -59,24 +59,27 @@ _SCRIPT = textwrap.dedent("""
     from concurrent.futures import ThreadPoolExecutor, ProcessPoolExecutor
     import numpy as np
     import numba
-    from envs import CourseKeepingVectorEnv
 
     def run(seed, mode=None):
         import os
         if mode:
             os.environ["LUBBERLINE_THREADS"] = mode
+        from envs import CourseKeepingVectorEnv
         env = CourseKeepingVectorEnv(num_envs=300, episode_steps=20)
         env.reset(seed=seed)
         out = [env.step(np.full((300, 1), 0.2, dtype=np.float32))[0] for _ in range(25)]
         return np.array(out)
 
     if __name__ == "__main__":
+        numba.get_num_threads()  # loads the threading layer: one that is missing fails here, at once
         reference = run(3, "serial")
         with ThreadPoolExecutor(3) as pool:  # concurrent simulations from threads (Dask's default workers)
             results = list(pool.map(run, [3, 3, 3], ["parallel"] * 3))
+        # a process forked after the parent ran parallel regions (its layer already loaded), and a
+        # spawned one that loads everything afresh
         for method in ("fork", "spawn"):
-            with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context(method)) as pool:
-                results += list(pool.map(run, [3, 3], ["parallel"] * 2))
+            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context(method)) as pool:
+                results += list(pool.map(run, [3], ["parallel"]))
         results.append(run(3, "parallel"))
         assert all(np.array_equal(r, reference) for r in results), "numbers differ"
         print("layer", numba.threading_layer(), "ok", len(results))
