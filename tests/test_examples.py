@@ -1,16 +1,22 @@
-"""The examples/ scripts run, on small settings (LUBBERLINE_EXAMPLE_SMALL=1), in a subprocess.
+"""The examples/ scripts run, on small settings (LUBBERLINE_EXAMPLE_SMALL=1).
 
 Every examples/*.py is run once: the command-line engineer's scripts with checks of their output,
 any other new script for a clean exit (the RL examples have their own tests/test_rl_examples.py).
+Each runs in this process as ``python examples/NAME.py ARGS`` would run it (runpy: as ``__main__``,
+with its arguments, its directory first on the path, in a directory of its own), which spares each
+one the interpreter's start, the imports and the loading of the compiled step; one of them also runs
+in a fresh interpreter, the way a user starts it.
 """
 
 from __future__ import annotations
 
 import os
 import re
+import runpy
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -27,15 +33,41 @@ OWN_TEST = {"rllib_ppo.py": "test_rllib_example.py"}
 OTHERS = [s for s in SCRIPTS if s.name not in CHECKED | RL_TESTED | set(OWN_TEST)]
 
 
-def run_example(script: Path, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+@pytest.fixture
+def run_example(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
+    """``run(script, *args, cwd=...)`` runs an example as its command line would; its printed output back.
+
+    A script that ends with an exit status other than 0 fails the test with what it printed.
+    """
+    monkeypatch.setenv("LUBBERLINE_EXAMPLE_SMALL", "1")
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+
+    def run(script: Path, *args: str, cwd: Path) -> SimpleNamespace:
+        with monkeypatch.context() as m:
+            m.chdir(cwd)
+            m.setattr(sys, "argv", [str(script), *args])
+            m.syspath_prepend(str(script.parent))
+            try:
+                runpy.run_path(str(script), run_name="__main__")
+            except SystemExit as stop:
+                printed = capsys.readouterr()
+                assert stop.code in (None, 0), f"{script.name} failed:\n{printed.out}\n{printed.err}"
+        printed = capsys.readouterr()
+        return SimpleNamespace(stdout=printed.out, stderr=printed.err)
+
+    return run
+
+
+def test_an_example_starts_in_a_fresh_interpreter(tmp_path: Path) -> None:
+    """``python examples/tune_ship.py --help`` from another directory: the script's own imports suffice."""
     env = {**os.environ, "LUBBERLINE_EXAMPLE_SMALL": "1", "MPLBACKEND": "Agg"}
-    done = subprocess.run([sys.executable, str(script), *args], capture_output=True, text=True, cwd=cwd,
-                          env=env, timeout=300, check=False)
-    assert done.returncode == 0, f"{script.name} failed:\n{done.stdout}\n{done.stderr}"
-    return done
+    done = subprocess.run([sys.executable, str(EXAMPLES / "tune_ship.py"), "--help"], capture_output=True,
+                          text=True, cwd=tmp_path, env=env, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: tune_ship.py") and "--plot" in done.stdout
 
 
-def test_every_example_runs_somewhere(tmp_path: Path) -> None:
+def test_every_example_runs_somewhere(tmp_path: Path, run_example) -> None:
     names = {s.name for s in SCRIPTS}
     assert names >= CHECKED
     # The RL examples are left to their own tests: make sure those tests exist and name them.
@@ -48,7 +80,7 @@ def test_every_example_runs_somewhere(tmp_path: Path) -> None:
         run_example(script, cwd=tmp_path)
 
 
-def test_tune_ship_prints_the_analytic_optimum_and_plots(tmp_path: Path) -> None:
+def test_tune_ship_prints_the_analytic_optimum_and_plots(tmp_path: Path, run_example) -> None:
     import plant
     from autopilot import tune
 
@@ -59,7 +91,7 @@ def test_tune_ship_prints_the_analytic_optimum_and_plots(tmp_path: Path) -> None
     assert figure.read_bytes()[:8] == PNG_MAGIC
 
 
-def test_swing_and_calibrate_removes_the_steady_error(tmp_path: Path) -> None:
+def test_swing_and_calibrate_removes_the_steady_error(tmp_path: Path, run_example) -> None:
     csv = tmp_path / "swing.csv"
     out = run_example(EXAMPLES / "swing_and_calibrate.py", "--csv", str(csv), cwd=tmp_path).stdout
     raw = float(re.search(r"tilt-compensated\s+([+-]\d+\.\d+) deg\n", out).group(1))
@@ -68,7 +100,7 @@ def test_swing_and_calibrate_removes_the_steady_error(tmp_path: Path) -> None:
     assert csv.read_text().startswith("heading_deg,roll_deg,pitch_deg,bx_uT,by_uT,bz_uT\n")
 
 
-def test_deviation_study_prints_each_mode_and_writes_its_table(tmp_path: Path) -> None:
+def test_deviation_study_prints_each_mode_and_writes_its_table(tmp_path: Path, run_example) -> None:
     csv, png = tmp_path / "study.csv", tmp_path / "study.png"
     out = run_example(EXAMPLES / "deviation_study.py", "--workers", "2", "--csv", str(csv),
                       "--plot", str(png), cwd=tmp_path).stdout
@@ -83,7 +115,7 @@ def test_deviation_study_prints_each_mode_and_writes_its_table(tmp_path: Path) -
     assert png.read_bytes()[:8] == PNG_MAGIC
 
 
-def test_from_trial_to_autopilot_identifies_tunes_and_writes_its_files(tmp_path: Path) -> None:
+def test_from_trial_to_autopilot_identifies_tunes_and_writes_its_files(tmp_path: Path, run_example) -> None:
     import plant
 
     out = run_example(EXAMPLES / "from_trial_to_autopilot.py", "--out", str(tmp_path), cwd=tmp_path).stdout
@@ -100,7 +132,7 @@ def test_from_trial_to_autopilot_identifies_tunes_and_writes_its_files(tmp_path:
         assert (tmp_path / png).read_bytes()[:8] == PNG_MAGIC
 
 
-def test_seaway_comparison_quick_table(tmp_path: Path) -> None:
+def test_seaway_comparison_quick_table(tmp_path: Path, run_example) -> None:
     import json
 
     out_json = tmp_path / "table.json"
