@@ -123,13 +123,15 @@ def _sampled_cost(ship, ctrl, lam, e0, dt, horizon):
 
 def test_sampled_simulation_approaches_the_lyapunov_cost():
     # The time-domain step() law (filter and integral states) in a sampled loop against the exact
-    # linear cost: the sampling error is O(dt), so Richardson's 2 J(dt/2) - J(dt) is O(dt^2).
+    # linear cost: the sampling error is O(dt) (here about 1 % at dt = 0.2 s), halving with the step,
+    # so Richardson's 2 J(dt/2) - J(dt) is O(dt^2).
     ship = NomotoFirstOrder(0.2, 30.0)
     ctrl = PDAutopilot(2.0, 8.0, derivative_filter=1.0, integral_time=200.0, rudder_limit=math.inf)
     exact = cost(ship, ctrl, 0.1, 0.1).total
-    coarse = _sampled_cost(ship, ctrl, 0.1, 0.1, 0.1, 1200.0)
-    fine = _sampled_cost(ship, ctrl, 0.1, 0.1, 0.05, 1200.0)
-    assert coarse == pytest.approx(exact, rel=1e-2)
+    coarse = _sampled_cost(ship, ctrl, 0.1, 0.1, 0.2, 1200.0)
+    fine = _sampled_cost(ship, ctrl, 0.1, 0.1, 0.1, 1200.0)
+    assert coarse == pytest.approx(exact, rel=2e-2)
+    assert (coarse - exact) / (fine - exact) == pytest.approx(2.0, rel=1e-3)  # first order in dt
     assert 2.0 * fine - coarse == pytest.approx(exact, rel=1e-6)
 
 

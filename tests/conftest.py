@@ -1,0 +1,135 @@
+"""The test session: the environments' compiled step is made ready once, in the background.
+
+envs/kernel.py compiles its functions with numba on first use (about a minute of one core on a cold
+cache; numba then caches the machine code beside the module, and a later process loads it in a few
+seconds). Left alone, the first environment test of every test process would compile, and two
+pytest-xdist workers would both compile the same functions at the same time. Instead:
+
+- the tests of plant/ and compass/, which never touch the environments (neither package may import
+  envs), run first;
+- when a session has collected any other test, ONE background process per run (across xdist's
+  workers) compiles, or on a warm cache loads, every build of the step the suite uses: serial,
+  with an accelerometer inclinometer, and on numba's threads; numba's cache files are written
+  whole and then renamed into place, so the workers read complete files;
+- a test outside plant/ and compass/ waits, once per process, until that process has finished
+  (a lock it holds while it runs). If it failed, the tests compile for themselves and report the
+  error as usual.
+
+Without ``fcntl`` (not a POSIX system) nothing of this happens and each process compiles as it would.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no background compilation
+    fcntl = None
+
+TESTS = Path(__file__).resolve().parent
+ROOT = TESTS.parent
+NO_ENVIRONMENTS = (TESTS / "plant", TESTS / "compass")
+"""Test directories whose tests never step an environment (plant and compass import no envs)."""
+
+WAIT_LIMIT = 900.0
+"""The longest a test waits for the background compilation, s; then it goes on (and compiles)."""
+
+_COMPILE_EVERY_BUILD = """
+import os
+import sys
+import numpy as np
+import compass, envs
+from envs import threads
+
+def one_step(n, **keywords):
+    env = envs.CourseKeepingVectorEnv(num_envs=n, episode_steps=2, **keywords)
+    env.reset(seed=0)
+    env.step(np.zeros((n, 1), dtype=np.float32))
+
+os.environ["LUBBERLINE_THREADS"] = "serial"
+one_step(2)
+one_step(2, inclinometer=compass.Inclinometer(lever_arm=(20.0, 2.0, -15.0)))
+os.environ["LUBBERLINE_THREADS"] = "parallel"
+one_step(threads.PARALLEL_MIN)
+lock, done = sys.argv[1:]
+if os.path.exists(lock):  # (the session has not ended meanwhile)
+    open(done, "w").close()
+"""
+
+_lock_path: Path | None = None
+_ready = False
+
+
+def _needs_environments(item: pytest.Item) -> bool:
+    path = item.path.resolve()
+    return not any(path.is_relative_to(d) for d in NO_ENVIRONMENTS)
+
+
+def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config,
+                                  items: list[pytest.Item]) -> None:
+    """Plant and compass tests first; start the background compilation if any other test is to run."""
+    items.sort(key=_needs_environments)  # stable: the order within each part is kept
+    if fcntl is None or not any(_needs_environments(item) for item in items):
+        return
+    worker = getattr(config, "workerinput", None)
+    if worker is None and _needs_environments(items[0]):
+        return  # one process and nothing to run meanwhile: the first test compiles as it would
+    global _lock_path
+    run = worker["testrunuid"] if worker else uuid.uuid4().hex
+    _lock_path = Path(tempfile.gettempdir()) / f"lubberline-tests-compile-{run}.lock"
+    done = _lock_path.with_suffix(".done")
+    fd = os.open(_lock_path, os.O_RDWR | os.O_CREAT, 0o600)
+    try:
+        if done.exists():
+            return
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return  # another worker of this run has started it
+        # The child inherits the locked descriptor and holds the lock until it exits.
+        subprocess.Popen([sys.executable, "-c", _COMPILE_EVERY_BUILD, str(_lock_path), str(done)], cwd=ROOT,
+                         pass_fds=(fd,), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    finally:
+        os.close(fd)
+
+
+@pytest.fixture(autouse=True)
+def _compiled_step_ready(request: pytest.FixtureRequest) -> None:
+    """Wait (once per process) for the background compilation before a test that may step an environment."""
+    global _ready
+    if _ready or _lock_path is None or not _needs_environments(request.node):
+        return
+    fd = os.open(_lock_path, os.O_RDWR | os.O_CREAT, 0o600)
+    try:
+        give_up = time.monotonic() + WAIT_LIMIT
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > give_up:
+                    break
+                time.sleep(0.2)
+    finally:
+        os.close(fd)  # closing releases the shared lock
+    _ready = True
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """Remove this run's lock and marker files (whichever process of the run leaves first).
+
+    A process that opens the lock's path after that finds a new, unlocked file and does not wait.
+    """
+    if _lock_path is not None:
+        for path in (_lock_path, _lock_path.with_suffix(".done")):
+            path.unlink(missing_ok=True)
