@@ -168,13 +168,19 @@ def test_cost_equals_a_white_noise_simulation_of_the_loop(case):
     assert abs(mean - predicted.total) <= half, (mean, half, predicted.total)
 
 
-def test_cost_equals_plants_sum_of_sinusoids_sea():
-    """plant.step with plant.sample_waves's components (the real sea, not the shaping filter)."""
+@pytest.mark.parametrize("ships", [32, pytest.param(128, marks=pytest.mark.slow)])
+def test_cost_equals_plants_sum_of_sinusoids_sea(ships):
+    """plant.step with plant.sample_waves's components (the real sea, not the shaping filter).
+
+    The mean over the ships must hold the predicted cost within its 99 % interval, and the interval
+    must be narrow enough to mean something: its half-width under 15 % of the cost for 128 ships
+    (marked slow), and for fewer ships that bound widened as the interval does, by sqrt(128 / ships).
+    """
     controller = autopilot.FilteredPD(
         pd_for(MARINER), autopilot.HeadingObserver(MARINER, ROUGH, 1.0, course=COURSE)
     )
     ship = MARINER
-    ships, dt, warm, duration = 128, 1.0, 300.0, 1500.0
+    dt, warm, duration = 1.0, 300.0, 1500.0
     predicted = seaway_cost(ship, controller, ROUGH, course=COURSE, noise=NOISE)
     batch = plant.ShipBatch.from_ship(ship, ships, dt)
     rng = np.random.default_rng(7)
@@ -208,7 +214,7 @@ def test_cost_equals_plants_sum_of_sinusoids_sea():
     assert saturated == 0
     mean, half = interval(total / duration)
     assert abs(mean - predicted.total) <= half, (mean, half, predicted.total)
-    assert half < 0.15 * predicted.total
+    assert half < 0.15 * math.sqrt(128 / ships) * predicted.total
 
 
 def test_cost_equals_the_environments_mean_reward_rate():

@@ -107,8 +107,12 @@ def test_rolling_sea_compass_oscillates_at_the_roll_period_by_the_predicted_heel
     assert 1.0 / peak_roll == pytest.approx(MARINER.motions.roll_period, rel=0.2)
 
 
-def test_a_million_random_steps_stay_finite_and_bounded():
-    n, steps = 1024, 977
+@pytest.mark.parametrize("n", [256, pytest.param(1024, marks=pytest.mark.slow)],
+                         ids=["a-quarter-million", "a-million"])
+def test_random_steps_stay_finite_and_bounded(n):
+    """977 steps of n randomised ships (two resets on the way) under random rudder; the bounds hold for
+    every ship and step. The million ship-steps are marked slow: a quarter of them run by default."""
+    steps = 977
     env = CourseKeepingVectorEnv(num_envs=n, episode_steps=400, randomise=Randomisation.default(),
                                  rate_source="gyro")
     obs, info = env.reset(seed=123)

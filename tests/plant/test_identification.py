@@ -3,11 +3,11 @@
 Truths: the fit's simulation against plant.simulate (bit-level agreement to rounding), exact
 recovery from noise-free trials, coverage of the 95 % intervals over many noise seeds, unstable
 ships, the classical zig-zag analysis against the output-error fit, and every documented error.
-The long coverage runs (200 seeds of every model) run with LUBBERLINE_SLOW=1.
+The long coverage runs (60 seeds of the first-order ship, 200 seeds of every model) are marked slow
+(``python -m pytest -m slow``); a 20-seed run of the same coverage runs by default.
 """
 
 import math
-import os
 import warnings
 
 import numpy as np
@@ -16,7 +16,6 @@ import pytest
 import plant
 from plant.identification import _grid, _simulate_linear
 
-SLOW = os.environ.get("LUBBERLINE_SLOW", "") not in ("", "0")
 HEADING_NOISE = math.radians(0.2)
 RATE_NOISE = math.radians(0.02)
 
@@ -88,17 +87,36 @@ def _coverage(ship, model, manoeuvres, seeds, dt=1.0, with_rate=True):
     return inside / seeds, np.std(z, axis=0), np.mean(z, axis=0)
 
 
+def _assert_calibrated(coverage, z_std, z_mean, seeds):
+    """The intervals hold the truth about 95 % of the time and the normalised errors are standard normal.
+
+    Bounds in standard errors of ``seeds`` samples: coverage at least 3.5 binomial standard errors
+    below 95 %; the standard deviation of the normalised errors within -2.7 and +3.3 standard errors
+    (about 1 / sqrt(2 (seeds - 1))) of 1, so that the covariance is neither too small nor too large;
+    their mean within 3.5 standard errors (1 / sqrt(seeds)) of 0 (no bias). For 60 seeds: coverage
+    0.85, standard deviation 0.75 to 1.3, mean 0.45.
+    """
+    se_std = 1.0 / math.sqrt(2.0 * (seeds - 1))
+    assert np.all(coverage >= 0.95 - 3.5 * math.sqrt(0.95 * 0.05 / seeds)), coverage
+    assert np.all((z_std > 1.0 - 2.7 * se_std) & (z_std < 1.0 + 3.3 * se_std)), z_std
+    assert np.all(np.abs(z_mean) < 3.5 / math.sqrt(seeds)), z_mean
+
+
+def test_the_95_percent_intervals_cover_the_truth_over_noise_seeds():
+    # 20 seeds: the bounds of _assert_calibrated for 20 samples (coverage 0.80, standard deviation
+    # 0.56 to 1.53, mean 0.78); the 60-seed run below holds them for 60.
+    coverage, z_std, z_mean = _coverage(FIRST, "first-order", [(10, 10, 3)], seeds=20, dt=2.0)
+    _assert_calibrated(coverage, z_std, z_mean, 20)
+
+
+@pytest.mark.slow
 def test_the_95_percent_intervals_cover_the_truth_over_many_noise_seeds():
-    # 60 seeds: the binomial spread of a 95 % coverage is 2.8 %, so 0.85 is a 3.5 sigma bound; the
-    # normalised errors must have a standard deviation near 1 (the covariance is neither too small
-    # nor too large) and a mean near 0 (no bias).
+    # 60 seeds: the binomial spread of a 95 % coverage is 2.8 %, so 0.85 is a 3.5 sigma bound.
     coverage, z_std, z_mean = _coverage(FIRST, "first-order", [(10, 10, 3)], seeds=60, dt=2.0)
-    assert np.all(coverage >= 0.85), coverage
-    assert np.all((z_std > 0.75) & (z_std < 1.3)), z_std
-    assert np.all(np.abs(z_mean) < 0.45), z_mean
+    _assert_calibrated(coverage, z_std, z_mean, 60)
 
 
-@pytest.mark.skipif(not SLOW, reason="200-seed coverage of every model: set LUBBERLINE_SLOW=1")
+@pytest.mark.slow
 @pytest.mark.parametrize("ship,model,manoeuvres,with_rate", [
     (FIRST, "first-order", [(10, 10, 4)], True),
     (FIRST, "first-order", [(10, 10, 4)], False),
