@@ -60,9 +60,11 @@ def test_zigzag_against_independent_event_integration():
 
 @pytest.mark.parametrize("angle", [10.0, 20.0])
 def test_zigzag_converges_when_dt_is_halved(angle):
+    # from 0.2 to 0.1 s (the default): the change is first order in dt, so the default's own error is
+    # about the change measured here, far inside the bounds
     ship = presets.get("mariner")
-    a = plant.zigzag(ship, math.radians(angle), dt=0.1)
-    b = plant.zigzag(ship, math.radians(angle), dt=0.05)
+    a = plant.zigzag(ship, math.radians(angle), dt=0.2)
+    b = plant.zigzag(ship, math.radians(angle), dt=0.1)
     diff = np.degrees(np.abs(np.array(a.overshoots) - np.array(b.overshoots)))
     assert np.all(diff < 0.01)
     assert abs(a.period - b.period) < 0.05
@@ -84,12 +86,13 @@ def test_mariner_against_imo():
     for te in z10.execute_times[1:3]:
         i = np.searchsorted(tr.t, te)
         assert abs(abs(tr.psi[i]) - math.radians(10.0)) < 1e-9
-    other = plant.zigzag(ship, math.radians(15.0))
+    other = plant.zigzag(ship, math.radians(15.0), dt=0.5)  # no IMO criterion for a 15/15 test, at any dt
     assert other.passes_imo is None
 
 
 def test_unstable_tanker_fails_the_zigzag():
-    z = plant.zigzag(presets.get("tanker"), math.radians(10.0), max_time=2000.0)
+    # a first overshoot of about 60 deg against the 20 deg limit, at 0.5 s as at the default 0.1 s
+    z = plant.zigzag(presets.get("tanker"), math.radians(10.0), dt=0.5, max_time=2000.0)
     assert z.first_overshoot > z.first_limit
     assert z.passes_imo is False
 
