@@ -319,8 +319,10 @@ def test_lagged_gear_end_point_matches_ode(d0, command, rate, lag, dt):
     def rhs(t, y):
         return [np.clip((command - y[0]) / lag, -rate, rate)]
 
+    # the right side is continuous (a clipped line), so DOP853's own step control finds the switch to
+    # and from the rate limit; twenty steps at least keep it from stepping over a short one
     ref = scipy.integrate.solve_ivp(rhs, (0, dt), [d0], rtol=1e-12, atol=1e-14, method="DOP853",
-                                    max_step=dt / 200).y[0, -1]
+                                    max_step=dt / 20).y[0, -1]
     assert got == pytest.approx(ref, abs=1e-9)
 
 

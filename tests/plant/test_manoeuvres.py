@@ -119,9 +119,10 @@ def test_turning_circle_against_quadrature():
     assert res.transfer == pytest.approx(transfer, rel=1e-6)
     assert res.tactical_diameter == pytest.approx(tactical, rel=1e-6)
     assert res.steady_diameter == pytest.approx(2 * u / (k * delta), rel=1e-12)
-    port = plant.turning_circle(ship, -delta, dt=0.05)
-    assert port.advance == pytest.approx(res.advance, rel=1e-12)
-    assert port.tactical_diameter == pytest.approx(res.tactical_diameter, rel=1e-12)
+    # port and starboard mirror each other at any step: compared at a coarse one
+    starboard, port = (plant.turning_circle(ship, d, dt=0.5) for d in (delta, -delta))
+    assert port.advance == pytest.approx(starboard.advance, rel=1e-12)
+    assert port.tactical_diameter == pytest.approx(starboard.tactical_diameter, rel=1e-12)
 
 
 def test_steady_rate_of_turn_norrbin():
