@@ -163,9 +163,12 @@ def test_njit_refuses_a_cache_option():
         compilation.njit(cache=False)
 
 
-def test_import_envs_loads_neither_control_nor_matplotlib():
-    code = ("import sys, envs; import gymnasium as gym; gym.make('lubberline/CourseKeeping-v0'); "
-            "print(sorted(m for m in ('control', 'matplotlib') if m in sys.modules))")
+def test_import_envs_loads_neither_control_nor_matplotlib_nor_the_rl_libraries():
+    # an environment worker needs none of them; the SB3 adapter loads its libraries on first use
+    code = ("import sys, envs, envs.evaluation; import gymnasium as gym; "
+            "gym.make('lubberline/CourseKeeping-v0'); "
+            "print(sorted(m for m in ('control', 'matplotlib', 'stable_baselines3', 'torch') "
+            "if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"

@@ -273,15 +273,8 @@ def test_sb3_policy_adapts_predict_and_checks_its_arguments():
         sb3_policy(Model(), normalizer=object())
 
 
-def test_import_envs_does_not_import_stable_baselines3():
-    import subprocess
-    import sys
-
-    code = ("import sys, envs, envs.evaluation; "
-            "print('stable_baselines3' in sys.modules, 'torch' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.split() == ["False", "False"]
-    # ... and reaches the adapter on first use.
+def test_envs_reaches_the_adapter_on_first_use():
+    # (that ``import envs`` loads neither stable_baselines3 nor torch: tests/envs/test_compilation.py)
     assert envs.SB3VecEnv is SB3VecEnv and envs.sb3_policy is sb3_policy
     with pytest.raises(AttributeError, match="module 'envs' has no attribute 'no_such_name'"):
         _ = envs.no_such_name
