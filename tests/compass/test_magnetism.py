@@ -61,7 +61,11 @@ def test_exact_relation_of_section_5_holds_against_the_simulation(soft, hard, fi
     z = HEADINGS - field.declination
     num = a0 + b0 * np.sin(z) + c0 * np.cos(z) + d0 * np.sin(2 * z) + e0 * np.cos(2 * z)
     den = 1 + b0 * np.cos(z) - c0 * np.sin(z) + d0 * np.cos(2 * z) - e0 * np.sin(2 * z)
-    np.testing.assert_allclose(wrap_angle(np.arctan2(num, den) - dev), 0.0, atol=1e-12)
+    # (N, Dn) is the horizontal field at the compass over the earth's: where the hard iron cancels it
+    # (hard = H at a heading, as hypothesis's bounds allow) the heading is undefined, and near it the
+    # angle is ill-conditioned; compared where that field is above a thousandth of the earth's
+    defined = np.hypot(num, den) > 1e-3
+    np.testing.assert_allclose(wrap_angle(np.arctan2(num, den) - dev)[defined], 0.0, atol=1e-12)
 
 
 def test_coefficient_formulas_and_signs():
