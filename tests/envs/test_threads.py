@@ -75,15 +75,22 @@ _SCRIPT = textwrap.dedent("""
         reference = run(3, "serial")
         with ThreadPoolExecutor(3) as pool:  # concurrent simulations from threads (Dask's default workers)
             results = list(pool.map(run, [3, 3, 3], ["parallel"] * 3))
-        # a process forked after the parent ran parallel regions (its layer already loaded), and a
-        # spawned one that loads everything afresh
-        for method in ("fork", "spawn"):
+        # a process by each start method in argv: forked after the parent ran parallel regions (its
+        # layer already loaded), or spawned (a fresh interpreter)
+        for method in sys.argv[1:]:
             with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context(method)) as pool:
                 results += list(pool.map(run, [3], ["parallel"]))
         results.append(run(3, "parallel"))
         assert all(np.array_equal(r, reference) for r in results), "numbers differ"
         print("layer", numba.threading_layer(), "ok", len(results))
 """)
+
+
+# Every layer is loaded in a process forked from one that has run parallel regions. A spawned process
+# is a fresh interpreter like the script's own (which runs every layer afresh): what spawning adds,
+# the pickled arguments and results and the re-imported main module, does not depend on the layer,
+# so it runs under the layer that is always there.
+START_METHODS = {"workqueue": ("fork", "spawn"), "omp": ("fork",), "tbb": ("fork",)}
 
 
 @pytest.mark.parametrize("layer", ["workqueue", "omp", "tbb"])
@@ -96,8 +103,8 @@ def test_every_threading_layer_gives_the_serial_numbers_from_threads_and_process
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
     # the tbb wheel (pip install tbb) puts libtbb beside the interpreter's prefix, off the loader's path
     env["LD_LIBRARY_PATH"] = os.path.join(sys.prefix, "lib") + os.pathsep + env.get("LD_LIBRARY_PATH", "")
-    proc = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=600,
-                          cwd=tmp_path)
+    proc = subprocess.run([sys.executable, str(script), *START_METHODS[layer]], env=env, capture_output=True,
+                          text=True, timeout=600, cwd=tmp_path)
     if proc.returncode != 0 and ("No threading layer could be loaded" in proc.stderr
                                  or "TBB is required" in proc.stderr):
         pytest.skip(f"numba cannot load its {layer} layer here (for tbb: pip install tbb)")
