@@ -487,7 +487,9 @@ def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:
     header = csv_path.read_text().splitlines()[0].split(",")
     assert "steady_error_deg" in header and "mode" in header
     assert plot.read_bytes()[:8] == PNG_MAGIC
-    code, text = run(argv[:-4])
+    # the text table (its header and mode; the numbers are checked through the JSON above), one course
+    code, text = run(["study", "mariner", "--courses-deg", "90", "--modes", "calibrated", "--episodes", "1",
+                      "--duration-s", "120", "--seed", "2", "--sea", "slight"])
     assert code == 0 and "steady err (deg)" in text and "calibrated" in text
 
 
