@@ -6,7 +6,8 @@ seconds). Left alone, the first environment test of every test process would com
 pytest-xdist workers would both compile the same functions at the same time. Instead:
 
 - the tests of plant/ and compass/, which never touch the environments (neither package may import
-  envs), run first;
+  envs), run first (then the few long tests of LONG_RUNS, then the many short ones, which even out
+  the workers' shares at the end);
 - when a session has collected any other test, ONE background process per run (across xdist's
   workers) compiles, or on a warm cache loads, every build of the step the suite uses: serial,
   with an accelerometer inclinometer, and on numba's threads; numba's cache files are written
@@ -39,6 +40,10 @@ TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent
 NO_ENVIRONMENTS = (TESTS / "plant", TESTS / "compass")
 """Test directories whose tests never step an environment (plant and compass import no envs)."""
+
+LONG_RUNS = (TESTS / "test_examples.py", TESTS / "test_rl_examples.py", TESTS / "envs" / "test_threads.py",
+             TESTS / "envs" / "test_compilation.py")
+"""Files of few long tests (the examples, fresh interpreters): run before the many short ones."""
 
 WAIT_LIMIT = 900.0
 """The longest a test waits for the background compilation, s; then it goes on (and compiles)."""
@@ -74,10 +79,18 @@ def _needs_environments(item: pytest.Item) -> bool:
     return not any(path.is_relative_to(d) for d in NO_ENVIRONMENTS)
 
 
+def _order(item: pytest.Item) -> int:
+    """0: plant and compass; 1: LONG_RUNS; 2: the rest."""
+    if not _needs_environments(item):
+        return 0
+    return 1 if item.path.resolve() in LONG_RUNS else 2
+
+
 def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config,
                                   items: list[pytest.Item]) -> None:
-    """Plant and compass tests first; start the background compilation if any other test is to run."""
-    items.sort(key=_needs_environments)  # stable: the order within each part is kept
+    """Plant and compass tests first, then LONG_RUNS, then the rest; start the background compilation
+    if any test outside plant and compass is to run."""
+    items.sort(key=_order)  # stable: the order within each part is kept
     if fcntl is None or not any(_needs_environments(item) for item in items):
         return
     worker = getattr(config, "workerinput", None)
