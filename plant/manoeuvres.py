@@ -278,7 +278,9 @@ def zigzag(
     while len(peaks) < overshoots:
         if t > max_time:
             break  # an unstable or sluggish ship may never complete the test: report what it did
-        new = step(batch, state, command)
+        # The inputs were checked above and the state is step's own: no check per step (a third
+        # of the step's cost).
+        new = step(batch, state, command, check=False)
         p0, p1 = float(state.heading[0]), float(new.heading[0])
         v0, v1 = float(state.yaw_rate[0]), float(new.yaw_rate[0])
         coef = _hermite(dt, p0, p1, v0, v1)
@@ -297,7 +299,7 @@ def zigzag(
             tau = _first_root(shifted, dt)
             tau = dt if tau is None else min(max(tau, 0.0), dt)
             if 1e-9 < tau < dt:
-                state = step(ShipBatch.from_ship(ship, 1, tau), state, command)
+                state = step(ShipBatch.from_ship(ship, 1, tau), state, command, check=False)
             else:
                 state = new if tau >= dt else state
             t += tau
@@ -498,7 +500,7 @@ def turning_circle(
                 f"the ship did not turn through 360 deg in max_time = {max_time:g} s "
                 f"with rudder {rudder!r} rad"
             )
-        state = step(batch, state, rudder)
+        state = step(batch, state, rudder, check=False)  # inputs checked above; the state is step's
         t += dt
         rec.add(t, state, rudder)
     t90, x90, y90 = _crossing(rec.rows, math.pi / 2, ship.speed)
@@ -537,7 +539,7 @@ def initial_turning(ship: Ship, *, dt: float = 0.1) -> float:
     while float(state.heading[0]) < math.radians(10.0):
         if t > 100.0 * ship.length_over_speed:
             raise ValueError("the heading never changed by 10 deg with 10 deg rudder")
-        state = step(batch, state, rudder)
+        state = step(batch, state, rudder, check=False)  # the state is step's own
         t += dt
         rec.add(t, state, rudder)
     t10, _x, _y = _crossing(rec.rows, math.radians(10.0), ship.speed)
