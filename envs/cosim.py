@@ -106,6 +106,7 @@ EPISODE_UNIFORMS = 11
 """Uniforms an episode takes before its waves' 2 M: the scenario's 3, then the randomisation's 8."""
 
 
+_INFO_ROWS = len(kernel.INFO_FIELDS)
 _REWARD = kernel.INFO_FIELDS.index("reward")
 _COST_E = kernel.INFO_FIELDS.index("cost_error")
 _COST_D = kernel.INFO_FIELDS.index("cost_rudder")
@@ -194,24 +195,20 @@ class CoSim:
         self._randomised_sea = c.randomise.randomises_sea
         self._par, self._flag = _parameters(c)
         # Finite observation bounds: error, rate, rudder, sin, cos, roll.
-        self.obs_high = self._par.high.astype(np.float32)
+        self.obs_high = np.array(self._par.high, dtype=np.float32)
         self.obs_low = -self.obs_high
         # The state at rest, heading 0 (a ship's initial state does not depend on its heading).
         self._rest = np.array(plant.initial_state(plant.ShipBatch.from_ship(c.ship, 1, c.dt)))[:, 0]
         # plant.ShipState's fields as the rows of a matrix (the compiled step names them)
-        self._state = np.repeat(self._rest[:, None], n, axis=1)
-        self._new = np.zeros_like(self._state)  # the compiled step's state at t + dt, then swapped
+        self._state = np.repeat(self._rest[:, None], n, axis=1)  # advanced in place by the compiled step
         self.time = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
         self.ordered_course = np.zeros(n)
         m = c.wave_components
         self._episode_seas = EpisodeSeas(self.batch)
         self.response = _calm_response(n, m, c.dt / float(self.batch.substeps[0]))  # until the first reset
-        r = self.response
         # the phasors at the next step's start, advanced by the compiled step
         self._z_re, self._z_im = np.ones((n, m)), np.zeros((n, m))
-        self._sea = (self._z_re, self._z_im, r.rotation_re, r.rotation_im, r.gain_re, r.gain_im,
-                     r.weather_helm)
         self._memory = np.zeros((len(kernel.Memory._fields), n))  # kernel.Memory's fields as rows
         self._poisson = np.zeros((n, 12))
         if not c.magnetism.is_none:
@@ -228,10 +225,9 @@ class CoSim:
         self._keyed = np.zeros(n, dtype=np.bool_)
         self._uniform, self._k = True, 0
         self._all = np.arange(n)
-        # the compiled functions take the NamedTuples as plain tuples (fast to pass: see kernel)
-        self._hull_t, self._gear_t = tuple(self._hull), tuple(self._gear)
-        self._sense_args = (self._poisson, self._given, self.ordered_course, self.time, tuple(self._par),
-                            tuple(self._flag), self._memory)
+        # The arrays above are never replaced (only written into): the compiled step's kernel.Work holds
+        # views of them.
+        self._work = self._new_work()
 
     def _use_threads(self) -> None:
         """Set up the choice between the serial and the threaded drivers (the same numbers either way)."""
@@ -242,10 +238,26 @@ class CoSim:
         # the compiled drivers cut the batch into this many spans (the serial build runs them in turn)
         self._chunks = self._choice.threads if self._choice.possible else 1
 
-    # Pickling and copying (gymnasium users deep-copy environments): the copy times its own choice of
-    # threads (the original's timings belong to its process).
+    def _new_work(self) -> kernel.Work:
+        """The compiled step's kernel.Work: views of this simulation's arrays and its parameters."""
+        r = self.response
+        sea = kernel.Seaway(self._z_re, self._z_im, r.rotation_re, r.rotation_im, r.gain_re, r.gain_im,
+                            r.weather_helm)
+        return kernel.new_work(self._state, self._hull, self._gear, sea, self._keys, self._episodes,
+                               self._readings, self._noise, self._poisson, self._given, self.ordered_course,
+                               self.time, self._par, self._flag, self._memory)
+
+    # Pickling and copying (gymnasium users deep-copy environments): the arrays are copied, the compiled
+    # step's view of them is made anew, and the copy times its own choice of threads (the original's
+    # timings belong to its process).
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["_work"]
+        return state
+
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
+        self._work = self._new_work()
         self._use_threads()
 
     @property
@@ -319,7 +331,8 @@ class CoSim:
         if k != self.n:
             self._to_arrays()
         u = np.empty((k, EPISODE_UNIFORMS + 2 * c.wave_components))
-        streams.episode_uniforms(self._keys, self._episodes, rows, u)
+        threads.run(streams.episode_uniforms_parallel, streams.episode_uniforms_chunks, self._choice,
+                    self._chunks, self._keys, self._episodes, rows, u, timing=False)
         heading0 = sc.initial_heading[0] + (sc.initial_heading[1] - sc.initial_heading[0]) * u[:, 0]
         ch = sc.course_change[0] + (sc.course_change[1] - sc.course_change[0]) * u[:, 1]
         change = np.where(u[:, 2] < 0.5, -ch, ch) if sc.either_side else ch
@@ -333,9 +346,8 @@ class CoSim:
         heading0 = wrap_angle(heading0)
         course = wrap_angle(heading0 + change)
         # the waves (plant.waves_from_uniforms, then plant.wave_response, compiled) and their phasors at t = 0
-        self._episode_seas.draw(rows, seas if self._randomised_sea else [seas] * k, course,
-                                u[:, EPISODE_UNIFORMS:], self.response, self._z_re, self._z_im, self._choice,
-                                self._chunks)
+        self._episode_seas.draw(rows, seas, course, u[:, EPISODE_UNIFORMS:], self.response, self._z_re,
+                                self._z_im, self._choice, self._chunks)
         self._state[:, rows] = self._rest[:, None]
         self._state[0, rows] = heading0
         self.time[rows] = 0.0
@@ -361,14 +373,12 @@ class CoSim:
             out = self._step_split(action)
         else:
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
-            matrix = np.empty((len(kernel.INFO_FIELDS), self.n))
-            args = (self._all, action, self._state, self._new, self._hull_t, self._gear_t, self._sea,
-                    self._keys, self._episodes, self._readings, self._noise, *self._sense_args, obs, matrix)
+            matrix = np.empty((_INFO_ROWS, self.n))
             if self._choice.possible:
-                threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, *args)
+                threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, self._work, action,
+                            obs, matrix)
             else:  # a small batch (a single environment): serial, nothing to time
-                kernel.step(1, *args)
-            self._swap()
+                kernel.step(1, self._work, action, obs, matrix)
             out = StepOutput(obs, matrix)
         if self._uniform:
             self._k += 1
@@ -381,18 +391,11 @@ class CoSim:
                 self._anchor_phases(np.flatnonzero(anchor))
         return out
 
-    def _swap(self) -> None:
-        """The state at t + dt becomes the state now (the old buffer takes the next step's result)."""
-        # (rows 8-10, the accelerations, stay zero in both buffers: the compiled step neither reads nor
-        # writes them; the ship property computes them)
-        self._state, self._new = self._new, self._state
-
     def _step_split(self, action: NDArray[np.float64]) -> StepOutput:
         """A step whose sensing needs the accelerations (an accelerometer): the compiled gear, hull and
         clock, then compass.sensors for the inclinometer, then the compiled sensing."""
-        threads.run(kernel.step_hull_parallel, kernel.step_hull, self._choice, self._chunks, action,
-                    self._state, self._new, self._hull_t, self._gear_t, self._sea, self.time)
-        self._swap()
+        threads.run(kernel.step_hull_parallel, kernel.step_hull, self._choice, self._chunks, self._work,
+                    action)
         return self._sense(None, stepping=True)
 
     @property
@@ -416,9 +419,9 @@ class CoSim:
         if self._accelerometer:
             self._inclinometer_angles(rows)
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
-        matrix = np.empty((len(kernel.INFO_FIELDS), k))
-        threads.run(kernel.sense_parallel, kernel.sense, self._choice, self._chunks, rows, self._state,
-                    self._noise, *self._sense_args, stepping, obs, matrix, timing=False)
+        matrix = np.empty((_INFO_ROWS, k))
+        threads.run(kernel.sense_parallel, kernel.sense, self._choice, self._chunks, self._work, rows,
+                    stepping, obs, matrix, timing=False)
         return StepOutput(obs, matrix)
 
     def _inclinometer_angles(self, rows: NDArray[np.int64]) -> None:
@@ -472,14 +475,14 @@ def _parameters(c: CourseKeepingConfig) -> tuple[kernel.Sensing, kernel.Switches
         north=float(f.north), east=float(f.east), down=float(f.vertical),
         declination=float(d), cos_declination=math.cos(d), sin_declination=math.sin(d),
         mag_noise=float(mag.noise), mag_limit=float(mag.limit), mag_resolution=float(mag.resolution),
-        mag_matrix=np.zeros(9) if mag.matrix_terms is None else np.array(mag.matrix_terms, dtype=np.float64),
-        mag_bias=np.zeros(3) if mag.bias_terms is None else np.array(mag.bias_terms, dtype=np.float64),
+        mag_matrix=_floats(np.zeros(9) if mag.matrix_terms is None else mag.matrix_terms),
+        mag_bias=_floats(np.zeros(3) if mag.bias_terms is None else mag.bias_terms),
         roll_bias=float(roll_bias), pitch_bias=float(pitch_bias), roll_noise=float(roll_noise),
-        pitch_noise=float(pitch_noise), upright=np.array(upright, dtype=np.float64),
-        gyro_bias=float(c.gyro.bias), gyro_noise=float(c.gyro.noise), calibration=calibration,
+        pitch_noise=float(pitch_noise), upright=_floats(upright),
+        gyro_bias=float(c.gyro.bias), gyro_noise=float(c.gyro.noise), calibration=_floats(calibration),
         dt=float(c.dt), weight=float(c.weight),
-        hermite=np.array([22.0 * h, 13.0 * h, 2.0 * h * c.dt, 3.0 * h * c.dt]),
-        low=-high, high=high,
+        hermite=_floats([22.0 * h, 13.0 * h, 2.0 * h * c.dt, 3.0 * h * c.dt]),
+        low=_floats(-high), high=_floats(high),
     )
     flag = kernel.Switches(
         mode=_MODE_NUMBERS[c.heading_mode],
@@ -495,6 +498,11 @@ def _parameters(c: CourseKeepingConfig) -> tuple[kernel.Sensing, kernel.Switches
         rudder_jumps=bool(math.isinf(gear.rate_limit) and gear.time_constant == 0.0),
     )
     return par, flag
+
+
+def _floats(values) -> tuple[float, ...]:
+    """``values`` flattened into a tuple of Python floats (the compiled step keeps those in registers)."""
+    return tuple(np.asarray(values, dtype=np.float64).ravel().tolist())
 
 
 _MODE_NUMBERS = {"gimballed": kernel.GIMBALLED, "strapdown": kernel.STRAPDOWN,

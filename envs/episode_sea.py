@@ -61,10 +61,23 @@ _TWO_PI = 2.0 * math.pi
 
 
 @_inline
-def _interp(x, xp, fp):
-    """numpy.interp at one point x in [xp[0], xp[-1]] of increasing xp: numpy's formula, found by bisection
-    (numba's np.interp checks the whole table at every call)."""
-    j = np.searchsorted(xp, x, side="right") - 1
+def _interp_within(x, xp, fp, first, last):
+    """numpy.interp at one point x of increasing xp, the point's place searched in [first, last] only.
+
+    The place is numpy.searchsorted(xp, x, side="right"), the first index whose xp exceeds x; the
+    caller knows it lies in [first, last] (the ranks of the ends of x's sampling bin), so the
+    bisection takes the bin's few hundred points instead of the whole table, and ends at the index
+    numpy finds. Then numpy's formula. (numba's np.interp checks the whole table at every call.)
+    """
+    place, count = first, last - first
+    while count > 0:  # the first index in [place, place + count] whose xp exceeds x
+        half = count >> 1
+        if xp[place + half] <= x:
+            place += half + 1
+            count -= half + 1
+        else:
+            count = half
+    j = place - 1
     if j >= xp.shape[0] - 1:
         return fp[-1]
     if j < 0:
@@ -74,12 +87,13 @@ def _interp(x, xp, fp):
 
 
 @_jit
-def _seas_span(lo, hi, rows, uniforms, group, cdf, grid, lower, share, m0, towards, course, hull, yaw, roll,
-               pitch, phi, h, frequency, phase, weights, gain_re, gain_im, rot_re, rot_im, z_re, z_im):
+def _seas_span(lo, hi, rows, uniforms, group, cdf, grid, lower, share, ranks, m0, towards, course, hull, yaw,
+               roll, pitch, phi, h, frequency, phase, weights, gain_re, gain_im, rot_re, rot_im, z_re, z_im):
     """Components and gains of ships rows[j], lo <= j < hi, from uniforms[j] (the jitter's M, then the
     phases' M) into row rows[j] of the outputs. ``group[j]``: the row of ``cdf``/``grid`` (the cumulative
-    energy and its frequencies) and of ``lower``/``share`` (the bins' lower edges and energy shares) of
-    ship j's spectrum; ``m0``, ``towards``, ``course``: its sea's variance (m^2), the direction its waves
+    energy and its frequencies), of ``lower``/``share`` (the bins' lower edges and energy shares) and of
+    ``ranks`` (numpy.searchsorted of each bin's ends in ``cdf``, side "right") of ship j's spectrum;
+    ``m0``, ``towards``, ``course``: its sea's variance (m^2), the direction its waves
     travel towards and its reference course (rad)."""
     m = frequency.shape[1]
     speed, half_beam, half_length, draught, r_eff, yaw_scale = hull
@@ -88,7 +102,8 @@ def _seas_span(lo, hi, rows, uniforms, group, cdf, grid, lower, share, m0, towar
         g = group[j]
         mu = towards[j] - course[j]
         for q in range(m):
-            omega = _interp(lower[g, q] + uniforms[j, q] * share[g, q], cdf[g], grid[g])
+            energy = lower[g, q] + uniforms[j, q] * share[g, q]  # the frequency's cumulative energy
+            omega = _interp_within(energy, cdf[g], grid[g], ranks[g, q, 0], ranks[g, q, 1])
             amp = np.sqrt(2.0 * m0[j] * share[g, q])
             _, omega_e, _, _, _, _, _, w_roll, w_pitch, w_yaw = _forcing(
                 omega, amp, mu, speed, half_beam, half_length, draught, r_eff, yaw_scale)
@@ -110,15 +125,16 @@ def _seas_span(lo, hi, rows, uniforms, group, cdf, grid, lower, share, m0, towar
             z_im[i, q] = math.sin(eps)
 
 
-def _seas_chunks(chunks, rows, uniforms, group, cdf, grid, lower, share, m0, towards, course, hull, yaw, roll,
-                 pitch, phi, h, frequency, phase, weights, gain_re, gain_im, rot_re, rot_im, z_re, z_im):
+def _seas_chunks(chunks, rows, uniforms, group, cdf, grid, lower, share, ranks, m0, towards, course, hull,
+                 yaw, roll, pitch, phi, h, frequency, phase, weights, gain_re, gain_im, rot_re, rot_im, z_re,
+                 z_im):
     """:func:`_seas_span` over the ships ``rows`` in ``chunks`` spans (one after the other, or on numba's
     threads in the parallel build: the ships are independent, the numbers the same)."""
     n = rows.shape[0]
     for c in numba.prange(chunks):
         _seas_span(c * n // chunks, (c + 1) * n // chunks, rows, uniforms, group, cdf, grid, lower, share,
-                   m0, towards, course, hull, yaw, roll, pitch, phi, h, frequency, phase, weights, gain_re,
-                   gain_im, rot_re, rot_im, z_re, z_im)
+                   ranks, m0, towards, course, hull, yaw, roll, pitch, phi, h, frequency, phase, weights,
+                   gain_re, gain_im, rot_re, rot_im, z_re, z_im)
 
 
 _seas = _jit(_seas_chunks)
@@ -145,8 +161,8 @@ class EpisodeSeas:
         self._h = float(batch.dt / batch.substeps[0])
         self._hull = tuple(float(v[0]) for v in component_hull(_first(batch)))
 
-    def draw(self, rows: NDArray[np.int64], seas: list[plant.SeaState], course: NDArray[np.float64],
-             uniforms: NDArray[np.float64], response: plant.WaveResponse,
+    def draw(self, rows: NDArray[np.int64], seas: plant.SeaState | list[plant.SeaState],
+             course: NDArray[np.float64], uniforms: NDArray[np.float64], response: plant.WaveResponse,
              z_re: NDArray[np.float64], z_im: NDArray[np.float64], choice: threads.ThreadChoice | None = None,
              chunks: int = 1) -> None:
         """Write the new episodes' waves of ships ``rows`` into ``response`` and the phasors z at t = 0.
@@ -155,8 +171,8 @@ class EpisodeSeas:
         ----------
         rows : (k,) int64 array
             The resetting ships.
-        seas : list of k plant.SeaState
-            Their seas.
+        seas : plant.SeaState or list of k plant.SeaState
+            Their seas: one for all of them, or one each.
         course : (k,) array
             Their reference courses, rad.
         uniforms : (k, 2 M) array
@@ -171,10 +187,12 @@ class EpisodeSeas:
             Spans the ships are cut into (numba's threads, when the choice is parallel).
         """
         k = len(rows)
-        one = bool(k) and all(s is seas[0] for s in seas)  # one sea for all: the common case
+        one = isinstance(seas, plant.SeaState)  # one sea for all: the common case, no per-ship Python
+        if not one and len(seas) != k:
+            raise ValueError(f"seas must be a plant.SeaState or a list of {k} (one per row), got {len(seas)}")
         groups: dict[tuple, int] = {}
         group = np.zeros(k, dtype=np.int64)
-        for j, s in enumerate(seas[:1] if one else seas):
+        for j, s in enumerate([seas] if one else seas):
             group[j] = groups.setdefault((s.peak_period, s.spectrum, s.gamma), len(groups))
         m = response.frequency.shape[1]
         tables = [plant.waves._quantiles(*key) for key in groups]
@@ -183,18 +201,23 @@ class EpisodeSeas:
         grid = np.array([t[1] for t in tables])
         lower = np.array([b[0] for b in bins])
         share = np.array([b[1] for b in bins])
+        # where each bin's ends rank in its table: a frequency drawn in the bin is searched between them
+        ranks = np.empty((*lower.shape, 2), dtype=np.int64)
+        for g in range(len(groups)):
+            ranks[g, :, 0] = np.searchsorted(cdf[g], lower[g], side="right")
+            ranks[g, :, 1] = np.searchsorted(cdf[g], lower[g] + share[g], side="right")
         if one:
-            m0 = np.full(k, seas[0].m0)
-            towards = np.full(k, seas[0].direction + math.pi)
-            helm = np.full(k, seas[0].weather_helm)
+            m0 = np.full(k, seas.m0)
+            towards = np.full(k, seas.direction + math.pi)
+            helm = seas.weather_helm
         else:
             m0 = np.array([s.m0 for s in seas])
             towards = np.array([s.direction + math.pi for s in seas])
             helm = np.array([s.weather_helm for s in seas])
         r = response
-        args = (rows, uniforms, group, cdf, grid, lower, share, m0, towards, course, self._hull, self._yaw,
-                self._roll, self._pitch, self._phi, self._h, r.frequency, r.phase, r.weights, r.gain_re,
-                r.gain_im, r.rotation_re, r.rotation_im, z_re, z_im)
+        args = (rows, uniforms, group, cdf, grid, lower, share, ranks, m0, towards, course, self._hull,
+                self._yaw, self._roll, self._pitch, self._phi, self._h, r.frequency, r.phase, r.weights,
+                r.gain_re, r.gain_im, r.rotation_re, r.rotation_im, z_re, z_im)
         if choice is None:
             _seas(1, *args)
         else:

@@ -29,11 +29,13 @@ Named structures. The compiled code works on NamedTuples (numba compiles attribu
 to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
 hull's matrices a :class:`Hull`, the gear a :class:`Gear`, the compass's parameters and switches a
 :class:`Sensing` and :class:`Switches`, the per-ship memory of the last reading a :class:`Memory` and
-the info rows an :class:`Info`; no index layouts. The drivers take them as plain tuples, and the
-state, memory and info as matrices whose rows are the fields, and name them inside: numba types a
-plain tuple or an array at a call in a fraction of a microsecond, a NamedTuple argument field by
-field in Python (about 150 us a step for these, which is the whole budget of a single
-environment's step).
+the info rows an :class:`Info`; no index layouts. The drivers take all of them but the action and
+the outputs in one :class:`Work` (a numba structref holding views of the co-simulation's arrays):
+numba types and unboxes every argument of a compiled call at every call, about half a microsecond
+an array and a NamedTuple field by field in Python, which for thirty arrays and the parameter
+tuples passed one by one was most of a single environment's step; one structure costs about two
+microseconds. The step advances the state in place (each ship's state is read whole before it is
+written).
 
 What is written twice, and why. The exact linear step is plant's substep matrix applied by its
 nonzero entries (plant.step multiplies it with BLAS over a batch); the wave sum, the predictor and
@@ -61,6 +63,9 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
+from numba.core import types as numba_types
+from numba.experimental import structref
+from numpy.typing import NDArray
 
 from compass.frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz
 from compass.magnetism import poisson_xyz, remove_magnetism_xyz
@@ -107,8 +112,9 @@ _IN_ROLL_NL = SUBSTEP_INPUTS.index("roll_nonlinear_start")
 class Sensing(NamedTuple):
     """The compass chain's and the cost's parameters (SI units; the observation bounds as float64).
 
-    The groups of numbers are float64 arrays, not tuples: numba's parallel loops take a NamedTuple's
-    arrays and scalars, not tuples inside it.
+    The groups of numbers are tuples of floats: numba keeps them in registers (reading the parameters
+    from arrays for every ship costs four times the sensing itself). They reach the compiled code
+    inside a :class:`Work`, which numba's parallel loops take whole.
     """
 
     north: float  # the earth's field, T
@@ -120,52 +126,21 @@ class Sensing(NamedTuple):
     mag_noise: float  # magnetometer sigma, range, resolution, T
     mag_limit: float
     mag_resolution: float
-    mag_matrix: np.ndarray  # 9 entries of the magnetometer's matrix (row-major)
-    mag_bias: np.ndarray  # 3 biases, T
+    mag_matrix: tuple  # 9 entries of the magnetometer's matrix (row-major)
+    mag_bias: tuple  # 3 biases, T
     roll_bias: float  # inclinometer, rad
     pitch_bias: float
     roll_noise: float
     pitch_noise: float
-    upright: np.ndarray  # cos, sin of the upright inclinometer reading's roll, then of its pitch
+    upright: tuple  # cos, sin of the upright inclinometer reading's roll, then of its pitch
     gyro_bias: float  # rad/s
     gyro_noise: float
-    calibration: np.ndarray  # 9 entries of the calibration's inverse (I + S)^-1, then P, Q, R (T)
+    calibration: tuple  # 9 entries of the calibration's inverse (I + S)^-1, then P, Q, R (T)
     dt: float  # s
     weight: float  # lambda
-    hermite: np.ndarray  # the Hermite integral's coefficients 22 h, 13 h, 2 h dt, 3 h dt with h = dt / 210
-    low: np.ndarray  # 6 lower observation bounds
-    high: np.ndarray  # 6 upper observation bounds
-
-
-class _SensingValues(NamedTuple):
-    """:class:`Sensing` with its arrays as tuples of numbers, made inside the compiled code (numba keeps
-    tuples of numbers in registers; reading the parameters from arrays for every ship costs four
-    times the sensing itself)."""
-
-    north: float
-    east: float
-    down: float
-    declination: float
-    cos_declination: float
-    sin_declination: float
-    mag_noise: float
-    mag_limit: float
-    mag_resolution: float
-    mag_matrix: tuple
-    mag_bias: tuple
-    roll_bias: float
-    pitch_bias: float
-    roll_noise: float
-    pitch_noise: float
-    upright: tuple
-    gyro_bias: float
-    gyro_noise: float
-    calibration: tuple
-    dt: float
-    weight: float
-    hermite: tuple
-    low: tuple
-    high: tuple
+    hermite: tuple  # the Hermite integral's coefficients 22 h, 13 h, 2 h dt, 3 h dt with h = dt / 210
+    low: tuple  # 6 lower observation bounds
+    high: tuple  # 6 upper observation bounds
 
 
 class Switches(NamedTuple):
@@ -255,6 +230,37 @@ class Info(NamedTuple):
 
 
 assert Info._fields == INFO_FIELDS
+
+
+@structref.register
+class WorkType(numba_types.StructRef):
+    """numba's type of a :class:`Work` (its fields' types, literals widened)."""
+
+    def preprocess_fields(self, fields):
+        """The fields' types as numba infers them, literal values widened to their types."""
+        return tuple((name, numba_types.unliteral(typ)) for name, typ in fields)
+
+
+class Work(structref.StructRefProxy):
+    """Everything a step of the co-simulation reads and writes but the action and the outputs, named.
+
+    A numba structure (numba.experimental.structref) that the compiled drivers take as ONE argument:
+    numba types and unboxes each argument of a compiled call at every call (about half a microsecond
+    an array, a NamedTuple field by field), so a step of one ship whose thirty arrays and parameter
+    tuples were passed one by one spent four fifths of its time there. Its fields (:data:`WORK_FIELDS`)
+    are the NamedTuples of this module and plain arrays; the arrays are views of the co-simulation's
+    own (no copies), so the co-simulation writes into them (a reset) and the step's results are there.
+    Build it with :func:`new_work`.
+    """
+
+
+WORK_FIELDS = ("state", "hull", "gear", "sea", "keys", "episodes", "readings", "noise", "poisson", "given",
+               "ref", "time", "sensing", "switches", "memory", "rows")
+"""The fields of :class:`Work`: plant.ShipState, :class:`Hull`, :class:`Gear`, :class:`Seaway`, the streams'
+keys, episode and reading counts, the readings' normals, the Poisson terms, an accelerometer's angles, the
+ordered courses, the clocks, :class:`Sensing`, :class:`Switches`, :class:`Memory` and the ships' indices."""
+
+structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
 
 @_inline
@@ -482,9 +488,9 @@ def _row(t, s, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw, n_roll):
 
 
 @_inline
-def _hull_at(i, action, state, new, hull, gear, sea, time):
-    """plant.step of ship i (the gear, then the substeps with the waves and the nonlinear corrector) from
-    ``state`` into ``new``, and its clock.
+def _hull_at(i, action, state, hull, gear, sea, time):
+    """plant.step of ship i (the gear, then the substeps with the waves and the nonlinear corrector):
+    its ``state`` advanced in place (read whole before it is written), and its clock.
     """
     limit = gear.limit
     command = min(max(action[i], -1.0), 1.0) * limit
@@ -535,8 +541,8 @@ def _hull_at(i, action, state, new, hull, gear, sea, time):
             x4 += ye[4] * n_yaw1 + re_[4] * n_roll1
             x5 += ye[5] * n_yaw1 + re_[5] * n_roll1
             x6 += ye[6] * n_yaw1 + re_[6] * n_roll1
-    new.heading[i], new.yaw_rate[i], new.yaw_aux[i], new.rudder[i] = x0, x1, x2, d1
-    new.roll[i], new.roll_rate[i], new.pitch[i], new.pitch_rate[i] = x3, x4, x5, x6
+    state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.rudder[i] = x0, x1, x2, d1
+    state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i] = x3, x4, x5, x6
     time[i] += gear.dt
 
 
@@ -553,64 +559,46 @@ def _draw_span(lo, hi, rows, keys, episodes, readings, noise):
 
 
 @_inline
-def _ship(m):
-    """The plant.ShipState whose fields are the rows of the (11, N) matrix m (views)."""
-    return ShipState(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10])
-
-
-@_inline
-def _named(par, flag, memory, info):
-    """The compass's Sensing and Switches from their plain tuples, Memory and Info from the rows of their
-    matrices (the drivers take plain tuples and matrices: numba types those arguments fast, a
-    NamedTuple argument costs half a microsecond a field at every call)."""
-    m, i = memory, info
-    q = Sensing(*par)
-    a, b, u, c, h, lo, hi = q.mag_matrix, q.mag_bias, q.upright, q.calibration, q.hermite, q.low, q.high
-    p = _SensingValues(q.north, q.east, q.down, q.declination, q.cos_declination, q.sin_declination,
-                       q.mag_noise, q.mag_limit, q.mag_resolution,
-                       (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]),
-                       (b[0], b[1], b[2]), q.roll_bias, q.pitch_bias, q.roll_noise, q.pitch_noise,
-                       (u[0], u[1], u[2], u[3]), q.gyro_bias, q.gyro_noise,
-                       (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11]),
-                       q.dt, q.weight,
-                       (h[0], h[1], h[2], h[3]), (lo[0], lo[1], lo[2], lo[3], lo[4], lo[5]),
-                       (hi[0], hi[1], hi[2], hi[3], hi[4], hi[5]))
-    return (p, Switches(*flag), Memory(m[0], m[1], m[2], m[3], m[4]),
-            Info(i[0], i[1], i[2], i[3], i[4], i[5], i[6], i[7], i[8], i[9], i[10], i[11], i[12], i[13]))
+def _info(m):
+    """The :class:`Info` whose fields are the rows of the (14, n) matrix m (views)."""
+    return Info(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
 
 
 @_jit
-def _sense_span(lo, hi, rows, state, noise, poisson, given, ref, time, par, flag, memory, stepping, obs,
-                info):
+def _sense_span(lo, hi, work, rows, stepping, obs, info):
     """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[j], into obs[j] and
     column j of the info."""
-    s = _ship(state)
-    p, f, mem, inf = _named(par, flag, memory, info)
+    w = work
+    state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
+    p, f, memory, inf = w.sensing, w.switches, w.memory, _info(info)
     for j in range(lo, hi):
-        _sense_at(rows[j], j, s, noise, poisson, given, ref, time, p, f, mem, stepping, obs, inf)
+        _sense_at(rows[j], j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, inf)
 
 
 @_jit
-def _hull_span(lo, hi, action, state, new, hull, gear, sea, time):
-    """The gear and hull of ships lo..hi - 1 (into ``new``), and their clocks."""
-    s, nw, h, g, w = _ship(state), _ship(new), Hull(*hull), Gear(*gear), Seaway(*sea)
+def _hull_span(lo, hi, work, action):
+    """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks."""
+    w = work
+    state, hull, gear, sea, time = w.state, w.hull, w.gear, w.sea, w.time
     for i in range(lo, hi):
-        _hull_at(i, action, s, nw, h, g, w, time)
+        _hull_at(i, action, state, hull, gear, sea, time)
 
 
 @_jit
-def _step_span(lo, hi, rows, action, state, new, hull, gear, sea, keys, episodes, readings, noise,
-               poisson, given, ref, time, par, flag, memory, obs, info):
-    """One whole step of ships lo..hi - 1 (``rows`` = 0 .. N - 1): gear, hull and waves (the state at
-    t + dt into ``new``), clock; then their noise, compass, cost, observation and info."""
-    s, nw, h, g, w = _ship(state), _ship(new), Hull(*hull), Gear(*gear), Seaway(*sea)
+def _step_span(lo, hi, work, action, obs, info):
+    """One whole step of ships lo..hi - 1: gear, hull and waves (the state at t + dt, in place), clock;
+    then their noise, compass, cost, observation and info."""
+    w = work
+    state, hull, gear, sea, time = w.state, w.hull, w.gear, w.sea, w.time
     for i in range(lo, hi):
-        _hull_at(i, action, s, nw, h, g, w, time)
-    _draw_span(lo, hi, rows, keys, episodes, readings, noise)
-    p, f, mem, inf = _named(par, flag, memory, info)
+        _hull_at(i, action, state, hull, gear, sea, time)
+    noise = w.noise
+    _draw_span(lo, hi, w.rows, w.keys, w.episodes, w.readings, noise)
+    poisson, given, ref = w.poisson, w.given, w.ref
+    p, f, memory, inf = w.sensing, w.switches, w.memory, _info(info)
     stepping = p.dt > 0.0
     for j in range(lo, hi):
-        _sense_at(rows[j], j, nw, noise, poisson, given, ref, time, p, f, mem, stepping, obs, inf)
+        _sense_at(j, j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, inf)
 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on
@@ -622,28 +610,25 @@ def _draw_chunks(chunks, rows, keys, episodes, readings, noise):
         _draw_span(c * n // chunks, (c + 1) * n // chunks, rows, keys, episodes, readings, noise)
 
 
-def _sense_chunks(chunks, rows, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info):
+def _sense_chunks(chunks, work, rows, stepping, obs, info):
     """:func:`_sense_span` over the ships ``rows`` in ``chunks`` spans."""
     n = rows.shape[0]
     for c in numba.prange(chunks):
-        _sense_span(c * n // chunks, (c + 1) * n // chunks, rows, state, noise, poisson, given, ref, time, p,
-                    f, memory, stepping, obs, info)
+        _sense_span(c * n // chunks, (c + 1) * n // chunks, work, rows, stepping, obs, info)
 
 
-def _hull_chunks(chunks, action, state, new, hull, gear, sea, time):
+def _hull_chunks(chunks, work, action):
     """:func:`_hull_span` over all ships in ``chunks`` spans."""
     n = action.shape[0]
     for c in numba.prange(chunks):
-        _hull_span(c * n // chunks, (c + 1) * n // chunks, action, state, new, hull, gear, sea, time)
+        _hull_span(c * n // chunks, (c + 1) * n // chunks, work, action)
 
 
-def _step_chunks(chunks, rows, action, state, new, hull, gear, sea, keys, episodes, readings, noise,
-                 poisson, given, ref, time, p, f, memory, obs, info):
+def _step_chunks(chunks, work, action, obs, info):
     """:func:`_step_span` over all ships in ``chunks`` spans."""
     n = action.shape[0]
     for c in numba.prange(chunks):
-        _step_span(c * n // chunks, (c + 1) * n // chunks, rows, action, state, new, hull, gear, sea, keys,
-                   episodes, readings, noise, poisson, given, ref, time, p, f, memory, obs, info)
+        _step_span(c * n // chunks, (c + 1) * n // chunks, work, action, obs, info)
 
 
 draw = _jit(_draw_chunks)
@@ -655,6 +640,55 @@ draw_parallel = _parallel(compilation.renamed(_draw_chunks, "_parallel"))
 sense_parallel = _parallel(compilation.renamed(_sense_chunks, "_parallel"))
 step_hull_parallel = _parallel(compilation.renamed(_hull_chunks, "_parallel"))
 step_parallel = _parallel(compilation.renamed(_step_chunks, "_parallel"))
+
+
+@_jit
+def _new_work(state, hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref, time, sensing,
+              switches, memory, rows):
+    """:class:`Work` built in compiled code (its constructor is then cached with the other functions)."""
+    return Work(state, hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref, time, sensing,
+                switches, memory, rows)
+
+
+def new_work(state: NDArray[np.float64], hull: Hull, gear: Gear, sea: Seaway, keys: NDArray[np.uint64],
+             episodes: NDArray[np.uint64], readings: NDArray[np.uint64], noise: NDArray[np.float64],
+             poisson: NDArray[np.float64], given: NDArray[np.float64], ref: NDArray[np.float64],
+             time: NDArray[np.float64], sensing: Sensing, switches: Switches, memory: NDArray[np.float64]
+             ) -> Work:
+    """The :class:`Work` of a co-simulation: its arrays (shared, not copied) and parameters, named.
+
+    Parameters
+    ----------
+    state : (11, N) float64 array
+        plant.ShipState's fields as rows (rad, rad/s, ...); the step advances it in place.
+    hull, gear, sea : Hull, Gear, Seaway
+        The ships' substep, steering gear and waves.
+    keys : (2, N) uint64 array
+        The ships' stream keys (envs.streams).
+    episodes, readings : (N,) uint64 arrays
+        Their episode and reading counts.
+    noise : (N, 6) float64 array
+        The readings' standard normals (drawn in the step).
+    poisson : (N, 12) float64 array
+        Per ship I + S (row-major), then P, Q, R (T).
+    given : (4, N or 1) float64 array
+        An accelerometer's measured and noise-free roll and pitch, rad.
+    ref, time : (N,) float64 arrays
+        Ordered courses (rad) and clocks (s).
+    sensing, switches : Sensing, Switches
+        The compass chain's parameters and parts.
+    memory : (5, N) float64 array
+        :class:`Memory`'s fields as rows.
+
+    Returns
+    -------
+    Work
+        Holds views of these arrays: what the co-simulation writes into them, the compiled step sees,
+        and the reverse.
+    """
+    rows = np.arange(state.shape[1])
+    return _new_work(ShipState(*state), hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref,
+                     time, sensing, switches, Memory(*memory), rows)
 
 
 def hull_of(transition, substeps, cubic, quadratic) -> Hull:

@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from numbers import Integral
 
+import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
@@ -159,6 +160,19 @@ def reading_normals(k0, k1, episode, reading, out, j):
 
 
 @_jit
+def _episode_span(lo, hi, keys, episodes, rows, out):
+    """:func:`episode_uniforms` of the ships rows[lo:hi] (into rows lo..hi - 1 of ``out``)."""
+    count = out.shape[1]
+    for j in range(lo, hi):
+        i = rows[j]
+        k0, k1, episode = keys[0, i], keys[1, i], episodes[i]
+        for b in range((count + 3) // 4):
+            block = philox(np.uint64(b), episode, _EPISODE, _ZERO, k0, k1)
+            for q in range(min(4, count - 4 * b)):
+                out[j, 4 * b + q] = uniform(block[q])
+
+
+@_jit
 def episode_uniforms(keys, episodes, rows, out):
     """The uniforms of the episodes starting now for the ships ``rows``.
 
@@ -174,14 +188,22 @@ def episode_uniforms(keys, episodes, rows, out):
         Receives ship rows[j]'s first ``count`` uniforms of its episode in row j (block b holds
         uniforms 4 b to 4 b + 3).
     """
-    count = out.shape[1]
-    for j in range(rows.shape[0]):
-        i = rows[j]
-        k0, k1, episode = keys[0, i], keys[1, i], episodes[i]
-        for b in range((count + 3) // 4):
-            block = philox(np.uint64(b), episode, _EPISODE, _ZERO, k0, k1)
-            for q in range(min(4, count - 4 * b)):
-                out[j, 4 * b + q] = uniform(block[q])
+    _episode_span(0, rows.shape[0], keys, episodes, rows, out)
+
+
+def _episode_chunks(chunks, keys, episodes, rows, out):
+    """:func:`episode_uniforms` with the ships cut into ``chunks`` spans (one after the other, or on
+    numba's threads in the parallel build: each ship's numbers are its own, the same either way)."""
+    n = rows.shape[0]
+    for c in numba.prange(chunks):
+        _episode_span(c * n // chunks, (c + 1) * n // chunks, keys, episodes, rows, out)
+
+
+episode_uniforms_chunks = _jit(_episode_chunks)
+"""Compiled serial driver of :func:`episode_uniforms` over spans: ``(chunks, keys, episodes, rows, out)``."""
+episode_uniforms_parallel = compilation.njit(nogil=True, error_model="numpy", parallel=True)(
+    compilation.renamed(_episode_chunks, "_parallel"))
+"""The same on numba's threads (envs.threads chooses between the two)."""
 
 
 def check_seed(name: str, seed: object) -> int:
