@@ -139,7 +139,8 @@ class StepOutput:
     @property
     def floats(self) -> dict[str, float]:
         """The first ship's info as Python floats (a new dict)."""
-        return dict(zip(INFO_KEYS, self.matrix[:_REWARD, 0].tolist(), strict=True))
+        # (strict=False: the reward, the last row, has no key)
+        return dict(zip(INFO_KEYS, self.matrix[:, 0].tolist(), strict=False))
 
     @property
     def reward(self) -> NDArray[np.float64]:
@@ -223,6 +224,7 @@ class CoSim:
         self._episodes = np.zeros(n, dtype=np.uint64)
         self._readings = np.zeros(n, dtype=np.uint64)
         self._keyed = np.zeros(n, dtype=np.bool_)
+        self._uniforms = np.empty((n, EPISODE_UNIFORMS + 2 * m))  # a reset's draws (envs.streams), scratch
         self._uniform, self._k = True, 0
         self._all = np.arange(n)
         # The arrays above are never replaced (only written into): the compiled step's kernel.Work holds
@@ -330,7 +332,7 @@ class CoSim:
         self._seed(rows, seeds)
         if k != self.n:
             self._to_arrays()
-        u = np.empty((k, EPISODE_UNIFORMS + 2 * c.wave_components))
+        u = self._uniforms[:k]  # (a scratch buffer: a fresh one of a large batch costs its page faults)
         threads.run(streams.episode_uniforms_parallel, streams.episode_uniforms_chunks, self._choice,
                     self._chunks, self._keys, self._episodes, rows, u, timing=False)
         heading0 = sc.initial_heading[0] + (sc.initial_heading[1] - sc.initial_heading[0]) * u[:, 0]

@@ -61,29 +61,28 @@ _TWO_PI = 2.0 * math.pi
 
 
 @_inline
-def _interp_within(x, xp, fp, first, last):
-    """numpy.interp at one point x of increasing xp, the point's place searched in [first, last] only.
+def _interp_within(x, xp, fp, g, first, last):
+    """numpy.interp(x, xp[g], fp[g]) at one point x of increasing xp[g], its place searched in [first, last].
 
-    The place is numpy.searchsorted(xp, x, side="right"), the first index whose xp exceeds x; the
+    The place is numpy.searchsorted(xp[g], x, side="right"), the first index whose xp exceeds x; the
     caller knows it lies in [first, last] (the ranks of the ends of x's sampling bin), so the
-    bisection takes the bin's few hundred points instead of the whole table, and ends at the index
-    numpy finds. Then numpy's formula. (numba's np.interp checks the whole table at every call.)
+    bisection takes the bin's few hundred points instead of the whole table (without branches to
+    mispredict: each halving selects), and ends at the index numpy finds. Then numpy's formula.
+    (numba's np.interp checks the whole table at every call; indexing row g in place makes no view.)
     """
     place, count = first, last - first
     while count > 0:  # the first index in [place, place + count] whose xp exceeds x
         half = count >> 1
-        if xp[place + half] <= x:
-            place += half + 1
-            count -= half + 1
-        else:
-            count = half
+        beyond = xp[g, place + half] <= x
+        place = place + half + 1 if beyond else place
+        count = count - half - 1 if beyond else half
     j = place - 1
-    if j >= xp.shape[0] - 1:
-        return fp[-1]
+    if j >= xp.shape[1] - 1:
+        return fp[g, -1]
     if j < 0:
-        return fp[0]
-    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
-    return slope * (x - xp[j]) + fp[j]
+        return fp[g, 0]
+    slope = (fp[g, j + 1] - fp[g, j]) / (xp[g, j + 1] - xp[g, j])
+    return slope * (x - xp[g, j]) + fp[g, j]
 
 
 @_jit
@@ -103,7 +102,7 @@ def _seas_span(lo, hi, rows, uniforms, group, cdf, grid, lower, share, ranks, m0
         mu = towards[j] - course[j]
         for q in range(m):
             energy = lower[g, q] + uniforms[j, q] * share[g, q]  # the frequency's cumulative energy
-            omega = _interp_within(energy, cdf[g], grid[g], ranks[g, q, 0], ranks[g, q, 1])
+            omega = _interp_within(energy, cdf, grid, g, ranks[g, q, 0], ranks[g, q, 1])
             amp = np.sqrt(2.0 * m0[j] * share[g, q])
             _, omega_e, _, _, _, _, _, w_roll, w_pitch, w_yaw = _forcing(
                 omega, amp, mu, speed, half_beam, half_length, draught, r_eff, yaw_scale)
