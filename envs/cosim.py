@@ -113,6 +113,18 @@ _COST_D = kernel.INFO_FIELDS.index("cost_rudder")
 assert kernel.INFO_FIELDS[:_REWARD] == INFO_KEYS
 
 
+def _info_dict(v: Sequence[float]) -> dict[str, float]:
+    """The info dict of one ship from its values in INFO_KEYS order (a dict display: a single environment
+    builds one every step, and this takes half the time of dict(zip(INFO_KEYS, v)))."""
+    return {"time": v[0], "true_heading": v[1], "ordered_course": v[2], "true_error": v[3],
+            "compass_heading": v[4], "compass_error": v[5], "deviation": v[6], "heeling_error": v[7],
+            "roll": v[8], "pitch": v[9], "rudder": v[10], "cost_error": v[11], "cost_rudder": v[12]}
+
+
+if _info_dict(INFO_KEYS) != dict(zip(INFO_KEYS, INFO_KEYS, strict=True)):  # each key at its place
+    raise ImportError("envs.cosim._info_dict must follow INFO_KEYS")
+
+
 class StepOutput:
     """What a batched step or reset returns, leading axis the ships concerned.
 
@@ -139,8 +151,8 @@ class StepOutput:
     @property
     def floats(self) -> dict[str, float]:
         """The first ship's info as Python floats (a new dict)."""
-        # (strict=False: the reward, the last row, has no key)
-        return dict(zip(INFO_KEYS, self.matrix[:, 0].tolist(), strict=False))
+        m = self.matrix
+        return _info_dict((m.ravel() if m.shape[1] == 1 else m[:, 0]).tolist())
 
     @property
     def reward(self) -> NDArray[np.float64]:

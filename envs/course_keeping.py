@@ -214,6 +214,7 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.config.dt)))
         self._rows = np.zeros(1, dtype=np.intp)
+        self._action = np.zeros(1)  # the command handed to the simulation (float64, refilled each step)
         self._max_steps = self.config.episode_steps
         self._started = False
         self._last_info: dict[str, float] | None = None
@@ -239,13 +240,17 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Advance one control period dt with the rudder command ``action`` (fraction of the limit)."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = float_actions("action", action)
-        if a.size != 1:
-            raise ValueError(f"action must hold one number (shape (1,)), got shape {a.shape}")
-        a = a.reshape(1)
-        if not math.isfinite(a[0]):
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
+            value = float(action[0])  # the common case (the action space's own arrays), checked cheaply
+        else:
+            a = float_actions("action", action)
+            if a.size != 1:
+                raise ValueError(f"action must hold one number (shape (1,)), got shape {a.shape}")
+            value = float(a.reshape(1)[0])
+        if not math.isfinite(value):
             raise ValueError(f"action must be finite, got {action!r}")
-        out = self._sim.step(a)
+        self._action[0] = value
+        out = self._sim.step(self._action)
         info = out.floats  # one ship: the info as Python floats (a new dict)
         self._last_info = info
         reward = -(info["cost_error"] + info["cost_rudder"])

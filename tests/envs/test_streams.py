@@ -53,6 +53,21 @@ def test_an_episodes_uniforms_are_its_counters_blocks():
         np.testing.assert_array_equal(out[j], want)
 
 
+@pytest.mark.parametrize("chunks", [1, 3, 7])
+def test_episode_uniforms_in_spans_and_on_threads_are_the_serial_draws(chunks):
+    """The drivers that cut the resetting ships into spans (one after the other, or on numba's threads) give
+    each ship its own numbers, the same as the plain loop, whatever the cut."""
+    keys = streams.consecutive_keys(2**65 + 3, np.arange(40))
+    episodes = np.arange(40, dtype=np.uint64)
+    rows = np.array([0, 1, 5, 6, 7, 11, 20, 21, 39], dtype=np.int64)
+    want = np.empty((len(rows), 43))
+    streams.episode_uniforms(keys, episodes, rows, want)
+    for driver in (streams.episode_uniforms_chunks, streams.episode_uniforms_parallel):
+        got = np.full_like(want, np.nan)
+        driver(chunks, keys, episodes, rows, got)
+        np.testing.assert_array_equal(got, want)
+
+
 def test_the_readings_normals_are_standard_normal_and_independent():
     """Box-Muller of the stream's uniforms: mean 0, variance 1, normal by Kolmogorov-Smirnov, no correlation
     between the six channels, between readings or between ships seeded s and s + 1."""
