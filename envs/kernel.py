@@ -32,10 +32,10 @@ hull's matrices a :class:`Hull`, the gear a :class:`Gear`, the compass's paramet
 the info rows an :class:`Info`; no index layouts. The drivers take all of them but the action and
 the outputs in one :class:`Work` (a numba structref holding views of the co-simulation's arrays):
 numba types and unboxes every argument of a compiled call at every call, about half a microsecond
-an array and a NamedTuple field by field in Python, which for thirty arrays and the parameter
-tuples passed one by one was most of a single environment's step; one structure costs about two
-microseconds. The step advances the state in place (each ship's state is read whole before it is
-written).
+an array and a NamedTuple field by field in Python: with thirty arrays and the parameter tuples
+passed one by one, a call of the step for one ship took about 20 us, of which the step itself
+took 3; one structure costs two to three microseconds (benchmarks/step_layers.py times both). The
+step advances the state in place (each ship's state is read whole before it is written).
 
 What is written twice, and why. The exact linear step is plant's substep matrix applied by its
 nonzero entries (plant.step multiplies it with BLAS over a batch); the wave sum, the predictor and
@@ -246,11 +246,11 @@ class Work(structref.StructRefProxy):
 
     A numba structure (numba.experimental.structref) that the compiled drivers take as ONE argument:
     numba types and unboxes each argument of a compiled call at every call (about half a microsecond
-    an array, a NamedTuple field by field), so a step of one ship whose thirty arrays and parameter
-    tuples were passed one by one spent four fifths of its time there. Its fields (:data:`WORK_FIELDS`)
-    are the NamedTuples of this module and plain arrays; the arrays are views of the co-simulation's
-    own (no copies), so the co-simulation writes into them (a reset) and the step's results are there.
-    Build it with :func:`new_work`.
+    an array, a NamedTuple field by field), which made four fifths of a call of the step for one ship
+    when its thirty arrays and parameter tuples were passed one by one (module docstring). Its fields
+    (:data:`WORK_FIELDS`) are the NamedTuples of this module and plain arrays; the arrays are views of
+    the co-simulation's own (no copies), so the co-simulation writes into them (a reset) and the
+    step's results are there. Build it with :func:`new_work`.
     """
 
 
