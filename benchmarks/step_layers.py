@@ -13,7 +13,9 @@ less than in wall-clock time) per call of
 
 and ``gymnasium.make("CartPole-v1").step`` for scale (the throughput target is a single env at
 0.5 x CartPole-v1's rate, ``benchmarks/throughput.py``). The differences between the rows are the
-layers' own costs. Each figure is the median of ``--repeats`` timings of ``--calls`` calls.
+layers' own costs. Each figure is the median of ``--repeats`` timings of ``--calls`` calls; on a
+loaded machine a layer of a fraction of a microsecond (gymnasium's wrappers) can come out slightly
+negative, the difference of two medians that each moved by more.
 
 Usage: ``python benchmarks/step_layers.py [--calls 20000] [--repeats 5]``
 """
