@@ -50,7 +50,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import scipy.integrate
 import scipy.optimize
-import scipy.signal
 from numpy.typing import NDArray
 
 from ._checks import real_scalar
@@ -59,6 +58,9 @@ from .gear import SteeringGear
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder
 from .ship import Ship
 from .trial import Trial
+
+# scipy.signal (about a second to import, scipy.stats with it) is imported inside the functions that
+# use it: every environment worker imports plant, and none identifies a ship.
 
 FloatArray = NDArray[np.float64]
 
@@ -295,6 +297,7 @@ def _discrete(model: NomotoFirstOrder | NomotoSecondOrder, h: float) -> tuple:
     scipy's foh realisation has the state w = x - M u, output y = w + M u; with C = I and D = 0 it
     returns M as dd. Cached: the Jacobian's columns for the offset and initial state share it.
     """
+    import scipy.signal  # lazily: see the imports
     a, b = model.linear_coefficients
     n = a.shape[0]
     ad, bd, _, dd, _ = scipy.signal.cont2discrete((a, b, np.eye(n), np.zeros((n, 1))), h, method="foh")
@@ -305,6 +308,7 @@ def _discrete(model: NomotoFirstOrder | NomotoSecondOrder, h: float) -> tuple:
 def _simulate_linear(model: NomotoFirstOrder | NomotoSecondOrder, run: _Run, offset: float, psi0: float,
                      r0: float) -> tuple[FloatArray, FloatArray]:
     """Heading and rate on the grid: the model's exact first-order-hold discrete transfer functions."""
+    import scipy.signal  # lazily: see the imports
     ad, m, num_u, den = _discrete(model, run.step)
     n = ad.shape[0]
     u = run.rudder + offset
@@ -326,6 +330,7 @@ def _free_responses(model: NomotoFirstOrder | NomotoSecondOrder, h: float, lengt
     Each is the impulse response (delayed by one step) of the system (ad, e_j, C), whose transfer
     function's numerator is det(zI - ad + e_j c) - det(zI - ad).
     """
+    import scipy.signal  # lazily: see the imports
     ad, _, _, den = _discrete(model, h)
     n = ad.shape[0]
     impulse = np.zeros(length + 1)

@@ -164,10 +164,12 @@ def test_njit_refuses_a_cache_option():
 
 
 def test_import_envs_loads_neither_control_nor_matplotlib_nor_the_rl_libraries():
-    # an environment worker needs none of them; the SB3 adapter loads its libraries on first use
+    # an environment worker needs none of them (nor scipy.signal, which only plant's identification
+    # uses); the SB3 adapter loads its libraries on first use
     code = ("import sys, envs, envs.evaluation; import gymnasium as gym; "
-            "gym.make('lubberline/CourseKeeping-v0'); "
-            "print(sorted(m for m in ('control', 'matplotlib', 'stable_baselines3', 'torch') "
+            "env = gym.make('lubberline/CourseKeeping-v0'); env.reset(seed=0); "
+            "env.step(env.action_space.sample()); "
+            "print(sorted(m for m in ('control', 'matplotlib', 'scipy.signal', 'stable_baselines3', 'torch') "
             "if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
