@@ -1,5 +1,12 @@
 """The RL examples on a tiny budget: PPO trains through the SB3 adapter, saves a policy that loads, and the
-evaluation helpers accept it. Training quality is measured by the examples themselves, not asserted here."""
+evaluation helpers accept it. Training quality is measured by the examples themselves, not asserted here.
+
+The observer-PD baseline is most of a tiny run's cost (a seaway tuning and a co-simulated heeling error
+per heading of train_ppo.OBSERVER_HEADINGS): the runs that compare with it tune it on two of those
+headings (the loop over headings and the choice of the costliest run all the same), and the run on the
+default env, whose checks are of the training, the saving and the evaluation, leaves it out
+(``--no-observer``), as the rough-sea run tests it.
+"""
 
 from __future__ import annotations
 
@@ -32,13 +39,22 @@ def _load(name: str):
     return importlib.import_module(name)
 
 
+@pytest.fixture
+def two_observer_headings(monkeypatch):
+    """The observer-PD tuned on two of train_ppo.OBSERVER_HEADINGS (0 and 180 deg) instead of all eight."""
+    train_ppo = _load("train_ppo")
+    monkeypatch.setattr(train_ppo, "OBSERVER_HEADINGS", train_ppo.OBSERVER_HEADINGS[::4])
+    return train_ppo
+
+
 def test_train_ppo_on_a_tiny_budget_saves_a_policy_the_evaluation_accepts(tmp_path, capsys):
     train_ppo = _load("train_ppo")
     keywords = ["--timesteps", "1024", "--envs", "8", "--eval-seeds", "3", "--eval-every", "1024",
-                "--episode-steps", "50", "--out", str(tmp_path)]
+                "--episode-steps", "50", "--no-observer", "--out", str(tmp_path)]
     results = train_ppo.main(keywords)
     printed = capsys.readouterr().out
     assert "PPO: J = " in printed and "PD (Kp " in printed and "PPO - PD: mean J difference" in printed
+    assert "observer_pd" not in results and "observer-PD" not in printed  # --no-observer
     assert results["timesteps"] == 1024 and results["n_envs"] == 8
     assert json.loads((tmp_path / "results.json").read_text())["ppo"]["mean_J"] == results["ppo"]["mean_J"]
     assert (tmp_path / "learning_curve.png").read_bytes()[:8] == PNG_MAGIC
@@ -67,7 +83,7 @@ def test_the_pd_baseline_is_the_analytic_tuning_of_the_env_ship():
     assert policy(np.zeros((2, 6), dtype=np.float32)).shape == (2, 1)
 
 
-def test_fixed_magnetism_experiment_runs_one_condition(tmp_path, capsys):
+def test_fixed_magnetism_experiment_runs_one_condition(tmp_path, capsys, two_observer_headings):
     experiment = _load("fixed_magnetism_experiment")
     summary = experiment.main(["--timesteps", "1024", "--eval-seeds", "2", "--eval-every", "1024",
                                "--episode-steps", "40", "--only", "fixed", "--out", str(tmp_path)])
@@ -120,19 +136,35 @@ def test_observer_pd_baseline_is_none_in_calm_water():
     assert train_ppo.observer_pd({"sea_state": plant.SeaState.calm(), "episode_steps": 50}) is None
 
 
-def test_train_ppo_in_the_rough_sea_compares_with_the_observer_pd(tmp_path, capsys):
+def test_train_ppo_in_the_rough_sea_compares_with_the_observer_pd(tmp_path, capsys, monkeypatch,
+                                                                 two_observer_headings):
     import autopilot
 
-    train_ppo = _load("train_ppo")
+    train_ppo = two_observer_headings
+    # The observer-PD the run tunes, kept with the keywords it was tuned for (one tuning, not a second
+    # one here to compare with).
+    tuned = []
+    original = train_ppo.observer_pd
+
+    def observer_pd(env_keywords):
+        tuned.append((dict(env_keywords), original(env_keywords)))
+        return tuned[-1][1]
+
+    monkeypatch.setattr(train_ppo, "observer_pd", observer_pd)
     results = train_ppo.main(["--env-id", envs.ROUGH_ENV_ID, "--timesteps", "1024", "--envs", "8",
                               "--eval-seeds", "3", "--eval-every", "1024", "--episode-steps", "50",
                               "--out", str(tmp_path)])
     printed = capsys.readouterr().out
     assert results["env_id"] == envs.ROUGH_ENV_ID
     assert results["env_keywords"]["sea_state"] == repr(envs.ROUGH_SEA_STATE)
-    # The observer-PD is the one tuned for the rough sea, evaluated on the same test seeds.
+    # The observer-PD is the one tuned for the rough sea (the registered id's keywords and the episode's
+    # length), evaluated on the same test seeds.
     keywords = {"sea_state": envs.ROUGH_SEA_STATE, "episode_steps": 50}
-    seaway = train_ppo.observer_pd(keywords)
+    assert len(tuned) == 1
+    called, seaway = tuned[0]
+    assert called == {**train_ppo.registered_keywords(envs.ROUGH_ENV_ID), "episode_steps": 50}
+    assert called["sea_state"] == envs.ROUGH_SEA_STATE
+    assert len(seaway.gains) == 2 and seaway.course in train_ppo.OBSERVER_HEADINGS
     assert isinstance(seaway.autopilot, autopilot.FilteredPD)
     assert isinstance(seaway.autopilot.wave_filter, autopilot.HeadingObserver)
     assert seaway.autopilot.wave_filter.sea_state == envs.ROUGH_SEA_STATE

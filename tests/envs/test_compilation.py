@@ -25,17 +25,20 @@ ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("plant", "compass", "envs", "autopilot")
 DROP = "-dac_override,-dac_read_search,-fowner"
 
-# The child: import envs and autopilot, compile and call one of the kernel's cached functions (the
-# rotation compiled from compass.frames: small, so that the test compiles in a second or two, not
-# the whole step), and report the warnings, the cache decisions and numba's cache statistics.
+# The child: import envs (and autopilot, when its first argument says so), compile and call one of the
+# kernel's cached functions (the rotation compiled from compass.frames: small, so that the test compiles
+# in a second or two, not the whole step; every cached function of the kernel is decorated by the same
+# envs.compilation.njit, whose decision is made per source file before anything compiles), and report the
+# warnings, the cache decisions and numba's cache statistics.
 CHILD = r"""
 import json, sys, tempfile, warnings
-if len(sys.argv) > 1:  # the only temporary directory there is (else tempfile would find a writable /tmp)
-    tempfile.tempdir = sys.argv[1]
+what, *only = sys.argv[1:]
+if only:  # the only temporary directory there is (else tempfile would find a writable /tmp)
+    tempfile.tempdir = only[0]
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
     import envs
-    if len(sys.argv) == 1:  # (matplotlib, which autopilot loads, itself needs a writable directory)
+    if what == "autopilot":  # (matplotlib, which autopilot loads, itself needs a writable directory)
         import autopilot
     from envs import compilation, kernel
     x, y, z = kernel._ned_to_body(20e-6, 1e-6, 45e-6, 0.6, 0.8, 1.0, 0.0, 1.0, 0.0)
@@ -94,11 +97,12 @@ def readonly_install(tmp_path: Path):
         _readonly(p)
     prefix = _prefix()
 
-    def run(tmpdir: Path, only: bool = False) -> dict:
+    def run(tmpdir: Path, only: bool = False, autopilot: bool = True) -> dict:
         env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
         env.update(HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"), TMPDIR=str(tmpdir),
                    PYTHONPATH=str(site), PYTHONDONTWRITEBYTECODE="1")
-        args = [*prefix, sys.executable, "-c", CHILD, *([str(tmpdir)] if only else [])]
+        args = [*prefix, sys.executable, "-c", CHILD, "autopilot" if autopilot and not only else "envs",
+                *([str(tmpdir)] if only else [])]
         proc = subprocess.run(args, cwd=site, env=env, capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, proc.stderr
         out = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -128,8 +132,10 @@ def test_readonly_install_falls_back_to_a_temporary_cache(readonly_install):
     # The result is the rotation's (psi with cos 0.6, sin 0.8, level): x = cN + sE, y = cE - sN, z = D.
     expected = [0.6 * 20e-6 + 0.8 * 1e-6, 0.6 * 1e-6 - 0.8 * 20e-6, 45e-6]
     assert first["xyz"] == pytest.approx(expected, rel=1e-15)
-    # A second process loads the machine code from the fallback instead of compiling.
-    second = run(tmp_ok)
+    # A second process loads the machine code from the fallback instead of compiling (autopilot, whose
+    # import the first process showed to work, left out).
+    second = run(tmp_ok, autopilot=False)
+    assert len(second["warnings"]) == 1 and second["warnings"][0] == first["warnings"][0]
     assert second["hits"] == 1 and not second["misses"]
     assert second["xyz"] == first["xyz"]
 

@@ -61,13 +61,15 @@ _SCRIPT = textwrap.dedent("""
     import numba
 
     def run(seed, mode=None):
+        # the smallest batch that runs on numba's threads, over an episode's end (the autoreset)
         import os
         if mode:
             os.environ["LUBBERLINE_THREADS"] = mode
-        from envs import CourseKeepingVectorEnv
-        env = CourseKeepingVectorEnv(num_envs=300, episode_steps=20)
+        from envs import CourseKeepingVectorEnv, threads
+        n = threads.PARALLEL_MIN
+        env = CourseKeepingVectorEnv(num_envs=n, episode_steps=4)
         env.reset(seed=seed)
-        out = [env.step(np.full((300, 1), 0.2, dtype=np.float32))[0] for _ in range(25)]
+        out = [env.step(np.full((n, 1), 0.2, dtype=np.float32))[0] for _ in range(7)]
         return np.array(out)
 
     if __name__ == "__main__":

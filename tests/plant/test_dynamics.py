@@ -28,7 +28,10 @@ def _run(batch, commands, forcing=None, state=None):
     return out
 
 
-@pytest.mark.parametrize("dt", [0.05, 0.1, 0.7, 2.0])
+# 0.1 s: 3000 steps (rounding does not build up); 0.7 s: one substep of another length; 2 s: two
+# substeps (the hypothesis test below draws other steps). A finer step than 0.1 s would run the same
+# one-substep path again, for more steps.
+@pytest.mark.parametrize("dt", [0.1, 0.7, 2.0])
 def test_first_order_step_response_is_exact(dt):
     ship = _ideal(presets.get("mariner-first-order"))
     k, t_ = ship.steering.K, ship.steering.T

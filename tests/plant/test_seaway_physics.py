@@ -79,11 +79,13 @@ def _run(ship, comps, dt, duration, controller=None, ships=None):
     return np.array(out)  # (samples, 3, ships)
 
 
-DTS = (0.1, 0.5, 1.0, 2.0)
+DTS = (0.25, 0.5, 1.0, 2.0)
 """The steps compared, s; the first is the reference. Every preset takes one substep up to 0.5 s and
-more from 1 s on (plant.seaway.substeps). The corrector's error is second order in the substep, so
-at the 0.1 s reference it is a hundredth of that of a 1 s substep, and a finer reference would only
-run the same one-substep path again."""
+substeps of at most 0.5 s from 1 s on (plant.seaway.substeps). The corrector's error is second order
+in the substep, so at the 0.25 s reference it is a quarter of that of the 0.5 s substeps the coarser
+steps take (measured on the fixture's ships: the 0.25 s run's RMS and maxima within 9e-4 of a 0.1 s
+run's, the coarser steps' within 3.4e-3 of it, against the 2 % bound), and a finer reference would
+only run the same one-substep path again, at many more steps."""
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +137,7 @@ def motions_at_every_dt():
 
 @pytest.mark.parametrize("steering", ["amidships", "pd"])
 def test_motions_do_not_depend_on_dt(steering, motions_at_every_dt):
-    """RMS and maximum of roll, pitch and yaw rate at dt = 0.1 ... 2 s agree within 2 %: every preset,
+    """RMS and maximum of roll, pitch and yaw rate at dt = 0.25 ... 2 s agree within 2 %: every preset,
     waves from every 45 deg, the rudder amidships (the tanker, directionally unstable, only steered) or a
     PD holding the course.
 
@@ -159,7 +161,7 @@ def test_linear_ship_is_exact_at_any_dt():
     """Without a nonlinear term the motion at shared instants agrees to rounding, whatever dt."""
     ship = _linear(presets.get("mariner"))
     _, comps = _sea_batch(ship, n_dirs=4)
-    fine, coarse = _run(ship, comps, 0.1, 200.0), _run(ship, comps, 2.0, 200.0)
+    fine, coarse = _run(ship, comps, 0.25, 200.0), _run(ship, comps, 2.0, 200.0)
     np.testing.assert_allclose(coarse, fine, rtol=0, atol=1e-11)
 
 
