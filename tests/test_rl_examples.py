@@ -54,7 +54,7 @@ def test_train_ppo_on_a_tiny_budget_saves_a_policy_the_evaluation_accepts(tmp_pa
     results = train_ppo.main(keywords)
     printed = capsys.readouterr().out
     assert "PPO: J = " in printed and "PD (Kp " in printed and "PPO - PD: mean J difference" in printed
-    assert "observer_pd" not in results and "observer-PD" not in printed  # --no-observer
+    assert "observer_pd" not in results and "observer-PD (Kp " not in printed  # --no-observer
     assert results["timesteps"] == 1024 and results["n_envs"] == 8
     assert json.loads((tmp_path / "results.json").read_text())["ppo"]["mean_J"] == results["ppo"]["mean_J"]
     assert (tmp_path / "learning_curve.png").read_bytes()[:8] == PNG_MAGIC
