@@ -1,6 +1,5 @@
 """Zig-zag, turning circle and the IMO criteria (plant/manoeuvres.py)."""
 
-import functools
 import math
 
 import numpy as np
@@ -59,21 +58,13 @@ def test_zigzag_against_independent_event_integration():
     np.testing.assert_allclose(got.overshoots[:2], ref[:2], rtol=1e-7)
 
 
-@functools.cache
-def _mariner_zigzag(angle_deg):
-    """The Mariner's angle/angle zig-zag at plant.zigzag's default step, sailed once per test process:
-    the convergence and the IMO tests below read the same runs."""
-    return plant.zigzag(presets.get("mariner"), math.radians(angle_deg))
-
-
 @pytest.mark.parametrize("angle", [10.0, 20.0])
 def test_zigzag_converges_when_dt_is_halved(angle):
     # from 0.2 to 0.1 s (the default): the change is first order in dt, so the default's own error is
     # about the change measured here, far inside the bounds
     ship = presets.get("mariner")
     a = plant.zigzag(ship, math.radians(angle), dt=0.2)
-    b = _mariner_zigzag(angle)
-    assert b.trajectory.t[1] - b.trajectory.t[0] == pytest.approx(0.1, rel=1e-12)  # the default step
+    b = plant.zigzag(ship, math.radians(angle), dt=0.1)
     diff = np.degrees(np.abs(np.array(a.overshoots) - np.array(b.overshoots)))
     assert np.all(diff < 0.01)
     assert abs(a.period - b.period) < 0.05
@@ -81,7 +72,8 @@ def test_zigzag_converges_when_dt_is_halved(angle):
 
 def test_mariner_against_imo():
     ship = presets.get("mariner")
-    z10, z20 = _mariner_zigzag(10.0), _mariner_zigzag(20.0)
+    z10 = plant.zigzag(ship, math.radians(10.0))
+    z20 = plant.zigzag(ship, math.radians(20.0))
     lv = ship.length / ship.speed
     assert z10.first_limit == plant.imo_first_overshoot_limit(lv)
     assert z10.second_limit == plant.imo_second_overshoot_limit(lv)
