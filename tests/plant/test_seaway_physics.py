@@ -81,11 +81,11 @@ def _run(ship, comps, dt, duration, controller=None, ships=None):
 
 DTS = (0.25, 0.5, 1.0, 2.0)
 """The steps compared, s; the first is the reference. Every preset takes one substep up to 0.5 s and
-substeps of at most 0.5 s from 1 s on (plant.seaway.substeps). The corrector's error is second order
-in the substep, so at the 0.25 s reference it is a quarter of that of the 0.5 s substeps the coarser
-steps take (measured on the fixture's ships: the 0.25 s run's RMS and maxima within 9e-4 of a 0.1 s
-run's, the coarser steps' within 3.4e-3 of it, against the 2 % bound), and a finer reference would
-only run the same one-substep path again, at many more steps."""
+more from 1 s on (plant.seaway.substeps). The corrector's error is second order in the substep, so
+the 0.25 s reference's is about a quarter of the 0.5 s step's (measured on the fixture's ships, in
+relative RMS and maxima against a 0.1 s run: 9e-4 at 0.25 s, at most 3.4e-3 at 0.5, 1 and 2 s,
+against the 2 % bound), and a finer reference would only run the same one-substep path again, at
+many more steps."""
 
 
 @pytest.fixture(scope="module")
