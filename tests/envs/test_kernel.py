@@ -20,7 +20,7 @@ import plant
 from compass.frames import wrap_angle
 from compass.readings import compass_readings
 from envs import RateGyro, kernel, streams
-from envs.config import CourseKeepingConfig
+from envs.config import CourseKeepingConfig, MagnetometerRangeWarning
 from envs.cosim import INFO_KEYS, CoSim
 
 SENSOR_ERRORS = {"noise": 2e-7, "bias": (1e-6, -2e-6, 5e-7), "resolution": 5e-8,
@@ -105,7 +105,11 @@ def _hermite_cost(e0, r0, e1, r1, dt):
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_one_step_equals_the_numpy_composition(name):
-    cfg = CourseKeepingConfig.from_keywords(**CASES[name])
+    if name == "saturated-sensor":  # the configuration warns that the range clips the field
+        with pytest.warns(MagnetometerRangeWarning):
+            cfg = CourseKeepingConfig.from_keywords(**CASES[name])
+    else:
+        cfg = CourseKeepingConfig.from_keywords(**CASES[name])
     n = 37
     sim = CoSim(cfg, n)
     sim.reset(np.arange(n), 100)
