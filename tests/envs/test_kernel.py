@@ -6,6 +6,7 @@ state with the noise numpy's Generator draws; the angles, rate, cost, observatio
 formulas in envs.cosim's docstring. The parallel build must equal the serial one bit for bit.
 """
 
+import contextlib
 import copy
 import dataclasses
 import math
@@ -105,10 +106,9 @@ def _hermite_cost(e0, r0, e1, r1, dt):
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_one_step_equals_the_numpy_composition(name):
-    if name == "saturated-sensor":  # the configuration warns that the range clips the field
-        with pytest.warns(MagnetometerRangeWarning):
-            cfg = CourseKeepingConfig.from_keywords(**CASES[name])
-    else:
+    # the saturated sensor's configuration warns that its range clips the field
+    clipping = name == "saturated-sensor"
+    with pytest.warns(MagnetometerRangeWarning) if clipping else contextlib.nullcontext():
         cfg = CourseKeepingConfig.from_keywords(**CASES[name])
     n = 37
     sim = CoSim(cfg, n)
