@@ -14,7 +14,7 @@ numba's own locators (by building the function's cache object, which runs their 
 compiling anything) whether the function can be cached where numba would put it; if so, the
 function is decorated with ``cache=True`` and numba does everything as usual. If not, the function
 is cached in a directory of this user's under the system's temporary directory
-(:func:`tempfile.gettempdir`, so ``TMPDIR`` chooses it; it is kept between processes, so the next
+(``tempfile.gettempdir()``, so ``TMPDIR`` chooses it; it is kept between processes, so the next
 process loads instead of compiling); if that cannot be written either, the function is compiled
 without a cache (each process compiles again). Either fallback emits ONE
 :class:`CompilationCacheWarning` per process, naming the place chosen and the environment
@@ -30,7 +30,7 @@ envs (:func:`source_hash`): a change anywhere in them compiles again.
 
 The fallback directory is used only if it is this user's and writable by nobody else (a directory
 that someone else could write could hold machine code that this process would load); otherwise a
-fresh private directory is made (:func:`tempfile.mkdtemp`) for this process.
+fresh private directory is made (``tempfile.mkdtemp()``) for this process.
 """
 
 from __future__ import annotations

@@ -8,10 +8,14 @@ join for a scheduler time slice, and the step takes milliseconds instead of a fr
 (measured on two cores with one busy process: twenty times slower than serial). So the choice is
 not made once:
 
-- :class:`ThreadChoice` times the steps of both kinds (an exponential average of each) and runs
-  the faster; now and then it tries the other kind again, at intervals that double while the
-  choice holds (64 steps at first, then up to 4096), so that a load that comes or goes is noticed
-  within a few thousand steps and the probing costs little.
+- :class:`ThreadChoice` runs one kind and keeps the mean time of its steps since the last
+  decision; now and then it runs :data:`PROBE_STEPS` steps of the other kind in a row and switches
+  when their mean is clearly lower (:data:`SWITCH_BELOW` of the current kind's mean). Means over
+  several steps, not single timings: under load a parallel step is usually quick and now and then
+  several milliseconds long (a thread preempted in the middle of its share), so one lucky probe
+  would choose the kind that is slower on average. The probes come at intervals that double while
+  the choice holds (64 steps at first, then up to 4096), so that a load that comes or goes is
+  noticed within a few thousand steps and the probing costs little.
 - A parallel region is entered only by one Python thread at a time (a process-wide lock, tried
   without waiting): a simulation stepped from a second thread while the first is in a parallel
   region runs serially instead. numba's ``workqueue`` threading layer (the one numba falls back
@@ -27,6 +31,7 @@ layer (``omp``, ``tbb`` or ``workqueue``); the numbers are the same under all of
 
 from __future__ import annotations
 
+import math
 import os
 import threading
 import time
@@ -39,12 +44,16 @@ PARALLEL_MIN = 256
 MODES = ("auto", "serial", "parallel")
 
 PROBE_FIRST = 64
-"""Steps before the other kind is tried again, after a change of choice."""
+"""Steps of the current kind before the other is tried again, after a change of choice."""
 
 PROBE_MAX = 4096
 """The longest interval between tries of the other kind, steps."""
 
-_SMOOTHING = 0.2  # weight of a new time in the exponential averages
+PROBE_STEPS = 16
+"""Consecutive steps of a try of the other kind (their mean time decides)."""
+
+SWITCH_BELOW = 0.9
+"""A try switches the choice when its mean step time is below this fraction of the current kind's."""
 
 parallel_lock = threading.Lock()
 """Held while a simulation runs a parallel region (see the module docstring)."""
@@ -96,39 +105,45 @@ class ThreadChoice:
         self.threads = usable_threads()
         self.possible = ships >= PARALLEL_MIN and self.threads > 1 and self.mode != "serial"
         self.parallel = self.possible  # the current choice
-        self._time = {True: 0.0, False: 0.0}  # exponential averages, s per step (0: not measured yet)
+        # time (s) and count of the current kind's steps since the last decision, and of the running try
+        self._current = [0.0, 0]
+        self._probe = [0.0, 0]
         self._interval = PROBE_FIRST
-        self._countdown = PROBE_FIRST
+        self._countdown = PROBE_STEPS  # the first try comes early: the choice is still a guess
 
     def next(self) -> bool:
-        """Whether the next step should run in parallel (a probe of the other kind when one is due)."""
+        """Whether the next step should run in parallel (the other kind while a try is running)."""
         if not self.possible:
             return False
         if self.mode == "parallel":
             return True
-        if self._time[self.parallel] == 0.0:  # the chosen kind first, then the other once
-            return self.parallel
-        if self._time[not self.parallel] == 0.0:
+        if self._probe[1] > 0 or self._countdown <= 0:
             return not self.parallel
         self._countdown -= 1
-        return (not self.parallel) if self._countdown <= 0 else self.parallel
+        return self.parallel
 
     def record(self, parallel: bool, seconds: float) -> None:
-        """Take the time of a step that ran ``parallel`` (s), and choose again after a probe."""
+        """Take the time of a step that ran ``parallel`` (s); at the end of a try, choose again."""
         if not self.possible or self.mode == "parallel":
             return
         if parallel == self.parallel:
-            old = self._time[parallel]
-            self._time[parallel] = seconds if old == 0.0 else old + _SMOOTHING * (seconds - old)
+            self._current[0] += seconds
+            self._current[1] += 1
             return
-        # a probe of the other kind (its old average is stale: replaced): switch if it was faster, else
-        # probe less often
-        self._time[parallel] = seconds
-        if seconds < self._time[self.parallel]:
+        self._probe[0] += seconds
+        self._probe[1] += 1
+        if self._probe[1] < PROBE_STEPS:
+            return
+        tried = self._probe[0] / self._probe[1]
+        current = self._current[0] / self._current[1] if self._current[1] else math.inf
+        if tried < SWITCH_BELOW * current:
             self.parallel = parallel
+            self._current = self._probe  # the try's steps are the new kind's first measurements
             self._interval = PROBE_FIRST
         else:
+            self._current = [0.0, 0]  # the next decision compares the steps from here on
             self._interval = min(2 * self._interval, PROBE_MAX)
+        self._probe = [0.0, 0]
         self._countdown = self._interval
 
     def leave(self) -> None:

@@ -14,30 +14,48 @@ import pytest
 from envs import threads
 
 
+def _run(choice, seconds, steps):
+    """``steps`` steps through ``choice``, each taking ``seconds(parallel, k)`` (s); the kinds run."""
+    kinds = []
+    for k in range(steps):
+        parallel = choice.next()
+        choice.record(parallel, seconds(parallel, k))
+        kinds.append(parallel)
+    return kinds
+
+
 def test_the_choice_follows_the_faster_kind_and_probes_less_often_while_it_holds():
     choice = threads.ThreadChoice(4096, mode="auto")
     if not choice.possible:
         pytest.skip("one usable core or thread here")
-    assert choice.next() is True  # parallel first, then the serial kind is tried once
-    choice.record(True, 1e-3)
-    assert choice.next() is False
-    choice.record(False, 5e-3)  # serial slower: stay parallel, probe after twice the interval
+    tries = threads.PROBE_STEPS
+    idle = lambda parallel, k: 1e-3 if parallel else 2e-3  # noqa: E731
+    # parallel first; then the serial kind is tried for PROBE_STEPS steps, is slower: parallel stays and
+    # the next try comes after twice the first interval
+    assert _run(choice, idle, 2 * tries) == [True] * tries + [False] * tries
     assert choice.parallel and choice._interval == 2 * threads.PROBE_FIRST
-    runs = [choice.next() for _ in range(2 * threads.PROBE_FIRST - 1)]
-    assert all(runs)
-    assert choice.next() is False  # the probe
-    choice.record(False, 5e-3)
+    kinds = _run(choice, idle, 2 * threads.PROBE_FIRST + tries)
+    assert kinds == [True] * 2 * threads.PROBE_FIRST + [False] * tries
     assert choice.parallel and choice._interval == 4 * threads.PROBE_FIRST
-    # a load arrives: parallel steps become slow, the next probe finds serial faster and switches
-    while choice.next():
-        choice.record(True, 50e-3)
-    choice.record(False, 5e-3)
+    # a load arrives: parallel steps become slow, the next try finds serial faster and switches
+    loaded = lambda parallel, k: 50e-3 if parallel else 2e-3  # noqa: E731
+    _run(choice, loaded, 4 * threads.PROBE_FIRST + tries)
     assert not choice.parallel and choice._interval == threads.PROBE_FIRST
-    # and when it goes, the probe of the parallel kind switches back
-    while not choice.next():
-        choice.record(False, 5e-3)
-    choice.record(True, 1e-3)
+    # and when it goes, the try of the parallel kind switches back
+    _run(choice, idle, threads.PROBE_FIRST + tries)
     assert choice.parallel
+
+
+def test_a_try_that_is_usually_quick_but_slower_on_average_does_not_switch():
+    """Under load most parallel steps are quick and every few a thread preempted mid-share makes one
+    long: the mean decides, not the luckiest step."""
+    choice = threads.ThreadChoice(4096, mode="auto")
+    if not choice.possible:
+        pytest.skip("one usable core or thread here")
+    loaded = lambda parallel, k: (10e-3 if k % 4 == 0 else 1e-3) if parallel else 2e-3  # noqa: E731
+    kinds = _run(choice, loaded, 10_000)
+    assert not choice.parallel
+    assert sum(kinds) < 0.02 * len(kinds)  # the tries of the parallel kind cost little
 
 
 def test_small_batches_serial_mode_and_bad_variable():
