@@ -43,6 +43,7 @@ import gymnasium as gym
 import numpy as np
 
 import envs
+from envs import threads
 
 
 def _rate_single(env: gym.Env, actions: list, seconds: float) -> float:
@@ -163,6 +164,9 @@ def time_large_batches(sizes: tuple[int, ...] = (4096, 65536), seconds: float = 
             resets[name] = float(np.median(times))
         a_ours = [rng.uniform(-1, 1, (n, 1)).astype(np.float32) for _ in range(4)]
         a_cart = [rng.integers(0, 2, n) for _ in range(4)]
+        ours.reset(seed=0)
+        for k in range(2 * threads.PROBE_STEPS + 1):  # warm up, past the thread choice's first try
+            ours.step(a_ours[k % len(a_ours)])
         step = 1.0 / _rate_vector(ours, a_ours, seconds)
         cart_step = 1.0 / _rate_vector(cart, a_cart, seconds)
         out.append({"ships": n, **resets, "step_per_ship": step, "cart_step_per_ship": cart_step})

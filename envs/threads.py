@@ -9,13 +9,14 @@ join for a scheduler time slice, and the step takes milliseconds instead of a fr
 not made once:
 
 - :class:`ThreadChoice` runs one kind and keeps the mean time of its steps since the last
-  decision; now and then it runs :data:`PROBE_STEPS` steps of the other kind in a row and switches
-  when their mean is clearly lower (:data:`SWITCH_BELOW` of the current kind's mean). Means over
-  several steps, not single timings: under load a parallel step is usually quick and now and then
-  several milliseconds long (a thread preempted in the middle of its share), so one lucky probe
-  would choose the kind that is slower on average. The probes come at intervals that double while
-  the choice holds (64 steps at first, then up to 4096), so that a load that comes or goes is
-  noticed within a few thousand steps and the probing costs little.
+  decision; now and then it tries the other kind for :data:`PROBE_STEPS` steps in a row (fewer
+  once they have lasted :data:`PROBE_SECONDS`) and switches when their mean is clearly lower
+  (below :data:`SWITCH_BELOW` times the current kind's). Means over several steps, not single
+  timings: under load a parallel step is usually quick and now and then several milliseconds long
+  (a thread preempted in the middle of its share), so one lucky step would choose the kind that
+  is slower on average. The tries come at intervals that double while the choice holds (64
+  steps at first, then up to 4096), so that a load that comes or goes is noticed within a few
+  thousand steps and trying costs little.
 - A parallel region is entered only by one Python thread at a time (a process-wide lock, tried
   without waiting): a simulation stepped from a second thread while the first is in a parallel
   region runs serially instead. numba's ``workqueue`` threading layer (the one numba falls back
@@ -50,7 +51,12 @@ PROBE_MAX = 4096
 """The longest interval between tries of the other kind, steps."""
 
 PROBE_STEPS = 16
-"""Consecutive steps of a try of the other kind (their mean time decides)."""
+"""Consecutive steps of a try of the other kind (their mean time decides), at most."""
+
+PROBE_SECONDS = 0.01
+"""A try ends early once its steps have taken this long, s: a large batch's step lasts longer than a
+scheduler's time slice, so one or a few of them measure it well, and a longer try of the slower kind
+would cost more than it tells."""
 
 SWITCH_BELOW = 0.9
 """A try switches the choice when its mean step time is below this fraction of the current kind's."""
@@ -132,7 +138,7 @@ class ThreadChoice:
             return
         self._probe[0] += seconds
         self._probe[1] += 1
-        if self._probe[1] < PROBE_STEPS:
+        if self._probe[1] < PROBE_STEPS and self._probe[0] < PROBE_SECONDS:
             return
         tried = self._probe[0] / self._probe[1]
         current = self._current[0] / self._current[1] if self._current[1] else math.inf
