@@ -29,7 +29,13 @@ def test_the_choice_follows_the_faster_kind_and_probes_less_often_while_it_holds
     if not choice.possible:
         pytest.skip("one usable core or thread here")
     tries = threads.PROBE_STEPS
-    idle = lambda parallel, k: 1e-4 if parallel else 2e-4  # noqa: E731  (a try: PROBE_STEPS steps)
+
+    def idle(parallel, k):  # steps short enough for a try of PROBE_STEPS steps
+        return 1e-4 if parallel else 2e-4
+
+    def loaded(parallel, k):
+        return 5e-3 if parallel else 2e-4
+
     # parallel first; then the serial kind is tried for PROBE_STEPS steps, is slower: parallel stays and
     # the next try comes after twice the first interval
     assert _run(choice, idle, 2 * tries) == [True] * tries + [False] * tries
@@ -38,7 +44,6 @@ def test_the_choice_follows_the_faster_kind_and_probes_less_often_while_it_holds
     assert kinds == [True] * 2 * threads.PROBE_FIRST + [False] * tries
     assert choice.parallel and choice._interval == 4 * threads.PROBE_FIRST
     # a load arrives: parallel steps become slow, the next try finds serial faster and switches
-    loaded = lambda parallel, k: 5e-3 if parallel else 2e-4  # noqa: E731
     _run(choice, loaded, 4 * threads.PROBE_FIRST + tries)
     assert not choice.parallel and choice._interval == threads.PROBE_FIRST
     # and when it goes, the try of the parallel kind switches back
@@ -52,7 +57,10 @@ def test_a_try_that_is_usually_quick_but_slower_on_average_does_not_switch():
     choice = threads.ThreadChoice(4096, mode="auto")
     if not choice.possible:
         pytest.skip("one usable core or thread here")
-    loaded = lambda parallel, k: (5e-3 if k % 4 == 0 else 0.5e-3) if parallel else 0.8e-3  # noqa: E731
+
+    def loaded(parallel, k):  # parallel: 0.5 ms, and every fourth step 5 ms (a mean of 1.6 ms)
+        return (5e-3 if k % 4 == 0 else 0.5e-3) if parallel else 0.8e-3
+
     kinds = _run(choice, loaded, 10_000)
     assert not choice.parallel
     assert sum(kinds) < 0.02 * len(kinds)  # the tries of the parallel kind cost little
@@ -63,7 +71,10 @@ def test_a_try_of_long_steps_ends_once_it_has_lasted_probe_seconds():
     choice = threads.ThreadChoice(65536, mode="auto")
     if not choice.possible:
         pytest.skip("one usable core or thread here")
-    large = lambda parallel, k: threads.PROBE_SECONDS * (1.0 if parallel else 2.0)  # noqa: E731
+
+    def large(parallel, k):
+        return threads.PROBE_SECONDS * (1.0 if parallel else 2.0)
+
     kinds = _run(choice, large, threads.PROBE_STEPS + 1 + 2 * threads.PROBE_FIRST + 1)
     assert kinds == ([True] * threads.PROBE_STEPS + [False] + [True] * 2 * threads.PROBE_FIRST + [False])
     assert choice.parallel
