@@ -27,7 +27,8 @@ not made once:
 Environment variables. ``LUBBERLINE_THREADS``: ``auto`` (the default, as above), ``serial`` (never
 threads) or ``parallel`` (threads for every batch of at least :data:`PARALLEL_MIN` ships, no
 timing). numba's own ``NUMBA_NUM_THREADS`` caps the threads and ``NUMBA_THREADING_LAYER`` picks the
-layer (``omp``, ``tbb`` or ``workqueue``); the numbers are the same under all of them.
+layer (``omp``, ``tbb`` or ``workqueue``); the numbers are the same under all of them. The
+scaling guide of the documentation tabulates the step's time under each, idle and beside a busy process.
 """
 
 from __future__ import annotations
