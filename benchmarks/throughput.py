@@ -63,6 +63,13 @@ def _rate_single(env: gym.Env, actions: list, seconds: float) -> float:
     return n / (time.perf_counter() - start)
 
 
+def _step_kind(env: gym.vector.VectorEnv) -> str:
+    """How the vector env's step ran when the measurement ended: on "one" thread or on numba's "threads"
+    (its envs.threads.ThreadChoice, a private attribute: read here to explain the figures)."""
+    choice = env.unwrapped._sim._choice
+    return "threads" if choice.possible and choice.parallel else "one"
+
+
 def _time_steps(step, actions: list, seconds: float) -> float:
     """Mean seconds per call of ``step(action)``, cycling through ``actions`` for ``seconds``."""
     n = 0
@@ -261,7 +268,7 @@ def _measure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
     _rate_single(ours, a_ours, 0.2)  # warm up
     _rate_single(cart, a_cart, 0.2)
     r_ours, r_cart = pair(_rate_single, ours, a_ours, cart, a_cart)
-    rows.append(("single env (gymnasium.make)", 1, r_ours, r_cart))
+    rows.append(("single env (gymnasium.make)", 1, r_ours, r_cart, "one"))
 
     for n in (1, 64, 1024, 4096):
         ours = gym.make_vec(envs.ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
@@ -271,14 +278,15 @@ def _measure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
         _rate_vector(ours, a_ours, 0.2)
         _rate_vector(cart, a_cart, 0.2)
         r_ours, r_cart = pair(_rate_vector, ours, a_ours, cart, a_cart)
-        rows.append(("vector env (vector_entry_point)", n, r_ours, r_cart))
+        rows.append(("vector env (vector_entry_point)", n, r_ours, r_cart, _step_kind(ours)))
         ours.close()
         cart.close()
 
     print(f"{'case':34s} {'N':>5s} {'lubberline steps/s':>19s} {'CartPole steps/s':>17s} "
-          f"{'us/step ours':>13s} {'us/step Cart':>13s} {'ratio':>6s}")
-    for name, n, a, b in rows:
-        print(f"{name:34s} {n:5d} {a:19,.0f} {b:17,.0f} {1e6 * n / a:13.1f} {1e6 * n / b:13.1f} {a / b:6.3f}")
+          f"{'us/step ours':>13s} {'us/step Cart':>13s} {'ratio':>6s}  threads at the end")
+    for name, n, a, b, kind in rows:
+        print(f"{name:34s} {n:5d} {a:19,.0f} {b:17,.0f} {1e6 * n / a:13.1f} {1e6 * n / b:13.1f} {a / b:6.3f}"
+              f"  {kind}")
     print("targets: single env ratio >= 0.5; vector env at N = 1024 ratio >= 0.3 idle, >= 0.2 with one "
           "busy process")
 
