@@ -2,12 +2,12 @@
 
 Conventions (the theory page 'Frames, angles and signs', docs/theory/frames.md): NED earth
 frame (x north, y east, z down); body frame x forward, y starboard, z down; ZYX Euler angles with
-R_nb = Rz(psi) Ry(theta) Rx(phi), so that a vector in body axes is
-v_b = R_nb^T v_n. Roll phi is positive starboard side down, pitch theta
-positive bow up, heading psi clockwise from north.
+R_nb = Rz(psi) Ry(theta) Rx(phi), so that a vector in body axes is v_b = R_nb^T v_n. Roll phi is
+positive starboard side down, pitch theta positive bow up, heading psi clockwise from north.
 
-Every heading and course error in lubberline is wrapped by :func:`wrap_angle`;
-envs/ and autopilot/ import it from here.
+The rotations and the wrap are scalar formulas (:mod:`compass.compiled`); the array functions run
+them over a batch in compiled loops. Every heading and course error in lubberline is wrapped by
+:func:`wrap_angle` (or, in compiled code, its formula :func:`wrap`).
 """
 
 from __future__ import annotations
@@ -17,40 +17,34 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .compiled import formula, gufunc
+
 _TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
 
 
-def _numpy_trig_is_libm() -> bool:
-    """Whether numpy's float64 cos and sin give the C library's (math's) bits on this build.
+@formula
+def wrap(angle: float) -> float:
+    """One angle wrapped to [-pi, pi), rad: a - 2 pi floor((a + pi) / (2 pi)) (nan for inf or nan).
 
-    numpy calls the C library's cos and sin for float64 on most builds; a build that vectorises them
-    with its own approximations differs in the last bit for a good fraction of arguments (as its
-    arctan2 does from math.atan2), which 4096 arguments over several periods reveal.
+    The quotient is taken as a product with 1 / (2 pi); where rounding puts the result a hair outside
+    the interval it is moved back by 2 pi. Exact for angles already in [-pi, pi).
     """
-    x = np.random.default_rng(0).uniform(-20.0, 20.0, 4096)
-    x[:64] = np.linspace(-1e-3, 1e-3, 64)
-    xs = x.tolist()
-    return (np.cos(x).tolist() == [math.cos(v) for v in xs]
-            and np.sin(x).tolist() == [math.sin(v) for v in xs])
+    if not abs(angle) < math.inf:  # inf or nan (without the invalid operation inf - inf)
+        return math.nan
+    # np.floor, not math.floor: numba's math.floor converts to an integer (which overflows)
+    q = np.floor((angle + math.pi) * _INV_TWO_PI)
+    w = angle - _TWO_PI * q
+    if w < -math.pi:
+        w += _TWO_PI
+    if w >= math.pi:
+        w -= _TWO_PI
+    return w
 
 
-NUMPY_TRIG_IS_LIBM = _numpy_trig_is_libm()
-"""True when math.cos and math.sin give numpy's float64 bits (checked at import): then the Python-float
-paths use them, 10 to 20 times faster than numpy on a few numbers."""
-
-
-def cos_sin(angles: list[float]) -> tuple[list[float], list[float]]:
-    """numpy's float64 cosines and sines of Python floats, as two lists of floats.
-
-    With math's functions when they are numpy's (NUMPY_TRIG_IS_LIBM), else one numpy call each on the
-    stacked angles; either way the bits of np.cos and np.sin on an array holding them, so a one-ship
-    float path equals a batch.
-    """
-    if NUMPY_TRIG_IS_LIBM:
-        return [math.cos(v) for v in angles], [math.sin(v) for v in angles]
-    a = np.array(angles)
-    return np.cos(a).tolist(), np.sin(a).tolist()
+@gufunc(["void(f8, f8[:])"], "()->()")
+def _wrap_loop(angle, out):
+    out[0] = wrap(angle)
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64] | float:
@@ -64,37 +58,11 @@ def wrap_angle(angle: ArrayLike) -> NDArray[np.float64] | float:
     Returns
     -------
     float or ndarray
-        ``angle`` shifted by a multiple of 2 pi into [-pi, pi); a Python float
+        ``angle`` shifted by a multiple of 2 pi into [-pi, pi) (:func:`wrap` of each); a Python float
         for scalar input (non-finite input gives nan).
-
-    Notes
-    -----
-    Computed as ``a - 2 pi floor((a + pi) / (2 pi))`` (the quotient as a product with
-    1 / (2 pi)), which is exact for angles already in [-pi, pi) and about three times faster
-    than np.mod; where rounding puts the result a hair outside the interval it is moved back
-    by 2 pi. A Python float takes the same IEEE operations without numpy, so it gives the
-    same bits as an array holding it.
     """
-    if isinstance(angle, float):
-        if type(angle) is not float:
-            angle = float(angle)  # numpy.float64: return a Python float
-        try:
-            w = angle - _TWO_PI * math.floor((angle + math.pi) * _INV_TWO_PI)
-        except (OverflowError, ValueError):  # inf or nan
-            return math.nan
-        if w < -math.pi:
-            w += _TWO_PI
-        if w >= math.pi:
-            w -= _TWO_PI
-        return w
-    a = np.asarray(angle, dtype=np.float64)
-    if a.ndim == 0:
-        return wrap_angle(float(a))
-    w = a - _TWO_PI * np.floor((a + np.pi) * _INV_TWO_PI)
-    if not (w.min(initial=0.0) >= -np.pi and w.max(initial=0.0) < np.pi):  # rare: rounding at the ends
-        w = np.where(w < -np.pi, w + _TWO_PI, w)
-        w = np.where(w >= np.pi, w - _TWO_PI, w)
-    return w
+    w = _wrap_loop(angle)
+    return float(w) if np.ndim(w) == 0 else w
 
 
 def ned_to_body(vector_ned: ArrayLike, psi: ArrayLike, phi: ArrayLike, theta: ArrayLike
@@ -113,13 +81,34 @@ def ned_to_body(vector_ned: ArrayLike, psi: ArrayLike, phi: ArrayLike, theta: Ar
     ndarray, shape (broadcast, 3)
         The same vectors in body axes.
     """
-    v = np.asarray(vector_ned, dtype=np.float64)
-    n, e, d = v[..., 0], v[..., 1], v[..., 2]
-    cpsi, spsi = np.cos(psi), np.sin(psi)
-    # Undo the heading: rotate the horizontal components into the heading-aligned level frame.
-    x_level = cpsi * n + spsi * e
-    y_level = -spsi * n + cpsi * e
-    return level_to_body(np.stack(np.broadcast_arrays(x_level, y_level, d), axis=-1), phi, theta)
+    return _ned_to_body_loop(_vectors("vector_ned", vector_ned), psi, phi, theta)
+
+
+@formula
+def ned_to_body_at(north: float, east: float, down: float, psi: float, phi: float, theta: float) -> tuple:
+    """One NED vector in body axes for heading, roll and pitch (rad): :func:`ned_to_body_xyz`."""
+    return ned_to_body_xyz(north, east, down, math.cos(psi), math.sin(psi), math.cos(phi), math.sin(phi),
+                           math.cos(theta), math.sin(theta))
+
+
+@gufunc(["void(f8[:], f8, f8, f8, f8[:])"], "(k),(),(),()->(k)")
+def _ned_to_body_loop(v, psi, phi, theta, out):
+    x, y, z = ned_to_body_at(v[0], v[1], v[2], psi, phi, theta)
+    out[0], out[1], out[2] = x, y, z
+
+
+@gufunc(["void(f8[:], f8, f8, f8[:])"], "(k),(),()->(k)")
+def _level_to_body_loop(v, phi, theta, out):
+    x, y, z = level_to_body_xyz(v[0], v[1], v[2], math.cos(phi), math.sin(phi), math.cos(theta),
+                                math.sin(theta))
+    out[0], out[1], out[2] = x, y, z
+
+
+@gufunc(["void(f8[:], f8, f8, f8[:])"], "(k),(),()->(k)")
+def _body_to_level_loop(v, phi, theta, out):
+    x, y, z = body_to_level_xyz(v[0], v[1], v[2], math.cos(phi), math.sin(phi), math.cos(theta),
+                                math.sin(theta))
+    out[0], out[1], out[2] = x, y, z
 
 
 def level_to_body(vector_level: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> NDArray[np.float64]:
@@ -142,16 +131,7 @@ def level_to_body(vector_level: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> 
     ndarray, shape (..., 3)
         The vectors in body axes, in the unit of ``vector_level``.
     """
-    v = np.asarray(vector_level, dtype=np.float64)
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    cth, sth = np.cos(theta), np.sin(theta)
-    # Ry(theta)^T first (pitch), then Rx(phi)^T (roll).
-    x1 = cth * x - sth * z
-    z1 = sth * x + cth * z
-    yb = cphi * y + sphi * z1
-    zb = -sphi * y + cphi * z1
-    return np.stack(np.broadcast_arrays(x1, yb, zb), axis=-1)
+    return _level_to_body_loop(_vectors("vector_level", vector_level), phi, theta)
 
 
 def body_to_level(vector_body: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> NDArray[np.float64]:
@@ -173,24 +153,23 @@ def body_to_level(vector_body: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> N
     ndarray, shape (..., 3)
         The vectors in the level frame, in the unit of ``vector_body``.
     """
-    v = np.asarray(vector_body, dtype=np.float64)
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    cth, sth = np.cos(theta), np.sin(theta)
-    y1 = cphi * y - sphi * z
-    z1 = sphi * y + cphi * z
-    xh = cth * x + sth * z1
-    zh = -sth * x + cth * z1
-    return np.stack(np.broadcast_arrays(xh, y1, zh), axis=-1)
+    return _body_to_level_loop(_vectors("vector_body", vector_body), phi, theta)
 
 
-# --- Component forms for the hot path -------------------------------------------------------------------
-# The functions above take and return stacked (..., 3) arrays. The compass pipeline runs once per
-# environment step, often for one ship, where every np.stack and every extra temporary costs more than
-# the arithmetic itself; these versions take and return the three components separately and let the
-# caller pass precomputed cosines and sines, so a step computes each trigonometric function once.
+def _vectors(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """``value`` as float64 vectors of shape (..., 3), or a ValueError naming ``name``."""
+    v = np.asarray(value, dtype=np.float64)
+    if v.ndim == 0 or v.shape[-1] != 3:
+        raise ValueError(f"{name} must have shape (..., 3), got shape {v.shape}")
+    return v
 
 
+# --- Component forms: the formulas ------------------------------------------------------------------------
+# Three components in, three out, from precomputed cosines and sines (a reading takes each once). Their
+# arithmetic is elementwise, so numpy arrays pass through them as well as floats, with the same bits.
+
+
+@formula
 def ned_to_body_xyz(north: ArrayLike, east: ArrayLike, down: ArrayLike,
                     cpsi: ArrayLike, spsi: ArrayLike, cphi: ArrayLike, sphi: ArrayLike,
                     cth: ArrayLike, sth: ArrayLike) -> tuple:
@@ -219,6 +198,32 @@ def ned_to_body_xyz(north: ArrayLike, east: ArrayLike, down: ArrayLike,
     return x1, cphi * y + sphi * z1, cphi * z1 - sphi * y
 
 
+@formula
+def level_to_body_xyz(x: ArrayLike, y: ArrayLike, z: ArrayLike, cphi: ArrayLike, sphi: ArrayLike,
+                      cth: ArrayLike, sth: ArrayLike) -> tuple:
+    """Component form of :func:`level_to_body`, (Ry(theta) Rx(phi))^T v, from cosines and sines.
+
+    Parameters
+    ----------
+    x, y, z : array_like
+        Level-frame components of the vectors, in any unit (T for fields).
+    cphi, sphi : array_like
+        Cosine and sine of the roll phi (dimensionless).
+    cth, sth : array_like
+        Cosine and sine of the pitch theta (dimensionless).
+
+    Returns
+    -------
+    tuple of three arrays (or floats)
+        Body x, y, z components, in the unit of the input.
+    """
+    # Ry(theta)^T first (pitch), then Rx(phi)^T (roll).
+    x1 = cth * x - sth * z
+    z1 = sth * x + cth * z
+    return x1, cphi * y + sphi * z1, cphi * z1 - sphi * y
+
+
+@formula
 def body_to_level_xy(x: ArrayLike, y: ArrayLike, z: ArrayLike, cphi: ArrayLike, sphi: ArrayLike,
                      cth: ArrayLike, sth: ArrayLike) -> tuple:
     """Horizontal components (Xh, Yh) of Ry(theta) Rx(phi) b, from cosines and sines.
@@ -243,6 +248,7 @@ def body_to_level_xy(x: ArrayLike, y: ArrayLike, z: ArrayLike, cphi: ArrayLike, 
     return cth * x + sth * (sphi * y + cphi * z), cphi * y - sphi * z
 
 
+@formula
 def body_to_level_xyz(x: ArrayLike, y: ArrayLike, z: ArrayLike, cphi: ArrayLike, sphi: ArrayLike,
                       cth: ArrayLike, sth: ArrayLike) -> tuple:
     """Component form of :func:`body_to_level`, Ry(theta) Rx(phi) b, from cosines and sines.

@@ -27,6 +27,7 @@ Headings are returned in [-pi, pi).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -34,14 +35,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._checks import angles, generator
-from ._fastpath import columns, size, small_shape, terms_columns
+from .compiled import formula, gufunc
 from .field import EarthField
 from .frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz, wrap_angle
 from .magnetism import ShipMagnetism, poisson_xyz, remove_magnetism_xyz
-from .sensors import Inclinometer, Magnetometer, inclinometer_reading, magnetometer_apply, magnetometer_xyz
+from .sensors import Inclinometer, Magnetometer, inclinometer_reading, magnetometer_errors, sensor_tuple
 
 #: The heading modes of :class:`ElectronicCompass`.
 MODES = ("gimballed", "strapdown", "tilt-compensated", "calibrated")
+#: The modes' numbers in the compiled formulas (their places in MODES).
+GIMBALLED, STRAPDOWN, TILT_COMPENSATED, CALIBRATED = range(4)
+MODE_NUMBERS = {name: k for k, name in enumerate(MODES)}
 
 
 # --- heading from a reading: one pure function per mode ----------------------------------------------
@@ -62,7 +66,7 @@ def heading_gimballed(mx: ArrayLike, my: ArrayLike, mz: ArrayLike | None = None)
     ndarray
         The compass heading zeta_c, rad in [-pi, pi).
     """
-    return -np.arctan2(my, mx)
+    return _heading_loop(my, mx)
 
 
 def heading_strapdown(mx: ArrayLike, my: ArrayLike, mz: ArrayLike | None = None) -> NDArray[np.float64]:
@@ -82,7 +86,7 @@ def heading_strapdown(mx: ArrayLike, my: ArrayLike, mz: ArrayLike | None = None)
     ndarray
         The compass heading zeta_c, rad in [-pi, pi).
     """
-    return -np.arctan2(my, mx)
+    return _heading_loop(my, mx)
 
 
 def heading_tilt_compensated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: ArrayLike,
@@ -103,8 +107,7 @@ def heading_tilt_compensated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: 
     ndarray
         The compass heading zeta_c = atan2(-Yh, Xh), rad in [-pi, pi).
     """
-    xh, yh = body_to_level_xy(mx, my, mz, np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch))
-    return -np.arctan2(yh, xh)
+    return _tilt_compensated_loop(mx, my, mz, roll, pitch)
 
 
 def heading_calibrated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: ArrayLike, pitch: ArrayLike,
@@ -164,128 +167,146 @@ def compass_heading(field: EarthField, magnetism: ShipMagnetism, magnetometer: M
     ndarray
         The compass (magnetic) heading, rad in [-pi, pi).
     """
-    poisson = None if magnetism.is_none else magnetism.poisson_terms[0] + magnetism.poisson_terms[1]
-    inverse = calibration.inverse_terms[0] + calibration.inverse_terms[1] if mode == "calibrated" else None
-    shape = small_shape(psi, roll, pitch, measured_roll, measured_pitch)
-    if shape is not None:
-        heading = _small_batch(shape, field, poisson, magnetometer, mode, psi, roll, pitch, rng,
-                               measured_roll, measured_pitch, inverse)
-        if heading is not None:
-            return heading
-    # A large batch: numpy arithmetic on whole arrays.
-    cphi, sphi, cth, sth = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
-    level = (cphi, sphi, cth, sth)
-    if measured_roll is not None or measured_pitch is not None:
-        level = (cphi if measured_roll is None else np.cos(measured_roll),
-                 sphi if measured_roll is None else np.sin(measured_roll),
-                 cth if measured_pitch is None else np.cos(measured_pitch),
-                 sth if measured_pitch is None else np.sin(measured_pitch))
-    mx, my = _heading_chain(field, poisson, magnetometer, mode, np.cos(psi), np.sin(psi), cphi, sphi, cth,
-                            sth, level, inverse, None, rng)
-    # -atan2(y, x) is atan2(-y, x) but lands on -pi, not +pi, on the branch cut: [-pi, pi), no wrap.
-    return -np.arctan2(my, mx)
-
-
-def _small_batch(shape, field, poisson, magnetometer, mode, psi, roll, pitch, rng, measured_roll,
-                 measured_pitch, inverse):
-    """compass_heading for a small batch: element by element on Python floats (see compass._fastpath).
-
-    The trigonometry runs in numpy on the stacked angles of the whole batch and the final arctan2 on
-    the stacked components, so every number is the one the large-batch path computes, bit for bit
-    (Python's float arithmetic and numpy's elementwise arithmetic round alike). The magnetometer's
-    noise is drawn in the same single call as for a large batch. None when an input does not fit.
-    """
-    n = size(shape)
-    given = [v for v in (psi, roll, pitch, measured_roll, measured_pitch) if v is not None]
-    if n == 1:
-        # small_shape has checked that every array holds one number.
-        flat = [v.item() if type(v) is np.ndarray else float(v) for v in given]
-    else:
-        cols = [columns(v, shape, n) for v in given]
-        if None in cols:
-            return None
-        flat = [x for c in cols for x in c]
-    per_poisson = None if poisson is None else terms_columns(poisson, shape, n)
-    per_inverse = None if inverse is None else terms_columns(inverse, shape, n)
-    if (poisson is not None and per_poisson is None) or (inverse is not None and per_inverse is None):
-        return None
-    # One numpy call each for all the cosines and sines: the same loops as on a large batch.
-    stacked = np.array(flat)
-    cosines, sines = np.cos(stacked).tolist(), np.sin(stacked).tolist()
-    noise = None
+    poisson, shape = poisson_row(magnetism, np.shape(psi), np.shape(roll), np.shape(pitch))
+    nx = ny = nz = 0.0
     if magnetometer.noise > 0.0:
-        noise = rng.normal(0.0, magnetometer.noise, (3, *shape)).reshape(3, n).tolist()
-    # Offsets of roll and pitch for the levelling: the measured angles when given, else the true.
-    k_roll = 3 * n if measured_roll is not None else n
-    k_pitch = ((4 if measured_roll is not None else 3) * n) if measured_pitch is not None else 2 * n
-    mx, my = [0.0] * n, [0.0] * n
-    for i in range(n):
-        level = (cosines[k_roll + i], sines[k_roll + i], cosines[k_pitch + i], sines[k_pitch + i])
-        mx[i], my[i] = _heading_chain(
-            field, None if per_poisson is None else per_poisson[i], magnetometer, mode, cosines[i],
-            sines[i], cosines[n + i], sines[n + i], cosines[2 * n + i], sines[2 * n + i], level,
-            None if per_inverse is None else per_inverse[i],
-            None if noise is None else (noise[0][i], noise[1][i], noise[2][i]), None)
-    if n == 1:
-        heading = -np.arctan2(my[0], mx[0])
-        return np.array((heading,)).reshape(shape) if shape else heading
-    return (-np.arctan2(np.array(my), np.array(mx))).reshape(shape)
+        nx, ny, nz = rng.normal(0.0, magnetometer.noise, (3, *shape))
+    flags = _FLAGS[MODE_NUMBERS[mode], int(not magnetism.is_none)]
+    inverse = calibration.inverse_row if mode == "calibrated" else _NO_TERMS
+    return _compass_heading_loop(psi, roll, pitch, roll if measured_roll is None else measured_roll,
+                                 pitch if measured_pitch is None else measured_pitch, nx, ny, nz, poisson,
+                                 field.ned, magnetometer.terms, inverse, flags)
 
 
-def _heading_chain(field, poisson, magnetometer, mode, cpsi, spsi, cphi, sphi, cth, sth, level, inverse,
-                   noise, rng) -> tuple:
-    """The chain of :func:`compass_heading` from the attitude's cosines and sines to (Xh, Yh).
+_NO_TERMS = np.zeros(12)
+_NO_TERMS.setflags(write=False)
+_FLAGS = np.zeros((4, 2, 2), dtype=np.int64)
+_FLAGS[..., 0] = np.arange(4)[:, None]
+_FLAGS[:, 1, 1] = 1
+_FLAGS.setflags(write=False)
+"""(mode number, has magnetism) by mode and whether there is magnetism: the loops' switches."""
 
-    One element on Python floats (noise given) or whole arrays (noise drawn from ``rng``).
-    ``poisson`` and ``inverse`` are the 12 terms (9 matrix entries, then P, Q, R) or None; ``level``
-    holds the cosines and sines of the roll and pitch used for tilt compensation.
+
+def poisson_row(magnetism: ShipMagnetism, *shapes: tuple[int, ...]) -> tuple:
+    """The (..., 12) Poisson terms of ``magnetism`` for the compiled loops, and the broadcast shape of
+    ``shapes`` and the terms' own (per-ship terms are arrays)."""
+    if magnetism.is_none:
+        return _NO_TERMS, np.broadcast_shapes(*shapes)
+    if isinstance(magnetism, ShipMagnetism):
+        return magnetism.poisson_row, np.broadcast_shapes(*shapes)
+    terms = magnetism.poisson_terms[0] + magnetism.poisson_terms[1]
+    row = np.stack(np.broadcast_arrays(*(np.asarray(t, dtype=np.float64) for t in terms)), axis=-1)
+    return row, np.broadcast_shapes(*shapes, row.shape[:-1])
+
+
+# --- the formulas of the chain ------------------------------------------------------------------------------
+@formula
+def sensor_field(north: float, east: float, down: float, cpsi: float, spsi: float, cphi: float, sphi: float,
+                 cth: float, sth: float, poisson: tuple, has_poisson: bool, gimballed: bool) -> tuple:
+    """The field the magnetometer senses, in its axes, T: the first half of the chain.
+
+    The earth's field (north, east, down, T) in body axes for the attitude's cosines and sines, plus
+    the ship's magnetism (``poisson``: I + S row-major, then P, Q, R; applied when ``has_poisson``),
+    rotated into the level frame with the true roll and pitch when ``gimballed`` (the platform keeps
+    the sensor level).
     """
-    b = sensor_field((field.north, field.east, field.vertical), poisson, mode, cpsi, spsi, cphi, sphi, cth,
-                     sth)
-    return levelled_reading(magnetometer, mode, *b, level, inverse, noise, rng)
-
-
-def sensor_field(ned, poisson, mode, cpsi, spsi, cphi, sphi, cth, sth) -> tuple:
-    """First half of the chain: the field the magnetometer senses, in its axes (floats or arrays).
-
-    The earth's field ``ned`` (north, east, down components, T) in body axes for the attitude's
-    cosines and sines, plus the ship's magnetism (``poisson``: 12 terms or None), rotated into the
-    level frame with the true roll and pitch in the gimballed mode. The noise-free and the measured
-    reading of one attitude share it. ``cphi`` None stands for the level ship (roll = pitch = 0):
-    the rotations by roll and pitch are then skipped (they are the identity; the result equals the
-    full formula's with cos = 1, sin = 0 except for the sign of an exact zero).
-    """
-    north, east, down = ned
-    if cphi is None:
-        bx, by, bz = cpsi * north + spsi * east, cpsi * east - spsi * north, down
-    else:
-        bx, by, bz = ned_to_body_xyz(north, east, down, cpsi, spsi, cphi, sphi, cth, sth)
-    if poisson is not None:
-        bx, by, bz = poisson_xyz(bx, by, bz, poisson[:9], poisson[9:])
-    if mode == "gimballed" and cphi is not None:
-        # The platform keeps the sensor level: it reads the total field in the level frame.
+    bx, by, bz = ned_to_body_xyz(north, east, down, cpsi, spsi, cphi, sphi, cth, sth)
+    if has_poisson:
+        bx, by, bz = poisson_xyz(bx, by, bz, _matrix(poisson), _offset(poisson))
+    if gimballed:
         bx, by, bz = body_to_level_xyz(bx, by, bz, cphi, sphi, cth, sth)
     return bx, by, bz
 
 
-def levelled_reading(magnetometer, mode, bx, by, bz, level, inverse, noise, rng) -> tuple:
-    """Second half of the chain: the magnetometer's reading of (bx, by, bz) and (Xh, Yh) of the mode.
+@formula
+def upright_field(north: float, east: float, down: float, cpsi: float, spsi: float, poisson: tuple,
+                  has_poisson: bool) -> tuple:
+    """:func:`sensor_field` of the level ship (roll = pitch = 0: the rotations by them are the identity
+    and skipped; the result equals the full formula's but for the sign of an exact zero), T."""
+    bx, by, bz = cpsi * north + spsi * east, cpsi * east - spsi * north, down
+    if has_poisson:
+        bx, by, bz = poisson_xyz(bx, by, bz, _matrix(poisson), _offset(poisson))
+    return bx, by, bz
 
-    ``noise`` (three floats or arrays, T, or None) is added as given; else, when ``rng`` is given,
-    drawn from it in one call. The calibrated mode removes ``inverse`` (12 terms) before levelling
-    with ``level`` (cosines and sines of the roll and pitch used for tilt compensation; None: level
-    already, no rotation).
+
+@formula
+def levelled_xy(bx: float, by: float, bz: float, nx: float, ny: float, nz: float, sensor: tuple, mode: int,
+                inverse: tuple, level: bool, angles: tuple) -> tuple:
+    """The second half of the chain: the magnetometer's reading and the (Xh, Yh) of the mode, T.
+
+    The magnetometer (:func:`compass.sensors.magnetometer_errors`, noise ``nx, ny, nz``) reads the
+    sensed field; the tilt-compensated and calibrated modes level the reading with ``angles`` (the
+    cosines and sines of the roll and pitch used, (cos phi, sin phi, cos theta, sin theta); not when
+    ``level`` is False: the ship is level), the calibrated one after removing ``inverse``
+    ((I + S_est)^-1 row-major, then P, Q, R).
     """
-    if rng is not None:
-        mx, my, mz = magnetometer_xyz(magnetometer, bx, by, bz, rng)
-    else:
-        mx, my, mz = magnetometer_apply(magnetometer, bx, by, bz, noise)
-    if mode == "tilt-compensated" or mode == "calibrated":
-        if mode == "calibrated":
-            mx, my, mz = remove_magnetism_xyz(mx, my, mz, inverse[:9], inverse[9:])
-        if level is not None:
-            mx, my = body_to_level_xy(mx, my, mz, *level)
+    mx, my, mz = magnetometer_errors(bx, by, bz, nx, ny, nz, sensor)
+    if mode == TILT_COMPENSATED or mode == CALIBRATED:
+        if mode == CALIBRATED:
+            mx, my, mz = remove_magnetism_xyz(mx, my, mz, _matrix(inverse), _offset(inverse))
+        if level:
+            mx, my = body_to_level_xy(mx, my, mz, angles[0], angles[1], angles[2], angles[3])
     return mx, my
+
+
+@formula
+def heading_of(x: float, y: float) -> float:
+    """The heading zeta_c = atan2(-Yh, Xh) of horizontal components, rad in [-pi, pi).
+
+    Computed as -atan2(Yh, Xh): the same angle, but it lands on -pi rather than +pi on the branch cut,
+    so no wrap is needed.
+    """
+    return -math.atan2(y, x)
+
+
+@formula
+def cos_sin(roll: float, pitch: float) -> tuple:
+    """(cos roll, sin roll, cos pitch, sin pitch): the levelling's numbers."""
+    return math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+
+
+@formula
+def _matrix(terms: tuple) -> tuple:
+    t = terms
+    return t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]
+
+
+@formula
+def _offset(terms: tuple) -> tuple:
+    return terms[9], terms[10], terms[11]
+
+
+@formula
+def terms_tuple(row) -> tuple:
+    """The 12 numbers of a (12,) row of terms (:attr:`ShipMagnetism.poisson_row`) as a tuple."""
+    r = row
+    return r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11]
+
+
+# --- the compiled loops of the numpy API --------------------------------------------------------------------
+@gufunc(["void(f8, f8, f8[:])"], "(),()->()")
+def _heading_loop(y, x, out):
+    out[0] = heading_of(x, y)
+
+
+@gufunc(["void(f8, f8, f8, f8, f8, f8[:])"], "(),(),(),(),()->()")
+def _tilt_compensated_loop(mx, my, mz, roll, pitch, out):
+    c = cos_sin(roll, pitch)
+    x, y = body_to_level_xy(mx, my, mz, c[0], c[1], c[2], c[3])
+    out[0] = heading_of(x, y)
+
+
+@gufunc(["void(f8, f8, f8, f8, f8, f8, f8, f8, f8[:], f8[:], f8[:], f8[:], i8[:], f8[:])"],
+        "(),(),(),(),(),(),(),(),(t),(f),(s),(t),(w)->()")
+def _compass_heading_loop(psi, roll, pitch, m_roll, m_pitch, nx, ny, nz, poisson, ned, terms, inverse, flags,
+                          out):
+    mode = flags[0]
+    t = cos_sin(roll, pitch)
+    b = sensor_field(ned[0], ned[1], ned[2], math.cos(psi), math.sin(psi), t[0], t[1], t[2], t[3],
+                     terms_tuple(poisson), flags[1] != 0, mode == GIMBALLED)
+    x, y = levelled_xy(b[0], b[1], b[2], nx, ny, nz, sensor_tuple(terms), mode, terms_tuple(inverse), True,
+                       cos_sin(m_roll, m_pitch))
+    out[0] = heading_of(x, y)
 
 
 def _broadcast_shape(**arrays: ArrayLike) -> tuple[int, ...]:

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._checks import finite_array, real_scalar
+from .compiled import formula
 from .field import EarthField
 
 # Condition number of I + S above which the Poisson map is treated as singular: its inverse (needed to
@@ -167,6 +168,16 @@ class ShipMagnetism:
         return tuple(float(v) for v in n.ravel()), tuple(float(v) for v in self.hard)
 
     @cached_property
+    def poisson_row(self) -> NDArray[np.float64]:
+        """I + S row by row, then P, Q, R (T): the (12,) vector the compiled readings take (read-only)."""
+        return _row(self.poisson_terms)
+
+    @cached_property
+    def inverse_row(self) -> NDArray[np.float64]:
+        """(I + S)^-1 row by row, then P, Q, R (T): the (12,) vector of the calibrated mode (read-only)."""
+        return _row(self.inverse_terms)
+
+    @cached_property
     def is_none(self) -> bool:
         """True when S = 0 and p = 0."""
         return not (np.any(self.soft) or np.any(self.hard))
@@ -216,6 +227,12 @@ class ShipMagnetism:
             D=0.5 * (a - e) / lam, E=0.5 * (d + b) / lam,
             mu=(1.0 + k + R / z) if z != 0.0 else None,
             J=(R / hor + (k - e) * t) / lam, I=(R / hor + (k - a) * t) / lam)
+
+
+def _row(terms: tuple) -> NDArray[np.float64]:
+    row = np.array(terms[0] + terms[1], dtype=np.float64)
+    row.setflags(write=False)
+    return row
 
 
 @dataclass(frozen=True)
@@ -316,6 +333,7 @@ def _check_usable_card(A: float, B: float, C: float, D: float, E: float) -> None
             "a coefficient of 10 deg is math.radians(10) = 0.1745")
 
 
+@formula
 def poisson_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, m: tuple, p: tuple) -> tuple:
     """Poisson's equations in component form: b' = m b + p (the hot path of the pipeline).
 
@@ -338,6 +356,7 @@ def poisson_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, m: tuple, p: tuple)
             m[6] * bx + m[7] * by + m[8] * bz + p[2])
 
 
+@formula
 def remove_magnetism_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, n: tuple, p: tuple) -> tuple:
     """Undo Poisson's equations in component form: b = n (b' - p) with n = (I + S)^-1.
 

@@ -11,39 +11,42 @@ compass headings at the same true heading psi:
 
 (3) gives the deviation now, magnetic minus compass heading (the theory page 'Deviation
 coefficients', docs/theory/deviation.md), and (2) minus (3) the heeling error now (the theory page
-'Heeling error', docs/theory/heeling-error.md). :func:`compass_readings` computes all three with THE
-chain of :mod:`compass.heading` (its two halves, :func:`compass.heading.sensor_field`: the earth's
-field in body axes and Poisson's equations; :func:`compass.heading.levelled_reading`: the
-magnetometer and the heading of the mode), taking each cosine and sine once and sharing the heeled
-sensor field between (1) and (2). Arrays (one element per ship) and Python floats (one ship) run the
-same code; floats take numpy's trigonometry on the stacked angles, so a ship's readings are the same
-bit for bit whether it is computed alone or in a batch of any size.
-
-The environments run these readings compiled (envs/kernel.py, for speed); this function is the numpy
-form that the compiled step is tested against, and the one to call from numpy code.
+'Heeling error', docs/theory/heeling-error.md). :func:`three_headings` is the formula of one ship,
+the chain of :mod:`compass.heading` (:func:`compass.heading.sensor_field`,
+:func:`compass.heading.levelled_xy`) with each cosine and sine taken once and the heeled sensor field
+shared between (1) and (2); :func:`compass_readings` runs it over a batch, and the environments'
+compiled step inlines it.
 
 The sensors' noise is given as pre-drawn standard normal numbers (one column per ship), so the
-caller decides where random numbers come from (a vectorised environment draws them per ship
-from that ship's own Generator). :class:`PresampledNormal` hands them to the sensor
-functions of compass.sensors in place of a Generator: they draw all their noise in one
-``normal(loc, scale, size)`` call, which it answers as numpy's Generator does (the magnetometer's
-noise, sigma z, goes to compass.sensors.magnetometer_apply directly).
+caller decides where random numbers come from. :class:`PresampledNormal` hands such numbers to the
+sensor functions of compass.sensors in place of a Generator.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .compiled import formula, gufunc
 from .field import EarthField
-from .frames import cos_sin
-from .heading import levelled_reading, sensor_field
+from .heading import (
+    GIMBALLED,
+    MODE_NUMBERS,
+    cos_sin,
+    heading_of,
+    levelled_xy,
+    poisson_row,
+    sensor_field,
+    terms_tuple,
+    upright_field,
+)
 from .magnetism import ShipMagnetism
-from .sensors import Inclinometer, Magnetometer, inclinometer_model, inclinometer_reading
+from .sensors import Inclinometer, Magnetometer, inclinometer_model, inclinometer_reading, sensor_tuple
 
 #: Standard-normal inputs per ship: magnetometer x, y, z, inclinometer roll, pitch.
 NOISE_ROWS = 5
@@ -106,7 +109,7 @@ def upright_angles(inclinometer: Inclinometer | None) -> tuple[float, float]:
 def upright_level(inclinometer: Inclinometer | None) -> tuple[float, float, float, float]:
     """Cosines and sines (roll, then pitch) of :func:`upright_angles`: the levelling of the upright case."""
     r, p = upright_angles(inclinometer)
-    return float(np.cos(r)), float(np.sin(r)), float(np.cos(p)), float(np.sin(p))
+    return math.cos(r), math.sin(r), math.cos(p), math.sin(p)
 
 
 def compass_readings(field: EarthField, magnetism: ShipMagnetism, magnetometer: Magnetometer,
@@ -151,12 +154,8 @@ def compass_readings(field: EarthField, magnetism: ShipMagnetism, magnetometer: 
 
     Notes
     -----
-    The three cases run compass.heading's chain (:func:`compass.heading.sensor_field`, then
-    :func:`compass.heading.levelled_reading`): the measured and the noise-free reading share the
-    heeled sensor field, and every cosine and sine is taken once. For float input the
-    cosines and sines are numpy's (:func:`compass.frames.cos_sin`) and the arctangents numpy's on
-    the stacked components, so that floats and arrays give the same bits whatever the batch (a
-    vectorised environment's ships equal single ones).
+    Each ship's headings are :func:`three_headings` of its numbers, in a compiled loop: a ship's
+    headings are the same bits whatever the batch, and those of the environments' compiled step.
     """
     one = type(psi) is float
     n = 1 if one else psi.shape[0]
@@ -170,48 +169,91 @@ def compass_readings(field: EarthField, magnetism: ShipMagnetism, magnetometer: 
                              f"{None if noise is None else np.shape(noise)}")
     # The inclinometer: the measured reading, and the noise-free one where it differs from the truth.
     biased = False
-    if inclinometer is None:
-        m_roll, m_pitch = roll, pitch
-    else:
+    m_roll, m_pitch = l_roll, l_pitch = roll, pitch
+    upright = (1.0, 0.0, 1.0, 0.0)
+    if inclinometer is not None:
         w = (noise[3], noise[4]) if random_incl else None
         m_roll, m_pitch = inclinometer_model(inclinometer, roll, pitch, w, motion)
         biased = bool(inclinometer.is_accelerometer or inclinometer.roll_bias or inclinometer.pitch_bias)
         if biased:
             l_roll, l_pitch = inclinometer_model(inclinometer, roll, pitch, None, motion)
+            upright = upright_level(inclinometer)
     levelled = inclinometer is not None and mode in ("tilt-compensated", "calibrated")
-    angles = [psi, roll, pitch]
-    if levelled:
-        angles += [m_roll, m_pitch, l_roll, l_pitch] if biased else [m_roll, m_pitch]
-    if one:  # numpy's cos and sin of the angles: the numbers of an array, bit for bit
-        cos, sin = cos_sin(angles)
-    else:
-        cos, sin = [np.cos(v) for v in angles], [np.sin(v) for v in angles]
-    true_level = (cos[1], sin[1], cos[2], sin[2])
-    if levelled:
-        level_m = (cos[3], sin[3], cos[4], sin[4])
-        level_nf = (cos[5], sin[5], cos[6], sin[6]) if biased else true_level
-        level_up = upright_level(inclinometer) if biased else None  # None: level, no rotation
-    else:
-        level_m = level_nf = true_level
-        level_up = None
-    poisson = None
-    if not magnetism.is_none:
-        poisson = magnetism.poisson_terms[0] + magnetism.poisson_terms[1]
-        if one and type(poisson[0]) is np.ndarray:
-            poisson = tuple(v.item() if type(v) is np.ndarray else v for v in poisson)
-    inverse = calibration.inverse_terms[0] + calibration.inverse_terms[1] if mode == "calibrated" else None
-    ned = (field.north, field.east, field.vertical)
-    heeled = sensor_field(ned, poisson, mode, cos[0], sin[0], cos[1], sin[1], cos[2], sin[2])
-    upright = sensor_field(ned, poisson, mode, cos[0], sin[0], None, None, None, None)  # the level ship
-    w = None
+    nx = ny = nz = 0.0
     if random_mag:  # as a Generator's normal(0, sigma) would give them: 0 + sigma z
         sigma = magnetometer.noise
-        w = (0.0 + sigma * noise[0], 0.0 + sigma * noise[1], 0.0 + sigma * noise[2])
-    mx, my = levelled_reading(magnetometer, mode, *heeled, level_m, inverse, w, None)
-    fx, fy = levelled_reading(magnetometer, mode, *heeled, level_nf, inverse, None, None)
-    ux, uy = levelled_reading(magnetometer, mode, *upright, level_up, inverse, None, None)
-    # -atan2(y, x) as compass_heading: [-pi, pi) without a wrap
-    if one:  # numpy's arctan2 (math.atan2 differs in the last bit for some arguments)
-        h = np.arctan2(np.array((my, fy, uy)), np.array((mx, fx, ux))).tolist()
-        return CompassReadings(-h[0], -h[1], -h[2], m_roll, m_pitch)
-    return CompassReadings(-np.arctan2(my, mx), -np.arctan2(fy, fx), -np.arctan2(uy, ux), m_roll, m_pitch)
+        nx, ny, nz = 0.0 + sigma * noise[0], 0.0 + sigma * noise[1], 0.0 + sigma * noise[2]
+    poisson, _ = poisson_row(magnetism, np.shape(psi))
+    inverse = calibration.inverse_row if mode == "calibrated" else np.zeros(12)
+    flags = np.array([MODE_NUMBERS[mode], not magnetism.is_none, levelled, biased], dtype=np.int64)
+    h, f, u = _readings_loop(psi, roll, pitch, m_roll, m_pitch, l_roll, l_pitch, nx, ny, nz, poisson,
+                             field.ned, magnetometer.terms, inverse, np.array(upright), flags)
+    if one:
+        return CompassReadings(float(h), float(f), float(u), m_roll, m_pitch)
+    return CompassReadings(h, f, u, m_roll, m_pitch)
+
+
+@formula
+def three_headings(north: float, east: float, down: float, psi: float, roll: float, pitch: float,
+                   m_roll: float, m_pitch: float, l_roll: float, l_pitch: float, nx: float, ny: float,
+                   nz: float, poisson: tuple, has_poisson: bool, sensor: tuple, mode: int, inverse: tuple,
+                   levelled: bool, biased: bool, upright: tuple) -> tuple:
+    """The measured, noise-free and upright compass headings of one ship, rad, and the measured (Xh, Yh).
+
+    Parameters
+    ----------
+    north, east, down : float
+        The earth's field in NED, T.
+    psi, roll, pitch : float
+        True heading, roll and pitch, rad.
+    m_roll, m_pitch, l_roll, l_pitch : float
+        The inclinometer's measured and noise-free roll and pitch, rad (used when ``levelled``; the
+        noise-free ones when ``biased`` too, else the true angles level the noise-free reading).
+    nx, ny, nz : float
+        The magnetometer's noise, T.
+    poisson : tuple of 12 floats
+        I + S row-major, then P, Q, R (T); applied when ``has_poisson``.
+    sensor : tuple
+        The magnetometer (:func:`compass.sensors.magnetometer_errors`).
+    mode : int
+        compass.heading.GIMBALLED .. CALIBRATED.
+    inverse : tuple of 12 floats
+        The calibrated mode's (I + S_est)^-1 row-major, then P_est, Q_est, R_est (T).
+    levelled : bool
+        An inclinometer levels the reading (tilt-compensated and calibrated modes).
+    biased : bool
+        Its noise-free reading differs from the truth (bias or accelerometer): then the upright reading
+        is levelled with ``upright``, the cosines and sines of its reading on the level ship at rest.
+
+    Returns
+    -------
+    tuple of five floats
+        The three headings (rad in [-pi, pi)), then the measured reading's Xh and Yh (T).
+    """
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    true = cos_sin(roll, pitch)
+    measured = noise_free = true
+    level_upright = False
+    if levelled:
+        measured = cos_sin(m_roll, m_pitch)
+        if biased:
+            noise_free = cos_sin(l_roll, l_pitch)
+            level_upright = True
+    hx, hy, hz = sensor_field(north, east, down, cpsi, spsi, true[0], true[1], true[2], true[3], poisson,
+                              has_poisson, mode == GIMBALLED)
+    ux, uy, uz = upright_field(north, east, down, cpsi, spsi, poisson, has_poisson)
+    mx, my = levelled_xy(hx, hy, hz, nx, ny, nz, sensor, mode, inverse, True, measured)
+    fx, fy = levelled_xy(hx, hy, hz, 0.0, 0.0, 0.0, sensor, mode, inverse, True, noise_free)
+    vx, vy = levelled_xy(ux, uy, uz, 0.0, 0.0, 0.0, sensor, mode, inverse, level_upright, upright)
+    return heading_of(mx, my), heading_of(fx, fy), heading_of(vx, vy), mx, my
+
+
+@gufunc(["void(" + "f8, " * 10 + "f8[:], f8[:], f8[:], f8[:], f8[:], i8[:], f8[:], f8[:], f8[:])"],
+        "(),(),(),(),(),(),(),(),(),(),(t),(f),(s),(t),(u),(w)->(),(),()")
+def _readings_loop(psi, roll, pitch, m_roll, m_pitch, l_roll, l_pitch, nx, ny, nz, poisson, ned, terms,
+                   inverse, upright, flags, heading, noise_free, heading_upright):
+    h, f, u, _, _ = three_headings(ned[0], ned[1], ned[2], psi, roll, pitch, m_roll, m_pitch, l_roll, l_pitch,
+                                   nx, ny, nz, terms_tuple(poisson), flags[1] != 0, sensor_tuple(terms),
+                                   flags[0], terms_tuple(inverse), flags[2] != 0, flags[3] != 0,
+                                   (upright[0], upright[1], upright[2], upright[3]))
+    heading[0], noise_free[0], heading_upright[0] = h, f, u

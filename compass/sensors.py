@@ -24,6 +24,9 @@ arm). With f in body axes the measured angles are
 
 exact for a ship at rest (f = -g_b). All randomness comes from a numpy
 Generator the caller passes.
+
+The errors of both sensors are scalar formulas (:func:`magnetometer_errors`,
+:func:`inclinometer_errors`, :mod:`compass.compiled`); the array functions run them over a batch.
 """
 
 from __future__ import annotations
@@ -36,9 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._checks import angles, finite_array, generator, real_scalar
-from ._fastpath import columns, size, small_shape
-
-_clip = np._core.umath.clip
+from .compiled import formula, gufunc
 
 #: Default magnetometer range, T (+-100 uT).
 DEFAULT_MAGNETOMETER_LIMIT = 100e-6
@@ -113,6 +114,16 @@ class Magnetometer:
         """The bias as Python floats, or None when it is zero (skipped)."""
         return None if not np.any(self.bias) else tuple(float(v) for v in self.bias)
 
+    @cached_property
+    def terms(self) -> NDArray[np.float64]:
+        """The (16,) vector the compiled readings take (read-only): M row-major, bias (T), limit (T),
+        resolution (T), then 1.0 or 0.0 for whether M is applied and whether the bias is."""
+        row = np.concatenate((self.matrix.ravel(), self.bias, (self.limit, self.resolution,
+                                                               float(self.matrix_terms is not None),
+                                                               float(self.bias_terms is not None))))
+        row.setflags(write=False)
+        return row
+
     @property
     def is_random(self) -> bool:
         """True when a reading draws random numbers (noise > 0)."""
@@ -149,11 +160,8 @@ def magnetometer_xyz(sensor: Magnetometer, bx: ArrayLike, by: ArrayLike, bz: Arr
     """
     noise = None
     if sensor.noise > 0.0:
-        if isinstance(bx, float) and isinstance(by, float) and isinstance(bz, float):
-            noise = rng.normal(0.0, sensor.noise, (3,)).tolist()  # size (3,) + shape ()
-        else:
-            noise = rng.normal(0.0, sensor.noise,
-                               (3, *np.broadcast_shapes(np.shape(bx), np.shape(by), np.shape(bz))))
+        shape = np.broadcast_shapes(np.shape(bx), np.shape(by), np.shape(bz))
+        noise = rng.normal(0.0, sensor.noise, (3, *shape))
     return magnetometer_apply(sensor, bx, by, bz, noise)
 
 
@@ -166,39 +174,76 @@ def magnetometer_apply(sensor: Magnetometer, bx: ArrayLike, by: ArrayLike, bz: A
     sensor : Magnetometer
         The sensor.
     bx, by, bz : float or array_like
-        The field in the sensor's axes, T (Python floats take a scalar path).
+        The field in the sensor's axes, T.
     noise : sequence of three (floats or arrays), or None
         The noise of the x, y and z axes, T (None: none).
 
     Returns
     -------
     tuple of three
-        The reading, Q(sat(M b + bias + noise)), T.
+        The reading, Q(sat(M b + bias + noise)) (:func:`magnetometer_errors` of each element), T.
     """
-    m = sensor.matrix_terms
-    if m is not None:
+    nx, ny, nz = (0.0, 0.0, 0.0) if noise is None else noise
+    return _magnetometer_loop(bx, by, bz, nx, ny, nz, sensor.terms)
+
+
+@formula
+def saturate(value: float, limit: float) -> float:
+    """``value`` clipped to [-limit, limit] (a sensor's range; limit may be inf)."""
+    return limit if value > limit else (-limit if value < -limit else value)
+
+
+@formula
+def quantise(value: float, step: float) -> float:
+    """``value`` rounded to a multiple of ``step`` > 0, halves to even (a converter's resolution)."""
+    return np.rint(value / step) * step  # (np.rint: numba's round converts to an integer)
+
+
+@formula
+def magnetometer_errors(bx: float, by: float, bz: float, nx: float, ny: float, nz: float,
+                        sensor: tuple) -> tuple:
+    """A magnetometer's reading of one field, Q(sat(M b + bias + noise)), T.
+
+    Parameters
+    ----------
+    bx, by, bz : float
+        The field in the sensor's axes, T.
+    nx, ny, nz : float
+        The noise of each axis, T (0.0 for none).
+    sensor : tuple
+        (M row-major (9 floats), whether M is applied, the bias (3 floats, T), whether it is, the
+        range (T, may be inf), the resolution (T, 0: none)); see :func:`sensor_tuple`.
+
+    Returns
+    -------
+    tuple of three floats
+        The reading, T.
+    """
+    matrix, has_matrix, bias, has_bias, limit, resolution = sensor
+    if has_matrix:
+        m = matrix
         bx, by, bz = (m[0] * bx + m[1] * by + m[2] * bz, m[3] * bx + m[4] * by + m[5] * bz,
                       m[6] * bx + m[7] * by + m[8] * bz)
-    bias = sensor.bias_terms
-    if bias is not None:
+    if has_bias:
         bx, by, bz = bx + bias[0], by + bias[1], bz + bias[2]
-    if noise is not None:
-        bx, by, bz = bx + noise[0], by + noise[1], bz + noise[2]
-    lim, q = sensor.limit, sensor.resolution
-    if isinstance(bx, float) and isinstance(by, float) and isinstance(bz, float):
-        # Python floats (see compass._fastpath): the same clipping and rounding without numpy.
-        if lim != math.inf:
-            bx = lim if bx > lim else (-lim if bx < -lim else bx)
-            by = lim if by > lim else (-lim if by < -lim else by)
-            bz = lim if bz > lim else (-lim if bz < -lim else bz)
-        if q > 0.0:
-            bx, by, bz = round(bx / q) * q, round(by / q) * q, round(bz / q) * q
-        return bx, by, bz
-    if lim != math.inf:  # (the clip ufunc itself: np.clip's Python wrapper costs a microsecond a call)
-        bx, by, bz = _clip(bx, -lim, lim), _clip(by, -lim, lim), _clip(bz, -lim, lim)
-    if q > 0.0:
-        bx, by, bz = np.round(bx / q) * q, np.round(by / q) * q, np.round(bz / q) * q
+    bx, by, bz = bx + nx, by + ny, bz + nz
+    bx, by, bz = saturate(bx, limit), saturate(by, limit), saturate(bz, limit)
+    if resolution > 0.0:
+        bx, by, bz = quantise(bx, resolution), quantise(by, resolution), quantise(bz, resolution)
     return bx, by, bz
+
+
+@formula
+def sensor_tuple(terms) -> tuple:
+    """The ``sensor`` tuple of :func:`magnetometer_errors` from :attr:`Magnetometer.terms` (16 numbers)."""
+    t = terms
+    return ((t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]), t[14] != 0.0, (t[9], t[10], t[11]),
+            t[15] != 0.0, t[12], t[13])
+
+
+@gufunc(["void(f8, f8, f8, f8, f8, f8, f8[:], f8[:], f8[:], f8[:])"], "(),(),(),(),(),(),(s)->(),(),()")
+def _magnetometer_loop(bx, by, bz, nx, ny, nz, terms, x, y, z):
+    x[0], y[0], z[0] = magnetometer_errors(bx, by, bz, nx, ny, nz, sensor_tuple(terms))
 
 
 @dataclass(frozen=True)
@@ -345,20 +390,6 @@ def inclinometer_reading(sensor: Inclinometer, roll: ArrayLike, pitch: ArrayLike
     tuple of two arrays
         Measured roll and pitch, rad.
     """
-    shape = small_shape(roll, pitch, *motion.values())
-    if shape is not None:
-        # A small batch (or one ship): element by element on Python floats (see compass._fastpath),
-        # the noise drawn in the same single call as for a large batch.
-        n = size(shape)
-        names = list(motion)
-        cols = [columns(v, shape, n) for v in (roll, pitch, *motion.values())]
-        if all(c is not None for c in cols):
-            w = rng.normal(0.0, 1.0, (2, *shape)).reshape(2, n).tolist() if sensor.is_random else None
-            out = [inclinometer_model(sensor, cols[0][i], cols[1][i],
-                                     None if w is None else (w[0][i], w[1][i]),
-                                     {k: cols[2 + j][i] for j, k in enumerate(names)}) for i in range(n)]
-            m_roll, m_pitch = np.array([o[0] for o in out]), np.array([o[1] for o in out])
-            return (m_roll.reshape(shape), m_pitch.reshape(shape)) if shape else (m_roll[0], m_pitch[0])
     w = None
     if sensor.is_random:
         w = rng.normal(0.0, 1.0, (2, *np.broadcast_shapes(*(np.shape(v) for v in (roll, pitch,
@@ -371,10 +402,39 @@ def inclinometer_model(sensor: Inclinometer, roll, pitch, w, motion) -> tuple:
     None for the noise-free reading); ``motion`` a dict of :func:`accelerometer_attitude`'s keywords."""
     if sensor.lever_arm is not None:
         roll, pitch = accelerometer_attitude(roll, pitch, sensor.lever_arm, gravity=sensor.gravity, **motion)
-    if sensor.roll_bias:
-        roll = roll + sensor.roll_bias
-    if sensor.pitch_bias:
-        pitch = pitch + sensor.pitch_bias
-    if w is not None:
-        roll, pitch = roll + sensor.roll_noise * w[0], pitch + sensor.pitch_noise * w[1]
+    w_roll, w_pitch = (0.0, 0.0) if w is None else w
+    return inclinometer_errors(roll, pitch, sensor.roll_bias, sensor.pitch_bias, sensor.roll_noise,
+                               sensor.pitch_noise, w_roll, w_pitch, w is not None)
+
+
+@formula
+def inclinometer_errors(roll: float, pitch: float, roll_bias: float, pitch_bias: float, roll_noise: float,
+                        pitch_noise: float, w_roll: float, w_pitch: float, noisy: bool) -> tuple:
+    """Measured roll and pitch, rad: the angles plus their biases, plus sigma w when ``noisy``.
+
+    Parameters
+    ----------
+    roll, pitch : float
+        The angles the sensor senses (the true ones, or an accelerometer's), rad.
+    roll_bias, pitch_bias : float
+        Constant errors, rad (a zero bias is not added: the angle keeps its bits, -0.0 included).
+    roll_noise, pitch_noise : float
+        Standard deviations of the noise, rad.
+    w_roll, w_pitch : float
+        Standard normal numbers.
+    noisy : bool
+        Whether the noise is added.
+
+    Returns
+    -------
+    tuple of two floats
+        The measured roll and pitch, rad. (Only arithmetic and branches on the parameters: arrays
+        pass through elementwise as well.)
+    """
+    if roll_bias != 0.0:
+        roll = roll + roll_bias
+    if pitch_bias != 0.0:
+        pitch = pitch + pitch_bias
+    if noisy:
+        roll, pitch = roll + roll_noise * w_roll, pitch + pitch_noise * w_pitch
     return roll, pitch

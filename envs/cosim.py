@@ -66,11 +66,12 @@ from numpy.typing import NDArray
 
 import plant
 from compass.frames import wrap_angle
+from compass.heading import MODE_NUMBERS
 from compass.readings import upright_level
 from compass.sensors import inclinometer_model
 from plant.dynamics import nonlinear_coefficients
 
-from . import kernel, streams, threads
+from . import kernel, reward, streams, threads
 from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
 from .episode_sea import EpisodeSeas
 
@@ -478,7 +479,6 @@ def _parameters(c: CourseKeepingConfig) -> tuple[kernel.Sensing, kernel.Switches
     if c.heading_mode == "calibrated":
         inverse = c.calibration.inverse_terms
         calibration[:] = (*inverse[0], *inverse[1])
-    h = c.dt / 210.0
     gear = c.ship.gear
     rate_bound = math.pi / c.dt  # the largest rate a wrapped heading difference shows
     # Clipped in float64 to the float32 bounds, then rounded: the same as rounding, then clipping
@@ -495,11 +495,11 @@ def _parameters(c: CourseKeepingConfig) -> tuple[kernel.Sensing, kernel.Switches
         pitch_noise=float(pitch_noise), upright=_floats(upright),
         gyro_bias=float(c.gyro.bias), gyro_noise=float(c.gyro.noise), calibration=_floats(calibration),
         dt=float(c.dt), weight=float(c.weight),
-        hermite=_floats([22.0 * h, 13.0 * h, 2.0 * h * c.dt, 3.0 * h * c.dt]),
+        hermite=_floats(reward.hermite_coefficients(c.dt)),
         low=_floats(-high), high=_floats(high),
     )
     flag = kernel.Switches(
-        mode=_MODE_NUMBERS[c.heading_mode],
+        mode=MODE_NUMBERS[c.heading_mode],
         poisson=bool(not c.magnetism.is_none or c.randomise.randomises_deviation),
         mag_matrix=mag.matrix_terms is not None, mag_bias=mag.bias_terms is not None,
         inclinometer=incl is not None,
@@ -519,8 +519,6 @@ def _floats(values) -> tuple[float, ...]:
     return tuple(np.asarray(values, dtype=np.float64).ravel().tolist())
 
 
-_MODE_NUMBERS = {"gimballed": kernel.GIMBALLED, "strapdown": kernel.STRAPDOWN,
-                 "tilt-compensated": kernel.TILT_COMPENSATED, "calibrated": kernel.CALIBRATED}
 
 
 def _drawn_sea(rand: Randomisation, v: NDArray[np.float64]) -> dict[str, float]:

@@ -67,12 +67,15 @@ from numba.core import types as numba_types
 from numba.experimental import structref
 from numpy.typing import NDArray
 
-from compass.frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz
-from compass.magnetism import poisson_xyz, remove_magnetism_xyz
+from compass import compiled
+from compass.frames import wrap
+from compass.heading import CALIBRATED, TILT_COMPENSATED
+from compass.readings import three_headings
+from compass.sensors import inclinometer_errors
 from plant import ShipState, seaway
 from plant.dynamics import SUBSTEP_INPUTS, lagged_rudder_end
 
-from . import compilation, streams
+from . import compilation, reward, streams
 from .config import NOISE_CHANNELS
 
 # error_model numpy: a float division by zero gives inf or nan (as numpy) instead of a Python check.
@@ -80,23 +83,16 @@ _jit = compilation.njit(nogil=True, error_model="numpy")
 # The per-ship functions are inlined into the loops (numba's own inlining: a call would copy the
 # parameter tuples for every ship).
 _inline = compilation.njit(nogil=True, error_model="numpy", inline="always")
-_ned_to_body = _inline(ned_to_body_xyz)
-_body_to_level_xy = _inline(body_to_level_xy)
-_body_to_level_xyz = _inline(body_to_level_xyz)
-_poisson = _inline(poisson_xyz)
-_remove = _inline(remove_magnetism_xyz)
+_wrap = compiled.jit(wrap, _inline)
+_three_headings = compiled.jit(three_headings, _inline)
+_inclinometer = compiled.jit(inclinometer_errors, _inline)
+_step_cost = _inline(reward.step_cost)
 _norrbin = _inline(seaway.norrbin_acceleration)
 _roll_quadratic = _inline(seaway.roll_quadratic_acceleration)
 _lagged_end = _inline(lagged_rudder_end)
 _reading_normals = streams.reading_normals
 _ONE = np.uint64(1)
 
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
-_INV_TWO_PI = 1.0 / _TWO_PI
-
-# Heading modes by number (compass.MODES order is not relied on: the names are mapped in cosim).
-GIMBALLED, STRAPDOWN, TILT_COMPENSATED, CALIBRATED = 0, 1, 2, 3
 
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 # _row takes the substep's inputs by name in this order
@@ -146,7 +142,7 @@ class Sensing(NamedTuple):
 class Switches(NamedTuple):
     """Which parts of the compass chain a configuration has."""
 
-    mode: int  # GIMBALLED .. CALIBRATED
+    mode: int  # compass.heading.MODE_NUMBERS
     poisson: bool  # ship magnetism present
     mag_matrix: bool
     mag_bias: bool
@@ -264,53 +260,6 @@ structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
 
 @_inline
-def wrap(a: float) -> float:
-    """compass.frames.wrap_angle on one float: a - 2 pi floor((a + pi) / (2 pi)), moved into [-pi, pi)."""
-    w = a - _TWO_PI * np.floor((a + _PI) * _INV_TWO_PI)
-    if w < -_PI:
-        w += _TWO_PI
-    if w >= _PI:
-        w -= _TWO_PI
-    return w
-
-
-@_inline
-def _magnetometer(bx, by, bz, nx, ny, nz, p, f):
-    """compass.sensors.magnetometer_apply: Q(sat(M b + bias + noise)), T."""
-    if f.mag_matrix:
-        m = p.mag_matrix
-        bx, by, bz = (m[0] * bx + m[1] * by + m[2] * bz,
-                      m[3] * bx + m[4] * by + m[5] * bz,
-                      m[6] * bx + m[7] * by + m[8] * bz)
-    if f.mag_bias:
-        bx, by, bz = bx + p.mag_bias[0], by + p.mag_bias[1], bz + p.mag_bias[2]
-    bx, by, bz = bx + nx, by + ny, bz + nz
-    lim = p.mag_limit
-    bx = lim if bx > lim else (-lim if bx < -lim else bx)
-    by = lim if by > lim else (-lim if by < -lim else by)
-    bz = lim if bz > lim else (-lim if bz < -lim else bz)
-    q = p.mag_resolution
-    if q > 0.0:  # round half to even, as Python's round and np.round
-        bx, by, bz = np.rint(bx / q) * q, np.rint(by / q) * q, np.rint(bz / q) * q
-    return bx, by, bz
-
-
-@_inline
-def _levelled(bx, by, bz, nx, ny, nz, level, cr, sr, cp, sp, p, f):
-    """compass.heading.levelled_reading: the magnetometer, then (Xh, Yh) of the mode."""
-    mx, my, mz = _magnetometer(bx, by, bz, nx, ny, nz, p, f)
-    mode = f.mode
-    if mode == TILT_COMPENSATED or mode == CALIBRATED:
-        if mode == CALIBRATED:
-            k = p.calibration
-            inverse = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8])
-            mx, my, mz = _remove(mx, my, mz, inverse, (k[9], k[10], k[11]))
-        if level:
-            mx, my = _body_to_level_xy(mx, my, mz, cr, sr, cp, sp)
-    return mx, my
-
-
-@_inline
 def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, stepping, p, f, obs, info,
                memory, i, j):
     """Compass, rate, cost, observation and info of one ship (numbers and tuples in, results written out).
@@ -345,74 +294,37 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
         if f.incl_given:
             m_roll, m_pitch, l_roll, l_pitch = given
         else:
-            if p.roll_bias != 0.0:
-                m_roll = m_roll + p.roll_bias
-            if p.pitch_bias != 0.0:
-                m_pitch = m_pitch + p.pitch_bias
-            l_roll, l_pitch = m_roll, m_pitch
-            if f.incl_noise:
-                m_roll, m_pitch = m_roll + p.roll_noise * z[3], m_pitch + p.pitch_noise * z[4]
-    cpsi, spsi = math.cos(psi), math.sin(psi)
-    cphi, sphi = math.cos(roll), math.sin(roll)
-    cth, sth = math.cos(pitch), math.sin(pitch)
-    levelled = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED)
-    m_cr, m_sr, m_cp, m_sp = cphi, sphi, cth, sth
-    l_cr, l_sr, l_cp, l_sp = cphi, sphi, cth, sth
-    up_level = False
-    u_cr, u_sr, u_cp, u_sp = 1.0, 0.0, 1.0, 0.0
-    if levelled:
-        m_cr, m_sr, m_cp, m_sp = math.cos(m_roll), math.sin(m_roll), math.cos(m_pitch), math.sin(m_pitch)
-        if f.biased:
-            l_cr, l_sr = math.cos(l_roll), math.sin(l_roll)
-            l_cp, l_sp = math.cos(l_pitch), math.sin(l_pitch)
-            up_level = True
-            u_cr, u_sr, u_cp, u_sp = p.upright[0], p.upright[1], p.upright[2], p.upright[3]
-    # compass.heading.sensor_field, heeled and upright.
-    north, east, down = p.north, p.east, p.down
-    hx, hy, hz = _ned_to_body(north, east, down, cpsi, spsi, cphi, sphi, cth, sth)
-    ux, uy, uz = cpsi * north + spsi * east, cpsi * east - spsi * north, down
-    if f.poisson:
-        pm = (poisson[0], poisson[1], poisson[2], poisson[3], poisson[4], poisson[5], poisson[6], poisson[7],
-              poisson[8])
-        pp = (poisson[9], poisson[10], poisson[11])
-        hx, hy, hz = _poisson(hx, hy, hz, pm, pp)
-        ux, uy, uz = _poisson(ux, uy, uz, pm, pp)
-    if mode == GIMBALLED:
-        hx, hy, hz = _body_to_level_xyz(hx, hy, hz, cphi, sphi, cth, sth)
-    # The three readings: measured (with noise), noise-free, upright (0 + sigma z: as Generator.normal).
+            rb, pb, rn, pn = p.roll_bias, p.pitch_bias, p.roll_noise, p.pitch_noise
+            l_roll, l_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, 0.0, 0.0, False)
+            m_roll, m_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, z[3], z[4], f.incl_noise)
+    # The three readings (compass.readings.three_headings): measured, noise-free, upright; the
+    # magnetometer's noise 0 + sigma z, as Generator.normal.
     nx = ny = nz = 0.0
     if p.mag_noise > 0.0:
         s = p.mag_noise
         nx, ny, nz = 0.0 + s * z[0], 0.0 + s * z[1], 0.0 + s * z[2]
-    mx, my = _levelled(hx, hy, hz, nx, ny, nz, True, m_cr, m_sr, m_cp, m_sp, p, f)
-    fx, fy = _levelled(hx, hy, hz, 0.0, 0.0, 0.0, True, l_cr, l_sr, l_cp, l_sp, p, f)
-    vx, vy = _levelled(ux, uy, uz, 0.0, 0.0, 0.0, up_level, u_cr, u_sr, u_cp, u_sp, p, f)
-    measured, noise_free, upright = -math.atan2(my, mx), -math.atan2(fy, fx), -math.atan2(vy, vx)
+    sensor = (p.mag_matrix, f.mag_matrix, p.mag_bias, f.mag_bias, p.mag_limit, p.mag_resolution)
+    levelled = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED)
+    measured, noise_free, upright, mx, my = _three_headings(
+        p.north, p.east, p.down, psi, roll, pitch, m_roll, m_pitch, l_roll, l_pitch, nx, ny, nz, poisson,
+        f.poisson, sensor, mode, p.calibration, levelled, f.biased, p.upright)
     # Angles (envs.cosim): the compass heading referenced to true north by the declination, errors.
     decl = p.declination
     zc = measured + decl
-    heading = wrap(zc)
-    compass_error = wrap(zc - ref)
-    err = wrap(psi - ref)
+    heading = _wrap(zc)
+    compass_error = _wrap(zc - ref)
+    err = _wrap(psi - ref)
     dt = p.dt
     if f.compass_rate:
-        rate = wrap(zc - last[4]) / dt if stepping else 0.0
+        rate = _wrap(zc - last[4]) / dt if stepping else 0.0
     elif f.gyro_noise:
         rate = r + p.gyro_bias + p.gyro_noise * z[5]
     else:
         rate = r + p.gyro_bias
     cost_e = cost_d = 0.0
-    if stepping:
-        e0, r0, d0 = last[0], last[2], last[3]
-        e1 = e0 + (psi - last[1])  # continued without a wrap (psi is continuous)
-        h22, h13, k2, k3 = p.hermite[0], p.hermite[1], p.hermite[2], p.hermite[3]
-        cost_e = dt * (e0 * ((13.0 / 35.0) * e0 + (9.0 / 35.0) * e1 + (h22 * r0 - h13 * r))
-                       + e1 * ((13.0 / 35.0) * e1 + (h13 * r0 - h22 * r))
-                       + (r0 * (k2 * r0 - k3 * r) + k2 * (r * r)))
-        if f.rudder_jumps:
-            cost_d = (p.weight * dt) * (delta * delta)
-        else:
-            cost_d = (p.weight * dt / 3.0) * (d0 * d0 + d0 * delta + delta * delta)
+    if stepping:  # the error continued without a wrap (psi is continuous)
+        cost_e, cost_d = _step_cost(last[0], last[0] + (psi - last[1]), last[2], r, last[3], delta, dt,
+                                    p.weight, p.hermite, f.rudder_jumps)
     # sin and cos of the compass heading -atan2(my, mx) + D, from the components.
     horizontal = math.hypot(mx, my)
     if horizontal > 0.0:
@@ -427,11 +339,11 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
     obs[j, 3] = _clip(s0 * cd + c0 * sd, lo[3], hi[3])
     obs[j, 4] = _clip(c0 * cd - s0 * sd, lo[4], hi[4])
     obs[j, 5] = _clip(m_roll, lo[5], hi[5])
-    info.time[j], info.true_heading[j], info.ordered_course[j] = time, wrap(psi), ref
+    info.time[j], info.true_heading[j], info.ordered_course[j] = time, _wrap(psi), ref
     info.true_error[j] = err
     info.compass_heading[j], info.compass_error[j] = heading, compass_error
-    info.deviation[j] = wrap((psi - decl) - upright)
-    info.heeling_error[j] = wrap(noise_free - upright)
+    info.deviation[j] = _wrap((psi - decl) - upright)
+    info.heeling_error[j] = _wrap(noise_free - upright)
     info.roll[j], info.pitch[j], info.rudder[j] = roll, pitch, delta
     info.cost_error[j], info.cost_rudder[j], info.reward[j] = cost_e, cost_d, -(cost_e + cost_d)
     memory.error[i], memory.heading_true[i], memory.rate[i] = err, psi, r

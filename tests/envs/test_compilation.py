@@ -10,6 +10,7 @@ possible the cases are skipped.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import stat
@@ -26,7 +27,7 @@ PACKAGES = ("plant", "compass", "envs", "autopilot")
 DROP = "-dac_override,-dac_read_search,-fowner"
 
 # The child: import envs (and autopilot, when its first argument says so), compile and call one of the
-# kernel's cached functions (the rotation compiled from compass.frames: small, so that the test compiles
+# kernel's cached functions (the angle wrap compiled from compass.frames: small, so that the test compiles
 # in a second or two, not the whole step; every cached function of the kernel is decorated by the same
 # envs.compilation.njit, whose decision is made per source file before anything compiles), and report the
 # warnings, the cache decisions and numba's cache statistics.
@@ -41,8 +42,8 @@ with warnings.catch_warnings(record=True) as caught:
     if what == "autopilot":  # (matplotlib, which autopilot loads, itself needs a writable directory)
         import autopilot
     from envs import compilation, kernel
-    x, y, z = kernel._ned_to_body(20e-6, 1e-6, 45e-6, 0.6, 0.8, 1.0, 0.0, 1.0, 0.0)
-stats = kernel._ned_to_body.stats
+    x, y, z = kernel._wrap(7.0), kernel._wrap(-4.0), kernel._wrap(0.5)
+stats = kernel._wrap.stats
 print(json.dumps({
     "file": envs.__file__,
     "warnings": [[w.category.__name__, str(w.message)] for w in caught
@@ -51,7 +52,7 @@ print(json.dumps({
     "hits": stats.cache_hits and sum(stats.cache_hits.values()),
     "misses": stats.cache_misses and sum(stats.cache_misses.values()),
     "xyz": [x, y, z],
-    "cache": type(kernel._ned_to_body._cache).__name__,
+    "cache": type(kernel._wrap._cache).__name__,
 }))
 """
 
@@ -129,9 +130,9 @@ def test_readonly_install_falls_back_to_a_temporary_cache(readonly_install):
     assert first["status"][str(site / "compass" / "frames.py")] == str(fallback)
     assert first["cache"] == "FunctionCache" and first["misses"] == 1 and not first["hits"]
     assert any(fallback.rglob("*.nbi")) and any(fallback.rglob("*.nbc"))  # the cache was written there
-    # The result is the rotation's (psi with cos 0.6, sin 0.8, level): x = cN + sE, y = cE - sN, z = D.
-    expected = [0.6 * 20e-6 + 0.8 * 1e-6, 0.6 * 1e-6 - 0.8 * 20e-6, 45e-6]
-    assert first["xyz"] == pytest.approx(expected, rel=1e-15)
+    # The results are the wraps' (7 - 2 pi, -4 + 2 pi, 0.5).
+    expected = [7.0 - 2.0 * math.pi, -4.0 + 2.0 * math.pi, 0.5]
+    assert first["xyz"] == pytest.approx(expected, rel=1e-15, abs=0.0)
     # A second process loads the machine code from the fallback instead of compiling (autopilot, whose
     # import the first process showed to work, left out).
     second = run(tmp_ok, autopilot=False)
