@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from rotations import r_level, r_nb, to_body, to_level
 
 import compass
 from compass import (
@@ -13,7 +14,6 @@ from compass import (
     Inclinometer,
     Magnetometer,
     ShipMagnetism,
-    body_to_level,
     body_to_level_xyz,
     compass_heading,
     heading_calibrated,
@@ -49,7 +49,7 @@ def test_strapdown_shows_the_pure_tilt_error():
     psi, roll, pitch = GRID
     dev = make("strapdown").deviation(psi, roll, pitch)
     # Expected: the heading of the body-axis horizontal components of the earth's field alone.
-    b = ned_to_body(FIELD.ned, psi, roll, pitch)
+    b = to_body(FIELD.ned, psi, roll, pitch)
     expected = wrap_angle(psi - FIELD.declination + np.arctan2(b[..., 1], b[..., 0]))
     np.testing.assert_allclose(wrap_angle(dev - expected), 0.0, atol=1e-14)
     level = (roll == 0) & (pitch == 0)
@@ -83,11 +83,11 @@ def test_gimballed_equals_tilt_compensated_with_perfect_inclinometer(s, p):
 @given(st.lists(st.floats(-0.2, 0.2), min_size=9, max_size=9),
        st.lists(st.floats(-10e-6, 10e-6), min_size=3, max_size=3))
 def test_pipeline_equals_vector_simulation(s, p):
-    """The component hot path against docs/theory/heading.md written with stacked vectors and matrices."""
+    """The compiled chain against docs/theory/heading.md written with stacked vectors and matrices."""
     mag = ShipMagnetism(np.reshape(s, (3, 3)), p)
     psi, roll, pitch = GRID
-    b_total = ned_to_body(FIELD.ned, psi, roll, pitch) @ (np.eye(3) + mag.soft).T + mag.hard
-    level = body_to_level(b_total, roll, pitch)
+    b_total = to_body(FIELD.ned, psi, roll, pitch) @ (np.eye(3) + mag.soft).T + mag.hard
+    level = to_level(b_total, roll, pitch)
     expected_tc = np.arctan2(-level[..., 1], level[..., 0])
     expected_sd = np.arctan2(-b_total[..., 1], b_total[..., 0])
     for mode, expected in (("tilt-compensated", expected_tc), ("gimballed", expected_tc),
@@ -121,8 +121,8 @@ class _Block:
         return loc + scale * self.z
 
 
-def test_small_batches_and_one_ship_equal_a_large_batch_bit_for_bit():
-    """The small-batch path (Python floats, numpy's trigonometry) gives the numbers of the numpy path."""
+def test_a_ship_reads_the_same_bits_alone_in_small_batches_and_in_a_large_one():
+    """Each attitude's heading is the compiled formula of its own numbers: the batch does not matter."""
     mag = ShipMagnetism.from_parameters(a=0.02, b=-0.01, c=0.03, d=0.015, e=-0.02, f=0.01, g=0.02, h=-0.01,
                                         k=0.05, P=1e-6, Q=-2e-6, R=3e-6)
     psi, roll, pitch = (g.ravel()[::7] for g in GRID)  # 155 attitudes: the numpy path
@@ -133,7 +133,7 @@ def test_small_batches_and_one_ship_equal_a_large_batch_bit_for_bit():
     for mode in MODES:
         batch = compass_heading(FIELD, mag, sensor, mode, psi, roll, pitch, _Block(z), roll + 0.01, pitch,
                                 calibration=mag)
-        for k in (1, 3, 8):  # the small path, batches of k
+        for k in (1, 3, 8):  # batches of k
             parts = [compass_heading(FIELD, mag, sensor, mode, psi[i:i + k], roll[i:i + k], pitch[i:i + k],
                                      _Block(z[:, i:i + k]), roll[i:i + k] + 0.01, pitch[i:i + k],
                                      calibration=mag) for i in range(0, n - k + 1, k)]
@@ -213,13 +213,13 @@ def test_bad_compass_arguments():
 
 
 def test_one_ship_noise_path_against_vector_simulation():
-    """The one-ship fast path draws (3,) normals and adds them where the batched path does."""
+    """One ship draws (3,) normals and adds them where a batch does."""
     mag = ShipMagnetism.from_parameters(a=0.02, b=-0.01, c=0.03, k=0.05, P=1e-6, Q=-2e-6, R=3e-6)
     sensor = Magnetometer(noise=0.3e-6, bias=(1e-7, -2e-7, 3e-7), matrix=np.eye(3) + 0.01)
     psi, roll, pitch = 0.7, 0.1, -0.03
-    b = ned_to_body(FIELD.ned, psi, roll, pitch) @ (np.eye(3) + mag.soft).T + mag.hard
+    b = r_nb(psi, roll, pitch).T @ FIELD.ned @ (np.eye(3) + mag.soft).T + mag.hard
     m = sensor.matrix @ b + sensor.bias + np.random.default_rng(9).normal(0.0, 0.3e-6, 3)
-    level = body_to_level(m, roll, pitch)
+    level = r_level(roll, pitch) @ m
     expected = np.arctan2(-level[1], level[0])
     for args in ((psi, roll, pitch), (np.array([psi]), np.array([roll]), np.array([pitch]))):
         got = compass_heading(FIELD, mag, sensor, "tilt-compensated", *args, np.random.default_rng(9))
@@ -237,11 +237,11 @@ def test_per_mode_functions_compose_to_the_pipeline():
     mag = ShipMagnetism.from_parameters(a=0.05, b=0.02, c=-0.03, d=-0.01, e=0.01, f=0.04, g=0.01, h=0.02,
                                         k=-0.05, P=2e-6, Q=1e-6, R=-3e-6)
     psi, roll, pitch = GRID
-    b = ned_to_body(FIELD.ned, psi, roll, pitch) @ (np.eye(3) + mag.soft).T + mag.hard
-    level = body_to_level(b, roll, pitch)
+    b = to_body(FIELD.ned, psi, roll, pitch) @ (np.eye(3) + mag.soft).T + mag.hard
+    level = to_level(b, roll, pitch)
     np.testing.assert_allclose(np.stack(body_to_level_xyz(*np.moveaxis(b, -1, 0), np.cos(roll), np.sin(roll),
                                                           np.cos(pitch), np.sin(pitch)), -1), level,
-                               rtol=0, atol=1e-20)
+                               rtol=0, atol=3e-20)  # a few ulp of 50 uT: two ways of rounding
     m_roll, m_pitch = roll + 0.01, pitch - 0.02
     cases = {
         "gimballed": heading_gimballed(*np.moveaxis(level, -1, 0)),

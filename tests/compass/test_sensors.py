@@ -4,8 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from compass import Inclinometer, Magnetometer, accelerometer_attitude, inclinometer_reading, magnetometer_xyz
+from compass.sensors import magnetometer_errors, sensor_tuple
 
 
 def test_perfect_and_default_magnetometer():
@@ -27,6 +30,25 @@ def test_error_model_order_and_values():
     np.testing.assert_allclose(one, expected[1], rtol=0, atol=1e-20)
     assert sensor.matrix_terms is not None and Magnetometer().matrix_terms is None
     assert Magnetometer().bias_terms is None
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(-2e-4, 2e-4), min_size=3, max_size=3), st.floats(1e-6, 1e-4),
+       st.sampled_from([0.0, 1e-9, 3e-8, 1e-6]))
+def test_range_and_resolution_closed_forms(b, limit, step):
+    """sat: the axis is limit * sign(b) beyond the range, itself inside; Q: the nearest multiple of the
+    step, halves to even (numpy's round), so the error is at most half a step."""
+    sensor = Magnetometer(limit=limit, resolution=step)
+    got = sensor.measure(np.array(b))
+    clipped = np.clip(b, -limit, limit)
+    want = clipped if step == 0.0 else np.round(clipped / step) * step
+    np.testing.assert_array_equal(got, want)
+    for g, c, v in zip(got, clipped, b, strict=True):
+        assert abs(g - c) <= 0.5 * step * (1 + 1e-12)
+        if abs(v) >= limit and step == 0.0:
+            assert g == math.copysign(limit, v)
+    # Each element is the formula of one field called in plain Python, bit for bit.
+    assert tuple(got) == magnetometer_errors(*b, 0.0, 0.0, 0.0, sensor_tuple(sensor.terms))
 
 
 def test_noise_statistics_and_reproducibility():

@@ -2,8 +2,9 @@
 
 One step of envs.cosim.CoSim from a random state must give: plant.step's state in the same waves
 (plant.wave_response, exact over the step); compass.readings.compass_readings's three headings at the new
-state with the noise numpy's Generator draws; the angles, rate, cost, observation and info of the
-formulas in envs.cosim's docstring. The parallel build must equal the serial one bit for bit.
+state with the step's normals (those of the ships' streams), bit for bit (both run compass's compiled
+formulas); the angles, rate, cost, observation and info of the formulas in envs.cosim's docstring.
+The parallel build must equal the serial one bit for bit.
 """
 
 import contextlib
@@ -138,7 +139,9 @@ def test_one_step_equals_the_numpy_composition(name):
 
     # the compass at the new state, with the numbers of the ships' streams (numpy's Philox)
     s = sim.ship
-    z = np.array([reading_normals(100 + i, 0, int(readings[i])) for i in range(n)])
+    z = np.array(sim._noise[:n])  # the step's normals: the streams' (libm's log and cos: to the last bit)
+    want_z = np.array([reading_normals(100 + i, 0, int(readings[i])) for i in range(n)])
+    np.testing.assert_allclose(z, want_z, rtol=1e-15, atol=1e-16)
     np.testing.assert_array_equal(sim._readings, readings + 1)
     magnetism = _Magnetism(sim._poisson) if cfg.randomise.randomises_deviation else cfg.magnetism
     motion = {}
@@ -169,8 +172,13 @@ def test_one_step_equals_the_numpy_composition(name):
         "pitch": s.pitch, "rudder": s.rudder, "cost_error": cost_e, "cost_rudder": cost_d,
     }
     for key in INFO_KEYS:
-        tol = 1e-12 * np.abs(want[key]).max() if key.startswith("cost") else 1e-12
-        np.testing.assert_allclose(out.info[key], want[key], rtol=0, atol=tol, err_msg=key)
+        if key.startswith("cost"):  # the Hermite rule against Gauss-Legendre: rounding only
+            np.testing.assert_allclose(out.info[key], want[key], rtol=0, atol=1e-12 * np.abs(want[key]).max(),
+                                       err_msg=key)
+        elif key in ("time", "true_heading", "ordered_course", "true_error", "roll", "pitch", "rudder"):
+            np.testing.assert_allclose(out.info[key], want[key], rtol=0, atol=1e-12, err_msg=key)  # the plant
+        else:  # the compass: the same compiled formulas (compass.readings.three_headings, the wrap)
+            np.testing.assert_array_equal(out.info[key], want[key], err_msg=key)
     np.testing.assert_array_equal(out.reward, -(out.info["cost_error"] + out.info["cost_rudder"]))
     values = [wrap_angle(zc - ref), rate, s.rudder, np.sin(heading), np.cos(heading), rd.roll]
     obs = np.clip(np.array(values).T, sim.obs_low, sim.obs_high)
