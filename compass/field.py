@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._checks import real_scalar
-from .frames import ned_to_body_xyz
+from .frames import ned_to_body
 
 #: The pygeomag coefficient file of the World Magnetic Model 2025 (relative to pygeomag's package).
 WMM2025_COEFFICIENTS_FILE = "wmm/WMM_2025.COF"
@@ -207,11 +207,11 @@ class EarthField:
 
     def body(self, psi: ArrayLike, roll: ArrayLike, pitch: ArrayLike) -> NDArray[np.float64]:
         """The field in body axes, b = R_nb^T m_n, for attitudes psi, roll, pitch (rad), shape (..., 3)."""
-        return np.stack(np.broadcast_arrays(*body_field_xyz(self, psi, roll, pitch)), axis=-1)
+        return ned_to_body(self.ned, psi, roll, pitch)
 
 
 def body_field_xyz(field: EarthField, psi: ArrayLike, roll: ArrayLike, pitch: ArrayLike) -> tuple:
-    """The earth's field in body axes, component form (the hot path of the compass pipeline).
+    """The earth's field in body axes, component form (:meth:`EarthField.body`'s components).
 
     Parameters
     ----------
@@ -225,8 +225,8 @@ def body_field_xyz(field: EarthField, psi: ArrayLike, roll: ArrayLike, pitch: Ar
     tuple of three arrays
         (bx, by, bz) in T: R_nb^T m_n with R_nb = Rz(psi) Ry(pitch) Rx(roll).
     """
-    return ned_to_body_xyz(field.north, field.east, field.vertical, np.cos(psi), np.sin(psi),
-                           np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch))
+    b = ned_to_body(field.ned, psi, roll, pitch)
+    return b[..., 0], b[..., 1], b[..., 2]
 
 
 def decimal_year(date: _dt.date | float) -> float:

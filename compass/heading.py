@@ -1,13 +1,13 @@
 """From the ship's attitude to the compass heading: the electronic compass and its heading modes.
 
-The chain (all pure batched functions; the theory pages 'The earth's magnetic field',
-'Ship magnetism: Poisson's equations' and 'From field to compass heading', docs/theory/earth-field.md,
-docs/theory/poisson.md and docs/theory/heading.md):
+The chain (the theory pages 'The earth's magnetic field', 'Ship magnetism: Poisson's equations' and
+'From field to compass heading', docs/theory/earth-field.md, docs/theory/poisson.md and
+docs/theory/heading.md):
 
-1. the earth's field in body axes, b = R_nb^T m_n (:func:`compass.field.body_field_xyz`);
-2. the ship's magnetism, b' = (I + S) b + p (:func:`compass.magnetism.poisson_xyz`);
-3. the magnetometer's reading m of b' in its own axes (:func:`compass.sensors.magnetometer_xyz`);
-4. the heading from the reading, by mode:
+1. the earth's field in body axes, b = R_nb^T m_n, and the ship's magnetism, b' = (I + S) b + p, in
+   the sensor's axes (:func:`sensor_field`);
+2. the magnetometer's reading m of b' (:func:`compass.sensors.magnetometer_errors`) and the
+   horizontal components of the mode (:func:`levelled_xy`):
 
    - ``"gimballed"``: the sensor sits on a level platform, so it reads b' rotated into the level
      frame with the TRUE roll and pitch; zeta_c = atan2(-m_y, m_x). A magnetic card behaves alike.
@@ -17,12 +17,15 @@ docs/theory/poisson.md and docs/theory/heading.md):
      an inclinometer: Xh = m_x cos(theta) + (m_y sin(phi) + m_z cos(phi)) sin(theta),
      Yh = m_y cos(phi) - m_z sin(phi), zeta_c = atan2(-Yh, Xh).
    - ``"calibrated"``: an estimated ship magnetism is removed first,
-     b = (I + S_est)^-1 (m - p_est), then tilt-compensated.
+     b = (I + S_est)^-1 (m - p_est), then tilt-compensated;
 
-The compass heading is MAGNETIC: measured from magnetic north (zeta_c). Deviation is
-magnetic minus compass heading, zeta - zeta_c with zeta = psi - D (D the declination, east +); the
-true heading the compass indicates is zeta_c + D (:meth:`ElectronicCompass.true_heading`).
-Headings are returned in [-pi, pi).
+3. the heading, zeta_c = atan2(-Yh, Xh) (:func:`heading_of`).
+
+Each step is a scalar formula (:mod:`compass.compiled`); :func:`compass_heading` and the per-mode
+functions run them over a batch in compiled loops. The compass heading is MAGNETIC: measured from
+magnetic north (zeta_c). Deviation is magnetic minus compass heading, zeta - zeta_c with
+zeta = psi - D (D the declination, east +); the true heading the compass indicates is zeta_c + D
+(:meth:`ElectronicCompass.true_heading`). Headings are returned in [-pi, pi).
 """
 
 from __future__ import annotations

@@ -10,7 +10,8 @@ From S, p and the earth's field follow the exact deviation coefficients
 lambda, A0..E0, the mean vertical force ratio mu and the heeling-error
 coefficients J (roll) and I (pitch). Sources: the classical theory of the
 marine compass (Poisson 1824, Archibald Smith's coefficients), with the signs of the theory page
-'Frames, angles and signs' (docs/theory/frames.md).
+'Frames, angles and signs' (docs/theory/frames.md). Poisson's equations and their inverse are scalar
+formulas (:mod:`compass.compiled`) whose elementwise arithmetic takes arrays as well.
 """
 
 from __future__ import annotations
@@ -335,7 +336,7 @@ def _check_usable_card(A: float, B: float, C: float, D: float, E: float) -> None
 
 @formula
 def poisson_xyz(bx: ArrayLike, by: ArrayLike, bz: ArrayLike, m: tuple, p: tuple) -> tuple:
-    """Poisson's equations in component form: b' = m b + p (the hot path of the pipeline).
+    """Poisson's equations in component form: b' = m b + p (a formula: floats, tuples or arrays).
 
     Parameters
     ----------

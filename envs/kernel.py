@@ -16,14 +16,14 @@ What it runs, per ship (the data path of the co-simulation):
   their source);
 - the noise (:func:`_draw_span`): six standard normals from the ship's own counter-based stream
   (envs.streams: Philox4x64 keyed by its seed, counted by episode and reading);
-- the compass (:func:`sense_ship`): the inclinometer (bias and noise; an accelerometer's angles come
-  precomputed by compass.sensors), the earth's field in body axes and Poisson's equations
-  (compass.frames.ned_to_body_xyz, compass.magnetism.poisson_xyz, compiled from their own source),
-  the magnetometer (compass.sensors.magnetometer_apply's matrix, bias, noise, range and resolution),
-  the levelling of the mode, and -atan2(Yh, Xh), for the measured, the noise-free and the upright
-  reading (compass.readings.compass_readings's three); then the wrapped angles, the measured rate,
-  the step's cost (the Hermite integral of e^2 and the rudder's), the clipped observation and the
-  info, written into preallocated arrays.
+- the compass (:func:`sense_ship`): the inclinometer's bias and noise
+  (compass.sensors.inclinometer_errors; an accelerometer's angles come precomputed by
+  compass.sensors), then the measured, the noise-free and the upright heading of
+  compass.readings.three_headings (the earth's field in body axes, Poisson's equations, the
+  magnetometer's errors, the levelling of the mode, the heading: compass's formulas, inlined); then
+  the wrapped angles (compass.frames.wrap), the measured rate, the step's cost (envs.reward.step_cost:
+  the Hermite integral of e^2 and the rudder's), the clipped observation and the info, written into
+  preallocated arrays.
 
 Named structures. The compiled code works on NamedTuples (numba compiles attribute access on them
 to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
@@ -39,12 +39,11 @@ step advances the state in place (each ship's state is read whole before it is w
 
 What is written twice, and why. The exact linear step is plant's substep matrix applied by its
 nonzero entries (plant.step multiplies it with BLAS over a batch); the wave sum, the predictor and
-the corrector restate the loop of plant.dynamics._advance_group on numbers; the magnetometer's
-errors (compass.sensors), the inclinometer's bias and noise, the gear's clips, the angle wrap and the
-Hermite cost restate numpy code that cannot be compiled as it stands. tests/envs/test_kernel.py pins
+the corrector restate the loop of plant.dynamics._advance_group on numbers; the gear's clips restate
+numpy code that cannot be compiled as it stands. tests/envs/test_kernel.py pins
 each to its numpy original on random states. Everything that is physics proper (the transition
-matrices, the wave gains, the nonlinear accelerations, the lagged gear, the rotations, Poisson's
-equations) is plant's and compass's own code.
+matrices, the wave gains, the nonlinear accelerations, the lagged gear, the whole compass) is plant's
+and compass's own code.
 
 The loops run over spans of ships; the drivers (:data:`step`, :data:`sense`, ...) cut a batch into
 spans and run them one after the other, or (the ``_parallel`` builds) on numba's threads. The ships
