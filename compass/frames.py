@@ -25,10 +25,19 @@ _INV_TWO_PI = 1.0 / _TWO_PI
 
 @formula
 def wrap(angle: float) -> float:
-    """One angle wrapped to [-pi, pi), rad: a - 2 pi floor((a + pi) / (2 pi)) (nan for inf or nan).
+    """One angle wrapped to [-pi, pi): a - 2 pi floor((a + pi) / (2 pi)).
 
-    The quotient is taken as a product with 1 / (2 pi); where rounding puts the result a hair outside
-    the interval it is moved back by 2 pi. Exact for angles already in [-pi, pi).
+    Parameters
+    ----------
+    angle : float
+        rad.
+
+    Returns
+    -------
+    float
+        The angle shifted by whole turns into [-pi, pi), rad (nan for inf or nan). The quotient is
+        taken as a product with 1 / (2 pi); where rounding puts the result a hair outside the interval
+        it is moved back by 2 pi. Exact for angles already in [-pi, pi).
     """
     if not abs(angle) < math.inf:  # inf or nan (without the invalid operation inf - inf)
         return math.nan
@@ -86,7 +95,20 @@ def ned_to_body(vector_ned: ArrayLike, psi: ArrayLike, phi: ArrayLike, theta: Ar
 
 @formula
 def ned_to_body_at(north: float, east: float, down: float, psi: float, phi: float, theta: float) -> tuple:
-    """One NED vector in body axes for heading, roll and pitch (rad): :func:`ned_to_body_xyz`."""
+    """One NED vector in body axes, v_b = R_nb^T v_n.
+
+    Parameters
+    ----------
+    north, east, down : float
+        The vector in NED (any unit).
+    psi, phi, theta : float
+        Heading, roll and pitch, rad.
+
+    Returns
+    -------
+    tuple of three floats
+        Its body components (:func:`ned_to_body_xyz` of the cosines and sines).
+    """
     return ned_to_body_xyz(north, east, down, math.cos(psi), math.sin(psi), math.cos(phi), math.sin(phi),
                            math.cos(theta), math.sin(theta))
 

@@ -30,6 +30,7 @@ zeta = psi - D (D the declination, east +); the true heading the compass indicat
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -174,27 +175,32 @@ def compass_heading(field: EarthField, magnetism: ShipMagnetism, magnetometer: M
     nx = ny = nz = 0.0
     if magnetometer.noise > 0.0:
         nx, ny, nz = rng.normal(0.0, magnetometer.noise, (3, *shape))
-    flags = _FLAGS[MODE_NUMBERS[mode], int(not magnetism.is_none)]
-    inverse = calibration.inverse_row if mode == "calibrated" else _NO_TERMS
+    flags = switches(MODE_NUMBERS[mode], not magnetism.is_none)
+    inverse = calibration.inverse_row if mode == "calibrated" else NO_TERMS
     return _compass_heading_loop(psi, roll, pitch, roll if measured_roll is None else measured_roll,
                                  pitch if measured_pitch is None else measured_pitch, nx, ny, nz, poisson,
                                  field.ned, magnetometer.terms, inverse, flags)
 
 
-_NO_TERMS = np.zeros(12)
-_NO_TERMS.setflags(write=False)
-_FLAGS = np.zeros((4, 2, 2), dtype=np.int64)
-_FLAGS[..., 0] = np.arange(4)[:, None]
-_FLAGS[:, 1, 1] = 1
-_FLAGS.setflags(write=False)
-"""(mode number, has magnetism) by mode and whether there is magnetism: the loops' switches."""
+NO_TERMS = np.zeros(12)
+"""Twelve zeros (read-only): the terms of no magnetism, or of no calibration."""
+NO_TERMS.setflags(write=False)
+
+
+@functools.lru_cache(maxsize=64)
+def switches(mode: int, has_poisson: bool, levelled: bool = False, biased: bool = False) -> NDArray[np.int64]:
+    """The compiled loops' switches as a read-only int64 array: the mode's number, then 1 or 0 for
+    ship magnetism, levelling by an inclinometer and a biased inclinometer (compass.readings)."""
+    flags = np.array([mode, has_poisson, levelled, biased], dtype=np.int64)
+    flags.setflags(write=False)
+    return flags
 
 
 def poisson_row(magnetism: ShipMagnetism, *shapes: tuple[int, ...]) -> tuple:
     """The (..., 12) Poisson terms of ``magnetism`` for the compiled loops, and the broadcast shape of
     ``shapes`` and the terms' own (per-ship terms are arrays)."""
     if magnetism.is_none:
-        return _NO_TERMS, np.broadcast_shapes(*shapes)
+        return NO_TERMS, np.broadcast_shapes(*shapes)
     if isinstance(magnetism, ShipMagnetism):
         return magnetism.poisson_row, np.broadcast_shapes(*shapes)
     terms = magnetism.poisson_terms[0] + magnetism.poisson_terms[1]
@@ -206,12 +212,26 @@ def poisson_row(magnetism: ShipMagnetism, *shapes: tuple[int, ...]) -> tuple:
 @formula
 def sensor_field(north: float, east: float, down: float, cpsi: float, spsi: float, cphi: float, sphi: float,
                  cth: float, sth: float, poisson: tuple, has_poisson: bool, gimballed: bool) -> tuple:
-    """The field the magnetometer senses, in its axes, T: the first half of the chain.
+    """The field the magnetometer senses, in its axes: the first half of the chain.
 
-    The earth's field (north, east, down, T) in body axes for the attitude's cosines and sines, plus
-    the ship's magnetism (``poisson``: I + S row-major, then P, Q, R; applied when ``has_poisson``),
-    rotated into the level frame with the true roll and pitch when ``gimballed`` (the platform keeps
-    the sensor level).
+    Parameters
+    ----------
+    north, east, down : float
+        The earth's field in NED, T.
+    cpsi, spsi, cphi, sphi, cth, sth : float
+        Cosines and sines of the true heading, roll and pitch.
+    poisson : tuple of 12 floats
+        The ship's magnetism: I + S row-major (dimensionless), then P, Q, R (T).
+    has_poisson : bool
+        Whether to apply it (else the earth's field alone).
+    gimballed : bool
+        The sensor sits on a level platform: the field is rotated into the level frame with the true
+        roll and pitch.
+
+    Returns
+    -------
+    tuple of three floats
+        b' = (I + S) R_nb^T m_n + p in the sensor's axes, T.
     """
     bx, by, bz = ned_to_body_xyz(north, east, down, cpsi, spsi, cphi, sphi, cth, sth)
     if has_poisson:
@@ -224,8 +244,27 @@ def sensor_field(north: float, east: float, down: float, cpsi: float, spsi: floa
 @formula
 def upright_field(north: float, east: float, down: float, cpsi: float, spsi: float, poisson: tuple,
                   has_poisson: bool) -> tuple:
-    """:func:`sensor_field` of the level ship (roll = pitch = 0: the rotations by them are the identity
-    and skipped; the result equals the full formula's but for the sign of an exact zero), T."""
+    """:func:`sensor_field` of the level ship, roll = pitch = 0 (no gimbal then either).
+
+    The rotations by roll and pitch are the identity and skipped: the result equals the full
+    formula's but for the sign of an exact zero.
+
+    Parameters
+    ----------
+    north, east, down : float
+        The earth's field in NED, T.
+    cpsi, spsi : float
+        Cosine and sine of the true heading.
+    poisson : tuple of 12 floats
+        I + S row-major, then P, Q, R (T).
+    has_poisson : bool
+        Whether to apply it.
+
+    Returns
+    -------
+    tuple of three floats
+        The field at the sensor of the level ship, body axes, T.
+    """
     bx, by, bz = cpsi * north + spsi * east, cpsi * east - spsi * north, down
     if has_poisson:
         bx, by, bz = poisson_xyz(bx, by, bz, _matrix(poisson), _offset(poisson))
@@ -235,13 +274,30 @@ def upright_field(north: float, east: float, down: float, cpsi: float, spsi: flo
 @formula
 def levelled_xy(bx: float, by: float, bz: float, nx: float, ny: float, nz: float, sensor: tuple, mode: int,
                 inverse: tuple, level: bool, angles: tuple) -> tuple:
-    """The second half of the chain: the magnetometer's reading and the (Xh, Yh) of the mode, T.
+    """The second half of the chain: the magnetometer's reading and the (Xh, Yh) of the mode.
 
-    The magnetometer (:func:`compass.sensors.magnetometer_errors`, noise ``nx, ny, nz``) reads the
-    sensed field; the tilt-compensated and calibrated modes level the reading with ``angles`` (the
-    cosines and sines of the roll and pitch used, (cos phi, sin phi, cos theta, sin theta); not when
-    ``level`` is False: the ship is level), the calibrated one after removing ``inverse``
-    ((I + S_est)^-1 row-major, then P, Q, R).
+    Parameters
+    ----------
+    bx, by, bz : float
+        The sensed field (:func:`sensor_field`), T.
+    nx, ny, nz : float
+        The magnetometer's noise, T.
+    sensor : tuple
+        The magnetometer (:func:`compass.sensors.magnetometer_errors`).
+    mode : int
+        GIMBALLED .. CALIBRATED.
+    inverse : tuple of 12 floats
+        The calibrated mode's (I + S_est)^-1 row-major, then P_est, Q_est, R_est (T).
+    level : bool
+        Whether the tilt-compensated and calibrated modes level the reading (False: the ship is
+        level, no rotation).
+    angles : tuple of 4 floats
+        (cos phi, sin phi, cos theta, sin theta) of the roll and pitch that level it.
+
+    Returns
+    -------
+    tuple of two floats
+        Xh, Yh, T: the reading's x and y (the gimballed and strapdown modes), else the levelled ones.
     """
     mx, my, mz = magnetometer_errors(bx, by, bz, nx, ny, nz, sensor)
     if mode == TILT_COMPENSATED or mode == CALIBRATED:
@@ -254,17 +310,36 @@ def levelled_xy(bx: float, by: float, bz: float, nx: float, ny: float, nz: float
 
 @formula
 def heading_of(x: float, y: float) -> float:
-    """The heading zeta_c = atan2(-Yh, Xh) of horizontal components, rad in [-pi, pi).
+    """The heading zeta_c = atan2(-Yh, Xh) of horizontal components.
 
-    Computed as -atan2(Yh, Xh): the same angle, but it lands on -pi rather than +pi on the branch cut,
-    so no wrap is needed.
+    Parameters
+    ----------
+    x, y : float
+        Xh and Yh (any common unit).
+
+    Returns
+    -------
+    float
+        zeta_c, rad in [-pi, pi): computed as -atan2(Yh, Xh), the same angle but -pi rather than
+        +pi on the branch cut, so no wrap is needed.
     """
     return -math.atan2(y, x)
 
 
 @formula
 def cos_sin(roll: float, pitch: float) -> tuple:
-    """(cos roll, sin roll, cos pitch, sin pitch): the levelling's numbers."""
+    """The levelling's numbers.
+
+    Parameters
+    ----------
+    roll, pitch : float
+        rad.
+
+    Returns
+    -------
+    tuple of four floats
+        (cos roll, sin roll, cos pitch, sin pitch).
+    """
     return math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
 
 
@@ -281,7 +356,17 @@ def _offset(terms: tuple) -> tuple:
 
 @formula
 def terms_tuple(row) -> tuple:
-    """The 12 numbers of a (12,) row of terms (:attr:`ShipMagnetism.poisson_row`) as a tuple."""
+    """The 12 numbers of a row of terms as a tuple.
+
+    Parameters
+    ----------
+    row : sequence of 12 floats
+        e.g. :attr:`compass.ShipMagnetism.poisson_row`.
+
+    Returns
+    -------
+    tuple of 12 floats
+    """
     r = row
     return r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11]
 

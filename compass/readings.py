@@ -37,11 +37,13 @@ from .field import EarthField
 from .heading import (
     GIMBALLED,
     MODE_NUMBERS,
+    NO_TERMS,
     cos_sin,
     heading_of,
     levelled_xy,
     poisson_row,
     sensor_field,
+    switches,
     terms_tuple,
     upright_field,
 )
@@ -184,8 +186,8 @@ def compass_readings(field: EarthField, magnetism: ShipMagnetism, magnetometer: 
         sigma = magnetometer.noise
         nx, ny, nz = 0.0 + sigma * noise[0], 0.0 + sigma * noise[1], 0.0 + sigma * noise[2]
     poisson, _ = poisson_row(magnetism, np.shape(psi))
-    inverse = calibration.inverse_row if mode == "calibrated" else np.zeros(12)
-    flags = np.array([MODE_NUMBERS[mode], not magnetism.is_none, levelled, biased], dtype=np.int64)
+    inverse = calibration.inverse_row if mode == "calibrated" else NO_TERMS
+    flags = switches(MODE_NUMBERS[mode], not magnetism.is_none, levelled, biased)
     h, f, u = _readings_loop(psi, roll, pitch, m_roll, m_pitch, l_roll, l_pitch, nx, ny, nz, poisson,
                              field.ned, magnetometer.terms, inverse, np.array(upright), flags)
     if one:

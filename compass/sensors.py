@@ -189,13 +189,38 @@ def magnetometer_apply(sensor: Magnetometer, bx: ArrayLike, by: ArrayLike, bz: A
 
 @formula
 def saturate(value: float, limit: float) -> float:
-    """``value`` clipped to [-limit, limit] (a sensor's range; limit may be inf)."""
+    """A sensor's range: ``value`` clipped to [-limit, limit].
+
+    Parameters
+    ----------
+    value : float
+        Any unit.
+    limit : float
+        The range, > 0 (may be inf), in the unit of ``value``.
+
+    Returns
+    -------
+    float
+    """
     return limit if value > limit else (-limit if value < -limit else value)
 
 
 @formula
 def quantise(value: float, step: float) -> float:
-    """``value`` rounded to a multiple of ``step`` > 0, halves to even (a converter's resolution)."""
+    """A converter's resolution: ``value`` rounded to a multiple of ``step``, halves to even.
+
+    Parameters
+    ----------
+    value : float
+        Any unit.
+    step : float
+        The resolution, > 0, in the unit of ``value``.
+
+    Returns
+    -------
+    float
+        round(value / step) * step.
+    """
     return np.rint(value / step) * step  # (np.rint: numba's round converts to an integer)
 
 
@@ -235,7 +260,18 @@ def magnetometer_errors(bx: float, by: float, bz: float, nx: float, ny: float, n
 
 @formula
 def sensor_tuple(terms) -> tuple:
-    """The ``sensor`` tuple of :func:`magnetometer_errors` from :attr:`Magnetometer.terms` (16 numbers)."""
+    """The ``sensor`` tuple of :func:`magnetometer_errors`.
+
+    Parameters
+    ----------
+    terms : sequence of 16 floats
+        :attr:`Magnetometer.terms`.
+
+    Returns
+    -------
+    tuple
+        (M row-major, whether M is applied, the bias, whether it is, the range, the resolution).
+    """
     t = terms
     return ((t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]), t[14] != 0.0, (t[9], t[10], t[11]),
             t[15] != 0.0, t[12], t[13])
