@@ -1,13 +1,13 @@
 """From the ship's attitude to the compass heading: the electronic compass and its heading modes.
 
-The chain (all pure batched functions; the theory pages 'The earth's magnetic field',
-'Ship magnetism: Poisson's equations' and 'From field to compass heading', docs/theory/earth-field.md,
-docs/theory/poisson.md and docs/theory/heading.md):
+The chain (the theory pages 'The earth's magnetic field', 'Ship magnetism: Poisson's equations' and
+'From field to compass heading', docs/theory/earth-field.md, docs/theory/poisson.md and
+docs/theory/heading.md):
 
-1. the earth's field in body axes, b = R_nb^T m_n (:func:`compass.field.body_field_xyz`);
-2. the ship's magnetism, b' = (I + S) b + p (:func:`compass.magnetism.poisson_xyz`);
-3. the magnetometer's reading m of b' in its own axes (:func:`compass.sensors.magnetometer_xyz`);
-4. the heading from the reading, by mode:
+1. the earth's field in body axes, b = R_nb^T m_n, and the ship's magnetism, b' = (I + S) b + p, in
+   the sensor's axes (:func:`sensor_field`);
+2. the magnetometer's reading m of b' (:func:`compass.sensors.magnetometer_errors`) and the
+   horizontal components of the mode (:func:`levelled_xy`):
 
    - ``"gimballed"``: the sensor sits on a level platform, so it reads b' rotated into the level
      frame with the TRUE roll and pitch; zeta_c = atan2(-m_y, m_x). A magnetic card behaves alike.
@@ -17,16 +17,21 @@ docs/theory/poisson.md and docs/theory/heading.md):
      an inclinometer: Xh = m_x cos(theta) + (m_y sin(phi) + m_z cos(phi)) sin(theta),
      Yh = m_y cos(phi) - m_z sin(phi), zeta_c = atan2(-Yh, Xh).
    - ``"calibrated"``: an estimated ship magnetism is removed first,
-     b = (I + S_est)^-1 (m - p_est), then tilt-compensated.
+     b = (I + S_est)^-1 (m - p_est), then tilt-compensated;
 
-The compass heading is MAGNETIC: measured from magnetic north (zeta_c). Deviation is
-magnetic minus compass heading, zeta - zeta_c with zeta = psi - D (D the declination, east +); the
-true heading the compass indicates is zeta_c + D (:meth:`ElectronicCompass.true_heading`).
-Headings are returned in [-pi, pi).
+3. the heading, zeta_c = atan2(-Yh, Xh) (:func:`heading_of`).
+
+Each step is a scalar formula (:mod:`compass.compiled`); :func:`compass_heading` and the per-mode
+functions run them over a batch in compiled loops. The compass heading is MAGNETIC: measured from
+magnetic north (zeta_c). Deviation is magnetic minus compass heading, zeta - zeta_c with
+zeta = psi - D (D the declination, east +); the true heading the compass indicates is zeta_c + D
+(:meth:`ElectronicCompass.true_heading`). Headings are returned in [-pi, pi).
 """
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -34,14 +39,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._checks import angles, generator
-from ._fastpath import columns, size, small_shape, terms_columns
+from .compiled import formula, gufunc
 from .field import EarthField
 from .frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz, wrap_angle
 from .magnetism import ShipMagnetism, poisson_xyz, remove_magnetism_xyz
-from .sensors import Inclinometer, Magnetometer, inclinometer_reading, magnetometer_apply, magnetometer_xyz
+from .sensors import Inclinometer, Magnetometer, inclinometer_reading, magnetometer_errors, sensor_tuple
 
 #: The heading modes of :class:`ElectronicCompass`.
 MODES = ("gimballed", "strapdown", "tilt-compensated", "calibrated")
+#: The modes' numbers in the compiled formulas (their places in MODES).
+GIMBALLED, STRAPDOWN, TILT_COMPENSATED, CALIBRATED = range(4)
+MODE_NUMBERS = {name: k for k, name in enumerate(MODES)}
 
 
 # --- heading from a reading: one pure function per mode ----------------------------------------------
@@ -62,7 +70,7 @@ def heading_gimballed(mx: ArrayLike, my: ArrayLike, mz: ArrayLike | None = None)
     ndarray
         The compass heading zeta_c, rad in [-pi, pi).
     """
-    return -np.arctan2(my, mx)
+    return _heading_loop(my, mx)
 
 
 def heading_strapdown(mx: ArrayLike, my: ArrayLike, mz: ArrayLike | None = None) -> NDArray[np.float64]:
@@ -82,7 +90,7 @@ def heading_strapdown(mx: ArrayLike, my: ArrayLike, mz: ArrayLike | None = None)
     ndarray
         The compass heading zeta_c, rad in [-pi, pi).
     """
-    return -np.arctan2(my, mx)
+    return _heading_loop(my, mx)
 
 
 def heading_tilt_compensated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: ArrayLike,
@@ -103,8 +111,7 @@ def heading_tilt_compensated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: 
     ndarray
         The compass heading zeta_c = atan2(-Yh, Xh), rad in [-pi, pi).
     """
-    xh, yh = body_to_level_xy(mx, my, mz, np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch))
-    return -np.arctan2(yh, xh)
+    return _tilt_compensated_loop(mx, my, mz, roll, pitch)
 
 
 def heading_calibrated(mx: ArrayLike, my: ArrayLike, mz: ArrayLike, roll: ArrayLike, pitch: ArrayLike,
@@ -164,128 +171,230 @@ def compass_heading(field: EarthField, magnetism: ShipMagnetism, magnetometer: M
     ndarray
         The compass (magnetic) heading, rad in [-pi, pi).
     """
-    poisson = None if magnetism.is_none else magnetism.poisson_terms[0] + magnetism.poisson_terms[1]
-    inverse = calibration.inverse_terms[0] + calibration.inverse_terms[1] if mode == "calibrated" else None
-    shape = small_shape(psi, roll, pitch, measured_roll, measured_pitch)
-    if shape is not None:
-        heading = _small_batch(shape, field, poisson, magnetometer, mode, psi, roll, pitch, rng,
-                               measured_roll, measured_pitch, inverse)
-        if heading is not None:
-            return heading
-    # A large batch: numpy arithmetic on whole arrays.
-    cphi, sphi, cth, sth = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
-    level = (cphi, sphi, cth, sth)
-    if measured_roll is not None or measured_pitch is not None:
-        level = (cphi if measured_roll is None else np.cos(measured_roll),
-                 sphi if measured_roll is None else np.sin(measured_roll),
-                 cth if measured_pitch is None else np.cos(measured_pitch),
-                 sth if measured_pitch is None else np.sin(measured_pitch))
-    mx, my = _heading_chain(field, poisson, magnetometer, mode, np.cos(psi), np.sin(psi), cphi, sphi, cth,
-                            sth, level, inverse, None, rng)
-    # -atan2(y, x) is atan2(-y, x) but lands on -pi, not +pi, on the branch cut: [-pi, pi), no wrap.
-    return -np.arctan2(my, mx)
-
-
-def _small_batch(shape, field, poisson, magnetometer, mode, psi, roll, pitch, rng, measured_roll,
-                 measured_pitch, inverse):
-    """compass_heading for a small batch: element by element on Python floats (see compass._fastpath).
-
-    The trigonometry runs in numpy on the stacked angles of the whole batch and the final arctan2 on
-    the stacked components, so every number is the one the large-batch path computes, bit for bit
-    (Python's float arithmetic and numpy's elementwise arithmetic round alike). The magnetometer's
-    noise is drawn in the same single call as for a large batch. None when an input does not fit.
-    """
-    n = size(shape)
-    given = [v for v in (psi, roll, pitch, measured_roll, measured_pitch) if v is not None]
-    if n == 1:
-        # small_shape has checked that every array holds one number.
-        flat = [v.item() if type(v) is np.ndarray else float(v) for v in given]
-    else:
-        cols = [columns(v, shape, n) for v in given]
-        if None in cols:
-            return None
-        flat = [x for c in cols for x in c]
-    per_poisson = None if poisson is None else terms_columns(poisson, shape, n)
-    per_inverse = None if inverse is None else terms_columns(inverse, shape, n)
-    if (poisson is not None and per_poisson is None) or (inverse is not None and per_inverse is None):
-        return None
-    # One numpy call each for all the cosines and sines: the same loops as on a large batch.
-    stacked = np.array(flat)
-    cosines, sines = np.cos(stacked).tolist(), np.sin(stacked).tolist()
-    noise = None
+    poisson, shape = poisson_row(magnetism, np.shape(psi), np.shape(roll), np.shape(pitch))
+    nx = ny = nz = 0.0
     if magnetometer.noise > 0.0:
-        noise = rng.normal(0.0, magnetometer.noise, (3, *shape)).reshape(3, n).tolist()
-    # Offsets of roll and pitch for the levelling: the measured angles when given, else the true.
-    k_roll = 3 * n if measured_roll is not None else n
-    k_pitch = ((4 if measured_roll is not None else 3) * n) if measured_pitch is not None else 2 * n
-    mx, my = [0.0] * n, [0.0] * n
-    for i in range(n):
-        level = (cosines[k_roll + i], sines[k_roll + i], cosines[k_pitch + i], sines[k_pitch + i])
-        mx[i], my[i] = _heading_chain(
-            field, None if per_poisson is None else per_poisson[i], magnetometer, mode, cosines[i],
-            sines[i], cosines[n + i], sines[n + i], cosines[2 * n + i], sines[2 * n + i], level,
-            None if per_inverse is None else per_inverse[i],
-            None if noise is None else (noise[0][i], noise[1][i], noise[2][i]), None)
-    if n == 1:
-        heading = -np.arctan2(my[0], mx[0])
-        return np.array((heading,)).reshape(shape) if shape else heading
-    return (-np.arctan2(np.array(my), np.array(mx))).reshape(shape)
+        nx, ny, nz = rng.normal(0.0, magnetometer.noise, (3, *shape))
+    flags = switches(MODE_NUMBERS[mode], not magnetism.is_none)
+    inverse = calibration.inverse_row if mode == "calibrated" else NO_TERMS
+    return _compass_heading_loop(psi, roll, pitch, roll if measured_roll is None else measured_roll,
+                                 pitch if measured_pitch is None else measured_pitch, nx, ny, nz, poisson,
+                                 field.ned, magnetometer.terms, inverse, flags)
 
 
-def _heading_chain(field, poisson, magnetometer, mode, cpsi, spsi, cphi, sphi, cth, sth, level, inverse,
-                   noise, rng) -> tuple:
-    """The chain of :func:`compass_heading` from the attitude's cosines and sines to (Xh, Yh).
+NO_TERMS = np.zeros(12)
+"""Twelve zeros (read-only): the terms of no magnetism, or of no calibration."""
+NO_TERMS.setflags(write=False)
 
-    One element on Python floats (noise given) or whole arrays (noise drawn from ``rng``).
-    ``poisson`` and ``inverse`` are the 12 terms (9 matrix entries, then P, Q, R) or None; ``level``
-    holds the cosines and sines of the roll and pitch used for tilt compensation.
+
+@functools.lru_cache(maxsize=64)
+def switches(mode: int, has_poisson: bool, levelled: bool = False, biased: bool = False) -> NDArray[np.int64]:
+    """The compiled loops' switches as a read-only int64 array: the mode's number, then 1 or 0 for
+    ship magnetism, levelling by an inclinometer and a biased inclinometer (compass.readings)."""
+    flags = np.array([mode, has_poisson, levelled, biased], dtype=np.int64)
+    flags.setflags(write=False)
+    return flags
+
+
+def poisson_row(magnetism: ShipMagnetism, *shapes: tuple[int, ...]) -> tuple:
+    """The (..., 12) Poisson terms of ``magnetism`` for the compiled loops, and the broadcast shape of
+    ``shapes`` and the terms' own (per-ship terms are arrays)."""
+    if magnetism.is_none:
+        return NO_TERMS, np.broadcast_shapes(*shapes)
+    if isinstance(magnetism, ShipMagnetism):
+        return magnetism.poisson_row, np.broadcast_shapes(*shapes)
+    terms = magnetism.poisson_terms[0] + magnetism.poisson_terms[1]
+    row = np.stack(np.broadcast_arrays(*(np.asarray(t, dtype=np.float64) for t in terms)), axis=-1)
+    return row, np.broadcast_shapes(*shapes, row.shape[:-1])
+
+
+# --- the formulas of the chain ------------------------------------------------------------------------------
+@formula
+def sensor_field(north: float, east: float, down: float, cpsi: float, spsi: float, cphi: float, sphi: float,
+                 cth: float, sth: float, poisson: tuple, has_poisson: bool, gimballed: bool) -> tuple:
+    """The field the magnetometer senses, in its axes: the first half of the chain.
+
+    Parameters
+    ----------
+    north, east, down : float
+        The earth's field in NED, T.
+    cpsi, spsi, cphi, sphi, cth, sth : float
+        Cosines and sines of the true heading, roll and pitch.
+    poisson : tuple of 12 floats
+        The ship's magnetism: I + S row-major (dimensionless), then P, Q, R (T).
+    has_poisson : bool
+        Whether to apply it (else the earth's field alone).
+    gimballed : bool
+        The sensor sits on a level platform: the field is rotated into the level frame with the true
+        roll and pitch.
+
+    Returns
+    -------
+    tuple of three floats
+        b' = (I + S) R_nb^T m_n + p in the sensor's axes, T.
     """
-    b = sensor_field((field.north, field.east, field.vertical), poisson, mode, cpsi, spsi, cphi, sphi, cth,
-                     sth)
-    return levelled_reading(magnetometer, mode, *b, level, inverse, noise, rng)
-
-
-def sensor_field(ned, poisson, mode, cpsi, spsi, cphi, sphi, cth, sth) -> tuple:
-    """First half of the chain: the field the magnetometer senses, in its axes (floats or arrays).
-
-    The earth's field ``ned`` (north, east, down components, T) in body axes for the attitude's
-    cosines and sines, plus the ship's magnetism (``poisson``: 12 terms or None), rotated into the
-    level frame with the true roll and pitch in the gimballed mode. The noise-free and the measured
-    reading of one attitude share it. ``cphi`` None stands for the level ship (roll = pitch = 0):
-    the rotations by roll and pitch are then skipped (they are the identity; the result equals the
-    full formula's with cos = 1, sin = 0 except for the sign of an exact zero).
-    """
-    north, east, down = ned
-    if cphi is None:
-        bx, by, bz = cpsi * north + spsi * east, cpsi * east - spsi * north, down
-    else:
-        bx, by, bz = ned_to_body_xyz(north, east, down, cpsi, spsi, cphi, sphi, cth, sth)
-    if poisson is not None:
-        bx, by, bz = poisson_xyz(bx, by, bz, poisson[:9], poisson[9:])
-    if mode == "gimballed" and cphi is not None:
-        # The platform keeps the sensor level: it reads the total field in the level frame.
+    bx, by, bz = ned_to_body_xyz(north, east, down, cpsi, spsi, cphi, sphi, cth, sth)
+    if has_poisson:
+        bx, by, bz = poisson_xyz(bx, by, bz, _matrix(poisson), _offset(poisson))
+    if gimballed:
         bx, by, bz = body_to_level_xyz(bx, by, bz, cphi, sphi, cth, sth)
     return bx, by, bz
 
 
-def levelled_reading(magnetometer, mode, bx, by, bz, level, inverse, noise, rng) -> tuple:
-    """Second half of the chain: the magnetometer's reading of (bx, by, bz) and (Xh, Yh) of the mode.
+@formula
+def upright_field(north: float, east: float, down: float, cpsi: float, spsi: float, poisson: tuple,
+                  has_poisson: bool) -> tuple:
+    """:func:`sensor_field` of the level ship, roll = pitch = 0 (no gimbal then either).
 
-    ``noise`` (three floats or arrays, T, or None) is added as given; else, when ``rng`` is given,
-    drawn from it in one call. The calibrated mode removes ``inverse`` (12 terms) before levelling
-    with ``level`` (cosines and sines of the roll and pitch used for tilt compensation; None: level
-    already, no rotation).
+    The rotations by roll and pitch are the identity and skipped: the result equals the full
+    formula's but for the sign of an exact zero.
+
+    Parameters
+    ----------
+    north, east, down : float
+        The earth's field in NED, T.
+    cpsi, spsi : float
+        Cosine and sine of the true heading.
+    poisson : tuple of 12 floats
+        I + S row-major, then P, Q, R (T).
+    has_poisson : bool
+        Whether to apply it.
+
+    Returns
+    -------
+    tuple of three floats
+        The field at the sensor of the level ship, body axes, T.
     """
-    if rng is not None:
-        mx, my, mz = magnetometer_xyz(magnetometer, bx, by, bz, rng)
-    else:
-        mx, my, mz = magnetometer_apply(magnetometer, bx, by, bz, noise)
-    if mode == "tilt-compensated" or mode == "calibrated":
-        if mode == "calibrated":
-            mx, my, mz = remove_magnetism_xyz(mx, my, mz, inverse[:9], inverse[9:])
-        if level is not None:
-            mx, my = body_to_level_xy(mx, my, mz, *level)
+    bx, by, bz = cpsi * north + spsi * east, cpsi * east - spsi * north, down
+    if has_poisson:
+        bx, by, bz = poisson_xyz(bx, by, bz, _matrix(poisson), _offset(poisson))
+    return bx, by, bz
+
+
+@formula
+def levelled_xy(bx: float, by: float, bz: float, nx: float, ny: float, nz: float, sensor: tuple, mode: int,
+                inverse: tuple, level: bool, angles: tuple) -> tuple:
+    """The second half of the chain: the magnetometer's reading and the (Xh, Yh) of the mode.
+
+    Parameters
+    ----------
+    bx, by, bz : float
+        The sensed field (:func:`sensor_field`), T.
+    nx, ny, nz : float
+        The magnetometer's noise, T.
+    sensor : tuple
+        The magnetometer (:func:`compass.sensors.magnetometer_errors`).
+    mode : int
+        GIMBALLED .. CALIBRATED.
+    inverse : tuple of 12 floats
+        The calibrated mode's (I + S_est)^-1 row-major, then P_est, Q_est, R_est (T).
+    level : bool
+        Whether the tilt-compensated and calibrated modes level the reading (False: the ship is
+        level, no rotation).
+    angles : tuple of 4 floats
+        (cos phi, sin phi, cos theta, sin theta) of the roll and pitch that level it.
+
+    Returns
+    -------
+    tuple of two floats
+        Xh, Yh, T: the reading's x and y (the gimballed and strapdown modes), else the levelled ones.
+    """
+    mx, my, mz = magnetometer_errors(bx, by, bz, nx, ny, nz, sensor)
+    if mode == TILT_COMPENSATED or mode == CALIBRATED:
+        if mode == CALIBRATED:
+            mx, my, mz = remove_magnetism_xyz(mx, my, mz, _matrix(inverse), _offset(inverse))
+        if level:
+            mx, my = body_to_level_xy(mx, my, mz, angles[0], angles[1], angles[2], angles[3])
     return mx, my
+
+
+@formula
+def heading_of(x: float, y: float) -> float:
+    """The heading zeta_c = atan2(-Yh, Xh) of horizontal components.
+
+    Parameters
+    ----------
+    x, y : float
+        Xh and Yh (any common unit).
+
+    Returns
+    -------
+    float
+        zeta_c, rad in [-pi, pi): computed as -atan2(Yh, Xh), the same angle but -pi rather than
+        +pi on the branch cut, so no wrap is needed.
+    """
+    return -math.atan2(y, x)
+
+
+@formula
+def cos_sin(roll: float, pitch: float) -> tuple:
+    """The levelling's numbers.
+
+    Parameters
+    ----------
+    roll, pitch : float
+        rad.
+
+    Returns
+    -------
+    tuple of four floats
+        (cos roll, sin roll, cos pitch, sin pitch).
+    """
+    return math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+
+
+@formula
+def _matrix(terms: tuple) -> tuple:
+    t = terms
+    return t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]
+
+
+@formula
+def _offset(terms: tuple) -> tuple:
+    return terms[9], terms[10], terms[11]
+
+
+@formula
+def terms_tuple(row) -> tuple:
+    """The 12 numbers of a row of terms as a tuple.
+
+    Parameters
+    ----------
+    row : sequence of 12 floats
+        e.g. :attr:`compass.ShipMagnetism.poisson_row`.
+
+    Returns
+    -------
+    tuple of 12 floats
+    """
+    r = row
+    return r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11]
+
+
+# --- the compiled loops of the numpy API --------------------------------------------------------------------
+@gufunc(["void(f8, f8, f8[:])"], "(),()->()")
+def _heading_loop(y, x, out):
+    out[0] = heading_of(x, y)
+
+
+@gufunc(["void(f8, f8, f8, f8, f8, f8[:])"], "(),(),(),(),()->()")
+def _tilt_compensated_loop(mx, my, mz, roll, pitch, out):
+    c = cos_sin(roll, pitch)
+    x, y = body_to_level_xy(mx, my, mz, c[0], c[1], c[2], c[3])
+    out[0] = heading_of(x, y)
+
+
+@gufunc(["void(f8, f8, f8, f8, f8, f8, f8, f8, f8[:], f8[:], f8[:], f8[:], i8[:], f8[:])"],
+        "(),(),(),(),(),(),(),(),(t),(f),(s),(t),(w)->()")
+def _compass_heading_loop(psi, roll, pitch, m_roll, m_pitch, nx, ny, nz, poisson, ned, terms, inverse, flags,
+                          out):
+    mode = flags[0]
+    t = cos_sin(roll, pitch)
+    b = sensor_field(ned[0], ned[1], ned[2], math.cos(psi), math.sin(psi), t[0], t[1], t[2], t[3],
+                     terms_tuple(poisson), flags[1] != 0, mode == GIMBALLED)
+    x, y = levelled_xy(b[0], b[1], b[2], nx, ny, nz, sensor_tuple(terms), mode, terms_tuple(inverse), True,
+                       cos_sin(m_roll, m_pitch))
+    out[0] = heading_of(x, y)
 
 
 def _broadcast_shape(**arrays: ArrayLike) -> tuple[int, ...]:
