@@ -1,81 +1,83 @@
 """autopilot: the PD autopilot, its tuning, studies of deviation, and the command line.
 
-Public API (the theory pages 'Nomoto models and the steering gear' (docs/theory/steering.md)
-and 'The PD autopilot and its optimal tuning' (docs/theory/autopilot.md)):
+Layers, each importing only those before it: :mod:`autopilot.control` (the PD law, the linear
+loop, its exact cost and analytic tuning), :mod:`autopilot.seaway` (wave filters, the seaway cost
+and the tuning for a sea), :mod:`autopilot.simulation` (rollouts on envs, simulated tuning,
+studies), :mod:`autopilot.io` (NMEA 0183, plots) and the command line (autopilot.cli). Theory:
+'Nomoto models and the steering gear' (docs/theory/steering.md) and 'The PD autopilot and its
+optimal tuning' (docs/theory/autopilot.md).
+
+Public API (each name is imported from its layer when first used, so ``import autopilot`` loads
+neither envs, numba, gymnasium, matplotlib nor python-control):
 
 - :class:`PDAutopilot`, :class:`FilterRatio`, :class:`PDState`, :class:`PDPolicy`: the control law,
   its explicit state and its policy interface for envs/.
 - :func:`cost`, :func:`cost_map`: J = int (e^2 + lambda delta^2) dt of a course change, exact by
   Lyapunov equations (one loop, or a grid in one batched call).
-- :func:`tune`: the optimal gain and derivative time (``method="analytic"``; other methods register
-  with :func:`register_method`), a :class:`TuningResult`.
+- :func:`tune`: the optimal gain and derivative time (``method="analytic"``, ``"simulation"``;
+  other methods register with :func:`register_method`), a :class:`TuningResult`.
 - :func:`analyse`: poles, damping, margins, resonance peak and step-response figures of a loop.
 - At sea: :class:`HeadingObserver` (the Kalman wave filter), :class:`NotchFilter`, :class:`FilteredPD`
   (the PD behind either, and its batched policy), :func:`seaway_cost` (the stationary cost of course
-  keeping in waves), ``tune(..., sea_state=...)``, :func:`sensor_noise` and
-  :func:`expected_heeling_error` (from an environment's configuration), :mod:`autopilot.seaway` (the
+  keeping in waves), ``tune(..., sea_state=...)``, :func:`sensor_noise`, :func:`expected_heeling_error`
+  and :func:`heading_observer` (from an environment's configuration), :mod:`autopilot.seaway` (the
   wave yaw moment's spectrum and its shaping filter).
 """
 
-from .analysis import LoopAnalysis, StepFigures, analyse, resonance_peak, step_figures
-from .controller import FilterRatio, PDAutopilot, PDPolicy, PDState
-from .cost import DEFAULT_STEP, DEFAULT_WEIGHT, CostMap, CostResult, batched_lyapunov, cost, cost_map
-from .loop import ClosedLoop, LinearPlant, as_linear_plant, closed_loop, loop_transfer_function
-from .tuning import (
-    DEFAULT_BOUNDS,
-    TuningError,
-    TuningResult,
-    first_order_optimum,
-    methods,
-    register_method,
-    tune,
-)
+from ._lazy import lazy_attributes
 
-__all__ = [
-    "DEFAULT_BOUNDS",
-    "DEFAULT_STEP",
-    "DEFAULT_WEIGHT",
-    "ClosedLoop",
-    "CostMap",
-    "CostResult",
-    "FilterRatio",
-    "LinearPlant",
-    "LoopAnalysis",
-    "PDAutopilot",
-    "PDPolicy",
-    "PDState",
-    "StepFigures",
-    "TuningError",
-    "TuningResult",
-    "analyse",
-    "as_linear_plant",
-    "batched_lyapunov",
-    "closed_loop",
-    "cost",
-    "cost_map",
-    "first_order_optimum",
-    "loop_transfer_function",
-    "methods",
-    "register_method",
-    "resonance_peak",
-    "step_figures",
-    "tune",
-]
+# Public name -> the module that holds it, imported when the name is first used (PEP 562), so
+# that importing the package loads none of its dependencies.
+# simulated and studies: the modules' former names, kept for autopilot.simulation.simulated / autopilot.simulation.studies.
+_LAZY = {
+    "LoopAnalysis": ".control.analysis",
+    "StepFigures": ".control.analysis",
+    "analyse": ".control.analysis",
+    "resonance_peak": ".control.analysis",
+    "step_figures": ".control.analysis",
+    "FilterRatio": ".control.controller",
+    "PDAutopilot": ".control.controller",
+    "PDPolicy": ".control.controller",
+    "PDState": ".control.controller",
+    "DEFAULT_STEP": ".control.cost",
+    "DEFAULT_WEIGHT": ".control.cost",
+    "CostMap": ".control.cost",
+    "CostResult": ".control.cost",
+    "batched_lyapunov": ".control.cost",
+    "cost": ".control.cost",
+    "cost_map": ".control.cost",
+    "ClosedLoop": ".control.loop",
+    "LinearPlant": ".control.loop",
+    "as_linear_plant": ".control.loop",
+    "closed_loop": ".control.loop",
+    "loop_transfer_function": ".control.loop",
+    "DEFAULT_BOUNDS": ".control.tuning",
+    "TuningError": ".control.tuning",
+    "TuningResult": ".control.tuning",
+    "first_order_optimum": ".control.tuning",
+    "register_method": ".control.tuning",
+    "methods": ".simulation.tuning",
+    "tune": ".simulation.tuning",
+    "LoopDiagnostics": ".simulation.simulated",
+    "SimulatedTuningResult": ".simulation.simulated",
+    "simulate_gains": ".simulation.simulated",
+    "SeawayCost": ".seaway.cost",
+    "seaway_cost": ".seaway.cost",
+    "FilteredPD": ".seaway.filtered",
+    "FilteredPDPolicy": ".seaway.filtered",
+    "NotchFilter": ".seaway.notch",
+    "HeadingObserver": ".seaway.observer",
+    "SensorNoise": ".seaway.noise",
+    "expected_heeling_error": ".simulation.sensing",
+    "heading_observer": ".simulation.sensing",
+    "sensor_noise": ".simulation.sensing",
+    "control": ".control:module",
+    "seaway": ".seaway:module",
+    "simulation": ".simulation:module",
+    "io": ".io:module",
+    "simulated": ".simulation.simulated:module",
+    "studies": ".simulation.studies:module",
+}
 
-# Simulated tuning (tune(..., method="simulation")) and the deviation-impact studies.
-from . import simulated, studies  # registers the "simulation" tuning method
-from .simulated import LoopDiagnostics, SimulatedTuningResult, simulate_gains
-
-__all__ += ["LoopDiagnostics", "SimulatedTuningResult", "simulate_gains", "simulated", "studies"]
-
-# The autopilot at sea: wave filters (heading observer, notch), the seaway's yaw forcing and the
-# stationary steering cost in waves.
-from . import seaway  # noqa: E402
-from .course_keeping_cost import SeawayCost, seaway_cost  # noqa: E402
-from .filtered import FilteredPD, FilteredPDPolicy  # noqa: E402
-from .notch import NotchFilter  # noqa: E402
-from .observer import HeadingObserver  # noqa: E402
-from .sensors import SensorNoise, expected_heeling_error, sensor_noise  # noqa: E402
-
-__all__ += ["FilteredPD", "FilteredPDPolicy", "HeadingObserver", "NotchFilter", "SeawayCost", "SensorNoise",
-            "expected_heeling_error", "seaway", "seaway_cost", "sensor_noise"]
+__all__ = sorted(_LAZY)
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())

@@ -35,7 +35,8 @@ import control
 import numpy as np
 
 import plant
-from autopilot import seaway, tuning
+from autopilot import seaway
+from autopilot.control import tuning
 from plant import presets
 from plant import waves as plant_waves
 
@@ -170,8 +171,8 @@ def table(seeds: int) -> None:
 def simulate(episodes: int = 32) -> None:
     import envs
     from autopilot.cli import run_course_change
-    from autopilot.filtered import FilteredPD
-    from autopilot.observer import HeadingObserver
+    from autopilot.seaway.filtered import FilteredPD
+    from autopilot.simulation.sensing import heading_observer
 
     print(f"\nobserver-PD in the environment, 1200 s, RMS true course error after 300 s over {episodes} "
           "seeds (deg): mean / 90th percentile / maximum")
@@ -188,7 +189,7 @@ def simulate(episodes: int = 32) -> None:
                               deviation_card=(0, 0, 0, 0, 0, 0))
                     with Bins(exponent):
                         config = envs.CourseKeepingConfig.from_keywords(**kw)
-                        controller = FilteredPD(pd, HeadingObserver.from_config(config, 0.0))
+                        controller = FilteredPD(pd, heading_observer(config, 0.0))
                         run = run_course_change(controller, episodes, 0, kw)
                     keep = run.info["time"][0] >= 300.0
                     rms = np.degrees(np.sqrt(np.mean(run.info["true_error"][:, keep] ** 2, axis=1)))

@@ -1,7 +1,7 @@
 """What a sweep's driver costs before any work is sent: per group, checking the configuration from its
-keywords (autopilot.rollout.check_env_kwargs, what autopilot.studies.sweep does) beside building a
+keywords (autopilot.simulation.rollout.check_env_kwargs, what autopilot.simulation.studies.sweep does) beside building a
 one-ship environment to check it (the former way, the reference timed in the same run), and planning
-the work (autopilot.studies.plan_sweep).
+the work (autopilot.simulation.studies.plan_sweep).
 
 The groups are a study's: every (heading mode, ordered course) of the deviation-impact study, each a
 distinct configuration. Usage: ``python benchmarks/sweep_driver.py [--groups 200] [--repeats 3]``.
@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 import envs
-from autopilot.rollout import RolloutGroup, check_env_kwargs, make_env
-from autopilot.studies import plan_sweep
+from autopilot.simulation.rollout import RolloutGroup, check_env_kwargs, make_env
+from autopilot.simulation.studies import plan_sweep
 
 
 def groups(n: int) -> list[RolloutGroup]:

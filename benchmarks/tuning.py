@@ -2,7 +2,7 @@
 
 Measures, for the Mariner (second-order Nomoto with a steering-gear lag):
 
-- one analytic J (autopilot.cost: one Lyapunov solve),
+- one analytic J (autopilot.control.cost: one Lyapunov solve),
 - one autopilot.tune() (Newton's method on the exact Lyapunov gradient and
   Hessian; the result's margins, Mr and step figures are computed on first
   access and timed separately),
@@ -29,7 +29,7 @@ import scipy.integrate
 import scipy.optimize
 
 import autopilot
-from autopilot.loop import LinearPlant, closed_loop
+from autopilot.control.loop import LinearPlant, closed_loop
 from plant import NomotoSecondOrder, SteeringGear
 
 WEIGHT = 0.1

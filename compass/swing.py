@@ -670,3 +670,50 @@ def single_heading_bc(compass_heading: float, deviation: float, *, quadrantal: f
     big_b = u1 * math.cos(z_s) - (1.0 + d0) * math.cos(zeta)
     big_c = -u1 * math.sin(z_s) + (1.0 - d0) * math.sin(zeta)
     return SingleHeadingBC(B=big_b, C=big_c, u1=u1, u2=d0, null_direction=null, method=method, reason=reason)
+
+
+MIN_SOFT_IRON_SINGULAR_VALUE = 0.1
+"""Smallest singular value of a swing's fitted I + S taken for a ship's: a ship's soft iron scales the
+field at the compass by some 0.5 to 1.5 (lambda and mu), so a value below 0.1 means readings that do
+not follow the earth's field (a fit that is, for the compass, singular)."""
+
+
+def coefficients_with_errors(fit: SwingFit, field: object) -> tuple[dict[str, float], dict[str, float]]:
+    """Deviation coefficients of a swing's estimated magnetism and their standard errors.
+
+    The errors propagate the fit's covariance linearly, through the Jacobian of the coefficients
+    with respect to the twelve parameters (central differences: the coefficients are smooth
+    rational functions of the parameters).
+
+    Parameters
+    ----------
+    fit : SwingFit
+        A swing's least-squares fit.
+    field : compass.EarthField
+        The earth's field the coefficients are taken at.
+
+    Returns
+    -------
+    tuple of two dicts
+        The coefficients A..E (deg), lambda and J (ratios), and their standard errors, by name.
+    """
+
+    def coefficients(theta: NDArray[np.float64]) -> NDArray[np.float64]:
+        m = ShipMagnetism(theta[:9].reshape(3, 3), theta[9:])
+        co = m.coefficients(field)
+        return np.array([*np.degrees(co.exact), co.lambda_, co.J])
+
+    theta = fit.parameters
+    scale = np.where(np.arange(12) < 9, 1.0, field.horizontal)
+    jac = np.empty((7, 12))
+    for i in range(12):
+        h = 1e-6 * scale[i]
+        e = np.zeros(12)
+        e[i] = h
+        jac[:, i] = (coefficients(theta + e) - coefficients(theta - e)) / (2.0 * h)
+    cov = jac @ fit.covariance @ jac.T
+    names = ("A", "B", "C", "D", "E", "lambda", "J")
+    value = coefficients(theta)
+    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    return ({n: float(v) for n, v in zip(names, value, strict=True)},
+            {n: float(v) for n, v in zip(names, se, strict=True)})

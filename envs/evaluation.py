@@ -48,24 +48,31 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
     """The mean of ``values`` and its Student-t confidence interval (mean, low, high).
 
     ``mean +- t_{(1 + confidence)/2, n - 1} s / sqrt(n)`` with s the sample standard deviation
-    (ddof 1): the interval for the mean of independent, roughly normal samples.
+    (ddof 1): the interval for the mean of independent, roughly normal samples. One sample has a
+    mean but no spread to estimate: its interval is undefined, (nan, nan), and a caller prints it
+    as "undefined" (never as an interval of zero width).
 
     Parameters
     ----------
     values : array_like, shape (n,)
-        At least two finite samples.
+        At least one finite sample.
     confidence : float, optional
         Coverage, in (0, 1). Default 0.95.
 
     Returns
     -------
     tuple of three floats
-        The mean, and the interval's low and high ends, in the unit of ``values``.
+        The mean, and the interval's low and high ends, in the unit of ``values``; the ends are
+        nan for one sample.
+
+    Raises
+    ------
+    ValueError
+        No sample, a value that is not finite, or a confidence outside (0, 1).
     """
     x = np.asarray(values, dtype=np.float64)
-    if x.ndim != 1 or x.size < 2:
-        raise ValueError("values must be a 1-d array of at least 2 samples for an interval, got shape "
-                         f"{x.shape}")
+    if x.ndim != 1 or x.size < 1:
+        raise ValueError(f"values must be a 1-d array of at least 1 sample, got shape {x.shape}")
     if not np.isfinite(x).all():
         raise ValueError("values must be finite, got non-finite entries")
     if isinstance(confidence, bool) or not isinstance(confidence, float | int) or not 0.0 < confidence < 1.0:
@@ -73,6 +80,8 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
     import scipy.stats  # here, not at import: environment workers never need it (0.7 s)
 
     mean = float(x.mean())
+    if x.size == 1:
+        return mean, math.nan, math.nan
     half = float(scipy.stats.t.ppf(0.5 * (1.0 + confidence), x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
     return mean, mean - half, mean + half
 
@@ -142,7 +151,7 @@ class Evaluation:
         return float(self.returns.mean())
 
     def cost_interval(self, confidence: float = 0.95) -> tuple[float, float]:
-        """Student-t confidence interval (low, high) on the mean J (needs at least 2 seeds)."""
+        """Student-t confidence interval (low, high) on the mean J; (nan, nan) for one seed (mean_interval)."""
         _, low, high = mean_interval(self.cost, confidence)
         return low, high
 

@@ -5,7 +5,7 @@
 The Mariner with its analytically tuned PD autopilot holds each of eight ordered courses in a
 moderate sea, steering by a compass with a realistic deviation card and heeling error at
 Southampton, for each heading mode (gimballed, strapdown, tilt-compensated, and calibrated
-after a simulated swing). autopilot.studies.deviation_impact returns a table: the steady true
+after a simulated swing). autopilot.simulation.studies.deviation_impact returns a table: the steady true
 course error beside the deviation at the heading steered, the cost J against a perfect compass,
 the heeling-error amplitude at the roll period and the IMO heading-device limits.
 
@@ -27,7 +27,9 @@ import numpy as np
 
 import compass
 import plant
-from autopilot import plots, studies, tune
+from autopilot import tune
+from autopilot.io import plots
+from autopilot.simulation import studies
 
 SMALL = os.environ.get("LUBBERLINE_EXAMPLE_SMALL", "") not in ("", "0")
 

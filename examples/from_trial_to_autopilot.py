@@ -8,7 +8,7 @@
    deviation card and heeling error, WMM2025 field off Southampton), rate-of-turn sensor and
    rudder indicator are written as an NMEA 0183 log (RMC, HDT, HDG, ROT, RSA at 1 Hz), with
    sensor noise.
-2. Identify: the log is read back (autopilot.nmea) and the first- and second-order Nomoto models
+2. Identify: the log is read back (autopilot.io.nmea) and the first- and second-order Nomoto models
    are fitted by output error (plant.identify), with standard errors; Nomoto's classical analysis
    of the 10/10 zig-zag's summary figures beside it.
 3. A ship file: the identified steering with the rest of the ship from the Mariner preset.
@@ -36,7 +36,7 @@ import numpy as np
 import autopilot
 import compass
 import plant
-from autopilot import nmea, plots
+from autopilot.io import nmea, plots
 
 SMALL = os.environ.get("LUBBERLINE_EXAMPLE_SMALL", "") not in ("", "0")
 
@@ -215,7 +215,7 @@ def main() -> None:
     # 6. a study with the ship file and the estimated card
     estimated_card = {**card.degrees(), "J": TRUE_CARD["J"]}
     courses = [0.0, math.pi / 2] if SMALL else [k * math.pi / 4 for k in range(8)]
-    table = autopilot.studies.deviation_impact(
+    table = autopilot.simulation.studies.deviation_impact(
         str(ship_path), analytic, courses=courses, modes=["tilt-compensated"],
         deviation_card={k: estimated_card[k] for k in ("A", "B", "C", "D", "E", "J")},
         episodes=1 if SMALL else 4, duration=300.0 if SMALL else 600.0)

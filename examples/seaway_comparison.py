@@ -16,7 +16,7 @@ so the rows differ by what the PD steers on:
 - PD + derivative filter: the rate through the PD's first-order filter, Tf = 2 / omega_p (its
   corner at half the sea's peak frequency);
 - PD + notch: autopilot.NotchFilter at each ship's encounter frequency (course of its episode);
-- PD + Kalman: autopilot.HeadingObserver.from_config (each ship's course; the compass's measured
+- PD + Kalman: autopilot.heading_observer (each ship's course; the compass's measured
   noise; the heeling error measured on four courses, its RMS used for all);
 - PPO: a trained Stable-Baselines3 model (``--ppo``, with its ``--normalizer``), when given.
 
@@ -39,7 +39,7 @@ import numpy as np
 
 import envs
 import plant
-from autopilot import FilteredPD, HeadingObserver, NotchFilter, PDAutopilot, expected_heeling_error, tune
+from autopilot import FilteredPD, NotchFilter, PDAutopilot, expected_heeling_error, heading_observer, tune
 from autopilot.cli import SEA_STATES
 
 SMALL = os.environ.get("LUBBERLINE_EXAMPLE_SMALL", "") not in ("", "0")
@@ -72,7 +72,7 @@ def autopilots(sea_name: str, duration: float) -> dict[str, Any]:
             ]
         )
     )
-    observer = HeadingObserver.from_config(config, 0.0, heeling_error=heel)
+    observer = heading_observer(config, 0.0, heeling_error=heel)
     return {
         "plain PD": pd,
         "PD + derivative filter": filtered_rate,

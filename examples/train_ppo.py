@@ -133,7 +133,7 @@ class ObserverPD:
     """The PD behind the Kalman heading observer, tuned for the env's sea (see :func:`observer_pd`)."""
 
     autopilot: autopilot.FilteredPD
-    tuned: autopilot.tuning.TuningResult
+    tuned: autopilot.control.tuning.TuningResult
     course: float
     heeling_error: float
     gains: list[tuple[float, float]]
@@ -171,7 +171,7 @@ def observer_pd(env_keywords: dict[str, Any]) -> ObserverPD | None:
     step = rms_course_change(config.scenario) or autopilot.DEFAULT_STEP
     results = []
     for course in OBSERVER_HEADINGS:
-        observer = autopilot.HeadingObserver.from_config(config, course, heeling_error=heel)
+        observer = autopilot.heading_observer(config, course, heeling_error=heel)
         results.append(autopilot.tune(config.ship, weight=config.weight, step=step, sea_state=sea,
                                       wave_filter=observer, objective="both", course=course, dt=config.dt,
                                       keeping_time=config.episode_duration,

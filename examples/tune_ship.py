@@ -6,7 +6,7 @@
    J = int (e^2 + lambda delta^2) dt for a course change on the linear loop.
 2. The same gains steering the ship on the co-simulation (rudder limits, a
    deviating compass, waves): J measured, against J predicted.
-3. Optionally, the J contour over (Kp, Td) and the Bode plot (autopilot.plots).
+3. Optionally, the J contour over (Kp, Td) and the Bode plot (autopilot.io.plots).
 
 Set LUBBERLINE_EXAMPLE_SMALL=1 for a quick run (fewer, shorter episodes), as the tests do.
 """
@@ -21,7 +21,8 @@ import numpy as np
 
 import envs
 import plant
-from autopilot import plots, tune
+from autopilot import tune
+from autopilot.io import plots
 
 SMALL = os.environ.get("LUBBERLINE_EXAMPLE_SMALL", "") not in ("", "0")
 

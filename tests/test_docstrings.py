@@ -1,7 +1,7 @@
 """Every public callable of plant, compass, envs and autopilot has numpydoc Parameters and Returns.
 
 Public: the names in each package's ``__all__``, and the public functions and classes of the modules
-listed there (``plant.presets``, ``autopilot.simulated``, ``autopilot.studies``). Each is validated
+listed there (``plant.presets``, ``autopilot.simulation.simulated``, ``autopilot.simulation.studies``). Each is validated
 with numpydoc's own validator (``numpydoc.validate.validate``); the checks that fail the test are
 those of missing or undescribed parameters and returns. A class is checked against its constructor's
 signature, so a dataclass's or NamedTuple's fields must be in its Parameters section. The two
@@ -68,7 +68,7 @@ def test_the_walk_finds_the_public_api():
     # The walk itself: a broken walk that found nothing would pass every test below.
     assert len(NAMES) > 100
     assert {"plant.step", "compass.EarthField", "envs.evaluate", "autopilot.tune",
-            "autopilot.studies.deviation_impact", "plant.presets.get"} <= set(NAMES)
+            "autopilot.simulation.studies.deviation_impact", "plant.presets.get"} <= set(NAMES)
 
 
 @pytest.mark.parametrize("dotted", NAMES)

@@ -25,7 +25,7 @@ with other changes; the theory index's toctree lists each of them when its file 
 
 API completeness. At the end of reading, every name in ``__all__`` of plant, compass, envs and
 autopilot must be a documented object (``plant.step``, ``compass.EarthField``, ...), and every
-public function or class of the modules listed there (``autopilot.studies``, ...) too; a missing
+public function or class of the modules listed there (``autopilot.simulation.studies``, ...) too; a missing
 one is a warning, so an error in CI.
 """
 
@@ -348,8 +348,8 @@ def public_names() -> list[str]:
     Returns
     -------
     list of str
-        ``plant.step``, ..., and for a module in ``__all__`` (``autopilot.studies``) its public functions
-        and classes (``autopilot.studies.deviation_impact``).
+        ``plant.step``, ..., and for a module in ``__all__`` (``autopilot.simulation.studies``) its public functions
+        and classes (``autopilot.simulation.studies.deviation_impact``).
     """
     names: list[str] = []
     for package in PACKAGES:
@@ -383,7 +383,7 @@ def module_public_members(module: types.ModuleType) -> list[str]:
 
 
 def _package_level(dotted: str) -> str:
-    """``autopilot.LoopDiagnostics`` for ``autopilot.simulated.LoopDiagnostics`` when the package exports
+    """``autopilot.LoopDiagnostics`` for ``autopilot.simulation.simulated.LoopDiagnostics`` when the package exports
     the same object (it is documented once, under the package's name); else ``dotted``."""
     package, *rest = dotted.split(".")
     if len(rest) != 2:

@@ -1,4 +1,4 @@
-"""Tests of autopilot.analysis against python-control's own functions on the same loop."""
+"""Tests of autopilot.control.analysis against python-control's own functions on the same loop."""
 
 from __future__ import annotations
 

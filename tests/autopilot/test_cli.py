@@ -21,9 +21,9 @@ import pytest
 import compass
 import envs
 import plant
-from autopilot import FilteredPD, HeadingObserver, NotchFilter, cli
-from autopilot.controller import PDAutopilot
-from autopilot.tuning import tune
+from autopilot import FilteredPD, NotchFilter, cli, heading_observer
+from autopilot.control.controller import PDAutopilot
+from autopilot.control.tuning import tune
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -365,7 +365,7 @@ def test_simulate_json_equals_a_direct_rollout(wave_filter: str) -> None:
                      integral_time=500.0)
     course = math.radians(30.0)
     if wave_filter == "kalman":
-        observer = HeadingObserver.from_config(envs.CourseKeepingConfig.from_keywords(**kw), course)
+        observer = heading_observer(envs.CourseKeepingConfig.from_keywords(**kw), course)
         policy = FilteredPD(pd, observer).policy()
         heel = math.degrees(observer.heeling_error)
         assert data["heeling_error_model_deg"] == pytest.approx(heel, rel=1e-12)
@@ -462,7 +462,7 @@ def test_tune_simulation_refuses_a_norrbin_preset(capsys: pytest.CaptureFixture[
 
 
 def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:
-    from autopilot import studies
+    from autopilot.simulation import studies
 
     csv_path, plot = tmp_path / "study.csv", tmp_path / "study.png"
     argv = ["study", "mariner", "--courses-deg", "90,270", "--modes", "gimballed,calibrated",
@@ -550,11 +550,11 @@ def test_tune_for_a_rough_sea_reports_the_seaway_cost_predicted_and_simulated() 
     assert data["wave_filter"] == "kalman" and data["objective"] == "both"
     config = envs.CourseKeepingConfig.from_keywords(
         ship=ship, sea_state=sea, magnetism=compass.ShipMagnetism.none(), wave_components=64)
-    from autopilot.sensors import sensor_noise
+    from autopilot.simulation.sensing import sensor_noise
 
     course = math.radians(30.0)
     ref = tune(ship, sea_state=sea, course=course, noise=sensor_noise(config, course),
-               wave_filter=HeadingObserver.from_config(config, course, heeling_error=0.0))
+               wave_filter=heading_observer(config, course, heeling_error=0.0))
     assert data["gain"] == pytest.approx(ref.gain, rel=1e-9)
     assert data["derivative_time_s"] == pytest.approx(ref.derivative_time, rel=1e-9)
     assert data["seaway_cost_predicted"] == pytest.approx(ref.seaway.total, rel=1e-9)

@@ -1,5 +1,5 @@
 """The command line for the user's own ship: identify, ship show/export, ship files as SHIP,
-deviation from an NMEA log and simulate --nmea (autopilot/cli.py)."""
+deviation from an NMEA log and simulate --nmea (autopilot/cli/)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import pynmea2
 import pytest
 
 import plant
-from autopilot import cli, nmea
+from autopilot import cli
+from autopilot.io import nmea
 
 
 def run(argv):

@@ -1,4 +1,4 @@
-"""Tests of autopilot.controller: the PD law, its state, transfer function and policy."""
+"""Tests of autopilot.control.controller: the PD law, its state, transfer function and policy."""
 
 from __future__ import annotations
 

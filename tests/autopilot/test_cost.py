@@ -1,4 +1,4 @@
-"""Tests of autopilot.cost: the Lyapunov J against the closed form, a fine simulation and LQR.
+"""Tests of autopilot.control.cost: the Lyapunov J against the closed form, a fine simulation and LQR.
 
 The closed form: docs/theory/autopilot.md.
 """
@@ -238,7 +238,7 @@ LOOP_CONFIGS = [
 )
 def test_loop_cost_fast_solve_matches_scipy_balanced(config, log_kp, log_td):
     # The balanced Kronecker solve of LoopCost against scipy's balanced Bartels-Stewart (cost()).
-    from autopilot.cost import LoopCost, _balanced_gramian
+    from autopilot.control.cost import LoopCost, _balanced_gramian
 
     model, kwargs = config
     kp, td = math.exp(log_kp), math.exp(log_td)
@@ -264,9 +264,9 @@ def test_loop_cost_fast_solve_matches_scipy_balanced(config, log_kp, log_td):
 def test_loop_cost_falls_back_to_scipy_when_the_residual_is_not_small(monkeypatch):
     import sys
 
-    from autopilot.cost import LoopCost
+    from autopilot.control.cost import LoopCost
 
-    cost_module = sys.modules["autopilot.cost"]
+    cost_module = sys.modules["autopilot.control.cost"]
     model = LinearPlant(MARINER2, SteeringGear(time_constant=1.0))
     ctrl = PDAutopilot(2.0, 20.0, derivative_filter=FilterRatio(5.0), integral_time=150.0)
     calls = []
@@ -289,7 +289,7 @@ def test_loop_cost_falls_back_to_scipy_when_the_residual_is_not_small(monkeypatc
 
 
 def test_loop_cost_keeps_the_last_evaluation():
-    from autopilot.cost import LoopCost
+    from autopilot.control.cost import LoopCost
 
     obj = LoopCost(LinearPlant(MARINER2, SteeringGear(time_constant=2.0)), 0.1, 0.2)
     j, g, h = obj(2.0, 15.0)
@@ -314,7 +314,7 @@ def test_loop_cost_keeps_the_last_evaluation():
 
 @pytest.mark.parametrize(("model", "kwargs"), LOOP_CONFIGS)
 def test_loop_family_point_matches_matrix_and_derivatives(model, kwargs):
-    from autopilot.loop import LoopFamily, as_linear_plant
+    from autopilot.control.loop import LoopFamily, as_linear_plant
 
     fam = LoopFamily(as_linear_plant(model), kwargs.get("derivative_filter"), kwargs.get("integral_time"))
     for kp, td in [(0.7, 3.0), (2.0, 25.0)]:

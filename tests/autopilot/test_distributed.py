@@ -1,5 +1,5 @@
 """Sweeps, studies and simulated tuning on Dask's distributed (LocalCluster: processes and threads) and on
-Ray (a local instance through autopilot.ray_executor.RayExecutor): the same numbers as in this process.
+Ray (a local instance through autopilot.simulation.ray_executor.RayExecutor): the same numbers as in this process.
 
 Skipped, with the reason, where the optional extras [dask] or [ray] are not installed. Every cluster
 listens on the loopback interface only.
@@ -13,8 +13,8 @@ import pytest
 import autopilot
 import envs
 import plant
-from autopilot.rollout import RolloutGroup
-from autopilot.studies import deviation_impact, executor_workers, sweep
+from autopilot.simulation.rollout import RolloutGroup
+from autopilot.simulation.studies import deviation_impact, executor_workers, sweep
 
 MARINER = plant.presets.get("mariner")
 QUICK = plant.Ship(plant.NomotoFirstOrder(K=0.2, T=20.0), plant.SteeringGear(), MARINER.motions,
@@ -61,7 +61,7 @@ def test_dask_local_cluster_gives_the_same_results(distributed, here, processes)
 
 def test_ray_executor_needs_a_running_ray() -> None:
     ray = pytest.importorskip("ray", reason='Ray is the optional extra [ray]: pip install "lubberline[ray]"')
-    from autopilot.ray_executor import RayExecutor
+    from autopilot.simulation.ray_executor import RayExecutor
 
     if ray.is_initialized():
         pytest.skip("a Ray instance is running in this process")
@@ -80,7 +80,7 @@ def ray_instance():
 
 
 def test_ray_executor_gives_the_same_results(ray_instance, here) -> None:
-    from autopilot.ray_executor import RayExecutor
+    from autopilot.simulation.ray_executor import RayExecutor
 
     sweep_here, study_here = here
     with RayExecutor() as pool:

@@ -1,4 +1,4 @@
-"""Tests of autopilot.loop: the closed-loop state space and the model resolution."""
+"""Tests of autopilot.control.loop: the closed-loop state space and the model resolution."""
 
 from __future__ import annotations
 

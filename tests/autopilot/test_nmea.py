@@ -1,4 +1,4 @@
-"""NMEA 0183 logs: reading with pynmea2, counting every unused line, writing (autopilot/nmea.py)."""
+"""NMEA 0183 logs: reading with pynmea2, counting every unused line, writing (autopilot/io/nmea.py)."""
 
 import datetime as dt
 import functools
@@ -10,7 +10,7 @@ import pynmea2
 import pytest
 
 import compass
-from autopilot import nmea
+from autopilot.io import nmea
 
 
 def _sentence(body: str) -> str:

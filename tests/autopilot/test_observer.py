@@ -16,8 +16,8 @@ import autopilot
 import compass
 import envs
 import plant
-from autopilot.observer import discretise
-from autopilot.wave_filter import heading_response, rate_response
+from autopilot.seaway.observer import discretise
+from autopilot.seaway.wave_filter import heading_response, rate_response
 
 MARINER = plant.presets.get("mariner")
 ROUGH = plant.SeaState(4.0, 10.0, direction=math.radians(150.0))
@@ -194,7 +194,7 @@ def test_policy_batches_and_restarts_ships_on_their_own_courses():
         design = policy._designs[int(policy._key[i])][0]
         assert (
             abs(compass.wrap_angle(design.course - c))
-            <= 0.5 * autopilot.filtered.DEFAULT_COURSE_RESOLUTION + 1e-12
+            <= 0.5 * autopilot.seaway.filtered.DEFAULT_COURSE_RESOLUTION + 1e-12
         )
     # one ship restarted: its filter state is at rest on its new observation again, the others untouched
     before = policy.state.copy()
@@ -312,7 +312,7 @@ def test_sensor_noise_is_what_the_environments_compass_shows():
 def test_observer_from_config_takes_the_configurations_sensors_and_heeling_error():
     kw = dict(sea_state=ROUGH, rate_source="compass")
     config = envs.CourseKeepingConfig.from_keywords(**kw)
-    obsv = autopilot.HeadingObserver.from_config(config, COURSE)
+    obsv = autopilot.heading_observer(config, COURSE)
     assert not obsv.rate_gyro and obsv.model.c.shape == (1, obsv.model.n_states)
     assert obsv.heading_noise == pytest.approx(autopilot.sensor_noise(config, COURSE).heading)
     assert obsv.heeling_error == pytest.approx(autopilot.expected_heeling_error(config, COURSE))

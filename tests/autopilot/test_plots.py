@@ -1,4 +1,4 @@
-"""Tests of autopilot.plots: each figure draws the library's numbers in degrees, labelled, and saves a PNG."""
+"""Tests of autopilot.io.plots: each figure draws the library's numbers in degrees, labelled, and saves a PNG."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from matplotlib.figure import Figure
 
 import compass
 import plant
-from autopilot import plots
-from autopilot.tuning import tune
+from autopilot.control.tuning import tune
+from autopilot.io import plots
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

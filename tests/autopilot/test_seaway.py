@@ -10,7 +10,7 @@ import pytest
 import scipy.integrate
 
 import plant
-from autopilot import seaway
+from autopilot.seaway import forcing as seaway
 
 MARINER = plant.presets.get("mariner")
 ROUGH = plant.SeaState(4.0, 10.0, direction=math.radians(150.0))

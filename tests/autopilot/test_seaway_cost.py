@@ -13,8 +13,8 @@ import autopilot
 import compass
 import envs
 import plant
-from autopilot.course_keeping_cost import SeawayProblem, seaway_cost
-from autopilot.observer import discretise, rudder_held
+from autopilot.seaway.cost import SeawayProblem, seaway_cost
+from autopilot.seaway.observer import discretise, rudder_held
 from compass.frames import wrap_angle
 
 MARINER = plant.presets.get("mariner")
@@ -234,7 +234,7 @@ def test_cost_equals_the_environments_mean_reward_rate():
     )
     config = envs.CourseKeepingConfig.from_keywords(**kw)
     noise = autopilot.sensor_noise(config, course)
-    obsv = autopilot.HeadingObserver.from_config(config, course, heeling_error=0.0)
+    obsv = autopilot.heading_observer(config, course, heeling_error=0.0)
     controller = autopilot.FilteredPD(pd_for(MARINER), obsv)
     predicted = seaway_cost(MARINER, controller, ROUGH, course=course, noise=noise)
     env = envs.CourseKeepingVectorEnv(num_envs=32, **kw)

@@ -1,7 +1,7 @@
-"""Tests of the simulated tuning (autopilot/simulated.py) and the batched rollouts (autopilot/rollout.py).
+"""Tests of the simulated tuning (autopilot/simulation/simulated.py) and the batched rollouts (autopilot/simulation/rollout.py).
 
 Truths: on a linear loop (ideal gear, perfect compass, calm sea) the co-simulation's J is the
-Lyapunov J of autopilot.cost for each episode's course change, so the simulated optimum is the
+Lyapunov J of autopilot.control.cost for each episode's course change, so the simulated optimum is the
 analytic one; common random numbers make a candidate's J independent of the batch it sails in;
 the t interval is scipy's; saturation and sensor noise are measured where they exist and are
 zero where they cannot.
@@ -9,6 +9,7 @@ zero where they cannot.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -20,14 +21,14 @@ import autopilot
 import compass
 import envs
 import plant
-from autopilot.rollout import (
+from autopilot.simulation.rollout import (
     ProgressReporter,
     RolloutGroup,
+    RolloutStats,
     episode_seeds,
-    mean_confidence_interval,
     run_groups,
 )
-from autopilot.simulated import SimulatedTuningResult, noise_free_kwargs, simulate_gains
+from autopilot.simulation.simulated import LoopDiagnostics, SimulatedTuningResult, noise_free_kwargs, simulate_gains
 
 MARINER = plant.presets.get("mariner")
 
@@ -74,7 +75,7 @@ def test_linear_loop_returns_the_analytic_optimum(linear_result: SimulatedTuning
     assert r.derivative_time == pytest.approx(r.analytic.derivative_time, rel=0.06)
     # J is flat there: less than 0.5 % to gain (what the sampled control prefers), and the
     # explanation says so.
-    assert 0.0 <= -r.relative_change["cost"] < autopilot.simulated.SIGNIFICANT_COST_CHANGE
+    assert 0.0 <= -r.relative_change["cost"] < autopilot.simulation.simulated.SIGNIFICANT_COST_CHANGE
     assert "not significantly better" in r.explanation
     assert "no rudder saturation" in r.explanation
 
@@ -161,12 +162,14 @@ def test_compass_noise_share_of_the_rudder_rate() -> None:
     assert d.rate_source == "gyro"
 
 
-def test_mean_confidence_interval_is_students_t() -> None:
+def test_the_interval_is_envs_mean_interval_students_t() -> None:
     x = np.array([1.0, 2.5, 2.0, 4.0, 3.2])
-    mean, low, high = mean_confidence_interval(x, 0.95)
+    mean, low, high = envs.mean_interval(x, 0.95)
     lo, hi = scipy.stats.t.interval(0.95, x.size - 1, loc=x.mean(), scale=scipy.stats.sem(x))
     assert (mean, low, high) == pytest.approx((x.mean(), lo, hi), rel=1e-12)
-    assert mean_confidence_interval([2.0]) == (2.0, 2.0, 2.0)
+    stats = RolloutStats(**{f.name: np.full((1, 1), 2.0) for f in dataclasses.fields(RolloutStats)})
+    one = LoopDiagnostics.from_stats(1.0, 10.0, stats)  # one episode: the interval is undefined
+    assert one.cost == 2.0 and math.isnan(one.cost_low) and math.isnan(one.cost_high)
 
 
 def test_progress_callable_and_tqdm_like() -> None:

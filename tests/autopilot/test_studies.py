@@ -1,4 +1,4 @@
-"""Tests of the deviation-impact study, its table and the executor sweeps (autopilot/studies.py).
+"""Tests of the deviation-impact study, its table and the executor sweeps (autopilot/simulation/studies.py).
 
 Truths: the autopilot holds the compass heading, so the steady true course error equals the
 deviation at the heading steered (and that deviation is the exact one of docs/theory/deviation.md);
@@ -22,9 +22,9 @@ import autopilot
 import compass
 import envs
 import plant
-from autopilot import studies
-from autopilot.rollout import RolloutGroup
-from autopilot.studies import StudyTable, deviation_impact, imo_dynamic_ok, simulated_swing, sweep
+from autopilot.simulation import studies
+from autopilot.simulation.rollout import RolloutGroup
+from autopilot.simulation.studies import StudyTable, deviation_impact, imo_dynamic_ok, simulated_swing, sweep
 
 MARINER = plant.presets.get("mariner")
 

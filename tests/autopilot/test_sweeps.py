@@ -1,5 +1,5 @@
 """Sweeps and simulated tuning on executors: the work cut by candidates and episodes, results as they
-complete, the same numbers whatever the executor and the cut (autopilot.studies.sweep, tune).
+complete, the same numbers whatever the executor and the cut (autopilot.simulation.studies.sweep, tune).
 
 Truth: every sub-environment's numbers depend only on its configuration and seed, so any executor
 and any cut of the work give results equal bit for bit to one in-process run.
@@ -17,9 +17,9 @@ import pytest
 import autopilot
 import envs
 import plant
-from autopilot import studies
-from autopilot.rollout import RolloutGroup
-from autopilot.studies import executor_workers, plan_sweep, sweep
+from autopilot.simulation import studies
+from autopilot.simulation.rollout import RolloutGroup
+from autopilot.simulation.studies import executor_workers, plan_sweep, sweep
 
 MARINER = plant.presets.get("mariner")
 QUICK = plant.Ship(plant.NomotoFirstOrder(K=0.2, T=20.0), plant.SteeringGear(), MARINER.motions,

@@ -23,7 +23,7 @@ from autopilot import (
     register_method,
     tune,
 )
-from autopilot.cost import LoopCost
+from autopilot.control.cost import LoopCost
 from plant import NomotoFirstOrder, NomotoSecondOrder, SteeringGear
 
 MARINER2 = NomotoSecondOrder(0.185, 118.0, 7.8, 18.5)
@@ -208,7 +208,7 @@ def test_method_dispatch_and_registration():
         tune(MARINER2, 0.2, 0.1, method="test-fake", horizon=5.0)
         assert calls[0][0] == 0.2 and calls[0][3] == {"horizon": 5.0}
     finally:
-        from autopilot import tuning
+        from autopilot.control import tuning
 
         tuning._METHODS.pop("test-fake")
     with pytest.raises(TypeError, match="tuner must be callable"):

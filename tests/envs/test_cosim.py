@@ -30,7 +30,7 @@ def _run(env, policy, seed=0):
 
 @pytest.mark.parametrize("ship_name", ["mariner", "mariner-first-order"])
 def test_pd_return_equals_the_analytic_cost(ship_name):
-    """Linear loop (ideal gear, perfect compass, calm sea, small dt): -return = autopilot.cost's J."""
+    """Linear loop (ideal gear, perfect compass, calm sea, small dt): -return = autopilot.control.cost's J."""
     ship = dataclasses.replace(plant.presets.get(ship_name),
                                gear=plant.SteeringGear(rudder_limit=0.5 * math.pi, rate_limit=math.inf))
     step, weight = math.radians(10.0), 0.1

@@ -129,6 +129,13 @@ def test_a_stateful_policy_is_reset_before_the_episodes():
     assert policy.resets == 2
 
 
+def test_mean_interval_of_one_sample_is_undefined():
+    # the mean is the sample; no spread to estimate, so the interval's ends are nan (printed "undefined")
+    mean, low, high = mean_interval([2.5])
+    assert mean == 2.5 and math.isnan(low) and math.isnan(high)
+    assert mean_interval([2.0, 2.0]) == (2.0, 2.0, 2.0)  # two equal samples: an interval of zero width
+
+
 def test_mean_interval_against_the_t_table():
     # Samples 1, 2, 3, 4: mean 2.5, s = sqrt(5/3); t(0.975, 3) = 3.182446305 (Student-t table).
     mean, low, high = mean_interval([1.0, 2.0, 3.0, 4.0])
@@ -186,11 +193,11 @@ def test_bad_arguments_and_policies():
         evaluate(lambda obs: np.full((obs.shape[0], 1), np.nan), [0, 1], episode_steps=3)
     with pytest.raises(ValueError, match="episode_steps must be >= 1, got 0"):
         evaluate(_constant(0.0), [0], episode_steps=0)
-    with pytest.raises(ValueError, match="at least 2 samples for an interval"):
-        mean_interval([1.0])
+    with pytest.raises(ValueError, match="at least 1 sample, got shape"):
+        mean_interval([])
     with pytest.raises(ValueError, match=r"confidence must be a number in \(0, 1\), got 1\.0"):
         mean_interval([1.0, 2.0], confidence=1.0)
     with pytest.raises(ValueError, match="values must be finite"):
         mean_interval([1.0, np.inf])
-    with pytest.raises(ValueError, match="at least 2 samples"):
-        evaluate(_constant(0.0), [0], episode_steps=3).cost_interval()
+    low, high = evaluate(_constant(0.0), [0], episode_steps=3).cost_interval()
+    assert math.isnan(low) and math.isnan(high)  # one seed: the interval is undefined

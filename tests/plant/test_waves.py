@@ -168,7 +168,8 @@ def test_sparse_sea_course_error_scatter(name):
     bins alone 4.4, the top bin's sixteenth of the sea meeting the ship near omega_e = 0).
     """
     control = pytest.importorskip("control")
-    from autopilot import seaway, tuning
+    from autopilot import seaway
+    from autopilot.control import tuning
 
     ship = presets.get(name)
     pd = tuning.tune(ship, weight=0.1, step=math.radians(10.0)).controller

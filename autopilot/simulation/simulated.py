@@ -1,6 +1,6 @@
 """Simulated tuning: minimise J measured on the co-simulation, ``tune(..., method="simulation")``.
 
-The analytic tuning (autopilot/tuning.py) minimises the exact J of the LINEAR loop. The real loop
+The analytic tuning (autopilot/control/tuning.py) minimises the exact J of the LINEAR loop. The real loop
 has a rudder that saturates in angle and rate, a compass with deviation, heeling error and
 noise, and waves: with rudder limits, compass error and waves the loop is nonlinear and J is
 found by simulation (the theory page 'Simulated tuning and its statistics',
@@ -10,7 +10,7 @@ docs/theory/simulated-tuning.md). This module minimises the J that the co-simula
     J_hat(Kp, Td) = (1/E) sum_e integral over episode e of (e_true^2 + lambda delta^2) dt,
 
 over E episodes with common random numbers (every candidate sails the same E seeds: the same
-initial headings, course changes, waves and sensor noise; autopilot/rollout.py), so that J_hat
+initial headings, course changes, waves and sensor noise; autopilot/simulation/rollout.py), so that J_hat
 is a deterministic, continuous function of the gains and noise cannot move the optimum from
 one candidate to the next.
 
@@ -54,9 +54,10 @@ from numpy.typing import NDArray
 import envs
 import plant
 
-from .controller import PDAutopilot
-from .cost import cost
-from .loop import as_linear_plant
+from ..control.controller import PDAutopilot
+from ..control.cost import cost
+from ..control.loop import as_linear_plant
+from ..control.tuning import Bounds, TuningResult, register_method, tune
 from .rollout import (
     ProgressReporter,
     RolloutGroup,
@@ -64,10 +65,8 @@ from .rollout import (
     check_env_kwargs,
     check_seeds,
     episode_seeds,
-    mean_confidence_interval,
 )
 from .studies import sweep
-from .tuning import Bounds, TuningResult, register_method, tune
 
 DEFAULT_EPISODES = 8
 """Episodes per candidate by default (each a seed)."""
@@ -172,7 +171,7 @@ class LoopDiagnostics:
             return math.nan if st is None else float(np.sqrt(np.mean(st.rudder_rate_rms ** 2)))
 
         j = stats.cost.ravel()
-        mean, low, high = mean_confidence_interval(j, CONFIDENCE)
+        mean, low, high = envs.mean_interval(j, CONFIDENCE)
         heel_period = stats.heeling_error_period.ravel()
         finite = heel_period[np.isfinite(heel_period)]
         return cls(
@@ -190,6 +189,13 @@ class LoopDiagnostics:
             heeling_error_period=float(np.mean(finite)) if finite.size else math.nan,
             true_error_rms=float(np.sqrt(np.mean(stats.true_error_rms ** 2))),
         )
+
+
+def _interval(low: float, high: float, sep: str) -> str:
+    """An interval's ends for people; "undefined" for one episode (envs.mean_interval's nan)."""
+    if math.isnan(low) or math.isnan(high):
+        return "undefined"
+    return f"{low:.4g}{sep}{high:.4g}"
 
 
 @dataclass(frozen=True)
@@ -277,8 +283,8 @@ class SimulatedTuningResult(TuningResult):
             f"  {'Td (s)':22s} {a.derivative_time:12.5g} {s.derivative_time:12.5g} "
             f"{100 * rc['derivative_time']:+8.2f}%",
             f"  {'J simulated (rad^2 s)':22s} {a.cost:12.5g} {s.cost:12.5g} {100 * rc['cost']:+8.2f}%",
-            f"  {'  95% interval':22s} {f'{a.cost_low:.4g}..{a.cost_high:.4g}':>12s} "
-            f"{f'{s.cost_low:.4g}..{s.cost_high:.4g}':>12s}",
+            f"  {'  95% interval':22s} {_interval(a.cost_low, a.cost_high, '..'):>12s} "
+            f"{_interval(s.cost_low, s.cost_high, '..'):>12s}",
             f"  {'J linear (rad^2 s)':22s} {self.analytic.cost.total:12.5g} {self.cost.total:12.5g}",
             f"  {'rudder at limit':22s} {100 * a.rudder_saturation:11.2f}% "
             f"{100 * s.rudder_saturation:11.2f}%",
@@ -294,7 +300,7 @@ class SimulatedTuningResult(TuningResult):
             f"  {'heeling error ampl (deg)':22s} {deg(a.heeling_error_amplitude):12.4g} "
             f"{deg(s.heeling_error_amplitude):12.4g}",
             f"  J gained by the simulated gains: {self.improvement:.4g} rad^2 s "
-            f"(95% interval {self.improvement_low:.4g} .. {self.improvement_high:.4g})",
+            f"(95% interval {_interval(self.improvement_low, self.improvement_high, ' .. ')})",
             f"  why: {self.explanation}",
             f"  {self.message}",
         ]
@@ -451,7 +457,7 @@ def simulate_gains(env_kwargs: Mapping[str, Any], gains: NDArray[np.float64] | l
         ``LoopDiagnostics.rudder_rate_rms_compass_noise_free``.
     executor : concurrent.futures.Executor, optional
         Run the candidates' episodes there, cut by candidates and episodes over its workers
-        (autopilot.studies.sweep); the numbers are the same as in this process.
+        (autopilot.simulation.studies.sweep); the numbers are the same as in this process.
 
     Returns
     -------
@@ -543,7 +549,7 @@ def tune_by_simulation(
         episodes the search never saw (no selection bias). Default: the search's episodes.
     executor : concurrent.futures.Executor, optional
         Run each stencil's candidates and episodes on it (a process pool, a Dask cluster's
-        ``Client.get_executor()``, :class:`autopilot.ray_executor.RayExecutor`), cut over its
+        ``Client.get_executor()``, :class:`autopilot.simulation.ray_executor.RayExecutor`), cut over its
         workers by candidates and episodes; the result is the same as without it.
 
     Returns
@@ -663,7 +669,7 @@ def tune_by_simulation(
                                   executor=executor)
     reporter.advance()
     diff = ana_d.episode_costs - sim_d.episode_costs
-    imp, imp_lo, imp_hi = mean_confidence_interval(diff, CONFIDENCE)
+    imp, imp_lo, imp_hi = envs.mean_interval(diff, CONFIDENCE)
     lp = as_linear_plant(ship)
     tuned = PDAutopilot(float(theta[0]), float(theta[1]), rudder_limit=ship.gear.rudder_limit, **ctrl_opts)
     return SimulatedTuningResult(

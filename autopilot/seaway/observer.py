@@ -77,8 +77,8 @@ from numpy.typing import ArrayLike, NDArray
 
 import plant
 
-from ._checks import real_array, real_scalar
-from .seaway import encounter_frequency, rate_transfer, yaw_forcing_spectrum
+from .._checks import real_array, real_scalar
+from .forcing import encounter_frequency, rate_transfer, yaw_forcing_spectrum
 from .wave_filter import FilterMatrices
 
 FloatArray = NDArray[np.float64]
@@ -90,20 +90,20 @@ choice, not a fit: the heading observer's wave band is narrow on purpose)."""
 DEFAULT_HEADING_NOISE = math.radians(0.3)
 """Standard deviation of the compass heading's white noise per sample, rad (the envs' default
 compass: magnetometer 0.05 uT on a 20 uT horizontal field, and a tilt-compensation from an
-inclinometer of 0.1 deg noise at a 66 deg dip; autopilot.sensors.sensor_noise computes it for a
+inclinometer of 0.1 deg noise at a 66 deg dip; autopilot.simulation.sensing.sensor_noise computes it for a
 configuration)."""
 
 DEFAULT_RATE_NOISE = math.radians(0.02)
 """Standard deviation of the rate gyro's white noise per sample, rad/s (envs.RateGyro's default)."""
 
 MIN_HEADING_NOISE = math.radians(0.01)
-"""Smallest heading noise :meth:`HeadingObserver.from_config` designs for, rad (a noise-free compass)."""
+"""Smallest heading noise autopilot.simulation.sensing.heading_observer designs for, rad (a noise-free compass)."""
 
 NO_HEELING_ERROR = 1e-6
 """A measured heeling error below this (rad) is the rounding of an exact compensation: no model of it."""
 
 MIN_RATE_NOISE = math.radians(0.001)
-"""Smallest rate-gyro noise :meth:`HeadingObserver.from_config` designs for, rad/s."""
+"""Smallest rate-gyro noise autopilot.simulation.sensing.heading_observer designs for, rad/s."""
 
 DEFAULT_BIAS_INTENSITY = math.radians(1.0) ** 2 / 600.0
 """Intensity of the bias's random walk, rad^2/s: its standard deviation grows by 1 deg of
@@ -349,48 +349,6 @@ class HeadingObserver:
                     f"dt={self.dt!r} s samples the wave frequency w0 = {w0:.4g} rad/s at or above "
                     f"the Nyquist frequency pi/dt: a shorter dt is needed to see the waves"
                 )
-
-    @classmethod
-    def from_config(
-        cls, config: object, course: float = 0.0, *, heeling_error: float | None = None, **options: object
-    ) -> HeadingObserver:
-        """The observer for an environment configuration (envs.CourseKeepingConfig) on ``course``.
-
-        Ship, sea state and dt are the configuration's; the rate gyro is used when the rate source is
-        "gyro"; the noise is measured on the configured sensors (autopilot.sensors.sensor_noise,
-        floored at 0.01 deg and 0.001 deg/s: a Kalman filter needs a non-singular measurement noise);
-        the heeling error's RMS is measured on the co-simulation on the course
-        (autopilot.sensors.expected_heeling_error) unless given.
-
-        Parameters
-        ----------
-        config : envs.CourseKeepingConfig
-        course : float, optional
-            rad. Default 0.
-        heeling_error : float, optional
-            RMS of the compass's heeling error, rad (>= 0). Default: measured.
-        **options
-            Further HeadingObserver parameters (wave_damping, bias_intensity, ...).
-
-        Returns
-        -------
-        HeadingObserver
-        """
-        from .sensors import expected_heeling_error, sensor_noise
-
-        noise = sensor_noise(config, course)
-        heel = expected_heeling_error(config, course) if heeling_error is None else heeling_error
-        if heel < NO_HEELING_ERROR:  # an exact tilt compensation's rounding: no heeling-error model
-            heel = 0.0
-        kw: dict[str, object] = {
-            "rate_gyro": noise.rate_gyro,
-            "heading_noise": max(noise.heading, MIN_HEADING_NOISE),
-            "heeling_error": heel,
-        }
-        if noise.rate_gyro:
-            kw["rate_noise"] = max(noise.rate, MIN_RATE_NOISE)
-        kw.update(options)
-        return cls(config.ship, config.sea_state, config.dt, course, **kw)
 
     # ------------------------------------------------------------------ the design
     @property

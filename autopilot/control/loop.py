@@ -34,9 +34,8 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import control
 import numpy as np
 from numpy.typing import NDArray
 
@@ -46,6 +45,9 @@ from plant.ship import Ship
 from plant.shipfile import as_ship
 
 from .controller import FilterRatio, PDAutopilot
+
+if TYPE_CHECKING:  # python-control is imported where a transfer function is built
+    import control
 
 
 class LinearPlant(NamedTuple):
@@ -167,6 +169,8 @@ class ClosedLoop:
 
     def state_space(self, step: float = 1.0) -> control.StateSpace:
         """python-control model of the (scalar) loop: no input; outputs [e, delta] (rad)."""
+        import control
+
         if self.a.ndim != 2:
             raise ValueError(f"state_space() needs a single loop, got batch shape {self.a.shape[:-2]}")
         c = np.vstack([np.eye(self.n_states)[0], self.rudder])

@@ -43,7 +43,7 @@ heel and pitch, fitted by compass.least_squares; the theory page 'Estimating shi
 swing', docs/theory/swing.md).
 
 Batching. The environments take the ordered course and the heading mode as configuration, so
-each (course, mode) is one ``autopilot.rollout.RolloutGroup`` (one vector environment of
+each (course, mode) is one ``autopilot.simulation.rollout.RolloutGroup`` (one vector environment of
 ``episodes`` sub-environments). :func:`sweep` cuts the groups' work by candidates and episodes
 into at least as many pieces as the executor has workers, packs them (with ``batch_size``) into
 batches stepped in lockstep in one process, and spreads the batches over any
@@ -75,10 +75,11 @@ import envs
 import plant
 from compass.frames import wrap_angle
 
-from .controller import PDAutopilot
-from .filtered import FilteredPD
-from .notch import NotchFilter
-from .observer import HeadingObserver
+from ..control.controller import PDAutopilot
+from ..control.tuning import TuningResult
+from ..seaway.filtered import FilteredPD
+from ..seaway.notch import NotchFilter
+from ..seaway.observer import HeadingObserver
 from .rollout import (
     ProgressReporter,
     RolloutGroup,
@@ -86,10 +87,9 @@ from .rollout import (
     check_env_kwargs,
     check_seeds,
     episode_seeds,
-    mean_confidence_interval,
     run_groups,
 )
-from .tuning import TuningResult
+from .sensing import heading_observer
 
 MODES = envs.HEADING_MODES
 """The heading modes a study may compare."""
@@ -243,7 +243,7 @@ def executor_workers(executor: Executor | None) -> int:
     """How many tasks ``executor`` runs at once, where it says; else the machine's CPU count.
 
     Reads ``max_workers`` or ``_max_workers`` (concurrent.futures' pools, loky,
-    :class:`autopilot.ray_executor.RayExecutor`) or, for a Dask ``distributed`` ClientExecutor, the
+    :class:`autopilot.simulation.ray_executor.RayExecutor`) or, for a Dask ``distributed`` ClientExecutor, the
     number of threads of its cluster's workers.
 
     Parameters
@@ -364,7 +364,7 @@ def sweep(groups: Sequence[RolloutGroup], seeds: Sequence[int], *, batch_size: i
     """Run many configurations x candidate controllers x episodes, in batches, on any executor.
 
     Each group (a configuration of the co-simulation and its candidate PD gains, see
-    ``autopilot.rollout.RolloutGroup``) sails every episode of ``seeds``. The work is cut by
+    ``autopilot.simulation.rollout.RolloutGroup``) sails every episode of ``seeds``. The work is cut by
     candidates and by episodes (:func:`plan_sweep`) into at least about ``min_tasks`` pieces (the
     executor's workers, :func:`executor_workers`), so that a sweep of one large group uses every
     worker too; with ``batch_size`` given, consecutive pieces are packed into batches of at most
@@ -390,7 +390,7 @@ def sweep(groups: Sequence[RolloutGroup], seeds: Sequence[int], *, batch_size: i
     executor : concurrent.futures.Executor, optional
         Where to run the batches: None (in this process, one after the other), a
         ProcessPoolExecutor, or any Executor, e.g. a Dask cluster's
-        ``distributed.Client(...).get_executor()`` or :class:`autopilot.ray_executor.RayExecutor`.
+        ``distributed.Client(...).get_executor()`` or :class:`autopilot.simulation.ray_executor.RayExecutor`.
         The groups and results are pickled.
     settle_time : float, optional
         Start of the steady-state window of the statistics, s (default: half the episode).
@@ -535,9 +535,9 @@ def _steady_deviation(cmp: compass.ElectronicCompass, course: float) -> float:
 
 def _controller(autopilot: object) -> PDAutopilot:
     if isinstance(autopilot, TuningResult):
-        autopilot = autopilot.controller
+        autopilot = autopilot.control.controller
     if isinstance(autopilot, FilteredPD):
-        autopilot = autopilot.controller
+        autopilot = autopilot.control.controller
     if not isinstance(autopilot, PDAutopilot):
         raise TypeError(f"autopilot must be a PDAutopilot or a TuningResult, got {type(autopilot).__name__}")
     if autopilot.shape != ():
@@ -599,7 +599,7 @@ def _group_filter(wave_filter: object, env_kwargs: Mapping[str, Any], course: fl
                          "none")
     if wave_filter == "notch":
         return NotchFilter(config.ship, config.sea_state, config.dt, course)
-    return HeadingObserver.from_config(config, course)
+    return heading_observer(config, course)
 
 
 COLUMNS = (
@@ -718,7 +718,7 @@ def deviation_impact(
     wave_filter : {"kalman", "notch"}, HeadingObserver, NotchFilter or None, optional
         The autopilot steers behind a wave filter (autopilot.FilteredPD): "kalman" designs a
         HeadingObserver for each heading mode's (and the perfect compass's) configuration and course
-        (HeadingObserver.from_config: the noise and the heeling error of that compass on that
+        (autopilot.simulation.heading_observer: the noise and the heeling error of that compass on that
         course), "notch" a NotchFilter per course; an instance is used as given (redesigned per course
         by the policy). Default None: the plain PD (or ``autopilot``'s own filter if it is a
         FilteredPD).
@@ -811,7 +811,7 @@ def deviation_impact(
         for course in courses_:
             s, p = by_label[(m, course)], by_label[("perfect", course)]
             j, jp = s.cost.ravel(), p.cost.ravel()
-            mean, low, high = mean_confidence_interval(j)
+            mean, low, high = envs.mean_interval(j)
             inc = float(np.mean(j - jp))
             periods = s.heeling_error_period.ravel()
             periods = periods[np.isfinite(periods)]

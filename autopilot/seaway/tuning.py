@@ -14,7 +14,7 @@ filter, integral time and wave filter held fixed, one of (OBJECTIVES):
 
 The search is scipy.optimize.minimize's Nelder-Mead in (log Kp, log Td) within the bounds, from the
 analytic course-change optimum (autopilot.tune's analytic method, the continuous loop without
-waves), every evaluation one discrete Lyapunov solve of the sampled loop (autopilot/course_keeping_cost.py,
+waves), every evaluation one discrete Lyapunov solve of the sampled loop (autopilot/seaway/cost.py,
 SeawayProblem: the gain-independent parts built once). An unstable loop has infinite cost. The
 result reports the relative slopes of the objective at the optimum (central differences) and
 says when the optimum sits on a bound.
@@ -35,15 +35,16 @@ from numpy.typing import NDArray
 
 import plant
 
-from ._checks import real_scalar
-from .controller import PDAutopilot
-from .cost import cost
-from .course_keeping_cost import SeawayCost, SeawayProblem, cost_of_loop
+from .._checks import real_scalar
+from ..control.controller import PDAutopilot
+from ..control.cost import DEFAULT_STEP, DEFAULT_WEIGHT, check_weight_step, cost
+from ..control.loop import as_linear_plant
+from ..control.tuning import DEFAULT_BOUNDS, Bounds, TuningError, TuningResult, check_bounds
+from ..control.tuning import tune as _tune_calm
+from .cost import SeawayCost, SeawayProblem, cost_of_loop
 from .filtered import FilteredPD
-from .loop import as_linear_plant
-from .seaway import DEFAULT_RESONANCES
-from .sensors import SensorNoise
-from .tuning import Bounds, TuningError, TuningResult, tune
+from .forcing import DEFAULT_RESONANCES
+from .noise import SensorNoise
 
 OBJECTIVES = ("course-change", "seaway", "both")
 """What tune(..., objective=...) minimises (module docstring)."""
@@ -58,7 +59,7 @@ _RELATIVE_STEP = 1e-3
 class SeawayTuningResult(TuningResult):
     """The PD tuned for a seaway; the inherited fields as for the analytic tuning.
 
-    ``cost`` is the continuous loop's course-change J at the tuned gains (autopilot.cost, comparable
+    ``cost`` is the continuous loop's course-change J at the tuned gains (autopilot.control.cost, comparable
     with the analytic tuning's); the sampled figures are below.
 
     Attributes
@@ -147,6 +148,59 @@ def _check_wave_filter(wave_filter: object, ship: plant.Ship, dt: float, sea_sta
         )
 
 
+SEAWAY_OPTIONS = ("objective", "wave_filter", "keeping_time", "course", "dt", "noise", "resonances")
+"""Options of ``tune`` that tune for a seaway (they need ``sea_state``)."""
+
+
+def tune(
+    model: object,
+    weight: float = DEFAULT_WEIGHT,
+    step: float = DEFAULT_STEP,
+    method: str = "analytic",
+    bounds: Bounds = DEFAULT_BOUNDS,
+    *,
+    sea_state: plant.SeaState | None = None,
+    **options: object,
+) -> TuningResult:
+    """Optimal PD gains, for a seaway when ``sea_state`` is given (:func:`tune_for_seaway`).
+
+    Without ``sea_state`` and the seaway options (:data:`SEAWAY_OPTIONS`), or for another
+    method than "analytic", this is autopilot.control.tune; the parameters are autopilot.tune's.
+
+    Parameters
+    ----------
+    model, weight, step, method, bounds
+        As for autopilot.control.tune.
+    sea_state : plant.SeaState, optional
+        The sea to tune for (analytic method only).
+    **options
+        The method's options; with ``sea_state``: those of :func:`tune_for_seaway`.
+
+    Returns
+    -------
+    TuningResult
+        A :class:`SeawayTuningResult` when tuned for a seaway.
+
+    Raises
+    ------
+    ValueError
+        Seaway options without ``sea_state``, and the errors of autopilot.control.tune.
+    """
+    if method != "analytic":
+        if sea_state is not None:
+            options["sea_state"] = sea_state
+        return _tune_calm(model, weight, step, method, bounds, **options)
+    seaway = {k: options.pop(k) for k in SEAWAY_OPTIONS if k in options}
+    seaway = {k: v for k, v in seaway.items() if v is not None}
+    if sea_state is None and not seaway:
+        return _tune_calm(model, weight, step, method, bounds, **options)
+    weight, step = check_weight_step(weight, step)
+    bounds = check_bounds(bounds)
+    if sea_state is None:
+        raise ValueError(f"{sorted(seaway)} tune for a seaway and need sea_state=<plant.SeaState>")
+    return tune_for_seaway(model, weight, step, bounds, sea_state=sea_state, **seaway, **options)
+
+
 def tune_for_seaway(
     model: object,
     weight: float,
@@ -224,7 +278,7 @@ def tune_for_seaway(
     ship = model
     linear = ship if ship.steering.is_linear else _without_norrbin(ship)
     ctrl_kwargs = {"derivative_filter": derivative_filter, "integral_time": integral_time}
-    analytic = tune(linear, weight, step, bounds=bounds, start=start, **ctrl_kwargs)
+    analytic = _tune_calm(linear, weight, step, bounds=bounds, start=start, **ctrl_kwargs)
     problem = SeawayProblem(
         ship,
         sea_state,

@@ -35,8 +35,8 @@ from numpy.typing import ArrayLike, NDArray
 
 import plant
 
-from ._checks import real_array, real_scalar
-from .seaway import encounter_frequency
+from .._checks import real_array, real_scalar
+from .forcing import encounter_frequency
 from .wave_filter import FilterMatrices
 
 FloatArray = NDArray[np.float64]

@@ -7,7 +7,7 @@ docs/theory/autopilot.md)
 
 for a step course change of size E (rad), e the course error and delta the
 rudder angle (rad), lambda the dimensionless rudder weight. For the linear
-closed loop ``x' = A x`` of autopilot/loop.py, starting from ``x0 = -E e_e``,
+closed loop ``x' = A x`` of autopilot/control/loop.py, starting from ``x0 = -E e_e``,
 the integral of the state's outer product
 
     W = int_0^inf x x^T dt    solves    A W + W A^T + x0 x0^T = 0
@@ -43,7 +43,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from ._checks import real_array, real_scalar
+from .._checks import real_array, real_scalar
 from .controller import FilterRatio, PDAutopilot
 from .loop import LoopFamily, as_linear_plant, closed_loop
 
@@ -168,7 +168,7 @@ class LoopCost:
     """J of one plant as a function of (Kp, Td), with its exact gradient and Hessian: the tuning's objective.
 
     Everything that does not depend on the gains is precomputed
-    (autopilot.loop.LoopFamily, the reduced Kronecker scatter, a balancing
+    (autopilot.control.loop.LoopFamily, the reduced Kronecker scatter, a balancing
     similarity, the constant weight Q of a lagging gear). In the reduced
     (symmetric) Kronecker form the Lyapunov equation of the module docstring
     is ``M(A) w + b0 = 0`` on w = vech(W), with M linear in its argument, and

@@ -19,11 +19,11 @@ dt, by a discrete Lyapunov equation:
   its limits: a ramp from delta_k to delta_{k+1} = a delta_k + (1 - a) u_k over each step
   (a = exp(-dt / T_gear), 0 without a lag), or the command held (ideal gear);
 - the sea: the wave yaw moment is the output of the rational shaping filter fitted to its
-  spectrum at the encounter frequency (autopilot/seaway.py), driven by white noise; a weather
+  spectrum at the encounter frequency (autopilot/seaway/forcing.py), driven by white noise; a weather
   helm adds its constant moment;
 - the sensors: the compass course error and the gyro's rate with white noise of the given
   standard deviations per sample (or the rate differenced from the compass heading);
-- the autopilot: the wave filter's (A, B, C, D) (autopilot/wave_filter.py) and the PD's discrete
+- the autopilot: the wave filter's (A, B, C, D) (autopilot/seaway/wave_filter.py) and the PD's discrete
   law exactly as :meth:`autopilot.PDAutopilot.step` computes it (its derivative filter
   v_k = v_{k-1} + (1 - exp(-dt/Tf)) (r_k - v_{k-1}), its integral z_{k+1} = z_k + e_k dt, without the
   clip and the anti-windup: the cost is the linear loop's, valid while the rudder stays inside its
@@ -57,13 +57,13 @@ from numpy.typing import NDArray
 
 import plant
 
-from ._checks import real_scalar
-from .controller import FilterRatio, PDAutopilot
-from .cost import DEFAULT_WEIGHT
+from .._checks import real_scalar
+from ..control.controller import FilterRatio, PDAutopilot
+from ..control.cost import DEFAULT_WEIGHT
 from .filtered import FilteredPD
+from .forcing import DEFAULT_RESONANCES, ShapingFilter, fit_shaping_filter, yaw_forcing_spectrum
+from .noise import SensorNoise
 from .observer import DEFAULT_HEADING_NOISE, DEFAULT_RATE_NOISE, HeadingObserver, discretise, rudder_held
-from .seaway import DEFAULT_RESONANCES, ShapingFilter, fit_shaping_filter, yaw_forcing_spectrum
-from .sensors import SensorNoise
 from .wave_filter import FilterMatrices
 
 FloatArray = NDArray[np.float64]
@@ -439,7 +439,7 @@ class SeawayProblem:
         at rest on that first measurement (its ``initial_state``), the PD's derivative filter on the
         filtered rate, its integral zero: the start of an environment's episode. With X_{k+1} = A X_k
         and the step's cost ``X_k^T Z^T W Z X_k``, J = X_0^T P X_0 with P = A^T P A + Z^T W Z
-        (scipy.linalg.solve_discrete_lyapunov). Unlike autopilot.cost (the continuous loop), this J
+        (scipy.linalg.solve_discrete_lyapunov). Unlike autopilot.control.cost (the continuous loop), this J
         includes the sampling and the wave filter.
 
         Parameters
@@ -544,7 +544,7 @@ def seaway_cost(
     dt : float, optional
         Control period, s (> 0). Default 1 (the environments').
     noise : SensorNoise, optional
-        The sensors' white noise (autopilot.sensors.sensor_noise gives an environment's). Default:
+        The sensors' white noise (autopilot.simulation.sensing.sensor_noise gives an environment's). Default:
         compass 0.3 deg, rate gyro 0.02 deg/s.
     resonances : int, optional
         Band-pass resonances of the shaping filter (autopilot.seaway.fit_shaping_filter). Default 4.

@@ -40,16 +40,18 @@ Advanced PID Control, ISA (2006), chapter 3 (derivative filter, anti-windup).
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from compass.frames import wrap_angle
 from plant.gear import DEFAULT_RUDDER_LIMIT
 
-from ._checks import real_array, real_scalar
+from .._checks import real_array, real_scalar
+
+if TYPE_CHECKING:  # python-control is imported where a transfer function is built
+    import control
 
 Param = float | NDArray[np.float64]
 
@@ -336,6 +338,8 @@ class PDAutopilot:
         ValueError
             If the parameters are arrays (a transfer function is one controller).
         """
+        import control
+
         if self.shape != ():
             raise ValueError(f"transfer_function() needs scalar parameters, got shape {self.shape}")
         kp, td = float(self.gain), float(self.derivative_time)

@@ -49,7 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 
 import plant
 
-from ._checks import real_array, real_scalar
+from .._checks import real_array, real_scalar
 
 FloatArray = NDArray[np.float64]
 

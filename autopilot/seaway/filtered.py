@@ -1,7 +1,7 @@
 """The PD autopilot behind a wave filter, and its batched policy for the environments.
 
 :class:`FilteredPD` composes a :class:`autopilot.PDAutopilot` with a wave filter
-(:class:`autopilot.HeadingObserver` or :class:`autopilot.NotchFilter`, autopilot/wave_filter.py):
+(:class:`autopilot.HeadingObserver` or :class:`autopilot.NotchFilter`, autopilot/seaway/wave_filter.py):
 each control period the filter turns the measurements into the course error and rate of turn the
 PD acts on. The composition stays in autopilot: the environments know no controller.
 
@@ -31,8 +31,8 @@ from numpy.typing import ArrayLike, NDArray
 import plant
 from compass.frames import wrap_angle
 
-from ._checks import real_array, real_scalar
-from .controller import OBS_COURSE_ERROR, OBS_RATE_OF_TURN, OBS_SIZE, HoldsPD, PDAutopilot, PDPolicy
+from .._checks import real_array, real_scalar
+from ..control.controller import OBS_COURSE_ERROR, OBS_RATE_OF_TURN, OBS_SIZE, HoldsPD, PDAutopilot, PDPolicy
 from .notch import NotchFilter
 from .observer import HeadingObserver, rudder_held
 
@@ -181,7 +181,7 @@ class FilteredPDPolicy:
         self.autopilot = autopilot
         self.dt = autopilot.wave_filter.dt
         self.course_resolution = real_scalar("course_resolution", course_resolution, positive=True)
-        self._pd = PDPolicy(autopilot.controller, rudder_limit=rudder_limit, dt=self.dt)
+        self._pd = PDPolicy(autopilot.control.controller, rudder_limit=rudder_limit, dt=self.dt)
         self._designs: dict[int, tuple] = {}
         self._state: NDArray[np.float64] | None = None
         self._key: NDArray[np.int64] | None = None

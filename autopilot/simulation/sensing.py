@@ -22,45 +22,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 import compass
 import envs
 
-from ._checks import real_scalar
+from .._checks import real_scalar
+from ..control.tuning import tune
+from ..seaway.noise import SensorNoise
+from ..seaway.observer import MIN_HEADING_NOISE, MIN_RATE_NOISE, NO_HEELING_ERROR, HeadingObserver
 
 NOISE_SAMPLES = 20000
 """Compass readings per noise estimate."""
 
 HEELING_SETTLE = 60.0
 """Seconds left out at the start of each heeling-error episode (the roll builds up from rest)."""
-
-
-@dataclass(frozen=True)
-class SensorNoise:
-    """White-noise standard deviations of the measurements the autopilot uses.
-
-    Parameters
-    ----------
-    heading : float
-        Compass heading, rad per sample (>= 0).
-    rate : float
-        Rate gyro, rad/s per sample (>= 0); 0 without a gyro.
-    rate_gyro : bool
-        Whether the rate of turn comes from a gyro (else from the differenced compass heading).
-    """
-
-    heading: float
-    rate: float
-    rate_gyro: bool
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "heading", real_scalar("heading", self.heading, nonnegative=True))
-        object.__setattr__(self, "rate", real_scalar("rate", self.rate, nonnegative=True))
-        if not isinstance(self.rate_gyro, bool):
-            raise TypeError(f"rate_gyro must be a bool, got {self.rate_gyro!r}")
 
 
 def _check_config(config: object) -> envs.CourseKeepingConfig:
@@ -146,8 +123,6 @@ def expected_heeling_error(
     float
         RMS heeling error, rad (0 in calm water or for a compass without heeling error).
     """
-    from .tuning import tune
-
     cfg = _check_config(config)
     psi = real_scalar("course", course)
     duration = real_scalar("duration", duration, positive=True)
@@ -195,3 +170,45 @@ def expected_heeling_error(
     finally:
         env.close()
     return math.sqrt(total / count) if count else 0.0
+
+
+def heading_observer(
+    config: envs.CourseKeepingConfig, course: float = 0.0, *, heeling_error: float | None = None,
+    **options: object,
+) -> HeadingObserver:
+    """The Kalman heading observer for an environment configuration on ``course``.
+
+    Ship, sea state and dt are the configuration's; the rate gyro is used when the rate source is
+    "gyro"; the noise is measured on the configured sensors (:func:`sensor_noise`, floored at
+    0.01 deg and 0.001 deg/s: a Kalman filter needs a non-singular measurement noise); the heeling
+    error's RMS is measured on the co-simulation on the course (:func:`expected_heeling_error`)
+    unless given.
+
+    Parameters
+    ----------
+    config : envs.CourseKeepingConfig
+        The environment's configuration.
+    course : float, optional
+        The course the observer is designed for, rad. Default 0.
+    heeling_error : float, optional
+        RMS of the compass's heeling error, rad (>= 0). Default: measured.
+    **options
+        Further HeadingObserver parameters (wave_damping, bias_intensity, ...).
+
+    Returns
+    -------
+    HeadingObserver
+    """
+    noise = sensor_noise(config, course)
+    heel = expected_heeling_error(config, course) if heeling_error is None else heeling_error
+    if heel < NO_HEELING_ERROR:  # an exact tilt compensation's rounding: no heeling-error model
+        heel = 0.0
+    kw: dict[str, object] = {
+        "rate_gyro": noise.rate_gyro,
+        "heading_noise": max(noise.heading, MIN_HEADING_NOISE),
+        "heeling_error": heel,
+    }
+    if noise.rate_gyro:
+        kw["rate_noise"] = max(noise.rate, MIN_RATE_NOISE)
+    kw.update(options)
+    return HeadingObserver(config.ship, config.sea_state, config.dt, course, **kw)

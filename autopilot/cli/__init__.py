@@ -428,7 +428,7 @@ def _read_csv(path: str, columns: Sequence[str], optional: Sequence[str] = (),
 
 
 def _save_figure(fig: Any, path: Path) -> str:
-    from . import plots
+    from ..io import plots
 
     try:
         plots.save(fig, path)
@@ -533,7 +533,7 @@ def steady_course_error(config: Any, ordered_course: float) -> float:
 # ============================================================================ commands
 def cmd_tune(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline tune``."""
-    from . import tuning
+    from ..control import tuning
 
     ship, linearised = _ship(args.ship), False
     step = math.radians(args.step_deg)
@@ -554,7 +554,7 @@ def cmd_tune(args: argparse.Namespace, out: io.TextIOBase) -> int:
     else:
         _load_simulated()
         if "simulation" not in tuning.methods():
-            raise UserError("the simulated tuning (autopilot.simulated) is not available in this "
+            raise UserError("the simulated tuning (autopilot.simulation.simulated) is not available in this "
                             "installation")
         if not getattr(ship.steering, "is_linear", True):
             raise UserError(f"--method simulation starts from the analytic optimum, which needs a linear "
@@ -578,7 +578,7 @@ def cmd_tune(args: argparse.Namespace, out: io.TextIOBase) -> int:
         data["analytic"] = _tuning_data(analytic, args.ship, linearised)
         data["simulation"] = extra
     if args.plot is not None:
-        from . import plots
+        from ..io import plots
 
         path = [(kp, td) for kp, td, *_ in getattr(result, "history", ())]
         fig = plots.tuning_figure(result, analytic=analytic, search_path=path)
@@ -593,10 +593,9 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     import compass
     import envs
 
-    from . import tuning
-    from .notch import NotchFilter
-    from .observer import HeadingObserver
-    from .sensors import sensor_noise
+    from ..control import tuning
+    from ..seaway.notch import NotchFilter
+    from ..simulation.sensing import heading_observer, sensor_noise
 
     sea = _sea_state(args)
     course = math.radians(args.course_deg)
@@ -609,7 +608,7 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     noise = sensor_noise(config, course)
     kind = _wave_filter_kind(args, sea)
     if kind == "kalman":  # without ship magnetism the compass has no heeling error to model
-        wave_filter = HeadingObserver.from_config(config, course, heeling_error=0.0)
+        wave_filter = heading_observer(config, course, heeling_error=0.0)
     elif kind == "notch":
         wave_filter = NotchFilter(ship, sea, args.dt_s, course)
     else:
@@ -664,7 +663,7 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
         "episodes": args.episodes, "seed": args.seed, "duration_s": args.duration_s,
     })
     if args.plot is not None:
-        from . import plots
+        from ..io import plots
 
         fig = plots.tuning_figure(result)
         data["plot"] = _save_figure(fig, args.plot)
@@ -676,7 +675,7 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
 def _load_simulated() -> None:
     """Import the simulated tuning, which registers method "simulation" (absent in older trees)."""
     try:
-        import autopilot.simulated  # noqa: F401
+        import autopilot.simulation.simulated  # noqa: F401
     except ImportError:
         pass
 
@@ -782,7 +781,7 @@ def cmd_deviation(args: argparse.Namespace, out: io.TextIOBase) -> int:
         **source,
     }
     if args.plot is not None:
-        from . import plots
+        from ..io import plots
 
         fig = plots.deviation_figure(analysis, title=f"Deviation curve of {Path(args.csv).name}")
         data["plot"] = _save_figure(fig, args.plot)
@@ -956,8 +955,8 @@ def _env_keywords(args: argparse.Namespace, ship: Any, field: Any, initial_headi
 
 def _controller(args: argparse.Namespace, ship: Any, step: float) -> tuple[Any, Any]:
     """The PD controller: --kp/--td if given, else the analytic optimum for --weight and this step."""
-    from . import tuning
-    from .controller import PDAutopilot
+    from ..control import tuning
+    from ..control.controller import PDAutopilot
 
     if (args.kp is None) != (args.td is None):
         raise UserError("--kp and --td must be given together (or neither, for the analytic optimum)")
@@ -996,9 +995,9 @@ def _autopilot(args: argparse.Namespace, pd: Any, env_keywords: Mapping[str, Any
     """
     import envs
 
-    from .filtered import FilteredPD
-    from .notch import NotchFilter
-    from .observer import HeadingObserver
+    from ..seaway.filtered import FilteredPD
+    from ..seaway.notch import NotchFilter
+    from ..simulation.sensing import heading_observer
 
     config = envs.CourseKeepingConfig.from_keywords(**env_keywords)
     kind = _wave_filter_kind(args, config.sea_state)
@@ -1009,7 +1008,7 @@ def _autopilot(args: argparse.Namespace, pd: Any, env_keywords: Mapping[str, Any
         wf = NotchFilter(config.ship, config.sea_state, config.dt, course)
         info.update(wave_frequency_rad_s=wf.wave_frequency, notch_damping=wf.damping)
     else:
-        wf = HeadingObserver.from_config(config, course)
+        wf = heading_observer(config, course)
         info.update(wave_frequency_rad_s=wf.wave_frequency, wave_damping=wf.wave_damping,
                     heading_noise_deg=_deg(wf.heading_noise), rate_gyro=wf.rate_gyro,
                     heeling_error_model_deg=_deg(wf.heeling_error))
@@ -1134,7 +1133,7 @@ def cmd_simulate(args: argparse.Namespace, out: io.TextIOBase) -> int:
 
 
 def _course_plot(run: Run, row: int, title: str, expected_error: float | None = None) -> Any:
-    from . import plots
+    from ..io import plots
 
     i = {k: v[row] for k, v in run.info.items()}
     return plots.course_figure(i["time"], i["ordered_course"], i["true_heading"], i["compass_heading"],
@@ -1148,7 +1147,7 @@ def cmd_demo(args: argparse.Namespace, out: io.TextIOBase) -> int:
     import envs
     import plant
 
-    from . import tuning
+    from ..control import tuning
 
     ship = _ship(args.ship)
     linear, _ = _linear_ship(ship)
@@ -1347,9 +1346,9 @@ def _study_text(table: Any) -> str:
 def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline study``."""
     try:
-        from . import studies
+        from ..simulation import studies
     except ImportError:
-        raise UserError("the deviation-impact study (autopilot.studies) is not available in this "
+        raise UserError("the deviation-impact study (autopilot.simulation.studies) is not available in this "
                         "installation") from None
     from concurrent.futures import ProcessPoolExecutor
 
@@ -1414,7 +1413,7 @@ def cmd_study(args: argparse.Namespace, out: io.TextIOBase) -> int:
         data["csv"] = args.csv
         lines.append(f"table: {args.csv}")
     if args.plot is not None:
-        from . import plots
+        from ..io import plots
 
         by_mode = {m: table.where(mode=m) for m in args.modes}
         sea = table.metadata["sea_state"]
@@ -1448,14 +1447,14 @@ TRIAL_OPTIONAL_COLUMNS = ("rate_deg_s", "speed_m_s", "run")
 
 def nmea_text(text: str) -> bool:
     """True when a file's text is an NMEA 0183 log (its first non-blank line starts with $ or !)."""
-    from .nmea import looks_like_nmea
+    from ..io.nmea import looks_like_nmea
 
     return looks_like_nmea(text)
 
 
 def _nmea_log(path: str, text: str) -> Any:
     """The log read from ``text`` (the file ``path``); a UserError when nothing of it is usable."""
-    from . import nmea
+    from ..io import nmea
 
     log = nmea.read_log(text.splitlines())
     log = dataclasses.replace(log, source=path)
@@ -1578,7 +1577,7 @@ def cmd_ship(args: argparse.Namespace, out: io.TextIOBase) -> int:
 
 def _write_nmea(args: argparse.Namespace, run: Run, field: Any, ship: Any) -> str:
     """Write a simulated run as NMEA 0183 (``simulate --nmea``); the path written."""
-    from . import nmea
+    from ..io import nmea
 
     info = {k: v[0] for k, v in run.info.items()}
     date = args.date if args.date is not None else _dt.date.today()
@@ -1816,7 +1815,7 @@ removes the magnetism estimated from a simulated swing.""",
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of the ``lubberline`` command."""
-    from .cost import DEFAULT_WEIGHT
+    from ..control.cost import DEFAULT_WEIGHT
 
     parser = _Parser(
         prog="lubberline",

@@ -5,14 +5,14 @@ The optimum of J is checked in the frequency domain
 response (overshoot, rise and settling time, peak rudder).
 
 - Margins: python-control's ``stability_margins`` on the loop gain
-  ``L(s) = C(s) Gear(s) G(s)`` (autopilot/loop.py), broken at the rudder.
+  ``L(s) = C(s) Gear(s) G(s)`` (autopilot/control/loop.py), broken at the rudder.
 - Mr: the peak over frequency of ``|T(j w)|``, ``T = L / (1 + L)`` the
   complementary sensitivity (python-control ``feedback(L, 1)``), found on a
   logarithmic grid spanning the loop's poles and refined by a bounded scalar
   search (python-control has no H-infinity norm without slycot).
 - Step response: the linear closed loop from rest on the old course after a
   course change E (the free response of the loop of
-  autopilot/loop.py; exact at the samples, computed as python-control's
+  autopilot/control/loop.py; exact at the samples, computed as python-control's
   initial_response would, see _free_response), its figures from python-control
   ``step_info`` (rise 10-90 %, settling into 2 %), the peak rudder angle and
   rudder rate, and whether they exceed the ship's gear limits (the linear
@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import scipy.linalg
 import scipy.optimize
@@ -36,6 +36,9 @@ from numpy.typing import NDArray
 from .controller import PDAutopilot
 from .cost import DEFAULT_STEP, check_weight_step
 from .loop import as_linear_plant, closed_loop, loop_transfer_function
+
+if TYPE_CHECKING:  # python-control is imported where a transfer function is built
+    import control
 
 _STEP_SAMPLES = 4001
 _SETTLING_DECAYS = 12.0  # simulate for 12 slowest time constants: residue e^-12 ~ 6e-6
@@ -231,6 +234,8 @@ def step_figures(model: object, controller: PDAutopilot, step: float = DEFAULT_S
     ValueError
         If the closed loop is unstable (no step response settles).
     """
+    import control
+
     _, step = check_weight_step(0.0, step)
     lp = as_linear_plant(model)
     loop = closed_loop(lp, controller)
@@ -286,6 +291,8 @@ def analyse(model: object, controller: PDAutopilot, step: float = DEFAULT_STEP) 
         Poles (rad/s), damping, gain and phase margins (phase rad), Mr and its frequency (rad/s),
         and the step figures.
     """
+    import control
+
     _, step = check_weight_step(0.0, step)
     lp = as_linear_plant(model)
     loop = closed_loop(lp, controller)

@@ -6,7 +6,7 @@ docs/theory/autopilot.md)
 on a method name; every method returns a :class:`TuningResult`.
 
 ``method="analytic"`` (this module) uses the exact Lyapunov cost with its
-exact gradient and Hessian (autopilot/cost.py, LoopCost) on the linear loop
+exact gradient and Hessian (autopilot/control/cost.py, LoopCost) on the linear loop
 (Nomoto + gear lag):
 
 1. Start from the closed-form optimum of the first-order equivalent loop
@@ -57,7 +57,7 @@ from numpy.typing import NDArray
 from plant.gear import DEFAULT_RUDDER_LIMIT
 from plant.nomoto import NomotoFirstOrder
 
-from ._checks import real_scalar
+from .._checks import real_scalar
 from .analysis import LoopAnalysis, StepFigures, analyse
 from .controller import FilterRatio, HoldsPD, PDAutopilot
 from .cost import (
@@ -244,18 +244,14 @@ def tune(
         not depend on it (J scales as E^2); the saturation check does.
     method : str, optional
         "analytic" (default), "simulation" (minimise J measured on the co-simulation,
-        autopilot/simulated.py; needs a plant.Ship or a preset name, returns a
+        autopilot/simulation/simulated.py; needs a plant.Ship or a preset name, returns a
         SimulatedTuningResult) or a method registered with :func:`register_method`.
     bounds : ((float, float), (float, float)), optional
         Search box for (Kp, Td), Td in s. Default ((1e-3, 1e3), (1e-2, 1e4)).
     **options
         Passed to the method. analytic: ``derivative_filter`` (None, Tf in s or
         FilterRatio) and ``integral_time`` (None or Ti in s), held fixed;
-        ``start`` (Kp, Td) to override the closed-form start; ``sea_state`` (a plant.SeaState) tunes
-        for a seaway instead, with ``objective`` ("course-change", "seaway" or "both", the default),
-        ``wave_filter`` (a HeadingObserver or NotchFilter, or None), ``keeping_time`` (s), ``course``
-        (rad), ``dt`` (s), ``noise`` (SensorNoise) and ``resonances``: see autopilot/seaway_tuning.py,
-        which returns a SeawayTuningResult. simulation: also
+        ``start`` (Kp, Td) to override the closed-form start. simulation: also
         ``episodes`` (int, default 8) or ``seeds`` (one int per episode; or ``seed``,
         the first of ``episodes`` consecutive ones, default 0), ``env_kwargs`` (keywords of
         envs.CourseKeepingVectorEnv: compass, sea state, dt, scenario, ...), ``tolerance``
@@ -438,26 +434,7 @@ def _tune_analytic(
     derivative_filter: float | FilterRatio | None = None,
     integral_time: float | None = None,
     start: tuple[float, float] | None = None,
-    sea_state: object = None,
-    objective: str | None = None,
-    wave_filter: object = None,
-    keeping_time: float | None = None,
-    course: float | None = None,
-    dt: float | None = None,
-    noise: object = None,
-    resonances: int | None = None,
 ) -> TuningResult:
-    seaway = {k: v for k, v in (("objective", objective), ("wave_filter", wave_filter),
-                                ("keeping_time", keeping_time), ("course", course), ("dt", dt),
-                                ("noise", noise), ("resonances", resonances)) if v is not None}
-    if sea_state is not None or seaway:  # tuning for a seaway: autopilot/seaway_tuning.py
-        if sea_state is None:
-            raise ValueError(f"{sorted(seaway)} tune for a seaway and need sea_state=<plant.SeaState>")
-        from .seaway_tuning import tune_for_seaway
-
-        return tune_for_seaway(model, weight, step, bounds, sea_state=sea_state,
-                               derivative_filter=derivative_filter, integral_time=integral_time, start=start,
-                               **seaway)
     lp = as_linear_plant(model)
     ctrl_kwargs = {"derivative_filter": derivative_filter, "integral_time": integral_time}
     probe = PDAutopilot(1.0, 1.0, **ctrl_kwargs)  # validates the fixed settings before any work

@@ -4,15 +4,15 @@ Ray (``pip install "lubberline[ray]"``) has no concurrent.futures executor of it
 tasks, but every task's ``ObjectRef`` gives one through ``ObjectRef.future()``: a
 ``concurrent.futures.Future`` that completes when the task does. :class:`RayExecutor` is the
 few lines between the two, so that anything in lubberline that takes an executor
-(:func:`autopilot.studies.sweep`, :func:`autopilot.studies.deviation_impact`,
+(:func:`autopilot.simulation.studies.sweep`, :func:`autopilot.simulation.studies.deviation_impact`,
 ``autopilot.tune(..., method="simulation", executor=...)``) runs on a Ray cluster::
 
     import ray
-    from autopilot.ray_executor import RayExecutor
+    from autopilot.simulation.ray_executor import RayExecutor
 
     ray.init()                    # or ray.init(address="auto") on a cluster
     with RayExecutor() as pool:
-        table = autopilot.studies.deviation_impact(ship, pd, courses=courses, executor=pool)
+        table = autopilot.simulation.studies.deviation_impact(ship, pd, courses=courses, executor=pool)
 
 Ray is imported when an executor is made, never by ``import autopilot``. The sweep's work
 function is a module-level function, so Ray's workers import lubberline themselves: it must be
@@ -38,7 +38,7 @@ class RayExecutor(Executor):
     ----------
     max_workers : int, optional
         How many tasks run at once, as the sweeps read it to cut their work
-        (:func:`autopilot.studies.executor_workers`). Default: the CPUs of the Ray cluster
+        (:func:`autopilot.simulation.studies.executor_workers`). Default: the CPUs of the Ray cluster
         (``ray.cluster_resources()["CPU"]``) divided by the CPUs of a task.
     task_options : mapping, optional
         Options of every task (``ray.remote``'s: ``num_cpus``, ``memory``, ``resources``,

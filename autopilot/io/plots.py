@@ -35,9 +35,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from compass.deviation import DeviationAnalysis
 
-from .cost import CostMap
-from .loop import loop_transfer_function
-from .tuning import TuningResult
+from ..control.cost import CostMap
+from ..control.loop import loop_transfer_function
+from ..control.tuning import TuningResult
 
 __all__ = [
     "course_figure",
@@ -169,7 +169,7 @@ def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
 
 # ----------------------------------------------------------------------------- tuning
 def _cost_grid(result: TuningResult, n: int, span: float) -> CostMap:
-    from .cost import cost_map
+    from ..control.cost import cost_map
 
     kp, td = result.gain, result.derivative_time
     gains = np.geomspace(kp / span, kp * span, n)

@@ -1,6 +1,6 @@
 """What every wave filter of the autopilot is: a discrete linear filter from measurements to the PD's inputs.
 
-A wave filter sits between the environment's observation and the PD law (autopilot/filtered.py).
+A wave filter sits between the environment's observation and the PD law (autopilot/seaway/filtered.py).
 Each control period k it takes the measurement vector
 
     m_k = [e_k, r_k, delta_k]
@@ -13,7 +13,7 @@ rudder angle the gear reports, rad) and returns the course error and rate of tur
 
 with a filter state s (the Kalman filter's estimate and the previous rudder angle, or a notch's
 delay line). :class:`FilterMatrices` holds (A, B, C, D); the same matrices run the batched
-policy and enter the seaway cost's closed loop (autopilot/course_keeping_cost.py), so the two cannot
+policy and enter the seaway cost's closed loop (autopilot/seaway/cost.py), so the two cannot
 disagree. The filters (:class:`autopilot.HeadingObserver`, :class:`autopilot.NotchFilter`) are
 designed for one ship, sea state, control period and course; ``for_course`` gives the same
 design for another course (the encounter frequency depends on it).

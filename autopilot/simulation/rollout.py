@@ -34,8 +34,8 @@ from numpy.typing import ArrayLike, NDArray
 import envs
 from compass.frames import wrap_angle
 
-from .controller import PDAutopilot, PDPolicy
-from .filtered import FilteredPD
+from ..control.controller import PDAutopilot, PDPolicy
+from ..seaway.filtered import FilteredPD
 
 SATURATION_TOLERANCE = 1e-9
 """Relative closeness to a gear limit counted as saturated (the gear clips exactly at its limit)."""
@@ -460,20 +460,3 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
     return [st[1].stats(g.candidates, len(g_seeds))
             for st, g, g_seeds in zip(states, groups, per_group, strict=True)]
 
-
-def mean_confidence_interval(samples: ArrayLike, confidence: float = 0.95) -> tuple[float, float, float]:
-    """Mean and its Student-t confidence interval over the last axis: (mean, low, high).
-
-    ``mean +- t_{(1+c)/2, n-1} s / sqrt(n)``; for one sample, or samples without spread, the
-    interval collapses to the mean (there is no spread to estimate).
-    """
-    import scipy.stats
-
-    x = np.asarray(samples, dtype=np.float64).ravel()
-    mean = float(np.mean(x))
-    n = x.size
-    if n < 2:
-        return mean, mean, mean
-    s = float(np.std(x, ddof=1))
-    half = float(scipy.stats.t.ppf(0.5 * (1.0 + confidence), n - 1)) * s / math.sqrt(n)
-    return mean, mean - half, mean + half

@@ -32,7 +32,7 @@ scale: the energy, which is what the steering cost integrates), so that the yaw 
 output of a linear filter driven by unit-intensity white noise, as in Fossen's linear wave
 response approximation (T. I. Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control,
 Wiley (2011), ch. 8, the linear state-space approximations of wave spectra; the seaway's steering cost of
-autopilot/course_keeping_cost.py uses it). The fit reports its relative L2 error and its variance error.
+autopilot/seaway/cost.py uses it). The fit reports its relative L2 error and its variance error.
 
 Units: rad/s for frequencies, rad for the equivalent rudder angle, spectra in rad^2 s/rad
 (variance = integral of the spectrum over omega from 0 to infinity).
@@ -59,7 +59,7 @@ from compass.frames import wrap_angle
 from plant.motions import GRAVITY
 from plant.waves import box_factor
 
-from ._checks import real_array, real_scalar
+from .._checks import real_array, real_scalar
 
 FloatArray = NDArray[np.float64]
 
