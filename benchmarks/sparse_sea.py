@@ -170,8 +170,8 @@ def table(seeds: int) -> None:
 
 def simulate(episodes: int = 32) -> None:
     import envs
-    from autopilot.cli import run_course_change
     from autopilot.seaway.filtered import FilteredPD
+    from autopilot.simulation.recording import record_course_change as run_course_change
     from autopilot.simulation.sensing import heading_observer
 
     print(f"\nobserver-PD in the environment, 1200 s, RMS true course error after 300 s over {episodes} "

@@ -40,7 +40,7 @@ import numpy as np
 import envs
 import plant
 from autopilot import FilteredPD, NotchFilter, PDAutopilot, expected_heeling_error, heading_observer, tune
-from autopilot.cli import SEA_STATES
+from plant.sea_states import SEA_STATES
 
 SMALL = os.environ.get("LUBBERLINE_EXAMPLE_SMALL", "") not in ("", "0")
 

@@ -439,7 +439,7 @@ class SeawayProblem:
         at rest on that first measurement (its ``initial_state``), the PD's derivative filter on the
         filtered rate, its integral zero: the start of an environment's episode. With X_{k+1} = A X_k
         and the step's cost ``X_k^T Z^T W Z X_k``, J = X_0^T P X_0 with P = A^T P A + Z^T W Z
-        (scipy.linalg.solve_discrete_lyapunov). Unlike autopilot.control.cost (the continuous loop), this J
+        (scipy.linalg.solve_discrete_lyapunov). Unlike autopilot.cost (the continuous loop), this J
         includes the sampling and the wave filter.
 
         Parameters

@@ -181,7 +181,7 @@ class FilteredPDPolicy:
         self.autopilot = autopilot
         self.dt = autopilot.wave_filter.dt
         self.course_resolution = real_scalar("course_resolution", course_resolution, positive=True)
-        self._pd = PDPolicy(autopilot.control.controller, rudder_limit=rudder_limit, dt=self.dt)
+        self._pd = PDPolicy(autopilot.controller, rudder_limit=rudder_limit, dt=self.dt)
         self._designs: dict[int, tuple] = {}
         self._state: NDArray[np.float64] | None = None
         self._key: NDArray[np.int64] | None = None

@@ -21,7 +21,6 @@ from numpy.typing import NDArray
 import compass
 import envs
 
-
 WAVE_COMPONENTS = 64
 """Sinusoids of a recorded run's sea (the environments' default is 16). A recording is one seed, and a
 sea of few sinusoids scatters between seeds: in stern-quartering seas the 99th percentile over seeds

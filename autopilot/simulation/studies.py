@@ -535,9 +535,9 @@ def _steady_deviation(cmp: compass.ElectronicCompass, course: float) -> float:
 
 def _controller(autopilot: object) -> PDAutopilot:
     if isinstance(autopilot, TuningResult):
-        autopilot = autopilot.control.controller
+        autopilot = autopilot.controller
     if isinstance(autopilot, FilteredPD):
-        autopilot = autopilot.control.controller
+        autopilot = autopilot.controller
     if not isinstance(autopilot, PDAutopilot):
         raise TypeError(f"autopilot must be a PDAutopilot or a TuningResult, got {type(autopilot).__name__}")
     if autopilot.shape != ():

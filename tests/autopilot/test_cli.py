@@ -24,6 +24,8 @@ import plant
 from autopilot import FilteredPD, NotchFilter, cli, heading_observer
 from autopilot.control.controller import PDAutopilot
 from autopilot.control.tuning import tune
+from autopilot.simulation.demo import DEMO_PORT
+from autopilot.simulation.recording import WAVE_COMPONENTS
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -145,7 +147,7 @@ def test_user_errors_give_one_line_and_exit_2(argv: list[str], fragments: tuple[
 def test_today_beyond_the_field_model_extrapolates_with_one_warning(
         monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     # The README's first command must keep working after WMM2025's life: the default date extrapolates.
-    monkeypatch.setattr(cli, "today", lambda: datetime.date(2031, 1, 1))
+    monkeypatch.setattr(cli.common, "today", lambda: datetime.date(2031, 1, 1))
     code = cli.main(["demo", "--no-plot", "--episodes", "1", "--duration-s", "30", "--json"])
     captured = capsys.readouterr()
     assert code == cli.EXIT_OK
@@ -153,7 +155,7 @@ def test_today_beyond_the_field_model_extrapolates_with_one_warning(
     assert captured.err.startswith("lubberline: warning: today (2031-01-01)")
     assert "extrapolated" in captured.err and "2030-01-01" in captured.err
     assert json.loads(captured.out)["field"]["horizontal_uT"] == pytest.approx(
-        compass.EarthField.from_wmm(cli.DEMO_PORT[1], cli.DEMO_PORT[2], datetime.date(2031, 1, 1),
+        compass.EarthField.from_wmm(DEMO_PORT[1], DEMO_PORT[2], datetime.date(2031, 1, 1),
                                     allow_outside_model=True).horizontal * 1e6, rel=1e-12)
 
 
@@ -356,8 +358,8 @@ def test_simulate_json_equals_a_direct_rollout(wave_filter: str) -> None:
                      "--sea", "slight", "--kp", "2.5", "--td", "12", "--wave-filter", wave_filter,
                      "--wave-components", "16", "--derivative-filter", "3", "--integral-time", "500"])
     ship = plant.presets.get("mariner")
-    kw = dict(ship=ship, position=cli.DEMO_PORT[1:], date=datetime.date.today(),
-              deviation_card=cli.DEMO_DEVIATION_CARD, episode_duration=120.0,
+    kw = dict(ship=ship, position=DEMO_PORT[1:], date=datetime.date.today(),
+              deviation_card=envs.DEFAULT_DEVIATION_CARD, episode_duration=120.0,
               sea_state=plant.SeaState(1.0, 5.5, math.radians(150.0)),
               scenario=envs.Scenario.fixed(0.0, math.radians(30.0)))
     env = envs.CourseKeepingVectorEnv(num_envs=1, **kw)
@@ -405,8 +407,8 @@ def test_demo_small(tmp_path: Path) -> None:
     assert data["J_simulated"] == pytest.approx(np.mean(data["J_simulated_per_seed"]), rel=1e-12)
     # Steady true course error = the deviation at the ordered course (docs/theory/deviation.md), within the
     # waves' scatter of a 200 s mean.
-    field = compass.EarthField.from_wmm(cli.DEMO_PORT[1], cli.DEMO_PORT[2], datetime.date.today())
-    card = cli.DEMO_DEVIATION_CARD
+    field = compass.EarthField.from_wmm(DEMO_PORT[1], DEMO_PORT[2], datetime.date.today())
+    card = envs.DEFAULT_DEVIATION_CARD
     m = compass.ShipMagnetism.from_coefficients(field, *(math.radians(card[k]) for k in "ABCDE"), J=card["J"])
     dev = compass.exact_deviation(m.coefficients(field), math.radians(60.0) - field.declination)
     assert data["steady_error_predicted_deg"] == pytest.approx(math.degrees(dev), rel=1e-12)
@@ -472,10 +474,10 @@ def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:
     ship = plant.presets.get("mariner")
     table = studies.deviation_impact(
         ship, tune(ship).controller, courses=[math.radians(90.0), math.radians(270.0)],
-        modes=["gimballed", "calibrated"], deviation_card=cli.DEMO_DEVIATION_CARD,
-        field=compass.EarthField.from_wmm(*cli.DEMO_PORT[1:], datetime.date.today()),
+        modes=["gimballed", "calibrated"], deviation_card=envs.DEFAULT_DEVIATION_CARD,
+        field=compass.EarthField.from_wmm(*DEMO_PORT[1:], datetime.date.today()),
         sea_state=plant.SeaState(1.0, 5.5, math.radians(150.0)), episodes=1, seed=2, duration=120.0,
-        wave_filter="kalman", env_kwargs={"wave_components": cli.DEFAULT_WAVE_COMPONENTS})
+        wave_filter="kalman", env_kwargs={"wave_components": WAVE_COMPONENTS})
     assert data["wave_filter"] == "kalman"
     assert len(data["rows"]) == len(table) == 4
     for got, want in zip(data["rows"], table.to_rows(), strict=True):
@@ -517,7 +519,7 @@ def test_study_user_errors(argv: list[str], fragment: str, capsys: pytest.Captur
 
 
 def test_progress_bar_draws_on_stderr_only_when_enabled(capsys: pytest.CaptureFixture[str]) -> None:
-    bar = cli.Progress(4, "work", enabled=True)
+    bar = cli.common.Progress(4, "work", enabled=True)
     bar.update(2)
     bar.total = 8  # the library's searches may raise the total (tqdm protocol), then refresh
     bar.refresh()
@@ -529,7 +531,7 @@ def test_progress_bar_draws_on_stderr_only_when_enabled(capsys: pytest.CaptureFi
     assert frames[0].startswith("work [......") and " 0/4 " in frames[0]
     assert "2/4" in frames[1] and "2/8" in frames[2]
     assert frames[-1].startswith("work [" + "#" * 30 + "] 8/8") and frames[-1].endswith("\n")
-    quiet = cli.Progress(3, "quiet", enabled=False)
+    quiet = cli.common.Progress(3, "quiet", enabled=False)
     quiet.update()
     quiet.close()
     assert capsys.readouterr().err == ""
@@ -539,8 +541,8 @@ def test_jsonable_maps_numpy_and_non_finite_values() -> None:
     value = {"a": np.float64(1.5), "b": np.array([1, 2]), "c": math.inf, "d": (np.bool_(True), np.nan),
              "e": 1 + 2j, 3: np.int64(7)}
     expected = {"a": 1.5, "b": [1, 2], "c": None, "d": [True, None], "e": [1.0, 2.0], "3": 7}
-    assert cli.jsonable(value) == expected
-    json.dumps(cli.jsonable(value), allow_nan=False)
+    assert cli.common.jsonable(value) == expected
+    json.dumps(cli.common.jsonable(value), allow_nan=False)
 
 
 def test_tune_for_a_rough_sea_reports_the_seaway_cost_predicted_and_simulated() -> None:

@@ -28,7 +28,12 @@ from autopilot.simulation.rollout import (
     episode_seeds,
     run_groups,
 )
-from autopilot.simulation.simulated import LoopDiagnostics, SimulatedTuningResult, noise_free_kwargs, simulate_gains
+from autopilot.simulation.simulated import (
+    LoopDiagnostics,
+    SimulatedTuningResult,
+    noise_free_kwargs,
+    simulate_gains,
+)
 
 MARINER = plant.presets.get("mariner")
 

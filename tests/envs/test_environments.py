@@ -54,7 +54,7 @@ def test_registration_make_and_make_vec():
 
 
 def test_rough_sea_id_is_the_default_env_in_a_rough_sea():
-    from autopilot.cli import SEA_STATES  # the command line's named seas: "rough" is the same sea
+    from plant.sea_states import SEA_STATES  # the command line's named seas: "rough" is the same sea
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

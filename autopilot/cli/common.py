@@ -1,0 +1,599 @@
+"""The command line's common part: the error policy's UserError, output, parsing helpers, and the
+options every simulating command shares (the ship, the earth's field, the sea, the autopilot).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import datetime as _dt
+import io
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from ..simulation.recording import Recording
+
+
+
+EXIT_OK = 0
+
+
+EXIT_USER_ERROR = 2
+
+
+_MICRO = 1e-6
+
+
+class UserError(Exception):
+    """A mistake of the user's: reported as one line on stderr and exit status 2, no traceback."""
+
+
+class Progress:
+    """A minimal progress bar on stderr (only when stderr is a terminal, so tests and pipes stay clean).
+
+    Parameters
+    ----------
+    total : int
+        Number of units of work.
+    label : str
+        What is being done.
+    enabled : bool, optional
+        Force on or off; default: on when stderr is a terminal.
+    """
+
+    def __init__(self, total: int, label: str, enabled: bool | None = None) -> None:
+        self.total = max(int(total), 1)
+        self.label = label
+        self.done = 0
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self._start = time.monotonic()
+        self._draw()
+
+    def update(self, n: int = 1) -> None:
+        """Count ``n`` more units done and redraw (the tqdm protocol the library's searches use)."""
+        self.done = min(self.done + n, self.total)
+        self._draw()
+
+    def refresh(self) -> None:
+        """Redraw (after a change of ``total``)."""
+        self._draw()
+
+    def _draw(self) -> None:
+        if not self.enabled:
+            return
+        width = 30
+        filled = int(width * self.done / self.total)
+        elapsed = time.monotonic() - self._start
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
+                         f"{self.done}/{self.total} {elapsed:5.1f} s")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        """End the bar's line."""
+        if self.enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` as plain JSON types: numpy scalars and arrays to Python, inf and NaN to None."""
+    if isinstance(value, Mapping):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, list | tuple):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.bool_ | bool):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, complex | np.complexfloating):
+        return [jsonable(value.real), jsonable(value.imag)]
+    return value
+
+
+def _emit(args: argparse.Namespace, text: str, data: Mapping[str, Any], out: io.TextIOBase) -> None:
+    if args.json:
+        out.write(json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
+    else:
+        out.write(text.rstrip("\n") + "\n")
+
+
+def _finite(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
+def _positive(text: str) -> float:
+    v = _finite(text)
+    if not v > 0.0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return v
+
+
+def _nonnegative(text: str) -> float:
+    v = _finite(text)
+    if not v >= 0.0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return v
+
+
+def _count(lo: int, hi: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"expected a whole number from {lo} to {hi}, got {text!r}")
+        return v
+
+    parse.__name__ = "count"
+    return parse
+
+
+def _preset(text: str) -> str:
+    import plant
+
+    names = plant.presets.names()
+    if text not in names:
+        raise argparse.ArgumentTypeError(f"unknown ship preset {text!r}; known presets: {', '.join(names)}")
+    return text
+
+
+def _ship_spec(text: str) -> str:
+    """A SHIP argument: a preset name or the path of a ship file (read, and checked, when used)."""
+    import plant
+
+    names = plant.presets.names()
+    if text in names or Path(text).is_file() or text.lower().endswith(".toml"):
+        return text
+    raise argparse.ArgumentTypeError(f"unknown ship preset {text!r} and no such ship file; known presets: "
+                                     f"{', '.join(names)}; or the path of a ship file (.toml: "
+                                     "'lubberline ship export mariner > my.toml' makes one)")
+
+
+def _date(text: str) -> _dt.date | float:
+    try:
+        return _dt.date.fromisoformat(text)
+    except ValueError:
+        pass
+    try:
+        year = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a date YYYY-MM-DD or a decimal year such as 2027.5, got {text!r}") from None
+    if not math.isfinite(year):
+        raise argparse.ArgumentTypeError(f"expected a finite decimal year, got {text!r}")
+    return year
+
+
+def _card(text: str) -> dict[str, float]:
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) not in (5, 6):
+        raise argparse.ArgumentTypeError(
+            f"expected 5 or 6 comma-separated numbers A,B,C,D,E[,J] (A..E in deg, J a ratio), got {text!r}")
+    values = [_finite(p) for p in parts]
+    return dict(zip("ABCDEJ", values, strict=False))
+
+
+def _png(text: str) -> Path:
+    p = Path(text)
+    if p.suffix.lower() != ".png":
+        raise argparse.ArgumentTypeError(f"figure file must end in .png, got {text!r}")
+    return p
+
+
+def _ship(name: str) -> Any:
+    """The ship of a SHIP argument: a preset, or a ship file read and checked (its errors name file and "
+      "key)."""
+    import plant
+
+    return plant.as_ship(name, "SHIP")
+
+
+def _linear_ship(ship: Any) -> tuple[Any, bool]:
+    """The ship with a Norrbin term n3 dropped (linearised about straight running) for the analytic loop."""
+    if getattr(ship.steering, "is_linear", True):
+        return ship, False
+    return dataclasses.replace(ship, steering=dataclasses.replace(ship.steering, n3=0.0)), True
+
+
+def _field(args: argparse.Namespace, default_position: tuple[float, float] | None = None) -> Any:
+    """The earth's field from --latitude/--longitude/--date (WMM) or --horizontal-uT/--vertical-uT."""
+    import compass
+
+    explicit = args.horizontal_uT is not None or args.vertical_uT is not None
+    by_place = args.latitude is not None or args.longitude is not None
+    if explicit and by_place:
+        raise UserError("give either --latitude/--longitude (WMM field) or --horizontal-uT/--vertical-uT, "
+                        "not both")
+    if explicit:
+        if args.horizontal_uT is None or args.vertical_uT is None:
+            raise UserError("--horizontal-uT and --vertical-uT must be given together")
+        if args.date is not None:
+            raise UserError("--date is used with --latitude/--longitude (WMM field), not with "
+                            "--horizontal-uT")
+        return compass.EarthField(args.horizontal_uT * _MICRO, args.vertical_uT * _MICRO,
+                                  math.radians(args.declination_deg or 0.0))
+    if args.declination_deg is not None:
+        raise UserError("--declination-deg is used with --horizontal-uT/--vertical-uT; WMM gives the "
+                        "declination at --latitude/--longitude")
+    if not by_place:
+        if default_position is None:
+            raise UserError("give the earth's field: --latitude and --longitude (WMM2025, with --date), or "
+                            "--horizontal-uT and --vertical-uT")
+        lat, lon = default_position
+    else:
+        if args.latitude is None or args.longitude is None:
+            raise UserError("--latitude and --longitude must be given together")
+        lat, lon = args.latitude, args.longitude
+    return _wmm(lat, lon, args.date, args.allow_outside_wmm)
+
+
+def today() -> _dt.date:
+    """Today's date: the default date of the WMM field."""
+    return _dt.date.today()
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (the command goes on)."""
+    sys.stderr.write(f"lubberline: warning: {' '.join(message.split())}\n")
+
+
+def _as_date(when: _dt.date | float) -> str:
+    """A date or decimal year as YYYY-MM-DD (a decimal year also as itself)."""
+    if isinstance(when, _dt.date):
+        return when.isoformat()
+    year = math.floor(when)
+    start = _dt.date(year, 1, 1) if 1 <= year <= 9999 else None
+    if start is None:
+        return f"{when:g}"
+    days = (_dt.date(year + 1, 1, 1) - start).days if year < 9999 else 365
+    return f"{(start + _dt.timedelta(days=(when - year) * days)).isoformat()} ({when:g})"
+
+
+def _wmm(latitude_deg: float, longitude_deg: float, date: _dt.date | float | None,
+         allow_outside: bool = False) -> Any:
+    """WMM2025 at a place on ``date`` (None: today).
+
+    Today beyond the model's life extrapolates it with one warning line (the default must never
+    fail); an explicit date beyond it is refused unless ``allow_outside`` (--allow-outside-wmm).
+    """
+    import compass
+    from compass.field import wmm_life_span
+
+    when = today() if date is None else date
+    start, end = wmm_life_span()
+    inside = start <= compass.decimal_year(when) <= end
+    life = f"{_as_date(float(start)).split(' ')[0]} to {_as_date(float(end)).split(' ')[0]}"
+    if not inside:
+        if date is None:
+            warn(f"today ({_as_date(when)}) lies beyond the validity of the World Magnetic Model WMM2025 "
+                 f"({life}): the field is extrapolated (its error grows with time); pass --date for a date "
+                 "within it")
+        elif not allow_outside:
+            raise UserError(f"--date {_as_date(when)} lies outside the validity of the World Magnetic Model "
+                            f"WMM2025 ({life}); pass --allow-outside-wmm to extrapolate the model anyway")
+        else:
+            warn(f"--date {_as_date(when)} lies outside WMM2025's validity ({life}): the field is "
+                 "extrapolated (--allow-outside-wmm)")
+    return compass.EarthField.from_wmm(latitude_deg, longitude_deg, when, allow_outside_model=not inside)
+
+
+def _steering_field(field: Any, args: argparse.Namespace) -> None:
+    """Refuse a field in the WMM's blackout zone (unless --allow-blackout), warn in its caution zone."""
+    h = field.horizontal / _MICRO
+    if field.in_blackout_zone and not args.allow_blackout:
+        raise UserError(f"the horizontal field here is H = {h:.3g} uT, below 2 uT (the WMM's blackout zone "
+                        "round the magnetic poles): a magnetic compass is unusable; pass --allow-blackout to "
+                        "simulate it anyway")
+    if field.in_blackout_zone or field.in_caution_zone:
+        warn(f"the horizontal field here is H = {h:.3g} uT, below 6 uT (the WMM's caution zone near the "
+             "magnetic poles): compass headings are degraded")
+
+
+def _read_text(path: str) -> str:
+    """The text of a file ('-' for stdin), or a UserError naming it."""
+    try:
+        if path == "-":
+            return sys.stdin.read()
+        return Path(path).read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise UserError(f"cannot read {path!r}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise UserError(f"{path!r} is not a UTF-8 text (CSV) file") from None
+
+
+def _read_csv(path: str, columns: Sequence[str], optional: Sequence[str] = (),
+              text: str | None = None) -> dict[str, NDArray[np.float64]]:
+    """Numeric columns of a CSV file ('-' for stdin); '#' lines are comments; extra columns are ignored.
+
+    ``optional`` columns are read when the header names them (and absent from the result otherwise);
+    ``text`` is the file's text when the caller has read it already.
+    """
+    text = _read_text(path) if text is None else text
+    lines = [(i + 1, line) for i, line in enumerate(text.splitlines())
+             if line.strip() and not line.lstrip().startswith("#")]
+    if not lines:
+        raise UserError(f"{path!r} is empty: expected a header line with columns {', '.join(columns)}")
+    header_no, header = lines[0]
+    names = [h.strip() for h in next(csv.reader([header]))]
+    missing = [c for c in columns if c not in names]
+    if missing:
+        raise UserError(f"{path!r} line {header_no}: missing column(s) {', '.join(missing)}; the header must "
+                        f"name {', '.join(columns)} (found {', '.join(names)})")
+    columns = [*columns, *(c for c in optional if c in names)]
+    index = [names.index(c) for c in columns]
+    rows: list[list[float]] = []
+    numbers = (n for n, _ in lines[1:])
+    for line_no, row in zip(numbers, csv.reader(line for _, line in lines[1:]), strict=True):
+        if len(row) < len(names):
+            raise UserError(f"{path!r} line {line_no}: expected {len(names)} fields, got {len(row)}")
+        values = []
+        for c, i in zip(columns, index, strict=True):
+            cell = row[i].strip()
+            try:
+                v = float(cell)
+            except ValueError:
+                raise UserError(f"{path!r} line {line_no}: {c} {cell!r} is not a number") from None
+            if not math.isfinite(v):
+                raise UserError(f"{path!r} line {line_no}: {c} {cell!r} is not a finite number")
+            values.append(v)
+        rows.append(values)
+    if not rows:
+        raise UserError(f"{path!r} has a header but no data rows")
+    table = np.array(rows, dtype=np.float64)
+    return {c: table[:, j] for j, c in enumerate(columns)}
+
+
+def _save_figure(fig: Any, path: Path) -> str:
+    from ..io import plots
+
+    try:
+        plots.save(fig, path)
+    except OSError as exc:
+        raise UserError(f"cannot write the figure {str(path)!r}: {exc.strerror or exc}") from None
+    return str(path)
+
+
+def _deg(x: float) -> float:
+    return math.degrees(x)
+
+
+def nmea_text(text: str) -> bool:
+    """True when a file's text is an NMEA 0183 log (its first non-blank line starts with $ or !)."""
+    from ..io.nmea import looks_like_nmea
+
+    return looks_like_nmea(text)
+
+
+def _nmea_log(path: str, text: str) -> Any:
+    """The log read from ``text`` (the file ``path``); a UserError when nothing of it is usable."""
+    from ..io import nmea
+
+    log = nmea.read_log(text.splitlines())
+    log = dataclasses.replace(log, source=path)
+    if log.counts["used"] == 0:
+        raise UserError(f"{path!r}: no usable NMEA sentence ({log.report()})")
+    return log
+
+
+def _sea_state(args: argparse.Namespace) -> Any:
+    import plant
+    from plant.sea_states import SEA_STATES
+
+    hs, tp = SEA_STATES["calm" if args.sea is None else args.sea]
+    if args.wave_height_m is not None:
+        hs = args.wave_height_m
+    if args.peak_period_s is not None:
+        tp = args.peak_period_s
+    return plant.SeaState(significant_height=hs, peak_period=tp, direction=math.radians(args.waves_from_deg))
+
+
+def _env_keywords(args: argparse.Namespace, ship: Any, field: Any, initial_heading: float,
+                  course_change: float, duration: float) -> dict[str, Any]:
+    import envs
+
+    kw: dict[str, Any] = {
+        "ship": ship,
+        "field": field,
+        "deviation_card": args.deviation_card,
+        "heading_mode": args.heading_mode,
+        "sea_state": _sea_state(args),
+        "dt": args.dt_s,
+        "episode_duration": duration,
+        "scenario": envs.Scenario.fixed(initial_heading, course_change),
+        "weight": args.weight,
+        "allow_blackout": args.allow_blackout,
+        "wave_components": args.wave_components,
+    }
+    return kw
+
+
+def _controller(args: argparse.Namespace, ship: Any, step: float) -> tuple[Any, Any]:
+    """The PD controller: --kp/--td if given, else the analytic optimum for --weight and this step."""
+    from ..control import tuning
+    from ..control.controller import PDAutopilot
+
+    if (args.kp is None) != (args.td is None):
+        raise UserError("--kp and --td must be given together (or neither, for the analytic optimum)")
+    model, _ = _linear_ship(ship)
+    options = _pd_options(args)
+    if args.kp is not None:
+        return PDAutopilot(args.kp, args.td, rudder_limit=ship.gear.rudder_limit, **options), None
+    result = tuning.tune(model, weight=args.weight, step=step, **options)
+    return result.controller, result
+
+
+WAVE_FILTERS = ("none", "notch", "kalman")
+"""Choices of --wave-filter: the plain PD, a notch at the encounter frequency, the Kalman heading observer."""
+
+
+def _pd_options(args: argparse.Namespace) -> dict[str, Any]:
+    """--derivative-filter (Tf, s) and --integral-time (Ti, s) as PDAutopilot keywords."""
+    return {"derivative_filter": args.derivative_filter, "integral_time": args.integral_time}
+
+
+def _wave_filter_kind(args: argparse.Namespace, sea: Any) -> str:
+    """--wave-filter, or its default: the Kalman observer when the sea has waves, else none."""
+    if args.wave_filter is None:
+        return "kalman" if sea.significant_height > 0.0 else "none"
+    if args.wave_filter != "none" and sea.significant_height == 0.0:
+        raise UserError(f"--wave-filter {args.wave_filter} needs a sea with waves; this sea has none "
+                        "(significant wave height 0): use --wave-filter none or a --sea with waves")
+    return args.wave_filter
+
+
+def _autopilot(args: argparse.Namespace, pd: Any, env_keywords: Mapping[str, Any], course: float
+               ) -> tuple[Any, dict[str, Any]]:
+    """The PD behind the --wave-filter chosen, designed for the environment's configuration and ``course``.
+
+    Returns the controller (PDAutopilot or FilteredPD) and a description for the output.
+    """
+    import envs
+
+    from ..seaway.filtered import FilteredPD
+    from ..seaway.notch import NotchFilter
+    from ..simulation.sensing import heading_observer
+
+    config = envs.CourseKeepingConfig.from_keywords(**env_keywords)
+    kind = _wave_filter_kind(args, config.sea_state)
+    info: dict[str, Any] = {"wave_filter": kind}
+    if kind == "none":
+        return pd, info
+    if kind == "notch":
+        wf = NotchFilter(config.ship, config.sea_state, config.dt, course)
+        info.update(wave_frequency_rad_s=wf.wave_frequency, notch_damping=wf.damping)
+    else:
+        wf = heading_observer(config, course)
+        info.update(wave_frequency_rad_s=wf.wave_frequency, wave_damping=wf.wave_damping,
+                    heading_noise_deg=_deg(wf.heading_noise), rate_gyro=wf.rate_gyro,
+                    heeling_error_model_deg=_deg(wf.heeling_error))
+    return FilteredPD(pd, wf), info
+
+
+def _filter_line(info: Mapping[str, Any]) -> str:
+    """One line saying which wave filter the autopilot steers behind."""
+    kind = info["wave_filter"]
+    if kind == "none":
+        return "  wave filter: none (the PD acts on the measured course error and rate)"
+    if kind == "notch":
+        return (f"  wave filter: notch at the encounter frequency {info['wave_frequency_rad_s']:.3f} rad/s "
+                f"(damping {info['notch_damping']:g})")
+    gyro = "" if info["rate_gyro"] else ", no rate gyro"
+    return (f"  wave filter: Kalman heading observer, wave model at {info['wave_frequency_rad_s']:.3f} "
+            f"rad/s, compass noise {info['heading_noise_deg']:.2f} deg, heeling-error model "
+            f"{info['heeling_error_model_deg']:.2f} deg RMS{gyro}")
+
+
+def _course_plot(run: Recording, row: int, title: str, expected_error: float | None = None) -> Any:
+    from ..io import plots
+
+    i = {k: v[row] for k, v in run.info.items()}
+    return plots.course_figure(i["time"], i["ordered_course"], i["true_heading"], i["compass_heading"],
+                               i["rudder"], rudder_limit=run.config.rudder_limit,
+                               expected_error=expected_error, title=title)
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (raised as UserError, printed by main)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UserError(f"{self.prog}: {message} (see '{self.prog} --help')")
+
+
+FORMATTER = argparse.RawDescriptionHelpFormatter
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout (for scripts)")
+
+
+def _add_field(p: argparse.ArgumentParser, *, default_note: str) -> None:
+    g = p.add_argument_group("earth's field",
+                             f"Either a place and date (WMM2025) or the intensities. {default_note}")
+    g.add_argument("--latitude", type=_finite, metavar="DEG", help="latitude, deg north")
+    g.add_argument("--longitude", type=_finite, metavar="DEG", help="longitude, deg east")
+    g.add_argument("--date", type=_date, metavar="DATE",
+                   help="date YYYY-MM-DD or decimal year (default today; WMM2025 covers 2025-2030)")
+    g.add_argument("--horizontal-uT", dest="horizontal_uT", type=_positive, metavar="UT",
+                   help="horizontal intensity H, uT")
+    g.add_argument("--vertical-uT", dest="vertical_uT", type=_finite, metavar="UT",
+                   help="vertical intensity Z, uT (down positive)")
+    g.add_argument("--declination-deg", type=_finite, metavar="DEG",
+                   help="declination (variation) with --horizontal-uT, deg east (default 0)")
+    g.add_argument("--allow-outside-wmm", action="store_true",
+                   help="extrapolate WMM2025 to a --date outside its validity (2025-2030)")
+
+
+def _add_sea(g: Any, default: str | None, sea_help: str) -> None:
+    """The sea's options (--sea, its overrides, the waves' direction and --wave-components) in group ``g``."""
+    from plant.sea_states import SEA_STATES
+
+    named = ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items())
+    g.add_argument("--sea", choices=tuple(SEA_STATES), default=default, help=f"{sea_help}; {named}")
+    g.add_argument("--wave-height-m", type=_nonnegative, metavar="M",
+                   help="significant wave height, overrides --sea")
+    g.add_argument("--peak-period-s", type=_positive, metavar="S", help="peak period, overrides --sea")
+    g.add_argument("--waves-from-deg", type=_finite, default=150.0, metavar="DEG",
+                   help="direction the waves come from, deg true (default 150)")
+    from ..simulation.recording import WAVE_COMPONENTS
+
+    g.add_argument("--wave-components", type=_count(1, 256), default=WAVE_COMPONENTS, metavar="N",
+                   help=f"sinusoids of the sea (default {WAVE_COMPONENTS}; the environments' own "
+                        "default is 16)")
+
+
+def _add_autopilot(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("autopilot")
+    g.add_argument("--wave-filter", choices=WAVE_FILTERS, default=None,
+                   help="what the PD steers behind: kalman (the heading observer, the default in a "
+                        "sea), notch (at the encounter frequency) or none (the plain PD, the default in calm "
+                        "water)")
+    g.add_argument("--derivative-filter", type=_positive, metavar="S",
+                   help="time constant Tf of the PD's derivative filter, s (default none)")
+    g.add_argument("--integral-time", type=_positive, metavar="S",
+                   help="integral time Ti of the PD, s (default: no integral action)")
+
+
+def _add_sim(p: argparse.ArgumentParser, heading_mode: bool = True) -> None:
+    import envs
+
+    g = p.add_argument_group("co-simulation")
+    g.add_argument("--allow-blackout", action="store_true",
+                   help="sail where the horizontal field is below 2 uT (the WMM's blackout zone) anyway")
+    _add_sea(g, "moderate", "named sea state (default moderate: Hs 2.5 m, Tp 8 s)")
+    if heading_mode:
+        g.add_argument("--heading-mode", choices=[m for m in envs.HEADING_MODES if m != "calibrated"],
+                       default="tilt-compensated", help="how the compass computes its heading (default "
+                                                        "tilt-compensated)")
+    g.add_argument("--deviation-card", type=_card, default=dict(envs.DEFAULT_DEVIATION_CARD),
+                   metavar="A,B,C,D,E[,J]",
+                   help="deviation coefficients A..E in deg and heeling coefficient J "
+                        "(default 0.5,3,-2,1.5,0.5,1)")
+    g.add_argument("--dt-s", type=_positive, default=1.0, metavar="S", help="control period (default 1 s)")
+    g.add_argument("--seed", type=_count(0, 2**31 - 1), default=0, help="random seed (default 0)")
+
+
+def plus_minus(half_width: float, spec: str) -> str:
+    """The half-width of a confidence interval for people: "undefined" for one sample (nan)."""
+    return "undefined" if math.isnan(half_width) else format(half_width, spec)

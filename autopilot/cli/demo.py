@@ -1,0 +1,214 @@
+"""``lubberline demo``: the built-in demonstration.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from compass.heeling import predicted_heeling_error
+from plant.sea_states import named_sea_state
+
+from ..control.cost import DEFAULT_WEIGHT
+from ..simulation import demo
+from ..simulation.recording import WAVE_COMPONENTS, progress_units, record_course_change, steady_course_error
+from .common import (
+    _MICRO,
+    EXIT_OK,
+    Progress,
+    UserError,
+    _add_autopilot,
+    _add_common,
+    _autopilot,
+    _count,
+    _course_plot,
+    _date,
+    _deg,
+    _emit,
+    _filter_line,
+    _finite,
+    _linear_ship,
+    _nonnegative,
+    _pd_options,
+    _png,
+    _positive,
+    _save_figure,
+    _ship,
+    _ship_spec,
+    _steering_field,
+    _wmm,
+    plus_minus,
+)
+
+DEMO_FIGURE = "lubberline-demo.png"
+"""Default file name of the demo's figure (in the current directory)."""
+
+
+def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
+    """``lubberline demo``."""
+    import compass
+    import envs
+    import plant
+
+    from ..control import tuning
+
+    ship = _ship(args.ship)
+    linear, _ = _linear_ship(ship)
+    label = ("the Mariner (Chislett & Stroem-Tejsen 1965)" if args.ship == "mariner"
+             else f"{ship.name or args.ship} ({args.ship})")
+    title = "Mariner" if args.ship == "mariner" else (ship.name or args.ship)
+    change = math.radians(60.0)
+    initial = 0.0
+    lat, lon = demo.DEMO_PORT[1:] if args.latitude is None else (args.latitude, args.longitude)
+    if (args.latitude is None) != (args.longitude is None):
+        raise UserError("--latitude and --longitude must be given together")
+    place = demo.DEMO_PORT[0] if args.latitude is None else f"{lat:g} N, {lon:g} E"
+    when = common.today() if args.date is None else args.date
+    field = _wmm(lat, lon, args.date, args.allow_outside_wmm)
+    _steering_field(field, args)
+    sea = named_sea_state(demo.DEMO_SEA, demo.DEMO_WAVES_FROM)
+    result = tuning.tune(linear, weight=args.weight, step=change, **_pd_options(args))
+    kw = {"ship": ship, "field": field, "deviation_card": envs.DEFAULT_DEVIATION_CARD, "sea_state": sea,
+          "dt": 1.0, "episode_duration": args.duration_s, "weight": args.weight,
+          "scenario": envs.Scenario.fixed(initial, change), "wave_components": WAVE_COMPONENTS,
+          "allow_blackout": args.allow_blackout}
+    controller, filter_info = _autopilot(args, result.controller, kw, initial + change)
+    progress = Progress(2 * progress_units(round(args.duration_s)), "demo: simulating")
+    try:
+        run = record_course_change(controller, args.episodes, args.seed, kw, progress)
+        # The same course change in calm water with a perfect compass: what the gear limits alone do.
+        calm = record_course_change(controller, 1, args.seed,
+                                 {**kw, "sea_state": plant.SeaState.calm(), "deviation_card": None,
+                                  "magnetism": compass.ShipMagnetism.none(),
+                                  "magnetometer": compass.Magnetometer.perfect(),
+                                  "inclinometer": compass.Inclinometer(), "gyro": envs.RateGyro.perfect()},
+                                 progress)
+    finally:
+        progress.close()
+    settle = 0.5 * args.duration_s
+    keep = run.time >= settle
+    j_mean, _, j_high = envs.mean_interval(run.cost)
+    j_ci = j_high - j_mean
+    predicted = steady_course_error(run.config, initial + change)
+    e_steady = run.info["true_error"][:, keep]
+    steady_mean, _, steady_high = envs.mean_interval(np.mean(e_steady, axis=1))
+    steady_ci = steady_high - steady_mean
+    co = run.config.magnetism.coefficients(run.config.field)
+    heel = run.info["heeling_error"][:, keep]
+    heel_rms = float(np.sqrt(np.mean(heel**2)))
+    roll_rms = float(np.sqrt(np.mean(run.info["roll"][:, keep] ** 2)))
+    pitch = run.info["pitch"][:, keep]
+    z = initial + change - field.declination
+    heel_pred = predicted_heeling_error(co, run.info["roll"][:, keep], pitch, z)
+    heel_pred_rms = float(np.sqrt(np.mean(heel_pred**2)))
+    s = result.step_response
+    lines = [
+        f"lubberline demo: {label} changes course 000 -> 060 deg off "
+        f"{place} on {when}",
+        f"  earth's field (WMM2025): H = {field.horizontal / _MICRO:.2f} uT, "
+        f"Z = {field.vertical / _MICRO:.2f} uT, "
+        f"dip {_deg(field.inclination):.1f} deg, variation {_deg(field.declination):+.2f} deg",
+        "  compass: tilt-compensated, deviation card "
+        + ", ".join(f"{k} {envs.DEFAULT_DEVIATION_CARD[k]:g}" for k in "ABCDE")
+        + f" deg, heeling coefficient J {co.J:.2f}",
+        f"  sea: moderate, Hs {sea.significant_height:g} m, Tp {sea.peak_period:g} s, waves from 150 deg "
+        f"(on the starboard beam of the new course)",
+        "",
+        f"  PD autopilot, analytic optimum for lambda = {args.weight:g}:  Kp = {result.gain:.3f}   "
+        f"Td = {result.derivative_time:.2f} s",
+        _filter_line(filter_info),
+        f"    phase margin {result.analysis.phase_margin_deg:.1f} deg, "
+        f"Mr {result.analysis.resonance_peak:.3f}"
+        + (f"; the linear 60 deg step: overshoot {100 * s.overshoot:.1f} %, would need "
+           f"{_deg(s.peak_rudder):.0f} deg of rudder (gear limit {_deg(ship.gear.rudder_limit):.0f} deg)"
+           if s is not None else ""),
+        f"  J analytic (linear loop, no limits, perfect compass):  {result.cost.total:.2f} rad^2 s",
+        f"  J simulated, calm sea and perfect compass (gear limits): {calm.cost[0]:.2f} rad^2 s",
+        f"  J simulated, moderate sea and this compass ({args.duration_s:g} s, {args.episodes} seeds): "
+        f"{j_mean:.2f} +- {plus_minus(j_ci, '.2f')} rad^2 s (95 %)",
+        "",
+        f"  steady true course error the deviation causes: {_deg(predicted):+.2f} deg predicted "
+        f"(the deviation at the ordered course),",
+        f"    {_deg(steady_mean):+.2f} +- {plus_minus(_deg(steady_ci), '.2f')} deg simulated "
+        f"(mean after {settle:g} s)",
+        f"  heeling error: RMS {_deg(heel_rms):.2f} deg "
+        f"(amplitude ~ {_deg(math.sqrt(2) * heel_rms):.2f} deg) at roll RMS {_deg(roll_rms):.2f} deg;",
+        f"    J phi cos z - I theta sin z (docs/theory/heeling-error.md) predicts RMS "
+        f"{_deg(heel_pred_rms):.2f} deg",
+    ]
+    data: dict[str, Any] = {
+        "ship": args.ship, "place": place, "latitude_deg": lat, "longitude_deg": lon, "date": str(when),
+        "field": {"horizontal_uT": field.horizontal / _MICRO, "vertical_uT": field.vertical / _MICRO,
+                  "dip_deg": _deg(field.inclination), "declination_deg": _deg(field.declination)},
+        "deviation_card": envs.DEFAULT_DEVIATION_CARD, "heeling_coefficient_J": co.J,
+        "course_change_deg": 60.0, "initial_heading_deg": 0.0, "weight": args.weight,
+        "sea": {"significant_height_m": sea.significant_height, "peak_period_s": sea.peak_period,
+                "from_deg": 150.0},
+        "gain": result.gain, "derivative_time_s": result.derivative_time, **filter_info,
+        "phase_margin_deg": result.analysis.phase_margin_deg,
+        "J_analytic": result.cost.total, "J_simulated_calm_perfect_compass": float(calm.cost[0]),
+        "J_simulated": j_mean, "J_simulated_ci95": j_ci, "J_simulated_per_seed": run.cost,
+        "episodes": args.episodes, "seed": args.seed, "duration_s": args.duration_s,
+        "steady_error_predicted_deg": _deg(predicted), "steady_error_simulated_deg": _deg(steady_mean),
+        "steady_error_simulated_ci95_deg": _deg(steady_ci),
+        "heeling_error_rms_deg": _deg(heel_rms), "heeling_error_amplitude_deg": _deg(math.sqrt(2) * heel_rms),
+        "heeling_error_predicted_rms_deg": _deg(heel_pred_rms), "roll_rms_deg": _deg(roll_rms),
+    }
+    if not args.no_plot:
+        data["plot"] = _save_figure(
+            _course_plot(run, 0, f"{title}, 000 -> 060 deg off {place}, moderate sea, deviating heeling "
+                         "compass", predicted), args.plot)
+        lines.append(f"\n  figure: {data['plot']}")
+    else:
+        data["plot"] = None
+    _emit(args, "\n".join(lines), data, out)
+    return EXIT_OK
+
+
+DESCRIPTION = "The main job on a built-in default: tune, simulate and report."
+"""The subcommand's description in its --help."""
+
+EPILOG = """examples:
+  lubberline demo
+  lubberline demo --plot mariner.png --episodes 32
+  lubberline demo --latitude 53.54 --longitude 9.97 --date 2027-06-01 --json
+
+The demo sails the Mariner (plant preset "mariner") with the PD autopilot tuned analytically
+for a 60 deg course change (000 -> 060 deg) off Southampton (50.90 N, 1.40 W) on today's date
+(WMM2025 field), in a moderate sea (Hs 2.5 m, Tp 8 s, waves from 150 deg), reading a
+tilt-compensated compass with the deviation card A 0.5, B 3, C -2, D 1.5, E 0.5 deg and a
+heeling coefficient J = 1."""
+"""The subcommand's examples in its --help."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``lubberline demo``."""
+    p.add_argument("--plot", type=_png, default=Path(DEMO_FIGURE), metavar="FILE",
+                   help=f"figure file (default {DEMO_FIGURE})")
+    p.add_argument("--no-plot", action="store_true", help="write no figure")
+    p.add_argument("--episodes", type=_count(1, 4096), default=16,
+                   help="number of simulated seeds (default 16)")
+    p.add_argument("--seed", type=_count(0, 2**31 - 1), default=2026, help="first seed (default 2026)")
+    p.add_argument("--duration-s", type=_positive, default=900.0, metavar="S",
+                   help="simulated time per seed (default 900 s)")
+    p.add_argument("--weight", type=_nonnegative, default=DEFAULT_WEIGHT,
+                   help="rudder weight lambda (default 0.1)")
+    p.add_argument("--latitude", type=_finite, metavar="DEG",
+                   help="another place than Southampton, deg north")
+    p.add_argument("--longitude", type=_finite, metavar="DEG", help="with --latitude, deg east")
+    p.add_argument("--date", type=_date, metavar="DATE",
+                   help="date YYYY-MM-DD (default today; beyond WMM2025's validity the field is "
+                        "extrapolated)")
+    p.add_argument("--allow-outside-wmm", action="store_true",
+                   help="extrapolate WMM2025 to a --date outside its validity (2025-2030)")
+    p.add_argument("--allow-blackout", action="store_true",
+                   help="sail where the horizontal field is below 2 uT (the WMM's blackout zone) anyway")
+    p.add_argument("--ship", type=_ship_spec, default="mariner", metavar="SHIP",
+                   help="another ship: a preset name or a ship file (TOML; default mariner)")
+    _add_autopilot(p)
+    _add_common(p)

@@ -1,0 +1,155 @@
+"""``lubberline identify``: a ship's Nomoto model from a trial (CSV or NMEA).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import warnings
+from typing import Any
+
+import numpy as np
+
+from .common import (
+    EXIT_OK,
+    UserError,
+    _add_common,
+    _deg,
+    _emit,
+    _finite,
+    _nmea_log,
+    _read_csv,
+    _read_text,
+    _ship,
+    _ship_spec,
+    nmea_text,
+)
+
+TRIAL_COLUMNS = ("time_s", "heading_deg", "rudder_deg")
+"""Required columns of the trial CSV (see ``lubberline identify --help``)."""
+
+
+TRIAL_OPTIONAL_COLUMNS = ("rate_deg_s", "speed_m_s", "run")
+"""Optional columns of the trial CSV."""
+
+
+def _read_trial(path: str) -> tuple[Any, dict[str, Any]]:
+    """The plant.Trial of a trial CSV or NMEA log, and how the file was read."""
+    import plant
+
+    text = _read_text(path)
+    if nmea_text(text):
+        log = _nmea_log(path, text)
+        return log.trial(name=path), {"format": "nmea", "report": log.report(), "counts": log.counts}
+    table = _read_csv(path, TRIAL_COLUMNS, TRIAL_OPTIONAL_COLUMNS, text=text)
+    heading = np.radians(np.unwrap(table["heading_deg"], period=360.0))
+    run = table.get("run")
+    if run is not None and np.any(run != np.round(run)):
+        raise UserError(f"{path!r}: column run must hold whole numbers (one label per manoeuvre)")
+    rate = np.radians(table["rate_deg_s"]) if "rate_deg_s" in table else None
+    try:
+        trial = plant.Trial(table["time_s"], heading, np.radians(table["rudder_deg"]), rate,
+                            table.get("speed_m_s"), run, name=path)
+    except ValueError as exc:
+        raise UserError(f"{path!r}: {exc}") from None
+    return trial, {"format": "csv", "columns": list(table)}
+
+
+def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
+    """``lubberline identify``."""
+    import plant
+
+    trial, how = _read_trial(args.trial)
+    if args.like is not None and args.ship_file is None:
+        raise UserError("--like says where the rest of the ship comes from: it needs --ship-file")
+    like = _ship(args.like or "mariner")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", plant.PoorlyExcitedTrialWarning)
+        result = plant.identify(trial, args.model, rudder_offset=not args.no_offset, n1=args.n1, like=like)
+    del caught  # the same cautions are in result.warnings
+    names = [n for n in result.model_names if n != "rudder_offset"]
+    data: dict[str, Any] = {"file": args.trial, "model": args.model, "read": how}
+    for n in names:
+        data[n] = result.value(n)
+        data[f"std_{n}"] = result.std(n)
+    data["units"] = {n: {"K": "1/s", "n3": "s^2"}.get(n, "s") for n in names}
+    if args.model == "norrbin":
+        data["n1"] = result.n1
+    data["rudder_offset_deg"] = _deg(result.rudder_offset)
+    data["std_rudder_offset_deg"] = _deg(result.std("rudder_offset")) if not args.no_offset else 0.0
+    data["fit_percent"] = result.fit_percent
+    data["residual_rms"] = {"heading_deg": _deg(result.noise_std["heading"]),
+                            **({"rate_deg_s": _deg(result.noise_std["rate"])} if "rate" in result.noise_std
+                               else {})}
+    cond = result.conditions
+    data["conditions"] = {"runs": cond["runs"], "samples": cond["samples"], "duration_s": cond["duration"],
+                          "sample_step_s": cond["sample_step"], "max_rudder_deg": _deg(cond["max_rudder"]),
+                          "heading_range_deg": _deg(cond["heading_range"]),
+                          "mean_speed_m_s": cond["mean_speed"],
+                          "rate_measured": bool(cond["rate_measured"])}
+    data["warnings"] = list(result.warnings)
+    lines = [f"Trial {args.trial}" + (f" ({how['report']})" if how["format"] == "nmea" else "") + ":",
+             result.summary()]
+    speed = cond["mean_speed"] if cond["mean_speed"] is not None else (like.speed if args.like else None)
+    length = like.length if args.like else None
+    if speed is not None and length is not None:
+        nd = plant.nondimensional(result.model, length, speed)
+        data["nondimensional"] = nd
+        lines.append(f"  non-dimensional at L = {length:g} m, U = {speed:.3g} m/s: "
+                     + ", ".join(f"{k} = {v:.4g}" for k, v in nd.items()))
+    if args.ship_file is not None:
+        ship = result.ship(like, name=args.name)
+        try:
+            ship.to_toml(args.ship_file)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
+        data["ship_file"] = args.ship_file
+        template = args.like or "mariner"
+        speed_from = "the trial" if cond["mean_speed"] is not None else template
+        lines.append(f"ship file: {args.ship_file} (steering identified; length, gear, roll model and hull "
+                     f"from {template}{'' if args.like else ', the default template'}; speed from "
+                     f"{speed_from})")
+    _emit(args, "\n".join(lines), data, out)
+    return EXIT_OK
+
+
+DESCRIPTION = ("Fit a Nomoto steering model to a sea trial by output-error least squares "
+               "(plant.identify), with the parameters' standard errors.")
+"""The subcommand's description in its --help."""
+
+EPILOG = """examples:
+  lubberline identify trial.csv
+  lubberline identify trial.nmea --model second-order --json
+  lubberline identify trial.csv --ship-file my_ship.toml --like mariner --name "My ship"
+
+CSV columns (header line required, '#' lines are comments, other columns ignored):
+  time_s        time, s (a uniform step in each run; missing samples allowed)
+  heading_deg   true heading, deg (wrapped 0-360 or continuous; jumps are unwrapped)
+  rudder_deg    rudder angle, deg, positive to starboard
+  rate_deg_s    (optional) measured rate of turn, deg/s
+  speed_m_s     (optional) speed, m/s
+  run           (optional) manoeuvre label, a whole number: several manoeuvres in one file
+An NMEA 0183 log instead (first line starting with $): HDT for the heading, RSA for the rudder,
+ROT for the rate, VTG/RMC for the speed, each sample at the time of the latest RMC or ZDA.
+The model is simulated with the measured rudder and fitted to heading (and rate); a rudder
+offset (weather helm) and each run's initial heading and rate are fitted too. See the theory
+page 'Identifying a ship from sea trials; ship files; NMEA' (docs/theory/identification.md)."""
+"""The subcommand's examples in its --help."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``lubberline identify``."""
+    import plant
+
+    p.add_argument("trial", metavar="TRIAL", help="trial CSV or NMEA 0183 log, '-' for stdin")
+    p.add_argument("--model", choices=plant.identification.MODELS, default="first-order",
+                   help="model structure (default first-order)")
+    p.add_argument("--no-offset", action="store_true", help="do not fit a rudder offset")
+    p.add_argument("--n1", type=_finite, default=1.0, help="norrbin: n1, held fixed (1 stable, -1 unstable)")
+    p.add_argument("--ship-file", metavar="FILE", help="write a ship file (TOML) with the identified "
+                                                       "steering")
+    p.add_argument("--like", type=_ship_spec, metavar="SHIP",
+                   help="with --ship-file: the preset or ship file the rest of the ship comes from "
+                        "(default mariner)")
+    p.add_argument("--name", metavar="NAME", help="with --ship-file: the ship's name")
+    _add_common(p)

@@ -1,0 +1,169 @@
+"""``lubberline simulate``: one course change on the co-simulation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import io
+import math
+from typing import Any
+
+from ..control.cost import DEFAULT_WEIGHT
+from ..simulation import demo
+from ..simulation.recording import Recording, progress_units, record_course_change, steady_course_error
+from .common import (
+    EXIT_OK,
+    Progress,
+    UserError,
+    _add_autopilot,
+    _add_common,
+    _add_field,
+    _add_sim,
+    _autopilot,
+    _controller,
+    _course_plot,
+    _deg,
+    _emit,
+    _env_keywords,
+    _field,
+    _filter_line,
+    _finite,
+    _nonnegative,
+    _png,
+    _positive,
+    _save_figure,
+    _ship,
+    _ship_spec,
+    _steering_field,
+)
+
+
+def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
+    """``lubberline simulate``."""
+    ship = _ship(args.ship)
+    change = math.radians(args.course_change_deg)
+    if abs(args.course_change_deg) > 180.0:
+        raise UserError(f"--course-change-deg must lie within +-180 deg, got {args.course_change_deg:g}")
+    field = _field(args, default_position=demo.DEMO_PORT[1:])
+    _steering_field(field, args)
+    step = change if change != 0.0 else math.radians(10.0)
+    pd, tuned = _controller(args, ship, step)
+    kw = _env_keywords(args, ship, field, math.radians(args.initial_heading_deg), change, args.duration_s)
+    controller, filter_info = _autopilot(args, pd, kw, math.radians(args.initial_heading_deg) + change)
+    progress = Progress(progress_units(round(args.duration_s / args.dt_s)), "simulating")
+    try:
+        run = record_course_change(controller, 1, args.seed, kw, progress)
+    finally:
+        progress.close()
+    settle = args.settle_s if args.settle_s is not None else 0.5 * args.duration_s
+    if not 0.0 <= settle < args.duration_s:
+        raise UserError(f"--settle-s must lie in [0, --duration-s), got {settle:g}")
+    s = run.summary(0, settle)
+    predicted = steady_course_error(run.config, float(run.info["ordered_course"][0, 0]))
+    kp, td = float(controller.gain), float(controller.derivative_time)
+    sea = run.config.sea_state
+    lines = [
+        f"{args.ship}: course change {args.course_change_deg:+g} deg from {args.initial_heading_deg:g} deg, "
+        f"{args.duration_s:g} s, {args.sea} sea (Hs {sea.significant_height:g} m, Tp {sea.peak_period:g} s, "
+        f"from {args.waves_from_deg:g} deg), {args.heading_mode} compass",
+        f"  autopilot Kp = {kp:.4g}, Td = {td:.4g} s" + ("  (analytic optimum)" if tuned is not None else ""),
+        _filter_line(filter_info),
+        f"  J = {s['J']:.4g} rad^2 s  (int e^2 = {s['J_error']:.4g}, "
+        f"lambda int delta^2 = {s['J_rudder']:.4g})"
+        + (f";  analytic J of the linear loop {tuned.cost.total:.4g}"
+           if tuned is not None and change else ""),
+        f"  overshoot {100 * s['overshoot']:.1f} %   peak rudder {s['rudder_max_deg']:.1f} deg   "
+        f"{s['time_at_rudder_limit_s']:g} s at the gear limit "
+        f"({s['time_at_rudder_limit_after_60s_s']:g} s after the first 60 s)",
+        f"  after {settle:g} s: mean true course error {s['mean_true_error_deg']:+.2f} deg "
+        f"(deviation there {_deg(predicted):+.2f} deg), RMS {s['rms_true_error_deg']:.2f} deg; "
+        f"compass course error mean {s['mean_compass_error_deg']:+.2f}, "
+        f"RMS {s['rms_compass_error_deg']:.2f} deg",
+        f"  roll RMS {s['roll_rms_deg']:.2f} deg   heeling error RMS {s['heeling_error_rms_deg']:.2f} deg "
+        f"(max {s['heeling_error_max_deg']:.2f})   rudder RMS {s['rudder_rms_deg']:.2f} deg, "
+        f"rate RMS {s['rudder_rate_rms_deg_s']:.3f} deg/s",
+    ]
+    data: dict[str, Any] = {
+        "ship": args.ship, "course_change_deg": args.course_change_deg,
+        "initial_heading_deg": args.initial_heading_deg, "duration_s": args.duration_s,
+        "heading_mode": args.heading_mode, "seed": args.seed,
+        "sea": {"name": args.sea, "significant_height_m": sea.significant_height,
+                "peak_period_s": sea.peak_period, "from_deg": args.waves_from_deg},
+        "gain": kp, "derivative_time_s": td, **filter_info,
+        "J_analytic": tuned.cost.total if tuned is not None and change else None,
+        "steady_error_predicted_deg": _deg(predicted), "settle_s": settle, **s,
+    }
+    if args.plot is not None:
+        title = (f"{args.ship}: {args.course_change_deg:+g} deg course change, {args.sea} sea, "
+                 f"{args.heading_mode} compass")
+        data["plot"] = _save_figure(_course_plot(run, 0, title, predicted), args.plot)
+        lines.append(f"figure: {data['plot']}")
+    if args.nmea is not None:
+        data["nmea"] = _write_nmea(args, run, field, ship)
+        lines.append(f"NMEA 0183 log: {data['nmea']} (RMC, HDT, HDG, ROT, RSA every {args.dt_s:g} s)")
+    _emit(args, "\n".join(lines), data, out)
+    return EXIT_OK
+
+
+def _write_nmea(args: argparse.Namespace, run: Recording, field: Any, ship: Any) -> str:
+    """Write a simulated run as NMEA 0183 (``simulate --nmea``); the path written."""
+    from ..io import nmea
+
+    info = {k: v[0] for k, v in run.info.items()}
+    date = args.date if args.date is not None else _dt.date.today()
+    if not isinstance(date, _dt.date):  # a decimal year
+        year = math.floor(date)
+        date = _dt.date(year, 1, 1) + _dt.timedelta(days=(date - year) * 365.25)
+    start = _dt.datetime(date.year, date.month, date.day, 12, 0, 0, tzinfo=_dt.UTC)
+    lat, lon = (args.latitude, args.longitude) if args.latitude is not None else demo.DEMO_PORT[1:]
+    declination = field.declination
+    try:
+        nmea.write_log(args.nmea, info["time"], info["true_heading"], info["compass_heading"] - declination,
+                       info["deviation"], declination, run.rate[0], info["rudder"], start=start,
+                       position=(lat, lon), speed=ship.speed)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    return args.nmea
+
+
+DESCRIPTION = "Steer a preset ship through a course change on the co-simulation and summarise it."
+"""The subcommand's description in its --help."""
+
+EPILOG = """examples:
+  lubberline simulate mariner
+  lubberline simulate mariner --course-change-deg 30 --sea rough --plot run.png
+  lubberline simulate frigate-9 --kp 2 --td 10 --heading-mode strapdown --json
+  lubberline simulate mariner --course-change-deg 30 --sea rough --wave-filter none
+
+Headings are true, in degrees clockwise from north; the compass heading plotted is the
+magnetic compass heading plus the variation, as the autopilot steers by it. In a sea the PD steers
+behind the Kalman heading observer (--wave-filter kalman, designed for the ship, the sea, the
+compass's noise and its heeling error on the new course); --wave-filter none is the plain PD."""
+"""The subcommand's examples in its --help."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``lubberline simulate``."""
+    p.add_argument("ship", type=_ship_spec, metavar="SHIP", help="ship preset name (e.g. mariner) or "
+                                                                 "ship file (TOML)")
+    p.add_argument("--course-change-deg", type=_finite, default=60.0, metavar="DEG",
+                   help="ordered course change, + to starboard (default 60)")
+    p.add_argument("--initial-heading-deg", type=_finite, default=0.0, metavar="DEG",
+                   help="initial true heading (default 0)")
+    p.add_argument("--duration-s", type=_positive, default=900.0, metavar="S",
+                   help="simulated time (default 900)")
+    p.add_argument("--settle-s", type=_nonnegative, metavar="S",
+                   help="course-keeping figures from this time on (default half the duration)")
+    p.add_argument("--weight", type=_nonnegative, default=DEFAULT_WEIGHT,
+                   help="rudder weight lambda (default 0.1)")
+    p.add_argument("--kp", type=_positive, help="gain Kp (default: the analytic optimum)")
+    p.add_argument("--td", type=_nonnegative, metavar="S", help="derivative time Td, s (with --kp)")
+    p.add_argument("--plot", type=_png, metavar="FILE",
+                   help="write course, course error and rudder vs time (PNG)")
+    p.add_argument("--nmea", metavar="FILE",
+                   help="write the voyage as NMEA 0183 (RMC, HDT, HDG, ROT, RSA each control step)")
+    _add_sim(p)
+    _add_autopilot(p)
+    _add_field(p, default_note="Default: WMM2025 at Southampton today.")
+    _add_common(p)
