@@ -28,7 +28,7 @@ from ._lazy import lazy_attributes
 
 # Public name -> the module that holds it, imported when the name is first used (PEP 562), so
 # that importing the package loads none of its dependencies.
-# simulated and studies: the modules' former names, kept for autopilot.simulation.simulated / autopilot.simulation.studies.
+# "simulated" and "studies": the modules of autopilot.simulation under their former names.
 _LAZY = {
     "LoopAnalysis": ".control.analysis",
     "StepFigures": ".control.analysis",

@@ -1,5 +1,6 @@
 """What a sweep's driver costs before any work is sent: per group, checking the configuration from its
-keywords (autopilot.simulation.rollout.check_env_kwargs, what autopilot.simulation.studies.sweep does) beside building a
+keywords (autopilot.simulation.rollout.check_env_kwargs, what autopilot.simulation.studies.sweep
+does) beside building a
 one-ship environment to check it (the former way, the reference timed in the same run), and planning
 the work (autopilot.simulation.studies.plan_sweep).
 

@@ -151,7 +151,7 @@ class Evaluation:
         return float(self.returns.mean())
 
     def cost_interval(self, confidence: float = 0.95) -> tuple[float, float]:
-        """Student-t confidence interval (low, high) on the mean J; (nan, nan) for one seed (mean_interval)."""
+        """Student-t confidence interval (low, high) on the mean J; (nan, nan) for one seed."""
         _, low, high = mean_interval(self.cost, confidence)
         return low, high
 

@@ -1,7 +1,8 @@
 """Every public callable of plant, compass, envs and autopilot has numpydoc Parameters and Returns.
 
 Public: the names in each package's ``__all__``, and the public functions and classes of the modules
-listed there (``plant.presets``, ``autopilot.simulation.simulated``, ``autopilot.simulation.studies``). Each is validated
+listed there (``plant.presets``, ``autopilot.simulation.simulated``, ``autopilot.simulation.studies``).
+Each is validated
 with numpydoc's own validator (``numpydoc.validate.validate``); the checks that fail the test are
 those of missing or undescribed parameters and returns. A class is checked against its constructor's
 signature, so a dataclass's or NamedTuple's fields must be in its Parameters section. The two

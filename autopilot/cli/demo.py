@@ -17,6 +17,7 @@ from plant.sea_states import named_sea_state
 from ..control.cost import DEFAULT_WEIGHT
 from ..simulation import demo
 from ..simulation.recording import WAVE_COMPONENTS, progress_units, record_course_change, steady_course_error
+from . import common
 from .common import (
     _MICRO,
     EXIT_OK,

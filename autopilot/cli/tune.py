@@ -39,7 +39,7 @@ from .common import (
 
 def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline tune``."""
-    from ..control import tuning
+    from ..simulation import tuning
 
     ship, linearised = _ship(args.ship), False
     step = math.radians(args.step_deg)
@@ -99,8 +99,8 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     import compass
     import envs
 
-    from ..control import tuning
     from ..seaway.notch import NotchFilter
+    from ..simulation import tuning
     from ..simulation.sensing import heading_observer, sensor_noise
 
     sea = _sea_state(args)

@@ -97,7 +97,7 @@ DEFAULT_RATE_NOISE = math.radians(0.02)
 """Standard deviation of the rate gyro's white noise per sample, rad/s (envs.RateGyro's default)."""
 
 MIN_HEADING_NOISE = math.radians(0.01)
-"""Smallest heading noise autopilot.simulation.sensing.heading_observer designs for, rad (a noise-free compass)."""
+"""Smallest heading noise autopilot.heading_observer designs for, rad (a noise-free compass)."""
 
 NO_HEELING_ERROR = 1e-6
 """A measured heeling error below this (rad) is the rounding of an exact compensation: no model of it."""

@@ -348,8 +348,8 @@ def public_names() -> list[str]:
     Returns
     -------
     list of str
-        ``plant.step``, ..., and for a module in ``__all__`` (``autopilot.simulation.studies``) its public functions
-        and classes (``autopilot.simulation.studies.deviation_impact``).
+        ``plant.step``, ..., and for a module in ``__all__`` (``autopilot.simulation.studies``) its public
+        functions and classes (``autopilot.simulation.studies.deviation_impact``).
     """
     names: list[str] = []
     for package in PACKAGES:
@@ -383,8 +383,8 @@ def module_public_members(module: types.ModuleType) -> list[str]:
 
 
 def _package_level(dotted: str) -> str:
-    """``autopilot.LoopDiagnostics`` for ``autopilot.simulation.simulated.LoopDiagnostics`` when the package exports
-    the same object (it is documented once, under the package's name); else ``dotted``."""
+    """``autopilot.LoopDiagnostics`` for ``autopilot.simulation.simulated.LoopDiagnostics`` when the package
+    exports the same object (it is documented once, under the package's name); else ``dotted``."""
     package, *rest = dotted.split(".")
     if len(rest) != 2:
         return dotted

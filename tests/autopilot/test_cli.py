@@ -21,9 +21,8 @@ import pytest
 import compass
 import envs
 import plant
-from autopilot import FilteredPD, NotchFilter, cli, heading_observer
+from autopilot import FilteredPD, NotchFilter, cli, heading_observer, tune
 from autopilot.control.controller import PDAutopilot
-from autopilot.control.tuning import tune
 from autopilot.simulation.demo import DEMO_PORT
 from autopilot.simulation.recording import WAVE_COMPONENTS
 

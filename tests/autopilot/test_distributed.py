@@ -1,5 +1,6 @@
 """Sweeps, studies and simulated tuning on Dask's distributed (LocalCluster: processes and threads) and on
-Ray (a local instance through autopilot.simulation.ray_executor.RayExecutor): the same numbers as in this process.
+Ray (a local instance through autopilot.simulation.ray_executor.RayExecutor): the same numbers as in this
+process.
 
 Skipped, with the reason, where the optional extras [dask] or [ray] are not installed. Every cluster
 listens on the loopback interface only.

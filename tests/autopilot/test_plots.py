@@ -1,4 +1,4 @@
-"""Tests of autopilot.io.plots: each figure draws the library's numbers in degrees, labelled, and saves a PNG."""
+"""Tests of autopilot.io.plots: each figure draws the library's numbers in degrees, labelled, saves a PNG."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 import compass
 import plant
-from autopilot.control.tuning import tune
+from autopilot import tune
 from autopilot.io import plots
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

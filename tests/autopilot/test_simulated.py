@@ -1,4 +1,5 @@
-"""Tests of the simulated tuning (autopilot/simulation/simulated.py) and the batched rollouts (autopilot/simulation/rollout.py).
+"""Tests of the simulated tuning (autopilot/simulation/simulated.py) and the batched rollouts
+(autopilot/simulation/rollout.py).
 
 Truths: on a linear loop (ideal gear, perfect compass, calm sea) the co-simulation's J is the
 Lyapunov J of autopilot.control.cost for each episode's course change, so the simulated optimum is the
