@@ -21,8 +21,8 @@ from .manoeuvres import (
 from .motions import ShipMotions, quadratic_roll_damping
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder, SteeringModel
 from .nondimensional import at_speed, nondimensional
+from .presets import as_ship
 from .ship import Ship
-from .shipfile import as_ship
 from .simulate import Trajectory, simulate
 from .trial import Trial, sampled_zigzag
 from .waves import (

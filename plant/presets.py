@@ -48,7 +48,9 @@ Sources
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
+from pathlib import Path
 
 from .gear import SteeringGear
 from .motions import ShipMotions, quadratic_roll_damping
@@ -299,3 +301,41 @@ def get(name: str) -> Ship:
     if not isinstance(name, str) or name not in _PRESETS:
         raise ValueError(f"unknown ship preset {name!r}; known presets: {', '.join(_PRESETS)}")
     return _PRESETS[name]()
+
+
+def as_ship(value: object, name: str = "ship") -> Ship:
+    """A plant.Ship from a Ship, a preset name, or the path of a ship file.
+
+    Parameters
+    ----------
+    value : plant.Ship, str or os.PathLike
+        A Ship is returned as it is; a str that is a preset name (``plant.names()``)
+        gives that preset; any other str or path is read as a ship file.
+    name : str, optional
+        The argument's name in error messages.
+
+    Returns
+    -------
+    plant.Ship
+        ``value`` itself, the named preset, or the ship the file describes (SI units).
+
+    Raises
+    ------
+    ValueError
+        A str that is neither a preset nor a readable ship file; errors of the file.
+    TypeError
+        Any other kind of value.
+    """
+    if isinstance(value, Ship):
+        return value
+    if isinstance(value, str) and value in names():
+        return get(value)
+    if isinstance(value, str | os.PathLike):
+        p = Path(value)
+        if not p.exists() and p.suffix.lower() != ".toml":
+            raise ValueError(f"{name} must be a plant.Ship, a preset name "
+                             f"({', '.join(names())}) or the "
+                             f"path of a ship file (.toml), got {str(value)!r}")
+        return Ship.from_toml(p)
+    raise TypeError(f"{name} must be a plant.Ship, a preset name or the path of a ship file, got "
+                    f"{value!r} of type {type(value).__name__}")

@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from . import shipfile
 from ._checks import real_scalar
 from .gear import SteeringGear
 from .motions import ShipMotions
@@ -86,9 +87,7 @@ class Ship:
             A file that cannot be read or is not TOML, an unknown or missing key, or a value of
             the wrong type or out of range; the message names the file and the key.
         """
-        from .shipfile import read_ship
-
-        return read_ship(path)
+        return shipfile.read_ship(path, cls)
 
     def to_toml(self, path: str | os.PathLike[str] | None = None) -> str:
         """Write the ship as a ship file (TOML), and return its text.
@@ -103,9 +102,7 @@ class Ship:
         str
             The file's text.
         """
-        from .shipfile import write_ship
-
-        return write_ship(self, path)
+        return shipfile.write_ship(self, path)
 
     @property
     def length_over_speed(self) -> float:

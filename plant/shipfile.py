@@ -47,12 +47,14 @@ import os
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .gear import SteeringGear
 from .motions import ShipMotions
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder
-from .ship import Ship
+
+if TYPE_CHECKING:  # ship.py reads and writes through this module: it is imported there, not here
+    from .ship import Ship
 
 SI = "si"
 DEGREES = "deg"
@@ -162,7 +164,8 @@ def ship_document(ship: Ship) -> dict[str, Any]:
     -------
     dict
     """
-    if not isinstance(ship, Ship):
+    if not dataclasses.is_dataclass(ship) or isinstance(ship, type) or not set(TABLES) <= {
+            f.name for f in dataclasses.fields(ship)}:
         raise TypeError(f"ship must be a plant.Ship, got {type(ship).__name__}")
     doc: dict[str, Any] = {}
     tables: dict[str, Any] = {}
@@ -264,12 +267,14 @@ def _build(path: str, table: str | None, cls: type, values: dict[str, Any], raw:
         raise ValueError(f"{path}: {'[' + table + '] ' if table else ''}{msg}") from None
 
 
-def read_ship(path: str | os.PathLike[str]) -> Ship:
-    """Read and check a ship file (the module docstring: the format).
+def read_ship(path: str | os.PathLike[str], ship_class: type[Ship]) -> Ship:
+    """Read and check a ship file (the module docstring: the format); ``plant.Ship.from_toml``.
 
     Parameters
     ----------
     path : str or os.PathLike
+    ship_class : type
+        The class built, plant.Ship (``Ship.from_toml`` passes itself).
 
     Returns
     -------
@@ -293,16 +298,19 @@ def read_ship(path: str | os.PathLike[str]) -> Ship:
         raise ValueError(f"{label}: not a valid TOML file: {exc}") from None
     except UnicodeDecodeError:
         raise ValueError(f"{label}: not a UTF-8 text (TOML) file") from None
-    return ship_from_document(data, label)
+    return ship_from_document(data, ship_class, label)
 
 
-def ship_from_document(data: Mapping[str, Any], label: str = "<ship document>") -> Ship:
+def ship_from_document(data: Mapping[str, Any], ship_class: type[Ship],
+                       label: str = "<ship document>") -> Ship:
     """The plant.Ship a parsed ship file describes (see :func:`read_ship`).
 
     Parameters
     ----------
     data : mapping
         The parsed TOML.
+    ship_class : type
+        The class built, plant.Ship.
     label : str, optional
         Names the source in messages.
 
@@ -332,45 +340,5 @@ def ship_from_document(data: Mapping[str, Any], label: str = "<ship document>") 
             body = table
             values = _read_fields(label, name, cls, body)
         parts[name] = _build(label, name, cls, values, body)
-    values = _read_fields(label, None, Ship, top, skip=tuple(TABLES))
-    return _build(label, None, Ship, {**values, **parts}, top)
-
-
-def as_ship(value: object, name: str = "ship") -> Ship:
-    """A plant.Ship from a Ship, a preset name, or the path of a ship file.
-
-    Parameters
-    ----------
-    value : plant.Ship, str or os.PathLike
-        A Ship is returned as it is; a str that is a preset name (``plant.presets.names()``)
-        gives that preset; any other str or path is read as a ship file.
-    name : str, optional
-        The argument's name in error messages.
-
-    Returns
-    -------
-    plant.Ship
-        ``value`` itself, the named preset, or the ship the file describes (SI units).
-
-    Raises
-    ------
-    ValueError
-        A str that is neither a preset nor a readable ship file; errors of the file.
-    TypeError
-        Any other kind of value.
-    """
-    from . import presets
-
-    if isinstance(value, Ship):
-        return value
-    if isinstance(value, str) and value in presets.names():
-        return presets.get(value)
-    if isinstance(value, str | os.PathLike):
-        p = Path(value)
-        if not p.exists() and p.suffix.lower() != ".toml":
-            raise ValueError(f"{name} must be a plant.Ship, a preset name "
-                             f"({', '.join(presets.names())}) or the "
-                             f"path of a ship file (.toml), got {str(value)!r}")
-        return read_ship(p)
-    raise TypeError(f"{name} must be a plant.Ship, a preset name or the path of a ship file, got "
-                    f"{value!r} of type {type(value).__name__}")
+    values = _read_fields(label, None, ship_class, top, skip=tuple(TABLES))
+    return _build(label, None, ship_class, {**values, **parts}, top)

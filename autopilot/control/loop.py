@@ -41,8 +41,8 @@ from numpy.typing import NDArray
 
 from plant.gear import SteeringGear
 from plant.nomoto import NomotoFirstOrder, NomotoSecondOrder
+from plant.presets import as_ship
 from plant.ship import Ship
-from plant.shipfile import as_ship
 
 from .controller import FilterRatio, PDAutopilot
 
