@@ -47,14 +47,11 @@ import os
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from .gear import SteeringGear
 from .motions import ShipMotions
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder
-
-if TYPE_CHECKING:  # ship.py reads and writes through this module: it is imported there, not here
-    from .ship import Ship
 
 SI = "si"
 DEGREES = "deg"
@@ -153,7 +150,7 @@ def _table(obj: Any) -> dict[str, Any]:
     return out
 
 
-def ship_document(ship: Ship) -> dict[str, Any]:
+def ship_document(ship: Any) -> dict[str, Any]:
     """The ship as the nested dict the file holds (keys with units, angles in degrees).
 
     Parameters
@@ -190,7 +187,7 @@ def ship_document(ship: Ship) -> dict[str, Any]:
     return doc
 
 
-def write_ship(ship: Ship, path: str | os.PathLike[str] | None = None) -> str:
+def write_ship(ship: Any, path: str | os.PathLike[str] | None = None) -> str:
     """The ship file's text for ``ship``; written to ``path`` when given.
 
     Parameters
@@ -267,7 +264,7 @@ def _build(path: str, table: str | None, cls: type, values: dict[str, Any], raw:
         raise ValueError(f"{path}: {'[' + table + '] ' if table else ''}{msg}") from None
 
 
-def read_ship(path: str | os.PathLike[str], ship_class: type[Ship]) -> Ship:
+def read_ship(path: str | os.PathLike[str], ship_class: type) -> Any:
     """Read and check a ship file (the module docstring: the format); ``plant.Ship.from_toml``.
 
     Parameters
@@ -301,8 +298,7 @@ def read_ship(path: str | os.PathLike[str], ship_class: type[Ship]) -> Ship:
     return ship_from_document(data, ship_class, label)
 
 
-def ship_from_document(data: Mapping[str, Any], ship_class: type[Ship],
-                       label: str = "<ship document>") -> Ship:
+def ship_from_document(data: Mapping[str, Any], ship_class: type, label: str = "<ship document>") -> Any:
     """The plant.Ship a parsed ship file describes (see :func:`read_ship`).
 
     Parameters
