@@ -79,5 +79,7 @@ _LAZY = {
     "studies": ".simulation.studies:module",
 }
 
-__all__ = sorted(_LAZY)
+# The layers are attributes (autopilot.control, ...) but not in __all__: their names are documented once,
+# under autopilot (API reference), or in their modules.
+__all__ = sorted(name for name in _LAZY if name not in ("control", "simulation", "io"))
 __getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())

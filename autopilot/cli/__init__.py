@@ -1,30 +1,19 @@
-"""The ``lubberline`` command line.
+"""The ``lubberline`` command line: one module per subcommand over a small common part (common.py).
 
-Commands (``lubberline COMMAND --help`` shows each with examples):
+Commands (``lubberline COMMAND --help`` shows each with examples): ``demo`` (the built-in
+demonstration), ``tune`` (optimal PD gains, analytic, simulated or for a sea), ``simulate`` (one
+course change on the co-simulation), ``deviation`` (the coefficients of a deviation table or an
+NMEA log), ``swing`` (Poisson's parameters from a swing), ``study`` (the deviation-impact study),
+``identify`` (a Nomoto model from a trial) and ``ship`` (show or export a ship file). Each
+subcommand's module is imported only when it runs; the commands call the library and hold no
+physics of their own.
 
-- ``demo``: the Mariner, its analytically tuned PD autopilot and a deviating,
-  heeling compass at Southampton today, through a 60 deg course change in a
-  moderate sea; prints the gains, J (analytic and simulated), the steady course
-  error the deviation causes and the heeling error, and writes a figure;
-- ``tune``: optimal PD gains of a preset ship (analytic or simulated), with the
-  J contour and the Bode plot;
-- ``simulate``: one course change on the co-simulation, with a time plot;
-- ``deviation``: the Fourier coefficients of a deviation table (CSV);
-- ``swing``: Poisson's parameters and their uncertainty from magnetometer
-  readings with attitude (CSV);
-- ``study``: the deviation-impact study over ordered courses and heading modes.
-
-Degrees at this edge only: every angle a user types or reads here is in
-degrees (options ending in ``-deg``), converted once to radians before the
-library is called. Field strengths are in microtesla (``-uT``).
-
-Errors a user can make (an unknown preset, a bad number, a malformed CSV, a
-file that cannot be read or written) end the command with ONE line on stderr
-and exit status 2; set the environment variable ``LUBBERLINE_DEBUG=1`` to get
-the full traceback instead. ``--json`` on every command prints one JSON object
-on stdout for scripts (infinities and NaN as null). Long runs show a progress
-bar on stderr when stderr is a terminal (a few lines of code here rather than
-a dependency on tqdm).
+Degrees at this edge only: every angle a user types or reads here is in degrees (options ending
+in ``-deg``), converted once to radians before the library is called; field strengths in
+microtesla (``-uT``). A user's mistake ends the command with one line on stderr and exit status 2
+(:func:`main`); ``LUBBERLINE_DEBUG=1`` shows the traceback instead. ``--json`` on every command
+prints one JSON object on stdout (infinities and NaN as null). Long runs show a progress bar on
+stderr when stderr is a terminal.
 """
 
 from __future__ import annotations

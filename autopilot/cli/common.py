@@ -212,9 +212,10 @@ def _ship(name: str) -> Any:
 
 def _linear_ship(ship: Any) -> tuple[Any, bool]:
     """The ship with a Norrbin term n3 dropped (linearised about straight running) for the analytic loop."""
-    if getattr(ship.steering, "is_linear", True):
-        return ship, False
-    return dataclasses.replace(ship, steering=dataclasses.replace(ship.steering, n3=0.0)), True
+    from ..control.loop import linearised
+
+    linear = linearised(ship)
+    return linear, linear is not ship
 
 
 def _field(args: argparse.Namespace, default_position: tuple[float, float] | None = None) -> Any:

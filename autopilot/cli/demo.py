@@ -63,8 +63,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     label = ("the Mariner (Chislett & Stroem-Tejsen 1965)" if args.ship == "mariner"
              else f"{ship.name or args.ship} ({args.ship})")
     title = "Mariner" if args.ship == "mariner" else (ship.name or args.ship)
-    change = math.radians(60.0)
-    initial = 0.0
+    change, initial = demo.DEMO_COURSE_CHANGE, 0.0
+    # the demo's angles in degrees as they are set (60, 150), not as radians converted back
+    change_deg, waves_deg = (round(math.degrees(a), 9) for a in (change, demo.DEMO_WAVES_FROM))
     lat, lon = demo.DEMO_PORT[1:] if args.latitude is None else (args.latitude, args.longitude)
     if (args.latitude is None) != (args.longitude is None):
         raise UserError("--latitude and --longitude must be given together")
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     sea = named_sea_state(demo.DEMO_SEA, demo.DEMO_WAVES_FROM)
     result = tuning.tune(linear, weight=args.weight, step=change, **_pd_options(args))
     kw = {"ship": ship, "field": field, "deviation_card": envs.DEFAULT_DEVIATION_CARD, "sea_state": sea,
-          "dt": 1.0, "episode_duration": args.duration_s, "weight": args.weight,
+          "dt": demo.DEMO_DT, "episode_duration": args.duration_s, "weight": args.weight,
           "scenario": envs.Scenario.fixed(initial, change), "wave_components": WAVE_COMPONENTS,
           "allow_blackout": args.allow_blackout}
     controller, filter_info = _autopilot(args, result.controller, kw, initial + change)
@@ -109,7 +110,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     heel_pred_rms = float(np.sqrt(np.mean(heel_pred**2)))
     s = result.step_response
     lines = [
-        f"lubberline demo: {label} changes course 000 -> 060 deg off "
+        f"lubberline demo: {label} changes course 000 -> {change_deg:03.0f} deg off "
         f"{place} on {when}",
         f"  earth's field (WMM2025): H = {field.horizontal / _MICRO:.2f} uT, "
         f"Z = {field.vertical / _MICRO:.2f} uT, "
@@ -117,7 +118,8 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "  compass: tilt-compensated, deviation card "
         + ", ".join(f"{k} {envs.DEFAULT_DEVIATION_CARD[k]:g}" for k in "ABCDE")
         + f" deg, heeling coefficient J {co.J:.2f}",
-        f"  sea: moderate, Hs {sea.significant_height:g} m, Tp {sea.peak_period:g} s, waves from 150 deg "
+        f"  sea: {demo.DEMO_SEA}, Hs {sea.significant_height:g} m, Tp {sea.peak_period:g} s, "
+        f"waves from {waves_deg:g} deg "
         f"(on the starboard beam of the new course)",
         "",
         f"  PD autopilot, analytic optimum for lambda = {args.weight:g}:  Kp = {result.gain:.3f}   "
@@ -125,12 +127,13 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         _filter_line(filter_info),
         f"    phase margin {result.analysis.phase_margin_deg:.1f} deg, "
         f"Mr {result.analysis.resonance_peak:.3f}"
-        + (f"; the linear 60 deg step: overshoot {100 * s.overshoot:.1f} %, would need "
+        + (f"; the linear {change_deg:g} deg step: overshoot {100 * s.overshoot:.1f} %, would need "
            f"{_deg(s.peak_rudder):.0f} deg of rudder (gear limit {_deg(ship.gear.rudder_limit):.0f} deg)"
            if s is not None else ""),
         f"  J analytic (linear loop, no limits, perfect compass):  {result.cost.total:.2f} rad^2 s",
         f"  J simulated, calm sea and perfect compass (gear limits): {calm.cost[0]:.2f} rad^2 s",
-        f"  J simulated, moderate sea and this compass ({args.duration_s:g} s, {args.episodes} seeds): "
+        f"  J simulated, {demo.DEMO_SEA} sea and this compass "
+        f"({args.duration_s:g} s, {args.episodes} seeds): "
         f"{j_mean:.2f} +- {plus_minus(j_ci, '.2f')} rad^2 s (95 %)",
         "",
         f"  steady true course error the deviation causes: {_deg(predicted):+.2f} deg predicted "
@@ -147,9 +150,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "field": {"horizontal_uT": field.horizontal / _MICRO, "vertical_uT": field.vertical / _MICRO,
                   "dip_deg": _deg(field.inclination), "declination_deg": _deg(field.declination)},
         "deviation_card": envs.DEFAULT_DEVIATION_CARD, "heeling_coefficient_J": co.J,
-        "course_change_deg": 60.0, "initial_heading_deg": 0.0, "weight": args.weight,
+        "course_change_deg": change_deg, "initial_heading_deg": initial, "weight": args.weight,
         "sea": {"significant_height_m": sea.significant_height, "peak_period_s": sea.peak_period,
-                "from_deg": 150.0},
+                "from_deg": waves_deg},
         "gain": result.gain, "derivative_time_s": result.derivative_time, **filter_info,
         "phase_margin_deg": result.analysis.phase_margin_deg,
         "J_analytic": result.cost.total, "J_simulated_calm_perfect_compass": float(calm.cost[0]),
@@ -162,8 +165,8 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     }
     if not args.no_plot:
         data["plot"] = _save_figure(
-            _course_plot(run, 0, f"{title}, 000 -> 060 deg off {place}, moderate sea, deviating heeling "
-                         "compass", predicted), args.plot)
+            _course_plot(run, 0, f"{title}, 000 -> {change_deg:03.0f} deg off {place}, {demo.DEMO_SEA} sea, "
+                         "deviating heeling compass", predicted), args.plot)
         lines.append(f"\n  figure: {data['plot']}")
     else:
         data["plot"] = None

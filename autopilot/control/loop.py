@@ -32,6 +32,7 @@ model is plant.NomotoSecondOrder.linear_coefficients.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
@@ -85,6 +86,26 @@ class LinearPlant(NamedTuple):
 
 _MODEL_KINDS = ("a NomotoFirstOrder, a NomotoSecondOrder, a plant.Ship, a preset name or the path of a "
                 "ship file")
+
+
+def linearised(ship: Ship) -> Ship:
+    """The ship with a Norrbin term n3 dropped: its steering linearised about straight running.
+
+    Parameters
+    ----------
+    ship : plant.Ship
+        Any ship; one with linear steering is returned as it is.
+
+    Returns
+    -------
+    plant.Ship
+        ``ship``, or a copy whose first-order steering has n3 = 0.
+    """
+    if not isinstance(ship, Ship):
+        raise TypeError(f"ship must be a plant.Ship, got {type(ship).__name__}")
+    if getattr(ship.steering, "is_linear", True):
+        return ship
+    return dataclasses.replace(ship, steering=dataclasses.replace(ship.steering, n3=0.0))
 
 
 def as_linear_plant(model: object, name: str = "model") -> LinearPlant:

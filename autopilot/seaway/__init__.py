@@ -55,5 +55,7 @@ _LAZY = {
     "tuning": ".tuning:module",
 }
 
-__all__ = sorted(_LAZY)
+# The former module autopilot.seaway was the wave yaw forcing (now forcing.py): its functions and
+# classes are the package's public API; the other modules are reached as autopilot.seaway.MODULE.
+__all__ = [name for name, where in _LAZY.items() if where == ".forcing" and not name.isupper()]
 __getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())

@@ -12,8 +12,7 @@ an episode: the observation holds the compass course error e = zeta_c + D - psi_
 and cosine of zeta_c + D, so psi_ref = atan2(sin, cos) - e exactly. Designs are cached per course
 rounded to ``course_resolution`` (1 deg by default: the encounter frequency of the sea's peak moves
 by omega_p^2 U sin(mu) / g per radian of course, about 1 % per degree for the Mariner in a rough sea),
-so a batch of ships on random courses costs one design per distinct course (a few hundredths of a
-second each).
+so a batch of ships on random courses costs one design per distinct course.
 The PD's own state (derivative filter, integral) is a :class:`autopilot.PDPolicy` inside.
 
 The equations, their sources and the tests that check them: the theory page 'The heading observer and

@@ -1,66 +1,19 @@
 """The heading observer: a Kalman filter that separates the ship's low-frequency heading from the wave motion.
 
-Waves turn the ship back and forth at the encounter frequency (a few tenths of a rad/s); the
-autopilot cannot and should not fight that motion, only the slow course error. Every
-commercial autopilot therefore steers on the output of a wave filter (Fossen, Handbook of
-Marine Craft Hydrodynamics and Motion Control, Wiley (2011), ch. 11, "wave filtering"; T. I.
-Fossen and T. Perez, "Kalman filtering for positioning and heading control of ships and
-offshore rigs", IEEE Control Systems Magazine 29(6) (2009) 32-46). The classical design is a
-Kalman filter on the ship's steering model plus a narrow-band model of the wave motion and a
-slowly varying bias (S. Saelid, N. A. Jenssen and J. G. Balchen, "Design and analysis of a
-dynamic positioning system based on Kalman filtering and optimal control", IEEE Trans.
-Automatic Control 28(3) (1983) 331-339; the page numbers and the Fossen-Perez volume as cited in
-Fossen (2011), not checked against the papers here). This module builds it for a plant.Ship.
+The autopilot steers on the low-frequency course error and rate; the wave-frequency yaw at the
+encounter frequency is filtered out. Model (continuous, then exact for the control period with the
+rudder as plant.step moves it): the ship's linear Nomoto model driven by rudder, a random-walk bias
+and white yaw noise; the classical second-order wave yaw moment at the sea's encounter frequency,
+its gain set so that the model's wave-frequency yaw-rate variance is the sea's
+(autopilot.seaway.yaw_forcing_spectrum); the wave yaw as the ship's own yaw-rate response to it.
+Measurements: the compass course error and, with a rate gyro, the rate of turn, each with white
+noise. The steady-state gain is python-control's ``control.dlqe``; without waves and noise the
+output is the measurement and the observer-PD is the plain PD.
 
-Model (continuous time, states in this order)::
-
-    low frequency (LF):  x_L' = A x_L + B (delta + b + n_y),    x_L = [e, r, (x3)]
-    bias:                b' = n_b
-    wave forcing:        z'' + 2 zeta w0 z' + w0^2 z = K_w n_w,  the wave yaw moment delta_w = z'
-    wave motion (WF):    x_W' = A_r x_W + B_r z,   psi_W = x_W[0],  r_W = psi_W'
-
-e is the LF course error (heading minus ordered course), r the LF rate of turn, x3 the
-second-order Nomoto model's third state, (A, B) the ship's Nomoto model
-(plant.NomotoFirstOrder / NomotoSecondOrder.linear_coefficients; the Norrbin term left out), b
-the bias (weather helm, rudder offset: a constant yaw moment as equivalent rudder, a random walk
-of intensity ``bias_intensity``), n_y white unmodelled yaw moment (``yaw_noise_intensity``). The
-wave yaw moment is the classical second-order wave model of Fossen (2011, ch. 8, the linear wave
-response approximation;
-delta_w = K_w s / (s^2 + 2 zeta w0 s + w0^2) n_w, relative damping zeta about 0.1, peak w0 at the
-sea's encounter frequency), and the wave-frequency yaw is the ship's own yaw-rate response
-(A_r, B_r: the Nomoto model without its heading integrator, r / delta) to the integral z of that
-moment, so psi_W = (r/delta)(s) z and r_W = (r/delta)(s) delta_w: the wave motion the ship really
-makes, a smooth state with no white noise in its rate (a rate gyro then measures it like any other
-state, which the textbook model ``psi_W = K_w s / (...) n_w`` does not allow: its rate contains the
-white noise itself). A directionally unstable ship's unstable pole is reflected into the left
-half plane in (A_r, B_r): the same |r/delta| (the spectrum of the wave motion depends on it only),
-and a stationary wave model.
-
-K_w makes the model's wave-frequency yaw-rate variance equal to that of the sea
-(autopilot.seaway.yaw_forcing_spectrum through |r/delta|^2, over |omega_e| >= w0 / 2: the slower
-rest of a following sea's folded spectrum is left to the bias and the autopilot).
-
-Measurements: the compass course error ``e_m = e + psi_W + v_e`` and, with a rate gyro,
-``r_m = r + r_W + v_r`` (v white, standard deviations ``heading_noise`` and ``rate_noise`` per
-sample). Output for the PD: the LF estimate (e_hat, r_hat) after the measurement update.
-
-Discretisation: exact for the control period dt, with the rudder entering as plant.step moves it
-(a ramp from the rudder angle at the start of the step to the angle at its end, both measured;
-a zero-order hold of the command for an ideal gear): the augmented matrix exponential (Van Loan's
-method, as plant/dynamics.py) for the transition, and C. F. Van Loan, "Computing integrals
-involving the matrix exponential", IEEE Trans. Automatic Control 23(3) (1978) 395-404, for the
-process-noise covariance Q_d. The steady-state gain is python-control's ``control.dlqe`` (the
-discrete algebraic Riccati equation; no Riccati solver here): it returns the predictor gain
-L = Phi K and the a priori covariance P, from which the filter gain is
-K = P C^T (C P C^T + R)^-1 and the a posteriori covariance (I - K C) P.
-
-Why the output leaves the plain PD unchanged without waves: the prediction uses the ship's exact
-discrete model and the measured rudder, so on a linear ship with noise-free sensors and no sea
-the innovations are zero and (e_hat, r_hat) are the measurements themselves: the observer-PD's
-step response is the plain PD's (tests/autopilot/test_observer.py checks it to 1e-9).
-
-The equations, their sources and the tests that check them: the theory page 'The heading observer and
-the seaway cost' (docs/theory/observer.md).
+Sources: T. I. Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, Wiley (2011),
+ch. 8 and 11; S. Saelid, N. A. Jenssen and J. G. Balchen, IEEE Trans. Automatic Control 28(3)
+(1983) 331-339; C. F. Van Loan, IEEE Trans. Automatic Control 23(3) (1978) 395-404. Equations and
+tests: the theory page 'The heading observer and the seaway cost' (docs/theory/observer.md).
 """
 
 from __future__ import annotations

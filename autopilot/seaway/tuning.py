@@ -25,7 +25,6 @@ the seaway cost' (docs/theory/observer.md).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -38,7 +37,7 @@ import plant
 from .._checks import real_scalar
 from ..control.controller import PDAutopilot
 from ..control.cost import DEFAULT_STEP, DEFAULT_WEIGHT, check_weight_step, cost
-from ..control.loop import as_linear_plant
+from ..control.loop import as_linear_plant, linearised
 from ..control.tuning import DEFAULT_BOUNDS, Bounds, TuningError, TuningResult, check_bounds
 from ..control.tuning import tune as _tune_calm
 from .cost import SeawayCost, SeawayProblem, cost_of_loop
@@ -276,7 +275,7 @@ def tune_for_seaway(
     dt = real_scalar("dt", dt, positive=True)
     _check_wave_filter(wave_filter, model, dt, sea_state)
     ship = model
-    linear = ship if ship.steering.is_linear else _without_norrbin(ship)
+    linear = linearised(ship)
     ctrl_kwargs = {"derivative_filter": derivative_filter, "integral_time": integral_time}
     analytic = _tune_calm(linear, weight, step, bounds=bounds, start=start, **ctrl_kwargs)
     problem = SeawayProblem(
@@ -387,6 +386,3 @@ def tune_for_seaway(
         analytic_seaway=problem.cost(analytic.controller),
     )
 
-
-def _without_norrbin(ship: plant.Ship) -> plant.Ship:
-    return dataclasses.replace(ship, steering=dataclasses.replace(ship.steering, n3=0.0))

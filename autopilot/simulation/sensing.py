@@ -29,6 +29,7 @@ import compass
 import envs
 
 from .._checks import real_scalar
+from ..control.loop import linearised
 from ..control.tuning import tune
 from ..seaway.noise import SensorNoise
 from ..seaway.observer import MIN_HEADING_NOISE, MIN_RATE_NOISE, NO_HEELING_ERROR, HeadingObserver
@@ -133,13 +134,7 @@ def expected_heeling_error(
     if cfg.sea_state.significant_height == 0.0:
         return 0.0
     if controller is None:
-        steering = cfg.ship.steering
-        model = (
-            cfg.ship
-            if steering.is_linear
-            else dataclasses.replace(cfg.ship, steering=dataclasses.replace(steering, n3=0.0))
-        )
-        result = tune(model)
+        result = tune(linearised(cfg.ship))
         controller = result.controller
     kw = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
     kw.pop("episode_steps")
