@@ -41,7 +41,7 @@ from .vector import CourseKeepingVectorEnv
 Policy = Callable[[NDArray[np.float32]], ArrayLike]
 """Observation batch (N, 6) float32 -> action batch (N, 1) (or (N,)), fractions of the rudder limit."""
 
-__all__ = ["Evaluation", "Policy", "evaluate", "mean_interval", "paired_difference"]
+__all__ = ["Evaluation", "Policy", "evaluate", "mean_half_width", "mean_interval", "paired_difference"]
 
 
 def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, float, float]:
@@ -70,6 +70,31 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
     ValueError
         No sample, a value that is not finite, or a confidence outside (0, 1).
     """
+    mean, half = mean_half_width(values, confidence)
+    return mean, mean - half, mean + half
+
+
+def mean_half_width(values: ArrayLike, confidence: float = 0.95) -> tuple[float, float]:
+    """The mean of ``values`` and the half-width of its Student-t interval (:func:`mean_interval`).
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        At least one finite sample.
+    confidence : float, optional
+        Coverage, in (0, 1). Default 0.95.
+
+    Returns
+    -------
+    tuple of two floats
+        The mean and ``t_{(1 + confidence)/2, n - 1} s / sqrt(n)``, in the unit of ``values``; the
+        half-width is nan for one sample.
+
+    Raises
+    ------
+    ValueError
+        No sample, a value that is not finite, or a confidence outside (0, 1).
+    """
     x = np.asarray(values, dtype=np.float64)
     if x.ndim != 1 or x.size < 1:
         raise ValueError(f"values must be a 1-d array of at least 1 sample, got shape {x.shape}")
@@ -81,9 +106,9 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
 
     mean = float(x.mean())
     if x.size == 1:
-        return mean, math.nan, math.nan
-    half = float(scipy.stats.t.ppf(0.5 * (1.0 + confidence), x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return mean, mean - half, mean + half
+        return mean, math.nan
+    t = scipy.stats.t.ppf(0.5 * (1.0 + confidence), x.size - 1)
+    return mean, float(t * x.std(ddof=1) / math.sqrt(x.size))
 
 
 @dataclass(frozen=True, eq=False)

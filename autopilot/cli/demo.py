@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from compass.heeling import predicted_heeling_error
+from envs.evaluation import mean_half_width
 from plant.sea_states import named_sea_state
 
 from ..control.cost import DEFAULT_WEIGHT
@@ -94,12 +95,10 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         progress.close()
     settle = 0.5 * args.duration_s
     keep = run.time >= settle
-    j_mean, _, j_high = envs.mean_interval(run.cost)
-    j_ci = j_high - j_mean
+    j_mean, j_ci = mean_half_width(run.cost)
     predicted = steady_course_error(run.config, initial + change)
     e_steady = run.info["true_error"][:, keep]
-    steady_mean, _, steady_high = envs.mean_interval(np.mean(e_steady, axis=1))
-    steady_ci = steady_high - steady_mean
+    steady_mean, steady_ci = mean_half_width(np.mean(e_steady, axis=1))
     co = run.config.magnetism.coefficients(run.config.field)
     heel = run.info["heeling_error"][:, keep]
     heel_rms = float(np.sqrt(np.mean(heel**2)))

@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 
 from ..control.cost import DEFAULT_WEIGHT
-from ..simulation.recording import SEAWAY_SETTLE, progress_units, record_course_change
 from .common import (
     EXIT_OK,
     Progress,
@@ -98,9 +97,11 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     """``lubberline tune SHIP --sea ...``: the gains for the sea, the seaway cost predicted and simulated."""
     import compass
     import envs
+    from envs.evaluation import mean_half_width
 
     from ..seaway.notch import NotchFilter
     from ..simulation import tuning
+    from ..simulation.recording import SEAWAY_SETTLE, progress_units, record_course_change
     from ..simulation.sensing import heading_observer, sensor_noise
 
     sea = _sea_state(args)
@@ -132,8 +133,7 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
     keep = run.time > settle
     per_episode = (run.info["cost_error"][:, keep] + run.info["cost_rudder"][:, keep]).sum(axis=1) / (
         np.sum(keep) * args.dt_s)
-    sim_mean, _, sim_high = envs.mean_interval(per_episode)
-    sim_half = sim_high - sim_mean
+    sim_mean, sim_half = mean_half_width(per_episode)
     limit = config.rudder_limit
     at_limit = float(np.mean(np.abs(run.info["rudder"][:, keep]) >= limit * (1 - 1e-3)))
     s = result.seaway

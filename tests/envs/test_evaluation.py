@@ -11,7 +11,7 @@ import pytest
 import compass
 import envs
 import plant
-from envs.evaluation import Evaluation, evaluate, mean_interval, paired_difference
+from envs.evaluation import Evaluation, evaluate, mean_half_width, mean_interval, paired_difference
 
 T_EPISODE = 300
 
@@ -133,6 +133,10 @@ def test_mean_interval_of_one_sample_is_undefined():
     # the mean is the sample; no spread to estimate, so the interval's ends are nan (printed "undefined")
     mean, low, high = mean_interval([2.5])
     assert mean == 2.5 and math.isnan(low) and math.isnan(high)
+    mean, half = mean_half_width([2.5])
+    assert mean == 2.5 and math.isnan(half)
+    m, lo, hi = mean_interval([1.0, 2.0, 4.0])
+    assert (m - mean_half_width([1.0, 2.0, 4.0])[1], m + mean_half_width([1.0, 2.0, 4.0])[1]) == (lo, hi)
     assert mean_interval([2.0, 2.0]) == (2.0, 2.0, 2.0)  # two equal samples: an interval of zero width
 
 
