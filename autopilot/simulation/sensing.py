@@ -193,6 +193,8 @@ def heading_observer(
     Returns
     -------
     HeadingObserver
+        Designed for the configuration's ship, sea and dt on ``course``, with its sensors' noise
+        and heeling error.
     """
     noise = sensor_noise(config, course)
     heel = expected_heeling_error(config, course) if heeling_error is None else heeling_error

@@ -26,6 +26,7 @@ def methods() -> tuple[str, ...]:
     Returns
     -------
     tuple of str
+        The registered methods' names, "simulation" included.
     """
     _load_methods()
     return _control.methods()
