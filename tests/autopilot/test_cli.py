@@ -158,6 +158,38 @@ def test_today_beyond_the_field_model_extrapolates_with_one_warning(
                                     allow_outside_model=True).horizontal * 1e6, rel=1e-12)
 
 
+def test_a_type_error_from_the_library_is_a_bug_and_shows_as_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    # a TypeError is never a user's mistake at this edge (the CLI converts what the user typed): it
+    # propagates with its traceback instead of becoming "exit 2"
+    def broken(*args: object, **kwargs: object) -> None:
+        raise TypeError("a bug in the library")
+
+    monkeypatch.setattr(plant, "nondimensional", broken)
+    with pytest.raises(TypeError, match="a bug in the library"):
+        cli.main(["ship", "show", "mariner"])
+
+
+def test_a_value_error_from_the_library_is_one_line_and_exit_2(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    def refuses(*args: object, **kwargs: object) -> None:
+        raise ValueError("length must be > 0, got -1.0")
+
+    monkeypatch.setattr(plant, "nondimensional", refuses)
+    code = cli.main(["ship", "show", "mariner"])
+    assert_one_line_error(capsys, code, "length must be > 0, got -1.0")
+
+
+def test_help_imports_no_subcommand_module() -> None:
+    def loaded(command: str | None) -> str:
+        code = (f"import sys; from autopilot import cli; cli.build_parser({command!r}); "
+                "print(sorted(m for m in sys.modules if m.startswith('autopilot.cli.')))")
+        return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              check=True).stdout.strip()
+
+    assert loaded(None) == "['autopilot.cli.common']"
+    assert loaded("ship") == "['autopilot.cli.common', 'autopilot.cli.ship']"
+
+
 def test_debug_environment_variable_shows_the_traceback(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("LUBBERLINE_DEBUG", "1")
     with pytest.raises(cli.UserError, match="unknown ship preset"):
