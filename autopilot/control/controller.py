@@ -20,10 +20,10 @@ same controller as ``C(s) = Kp (1 + Td s / (Tf s + 1) + 1 / (Ti s))`` acting on
 e (the loop gain seen from the rudder is identical).
 
 Controller state. Without filter and integral the law is memoryless:
-:meth:`PDAutopilot.command` is the whole controller. With either, the state is
+:meth:`autopilot.PDAutopilot.command` is the whole controller. With either, the state is
 explicit, a :class:`PDState` of arrays (one entry per ship of a batch),
-created by :meth:`PDAutopilot.initial_state` and advanced by the pure function
-:meth:`PDAutopilot.step`; nothing is hidden in the controller object, which is
+created by :meth:`autopilot.PDAutopilot.initial_state` and advanced by the pure function
+:meth:`autopilot.PDAutopilot.step`; nothing is hidden in the controller object, which is
 a frozen set of parameters. :class:`PDPolicy` wraps a controller as a callable
 from an environment observation to an action, and is the one place that keeps
 state between calls (documented there, with ``reset``).

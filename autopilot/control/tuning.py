@@ -39,7 +39,7 @@ first asked for (``TuningResult.analysis``), so that tune() stays fast inside
 studies and other optimisers.
 
 Other methods (``method="simulation"`` on the nonlinear co-simulation, added
-by the studies) register with :func:`register_method`; an unknown method is
+by the studies) register with :func:`autopilot.register_method`; an unknown method is
 a ValueError.
 """
 

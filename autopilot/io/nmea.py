@@ -1,18 +1,18 @@
 """NMEA 0183 logs: read a ship's heading, rudder and rate of turn; write a simulated voyage.
 
 Reading (:func:`read_log`). Each line is parsed by pynmea2 (Tim Horton et al., the pynmea2
-package) and the sentences used are
+package) and the sentences used are (sentence, usual talkers, what it gives)
 
-| sentence | talker (usual) | gives |
-|---|---|---|
-| HDT | HE, HN, GP, IN | true heading (gyro or satellite compass), deg |
-| HDG | HC | magnetic sensor (compass) heading, and the deviation and variation fields, deg |
-| HDM | HC | magnetic heading, deg (taken as the compass heading: see :meth:`NMEALog.deviation_table`) |
-| ROT | TI, HE | rate of turn, deg/min, negative: bow turns to port; status A = valid |
-| RSA | II, AG, RC | rudder sensor angle (starboard or single rudder), deg, negative: bow turns to port |
-| VTG | GP, GN | speed over ground, knots (or km/h) |
-| RMC | GP, GN | time and date, position, speed and course over ground, magnetic variation |
-| ZDA | GP, GN, ZA | time and date |
+- HDT (talkers HE, HN, GP, IN): true heading (gyro or satellite compass), deg
+- HDG (talkers HC): magnetic sensor (compass) heading, and the deviation and variation fields, deg
+- HDM (talkers HC): magnetic heading, deg (taken as the compass heading: see
+  :meth:`NMEALog.deviation_table`)
+- ROT (talkers TI, HE): rate of turn, deg/min, negative: bow turns to port; status A = valid
+- RSA (talkers II, AG, RC): rudder sensor angle (starboard or single rudder), deg, negative: bow turns
+  to port
+- VTG (talkers GP, GN): speed over ground, knots (or km/h)
+- RMC (talkers GP, GN): time and date, position, speed and course over ground, magnetic variation
+- ZDA (talkers GP, GN, ZA): time and date
 
 (NMEA 0183 standard, version 4.11 (2018), National Marine Electronics Association; the
 fields as pynmea2 names them.) Time comes from the sentences: every sentence takes the time of

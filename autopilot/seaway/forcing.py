@@ -19,13 +19,14 @@ omega_e = omega - k U cos(mu). The one-sided spectrum of delta_w in abs(omega_e)
 
 at W = abs(omega_e) (several omega meet the ship at one abs(omega_e) in following and quartering seas, where
 d omega_e / d omega = 1 - 2 omega U cos(mu) / g changes sign at omega = g / (2 U cos mu): the
-spectrum "folds" and has an integrable singularity there). :func:`yaw_forcing_spectrum`
+spectrum "folds" and has an integrable singularity there). :func:`autopilot.seaway.yaw_forcing_spectrum`
 computes it by quadrature: the energy c^2 S(omega) d omega of a fine grid over the frequency band
 plant samples (``SeaState.frequency_range``, renormalised to m0 = Hs^2 / 16 as plant's
 components are) is collected into bins of abs(omega_e), which handles the folding and the singularity
 without a Jacobian.
 
-:func:`fit_shaping_filter` fits a rational spectrum ``|H(j omega)|^2 / pi`` of chosen even order
+:func:`autopilot.seaway.fit_shaping_filter` fits a rational spectrum ``|H(j omega)|^2 / pi`` of chosen
+even order
 (a strictly proper H(s), stable by construction: a product of second-order denominators with
 positive frequency and damping) to it by nonlinear least squares on the spectrum itself (linear
 scale: the energy, which is what the steering cost integrates), so that the yaw forcing is the

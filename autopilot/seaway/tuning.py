@@ -163,7 +163,7 @@ def tune(
 ) -> TuningResult:
     """Optimal PD gains, for a seaway when ``sea_state`` is given (:func:`tune_for_seaway`).
 
-    Without ``sea_state`` and the seaway options (:data:`SEAWAY_OPTIONS`), or for another
+    Without ``sea_state`` and the seaway options (``SEAWAY_OPTIONS``), or for another
     method than "analytic", this is autopilot.control.tune; the parameters are autopilot.tune's.
 
     Parameters

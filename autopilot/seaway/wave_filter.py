@@ -12,7 +12,7 @@ rudder angle the gear reports, rad) and returns the course error and rate of tur
     u_k = C s_{k-1} + D m_k,        s_k = A s_{k-1} + B m_k
 
 with a filter state s (the Kalman filter's estimate and the previous rudder angle, or a notch's
-delay line). :class:`FilterMatrices` holds (A, B, C, D); the same matrices run the batched
+delay line). ``FilterMatrices`` holds (A, B, C, D); the same matrices run the batched
 policy and enter the seaway cost's closed loop (autopilot/seaway/cost.py), so the two cannot
 disagree. The filters (:class:`autopilot.HeadingObserver`, :class:`autopilot.NotchFilter`) are
 designed for one ship, sea state, control period and course; ``for_course`` gives the same

@@ -140,7 +140,7 @@ class RolloutGroup:
     gains, derivative_times : array_like, shape (M,)
         The candidates' Kp (rad/rad) and Td (s).
     controller_options : mapping, optional
-        Further :class:`PDAutopilot` keywords shared by the candidates (``derivative_filter``,
+        Further :class:`autopilot.PDAutopilot` keywords shared by the candidates (``derivative_filter``,
         ``integral_time``); the rudder limit is always the ship's.
     wave_filter : HeadingObserver or NotchFilter, optional
         A wave filter the candidates steer behind (autopilot.FilteredPD), designed for this

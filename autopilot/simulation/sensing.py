@@ -4,12 +4,12 @@ The wave filters and the seaway cost need numbers for the measurement noise and 
 heeling error at the roll period. This module takes them from an environment configuration
 (:class:`envs.CourseKeepingConfig`) rather than from a formula restated here:
 
-- :func:`sensor_noise`: the standard deviation of the compass heading's noise on a course, by
+- :func:`autopilot.sensor_noise`: the standard deviation of the compass heading's noise on a course, by
   reading the configured compass (its magnetometer and inclinometer with their noise, its heading
   mode and ship magnetism: compass.ElectronicCompass) many times on the level ship and taking the
   spread of the readings; the rate gyro's is its configured noise (or none: a "compass" rate
   source has no gyro);
-- :func:`expected_heeling_error`: the RMS of the heeling error (noise-free compass heading heeled
+- :func:`autopilot.expected_heeling_error`: the RMS of the heeling error (noise-free compass heading heeled
   minus upright, the environments' ``info["heeling_error"]``) the configured compass shows on a
   course in the configured sea, measured on the co-simulation itself with a plain PD keeping the
   course (the roll is the waves', whatever the rudder does).
@@ -174,9 +174,9 @@ def heading_observer(
     """The Kalman heading observer for an environment configuration on ``course``.
 
     Ship, sea state and dt are the configuration's; the rate gyro is used when the rate source is
-    "gyro"; the noise is measured on the configured sensors (:func:`sensor_noise`, floored at
+    "gyro"; the noise is measured on the configured sensors (:func:`autopilot.sensor_noise`, floored at
     0.01 deg and 0.001 deg/s: a Kalman filter needs a non-singular measurement noise); the heeling
-    error's RMS is measured on the co-simulation on the course (:func:`expected_heeling_error`)
+    error's RMS is measured on the co-simulation on the course (:func:`autopilot.expected_heeling_error`)
     unless given.
 
     Parameters

@@ -355,8 +355,9 @@ def public_names() -> list[str]:
     for package in PACKAGES:
         mod = importlib.import_module(package)
         for name in mod.__all__:
-            names.append(f"{package}.{name}")
             obj = getattr(mod, name)
+            # a module under another name (autopilot.studies) is documented under its own
+            names.append(obj.__name__ if isinstance(obj, types.ModuleType) else f"{package}.{name}")
             if isinstance(obj, types.ModuleType):
                 names.extend(f"{obj.__name__}.{member}" for member in module_public_members(obj))
     return names
@@ -386,11 +387,11 @@ def _package_level(dotted: str) -> str:
     """``autopilot.LoopDiagnostics`` for ``autopilot.simulation.simulated.LoopDiagnostics`` when the package
     exports the same object (it is documented once, under the package's name); else ``dotted``."""
     package, *rest = dotted.split(".")
-    if len(rest) != 2:
+    if len(rest) < 2:
         return dotted
     mod = importlib.import_module(package)
-    same = rest[1] in mod.__all__ and getattr(mod, rest[1]) is _resolve(dotted)
-    return f"{package}.{rest[1]}" if same else dotted
+    same = rest[-1] in mod.__all__ and getattr(mod, rest[-1]) is _resolve(dotted)
+    return f"{package}.{rest[-1]}" if same else dotted
 
 
 def _check_api_complete(app: Sphinx, env: Any) -> None:
