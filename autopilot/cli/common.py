@@ -23,13 +23,11 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from ..simulation.recording import Recording
 
-
-
 EXIT_OK = 0
-
+"""Exit status of a command that ran."""
 
 EXIT_USER_ERROR = 2
-
+"""Exit status of a user's mistake (one line on stderr)."""
 
 _MICRO = 1e-6
 
