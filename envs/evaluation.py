@@ -71,6 +71,8 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
         No sample, a value that is not finite, or a confidence outside (0, 1).
     """
     mean, half = mean_half_width(values, confidence)
+    if math.isnan(half):  # one sample
+        return mean, math.nan, math.nan
     return mean, mean - half, mean + half
 
 
