@@ -41,31 +41,65 @@ from .vector import CourseKeepingVectorEnv
 Policy = Callable[[NDArray[np.float32]], ArrayLike]
 """Observation batch (N, 6) float32 -> action batch (N, 1) (or (N,)), fractions of the rudder limit."""
 
-__all__ = ["Evaluation", "Policy", "evaluate", "mean_interval", "paired_difference"]
+__all__ = ["Evaluation", "Policy", "evaluate", "mean_half_width", "mean_interval", "paired_difference"]
 
 
 def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, float, float]:
     """The mean of ``values`` and its Student-t confidence interval (mean, low, high).
 
     ``mean +- t_{(1 + confidence)/2, n - 1} s / sqrt(n)`` with s the sample standard deviation
-    (ddof 1): the interval for the mean of independent, roughly normal samples.
+    (ddof 1): the interval for the mean of independent, roughly normal samples. One sample has a
+    mean but no spread to estimate: its interval is undefined, (nan, nan), and a caller prints it
+    as "undefined" (never as an interval of zero width).
 
     Parameters
     ----------
     values : array_like, shape (n,)
-        At least two finite samples.
+        At least one finite sample.
     confidence : float, optional
         Coverage, in (0, 1). Default 0.95.
 
     Returns
     -------
     tuple of three floats
-        The mean, and the interval's low and high ends, in the unit of ``values``.
+        The mean, and the interval's low and high ends, in the unit of ``values``; the ends are
+        nan for one sample.
+
+    Raises
+    ------
+    ValueError
+        No sample, a value that is not finite, or a confidence outside (0, 1).
+    """
+    mean, half = mean_half_width(values, confidence)
+    if math.isnan(half):  # one sample
+        return mean, math.nan, math.nan
+    return mean, mean - half, mean + half
+
+
+def mean_half_width(values: ArrayLike, confidence: float = 0.95) -> tuple[float, float]:
+    """The mean of ``values`` and the half-width of its Student-t interval (:func:`mean_interval`).
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        At least one finite sample.
+    confidence : float, optional
+        Coverage, in (0, 1). Default 0.95.
+
+    Returns
+    -------
+    tuple of two floats
+        The mean and ``t_{(1 + confidence)/2, n - 1} s / sqrt(n)``, in the unit of ``values``; the
+        half-width is nan for one sample.
+
+    Raises
+    ------
+    ValueError
+        No sample, a value that is not finite, or a confidence outside (0, 1).
     """
     x = np.asarray(values, dtype=np.float64)
-    if x.ndim != 1 or x.size < 2:
-        raise ValueError("values must be a 1-d array of at least 2 samples for an interval, got shape "
-                         f"{x.shape}")
+    if x.ndim != 1 or x.size < 1:
+        raise ValueError(f"values must be a 1-d array of at least 1 sample, got shape {x.shape}")
     if not np.isfinite(x).all():
         raise ValueError("values must be finite, got non-finite entries")
     if isinstance(confidence, bool) or not isinstance(confidence, float | int) or not 0.0 < confidence < 1.0:
@@ -73,8 +107,10 @@ def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, f
     import scipy.stats  # here, not at import: environment workers never need it (0.7 s)
 
     mean = float(x.mean())
-    half = float(scipy.stats.t.ppf(0.5 * (1.0 + confidence), x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return mean, mean - half, mean + half
+    if x.size == 1:
+        return mean, math.nan
+    t = scipy.stats.t.ppf(0.5 * (1.0 + confidence), x.size - 1)
+    return mean, float(t * x.std(ddof=1) / math.sqrt(x.size))
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,7 +178,7 @@ class Evaluation:
         return float(self.returns.mean())
 
     def cost_interval(self, confidence: float = 0.95) -> tuple[float, float]:
-        """Student-t confidence interval (low, high) on the mean J (needs at least 2 seeds)."""
+        """Student-t confidence interval (low, high) on the mean J; (nan, nan) for one seed."""
         _, low, high = mean_interval(self.cost, confidence)
         return low, high
 

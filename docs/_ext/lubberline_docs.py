@@ -25,7 +25,7 @@ with other changes; the theory index's toctree lists each of them when its file 
 
 API completeness. At the end of reading, every name in ``__all__`` of plant, compass, envs and
 autopilot must be a documented object (``plant.step``, ``compass.EarthField``, ...), and every
-public function or class of the modules listed there (``autopilot.studies``, ...) too; a missing
+public function or class of the modules listed there (``autopilot.simulation.studies``, ...) too; a missing
 one is a warning, so an error in CI.
 """
 
@@ -348,15 +348,16 @@ def public_names() -> list[str]:
     Returns
     -------
     list of str
-        ``plant.step``, ..., and for a module in ``__all__`` (``autopilot.studies``) its public functions
-        and classes (``autopilot.studies.deviation_impact``).
+        ``plant.step``, ..., and for a module in ``__all__`` (``autopilot.simulation.studies``) its public
+        functions and classes (``autopilot.simulation.studies.deviation_impact``).
     """
     names: list[str] = []
     for package in PACKAGES:
         mod = importlib.import_module(package)
         for name in mod.__all__:
-            names.append(f"{package}.{name}")
             obj = getattr(mod, name)
+            # a module under another name (autopilot.studies) is documented under its own
+            names.append(obj.__name__ if isinstance(obj, types.ModuleType) else f"{package}.{name}")
             if isinstance(obj, types.ModuleType):
                 names.extend(f"{obj.__name__}.{member}" for member in module_public_members(obj))
     return names
@@ -383,14 +384,14 @@ def module_public_members(module: types.ModuleType) -> list[str]:
 
 
 def _package_level(dotted: str) -> str:
-    """``autopilot.LoopDiagnostics`` for ``autopilot.simulated.LoopDiagnostics`` when the package exports
-    the same object (it is documented once, under the package's name); else ``dotted``."""
+    """``autopilot.LoopDiagnostics`` for ``autopilot.simulation.simulated.LoopDiagnostics`` when the package
+    exports the same object (it is documented once, under the package's name); else ``dotted``."""
     package, *rest = dotted.split(".")
-    if len(rest) != 2:
+    if len(rest) < 2:
         return dotted
     mod = importlib.import_module(package)
-    same = rest[1] in mod.__all__ and getattr(mod, rest[1]) is _resolve(dotted)
-    return f"{package}.{rest[1]}" if same else dotted
+    same = rest[-1] in mod.__all__ and getattr(mod, rest[-1]) is _resolve(dotted)
+    return f"{package}.{rest[-1]}" if same else dotted
 
 
 def _check_api_complete(app: Sphinx, env: Any) -> None:
