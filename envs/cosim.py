@@ -68,7 +68,6 @@ import plant
 from compass.frames import wrap_angle
 from compass.readings import upright_level
 from compass.sensors import inclinometer_model
-from plant.dynamics import nonlinear_coefficients
 
 from . import kernel, streams, threads
 from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
@@ -195,11 +194,8 @@ class CoSim:
         b = self.batch
         gear = c.ship.gear
         self.rudder_limit = gear.rudder_limit
-        lag = b._lag["scalar"] if b.lag_index.size else (0.0, 0.0, 0.0, 0.0, 0.0)
-        self._gear = kernel.Gear(gear.rudder_limit, float(b.rate_step[0]), bool(b.lag_index.size), lag[0],
-                                 lag[1], lag[2], lag[4], c.dt,
-                                 bool(math.isinf(gear.rate_limit) and gear.time_constant == 0.0))
-        self._hull = kernel.hull_of(b.transition[0], b.substeps[0], *nonlinear_coefficients(c.ship))
+        self._gear = b.gear[0]
+        self._hull = kernel.hull_of(b)
         # The compiled step covers every ship; an accelerometer's angles come from compass.sensors
         # between the hull and the sensing (_step_split).
         self._accelerometer = c.inclinometer is not None and c.inclinometer.is_accelerometer
@@ -509,7 +505,7 @@ def _parameters(c: CourseKeepingConfig) -> tuple[kernel.Sensing, kernel.Switches
         compass_rate=c.rate_source == "compass",
         gyro_noise=c.gyro.noise != 0.0,
         # plant.step holds the command over the step for a gear that jumps, else ramps linearly.
-        rudder_jumps=bool(math.isinf(gear.rate_limit) and gear.time_constant == 0.0),
+        rudder_jumps=gear.rudder_jumps,
     )
     return par, flag
 

@@ -8,8 +8,8 @@ each component in registers, from plant's own formulas compiled from their sourc
 plant.waves.component_forcing (wavenumber, encounter frequency, directional weights),
 plant.seaway.state_phasors, rotation_and_integral and step_gains (the exact increment of the
 linear ship over a substep). What is restated is the bookkeeping only: the interpolation of a
-frequency in the spectrum's cumulative energy within its bin (np.interp in the bins of
-plant.waves._bins, as plant.waves._components), the amplitude sqrt(2 m0 E_j) of a bin of energy
+frequency in the spectrum's cumulative energy within its bin (np.interp in plant.waves.sampling_bins,
+as plant.waves_from_uniforms does), the amplitude sqrt(2 m0 E_j) of a bin of energy
 share E_j, the phase 2 pi u, the phasor at t = 0, and plant.waves.box_factor and length_factor for
 numbers (plant's are written for arrays). tests/envs/test_episode_sea.py pins the result to
 plant.waves_from_uniforms followed by plant.wave_response.
@@ -151,11 +151,8 @@ class EpisodeSeas:
     """
 
     def __init__(self, batch: plant.ShipBatch) -> None:
-        a, b, _, _ = batch._continuous
-        bf = batch._continuous[2]
-        self._yaw = seaway.yaw_block(a[0], b[0])
-        self._roll = (float(a[0, 4, 3]), float(a[0, 4, 4]), float(a[0, 4, 1]), float(bf[0, 4, 1]))
-        self._pitch = (float(a[0, 6, 5]), float(a[0, 6, 6]), float(bf[0, 6, 2]))
+        a, b, bf = batch.continuous
+        self._yaw, self._roll, self._pitch = seaway.response_blocks(a[0], b[0], bf[0])
         self._phi = np.ascontiguousarray(batch.phi[0])
         self._h = float(batch.dt / batch.substeps[0])
         self._hull = tuple(float(v[0]) for v in component_hull(_first(batch)))
@@ -190,16 +187,18 @@ class EpisodeSeas:
         if not one and len(seas) != k:
             raise ValueError(f"seas must be a plant.SeaState or a list of {k} (one per row), got {len(seas)}")
         groups: dict[tuple, int] = {}
+        first: list[plant.SeaState] = []  # each group's first sea
         group = np.zeros(k, dtype=np.int64)
         for j, s in enumerate([seas] if one else seas):
             group[j] = groups.setdefault((s.peak_period, s.spectrum, s.gamma), len(groups))
+            if group[j] == len(first):
+                first.append(s)
         m = response.frequency.shape[1]
-        tables = [plant.waves._quantiles(*key) for key in groups]
-        bins = [plant.waves._bins(spectrum, gamma, m) for _, spectrum, gamma in groups]
-        cdf = np.array([t[0] for t in tables])
-        grid = np.array([t[1] for t in tables])
-        lower = np.array([b[0] for b in bins])
-        share = np.array([b[1] for b in bins])
+        bins = [plant.waves.sampling_bins(s, m) for s in first]
+        cdf = np.array([b.cdf for b in bins])
+        grid = np.array([b.frequency for b in bins])
+        lower = np.array([b.lower for b in bins])
+        share = np.array([b.share for b in bins])
         # where each bin's ends rank in its table: a frequency drawn in the bin is searched between them
         ranks = np.empty((*lower.shape, 2), dtype=np.int64)
         for g in range(len(groups)):

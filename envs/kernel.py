@@ -69,8 +69,10 @@ from numpy.typing import NDArray
 
 from compass.frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz
 from compass.magnetism import poisson_xyz, remove_magnetism_xyz
-from plant import ShipState, seaway
-from plant.dynamics import SUBSTEP_INPUTS, lagged_rudder_end
+from plant import ShipBatch, ShipState
+from plant.compiled import inlined
+from plant.dynamics import advance
+from plant.gear import GearTerms, rudder_end
 
 from . import compilation, streams
 from .config import NOISE_CHANNELS
@@ -85,9 +87,8 @@ _body_to_level_xy = _inline(body_to_level_xy)
 _body_to_level_xyz = _inline(body_to_level_xyz)
 _poisson = _inline(poisson_xyz)
 _remove = _inline(remove_magnetism_xyz)
-_norrbin = _inline(seaway.norrbin_acceleration)
-_roll_quadratic = _inline(seaway.roll_quadratic_acceleration)
-_lagged_end = _inline(lagged_rudder_end)
+_rudder_end = inlined(rudder_end, _inline)
+_advance = inlined(advance, _inline)
 _reading_normals = streams.reading_normals
 _ONE = np.uint64(1)
 
@@ -99,15 +100,6 @@ _INV_TWO_PI = 1.0 / _TWO_PI
 GIMBALLED, STRAPDOWN, TILT_COMPENSATED, CALIBRATED = 0, 1, 2, 3
 
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
-# _row takes the substep's inputs by name in this order
-if SUBSTEP_INPUTS != ("heading", "yaw_rate", "yaw_aux", "roll", "roll_rate", "pitch", "pitch_rate",
-                      "rudder_start", "rudder_end", "force_yaw", "force_roll", "force_pitch",
-                      "yaw_nonlinear_start", "yaw_nonlinear_end", "roll_nonlinear_start",
-                      "roll_nonlinear_end"):
-    raise ImportError("plant.dynamics.SUBSTEP_INPUTS changed: envs.kernel._row must follow it")
-_IN_YAW_NL = SUBSTEP_INPUTS.index("yaw_nonlinear_start")
-_IN_ROLL_NL = SUBSTEP_INPUTS.index("roll_nonlinear_start")
-
 
 class Sensing(NamedTuple):
     """The compass chain's and the cost's parameters (SI units; the observation bounds as float64).
@@ -159,26 +151,10 @@ class Switches(NamedTuple):
     rudder_jumps: bool  # the rudder term held over the step (else a ramp)
 
 
-class Gear(NamedTuple):
-    """The steering gear of the batch's ship (plant.ShipBatch's clips and lag)."""
-
-    limit: float  # rad
-    rate_step: float  # rate limit times dt, rad
-    lagged: bool
-    switch: float  # plant.dynamics.lagged_rudder_end's arguments
-    decay: float
-    inv_rate: float
-    inv_tg: float
-    dt: float
-    jumps: bool  # no rate limit and no lag: the rudder is delta(dt) over the whole step
-
-
 class Hull(NamedTuple):
     """The batch's ship's substep (plant.ShipBatch): its matrix and nonlinear coefficients."""
 
-    matrix: np.ndarray  # (7, 16): plant.ShipBatch.transition, the nonlinear end columns zeroed
-    yaw_end: np.ndarray  # (7,): the column of the Norrbin acceleration at the substep's end
-    roll_end: np.ndarray  # (7,): the column of the quadratic roll damping's at the end
+    matrix: np.ndarray  # (7, 16): plant.ShipBatch.transition of the ship
     substeps: int
     cubic: float  # n3 / T, s
     quadratic: float  # b_phi, 1/rad
@@ -256,7 +232,7 @@ class Work(structref.StructRefProxy):
 
 WORK_FIELDS = ("state", "hull", "gear", "sea", "keys", "episodes", "readings", "noise", "poisson", "given",
                "ref", "time", "sensing", "switches", "memory", "rows")
-"""The fields of :class:`Work`: plant.ShipState, :class:`Hull`, :class:`Gear`, :class:`Seaway`, the streams'
+"""The fields of :class:`Work`: plant.ShipState, :class:`Hull`, plant GearTerms, :class:`Seaway`, the streams'
 keys, episode and reading counts, the readings' normals, the Poisson terms, an accelerometer's angles, the
 ordered courses, the clocks, :class:`Sensing`, :class:`Switches`, :class:`Memory` and the ships' indices."""
 
@@ -457,92 +433,18 @@ def _sense_at(i, j, state, noise, poisson, given, ref, time, p, f, memory, stepp
 
 
 @_inline
-def _waves(i, z_re, z_im, rot_re, rot_im, gain_re, gain_im):
-    """Ship i's waves over one substep: Re(sum_k G_k z_k) for the seven states, then z_k advanced by its
-    rotation (plant.dynamics._advance_group's wave sum, on numbers)."""
-    b0 = b1 = b2 = b3 = b4 = b5 = b6 = 0.0
-    for k in range(z_re.shape[1]):
-        zr, zi = z_re[i, k], z_im[i, k]
-        b0 += gain_re[i, 0, k] * zr - gain_im[i, 0, k] * zi
-        b1 += gain_re[i, 1, k] * zr - gain_im[i, 1, k] * zi
-        b2 += gain_re[i, 2, k] * zr - gain_im[i, 2, k] * zi
-        b3 += gain_re[i, 3, k] * zr - gain_im[i, 3, k] * zi
-        b4 += gain_re[i, 4, k] * zr - gain_im[i, 4, k] * zi
-        b5 += gain_re[i, 5, k] * zr - gain_im[i, 5, k] * zi
-        b6 += gain_re[i, 6, k] * zr - gain_im[i, 6, k] * zi
-    for k in range(z_re.shape[1]):
-        zr, zi, rr, ri = z_re[i, k], z_im[i, k], rot_re[i, k], rot_im[i, k]
-        z_re[i, k] = zr * rr - zi * ri
-        z_im[i, k] = zr * ri + zi * rr
-    return b0, b1, b2, b3, b4, b5, b6
-
-
-@_inline
-def _row(t, s, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw, n_roll):
-    """Row s of the dense substep matrix t (7, 16) times the inputs (plant.dynamics.SUBSTEP_INPUTS; the
-    constant roll and pitch forcing and the nonlinear end values are zero here: the corrector adds
-    those)."""
-    return (t[s, 0] * x0 + t[s, 1] * x1 + t[s, 2] * x2 + t[s, 3] * x3 + t[s, 4] * x4 + t[s, 5] * x5
-            + t[s, 6] * x6 + t[s, 7] * rs + t[s, 8] * re + t[s, 9] * helm + t[s, 12] * n_yaw
-            + t[s, 14] * n_roll)
-
-
-@_inline
 def _hull_at(i, action, state, hull, gear, sea, time):
-    """plant.step of ship i (the gear, then the substeps with the waves and the nonlinear corrector):
-    its ``state`` advanced in place (read whole before it is written), and its clock.
-    """
-    limit = gear.limit
-    command = min(max(action[i], -1.0), 1.0) * limit
+    """plant.step of ship i (plant.gear.rudder_end, then plant.dynamics.advance in its waves): its ``state``
+    advanced in place, and its clock."""
     d0 = state.rudder[i]
-    target = min(max(command, -limit), limit)
-    if gear.lagged:
-        d1 = _lagged_end(d0, target, gear.switch, gear.decay, gear.inv_rate, gear.rate_step, gear.inv_tg,
-                         gear.dt)
-    else:
-        d1 = min(max(target, d0 - gear.rate_step), d0 + gear.rate_step)
-    x0, x1, x2 = state.heading[i], state.yaw_rate[i], state.yaw_aux[i]
-    x3, x4, x5, x6 = state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i]
-    helm = sea.helm[i]
-    n = hull.substeps
-    nonlinear = hull.cubic != 0.0 or hull.quadratic != 0.0
-    for step in range(n):
-        if n == 1:
-            rs, re = d0, d1
-        else:  # the rudder's ramp, cut into the substeps (plant.dynamics._advance_group)
-            start = d1 if gear.jumps else d0
-            dd = d1 - start
-            rs = start + dd * (step / n)
-            re = d1 if step == n - 1 else start + dd * ((step + 1) / n)
-        n_yaw0 = n_roll0 = 0.0
-        if nonlinear:
-            n_yaw0 = _norrbin(x1, hull.cubic)
-            n_roll0 = _roll_quadratic(x4, hull.quadratic)
-        b0, b1, b2, b3, b4, b5, b6 = _waves(i, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re,
-                                            sea.gain_im)
-        # the exact linear step (plant.dynamics._advance_group's product, row by row)
-        t = hull.matrix
-        y0 = b0 + _row(t, 0, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
-        y1 = b1 + _row(t, 1, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
-        y2 = b2 + _row(t, 2, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
-        y3 = b3 + _row(t, 3, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
-        y4 = b4 + _row(t, 4, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
-        y5 = b5 + _row(t, 5, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
-        y6 = b6 + _row(t, 6, x0, x1, x2, x3, x4, x5, x6, rs, re, helm, n_yaw0, n_roll0)
-        x0, x1, x2, x3, x4, x5, x6 = y0, y1, y2, y3, y4, y5, y6
-        if nonlinear:  # predictor (accelerations held), corrector (at the predicted end)
-            ye, re_ = hull.yaw_end, hull.roll_end
-            n_yaw1 = _norrbin(x1 + ye[1] * n_yaw0 + re_[1] * n_roll0, hull.cubic)
-            n_roll1 = _roll_quadratic(x4 + ye[4] * n_yaw0 + re_[4] * n_roll0, hull.quadratic)
-            x0 += ye[0] * n_yaw1 + re_[0] * n_roll1
-            x1 += ye[1] * n_yaw1 + re_[1] * n_roll1
-            x2 += ye[2] * n_yaw1 + re_[2] * n_roll1
-            x3 += ye[3] * n_yaw1 + re_[3] * n_roll1
-            x4 += ye[4] * n_yaw1 + re_[4] * n_roll1
-            x5 += ye[5] * n_yaw1 + re_[5] * n_roll1
-            x6 += ye[6] * n_yaw1 + re_[6] * n_roll1
-    state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.rudder[i] = x0, x1, x2, d1
-    state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i] = x3, x4, x5, x6
+    d1 = _rudder_end(d0, min(max(action[i], -1.0), 1.0) * gear.limit, gear)
+    x = (state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.roll[i], state.roll_rate[i],
+         state.pitch[i], state.pitch_rate[i])
+    y = _advance(i, x, d0, d1, (sea.helm[i], 0.0, 0.0), hull.matrix, hull.substeps, hull.cubic,
+                 hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re,
+                 sea.gain_im)
+    state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.rudder[i] = y[0], y[1], y[2], d1
+    state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i] = y[3], y[4], y[5], y[6]
     time[i] += gear.dt
 
 
@@ -650,7 +552,7 @@ def _new_work(state, hull, gear, sea, keys, episodes, readings, noise, poisson, 
                 switches, memory, rows)
 
 
-def new_work(state: NDArray[np.float64], hull: Hull, gear: Gear, sea: Seaway, keys: NDArray[np.uint64],
+def new_work(state: NDArray[np.float64], hull: Hull, gear: GearTerms, sea: Seaway, keys: NDArray[np.uint64],
              episodes: NDArray[np.uint64], readings: NDArray[np.uint64], noise: NDArray[np.float64],
              poisson: NDArray[np.float64], given: NDArray[np.float64], ref: NDArray[np.float64],
              time: NDArray[np.float64], sensing: Sensing, switches: Switches, memory: NDArray[np.float64]
@@ -661,8 +563,8 @@ def new_work(state: NDArray[np.float64], hull: Hull, gear: Gear, sea: Seaway, ke
     ----------
     state : (11, N) float64 array
         plant.ShipState's fields as rows (rad, rad/s, ...); the step advances it in place.
-    hull, gear, sea : Hull, Gear, Seaway
-        The ships' substep, steering gear and waves.
+    hull, gear, sea : Hull, plant.gear.GearTerms, Seaway
+        The ships' substep, steering gear (SteeringGear.terms) and waves.
     keys : (2, N) uint64 array
         The ships' stream keys (envs.streams).
     episodes, readings : (N,) uint64 arrays
@@ -691,27 +593,9 @@ def new_work(state: NDArray[np.float64], hull: Hull, gear: Gear, sea: Seaway, ke
                      time, sensing, switches, Memory(*memory), rows)
 
 
-def hull_of(transition, substeps, cubic, quadratic) -> Hull:
-    """The :class:`Hull` of a ship from plant.ShipBatch's substep matrix and nonlinear coefficients.
-
-    Parameters
-    ----------
-    transition : (7, 16) array
-        plant.ShipBatch.transition of one ship.
-    substeps : int
-        plant.ShipBatch.substeps of that ship.
-    cubic, quadratic : float
-        plant.dynamics.nonlinear_coefficients of the ship (n3 / T in s, b_phi in 1/rad).
-
-    Returns
-    -------
-    Hull
-        The matrix without its nonlinear end columns (the corrector applies those), and those two
-        columns.
-    """
-    rows = np.array(transition, dtype=np.float64)
-    yaw_end = rows[:, _IN_YAW_NL + 1].copy()
-    roll_end = rows[:, _IN_ROLL_NL + 1].copy()
-    rows[:, _IN_YAW_NL + 1] = 0.0
-    rows[:, _IN_ROLL_NL + 1] = 0.0
-    return Hull(np.ascontiguousarray(rows), yaw_end, roll_end, int(substeps), float(cubic), float(quadratic))
+def hull_of(batch: ShipBatch) -> Hull:
+    """The :class:`Hull` of the first ship of ``batch`` (plant.ShipBatch: its substep matrix, substeps and
+    nonlinear coefficients)."""
+    cubic, quadratic = batch.nonlinear[0]
+    matrix = np.ascontiguousarray(batch.transition[0])
+    return Hull(matrix, int(batch.substeps[0]), float(cubic), float(quadratic))

@@ -1,73 +1,47 @@
 """Batched, pure time stepping of ships: steering gear, yaw (Nomoto), roll and pitch, in waves.
 
-One call of :func:`step` advances N ships (leading axis N, each its own parameters) by the
-step dt of their :class:`ShipBatch`. It is the one implementation of the ship's motion:
-:func:`plant.simulate` and the environments both call it (the environments' compiled step uses
-the matrices and gains computed here, and is tested against this function).
-
-State per ship: x = [psi, r, x3, phi, p, theta, q] (heading, rate of turn, third yaw state
-of the second-order Nomoto model (0 for first order), roll, roll rate, pitch, pitch rate)
-and the rudder angle delta. The model is
+One call of :func:`step` advances N ships (leading axis N, each its own parameters) by the step dt
+of their :class:`ShipBatch`. State per ship: x = [psi, r, x3, phi, p, theta, q] (heading, rate of
+turn, third yaw state of the second-order Nomoto model (0 for first order), roll, roll rate, pitch,
+pitch rate) and the rudder angle delta (plant.state). The model is
 
     x' = A x + b delta + B_f (f_const + f_waves(t)) + e_r n_yaw(r) + e_p n_roll(p)
 
-(:func:`continuous_model`), with the rudder command delta_c held over the step (zero-order
-hold, as an autopilot or an agent gives it), an optional constant forcing f_const (held over
-the step: yaw as an equivalent rudder angle, roll and pitch as equivalent static angles), the
-waves' sum of sinusoids f_waves(t) (plant.seaway: integrated exactly) and two nonlinear
-accelerations: the Norrbin term n_yaw = -(n3 / T) r^3 and the quadratic roll damping
-n_roll = -b_phi |p| p (plant.seaway).
+(:func:`continuous_model`; Nomoto, Norrbin: Fossen, Handbook of Marine Craft Hydrodynamics and
+Motion Control (2011), ch. 7), with the rudder command held over the step, a constant forcing
+f_const, the waves' sum of sinusoids (plant.seaway, integrated exactly) and the Norrbin term
+n_yaw = -(n3 / T) r^3 and the quadratic roll damping n_roll = -b_phi |p| p.
 
-Method
-------
-Steering gear. The gear's own path over the step is computed exactly (gear.py's model):
-with no lag the rudder moves at the rate limit towards the limited command and stops on it,
-delta(dt) = clip(sat(delta_c), delta - R dt, delta + R dt); with a lag T_g it is the exact
-solution of delta' = sat_R((sat(delta_c) - delta) / T_g): a ramp at the rate limit while
-|error| > R T_g, then an exponential. So the angle and rate limits hold exactly at every step.
+Method. The gear's end point is exact (plant.gear.rudder_end). The hull sees the rudder through a
+first-order hold (a linear ramp from delta(t) to delta(t + dt): exact while the gear ramps at its
+rate limit; an ideal gear's rudder jumps, a zero-order hold). The linear part is discretised
+exactly for these inputs by the matrix exponential of the augmented system (Van Loan, IEEE Trans.
+Automatic Control 23 (1978) 395-404), :func:`substep_matrices`. The nonlinear accelerations enter
+as further inputs held linearly over the substep (the exponential trapezoidal rule), their end
+value from a predictor and one corrector (:func:`substep`): second order in the substep, which is
+dt / ceil(dt / (T_phi / 12)) for a ship with a nonlinear term (plant.seaway.substeps).
 
-Hull, linear part: exact. The hull sees the rudder path through a first-order hold: delta
-rises linearly from delta(0) to delta(dt) over the step (exact while the gear ramps at its
-rate limit, which is how it moves in manoeuvres; where the ramp ends or the lag's exponential
-runs inside a step the error is O(dt^2) per event). An ideal gear (no rate limit, no lag)
-jumps: delta = delta_c over the whole step. The linear system (yaw, roll and pitch together:
-roll is driven by r and delta) is discretised *exactly* for these inputs by the matrix
-exponential of the augmented system (scipy.linalg.expm, Van Loan's method), precomputed per
-distinct ship, and the waves add Re(sum_j G_j z_j(t)) with the exact gains of plant.seaway: a
-linear ship's response to rudder and waves does not depend on dt beyond rounding.
-
-Hull, nonlinear part. The Norrbin and quadratic-damping accelerations enter the same exact
-linear step as further inputs held linearly over the substep (first-order hold, the
-"exponential trapezoidal rule"), their end value from a predictor (the same step with the
-start value held) and one corrector: second order in the substep h. Ships with such a term
-are advanced in ceil(dt / h_max) equal substeps with h_max = T_phi / 12
-(plant.seaway.max_substep), which keeps the nonlinear part's error far below a per cent; the
-substep depends only on the ship and dt, so a ship's result does not depend on its batch.
-
-Reproducibility. A ship's result does not depend on the batch it is stepped in, bit for bit:
-the products are padded to a multiple of _PAD rows (BLAS computes rows outside its full row
-blocks with other code), the wave sums are row by row (np.vecdot), the rest is elementwise.
-The tests check this for batches of 1 to 257 ships and for mixed batches.
-
-Outputs also give the accelerations r', p', q' at the end of the step (the right-hand side
-of the model there, waves included), which an inclinometer or accelerometer model needs.
+:func:`substep` and :func:`advance` are plain Python on floats; :func:`step` runs them in a loop
+over the ships compiled by numba on first use (plant.compiled), and so do the environments.
 """
 
 from __future__ import annotations
 
-import math
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from . import seaway
+from . import compiled, seaway
 from ._checks import finite_array, real_scalar
+from .gear import GearTerms, rudder_end
 from .nomoto import NomotoFirstOrder
+from .seaway import WaveResponse, norrbin_acceleration, roll_quadratic_acceleration, wave_increment
 from .ship import Ship
+from .state import Forcing, ShipState
 
 N_STATES = 7
 """States x = [psi, r, x3, phi, p, theta, q]."""
@@ -83,84 +57,6 @@ SUBSTEP_INPUTS = ("heading", "yaw_rate", "yaw_aux", "roll", "roll_rate", "pitch"
 (Norrbin, quadratic roll damping) at the substep's start and end (first-order hold)."""
 
 FloatArray = NDArray[np.float64]
-
-
-class ShipState(NamedTuple):
-    """State of N ships; each field a float64 array of shape (N,).
-
-    States returned by :func:`step` are views into one buffer that the next step reuses
-    (after copying it), which saves gathering the fields; build states by hand or with
-    ``_replace`` freely, they take the general path.
-
-    Parameters
-    ----------
-    heading : (N,) array
-        psi, rad, continuous (not wrapped).
-    yaw_rate : (N,) array
-        r, rad/s.
-    yaw_aux : (N,) array
-        Third state of the second-order Nomoto model, x3 = r' - K T3/(T1 T2) delta, rad/s^2
-        (0 for first-order ships).
-    rudder : (N,) array
-        Actual rudder angle delta, rad.
-    roll : (N,) array
-        phi (starboard down +), rad.
-    roll_rate : (N,) array
-        p, rad/s.
-    pitch : (N,) array
-        theta (bow up +), rad.
-    pitch_rate : (N,) array
-        q, rad/s.
-    yaw_acceleration : (N,) array
-        r', rad/s^2.
-    roll_acceleration : (N,) array
-        p', rad/s^2.
-    pitch_acceleration : (N,) array
-        q', rad/s^2.
-    """
-
-    heading: FloatArray
-    yaw_rate: FloatArray
-    yaw_aux: FloatArray
-    rudder: FloatArray
-    roll: FloatArray
-    roll_rate: FloatArray
-    pitch: FloatArray
-    pitch_rate: FloatArray
-    yaw_acceleration: FloatArray
-    roll_acceleration: FloatArray
-    pitch_acceleration: FloatArray
-
-
-class Forcing(NamedTuple):
-    """External forcing of N ships over one step; each field a float64 array (N,).
-
-    Parameters
-    ----------
-    yaw : (N,) array
-        Equivalent rudder angle of the yaw moment (waves, wind, weather helm), rad.
-    roll : (N,) array
-        Equivalent static roll angle (wave slope), rad.
-    pitch : (N,) array
-        Equivalent static pitch angle, rad.
-    """
-
-    yaw: FloatArray
-    roll: FloatArray
-    pitch: FloatArray
-
-    @classmethod
-    def zeros(cls, n: int) -> Forcing:
-        """No forcing for ``n`` ships."""
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-            raise ValueError(f"n must be a positive integer, got {n!r}")
-        return cls(np.zeros(n), np.zeros(n), np.zeros(n))
-
-    def __add__(self, other: object) -> Forcing:  # type: ignore[override]
-        """Sum of two forcings (e.g. waves plus weather helm), field by field."""
-        if not isinstance(other, Forcing):
-            return NotImplemented
-        return Forcing(self.yaw + other.yaw, self.roll + other.roll, self.pitch + other.pitch)
 
 
 def continuous_model(ship: Ship) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -212,20 +108,9 @@ def continuous_model(ship: Ship) -> tuple[FloatArray, FloatArray, FloatArray]:
     return a, b, bf
 
 
-_clip = np._core.umath.clip  # the ufunc itself: np.clip's Python wrapper costs 1 us per call
-_PAD = 4
-"""Row padding of the per-group matrix products. With the number of rows a multiple of the
-BLAS kernel's row blocking, every ship's row goes through the same kernel code, so a ship's
-result does not depend on how many ships are stepped with it (checked bit for bit by the
-tests); OpenBLAS computes rows 1, 2, 3 differently from rows in full blocks."""
-
 _N_IN = len(SUBSTEP_INPUTS)
 _RUDDER_START, _RUDDER_END, _FORCE = 7, 8, 9
 _YAW_NL_END, _ROLL_NL_END = 13, 15
-
-
-def _padded(n: int) -> int:
-    return -(-n // _PAD) * _PAD
 
 
 def nonlinear_coefficients(ship: Ship) -> tuple[float, float]:
@@ -277,8 +162,7 @@ def substep_matrices(ship: Ship, h: float) -> tuple[FloatArray, FloatArray]:
         start_col = _RUDDER_START if k == 0 else 2 * k + 10
         rows[:, start_col] = e[:n, u] - e[:n, u + 1] / h
         rows[:, start_col + 1] = e[:n, u + 1] / h
-    gear = ship.gear
-    if math.isinf(gear.rate_limit) and gear.time_constant == 0.0:  # the rudder jumps: zero-order hold
+    if ship.gear.rudder_jumps:  # zero-order hold
         rows[:, _RUDDER_END] = e[:n, n]
         rows[:, _RUDDER_START] = 0.0
     rows[:, _FORCE:_FORCE + 3] = e[:n, size - 3:]
@@ -312,18 +196,17 @@ class ShipBatch:
         Ships whose gear has a lag.
     nonlinear_index : (K,) int array
         Ships with a Norrbin term or quadratic roll damping.
-    _neg_limit : (N,) array
-        Internal: minus ``rudder_limit``, rad (the lower bound of the rudder clip).
-    _continuous : tuple of arrays
-        Internal: each ship's continuous model (:func:`continuous_model`: A (N, 7, 7), b_delta
-        (N, 7), B_f (N, 7, 3)) and its nonlinear coefficients (N, 2): n3 / T in s, b_phi in 1/rad.
-    _groups : tuple
-        Internal: one group per distinct ship (its transposed substep matrix, its rows in the
-        batch, its substeps and nonlinear coefficients), stepped by one matrix product.
-    _lag : dict
-        Internal: the lagged gears' precomputed constants (1 / T_g in 1/s, the rate limit times
-        dt in rad, its inverse in s/rad, the switch error in rad, exp(-dt / T_g)); empty if no
-        ship's gear has a lag.
+    continuous : tuple of 3 arrays
+        Each ship's continuous model (:func:`continuous_model`): A (N, 7, 7), b_delta (N, 7),
+        B_f (N, 7, 3).
+    nonlinear : (N, 2) array
+        Each ship's :func:`nonlinear_coefficients`: n3 / T in s, b_phi in 1/rad.
+    gear : tuple of N plant.gear.GearTerms
+        Each ship's gear constants for the step (SteeringGear.terms(dt)).
+    rudder_jumps : (N,) bool array
+        SteeringGear.rudder_jumps of each ship: its rudder is held at its end value over the step.
+    _gear_table : (N, 9) array
+        Internal: ``gear`` as numbers (the compiled loop's input; flags as 0.0 and 1.0).
     """
 
     ships: tuple[Ship, ...]
@@ -332,13 +215,14 @@ class ShipBatch:
     phi: FloatArray = field(repr=False)
     substeps: NDArray[np.int64] = field(repr=False)
     rudder_limit: FloatArray = field(repr=False)
-    _neg_limit: FloatArray = field(repr=False)
     rate_step: FloatArray = field(repr=False)
     lag_index: NDArray[np.intp] = field(repr=False)
     nonlinear_index: NDArray[np.intp] = field(repr=False)
-    _continuous: tuple = field(repr=False)
-    _groups: tuple = field(repr=False)
-    _lag: dict = field(repr=False)
+    continuous: tuple[FloatArray, FloatArray, FloatArray] = field(repr=False)
+    nonlinear: FloatArray = field(repr=False)
+    gear: tuple[GearTerms, ...] = field(repr=False)
+    rudder_jumps: NDArray[np.bool_] = field(repr=False)
+    _gear_table: FloatArray = field(repr=False)
 
     @classmethod
     def from_ships(cls, ships: Sequence[Ship], dt: float) -> ShipBatch:
@@ -365,14 +249,12 @@ class ShipBatch:
         n = len(ships)
         # Equal ships (frozen dataclasses compare by value) share one expm.
         cache: dict[Ship, tuple] = {}
-        members: dict[Ship, list[int]] = {}
-        for i, s in enumerate(ships):
+        for s in ships:
             if s not in cache:
                 cubic, quad = nonlinear_coefficients(s)
                 count = seaway.substeps(dt, cubic != 0.0 or quad != 0.0, s.motions.roll_period)
                 rows, phi = substep_matrices(s, dt / count)
-                cache[s] = (rows, phi, count, continuous_model(s), (cubic, quad))
-            members.setdefault(s, []).append(i)
+                cache[s] = (rows, phi, count, continuous_model(s), (cubic, quad), s.gear.terms(dt))
         per_ship = [cache[s] for s in ships]
         transition = np.array([c[0] for c in per_ship])
         phi = np.array([c[1] for c in per_ship])
@@ -381,49 +263,18 @@ class ShipBatch:
         b_c = np.array([c[3][1] for c in per_ship])
         bf_c = np.array([c[3][2] for c in per_ship])
         nl = np.array([c[4] for c in per_ship]).reshape(n, 2)
-        rudder_limit = np.array([s.gear.rudder_limit for s in ships])
-        rate = np.array([s.gear.rate_limit for s in ships])
-        lag = np.array([s.gear.time_constant for s in ships])
-        lag_index = np.flatnonzero(lag > 0.0)
-        lagd = {}
-        if lag_index.size:
-            tg = lag[lag_index]
-            r = rate[lag_index]
-            finite = np.isfinite(r)
-            lagd = dict(
-                all=lag_index.size == n,
-                inv_tg=1.0 / tg,
-                rate_dt=np.where(finite, r, 0.0) * dt,
-                inv_rate=np.where(finite, 1.0 / np.where(finite, r, 1.0), 0.0),
-                # error below which the lag, not the rate limit, governs; huge for no rate limit
-                switch=np.where(finite, np.where(finite, r, 0.0) * tg, 1e300),
-                decay=np.exp(-dt / tg),
-            )
-            keys = ("switch", "decay", "inv_rate", "rate_dt", "inv_tg")
-            lagd["scalar"] = tuple(float(lagd[k][0]) for k in keys)
+        gear = tuple(c[5] for c in per_ship)
+        table = np.array(gear, dtype=np.float64).reshape(n, len(GearTerms._fields))
+        rudder_limit = table[:, GearTerms._fields.index("limit")].copy()
+        rate_step = table[:, GearTerms._fields.index("rate_step")].copy()
+        lag_index = np.flatnonzero([g.lagged for g in gear])
+        jumps = np.array([g.jumps for g in gear], dtype=np.bool_)
         nonlinear_index = np.flatnonzero(np.any(nl != 0.0, axis=1))
-        # One group per distinct ship: its rows are stepped by one product with the transposed
-        # matrix, padded to a multiple of _PAD rows (see step).
-        groups = []
-        for key, idx in members.items():
-            rows, _, count, _, (cubic, quad) = cache[key]
-            gt = np.ascontiguousarray(rows.T)
-            gt.setflags(write=False)
-            ix = np.array(idx, dtype=np.intp)
-            ix.setflags(write=False)
-            gear = key.gear
-            jumps = math.isinf(gear.rate_limit) and gear.time_constant == 0.0
-            groups.append(_Group(gt, None if len(members) == 1 else ix, _padded(len(idx)), int(count),
-                                 cubic, quad, cubic != 0.0 or quad != 0.0, jumps))
-        for arr in (transition, phi, counts, rudder_limit, rate, lag_index, nonlinear_index, a_c, b_c, bf_c,
-                    nl):
+        for arr in (transition, phi, counts, rudder_limit, rate_step, lag_index, nonlinear_index, a_c, b_c,
+                    bf_c, nl, table, jumps):
             arr.setflags(write=False)
-        neg = -rudder_limit
-        neg.setflags(write=False)
-        rate_step = rate * dt
-        rate_step.setflags(write=False)
-        return cls(ships, dt, transition, phi, counts, rudder_limit, neg, rate_step, lag_index,
-                   nonlinear_index, (a_c, b_c, bf_c, nl), tuple(groups), lagd)
+        return cls(ships, dt, transition, phi, counts, rudder_limit, rate_step, lag_index, nonlinear_index,
+                   (a_c, b_c, bf_c), nl, gear, jumps, table)
 
     @classmethod
     def from_ship(cls, ship: Ship, n: int, dt: float) -> ShipBatch:
@@ -454,19 +305,6 @@ class ShipBatch:
 
     def __len__(self) -> int:
         return len(self.ships)
-
-
-class _Group(NamedTuple):
-    """The ships of one distinct kind in a batch: what :func:`step` needs to advance them together."""
-
-    transposed: FloatArray  # (16, 7) substep matrix, transposed for the row-wise product
-    rows: NDArray[np.intp] | None  # their indices in the batch (None: the whole batch)
-    padded: int  # rows of the padded product
-    substeps: int
-    cubic: float  # n3 / T, s
-    quadratic: float  # b_phi, 1/rad
-    nonlinear: bool
-    jumps: bool  # an ideal gear: the rudder is delta(dt) over the whole step
 
 
 def initial_state(
@@ -531,82 +369,6 @@ def _derivative_end(batch: ShipBatch, state: ShipState) -> FloatArray:
                           None, None, None)
 
 
-def lagged_rudder_end(rudder: float, target: float, switch: float, decay: float, inv_rate: float,
-                      rate_dt: float, inv_tg: float, dt: float) -> float:
-    """The rudder angle after dt of a gear with lag T_g and rate limit R, from ``rudder`` towards ``target``.
-
-    Parameters
-    ----------
-    rudder, target : float
-        The rudder angle now and the (angle-limited) command, rad.
-    switch : float
-        R T_g, rad: the error below which the lag, not the rate limit, governs (1e300 without a
-        rate limit).
-    decay : float
-        exp(-dt / T_g).
-    inv_rate, rate_dt, inv_tg : float
-        1 / R (s/rad; 0 without a rate limit), R dt (rad), 1 / T_g (1/s).
-    dt : float
-        Step, s.
-
-    Returns
-    -------
-    float
-        The rudder angle at t + dt, rad: the pure lag e(dt) = e0 exp(-dt / T_g) while |e0| <= R T_g;
-        else a ramp at the rate limit until |e| = R T_g at t1 = (|e0| - R T_g) / R, then the lag.
-        Written for numbers (the environments' compiled step uses this very function).
-    """
-    e0 = target - rudder
-    ae = abs(e0)
-    if ae <= switch:
-        e1 = e0 * decay
-    else:
-        sg = 1.0 if e0 > 0 else -1.0
-        t1 = (ae - switch) * inv_rate
-        if t1 >= dt:
-            e1 = e0 - sg * rate_dt
-        else:
-            e1 = sg * switch * np.exp((min(max(t1, 0.0), dt) - dt) * inv_tg)
-    return target - e1
-
-
-def _lagged_gear(batch: ShipBatch, rudder: FloatArray, target: FloatArray, d1: FloatArray) -> FloatArray:
-    """Rudder at the end of the step for the ships whose gear has a lag (exact path).
-
-    |error| <= R T_g: pure lag, e(dt) = e0 exp(-dt / T_g); otherwise a ramp at the rate limit
-    until |error| = R T_g at t1 = (|e0| - R T_g) / R, then the lag: e(dt) = sign(e0) R T_g
-    exp(-(dt - t1) / T_g) if t1 < dt. A batch of one ship takes a Python-float path with the
-    same IEEE operations (np.exp for the exponential), so it gives the same bits, faster.
-    """
-    lg = batch._lag
-    dt = batch.dt
-    if d1.shape[0] == 1:
-        return np.array([lagged_rudder_end(float(rudder[0]), float(target[0]), *lg["scalar"], dt)])
-    if lg["all"]:
-        c, d0 = target, rudder
-    else:
-        idx = batch.lag_index
-        c, d0 = target[idx], rudder[idx]
-    e0 = c - d0
-    ae = np.abs(e0)
-    sw = lg["switch"]
-    e1 = e0 * lg["decay"]
-    ramp = ae > sw
-    if ramp.any():
-        sg = np.sign(e0)
-        t1 = (ae - sw) * lg["inv_rate"]
-        e_ramp = e0 - sg * lg["rate_dt"]
-        e_tail = sg * sw * np.exp((_clip(t1, 0.0, dt) - dt) * lg["inv_tg"])
-        e1 = np.where(ramp, np.where(t1 >= dt, e_ramp, e_tail), e1)
-    if lg["all"]:
-        return c - e1
-    d1 = d1.copy()
-    d1[idx] = c - e1
-    return d1
-
-
-
-
 def step(
     batch: ShipBatch,
     state: ShipState,
@@ -653,73 +415,149 @@ def step(
         u = np.full(n, float(u))
     if check:
         _check_inputs(batch, state, u, forcing, waves, time)
-    # gear: exact end point of its path (limits hold exactly)
-    d0 = np.asarray(state.rudder, dtype=np.float64)
-    target = _clip(u, batch._neg_limit, batch.rudder_limit)
-    d1 = _clip(target, d0 - batch.rate_step, d0 + batch.rate_step)
-    if batch.lag_index.size:
-        d1 = _lagged_gear(batch, d0, target, d1)
     f_const, z_re, z_im = _forcing_inputs(n, forcing, waves, time)
-    x = np.array([state[k] for k in STATE_FIELDS], dtype=np.float64).T  # (n, 7)
-    for g in batch._groups:
-        idx = g.rows
-        xg = x if idx is None else x[idx]
-        sl = slice(None) if idx is None else idx
-        zr = None if z_re is None else (z_re if idx is None else z_re[idx])
-        zi = None if z_im is None else (z_im if idx is None else z_im[idx])
-        x_new, zr, zi = _advance_group(g, xg, d0[sl], d1[sl], f_const[sl], waves, sl, zr, zi)
-        if idx is None:
-            x = x_new
-            z_re, z_im = zr, zi
-        else:
-            x[idx] = x_new
-            if z_re is not None:
-                z_re[idx], z_im[idx] = zr, zi
-    out = np.empty((n, len(ShipState._fields)))
-    out[:, STATE_FIELDS] = x
-    out[:, 3] = d1
-    out[:, 8:] = _accelerations(batch, x, d1, f_const, waves, z_re, z_im)
-    return ShipState(*out.T)
+    if waves is None:
+        z_re = z_im = rot_re = rot_im = np.empty((n, 0))
+        gain_re = gain_im = np.empty((n, N_STATES, 0))
+    else:
+        rot_re, rot_im, gain_re, gain_im = waves.rotation_re, waves.rotation_im, waves.gain_re, waves.gain_im
+    x = np.array(state[:8], dtype=np.float64)  # (8, n): the states and the rudder, in ShipState's order
+    out = np.empty((len(ShipState._fields), n))
+    _loop()(x, u, f_const, batch.transition, batch.substeps, batch.nonlinear, batch._gear_table, z_re, z_im,
+            rot_re, rot_im, gain_re, gain_im, out)
+    out[8:] = _accelerations(batch, out[list(STATE_FIELDS)].T, out[3], f_const, waves, z_re, z_im).T
+    return ShipState(*out)
 
 
-def _advance_group(g: _Group, x: FloatArray, d0: FloatArray, d1: FloatArray, f_const: FloatArray,
-                   waves: object | None, sl, z_re: FloatArray | None, z_im: FloatArray | None):
-    """The substeps of one group of equal ships: exact linear step, waves, nonlinear corrector."""
-    k = x.shape[0]
-    rows = g.padded
-    zin = np.zeros((rows, _N_IN))
-    zin[k:] = 0.0
-    gt = g.transposed
-    if waves is not None:
-        g_re, g_im = waves.gain_re[sl], waves.gain_im[sl]
-        r_re, r_im = waves.rotation_re[sl], waves.rotation_im[sl]
-    for j in range(g.substeps):
-        zin[:k, :N_STATES] = x
-        if g.substeps == 1:
-            zin[:k, _RUDDER_START], zin[:k, _RUDDER_END] = d0, d1
-        else:  # the rudder's ramp, cut into the substeps (an ideal gear's rudder is delta(dt) throughout)
-            start = d1 if g.jumps else d0
+def _linear_row(t, s, x, rs, re, f, n_yaw, n_roll):
+    """Row s of the substep matrix t (7, 16) times its inputs (SUBSTEP_INPUTS): the states x, the rudder at
+    the substep's start and end, the forcing f and the nonlinear accelerations at the start (the end's
+    columns are the corrector's)."""
+    return (t[s, 0] * x[0] + t[s, 1] * x[1] + t[s, 2] * x[2] + t[s, 3] * x[3] + t[s, 4] * x[4]
+            + t[s, 5] * x[5] + t[s, 6] * x[6] + t[s, 7] * rs + t[s, 8] * re + t[s, 9] * f[0]
+            + t[s, 10] * f[1] + t[s, 11] * f[2] + t[s, 12] * n_yaw + t[s, 14] * n_roll)
+
+
+def substep(t, x, rs, re, f, w, cubic, quadratic):
+    """One substep of one ship: the exact linear step, the waves' increment, the nonlinear corrector.
+
+    Parameters
+    ----------
+    t : (7, 16) array
+        The ship's substep matrix (ShipBatch.transition, columns SUBSTEP_INPUTS).
+    x : tuple of 7 floats
+        [psi, r, x3, phi, p, theta, q] at the substep's start (rad, rad/s, rad/s^2, ...).
+    rs, re : float
+        The rudder angle at the substep's start and end, rad.
+    f : tuple of 3 floats
+        The constant forcing: yaw (equivalent rudder angle), roll and pitch (equivalent static
+        angles), rad.
+    w : tuple of 7 floats
+        The waves' increment over the substep (plant.seaway.wave_increment).
+    cubic, quadratic : float
+        n3 / T (s) and b_phi (1/rad); both 0 for a linear ship.
+
+    Returns
+    -------
+    tuple of 7 floats
+        The state at the substep's end. With a nonlinear term its accelerations enter as inputs held
+        linearly over the substep: the end value from a predictor (the start value held), then one
+        corrector with the predicted end.
+    """
+    nonlinear = cubic != 0.0 or quadratic != 0.0
+    n_yaw0 = n_roll0 = 0.0
+    if nonlinear:
+        n_yaw0 = norrbin_acceleration(x[1], cubic)
+        n_roll0 = roll_quadratic_acceleration(x[4], quadratic)
+    y0 = w[0] + _linear_row(t, 0, x, rs, re, f, n_yaw0, n_roll0)
+    y1 = w[1] + _linear_row(t, 1, x, rs, re, f, n_yaw0, n_roll0)
+    y2 = w[2] + _linear_row(t, 2, x, rs, re, f, n_yaw0, n_roll0)
+    y3 = w[3] + _linear_row(t, 3, x, rs, re, f, n_yaw0, n_roll0)
+    y4 = w[4] + _linear_row(t, 4, x, rs, re, f, n_yaw0, n_roll0)
+    y5 = w[5] + _linear_row(t, 5, x, rs, re, f, n_yaw0, n_roll0)
+    y6 = w[6] + _linear_row(t, 6, x, rs, re, f, n_yaw0, n_roll0)
+    if nonlinear:
+        ye, yr = _YAW_NL_END, _ROLL_NL_END
+        n_yaw1 = norrbin_acceleration(y1 + t[1, ye] * n_yaw0 + t[1, yr] * n_roll0, cubic)
+        n_roll1 = roll_quadratic_acceleration(y4 + t[4, ye] * n_yaw0 + t[4, yr] * n_roll0, quadratic)
+        y0 += t[0, ye] * n_yaw1 + t[0, yr] * n_roll1
+        y1 += t[1, ye] * n_yaw1 + t[1, yr] * n_roll1
+        y2 += t[2, ye] * n_yaw1 + t[2, yr] * n_roll1
+        y3 += t[3, ye] * n_yaw1 + t[3, yr] * n_roll1
+        y4 += t[4, ye] * n_yaw1 + t[4, yr] * n_roll1
+        y5 += t[5, ye] * n_yaw1 + t[5, yr] * n_roll1
+        y6 += t[6, ye] * n_yaw1 + t[6, yr] * n_roll1
+    return y0, y1, y2, y3, y4, y5, y6
+
+
+def advance(i, x, d0, d1, f, t, substeps, cubic, quadratic, jumps, z_re, z_im, rot_re, rot_im, gain_re,
+            gain_im):
+    """Ship i over one step: its substeps, with the rudder's path cut into them and the waves.
+
+    Parameters
+    ----------
+    i : int
+        The ship's row in the wave arrays.
+    x : tuple of 7 floats
+        [psi, r, x3, phi, p, theta, q] at the step's start.
+    d0, d1 : float
+        The rudder angle at the step's start and end (plant.gear.rudder_end), rad.
+    f : tuple of 3 floats
+        The constant forcing (yaw, roll, pitch), rad.
+    t : (7, 16) array
+        The ship's substep matrix.
+    substeps : int
+        Substeps per step.
+    cubic, quadratic : float
+        :func:`nonlinear_coefficients`.
+    jumps : bool
+        SteeringGear.rudder_jumps: the rudder is d1 over the whole step (else a ramp from d0).
+    z_re, z_im, rot_re, rot_im, gain_re, gain_im : arrays
+        The waves (plant.seaway.wave_increment; M = 0 components for calm water); the phasors of
+        row i are advanced to the step's end.
+
+    Returns
+    -------
+    tuple of 7 floats
+        The state at the step's end.
+    """
+    n = substeps
+    for k in range(n):
+        if n == 1:
+            rs, re = d0, d1
+        else:  # the rudder's ramp, cut into the substeps
+            start = d1 if jumps else d0
             dd = d1 - start
-            zin[:k, _RUDDER_START] = start + dd * (j / g.substeps)
-            zin[:k, _RUDDER_END] = d1 if j == g.substeps - 1 else start + dd * ((j + 1) / g.substeps)
-        zin[:k, _FORCE:_FORCE + 3] = f_const
-        if g.nonlinear:
-            n_yaw0 = seaway.norrbin_acceleration(x[:, 1], g.cubic)
-            n_roll0 = seaway.roll_quadratic_acceleration(x[:, 4], g.quadratic)
-            zin[:k, _YAW_NL_END - 1], zin[:k, _ROLL_NL_END - 1] = n_yaw0, n_roll0
-        base = (zin @ gt)[:k]
-        if waves is not None:
-            base += (np.vecdot(g_re, z_re[:, None, :]) - np.vecdot(g_im, z_im[:, None, :]))
-            z_re, z_im = z_re * r_re - z_im * r_im, z_re * r_im + z_im * r_re
-        if g.nonlinear:
-            # predictor: the accelerations held at their start values; corrector: at the predicted end
-            col_y, col_r = gt[_YAW_NL_END], gt[_ROLL_NL_END]
-            pred = base + n_yaw0[:, None] * col_y + n_roll0[:, None] * col_r
-            n_yaw1 = seaway.norrbin_acceleration(pred[:, 1], g.cubic)
-            n_roll1 = seaway.roll_quadratic_acceleration(pred[:, 4], g.quadratic)
-            base = base + n_yaw1[:, None] * col_y + n_roll1[:, None] * col_r
-        x = base
-    return x, z_re, z_im
+            rs = start + dd * (k / n)
+            re = d1 if k == n - 1 else start + dd * ((k + 1) / n)
+        w = wave_increment(i, z_re, z_im, rot_re, rot_im, gain_re, gain_im)
+        x = substep(t, x, rs, re, f, w, cubic, quadratic)
+    return x
+
+
+def _step_ships(x, command, force, transition, substeps, nonlinear, gear, z_re, z_im, rot_re, rot_im, gain_re,
+                gain_im, out):
+    """plant.step's loop over the ships (compiled by :func:`_loop`): the gear, then :func:`advance`.
+
+    x (8, N): the states and rudder in ShipState's order; out (11, N): the same at the step's end (the
+    accelerations are filled in by the caller); gear (N, 9): GearTerms per ship.
+    """
+    for i in range(x.shape[1]):
+        g = gear[i]
+        terms = GearTerms(g[0], g[1], g[2] != 0.0, g[3], g[4], g[5], g[6], g[7], g[8] != 0.0)
+        d0 = x[3, i]
+        d1 = rudder_end(d0, command[i], terms)
+        y = advance(i, (x[0, i], x[1, i], x[2, i], x[4, i], x[5, i], x[6, i], x[7, i]), d0, d1,
+                    (force[i, 0], force[i, 1], force[i, 2]), transition[i], substeps[i], nonlinear[i, 0],
+                    nonlinear[i, 1], terms.jumps, z_re, z_im, rot_re, rot_im, gain_re, gain_im)
+        out[0, i], out[1, i], out[2, i], out[3, i] = y[0], y[1], y[2], d1
+        out[4, i], out[5, i], out[6, i], out[7, i] = y[3], y[4], y[5], y[6]
+
+
+@functools.cache
+def _loop():
+    """:func:`_step_ships` compiled (on first use: ``import plant`` does not load numba)."""
+    return compiled.cached_loop(_step_ships)
 
 
 def accelerations(batch: ShipBatch, state: ShipState, forcing: Forcing | None = None, *,
@@ -767,15 +605,16 @@ def _forcing_inputs(n: int, forcing: Forcing | None, waves: object | None, time:
 def _accelerations(batch: ShipBatch, x: FloatArray, rudder: FloatArray, f_const: FloatArray,
                    waves: object | None, z_re: FloatArray | None, z_im: FloatArray | None) -> FloatArray:
     """r', p', q' (n, 3) at the state x: the model's right-hand side with the forcing at that time."""
-    a, b, bf, nl = batch._continuous
+    a, b, bf = batch.continuous
+    nl = batch.nonlinear
     f = f_const
     if waves is not None:
         w = waves.weights
         f = f_const + np.stack([np.vecdot(w[:, 0], z_re), np.vecdot(w[:, 1], z_im),
                                 np.vecdot(w[:, 2], z_im)], axis=1)
     d = np.matmul(a, x[:, :, None])[:, :, 0] + b * rudder[:, None] + np.matmul(bf, f[:, :, None])[:, :, 0]
-    d[:, 1] += seaway.norrbin_acceleration(x[:, 1], nl[:, 0])
-    d[:, 4] += seaway.roll_quadratic_acceleration(x[:, 4], nl[:, 1])
+    d[:, 1] += norrbin_acceleration(x[:, 1], nl[:, 0])
+    d[:, 4] += roll_quadratic_acceleration(x[:, 4], nl[:, 1])
     return d[:, [1, 4, 6]]
 
 
@@ -807,8 +646,6 @@ def _check_inputs(batch: ShipBatch, state: ShipState, u: FloatArray, forcing: Fo
             if not np.isfinite(value).all():
                 raise ValueError(f"forcing.{name} must be finite, got {value}")
     if waves is not None:
-        from .waves import WaveResponse  # waves.py imports this module
-
         if not isinstance(waves, WaveResponse):
             raise TypeError(f"waves must be a plant.WaveResponse or None, got {type(waves).__name__}")
         if waves.frequency.shape[0] != n or not np.array_equal(waves.substep, batch.dt / batch.substeps):

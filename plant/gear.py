@@ -11,6 +11,13 @@ bang-bang servo) and stops on it. SOLAS II-1/29 requires a main steering gear
 to move the rudder from 35 deg on one side to 30 deg on the other in at most
 28 s, hence the default rate (65 deg / 28 s, about 2.32 deg/s).
 
+Over a step dt with the command held, the gear's end point is exact
+(:func:`rudder_end`): without lag, delta(dt) = clip(sat(delta_c), delta -
+R dt, delta + R dt); with a lag, a ramp at the rate limit while |error| >
+R T_gear, then the exponential (:func:`lagged_rudder_end`). Both are plain
+Python on floats that numba compiles (plant.step and the environments'
+step call them).
+
 Units: rad and rad/s; time constant in s.
 """
 
@@ -18,7 +25,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
 
 from ._checks import real_scalar
 
@@ -76,6 +85,45 @@ class SteeringGear:
         )
 
     @property
+    def rudder_jumps(self) -> bool:
+        """True when the rudder reaches the command at once: no rate limit and no lag.
+
+        plant.step then holds the rudder at its end value over the step (a zero-order hold);
+        otherwise the rudder ramps from its start to its end value (a first-order hold).
+        """
+        return math.isinf(self.rate_limit) and self.time_constant == 0.0
+
+    def terms(self, dt: float) -> GearTerms:
+        """The constants of the gear's end point over a step ``dt`` (s, > 0), for :func:`rudder_end`.
+
+        Parameters
+        ----------
+        dt : float
+            Step, s.
+
+        Returns
+        -------
+        GearTerms
+            Python floats and bools.
+        """
+        dt = real_scalar("dt", dt, positive=True)
+        rate, tg = self.rate_limit, self.time_constant
+        lagged = tg > 0.0
+        finite = math.isfinite(rate)
+        return GearTerms(
+            limit=self.rudder_limit,
+            rate_step=rate * dt,
+            lagged=lagged,
+            # the error below which the lag, not the rate limit, governs; huge for no rate limit
+            switch=(rate * tg if finite else 1e300) if lagged else 0.0,
+            decay=float(np.exp(-dt / tg)) if lagged else 0.0,
+            inv_rate=1.0 / rate if lagged and finite else 0.0,
+            inv_tg=1.0 / tg if lagged else 0.0,
+            dt=dt,
+            jumps=self.rudder_jumps,
+        )
+
+    @property
     def is_linear(self) -> bool:
         """True when the gear is at most a linear lag (no angle or rate limit)."""
         return math.isinf(self.rudder_limit) and math.isinf(self.rate_limit)
@@ -100,3 +148,87 @@ class SteeringGear:
         if self.time_constant == 0.0:
             return control.tf([1.0], [1.0])
         return control.tf([1.0], [self.time_constant, 1.0])
+
+
+class GearTerms(NamedTuple):
+    """A steering gear's constants over one step dt (:meth:`SteeringGear.terms`)."""
+
+    limit: float
+    """Rudder angle limit, rad (inf for none)."""
+    rate_step: float
+    """Rate limit times dt, R dt, rad (inf for none)."""
+    lagged: bool
+    """Whether the gear has a lag (T_g > 0)."""
+    switch: float
+    """R T_g, rad: the error below which the lag governs (1e300 without a rate limit; 0 without lag)."""
+    decay: float
+    """exp(-dt / T_g) (0 without lag)."""
+    inv_rate: float
+    """1 / R, s/rad (0 without a rate limit or without lag)."""
+    inv_tg: float
+    """1 / T_g, 1/s (0 without lag)."""
+    dt: float
+    """The step, s."""
+    jumps: bool
+    """SteeringGear.rudder_jumps: no rate limit and no lag."""
+
+
+def rudder_end(rudder, command, gear):
+    """The rudder angle after one step of the gear, from ``rudder`` with ``command`` held.
+
+    Parameters
+    ----------
+    rudder, command : float
+        The rudder angle now and the command, rad.
+    gear : GearTerms
+        The gear's constants for the step.
+
+    Returns
+    -------
+    float
+        The rudder angle at t + dt, rad: the command limited to +-limit, then reached at the rate
+        limit (no lag) or along the lagged gear's exact path (:func:`lagged_rudder_end`).
+    """
+    limit = gear.limit
+    target = min(max(command, -limit), limit)
+    if gear.lagged:
+        return lagged_rudder_end(rudder, target, gear.switch, gear.decay, gear.inv_rate, gear.rate_step,
+                                 gear.inv_tg, gear.dt)
+    return min(max(target, rudder - gear.rate_step), rudder + gear.rate_step)
+
+
+def lagged_rudder_end(rudder, target, switch, decay, inv_rate, rate_dt, inv_tg, dt):
+    """The rudder angle after dt of a gear with lag T_g and rate limit R, from ``rudder`` towards ``target``.
+
+    Parameters
+    ----------
+    rudder, target : float
+        The rudder angle now and the (angle-limited) command, rad.
+    switch : float
+        R T_g, rad: the error below which the lag, not the rate limit, governs (1e300 without a
+        rate limit).
+    decay : float
+        exp(-dt / T_g).
+    inv_rate, rate_dt, inv_tg : float
+        1 / R (s/rad; 0 without a rate limit), R dt (rad), 1 / T_g (1/s).
+    dt : float
+        Step, s.
+
+    Returns
+    -------
+    float
+        The rudder angle at t + dt, rad: the pure lag e(dt) = e0 exp(-dt / T_g) while |e0| <= R T_g;
+        else a ramp at the rate limit until |e| = R T_g at t1 = (|e0| - R T_g) / R, then the lag.
+    """
+    e0 = target - rudder
+    ae = abs(e0)
+    if ae <= switch:
+        e1 = e0 * decay
+    else:
+        sg = 1.0 if e0 > 0 else -1.0
+        t1 = (ae - switch) * inv_rate
+        if t1 >= dt:
+            e1 = e0 - sg * rate_dt
+        else:
+            e1 = sg * switch * np.exp((min(max(t1, 0.0), dt) - dt) * inv_tg)
+    return target - e1

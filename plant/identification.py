@@ -605,10 +605,11 @@ def identify(
         if not out:
             return np.full(n_resid, 1e8)
         parts = []
-        for (psi, r), run in zip(out, runs, strict=True):
-            parts.append((psi - run.heading) / weights[0])
-            if run.rate is not None:
-                parts.append((r - run.rate) / weights[1])
+        with np.errstate(over="ignore", invalid="ignore"):  # a wild candidate's overflow: 1e8 below
+            for (psi, r), run in zip(out, runs, strict=True):
+                parts.append((psi - run.heading) / weights[0])
+                if run.rate is not None:
+                    parts.append((r - run.rate) / weights[1])
         v = np.concatenate(parts)
         return np.where(np.isfinite(v), np.clip(v, -1e8, 1e8), 1e8)
 

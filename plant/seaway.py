@@ -29,17 +29,21 @@ following seas' encounter frequencies near zero included. No term is evaluated a
 times, so nothing aliases: a component above the step's Nyquist frequency adds exactly the
 (small) motion it causes in continuous time, whatever dt is.
 
-These formulas are written once, for numbers or numpy arrays alike (elementwise arithmetic on
-complex values), so plant.step (numpy, over a batch) and the environments' compiled step
-(numba, one ship at a time) compute the same gains from the same code.
+Over each substep a ship's state gains Re(sum_j G_j z_j) (:func:`wave_increment`) and each
+phasor advances by its rotation e^{i omega_j h}. The nonlinear accelerations of the hull (the
+Norrbin term, the quadratic roll damping) are here too. These formulas are plain Python on numbers
+or arrays; numba compiles them for plant.step and the environments' step.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+
+from .state import Forcing
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -71,6 +75,28 @@ def yaw_block(a: FloatArray, b: FloatArray) -> tuple[float, float, float, float,
     if y12 == 0.0 and y21 == 0.0 and y22 == 0.0 and b_3 == 0.0:
         y22 = -1.0
     return y11, y12, y21, y22, b_r, b_3
+
+
+def response_blocks(a: FloatArray, b: FloatArray, bf: FloatArray) -> tuple[tuple, tuple, tuple]:
+    """The blocks of a ship's continuous model that :func:`state_phasors` takes.
+
+    Parameters
+    ----------
+    a, b, bf : arrays (7, 7), (7,), (7, 3)
+        The ship's continuous model (plant.continuous_model; ShipBatch.continuous per ship).
+
+    Returns
+    -------
+    yaw : tuple of 6 floats
+        :func:`yaw_block`.
+    roll : tuple of 4 floats
+        (a_pphi, a_pp, a_pr, omega_phi^2), 1/s^2, 1/s, 1/s, 1/s^2.
+    pitch : tuple of 3 floats
+        (a_qtheta, a_qq, omega_theta^2), 1/s^2, 1/s, 1/s^2.
+    """
+    roll = (float(a[4, 3]), float(a[4, 4]), float(a[4, 1]), float(bf[4, 1]))
+    pitch = (float(a[6, 5]), float(a[6, 6]), float(bf[6, 2]))
+    return yaw_block(a, b), roll, pitch
 
 
 def state_phasors(omega, w_yaw, w_roll, w_pitch, yaw, roll, pitch):
@@ -171,6 +197,43 @@ def step_gains(phasors, rotation, e1, phi):
     return (e1 * x_r - free(0), rotation * x_r - free(1), rotation * x_3 - free(2),
             rotation * x_phi - free(3), rotation * x_p - free(4), rotation * x_th - free(5),
             rotation * x_q - free(6))
+
+
+def wave_increment(i, z_re, z_im, rot_re, rot_im, gain_re, gain_im):
+    """Ship i's waves over one substep: Re(sum_j G_j z_j) for the seven states, then z_j advanced.
+
+    Parameters
+    ----------
+    i : int
+        The ship's row.
+    z_re, z_im : (N, M) arrays
+        cos and sin of the components' phases at the substep's start; overwritten with those at its
+        end, z_j e^{i omega_j h} (rows other than i untouched).
+    rot_re, rot_im : (N, M) arrays
+        cos and sin of omega_j h (WaveResponse.rotation_re, rotation_im).
+    gain_re, gain_im : (N, 7, M) arrays
+        The gains G of [psi, r, x3, phi, p, theta, q] (WaveResponse.gain_re, gain_im).
+
+    Returns
+    -------
+    tuple of 7 floats
+        The increments of [psi, r, x3, phi, p, theta, q] over the substep, in the states' units.
+    """
+    b0 = b1 = b2 = b3 = b4 = b5 = b6 = 0.0
+    for k in range(z_re.shape[1]):
+        zr, zi = z_re[i, k], z_im[i, k]
+        b0 += gain_re[i, 0, k] * zr - gain_im[i, 0, k] * zi
+        b1 += gain_re[i, 1, k] * zr - gain_im[i, 1, k] * zi
+        b2 += gain_re[i, 2, k] * zr - gain_im[i, 2, k] * zi
+        b3 += gain_re[i, 3, k] * zr - gain_im[i, 3, k] * zi
+        b4 += gain_re[i, 4, k] * zr - gain_im[i, 4, k] * zi
+        b5 += gain_re[i, 5, k] * zr - gain_im[i, 5, k] * zi
+        b6 += gain_re[i, 6, k] * zr - gain_im[i, 6, k] * zi
+    for k in range(z_re.shape[1]):
+        zr, zi, rr, ri = z_re[i, k], z_im[i, k], rot_re[i, k], rot_im[i, k]
+        z_re[i, k] = zr * rr - zi * ri
+        z_im[i, k] = zr * ri + zi * rr
+    return b0, b1, b2, b3, b4, b5, b6
 
 
 def roll_quadratic_acceleration(roll_rate, coefficient):
@@ -276,3 +339,79 @@ def substeps(dt: float, nonlinear: bool, roll_period: float) -> int:
     if not nonlinear:
         return 1
     return max(1, math.ceil(dt / max_substep(roll_period) - 1e-9))
+
+
+@dataclass(frozen=True, eq=False)
+class WaveResponse:
+    """The exact response of a batch's ships to their sampled waves, per substep (plant.seaway).
+
+    Build with :func:`plant.wave_response`; give it to :func:`plant.step` as ``waves``. Arrays have the
+    ships on the leading axis (N) and the components on the last (M).
+
+    Parameters
+    ----------
+    frequency : (N, M) array
+        Encounter frequencies omega_e, rad/s.
+    phase : (N, M) array
+        Phases eps at t = 0, rad.
+    weights : (N, 3, M) array
+        Forcing weights at the reference course: yaw (equivalent rudder, with cos theta), roll and
+        pitch (equivalent static angles, with sin theta), rad.
+    weather_helm : (N,) array
+        Constant yaw forcing, rad.
+    substep : (N,) array
+        The substep h of each ship's batch, s.
+    gain_re, gain_im : (N, 7, M) arrays
+        Real and imaginary parts of the gains G (plant.seaway.step_gains) of the states
+        [psi, r, x3, phi, p, theta, q] over one substep, per unit phasor.
+    rotation_re, rotation_im : (N, M) arrays
+        cos and sin of omega_e h: a phasor advances by one substep as z * e^{i omega_e h}.
+    """
+
+    frequency: FloatArray
+    phase: FloatArray
+    weights: FloatArray
+    weather_helm: FloatArray
+    substep: FloatArray
+    gain_re: FloatArray
+    gain_im: FloatArray
+    rotation_re: FloatArray
+    rotation_im: FloatArray
+
+    def forcing(self, t: ArrayLike) -> Forcing:
+        """The wave forcing (and the weather helm) at time ``t``.
+
+        Parameters
+        ----------
+        t : float or (N,) array
+            Time, s.
+
+        Returns
+        -------
+        Forcing
+            yaw (equivalent rudder angle, rad), roll and pitch (equivalent static angles, rad).
+        """
+        tt = np.asarray(t, dtype=np.float64)
+        z = phasor_at(self.frequency, self.phase, tt[:, None] if tt.ndim == 1 else tt)
+        w = self.weights
+        return Forcing(np.vecdot(w[:, 0], z.real) + self.weather_helm, np.vecdot(w[:, 1], z.imag),
+                       np.vecdot(w[:, 2], z.imag))
+
+    def assign(self, rows: ArrayLike, other: WaveResponse) -> None:
+        """Overwrite the ships ``rows`` with those of ``other`` (its ships in order), in place.
+
+        Parameters
+        ----------
+        rows : sequence of int
+            Ship indices.
+        other : WaveResponse
+            One ship per entry of ``rows``, the same number of components.
+        """
+        idx = np.asarray(rows, dtype=np.intp)
+        if not isinstance(other, WaveResponse):
+            raise TypeError(f"other must be a WaveResponse, got {type(other).__name__}")
+        if other.frequency.shape != (idx.size, self.frequency.shape[1]):
+            raise ValueError(f"other must hold {idx.size} ships of {self.frequency.shape[1]} components, got "
+                             f"shape {other.frequency.shape}")
+        for name in self.__dataclass_fields__:
+            getattr(self, name)[idx] = getattr(other, name)

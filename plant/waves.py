@@ -80,6 +80,7 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import scipy.integrate
@@ -87,8 +88,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import seaway
 from ._checks import finite_array, real_scalar
-from .dynamics import Forcing, ShipBatch
+from .dynamics import ShipBatch
 from .motions import GRAVITY
+from .seaway import WaveResponse
+from .state import Forcing
 
 SPECTRA = ("jonswap", "pierson-moskowitz")
 
@@ -468,6 +471,47 @@ def _from_uniforms(seas: list[SeaState], batch: ShipBatch, crs: FloatArray,
     return _components(seas, batch, crs, uniforms[:, :m], 0.0 + 2.0 * math.pi * uniforms[:, m:])
 
 
+class SamplingBins(NamedTuple):
+    """A spectrum's sampling bins (module docstring, 'Realisation'), as :func:`sampling_bins` gives them.
+
+    A component's frequency is the frequency whose cumulative energy is lower + u * share for its
+    bin and a uniform u in [0, 1): numpy.interp(lower + u * share, cdf, frequency).
+    """
+
+    cdf: FloatArray
+    """(G,) normalised cumulative energy of the spectrum, 0 to 1, on the grid ``frequency``."""
+    frequency: FloatArray
+    """(G,) the grid's frequencies, rad/s, over the sampled band [0.5, 4] omega_p."""
+    lower: FloatArray
+    """(M,) each bin's lower edge in cumulative energy."""
+    share: FloatArray
+    """(M,) each bin's share of the energy (the amplitude of its component is sqrt(2 m0 share))."""
+
+
+def sampling_bins(sea: SeaState, n_components: int) -> SamplingBins:
+    """The sampling bins of ``sea``'s spectrum for ``n_components`` components (read-only arrays).
+
+    Parameters
+    ----------
+    sea : SeaState
+        Its peak period, spectrum and gamma are used (not its height, direction or weather helm).
+    n_components : int
+        M, components per ship (>= 1).
+
+    Returns
+    -------
+    SamplingBins
+        The cumulative energy and its frequency grid, the bins' lower edges and energy shares.
+    """
+    if not isinstance(sea, SeaState):
+        raise TypeError(f"sea must be a SeaState, got {type(sea).__name__}")
+    if isinstance(n_components, bool) or not isinstance(n_components, int | np.integer) or n_components < 1:
+        raise ValueError(f"n_components must be a positive integer, got {n_components!r}")
+    cdf, grid = _quantiles(sea.peak_period, sea.spectrum, sea.gamma)
+    lower, share = _bins(sea.spectrum, sea.gamma, int(n_components))
+    return SamplingBins(cdf, grid, lower, share)
+
+
 @functools.lru_cache(maxsize=256)
 def _quantiles(peak_period: float, spectrum: str, gamma: float) -> tuple[FloatArray, FloatArray]:
     """Normalised cumulative energy and its frequency grid (read-only), for equal-energy bins."""
@@ -659,82 +703,6 @@ def component_forcing(omega, amplitude, mu, speed, half_beam, half_length, draug
     return k, omega_e, slope, kb, kl, roll, yaw, w_roll, w_pitch, w_yaw
 
 
-@dataclass(frozen=True, eq=False)
-class WaveResponse:
-    """The exact response of a batch's ships to their sampled waves, per substep (plant.seaway).
-
-    Build with :func:`wave_response`; give it to :func:`plant.step` as ``waves``. Arrays have the
-    ships on the leading axis (N) and the components on the last (M).
-
-    Parameters
-    ----------
-    frequency : (N, M) array
-        Encounter frequencies omega_e, rad/s.
-    phase : (N, M) array
-        Phases eps at t = 0, rad.
-    weights : (N, 3, M) array
-        Forcing weights at the reference course: yaw (equivalent rudder, with cos theta), roll and
-        pitch (equivalent static angles, with sin theta), rad.
-    weather_helm : (N,) array
-        Constant yaw forcing, rad.
-    substep : (N,) array
-        The substep h of each ship's batch, s.
-    gain_re, gain_im : (N, 7, M) arrays
-        Real and imaginary parts of the gains G (plant.seaway.step_gains) of the states
-        [psi, r, x3, phi, p, theta, q] over one substep, per unit phasor.
-    rotation_re, rotation_im : (N, M) arrays
-        cos and sin of omega_e h: a phasor advances by one substep as z * e^{i omega_e h}.
-    """
-
-    frequency: FloatArray
-    phase: FloatArray
-    weights: FloatArray
-    weather_helm: FloatArray
-    substep: FloatArray
-    gain_re: FloatArray
-    gain_im: FloatArray
-    rotation_re: FloatArray
-    rotation_im: FloatArray
-
-    def forcing(self, t: ArrayLike) -> Forcing:
-        """The wave forcing (and the weather helm) at time ``t``.
-
-        Parameters
-        ----------
-        t : float or (N,) array
-            Time, s.
-
-        Returns
-        -------
-        Forcing
-            yaw (equivalent rudder angle, rad), roll and pitch (equivalent static angles, rad).
-        """
-        tt = np.asarray(t, dtype=np.float64)
-        z = seaway.phasor_at(self.frequency, self.phase, tt[:, None] if tt.ndim == 1 else tt)
-        w = self.weights
-        return Forcing(np.vecdot(w[:, 0], z.real) + self.weather_helm, np.vecdot(w[:, 1], z.imag),
-                       np.vecdot(w[:, 2], z.imag))
-
-    def assign(self, rows: ArrayLike, other: WaveResponse) -> None:
-        """Overwrite the ships ``rows`` with those of ``other`` (its ships in order), in place.
-
-        Parameters
-        ----------
-        rows : sequence of int
-            Ship indices.
-        other : WaveResponse
-            One ship per entry of ``rows``, the same number of components.
-        """
-        idx = np.asarray(rows, dtype=np.intp)
-        if not isinstance(other, WaveResponse):
-            raise TypeError(f"other must be a WaveResponse, got {type(other).__name__}")
-        if other.frequency.shape != (idx.size, self.frequency.shape[1]):
-            raise ValueError(f"other must hold {idx.size} ships of {self.frequency.shape[1]} components, got "
-                             f"shape {other.frequency.shape}")
-        for name in self.__dataclass_fields__:
-            getattr(self, name)[idx] = getattr(other, name)
-
-
 def wave_response(batch: ShipBatch, waves: WaveComponents) -> WaveResponse:
     """The exact per-substep response of ``batch``'s ships to the components ``waves``.
 
@@ -789,11 +757,10 @@ def wave_gains(batch: ShipBatch, omega: FloatArray, weights: FloatArray,
     (N, 7, M) complex array
         plant.seaway.step_gains of each component, per unit phasor.
     """
-    a, b, bf, _ = batch._continuous
-    yaw = np.array([seaway.yaw_block(a[i], b[i]) for i in range(batch.n)]).T[:, :, None]
-    roll = (a[:, 4, 3, None], a[:, 4, 4, None], a[:, 4, 1, None], bf[:, 4, 1, None])
-    pitch = (a[:, 6, 5, None], a[:, 6, 6, None], bf[:, 6, 2, None])
-    x = seaway.state_phasors(omega, weights[:, 0], weights[:, 1], weights[:, 2], tuple(yaw), roll, pitch)
+    a, b, bf = batch.continuous
+    blocks = [seaway.response_blocks(a[i], b[i], bf[i]) for i in range(batch.n)]
+    yaw, roll, pitch = (tuple(np.array([blk[k] for blk in blocks]).T[:, :, None]) for k in range(3))
+    x = seaway.state_phasors(omega, weights[:, 0], weights[:, 1], weights[:, 2], yaw, roll, pitch)
     rotation, e1 = seaway.rotation_and_integral(omega, h[:, None])
     phi = np.moveaxis(batch.phi, 0, -1)[..., None]  # (7, 7, N, 1): phi[s, j] broadcasts over (N, M)
     return np.stack(seaway.step_gains(x, rotation, e1, phi), axis=1)
