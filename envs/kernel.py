@@ -7,13 +7,10 @@ do. Here each ship is stepped by scalar code in one compiled loop.
 
 What it runs, per ship (the data path of the co-simulation):
 
-- the gear and the hull (:func:`_hull_at`): the gear's exact end point (plant.step's clips, and
-  plant.dynamics.lagged_rudder_end itself for a gear with lag), then each substep of
-  plant.ShipBatch: the exact linear step by the nonzero entries of plant's substep matrix, the
-  waves' exact contribution Re(sum_j G_j z_j) with the gains plant.wave_response computed, the
-  phasors advanced by their rotation, and for a ship with a Norrbin term or quadratic roll damping
-  the predictor and corrector of plant.step with plant.seaway's accelerations (compiled from
-  their source);
+- the gear and the hull (:func:`_hull_at`): plant.gear.rudder_end (the gear's exact end point),
+  then plant.dynamics.advance (the exact linear substep, the waves' increment of plant.seaway with
+  the gains of plant.wave_response, the nonlinear predictor and corrector), plant's own functions
+  compiled from their source;
 - the noise (:func:`_draw_span`): six standard normals from the ship's own counter-based stream
   (envs.streams: Philox4x64 keyed by its seed, counted by episode and reading);
 - the compass (:func:`sense_ship`): the inclinometer (bias and noise; an accelerometer's angles come
@@ -27,7 +24,7 @@ What it runs, per ship (the data path of the co-simulation):
 
 Named structures. The compiled code works on NamedTuples (numba compiles attribute access on them
 to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
-hull's matrices a :class:`Hull`, the gear a :class:`Gear`, the compass's parameters and switches a
+hull's matrices a :class:`Hull`, the gear a plant GearTerms, the compass's parameters and switches a
 :class:`Sensing` and :class:`Switches`, the per-ship memory of the last reading a :class:`Memory` and
 the info rows an :class:`Info`; no index layouts. The drivers take all of them but the action and
 the outputs in one :class:`Work` (a numba structref holding views of the co-simulation's arrays):
@@ -37,14 +34,11 @@ passed one by one, a call of the step for one ship took about 20 us, of which th
 took 3; one structure costs two to three microseconds (benchmarks/step_layers.py times both). The
 step advances the state in place (each ship's state is read whole before it is written).
 
-What is written twice, and why. The exact linear step is plant's substep matrix applied by its
-nonzero entries (plant.step multiplies it with BLAS over a batch); the wave sum, the predictor and
-the corrector restate the loop of plant.dynamics._advance_group on numbers; the magnetometer's
-errors (compass.sensors), the inclinometer's bias and noise, the gear's clips, the angle wrap and the
-Hermite cost restate numpy code that cannot be compiled as it stands. tests/envs/test_kernel.py pins
-each to its numpy original on random states. Everything that is physics proper (the transition
-matrices, the wave gains, the nonlinear accelerations, the lagged gear, the rotations, Poisson's
-equations) is plant's and compass's own code.
+What is written twice, and why. The magnetometer's errors (compass.sensors), the inclinometer's
+bias and noise, the angle wrap and the Hermite cost restate numpy code that cannot be compiled as it
+stands. tests/envs/test_kernel.py pins each to its numpy original on random states. Everything that
+is physics proper (the ship's step, the wave gains, the rotations, Poisson's equations) is plant's
+and compass's own code.
 
 The loops run over spans of ships; the drivers (:data:`step`, :data:`sense`, ...) cut a batch into
 spans and run them one after the other, or (the ``_parallel`` builds) on numba's threads. The ships

@@ -1,4 +1,5 @@
-"""numba's cache on an install that cannot write (envs.compilation), and what ``import envs`` loads.
+"""numba's cache on an install that cannot write (envs.compilation, plant.compiled), and what ``import envs``
+loads.
 
 Each case runs in a fresh interpreter (subprocess) on a read-only copy of the four packages, with
 HOME, XDG_CACHE_HOME (and for one case TMPDIR) read-only and NUMBA_CACHE_DIR unset. As root,
@@ -56,6 +57,30 @@ print(json.dumps({
 """
 
 
+# The child for plant.step: import plant (numba must not load), step a ship (which compiles plant's loop),
+# report the warnings, the loop's cache statistics and the result.
+PLANT_CHILD = r"""
+import json, sys, warnings
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    import plant
+    numba_at_import = "numba" in sys.modules
+    batch = plant.ShipBatch.from_ship(plant.presets.get("frigate-9"), 2, 1.0)
+    state = plant.step(batch, plant.initial_state(batch), [0.1, -0.3])
+loop = plant.dynamics._loop()
+stats = loop.stats
+print(json.dumps({
+    "file": plant.__file__,
+    "warnings": [[w.category.__name__, str(w.message)] for w in caught],
+    "numba_at_import": numba_at_import,
+    "hits": stats.cache_hits and sum(stats.cache_hits.values()),
+    "misses": stats.cache_misses and sum(stats.cache_misses.values()),
+    "cache": type(loop._cache).__name__,
+    "state": [list(map(float, field)) for field in state],
+}))
+"""
+
+
 def _readonly(path: Path) -> None:
     for p in [path, *path.rglob("*")]:
         mode = p.stat().st_mode
@@ -97,16 +122,18 @@ def readonly_install(tmp_path: Path):
         _readonly(p)
     prefix = _prefix()
 
-    def run(tmpdir: Path, only: bool = False, autopilot: bool = True) -> dict:
+    def run(tmpdir: Path, only: bool = False, autopilot: bool = True, child: str = CHILD,
+            cache_home: Path | None = None) -> dict:
         env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
-        env.update(HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"), TMPDIR=str(tmpdir),
+        env.update(HOME=str(home), XDG_CACHE_HOME=str(cache_home or home / ".cache"), TMPDIR=str(tmpdir),
                    PYTHONPATH=str(site), PYTHONDONTWRITEBYTECODE="1")
-        args = [*prefix, sys.executable, "-c", CHILD, "autopilot" if autopilot and not only else "envs",
+        args = [*prefix, sys.executable, "-c", child, "autopilot" if autopilot and not only else "envs",
                 *([str(tmpdir)] if only else [])]
         proc = subprocess.run(args, cwd=site, env=env, capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, proc.stderr
         out = json.loads(proc.stdout.strip().splitlines()[-1])
-        assert out["file"] == str(site / "envs" / "__init__.py")  # the read-only copy, not the checkout
+        package = "envs" if child == CHILD else "plant"
+        assert out["file"] == str(site / package / "__init__.py")  # the read-only copy, not the checkout
         return out
 
     yield site, tmp_ok, tmp_ro, run
@@ -148,6 +175,34 @@ def test_readonly_install_without_any_writable_place_compiles_without_cache(read
     assert set(out["status"].values()) == {"none"}
     assert out["cache"] == "NullCache" and not out["hits"]  # compiled, neither loaded nor saved
     assert list(tmp_ro.iterdir()) == []
+
+
+def test_plant_step_on_a_readonly_install_compiles_without_cache(readonly_install):
+    _, _, tmp_ro, run = readonly_install
+    out = run(tmp_ro, child=PLANT_CHILD)
+    assert not out["numba_at_import"]  # import plant does not load numba
+    assert len(out["warnings"]) == 1, out["warnings"]
+    category, message = out["warnings"][0]
+    assert category == "RuntimeWarning" and "cannot cache" in message and "NUMBA_CACHE_DIR" in message
+    assert out["cache"] == "NullCache" and not out["hits"]
+    import plant
+
+    batch = plant.ShipBatch.from_ship(plant.presets.get("frigate-9"), 2, 1.0)
+    want = plant.step(batch, plant.initial_state(batch), [0.1, -0.3])
+    assert out["state"] == [list(map(float, field)) for field in want]  # the same code, the same bits
+
+
+def test_plant_step_on_a_readonly_install_caches_in_the_users_cache_directory(readonly_install, tmp_path):
+    """numba finds the user's cache directory (XDG_CACHE_HOME) when the package's is read-only."""
+    _, tmp_ok, _, run = readonly_install
+    cache_home = tmp_path / "cache"
+    cache_home.mkdir()
+    first = run(tmp_ok, child=PLANT_CHILD, cache_home=cache_home)
+    assert first["warnings"] == [] and first["cache"] == "FunctionCache"
+    assert first["misses"] == 1 and not first["hits"]
+    assert any(cache_home.rglob("*.nbi"))
+    second = run(tmp_ok, child=PLANT_CHILD, cache_home=cache_home)
+    assert second["hits"] == 1 and not second["misses"] and second["state"] == first["state"]
 
 
 def test_fallback_directory_of_another_user_is_not_trusted(tmp_path, monkeypatch):

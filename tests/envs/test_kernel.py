@@ -122,15 +122,18 @@ def test_one_step_equals_the_numpy_composition(name):
 
     out = sim.step(action)
 
-    # the ship: plant.step in the same waves, over the same step
+    # the ship: plant.step in the same waves, over the same step, bit for bit (the same compiled code;
+    # tests/plant pins it to the continuous model)
     limit = cfg.ship.gear.rudder_limit
     expected = plant.step(sim.batch, before, np.clip(action, -1.0, 1.0) * limit, waves=sim.response,
                           time=time0)
     for field, a, b in zip(plant.ShipState._fields, sim.ship, expected, strict=True):
-        # the accelerations are sums that nearly cancel, evaluated from the phasors at t + dt (the
-        # simulation's are computed afresh, plant.step's rotated): rounding relative to their terms
-        atol = 1e-12 * np.abs(b).max() if field.endswith("acceleration") else 1e-15
-        np.testing.assert_allclose(a, b, rtol=1e-12, atol=atol, err_msg=field)
+        if field.endswith("acceleration"):
+            # sums that nearly cancel, evaluated from the phasors at t + dt (the simulation's are
+            # computed afresh, plant.step's rotated): rounding relative to their terms
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max(), err_msg=field)
+        else:
+            np.testing.assert_array_equal(a, b, err_msg=field)
     # the phasors advanced to the new time
     theta = sim.response.frequency * sim.time[:, None] + sim.response.phase
     np.testing.assert_allclose(sim._z_re, np.cos(theta), rtol=0, atol=1e-12)
@@ -159,7 +162,7 @@ def test_one_step_equals_the_numpy_composition(name):
         rate = s.yaw_rate + cfg.gyro.bias + cfg.gyro.noise * z[:, 5]
     e0, psi0, r0, d0 = last[0], last[1], last[2], last[3]  # kernel.Memory's fields
     cost_e = _hermite_cost(e0, r0, e0 + (s.heading - psi0), s.yaw_rate, cfg.dt)
-    jumps = math.isinf(cfg.ship.gear.rate_limit) and cfg.ship.gear.time_constant == 0.0
+    jumps = cfg.ship.gear.rudder_jumps
     cost_d = cfg.weight * cfg.dt * (s.rudder**2 if jumps else (d0 * d0 + d0 * s.rudder + s.rudder**2) / 3.0)
     want = {
         "time": time0 + cfg.dt, "true_heading": wrap_angle(s.heading), "ordered_course": ref,

@@ -188,7 +188,7 @@ def test_batch_of_different_ships_equals_separate_runs_bit_for_bit():
 
 @pytest.mark.parametrize("name", ["mariner", "frigate-9"])
 def test_a_ship_steps_the_same_in_batches_of_any_size(name):
-    """Row i of a batch of n copies equals the one-ship run, for n across the BLAS row blocking."""
+    """Row i of a batch of n copies equals the one-ship run bit for bit, for n from 1 to 257."""
     ship = presets.get(name)
     rng = np.random.default_rng(3)
     sizes = (1, 2, 3, 4, 5, 7, 8, 33, 257)
@@ -317,7 +317,7 @@ def test_lagged_gear_end_point_matches_ode(d0, command, rate, lag, dt):
     got = plant.step(batch, s, np.array([command, 0.1])).rudder[0]
     one = plant.step(plant.ShipBatch.from_ship(ship, 1, dt), plant.initial_state(
         plant.ShipBatch.from_ship(ship, 1, dt), rudder=d0), command).rudder[0]
-    assert got == one  # the one-ship (float) path and the batch (array) path agree bit for bit
+    assert got == one  # a ship's result does not depend on its batch
 
     def rhs(t, y):
         return [np.clip((command - y[0]) / lag, -rate, rate)]
@@ -346,3 +346,87 @@ def test_in_place_changes_of_a_stepped_state_are_honoured():
     alone = plant.step(plant.ShipBatch.from_ship(ship, 1, 0.1), fresh, -0.1)
     for a, b in zip(packed, alone, strict=True):
         assert a[1] == b[0]
+
+
+def _rate_limited(ship: plant.Ship) -> plant.Ship:
+    """The ship with its gear's rate and angle limits but without lag."""
+    return dataclasses.replace(ship, gear=dataclasses.replace(ship.gear, time_constant=0.0))
+
+
+# Hull, gear and waves together against DOP853 at rtol 1e-12 on the continuous model: second-order
+# Nomoto with quadratic roll damping (mariner) and Norrbin with quadratic roll damping (frigate-9),
+# a rate-limited gear and a lagged one, in a sea from the bow quarter.
+@pytest.mark.parametrize("name", ["mariner", "frigate-9"])
+@pytest.mark.parametrize("lagged", [False, True])
+def test_step_in_waves_with_its_gear_matches_a_tight_ode_solution(name, lagged):
+    """The rudder commands change every 8 s, within the angle limit. Without lag each change is a ramp
+    at the rate limit that ends on a step boundary at every dt compared (after 2 s), so the gear's
+    true path is the hull's first-order hold and the whole step is compared with the continuous model.
+    With a lag the gear's end points are compared with the gear's own ODE, and the hull with the model
+    driven by the line through those end points (the hold plant.step documents)."""
+    base = _rate_limited(presets.get(name))
+    lag = 1.5 if lagged else 0.0
+    ship = dataclasses.replace(base, gear=dataclasses.replace(base.gear, time_constant=lag))
+    rate = ship.gear.rate_limit
+    steps = rate * np.array([2.0, -2.0, -2.0, 2.0, 0.0, 2.0])  # each change: the rudder's travel (2 s)
+    commands = np.cumsum(steps)
+    duration = 8.0 * commands.size
+    a, b, bf = plant.continuous_model(ship)
+    cubic, quad = plant.dynamics.nonlinear_coefficients(ship)
+    sea = plant.SeaState(2.5, 8.0, direction=math.radians(40.0))
+    comps = plant.sample_waves(sea, plant.ShipBatch.from_ship(ship, 1, 1.0), np.random.default_rng(4), 12)
+
+    def command(t):
+        return commands[min(int(t // 8.0), commands.size - 1)]
+
+    def hull(t, x, delta, resp):
+        f = resp.forcing(t)
+        d = a @ x + b * delta + bf @ np.array([f.yaw[0], f.roll[0], f.pitch[0]])
+        d[1] -= cubic * x[1] ** 3
+        d[4] -= quad * abs(x[4]) * x[4]
+        return d
+
+    for dt in (0.5, 1.0, 2.0):
+        batch = plant.ShipBatch.from_ship(ship, 1, dt)
+        resp = plant.wave_response(batch, comps)
+        n = round(duration / dt)
+        state = plant.initial_state(batch)
+        got = [np.array(state)[:8, 0]]
+        for k in range(n):
+            state = plant.step(batch, state, command(k * dt), waves=resp, time=k * dt)
+            got.append(np.array(state)[:8, 0])
+        got = np.array(got)  # (n + 1, 8): ShipState's first 8 fields (the rudder is field 3)
+        t = dt * np.arange(n + 1)
+        if lagged:
+
+            def gear(s, y):
+                return np.clip((command(s) - y[0]) / lag, -rate, rate)
+
+            ends = scipy.integrate.solve_ivp(lambda s, y: [gear(s, y)], (0.0, duration), [0.0], t_eval=t,
+                                             rtol=1e-12, atol=1e-14, method="DOP853", max_step=dt / 20).y[0]
+            np.testing.assert_allclose(got[:, 3], ends, rtol=0, atol=1e-9)
+            rudder = got[:, 3]  # the first-order hold of the exact end points
+        else:  # the ramps at the rate limit
+            start = np.concatenate([[0.0], commands[:-1]])  # the rudder when each command is given
+            j = np.minimum(t // 8.0, commands.size - 1).astype(int)
+            ramp = rate * (t - 8.0 * j)
+            rudder = start[j] + np.clip(commands[j] - start[j], -ramp, ramp)
+            np.testing.assert_allclose(got[:, 3], rudder, rtol=0, atol=1e-15)
+
+        # the reference, step by step (no kink of the rudder's path inside an integration)
+        want = [np.zeros(7)]
+        for k in range(n):
+            slope = (rudder[k + 1] - rudder[k]) / dt
+            start = (k * dt, rudder[k], slope, resp)
+            sol = scipy.integrate.solve_ivp(
+                lambda s, x, c=start: hull(s, x, c[1] + c[2] * (s - c[0]), c[3]),
+                (k * dt, (k + 1) * dt), want[-1], rtol=1e-12, atol=1e-14, method="DOP853")
+            want.append(sol.y[:, -1])
+        want = np.array(want)
+        scale = np.abs(want).max(axis=0)
+        err = np.abs(got[:, [0, 1, 2, 4, 5, 6, 7]] - want).max(axis=0) / np.where(scale > 0, scale, 1.0)
+        # yaw and pitch: exact but for the Norrbin term's corrector (a few 1e-8 of the rate); roll: the
+        # quadratic damping's corrector, second order in the substep (T_phi / 12): up to 1.2e-3 of the
+        # roll rate's amplitude (frigate-9 at dt 2 s)
+        yaw = 1e-6 if cubic else 2e-11
+        np.testing.assert_array_less(err, [yaw, yaw, yaw, 3e-3, 3e-3, 2e-11, 2e-11], err_msg=f"dt {dt}")
