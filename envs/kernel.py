@@ -591,5 +591,5 @@ def hull_of(batch: ShipBatch) -> Hull:
     """The :class:`Hull` of the first ship of ``batch`` (plant.ShipBatch: its substep matrix, substeps and
     nonlinear coefficients)."""
     cubic, quadratic = batch.nonlinear[0]
-    matrix = np.ascontiguousarray(batch.transition[0])
+    matrix = np.array(batch.transition[0])  # a writable copy: numba types read-only arrays apart
     return Hull(matrix, int(batch.substeps[0]), float(cubic), float(quadratic))

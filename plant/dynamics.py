@@ -465,10 +465,8 @@ def substep(t, x, rs, re, f, w, cubic, quadratic):
         corrector with the predicted end.
     """
     nonlinear = cubic != 0.0 or quadratic != 0.0
-    n_yaw0 = n_roll0 = 0.0
-    if nonlinear:
-        n_yaw0 = norrbin_acceleration(x[1], cubic)
-        n_roll0 = roll_quadratic_acceleration(x[4], quadratic)
+    n_yaw0 = norrbin_acceleration(x[1], cubic) if nonlinear else 0.0
+    n_roll0 = roll_quadratic_acceleration(x[4], quadratic) if nonlinear else 0.0
     y0 = w[0] + _linear_row(t, 0, x, rs, re, f, n_yaw0, n_roll0)
     y1 = w[1] + _linear_row(t, 1, x, rs, re, f, n_yaw0, n_roll0)
     y2 = w[2] + _linear_row(t, 2, x, rs, re, f, n_yaw0, n_roll0)
@@ -476,18 +474,18 @@ def substep(t, x, rs, re, f, w, cubic, quadratic):
     y4 = w[4] + _linear_row(t, 4, x, rs, re, f, n_yaw0, n_roll0)
     y5 = w[5] + _linear_row(t, 5, x, rs, re, f, n_yaw0, n_roll0)
     y6 = w[6] + _linear_row(t, 6, x, rs, re, f, n_yaw0, n_roll0)
-    if nonlinear:
-        ye, yr = _YAW_NL_END, _ROLL_NL_END
-        n_yaw1 = norrbin_acceleration(y1 + t[1, ye] * n_yaw0 + t[1, yr] * n_roll0, cubic)
-        n_roll1 = roll_quadratic_acceleration(y4 + t[4, ye] * n_yaw0 + t[4, yr] * n_roll0, quadratic)
-        y0 += t[0, ye] * n_yaw1 + t[0, yr] * n_roll1
-        y1 += t[1, ye] * n_yaw1 + t[1, yr] * n_roll1
-        y2 += t[2, ye] * n_yaw1 + t[2, yr] * n_roll1
-        y3 += t[3, ye] * n_yaw1 + t[3, yr] * n_roll1
-        y4 += t[4, ye] * n_yaw1 + t[4, yr] * n_roll1
-        y5 += t[5, ye] * n_yaw1 + t[5, yr] * n_roll1
-        y6 += t[6, ye] * n_yaw1 + t[6, yr] * n_roll1
-    return y0, y1, y2, y3, y4, y5, y6
+    if not nonlinear:
+        return y0, y1, y2, y3, y4, y5, y6
+    # predictor (the accelerations held at their start values), then the corrector (at the predicted end)
+    ye, yr = _YAW_NL_END, _ROLL_NL_END
+    e0, e1, e2, e3, e4, e5, e6 = t[0, ye], t[1, ye], t[2, ye], t[3, ye], t[4, ye], t[5, ye], t[6, ye]
+    g0, g1, g2, g3, g4, g5, g6 = t[0, yr], t[1, yr], t[2, yr], t[3, yr], t[4, yr], t[5, yr], t[6, yr]
+    n_yaw1 = norrbin_acceleration(y1 + e1 * n_yaw0 + g1 * n_roll0, cubic)
+    n_roll1 = roll_quadratic_acceleration(y4 + e4 * n_yaw0 + g4 * n_roll0, quadratic)
+    return (y0 + (e0 * n_yaw1 + g0 * n_roll1), y1 + (e1 * n_yaw1 + g1 * n_roll1),
+            y2 + (e2 * n_yaw1 + g2 * n_roll1), y3 + (e3 * n_yaw1 + g3 * n_roll1),
+            y4 + (e4 * n_yaw1 + g4 * n_roll1), y5 + (e5 * n_yaw1 + g5 * n_roll1),
+            y6 + (e6 * n_yaw1 + g6 * n_roll1))
 
 
 def advance(i, x, d0, d1, f, t, substeps, cubic, quadratic, jumps, z_re, z_im, rot_re, rot_im, gain_re,
@@ -522,6 +520,7 @@ def advance(i, x, d0, d1, f, t, substeps, cubic, quadratic, jumps, z_re, z_im, r
         The state at the step's end.
     """
     n = substeps
+    x0, x1, x2, x3, x4, x5, x6 = x  # carried as numbers (numba keeps them in registers, not a tuple)
     for k in range(n):
         if n == 1:
             rs, re = d0, d1
@@ -531,8 +530,8 @@ def advance(i, x, d0, d1, f, t, substeps, cubic, quadratic, jumps, z_re, z_im, r
             rs = start + dd * (k / n)
             re = d1 if k == n - 1 else start + dd * ((k + 1) / n)
         w = wave_increment(i, z_re, z_im, rot_re, rot_im, gain_re, gain_im)
-        x = substep(t, x, rs, re, f, w, cubic, quadratic)
-    return x
+        x0, x1, x2, x3, x4, x5, x6 = substep(t, (x0, x1, x2, x3, x4, x5, x6), rs, re, f, w, cubic, quadratic)
+    return x0, x1, x2, x3, x4, x5, x6
 
 
 def _step_ships(x, command, force, transition, substeps, nonlinear, gear, z_re, z_im, rot_re, rot_im, gain_re,
