@@ -25,21 +25,11 @@ energy of the realisation at every frequency is the spectrum's, and the random f
 the periodicity of an equally spaced comb.
 
 Why the ratio limit: a component stands for its whole bin at one frequency, and its encounter
-frequency omega - k U cos(mu) sweeps, across the bin, a range about as wide as the bin (near the
-frequency g / (U cos mu) that following and quartering seas meet at omega_e = 0). With bins of equal
-energy alone the top bin of 16 spans 1.86 to 4 omega_p with a sixteenth of the energy: in stern-
-quartering seas its one sinusoid lands within 0.02 rad/s of omega_e = 0 in up to 9 episodes in a
-hundred (Hs 2.5 m, Tp 8 s; the Mariner, frigate-9 and the zeefakkel) and acts for the whole episode
-as a nearly constant yaw moment, while the continuous sea spreads that energy over a wide band of
-omega_e. The expected forcing is the same either way; what the limit removes is most of the scatter
-between episodes: the 99th percentile over seeds of a PD-steered ship's course-error variance is 4.4
-times the continuous sea's with equal energy alone, 2.3 with the limit (16 components, waves from 105
-to 165 deg; tests/plant/test_waves.py and benchmarks/sparse_sea.py). The exponent 1.5 is a
-compromise: smaller ones (down to 1.1) lower that scatter, and the roll's, a little more, but freeze
-more energy (an episode meets up to 6.1 % of the sea at |omega_e| < 0.02 rad/s at 1.1, 3.6 % at 1.5,
-12.5 % with equal energy alone) and leave few components of equal energy about the peak (3 of 16 at
-1.1, each a sixth of the sea: a sea of a few large sinusoids); 1.5 keeps 9 of 16 there, larger
-exponents give back the tails' scatter.
+frequency sweeps, across the bin, a range about as wide as the bin; a wide bin near the frequency
+that following and quartering seas meet at omega_e = 0 would act for a whole episode as a nearly
+constant yaw moment, where the continuous sea spreads that energy over a band of omega_e. The limit
+keeps the expected forcing and removes most of that scatter between episodes (tests/plant/test_waves.py,
+benchmarks/sparse_sea.py).
 
 Encounter. Deep-water waves, k = omega^2 / g. With mu the angle from the ship's heading to
 the direction the waves travel (mu = 0 following, pi head seas, -pi/2 waves from
