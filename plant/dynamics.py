@@ -200,7 +200,7 @@ class ShipBatch:
         Each ship's continuous model (:func:`continuous_model`): A (N, 7, 7), b_delta (N, 7),
         B_f (N, 7, 3).
     nonlinear : (N, 2) array
-        Each ship's :func:`nonlinear_coefficients`: n3 / T in s, b_phi in 1/rad.
+        Each ship's ``plant.dynamics.nonlinear_coefficients``: n3 / T in s, b_phi in 1/rad.
     gear : tuple of N plant.gear.GearTerms
         Each ship's gear constants for the step (SteeringGear.terms(dt)).
     rudder_jumps : (N,) bool array

@@ -94,7 +94,7 @@ class SteeringGear:
         return math.isinf(self.rate_limit) and self.time_constant == 0.0
 
     def terms(self, dt: float) -> GearTerms:
-        """The constants of the gear's end point over a step ``dt`` (s, > 0), for :func:`rudder_end`.
+        """The constants of the gear's end point over a step ``dt`` (s, > 0), for ``plant.gear.rudder_end``.
 
         Parameters
         ----------
