@@ -14,9 +14,11 @@ compiles again. Sources: numba's documentation (``numba.njit``, ``numba.guvector
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import os
+import tempfile
 import threading
 import types
 from collections.abc import Callable
@@ -145,13 +147,39 @@ class gufunc:
 
                 suffix = "_" + source_digest()
                 body = _with_globals(self.body, _called_formulas(self.body, numba), suffix)
-                try:
-                    self._ufunc = numba.guvectorize(self.signatures, self.layout, cache=True)(body)
-                except RuntimeError as exc:  # no writable cache place (a read-only install and home)
-                    if "cannot cache" not in str(exc):
-                        raise
-                    self._ufunc = numba.guvectorize(self.signatures, self.layout, cache=False)(body)
+                # Processes that compile the same gufunc into one cache at once can leave a cache
+                # that crashes the next process to load it (seen with numba 0.68 and two pytest-xdist
+                # workers on a cold cache): they take turns.
+                with _machine_lock("lubberline-compass-" + source_digest()):
+                    try:
+                        self._ufunc = numba.guvectorize(self.signatures, self.layout, cache=True)(body)
+                    except RuntimeError as exc:  # no writable cache place (a read-only install and home)
+                        if "cannot cache" not in str(exc):
+                            raise
+                        self._ufunc = numba.guvectorize(self.signatures, self.layout, cache=False)(body)
         return self._ufunc
+
+
+@contextlib.contextmanager
+def _machine_lock(name: str):
+    """An advisory lock that the processes of this machine hold in turn (``fcntl.flock`` on a file in
+    the temporary directory); where that cannot be had (no ``fcntl``, no writable temporary directory)
+    the block runs without it."""
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        yield
+        return
+    try:
+        fd = os.open(os.path.join(tempfile.gettempdir(), name + ".lock"), os.O_RDONLY | os.O_CREAT, 0o644)
+    except OSError:
+        yield
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
 
 
 def _called_formulas(func: Callable[..., Any], numba: Any) -> dict[str, Any]:

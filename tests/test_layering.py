@@ -21,11 +21,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("plant", "compass", "envs", "autopilot")
 
-KNOWN_CYCLES = {
-    frozenset({"plant.dynamics", "plant.waves"}),  # removed by the plant-once branch
-}
-
-
 def _module_name(path: Path) -> str:
     parts = path.relative_to(ROOT).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
@@ -144,7 +139,7 @@ def test_the_scan_sees_the_project_and_its_lazy_names():
 
 
 def test_no_import_cycle_anywhere():
-    cycles = [sorted(c) for c in _cycles() if frozenset(c) not in KNOWN_CYCLES]
+    cycles = [sorted(c) for c in _cycles()]
     assert cycles == []
 
 

@@ -126,3 +126,38 @@ def test_a_readonly_install_compiles_without_a_cache(tmp_path: Path):
     assert out["heading"] == [0.3, -1.0] and out["wrap"] == 7.0 - 2.0 * math.pi
     assert out["warnings"] == []
     assert not list(site.rglob("*.nbi"))  # nothing written beside the sources
+
+
+RACE_CHILD = r"""
+import json
+import numpy as np
+import compass
+field = compass.EarthField.dipole(55.0, 17e-6, declination=-0.2)
+mag = compass.ShipMagnetism.from_parameters(a=0.03, e=-0.03, c=0.04, R=4e-6)
+psi = np.linspace(-3.0, 3.0, 7)
+out = [compass.compass_heading(field, mag, compass.Magnetometer.perfect(), mode, psi, 0.1, -0.05,
+                               calibration=mag if mode == "calibrated" else None).tolist()
+       for mode in compass.MODES]
+print(json.dumps(out))
+"""
+
+
+def test_processes_compiling_at_once_share_a_sound_cache(tmp_path: Path):
+    # Two processes that build the compass's ufuncs into one cold cache at the same time, then a
+    # third that loads what they left: all three give the same headings (numba's gufunc cache, written
+    # by two processes at once, used to crash the next process that loaded it).
+    site = tmp_path / "site"
+    shutil.copytree(Path(compass.__file__).parent, site / "compass",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env.update(PYTHONPATH=str(site), NUMBA_CACHE_DIR=str(tmp_path / "cache"), TMPDIR=str(tmp_path))
+    both = [subprocess.Popen([sys.executable, "-c", RACE_CHILD], cwd=site, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    results = [p.communicate(timeout=600) for p in both]
+    third = subprocess.run([sys.executable, "-c", RACE_CHILD], cwd=site, env=env, capture_output=True,
+                           text=True, timeout=600)
+    assert [p.returncode for p in both] == [0, 0], [err for _, err in results]
+    assert third.returncode == 0, third.stderr
+    headings = [json.loads(out) for out, _ in results] + [json.loads(third.stdout)]
+    assert headings[0] == headings[1] == headings[2]
+    assert list((tmp_path / "cache").rglob("*.nbi"))  # the cache was written
