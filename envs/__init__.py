@@ -9,7 +9,10 @@ build a :class:`CourseKeepingEnv` or a :class:`CourseKeepingVectorEnv` (keywords
 CourseKeepingEnv, and the page 'Environments', docs/environments.md), and its rough-sea variant
 ``lubberline/CourseKeepingRough-v0`` (:data:`ROUGH_ENV_ID`): the same environment with the
 keyword ``sea_state=ROUGH_SEA_STATE`` (Hs 4 m, Tp 10 s, from the default sea's direction), every
-other keyword as the default and given the same way. envs imports plant and compass and knows no
+other keyword as the default and given the same way. A process that makes them by id without
+importing envs (a spawned worker: TorchRL's ``GymEnv(..., num_envs=4)``, gymnasium's AsyncVectorEnv
+under "spawn", RLlib's runners) names ``"envs:lubberline/CourseKeeping-v0"``: gymnasium imports the
+module before the colon, which registers the ids there. envs imports plant and compass and knows no
 controller: a policy (the PD autopilot, an agent) is outside.
 """
 
@@ -37,21 +40,38 @@ ROUGH_ENV_ID = "lubberline/CourseKeepingRough-v0"
 """The rough-sea variant's registered id: ENV_ID with ``sea_state=ROUGH_SEA_STATE``."""
 
 MAX_EPISODE_STEPS = 600
-"""Registered episode length in steps (600 s at the default dt = 1 s)."""
+"""Steps of the default episode: 600 s (``episode_duration``) at the default dt = 1 s.
+
+The ids register no ``max_episode_steps``: the environment ends its episodes itself, after
+``episode_duration`` (or ``episode_steps``, or ``max_episode_steps``) at its ``dt``, so that no
+registered TimeLimit ends them at another time (600 registered steps would end an episode of
+``dt=0.5`` after 300 s). ``gymnasium.make(id, max_episode_steps=n)`` gives the environment the n of
+its TimeLimit (CourseKeepingEnv.match_time_limit), and ``env.spec.max_episode_steps`` says the
+length."""
+
+REWARD_THRESHOLD = -8.69
+"""``reward_threshold`` of ENV_ID: 1.1 times the mean return (-7.898 rad^2 s) of the PD autopilot
+tuned analytically for the default ship and lambda (``autopilot.tune``) over the episodes of seeds
+0..999, so a policy has learnt the environment when its mean cost J is within 10 % of the tuned
+PD's. Measured by ``python benchmarks/reward_threshold.py``."""
+
+ROUGH_REWARD_THRESHOLD = -9.23
+"""``reward_threshold`` of ROUGH_ENV_ID: 1.1 times the same PD's mean return there (-8.395 rad^2 s),
+measured alike."""
 
 if ENV_ID not in gymnasium.registry:  # importing twice (or reloading) must not register twice
     gymnasium.register(
         id=ENV_ID,
         entry_point="envs.course_keeping:CourseKeepingEnv",
         vector_entry_point="envs.vector:CourseKeepingVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
+        reward_threshold=REWARD_THRESHOLD,
     )
 if ROUGH_ENV_ID not in gymnasium.registry:
     gymnasium.register(
         id=ROUGH_ENV_ID,
         entry_point="envs.course_keeping:CourseKeepingEnv",
         vector_entry_point="envs.vector:CourseKeepingVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
+        reward_threshold=ROUGH_REWARD_THRESHOLD,
         kwargs={"sea_state": ROUGH_SEA_STATE},
     )
 
@@ -63,7 +83,9 @@ __all__ = [
     "INFO_KEYS",
     "MAX_EPISODE_STEPS",
     "RATE_SOURCES",
+    "REWARD_THRESHOLD",
     "ROUGH_ENV_ID",
+    "ROUGH_REWARD_THRESHOLD",
     "ROUGH_SEA_STATE",
     "CoSim",
     "CourseKeepingConfig",

@@ -69,6 +69,12 @@ DEFAULT_DEVIATION_CARD = {"A": 0.5, "B": 3.0, "C": -2.0, "D": 1.5, "E": 0.5, "J"
 DEFAULT_WEIGHT = 0.1
 """Default lambda of the cost integrand e^2 + lambda delta^2."""
 
+DEFAULT_EPISODE_DURATION = 600.0
+"""Default episode length, s (round(600 / dt) steps)."""
+
+EPISODE_LENGTH_KEYWORDS = ("episode_duration", "episode_steps", "max_episode_steps")
+"""The keywords that give the episode's length: in s, in steps, and in steps under gymnasium's name."""
+
 DEFAULT_SEA_STATE = plant.SeaState(significant_height=2.5, peak_period=8.0, direction=math.radians(45.0))
 """Default sea: moderate (WMO sea state 4, Hs 2.5 m, Tp 8 s), waves from 045 deg."""
 
@@ -348,6 +354,44 @@ def _check_range(magnetometer: compass.Magnetometer, magnetism: compass.ShipMagn
                       "heeled", MagnetometerRangeWarning, stacklevel=4)
 
 
+def _episode_steps(dt: float, episode_duration: object, episode_steps: object,
+                   max_episode_steps: object) -> int:
+    """The episode length in steps from the keywords that may give it (at most one, or ones that agree).
+
+    ``episode_duration`` (s) gives round(episode_duration / dt) steps, ``episode_steps`` and
+    ``max_episode_steps`` (gymnasium's name, which ``make_vec`` passes and ``make``'s TimeLimit
+    takes) give steps; none gives the default 600 s. ``episode_duration`` and ``episode_steps``
+    are exclusive; ``max_episode_steps`` beside either must give the same number of steps.
+    """
+    if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
+                                          or not isinstance(max_episode_steps, Integral)
+                                          or max_episode_steps < 1):
+        raise ValueError(f"max_episode_steps must be None or an int >= 1, got {max_episode_steps!r}")
+    if episode_steps is not None:
+        if episode_duration is not None:
+            raise ValueError("give either episode_duration (s) or episode_steps, not both; got "
+                             f"episode_duration={episode_duration!r}, episode_steps={episode_steps!r}")
+        if isinstance(episode_steps, bool) or not isinstance(episode_steps, Integral):
+            raise TypeError(f"episode_steps must be an int, got {episode_steps!r}")
+        steps = int(episode_steps)
+        if steps < 1:
+            raise ValueError(f"episode_steps must be >= 1, got {episode_steps!r}")
+        given = f"episode_steps={steps}"
+    elif episode_duration is not None:
+        duration = _real("episode_duration", episode_duration, positive=True)
+        steps = max(1, round(duration / dt))
+        given = f"episode_duration={episode_duration!r} s ({steps} steps of dt = {dt:g} s)"
+    elif max_episode_steps is not None:
+        return int(max_episode_steps)
+    else:
+        return max(1, round(DEFAULT_EPISODE_DURATION / dt))
+    if max_episode_steps is not None and int(max_episode_steps) != steps:
+        raise ValueError(f"max_episode_steps={max_episode_steps!r} and {given} disagree: give the episode "
+                         "length once (max_episode_steps or episode_steps in steps, episode_duration in s) "
+                         "or values that agree")
+    return steps
+
+
 @dataclass(frozen=True, eq=False)
 class CourseKeepingConfig:
     """Everything one course-keeping co-simulation needs, resolved and validated.
@@ -377,7 +421,9 @@ class CourseKeepingConfig:
     dt : float
         Control period, s.
     episode_steps : int
-        Steps per episode (truncation).
+        Steps per episode (truncation): from ``episode_duration`` (s), ``episode_steps`` or
+        ``max_episode_steps``, the one given (or the ones given, when they agree), else
+        round(600 s / dt).
     scenario : Scenario
         The initial-heading and course-change distributions, rad.
     weight : float
@@ -452,6 +498,7 @@ class CourseKeepingConfig:
         dt: float = 1.0,
         episode_duration: float | None = None,
         episode_steps: int | None = None,
+        max_episode_steps: int | None = None,
         scenario: Scenario | None = None,
         weight: float = DEFAULT_WEIGHT,
         rate_source: str = "gyro",
@@ -537,19 +584,7 @@ class CourseKeepingConfig:
                              f"differentiated rate of turn divides by it), got {dt!r}")
         if dt_ > 10.0:
             raise ValueError(f"dt must be at most 10 s (a control period, not a voyage), got {dt!r}")
-        if episode_steps is not None:
-            if episode_duration is not None:
-                raise ValueError("give either episode_duration (s) or episode_steps, not both; got "
-                                 f"episode_duration={episode_duration!r}, episode_steps={episode_steps!r}")
-            if isinstance(episode_steps, bool) or not isinstance(episode_steps, Integral):
-                raise TypeError(f"episode_steps must be an int, got {episode_steps!r}")
-            steps = int(episode_steps)
-            if steps < 1:
-                raise ValueError(f"episode_steps must be >= 1, got {episode_steps!r}")
-        else:
-            duration = _real("episode_duration", 600.0 if episode_duration is None else episode_duration,
-                             positive=True)
-            steps = max(1, round(duration / dt_))
+        steps = _episode_steps(dt_, episode_duration, episode_steps, max_episode_steps)
         # scenario, cost, rate
         scenario_ = (Scenario() if scenario is None else
                      _instance("scenario", scenario, Scenario, "an envs.Scenario"))

@@ -7,15 +7,20 @@ environment runs the same code at N = num_envs), configured by the keywords of
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import sys
+from numbers import Integral
+from types import FrameType
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from numpy.typing import NDArray
 
-from .config import CourseKeepingConfig
+from .config import EPISODE_LENGTH_KEYWORDS, CourseKeepingConfig
 from .cosim import CoSim
 from .streams import check_seed
 
@@ -27,6 +32,22 @@ def check_render_mode(render_mode: object) -> str | None:
     if render_mode is not None and render_mode not in RENDER_MODES:
         raise ValueError(f"render_mode must be None or one of {list(RENDER_MODES)}, got {render_mode!r}")
     return render_mode
+
+
+def _time_limit_of_make(frame: FrameType | None) -> int | None:
+    """The length of the TimeLimit that gymnasium.make, running in ``frame``, adds; None elsewhere.
+
+    gymnasium.make adds ``TimeLimit(env, max_episode_steps)`` when its ``max_episode_steps`` is
+    given (not -1), else one of the registered ``env_spec.max_episode_steps`` if any, but passes
+    neither to the environment: they are read from its arguments, in the frame that is setting the
+    environment's spec.
+    """
+    if frame is None or frame.f_code is not gym.envs.registration.make.__code__:
+        return None
+    steps = frame.f_locals.get("max_episode_steps")
+    if steps is None:
+        steps = getattr(frame.f_locals.get("env_spec"), "max_episode_steps", None)
+    return None if steps is None or steps == -1 else steps
 
 
 def float_actions(name: str, value: object) -> NDArray[np.float64]:
@@ -146,9 +167,12 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Episode End
 
     The episode never terminates (``terminated`` is always False: the ship has no failure state).
-    It is truncated after ``episode_duration`` (default 600 s, 600 steps of dt = 1 s);
-    ``gymnasium.make`` also adds a TimeLimit of the registered 600 steps, so for longer episodes
-    pass ``max_episode_steps`` to ``gymnasium.make`` as well.
+    It is truncated after its length in steps, given once: ``episode_duration`` (s, round(T / dt)
+    steps), ``episode_steps``, or ``max_episode_steps`` (gymnasium's name: ``gymnasium.make(id,
+    max_episode_steps=n)`` adds its TimeLimit of n steps and the environment takes that n);
+    default 600 s at ``dt`` (600 steps of dt = 1 s, 1200 of dt = 0.5 s). Two of them that disagree
+    are a ValueError naming both. The ids register no ``max_episode_steps`` (a registered number of
+    steps would not follow ``dt``); ``env.spec.max_episode_steps`` says the length.
 
     ## Arguments
 
@@ -183,6 +207,9 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
       not depend on it (the waves are integrated exactly).
     * `episode_duration`: episode length, s (default 600).
     * `episode_steps`: instead of `episode_duration`, the episode length in steps.
+    * `max_episode_steps`: the episode length in steps under gymnasium's name (what
+      ``gymnasium.make``'s keyword of that name sets); beside `episode_duration` or
+      `episode_steps` it must agree with them.
     * `scenario`: an ``envs.Scenario``, the initial-heading and course-change distributions.
     * `weight`: lambda of the reward, dimensionless (default 0.1; from 0 to 1e6).
     * `rate_source`: "gyro" (default) or "compass": observation 1 from a rate gyro or from the
@@ -205,6 +232,7 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 4}
+    _spec: EnvSpec | None = None
 
     def __init__(self, render_mode: str | None = None, **keywords: Any) -> None:
         self.render_mode = check_render_mode(render_mode)
@@ -216,16 +244,64 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._rows = np.zeros(1, dtype=np.intp)
         self._action = np.zeros(1)  # the command handed to the simulation (float64, refilled each step)
         self._max_steps = self.config.episode_steps
+        # The keywords that fixed the episode's length, if any (else gymnasium.make's TimeLimit may).
+        self._length_keywords = {k: keywords[k] for k in EPISODE_LENGTH_KEYWORDS
+                                 if keywords.get(k) is not None}
         self._started = False
         self._last_info: dict[str, float] | None = None
         self._renderer = None
 
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The EnvSpec gymnasium.make gave the environment, its ``max_episode_steps`` the episode's length.
+
+        (gymnasium.make gives the environment a spec without it; filling it in makes ``env.spec``
+        say the length, and ``gymnasium.make(env.spec)`` make the same environment.)
+        """
+        spec = self._spec
+        if spec is not None and spec.max_episode_steps is None:
+            spec = dataclasses.replace(spec, max_episode_steps=self._max_steps)
+        return spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        # gymnasium.make sets the spec after building the environment and before adding its TimeLimit,
+        # whose length it does not pass to the environment: the episode takes that length here.
+        self._spec = value
+        steps = _time_limit_of_make(sys._getframe(1))
+        if steps is not None:
+            self.match_time_limit(steps)
+
+    def match_time_limit(self, max_episode_steps: int) -> None:
+        """Make the episodes ``max_episode_steps`` steps long: the length of gymnasium.make's TimeLimit.
+
+        gymnasium.make calls it (through the ``spec`` it sets) with its ``max_episode_steps`` (or the
+        registered one): the environment then ends its episodes where the TimeLimit does. When the
+        keywords gave the length (``episode_duration``, ``episode_steps`` or ``max_episode_steps``),
+        the environment keeps it and a different ``max_episode_steps`` raises a ValueError naming
+        both.
+        """
+        if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, Integral) \
+                or max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be an int >= 1, got {max_episode_steps!r}")
+        steps = int(max_episode_steps)
+        if steps == self._max_steps:
+            return
+        if self._length_keywords:
+            given = ", ".join(f"{k}={v!r}" for k, v in self._length_keywords.items())
+            raise ValueError(f"max_episode_steps={steps} (gymnasium's TimeLimit) and {given} (an episode of "
+                             f"{self._max_steps} steps of dt = {self.config.dt:g} s) disagree: give the "
+                             "episode length once, or values that agree")
+        self.config = dataclasses.replace(self.config, episode_steps=steps)
+        self._sim.config = self.config
+        self._max_steps = steps
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[NDArray[np.float32], dict[str, float]]:
-        """Start an episode; ``seed`` (an integer 0 <= s < 2**128) seeds the environment's random stream
-        and gymnasium's ``np_random`` (``options`` unused)."""
+        """Start an episode; ``seed`` (an integer 0 <= s < 2**128, a Python or numpy integer) seeds the
+        environment's random stream and gymnasium's ``np_random`` (``options`` unused)."""
         if seed is not None:
-            check_seed("seed", seed)
+            seed = check_seed("seed", seed)  # a Python int (gymnasium's np_random refuses numpy integers)
         super().reset(seed=seed)
         out = self._sim.reset(self._rows, seed)
         self._started = True
@@ -274,3 +350,4 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+

@@ -8,10 +8,14 @@ environment and ``gymnasium.make_vec(..., vectorization_mode="sync")`` give bit-
 observations, rewards and info numbers for the same seed and actions, and num_envs = 1 equals the
 single environment.
 
-Autoreset follows gymnasium 1.x's NEXT_STEP mode: after a sub-environment truncates, the next
-call of :meth:`step` resets it (ignoring its action) and returns its first observation with
-reward 0 and terminated = truncated = False. ``reset(options={"reset_mask": mask})`` resets
-only the masked sub-environments and clears their pending autoreset.
+Autoreset follows gymnasium 1.x's modes (``autoreset_mode``, said in ``metadata["autoreset_mode"]``)
+with SyncVectorEnv's semantics (gymnasium/vector/sync_vector_env.py), so that this environment and
+``make_vec(..., vectorization_mode="sync", vector_kwargs={"autoreset_mode": m})`` agree bit for
+bit in each mode: NEXT_STEP (the default) resets a sub-environment that truncated at the next call
+of :meth:`step`, SAME_STEP in the step it truncates (its last observation and info in
+``final_obs`` and ``final_info``), DISABLED never (the caller resets it with
+``reset(options={"reset_mask": mask})``, which in every mode resets only the masked
+sub-environments and clears their pending autoreset).
 """
 
 from __future__ import annotations
@@ -29,6 +33,23 @@ from .config import CourseKeepingConfig
 from .cosim import INFO_KEYS, CoSim
 from .course_keeping import RENDER_MODES, check_render_mode, float_actions
 from .streams import SEED_LIMIT, check_seed
+
+
+def check_autoreset_mode(autoreset_mode: object) -> AutoresetMode:
+    """``autoreset_mode`` as an AutoresetMode (given as one or as its value, as SyncVectorEnv takes it).
+
+    Raises
+    ------
+    ValueError
+        When it is neither, naming the allowed modes.
+    """
+    if isinstance(autoreset_mode, AutoresetMode):
+        return autoreset_mode
+    try:
+        return AutoresetMode(autoreset_mode)
+    except (ValueError, TypeError):
+        allowed = ", ".join(f"AutoresetMode.{m.name} ({m.value!r})" for m in AutoresetMode)
+        raise ValueError(f"autoreset_mode must be one of {allowed}, got {autoreset_mode!r}") from None
 
 
 class CourseKeepingVectorEnv(VectorEnv):
@@ -61,7 +82,7 @@ class CourseKeepingVectorEnv(VectorEnv):
     ## Rewards
 
     float64 array (num_envs,): per sub-environment minus the step's cost, as for the single
-    environment (rad^2 s); 0 in the step that autoresets a sub-environment.
+    environment (rad^2 s); 0 in the step that autoresets a sub-environment in NEXT_STEP mode.
 
     ## Starting State
 
@@ -71,10 +92,20 @@ class CourseKeepingVectorEnv(VectorEnv):
 
     ## Episode End
 
-    No sub-environment terminates. Each is truncated after the smaller of ``episode_duration`` and
-    ``max_episode_steps``. Autoreset follows Gymnasium's NEXT_STEP mode: after a sub-environment
-    truncates, the next call of ``step`` resets it (ignoring its action) and returns its first
-    observation with reward 0 and terminated = truncated = False.
+    No sub-environment terminates. Each is truncated after its episode's length in steps: from
+    ``episode_duration`` (s, at ``dt``), ``episode_steps`` or ``max_episode_steps``, whichever is
+    given (two that disagree are a ValueError naming both), else 600 s. What follows depends on
+    ``autoreset_mode`` (``metadata["autoreset_mode"]``), as in gymnasium's SyncVectorEnv:
+
+    * NEXT_STEP (default): the next call of ``step`` resets the sub-environment (ignoring its
+      action) and returns its first observation with reward 0 and terminated = truncated = False.
+    * SAME_STEP: the step that truncates it resets it at once; it returns the new episode's first
+      observation and reset info, the step's reward and truncated = True, and the last
+      observation and info in ``infos["final_obs"]`` (an object array (num_envs,), None for the
+      others) and ``infos["final_info"]`` (a dict of arrays with ``_key`` masks), each with its
+      mask ``_final_obs``, ``_final_info``.
+    * DISABLED: nothing is reset; ``reset(options={"reset_mask": truncated})`` resets it, and
+      stepping it before raises a RuntimeError.
 
     ## Arguments
 
@@ -82,8 +113,10 @@ class CourseKeepingVectorEnv(VectorEnv):
     vectorization_mode="vector_entry_point", ...)``:
 
     * `num_envs`: number of sub-environments (ships), >= 1.
-    * `max_episode_steps`: truncate after this many steps if that comes before
-      ``episode_duration`` (``gymnasium.make_vec`` passes the registered 600).
+    * `max_episode_steps`: the episode length in steps (gymnasium's name for it; the same as
+      `episode_steps`, and beside `episode_duration` or `episode_steps` it must agree with them).
+    * `autoreset_mode`: a ``gymnasium.vector.AutoresetMode`` or its value ("NextStep",
+      "SameStep", "Disabled"); default NEXT_STEP. ``gymnasium.make_vec`` passes it in its keywords.
     * `render_mode`: None, "human" (sub-environment 0 in a window) or "rgb_array" (a tuple of one
       frame per sub-environment).
     * all keywords of the single environment (`ship`, `field`, `sea_state`, `randomise`, ...);
@@ -93,6 +126,9 @@ class CourseKeepingVectorEnv(VectorEnv):
     import envs, gymnasium as gym
     vec = gym.make_vec("lubberline/CourseKeeping-v0", num_envs=1024,
                        vectorization_mode="vector_entry_point")
+    same = gym.make_vec("lubberline/CourseKeeping-v0", num_envs=8,
+                        vectorization_mode="vector_entry_point",
+                        autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
     ```
 
     ## Version History
@@ -105,24 +141,22 @@ class CourseKeepingVectorEnv(VectorEnv):
     }
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
-                 render_mode: str | None = None, **keywords: Any) -> None:
+                 render_mode: str | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **keywords: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, Integral) or num_envs < 1:
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
-        if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
-                                              or not isinstance(max_episode_steps, Integral)
-                                              or max_episode_steps < 1):
-            raise ValueError(f"max_episode_steps must be None or an int >= 1, got {max_episode_steps!r}")
+        self.autoreset_mode = check_autoreset_mode(autoreset_mode)
         self.render_mode = check_render_mode(render_mode)
-        self.config = CourseKeepingConfig.from_keywords(**keywords)
+        self.config = CourseKeepingConfig.from_keywords(max_episode_steps=max_episode_steps, **keywords)
         self.num_envs = int(num_envs)
-        steps = self.config.episode_steps
-        self.max_episode_steps = steps if max_episode_steps is None else min(steps, int(max_episode_steps))
+        self.max_episode_steps = self.config.episode_steps
         self._sim = CoSim(self.config, self.num_envs)
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.config.dt)))
+        self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.config.dt)),
+                             autoreset_mode=self.autoreset_mode)
         self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)
         self._all = np.arange(self.num_envs, dtype=np.intp)
         self._started = False
@@ -218,7 +252,11 @@ class CourseKeepingVectorEnv(VectorEnv):
         done = self._prev_done
         any_done = bool(done.any())
         if any_done:
-            a = np.where(done, 0.0, a)  # the action of a sub-environment being reset is ignored
+            if self.autoreset_mode is AutoresetMode.DISABLED:
+                raise RuntimeError(f"sub-environments {np.flatnonzero(done).tolist()} ended at the last "
+                                   "step; with autoreset_mode DISABLED reset them with reset(options="
+                                   "{'reset_mask': mask}) before stepping them again")
+            a = np.where(done, 0.0, a)  # NEXT_STEP: the action of a sub-environment being reset is ignored
         if not np.isfinite(a).all():
             raise ValueError(f"actions must be finite, got {actions!r}")
         out = self._sim.step(a)
@@ -227,7 +265,8 @@ class CourseKeepingVectorEnv(VectorEnv):
         terminated = np.zeros(self.num_envs, dtype=np.bool_)
         truncated = self._sim.truncated(self.max_episode_steps)
         info = out.info  # rows of a matrix made for this step: ours to hand out
-        if any_done:
+        infos: dict[str, Any] = {}
+        if any_done:  # NEXT_STEP: those that ended at the last step start their next episode instead
             rows = np.flatnonzero(done)
             first = self._sim.reset(rows)
             obs[rows] = first.observation
@@ -235,18 +274,51 @@ class CourseKeepingVectorEnv(VectorEnv):
             truncated[rows] = False
             for k in INFO_KEYS:
                 info[k][rows] = first.info[k]
-        infos: dict[str, Any] = {}
+        ended = truncated  # (no sub-environment terminates)
+        if self.autoreset_mode is AutoresetMode.SAME_STEP and ended.any():
+            infos.update(self._reset_same_step(np.flatnonzero(ended), obs, info))
         masks = np.ones((len(INFO_KEYS), self.num_envs), dtype=np.bool_)  # one allocation, a row each
         for k, m in zip(INFO_KEYS, masks, strict=True):
             infos[k] = info[k]
             infos[f"_{k}"] = m
-        self._prev_done = truncated.copy()
+        # What the next step resets first: NEXT_STEP's pending autoresets, or (DISABLED) what it refuses.
+        if self.autoreset_mode is AutoresetMode.SAME_STEP:
+            self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)
+        else:
+            self._prev_done = truncated.copy()
         self._last_obs = obs
         if self.render_mode is not None:  # what render() draws: a copy the caller cannot change
             self._last_info = {k: v.copy() for k, v in info.items()}
         if self.render_mode == "human":
             self.render()
         return obs.copy(), reward, terminated, truncated, infos
+
+    def _reset_same_step(self, rows: NDArray[np.intp], obs: NDArray[np.float32],
+                         info: dict[str, NDArray[np.float64]]) -> dict[str, Any]:
+        """SAME_STEP: reset the sub-environments ``rows`` that ended in this step, in place in ``obs``
+        and ``info``; return their last observations and infos as SyncVectorEnv gives them.
+
+        ``final_obs`` is an object array (N,) holding each ended sub-environment's last observation
+        (None elsewhere), ``final_info`` a dict of the step's info arrays zero elsewhere, each with
+        its ``_key`` mask of the ended sub-environments.
+        """
+        mask = np.zeros(self.num_envs, dtype=np.bool_)
+        mask[rows] = True
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        for i in rows:
+            final_obs[i] = obs[i].copy()
+        final_info: dict[str, NDArray] = {}
+        for k in INFO_KEYS:
+            column = np.zeros(self.num_envs)
+            column[rows] = info[k][rows]
+            final_info[k] = column
+            final_info[f"_{k}"] = mask.copy()
+        first = self._sim.reset(rows)
+        obs[rows] = first.observation
+        for k in INFO_KEYS:
+            info[k][rows] = first.info[k]
+        return {"final_obs": final_obs, "_final_obs": mask.copy(), "final_info": final_info,
+                "_final_info": mask.copy()}
 
     def render(self) -> tuple[NDArray[np.uint8], ...] | None:
         """One frame per sub-environment (rgb_array; each (320, 640, 3) uint8, drawn in turn with
