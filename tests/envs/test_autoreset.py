@@ -76,7 +76,7 @@ def test_native_vector_env_equals_sync_vector_env_in_every_autoreset_mode(mode):
         actions = rng.uniform(-1.2, 1.2, (N, 1)).astype(np.float32)
         a, b = native.step(actions), sync.step(actions)
         _assert_same(a, b, where=f"step {k}")
-        obs, reward, terminated, truncated, infos = a
+        obs, _, terminated, truncated, infos = a
         assert not terminated.any()
         ends += truncated
         partial_ends += int(0 < truncated.sum() < N)
@@ -115,7 +115,7 @@ def test_same_step_resets_in_the_truncating_step():
     env.reset(seed=0)
     zero = np.zeros((2, 1), dtype=np.float32)
     for k in range(1, 4):
-        obs, reward, _, truncated, infos = env.step(zero)
+        _, reward, _, truncated, infos = env.step(zero)
         assert truncated.tolist() == [k == 3] * 2 and (reward < 0.0).all()
     assert (infos["time"] == 0.0).all() and (infos["final_info"]["time"] == 3.0).all()
     assert infos["final_obs"].dtype == object and infos["final_obs"][0].shape == (6,)
@@ -145,6 +145,7 @@ def test_disabled_refuses_a_step_of_an_ended_sub_environment_until_it_is_reset()
 
 @pytest.mark.parametrize("bad", ["same_step", 3, None])
 def test_a_bad_autoreset_mode_is_refused_naming_it(bad):
-    with pytest.raises(ValueError, match=r"autoreset_mode must be one of AutoresetMode.NEXT_STEP \('NextStep'\)"):
+    with pytest.raises(ValueError, match=r"autoreset_mode must be one of AutoresetMode.NEXT_STEP "
+                                         r"\('NextStep'\), .*got"):
         CourseKeepingVectorEnv(num_envs=1, autoreset_mode=bad)
     assert check_autoreset_mode("Disabled") is AutoresetMode.DISABLED
