@@ -53,6 +53,7 @@ except ImportError as exc:  # pragma: no cover - the [rl] extra is missing
     raise ImportError('envs.sb3 needs stable-baselines3: pip install "lubberline[rl]"') from exc
 
 from .cosim import INFO_KEYS
+from .streams import SEED_LIMIT, check_seed
 from .vector import CourseKeepingVectorEnv
 
 __all__ = ["InfoRow", "SB3VecEnv", "StepInfos", "info_row", "infos_to_list", "make_sb3_vec_env", "sb3_policy"]
@@ -440,8 +441,13 @@ class SB3VecEnv(VecEnv):
 
 
 def make_sb3_vec_env(num_envs: int, env_id: str = "lubberline/CourseKeeping-v0",
-                     render_mode: str | None = None, **keywords: Any) -> SB3VecEnv:
+                     render_mode: str | None = None, seed: int | None = None, **keywords: Any) -> SB3VecEnv:
     """An :class:`SB3VecEnv` over ``gymnasium.make_vec(env_id, num_envs, "vector_entry_point", ...)``.
+
+    Seeded as SB3's ``make_vec_env(env_id, num_envs, seed=seed)`` seeds its DummyVecEnv: the first
+    ``reset()`` seeds sub-environment i with ``seed + i`` (SB3's ``VecEnv.seed``), and the action
+    space (that of sub-environment 0 in DummyVecEnv) is seeded with ``seed``; so the two give the
+    same transitions and the same ``action_space.sample()`` draws.
 
     Parameters
     ----------
@@ -451,6 +457,9 @@ def make_sb3_vec_env(num_envs: int, env_id: str = "lubberline/CourseKeeping-v0",
         Registered id (default the course-keeping env).
     render_mode : {None, "rgb_array", "human"}, optional
         The vector environment's render mode.
+    seed : int, optional
+        Seed of sub-environment 0 (a Python or numpy integer, 0 <= seed <= 2**128 - num_envs); None
+        (default) leaves the first reset unseeded (fresh entropy).
     **keywords
         The environment's configuration keywords (see envs.CourseKeepingEnv).
 
@@ -458,10 +467,24 @@ def make_sb3_vec_env(num_envs: int, env_id: str = "lubberline/CourseKeeping-v0",
     -------
     SB3VecEnv
         A Stable-Baselines3 ``VecEnv`` stepping all ships in one batched simulation.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A seed that is not an integer in that range (naming ``seed``), or bad keywords.
     """
     venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
                         render_mode=render_mode, **keywords)
-    return SB3VecEnv(venv)
+    vec = SB3VecEnv(venv)
+    if seed is not None:
+        first = check_seed("seed", seed)
+        if first > SEED_LIMIT - vec.num_envs:
+            vec.close()
+            raise ValueError(f"seed must be at most 2**128 - num_envs ({vec.num_envs}: sub-environment i "
+                             f"is seeded seed + i), got {seed}")
+        vec.seed(first)
+        vec.action_space.seed(first)
+    return vec
 
 
 def sb3_policy(model: Any, *, deterministic: bool = True,

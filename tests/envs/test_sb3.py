@@ -287,3 +287,42 @@ def test_no_warnings_from_a_plain_run():
         venv.reset()
         for _ in range(3):
             venv.step(np.full((2, 1), math.sin(1.0), dtype=np.float32))
+
+
+@pytest.mark.parametrize("seed", [11, np.int64(11)])
+def test_seed_keyword_equals_sb3_make_vec_env(seed):
+    # SB3's make_vec_env(seed=s): DummyVecEnv of gym.make envs in Monitors, sub-env i seeded s + i at the
+    # first reset and its action space with s + i; ours seeds the same streams and the action space s.
+    from stable_baselines3.common.env_util import make_vec_env
+
+    n, keywords = 3, {"episode_steps": 6, "randomise": True}
+    ours = make_sb3_vec_env(n, seed=seed, **keywords)
+    theirs = make_vec_env(ID, n_envs=n, seed=int(seed), env_kwargs=keywords)
+    np.testing.assert_array_equal(ours.reset(), theirs.reset())
+    _assert_infos_equal(ours.reset_infos, theirs.reset_infos)
+    dones = 0
+    for _ in range(20):
+        actions = np.stack([ours.action_space.sample() for _ in range(n)])
+        np.testing.assert_array_equal(actions, np.stack([theirs.action_space.sample() for _ in range(n)]))
+        o1, r1, d1, i1 = ours.step(actions)
+        o2, r2, d2, i2 = theirs.step(actions)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        # (SB3's Monitor adds "episode", with wall-clock time, at an episode's end: VecMonitor's business.)
+        _assert_infos_equal(list(i1), [{k: v for k, v in info.items() if k != "episode"} for info in i2])
+        dones += int(d1.sum())
+    assert dones == n * (20 // 6)
+    # Unseeded, the first reset draws fresh entropy: the seeded episodes are not repeated.
+    seeded = make_sb3_vec_env(n, seed=seed, **keywords).reset()
+    assert not np.array_equal(make_sb3_vec_env(n, **keywords).reset(), seeded)
+
+
+@pytest.mark.parametrize(("seed", "error", "message"), [
+    (-1, ValueError, "seed must be"),
+    (1.5, TypeError, "seed must be None or an integer, got float 1.5"),
+    (2**128 - 2, ValueError, r"seed must be at most 2\*\*128 - num_envs \(3"),
+])
+def test_seed_keyword_refuses_bad_seeds(seed, error, message):
+    with pytest.raises(error, match=message):
+        make_sb3_vec_env(3, seed=seed, episode_steps=3)
