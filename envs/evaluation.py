@@ -41,7 +41,17 @@ from .vector import CourseKeepingVectorEnv
 Policy = Callable[[NDArray[np.float32]], ArrayLike]
 """Observation batch (N, 6) float32 -> action batch (N, 1) (or (N,)), fractions of the rudder limit."""
 
-__all__ = ["Evaluation", "Policy", "evaluate", "mean_interval", "paired_difference"]
+__all__ = ["PANDAS_COLUMNS", "Evaluation", "Policy", "evaluate", "mean_interval", "paired_difference"]
+
+PANDAS_COLUMNS = ("seed", "return_rad2_s", "cost_rad2_s", "cost_error_rad2_s", "cost_rudder_rad2_s",
+                  "true_error_rms_rad", "true_error_max_rad", "steady_error_mean_rad", "steady_error_rms_rad",
+                  "steady_deviation_mean_rad")
+"""Columns of :meth:`Evaluation.to_pandas`, each named for its quantity and unit (rad2_s: rad^2 s)."""
+
+
+def _fits_int64(seeds: Sequence[int]) -> bool:
+    """True when every seed fits an int64 column (seeds go up to 2**128; larger ones stay Python ints)."""
+    return all(0 <= s < 2**63 for s in seeds)
 
 
 def mean_interval(values: ArrayLike, confidence: float = 0.95) -> tuple[float, float, float]:
@@ -145,6 +155,37 @@ class Evaluation:
         """Student-t confidence interval (low, high) on the mean J (needs at least 2 seeds)."""
         _, low, high = mean_interval(self.cost, confidence)
         return low, high
+
+    def to_pandas(self) -> Any:
+        """The per-seed results as a pandas DataFrame: one row per episode, units in the column names.
+
+        Columns (in :data:`PANDAS_COLUMNS`'s order): ``seed``, ``return_rad2_s``, ``cost_rad2_s``
+        (J), ``cost_error_rad2_s``, ``cost_rudder_rad2_s``, ``true_error_rms_rad``,
+        ``true_error_max_rad``, ``steady_error_mean_rad``, ``steady_error_rms_rad``,
+        ``steady_deviation_mean_rad``. The evaluation's constants are in ``DataFrame.attrs``:
+        ``duration_s``, ``steady_start_s`` and ``weight`` (lambda, dimensionless).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per seed, in the order of ``seeds``.
+
+        Raises
+        ------
+        ImportError
+            When pandas is not installed (it is optional: ``pip install pandas``).
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError("Evaluation.to_pandas needs pandas, an optional dependency: pip install pandas"
+                              ) from exc
+        values = (np.asarray(self.seeds, dtype=np.int64) if _fits_int64(self.seeds) else list(self.seeds),
+                  self.returns, self.cost, self.cost_error, self.cost_rudder, self.rms_error, self.max_error,
+                  self.steady_error, self.steady_rms, self.steady_deviation)
+        frame = pd.DataFrame(dict(zip(PANDAS_COLUMNS, values, strict=True)))
+        frame.attrs.update(duration_s=self.duration, steady_start_s=self.steady_start, weight=self.weight)
+        return frame
 
     def summary(self, name: str = "policy", confidence: float = 0.95) -> str:
         """One line for people: mean J with its interval, its parts, the true-error statistics (deg)."""

@@ -194,3 +194,35 @@ def test_bad_arguments_and_policies():
         mean_interval([1.0, np.inf])
     with pytest.raises(ValueError, match="at least 2 samples"):
         evaluate(_constant(0.0), [0], episode_steps=3).cost_interval()
+
+
+def test_to_pandas_gives_one_row_per_seed_with_units_in_the_column_names():
+    pd = pytest.importorskip("pandas")
+    seeds = [4, 2, 9]
+    ev = evaluate(_constant(0.2), seeds, episode_steps=20, steady_fraction=0.25)
+    frame = ev.to_pandas()
+    assert isinstance(frame, pd.DataFrame) and frame.shape == (3, len(envs.evaluation.PANDAS_COLUMNS))
+    assert tuple(frame.columns) == envs.evaluation.PANDAS_COLUMNS
+    assert frame["seed"].tolist() == seeds and frame["seed"].dtype == np.int64
+    columns = {"return_rad2_s": ev.returns, "cost_rad2_s": ev.cost, "cost_error_rad2_s": ev.cost_error,
+               "cost_rudder_rad2_s": ev.cost_rudder, "true_error_rms_rad": ev.rms_error,
+               "true_error_max_rad": ev.max_error, "steady_error_mean_rad": ev.steady_error,
+               "steady_error_rms_rad": ev.steady_rms, "steady_deviation_mean_rad": ev.steady_deviation}
+    for name, values in columns.items():
+        assert frame[name].dtype == np.float64
+        np.testing.assert_array_equal(frame[name].to_numpy(), values, err_msg=name)
+    np.testing.assert_allclose(frame["cost_rad2_s"], -frame["return_rad2_s"], rtol=1e-12)
+    assert frame.attrs == {"duration_s": 20.0, "steady_start_s": 15.0, "weight": ev.weight}
+    # Seeds beyond int64 (the streams take up to 2**128) stay exact, as Python ints.
+    big = dataclasses.replace(ev, seeds=(2**100, 1, 2)).to_pandas()
+    assert big["seed"].tolist() == [2**100, 1, 2]
+
+
+def test_to_pandas_without_pandas_says_how_to_get_it(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
+    ev = evaluate(_constant(0.0), [0], episode_steps=3)
+    with pytest.raises(ImportError, match=r"Evaluation.to_pandas needs pandas, an optional dependency: "
+                                          r"pip install pandas"):
+        ev.to_pandas()
