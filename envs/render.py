@@ -6,7 +6,9 @@ hull outline turned to the true heading psi, the ordered course as a dashed line
 ship, and the rudder at the stern turned by the rudder angle (positive to starboard turns the
 ship to starboard). The right panel is a compass card: the true heading (blue), the heading
 the compass shows after the declination is added (red: it differs from the true heading by
-the deviation, the heeling error and the sensor noise) and the ordered course (grey).
+the deviation, the heeling error and the sensor noise) and the ordered course (grey). Under
+both, two status lines give the numbers (time, headings, course, rudder; deviation, heeling
+error, roll), inside the frame whatever their values.
 
 ``human`` mode shows the same figure in a matplotlib window (pyplot, ``plt.pause``). When the
 active backend cannot open a window (a headless machine: Agg, or any non-interactive backend)
@@ -28,9 +30,22 @@ from numpy.typing import NDArray
 WIDTH_IN, HEIGHT_IN, DPI = 6.4, 3.2, 100
 """Frame size: 640 x 320 pixels."""
 
+STATUS_HEIGHT = 0.13
+"""Fraction of the frame's height under the panels, where the two status lines are written."""
+
 _HULL = np.array([[0.0, 1.0], [0.16, 0.55], [0.16, -0.85], [0.1, -1.0], [-0.1, -1.0], [-0.16, -0.85],
                   [-0.16, 0.55], [0.0, 1.0]])
 """Hull outline in ship axes (x starboard, y forward), in half-lengths."""
+
+
+def status_text(s: Mapping[str, float]) -> str:
+    """The two status lines: time, headings, course and rudder; deviation, heeling error and roll (deg)."""
+    d = math.degrees
+    return (f"t = {s['time']:.0f} s    true {d(s['true_heading']) % 360:05.1f}°    compass "
+            f"{d(s['compass_heading']) % 360:05.1f}°    course {d(s['ordered_course']) % 360:05.1f}°    "
+            f"rudder {d(s['rudder']):+5.1f}°\n"
+            f"deviation {d(s['deviation']):+4.1f}°    heeling error {d(s['heeling_error']):+4.1f}°    "
+            f"roll {d(s['roll']):+4.1f}°")
 
 
 def _rotate(points: NDArray[np.float64], heading: float) -> NDArray[np.float64]:
@@ -75,8 +90,10 @@ class Renderer:
 
     def _build(self) -> None:
         fig = self.figure
-        self.plan = fig.add_axes((0.02, 0.06, 0.46, 0.84))
-        self.card = fig.add_axes((0.52, 0.06, 0.46, 0.84))
+        # The panels leave the bottom STATUS_HEIGHT of the frame to the two status lines, and room above
+        # them for their titles.
+        self.plan = fig.add_axes((0.02, STATUS_HEIGHT, 0.46, 0.9 - STATUS_HEIGHT))
+        self.card = fig.add_axes((0.52, STATUS_HEIGHT, 0.46, 0.9 - STATUS_HEIGHT))
         for ax in (self.plan, self.card):
             ax.set_xlim(-1.25, 1.25)
             ax.set_ylim(-1.25, 1.25)
@@ -103,7 +120,8 @@ class Renderer:
         (self._compass_needle,) = self.card.plot([], [], "-", color="tab:red", lw=2, label="compass + decl.")
         (self._course_needle,) = self.card.plot([], [], ":", color="0.4", lw=1.5, label="ordered course")
         self.card.legend(loc="lower left", fontsize=6, frameon=False)
-        self._text = self.figure.text(0.5, 0.955, "", ha="center", va="center", fontsize=8)
+        self.status = self.figure.text(0.5, 0.5 * STATUS_HEIGHT, "", ha="center", va="center", fontsize=8,
+                                       linespacing=1.3)
 
     def draw(self, s: Mapping[str, float]) -> NDArray[np.uint8]:
         """Draw the ship's numbers (the environment's info: true_heading, ordered_course, rudder,
@@ -122,11 +140,7 @@ class Renderer:
                               (self._course_needle, course)):
             x, y = _bearing_xy(angle, 0.95)
             needle.set_data([0.0, x], [0.0, y])
-        self._text.set_text(
-            f"t = {s['time']:.0f} s   true {math.degrees(psi) % 360:5.1f}°   compass "
-            f"{math.degrees(s['compass_heading']) % 360:5.1f}°   course {math.degrees(course) % 360:5.1f}°   "
-            f"rudder {math.degrees(rudder):+5.1f}°   dev {math.degrees(s['deviation']):+4.1f}°   "
-            f"heel err {math.degrees(s['heeling_error']):+4.1f}°   roll {math.degrees(s['roll']):+4.1f}°")
+        self.status.set_text(status_text(s))
         canvas = self.figure.canvas
         canvas.draw()
         frame = np.asarray(canvas.buffer_rgba())[:, :, :3].copy()

@@ -280,3 +280,32 @@ def test_changing_returned_arrays_does_not_change_the_simulation():
     for a in actions:
         keep_and_scribble(env.step(a))
     assert _equal(ref, got)
+
+
+@pytest.mark.parametrize("numbers", [
+    {},  # a real state (below), and the widest texts the numbers can make:
+    {"time": 35999.0, "true_heading": -0.001, "compass_heading": 6.28, "ordered_course": -3.1,
+     "rudder": -0.6109, "deviation": -0.5, "heeling_error": -0.5, "roll": -1.5},
+])
+def test_rgb_array_frame_keeps_its_text_inside_and_off_the_panels(numbers):
+    from envs.render import Renderer
+
+    env = CourseKeepingEnv(render_mode="rgb_array")
+    _, info = env.reset(seed=3)
+    renderer = Renderer()
+    frame = renderer.draw({**info, **numbers})
+    assert frame.shape == (320, 640, 3)
+    figure = renderer.figure
+    drawn = figure.canvas.get_renderer()
+    status = renderer.status.get_window_extent(drawn)
+    assert renderer.status.get_text().count("\n") == 1
+    for text in (renderer.status, renderer.plan.title, renderer.card.title):
+        box = text.get_window_extent(drawn)
+        assert 2 <= box.x0 and box.x1 <= 638 and 2 <= box.y0 and box.y1 <= 318, (text.get_text(), box)
+    for ax in (renderer.plan, renderer.card):
+        panel = ax.get_window_extent(drawn)
+        assert status.y1 < panel.y0  # the status lines are under the panels
+        assert ax.title.get_window_extent(drawn).y0 >= panel.y1
+    # The frame's outermost rows and columns are the figure's white background: nothing reaches the edges.
+    for edge in (frame[0], frame[-1], frame[:, 0], frame[:, -1]):
+        assert (edge == 255).all()
