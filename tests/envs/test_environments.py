@@ -309,3 +309,22 @@ def test_rgb_array_frame_keeps_its_text_inside_and_off_the_panels(numbers):
     # The frame's outermost rows and columns are the figure's white background: nothing reaches the edges.
     for edge in (frame[0], frame[-1], frame[:, 0], frame[:, -1]):
         assert (edge == 255).all()
+
+
+def test_record_video_writes_the_episode(tmp_path):
+    # gymnasium's RecordVideo writes with moviepy (not in the rl extra: pip install "moviepy>=2.1").
+    pytest.importorskip("moviepy")
+    from moviepy import VideoFileClip
+
+    env = gym.wrappers.RecordVideo(gym.make(ENV_ID, render_mode="rgb_array", episode_steps=6),
+                                   video_folder=str(tmp_path / "videos"), episode_trigger=lambda episode: True,
+                                   disable_logger=True)
+    env.reset(seed=0)
+    truncated = False
+    while not truncated:
+        _, _, _, truncated, _ = env.step(np.full(1, 0.3, dtype=np.float32))
+    env.close()
+    (video,) = (tmp_path / "videos").glob("*.mp4")
+    with VideoFileClip(str(video)) as clip:
+        assert tuple(clip.size) == (640, 320) and clip.fps == env.metadata["render_fps"] == 1
+        assert round(clip.duration * clip.fps) == 7  # the reset's frame and the six steps'
