@@ -3,7 +3,7 @@
 Prints steps per second (sub-environment steps: num_envs x vector steps) of
 
 - the single environment through ``gymnasium.make("lubberline/CourseKeeping-v0")`` (with the
-  wrappers make adds: TimeLimit, OrderEnforcing, PassiveEnvChecker) beside
+  wrappers make adds: OrderEnforcing, PassiveEnvChecker; the env ends its own episodes) beside
   ``gymnasium.make("CartPole-v1")``;
 - the vector environment through ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``
   at 1, 64, 1024 and 4096 ships beside CartPole's ``CartPoleVectorEnv`` at the same sizes;

@@ -159,8 +159,8 @@ class Evaluation:
     def to_pandas(self) -> Any:
         """The per-seed results as a pandas DataFrame: one row per episode, units in the column names.
 
-        Columns (in :data:`PANDAS_COLUMNS`'s order): ``seed``, ``return_rad2_s``, ``cost_rad2_s``
-        (J), ``cost_error_rad2_s``, ``cost_rudder_rad2_s``, ``true_error_rms_rad``,
+        Columns (in the order of ``envs.evaluation.PANDAS_COLUMNS``): ``seed``, ``return_rad2_s``,
+        ``cost_rad2_s`` (J), ``cost_error_rad2_s``, ``cost_rudder_rad2_s``, ``true_error_rms_rad``,
         ``true_error_max_rad``, ``steady_error_mean_rad``, ``steady_error_rms_rad``,
         ``steady_deviation_mean_rad``. The evaluation's constants are in ``DataFrame.attrs``:
         ``duration_s``, ``steady_start_s`` and ``weight`` (lambda, dimensionless).

@@ -317,8 +317,8 @@ def test_record_video_writes_the_episode(tmp_path):
     from moviepy import VideoFileClip
 
     env = gym.wrappers.RecordVideo(gym.make(ENV_ID, render_mode="rgb_array", episode_steps=6),
-                                   video_folder=str(tmp_path / "videos"), episode_trigger=lambda episode: True,
-                                   disable_logger=True)
+                                   video_folder=str(tmp_path / "videos"),
+                                   episode_trigger=lambda episode: True, disable_logger=True)
     env.reset(seed=0)
     truncated = False
     while not truncated:
