@@ -280,3 +280,51 @@ def test_changing_returned_arrays_does_not_change_the_simulation():
     for a in actions:
         keep_and_scribble(env.step(a))
     assert _equal(ref, got)
+
+
+@pytest.mark.parametrize("numbers", [
+    {},  # a real state (below), and the widest texts the numbers can make:
+    {"time": 35999.0, "true_heading": -0.001, "compass_heading": 6.28, "ordered_course": -3.1,
+     "rudder": -0.6109, "deviation": -0.5, "heeling_error": -0.5, "roll": -1.5},
+])
+def test_rgb_array_frame_keeps_its_text_inside_and_off_the_panels(numbers):
+    from envs.render import Renderer
+
+    env = CourseKeepingEnv(render_mode="rgb_array")
+    _, info = env.reset(seed=3)
+    renderer = Renderer()
+    frame = renderer.draw({**info, **numbers})
+    assert frame.shape == (320, 640, 3)
+    figure = renderer.figure
+    drawn = figure.canvas.get_renderer()
+    status = renderer.status.get_window_extent(drawn)
+    assert renderer.status.get_text().count("\n") == 1
+    for text in (renderer.status, renderer.plan.title, renderer.card.title):
+        box = text.get_window_extent(drawn)
+        assert 2 <= box.x0 and box.x1 <= 638 and 2 <= box.y0 and box.y1 <= 318, (text.get_text(), box)
+    for ax in (renderer.plan, renderer.card):
+        panel = ax.get_window_extent(drawn)
+        assert status.y1 < panel.y0  # the status lines are under the panels
+        assert ax.title.get_window_extent(drawn).y0 >= panel.y1
+    # The frame's outermost rows and columns are the figure's white background: nothing reaches the edges.
+    for edge in (frame[0], frame[-1], frame[:, 0], frame[:, -1]):
+        assert (edge == 255).all()
+
+
+def test_record_video_writes_the_episode(tmp_path):
+    # gymnasium's RecordVideo writes with moviepy (not in the rl extra: pip install "moviepy>=2.1").
+    pytest.importorskip("moviepy")
+    from moviepy import VideoFileClip
+
+    env = gym.wrappers.RecordVideo(gym.make(ENV_ID, render_mode="rgb_array", episode_steps=6),
+                                   video_folder=str(tmp_path / "videos"),
+                                   episode_trigger=lambda episode: True, disable_logger=True)
+    env.reset(seed=0)
+    truncated = False
+    while not truncated:
+        _, _, _, truncated, _ = env.step(np.full(1, 0.3, dtype=np.float32))
+    env.close()
+    (video,) = (tmp_path / "videos").glob("*.mp4")
+    with VideoFileClip(str(video)) as clip:
+        assert tuple(clip.size) == (640, 320) and clip.fps == env.metadata["render_fps"] == 1
+        assert round(clip.duration * clip.fps) == 7  # the reset's frame and the six steps'
