@@ -8,11 +8,14 @@ palette so that the repository carries small PNGs:
 - ``deviation.png``: ``lubberline study --plot deviation.png`` (steady true course error and dynamic
   heading error per ordered course and heading mode; about a minute on two cores);
 - ``environment.png``: one episode of ``lubberline/CourseKeeping-v0`` steered by the tuned PD, the
-  baseline of the reinforcement-learning use: on course by its compass, off course by the deviation.
+  baseline of the reinforcement-learning use: on course by its compass, off course by the deviation;
+- ``trial_fit.png`` and ``step_response.png`` (docs/results/identification.md):
+  ``python examples/from_trial_to_autopilot.py`` (the identified model against the trial, and its
+  step response against the true ship's).
 
 Usage (from the repository root, with lubberline installed)::
 
-    python docs/make_images.py               # rewrites docs/images/{tuning,deviation,environment}.png
+    python docs/make_images.py               # rewrites the five PNGs in docs/images (a few minutes)
     python docs/make_images.py --out /tmp/x  # elsewhere
 """
 
@@ -25,6 +28,7 @@ import tempfile
 from pathlib import Path
 
 IMAGES = Path(__file__).resolve().parent / "images"
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "from_trial_to_autopilot.py"
 WIDTH = 900  # pixels: the README's column
 COMMANDS = {
     "tuning.png": ["lubberline", "tune", "mariner", "--plot"],
@@ -49,6 +53,13 @@ def command_figure(name: str, out: Path, workdir: Path) -> Path:
     raw = workdir / name
     subprocess.run([*COMMANDS[name], str(raw)], check=True, stdout=subprocess.DEVNULL)
     return shrink(raw, out / name)
+
+
+def trial_figures(out: Path, workdir: Path) -> list[Path]:
+    """The identification example's two figures, shrunk."""
+    subprocess.run([sys.executable, str(EXAMPLE), "--out", str(workdir)], check=True,
+                   stdout=subprocess.DEVNULL)
+    return [shrink(workdir / name, out / name) for name in ("trial_fit.png", "step_response.png")]
 
 
 def environment_figure(out: Path, workdir: Path, seed: int = 3) -> Path:
@@ -99,13 +110,15 @@ def environment_figure(out: Path, workdir: Path, seed: int = 3) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=IMAGES, help="directory for the PNGs (default docs/images)")
+    parser.add_argument("--out", type=Path, default=IMAGES,
+                        help="directory for the PNGs (default docs/images)")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         written = [command_figure(name, args.out, work) for name in COMMANDS]
         written.append(environment_figure(args.out, work))
+        written += trial_figures(args.out, work)
     for path in written:
         print(f"{path}: {path.stat().st_size / 1024:.0f} KiB")
     return 0
