@@ -18,53 +18,27 @@ policies are evaluated on the same test seeds with :func:`envs.evaluation.evalua
   must beat.
 
 Each gets mean J with a 95 % Student-t interval and the RMS rudder rate; PPO's paired differences
-to both PDs have their intervals too. The last printed line is the training's row of the README's
-table (also ``results.json["readme_row"]``). One command per training seed measures it all::
+to both PDs have their intervals too. The last printed line is the training's row of the results
+table in docs/results/reinforcement-learning.md (also ``results.json["readme_row"]``). One command
+per training seed measures it all::
 
     python examples/train_ppo.py --env-id lubberline/CourseKeepingRough-v0 --seed 0 --out ppo_rough0
 
 Usage (2 CPU cores)::
 
-    python examples/train_ppo.py                     # the default budget: 500k steps, 1.5 to 2.5 min
+    python examples/train_ppo.py                     # the default budget: 500k steps, a few minutes
     python examples/train_ppo.py --timesteps 20000 --eval-seeds 8 --out /tmp/ppo     # a quick look
     python examples/train_ppo.py --card 1,8,-6,3,1,1 --randomise-deviation 6  # other deviation cards;
         # examples/fixed_magnetism_experiment.py is the experiment built on these options
 
 Budget. ``--timesteps`` 500 000 environment steps (16 ships x 52 episodes of 600 s at dt = 1 s),
 PPO rollouts of 16 x 256 steps, 10 epochs of minibatches of 256, an MLP of 64 x 64, torch on one
-thread: 84 to 86 s of training measured on the 2-core machine (two trainings side by side),
-up to 9 minutes when the cores were shared with other heavy work. A training is deterministic
+thread: a few minutes of training on 2 cores, longer when they are shared with other heavy work
+(``train_seconds`` in ``results.json``). A training is deterministic
 for a given ``--seed`` and simulation code; results differ between seeds (and after last-bit
 changes of the simulation, by as much).
 
-Measured (64 test seeds, 95 % Student-t intervals, paired differences; 2026-12-17, on the seaway
-physics of plant.seaway, the environments' counter-based random streams and the sampling bins' ratio
-limit; training 237 to 273 s a run on the machine shared with other work). The plain PD is Kp 3.58,
-Td 11.8 s; the observer-PD Kp 3.35, Td 12.3 s (default env) and Kp 3.30, Td 11.8 s (rough sea):
-
-    default env (PPO J; vs: PPO minus the plain PD and the observer-PD, paired):
-      plain PD J = 7.60 [6.28, 8.91], observer-PD 7.16 [5.93, 8.39]
-      seed 0: PPO J = 8.09 [6.62, 9.56]; vs PD +0.49 [+0.04, +0.95]; vs observer-PD +0.93 [+0.50, +1.36]
-      seed 1: PPO J = 8.09 [6.58, 9.60]; vs PD +0.49 [+0.08, +0.90]; vs observer-PD +0.93 [+0.51, +1.35]
-      seed 2: PPO J = 7.27 [5.86, 8.68]; vs PD -0.33 [-0.70, +0.05]; vs observer-PD +0.11 [-0.22, +0.44]
-    rough sea (--env-id lubberline/CourseKeepingRough-v0):
-      plain PD J = 8.08 [6.75, 9.41], observer-PD 7.16 [5.92, 8.40]
-      seed 0: PPO J = 8.41 [6.90, 9.92]; vs PD +0.33 [-0.33, +0.99]; vs observer-PD +1.25 [+0.67, +1.83]
-      seed 1: PPO J = 8.33 [6.70, 9.95]; vs PD +0.25 [-0.32, +0.81]; vs observer-PD +1.17 [+0.63, +1.70]
-      seed 2: PPO J = 7.42 [5.96, 8.88]; vs PD -0.66 [-1.10, -0.22]; vs observer-PD +0.26 [-0.13, +0.65]
-
-So no training beats the observer-PD (two are level with it, four lose), and one beats the plain PD.
-Every agent learns part of the deviation card (the default env's, A 0.5, B 3, C -2, D 1.5, E 0.5
-deg, is the same in every episode): its steady true error is 0.5 to 2.2 deg against the PDs' 2.6 deg
-(slope on the deviation -0.03 to 0.44, the PD's 1.0), with a fifth to a half of the PD's rudder
-effort (int lambda delta^2 0.21 to 0.57 against 0.99 and 1.23 rad^2 s), but it is slower through the
-course change (int e^2 6.9 to 8.0 against 6.4 to 6.9 rad^2 s). In the rough sea PPO moves the rudder
-as fast as the plain PD (RMS rudder rate 1.9 to 2.1 against 2.1 deg/s; the observer-PD 0.93). Before
-the sampling bins' ratio limit (lubberline d053731) the same seeds gave 9.80, 7.20 and 7.26 against
-the plain PD's 7.51 (default) and 8.82, 8.57 and 6.74 against 8.05 (rough); before the counter-based
-streams 5.74, 5.63 and 8.89 against 6.80; on the earlier physics (held mid-step wave forcing, linear
-roll damping) 7.72, 5.96 and 6.10 against 7.27: the spread between trainings is the size of the
-differences measured.
+What the trainings measured, seed by seed, against both PDs: docs/results/reinforcement-learning.md.
 examples/fixed_magnetism_experiment.py makes the point with a larger deviation.
 
 Outputs in ``--out``: ``ppo_course_keeping.zip`` (the SB3 model), ``vecnormalize.pkl`` (its
@@ -351,7 +325,7 @@ def run(timesteps: int = DEFAULT_TIMESTEPS, n_envs: int = 16, seed: int = 0, eva
     threads : int
         torch threads.
     verbose : bool
-        Print the results and the README row.
+        Print the results and the results table's row.
     baselines : dict of name -> policy, optional
         More policies to evaluate on the test seeds beside PPO and the PDs.
     env_id : str
@@ -438,7 +412,7 @@ def run(timesteps: int = DEFAULT_TIMESTEPS, n_envs: int = 16, seed: int = 0, eva
         slopes = ", ".join(f"{name} {deviation_slope(ev):.3f}" for name, ev in others.items())
         print(f"slope of the steady true error on the deviation: PPO {deviation_slope(agent):.3f}, PD "
               f"{deviation_slope(baseline):.3f}" + (f", {slopes}" if slopes else ""))
-        print("README row (env | PPO seed | PPO J | PPO - PD | PPO - observer-PD | RMS rudder rate PPO / PD "
+        print("results row (env | PPO seed | PPO J | PPO - PD | PPO - observer-PD | RMS rudder rate PPO / PD "
               "/ observer-PD | steady |e| PPO / PD):")
         print(results["readme_row"])
     return results
@@ -449,7 +423,7 @@ def _interval(r: dict[str, float], mean: str = "mean", low: str = "low", high: s
 
 
 def readme_row(results: dict[str, Any]) -> str:
-    """The README table's row for one training: J with intervals, paired differences, rudder rates (deg/s)."""
+    """The results table's row of one training: J with intervals, paired differences, rudder rates (deg/s)."""
     ppo, pd = results["ppo"], results["pd"]
     obs = results.get("observer_pd")
     j = f"{ppo['mean_J']:.2f} [{ppo['J_low']:.2f}, {ppo['J_high']:.2f}]"
