@@ -27,50 +27,7 @@ Run (2 cores; about 3 to 5 minutes for both conditions at the default 500k steps
 
     python examples/fixed_magnetism_experiment.py [--timesteps 500000] [--seed 0] [--only fixed]
 
-Results (measured 2026-12-17 on lubberline c63e405: the exact wave forcing and nonlinear roll, the
-counter-based random streams, the sampling bins' ratio limit; PPO seeds 0, 1, 2 of 500k steps each;
-64 test seeds; J in rad^2 s with 95 % Student-t intervals; steady = the last 300 s; "slope" = steady
-true error on deviation over the test seeds; the observer-PD is the PD behind
-``autopilot.HeadingObserver``, tuned for the sea)
-
-fixed card (mean |deviation| in the steady window 6.7 deg):
-
-    policy               J                      PPO - PD (paired)          steady |e|   slope
-    PD (trusts compass)  16.08 [13.76, 18.41]                              6.68 deg    1.00
-    observer-PD          15.24 [13.13, 17.34]                              6.69 deg    1.00
-    PD with the card      6.25 [ 4.99,  7.51]                              0.05 deg   -0.00
-    PPO seed 0           13.42 [10.84, 16.00]   -2.67 [ -5.15, -0.18]       3.15 deg    0.19
-    PPO seed 1           11.93 [ 9.03, 14.84]   -4.15 [ -6.08, -2.22]       2.37 deg    0.31
-    PPO seed 2            7.47 [ 6.10,  8.84]   -8.61 [-10.31, -6.91]       1.62 deg    0.26
-
-randomised card, each coefficient +-6 deg per episode (mean |deviation| 7.5 deg):
-
-    PD (trusts compass)  22.10 [16.30, 27.90]                              7.45 deg    1.00
-    observer-PD          20.92 [15.73, 26.10]                              7.46 deg    1.00
-    PD with nominal card 12.86 [10.43, 15.29]                              4.88 deg    0.40
-    PPO seed 0           16.02 [12.77, 19.28]   -6.07 [-10.41, -1.73]      5.49 deg    0.47
-    PPO seed 1           15.66 [12.15, 19.17]   -6.44 [-10.17, -2.71]      5.48 deg    0.54
-    PPO seed 2           16.53 [13.13, 19.92]   -5.57 [ -9.30, -1.84]      5.47 deg    0.59
-
-Outcome: yes. With the magnetism fixed, PPO learns to steer the TRUE course better than the PD
-that trusts the compass, in every seed: it removes 53 to 76 % of the steady error that the
-deviation leaves the PD (1.6 to 3.2 deg against 6.7 deg), its J is 2.7 to 8.6 rad^2 s lower
-(paired intervals clear of 0; against the observer-PD 1.8 to 7.8 lower, seed 0's interval reaching
-0), and the best seed comes within 1.2 rad^2 s of the PD behind a perfectly calibrated compass
-(6.25). The observer-PD removes the wave-frequency rudder (0.82 against 1.99 deg/s RMS rudder rate),
-not the deviation: its steady error is the PD's. The control shows where the gain comes from: when
-the coefficients move every episode, the heading tells only the nominal card's part of the
-deviation; PPO learns some of that fixed part (J 15.7 to 16.5 against 22.1 for the PD and 12.9 for
-the PD given the nominal card) but its steady error stays at 5.5 deg and follows each episode's
-deviation (slope 0.47 to 0.59, against 0.19 to 0.31 with the card fixed).
-
-Reproducibility: a training is deterministic for a given seed and simulation code, but the
-learning amplifies last-bit changes of the simulation. Earlier physics (the wave forcing held at
-mid-step and aliased at dt = 1 s, linear roll damping, the per-ship numpy Generators; lubberline
-6ff8a80) gave the PD 15.03 and 20.06, PPO 7.02, 6.21, 10.39 (fixed) and 15.89, 12.20, 16.32
-(randomised), the calibrated PD 6.16: the same picture, a seed-to-seed spread of the same size.
-Not shown here: whether longer training closes the remaining gap to the calibrated PD, and the
-heeling error's share in heavier seas (J 1 in both cards; the default moderate sea).
+What it measured, per PPO seed, beside the three PDs: docs/results/reinforcement-learning.md.
 """
 
 from __future__ import annotations
