@@ -132,12 +132,25 @@ RACE_CHILD = r"""
 import json
 import numpy as np
 import compass
+from compass.readings import compass_readings
+from compass.sensors import magnetometer_apply
 field = compass.EarthField.dipole(55.0, 17e-6, declination=-0.2)
 mag = compass.ShipMagnetism.from_parameters(a=0.03, e=-0.03, c=0.04, R=4e-6)
+sensor = compass.Magnetometer(noise=1e-7, bias=(2e-7, 0.0, 0.0), limit=60e-6, resolution=2e-9)
+quiet = compass.Magnetometer(bias=(2e-7, 0.0, 0.0), limit=60e-6, resolution=2e-9)
+incl = compass.Inclinometer(roll_noise=0.004, roll_bias=0.01)
 psi = np.linspace(-3.0, 3.0, 7)
-out = [compass.compass_heading(field, mag, compass.Magnetometer.perfect(), mode, psi, 0.1, -0.05,
-                               calibration=mag if mode == "calibrated" else None).tolist()
-       for mode in compass.MODES]
+z = np.linspace(-1.0, 1.0, 35).reshape(5, 7)
+out = [compass.wrap_angle(psi * 3.0).tolist(),
+       compass.ned_to_body(np.array(field.ned), psi, 0.1, -0.05).tolist(),
+       compass.body_to_level(np.ones(3), psi, 0.02).tolist(),
+       compass.level_to_body(np.ones(3), psi, 0.02).tolist(),
+       [v.tolist() for v in magnetometer_apply(sensor, psi * 1e-5, psi * 2e-5, psi * 3e-5, z[:3])]]
+for mode in compass.MODES:
+    cal = mag if mode == "calibrated" else None
+    out.append(compass.compass_heading(field, mag, quiet, mode, psi, 0.1, -0.05, calibration=cal).tolist())
+    out.append([np.asarray(v).tolist() for v in
+                compass_readings(field, mag, sensor, incl, mode, psi, 0.1, -0.05, z, cal)])
 print(json.dumps(out))
 """
 
