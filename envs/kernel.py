@@ -45,7 +45,7 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from numba.core import types as numba_types
+from numba import types as numba_types
 from numba.experimental import structref
 from numpy.typing import NDArray
 
@@ -76,8 +76,8 @@ _advance = inlined(advance, _inline)
 _reading_normals = streams.reading_normals
 _ONE = np.uint64(1)
 
-
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
+
 
 class Sensing(NamedTuple):
     """The compass chain's and the cost's parameters (SI units; the observation bounds as float64).
@@ -164,26 +164,8 @@ INFO_FIELDS = ("time", "true_heading", "ordered_course", "true_error", "compass_
                "deviation", "heeling_error", "roll", "pitch", "rudder", "cost_error", "cost_rudder", "reward")
 
 
-class Info(NamedTuple):
-    """The info rows of a step or reset ((n,) arrays; envs.cosim.INFO_KEYS, then the reward)."""
-
-    time: np.ndarray
-    true_heading: np.ndarray
-    ordered_course: np.ndarray
-    true_error: np.ndarray
-    compass_heading: np.ndarray
-    compass_error: np.ndarray
-    deviation: np.ndarray
-    heeling_error: np.ndarray
-    roll: np.ndarray
-    pitch: np.ndarray
-    rudder: np.ndarray
-    cost_error: np.ndarray
-    cost_rudder: np.ndarray
-    reward: np.ndarray
-
-
-assert Info._fields == INFO_FIELDS
+Info = NamedTuple("Info", [(name, np.ndarray) for name in INFO_FIELDS])
+Info.__doc__ = """The info rows of a step or reset ((n,) arrays; envs.cosim.INFO_KEYS, then the reward)."""
 
 
 @structref.register
@@ -201,7 +183,7 @@ class Work(structref.StructRefProxy):
     A numba structure (numba.experimental.structref) that the compiled drivers take as ONE argument:
     numba types and unboxes each argument of a compiled call at every call (about half a microsecond
     an array, a NamedTuple field by field), which made four fifths of a call of the step for one ship
-    when its thirty arrays and parameter tuples were passed one by one (module docstring). Its fields
+    when its thirty arrays and parameter tuples were passed one by one. Its fields
     (:data:`WORK_FIELDS`) are the NamedTuples of this module and plain arrays; the arrays are views of
     the co-simulation's own (no copies), so the co-simulation writes into them (a reset) and the
     step's results are there. Build it with :func:`new_work`.
