@@ -4,6 +4,8 @@ compass imports nothing else of lubberline: a compass knows nothing of hulls; pl
 meet only in envs.
 """
 
+from importlib import metadata as _metadata
+
 from .deviation import DeviationAnalysis, analyse_deviation, coefficient_names, exact_deviation
 from .field import EarthField, MagneticPoleWarning, body_field_xyz, decimal_year
 from .frames import (
@@ -100,3 +102,8 @@ __all__ += [
     "parameter_vector",
     "single_heading_bc",
 ]
+
+try:  # the installed distribution's version (importlib.metadata reads it; nothing heavy is imported)
+    __version__: str = _metadata.version("lubberline")
+except _metadata.PackageNotFoundError:  # a source tree on sys.path that was never installed
+    __version__ = "0+unknown"

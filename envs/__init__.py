@@ -13,6 +13,8 @@ other keyword as the default and given the same way. envs imports plant and comp
 controller: a policy (the PD autopilot, an agent) is outside.
 """
 
+from importlib import metadata as _metadata
+
 import gymnasium
 
 from .config import (
@@ -82,13 +84,43 @@ _SB3_NAMES = ("SB3VecEnv", "make_sb3_vec_env", "sb3_policy")
 
 
 def __getattr__(name: str) -> object:
-    """envs.SB3VecEnv, envs.make_sb3_vec_env, envs.sb3_policy: import envs.sb3 (needs stable-baselines3)."""
-    if name in _SB3_NAMES:
-        from . import sb3
+    """envs.SB3VecEnv, envs.make_sb3_vec_env, envs.sb3_policy: import envs.sb3 (needs stable-baselines3).
 
+    Without stable-baselines3 the name is still there (``hasattr`` is True and raises nothing), as a
+    stand-in that raises the ImportError, with the extra to install, when it is called.
+    """
+    if name in _SB3_NAMES:
+        try:
+            from . import sb3
+        except ImportError as exc:
+            return _needs_sb3(name, exc)
         return getattr(sb3, name)
     raise AttributeError(f"module 'envs' has no attribute {name!r}")
 
 
+def _needs_sb3(name: str, error: ImportError) -> object:
+    """A stand-in for ``envs.<name>`` that raises ``error`` (stable-baselines3 is missing) when called.
+
+    SB3VecEnv's is a class that cannot be instantiated, so that ``isinstance(x, envs.SB3VecEnv)`` is
+    False instead of an error.
+    """
+    message = f"envs.{name} needs stable-baselines3, which is not installed: {error}"
+
+    def missing(*args: object, **kwargs: object) -> object:
+        raise ImportError(message) from error
+
+    if name == "SB3VecEnv":
+        return type(name, (), {"__new__": lambda cls, *a, **k: missing(), "__doc__": message,
+                               "__module__": __name__})
+    missing.__name__ = missing.__qualname__ = name
+    missing.__doc__ = message
+    return missing
+
+
 __all__ += ["Evaluation", "SB3VecEnv", "evaluate", "make_sb3_vec_env", "mean_interval", "paired_difference",
             "sb3_policy"]
+
+try:  # the installed distribution's version (importlib.metadata reads it; nothing heavy is imported)
+    __version__: str = _metadata.version("lubberline")
+except _metadata.PackageNotFoundError:  # a source tree on sys.path that was never installed
+    __version__ = "0+unknown"

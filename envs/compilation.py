@@ -1,32 +1,37 @@
-"""Where numba keeps the environments' compiled step: the cache decision, made before compiling.
+"""Where numba keeps the environments' compiled step: the cache directory, chosen before compiling.
 
 envs/kernel.py compiles its functions (and compass/'s rotation and Poisson formulas) with numba and
 asks numba to cache the machine code (``cache=True``), so that a later process loads it in a
-fraction of a second instead of compiling for some 15 s. numba looks for a writable place with its
-own locators, in order: ``NUMBA_CACHE_DIR`` (``numba.config.CACHE_DIR``) if set, the ``__pycache__``
-beside the source file, the user's cache directory (``~/.cache/numba``, or ``$XDG_CACHE_HOME``), and
-raises ``RuntimeError: cannot cache function ...: no locator available`` at decoration (so at
-``import envs``) when none is writable: a package installed read-only in a container or a CI
-sandbox whose home directory is read-only.
+fraction of a second instead of compiling for some 15 s. Left to itself numba looks for a writable
+place with its cache locators, in the order its documentation gives: ``NUMBA_CACHE_DIR`` if set,
+the ``__pycache__`` beside the source file, the user's cache directory (``~/.cache/numba``, or
+``$XDG_CACHE_HOME``); it raises ``RuntimeError: cannot cache function ...: no locator available`` at
+decoration (so at ``import envs``) when none is writable: a package installed read-only in a
+container or a CI sandbox whose home directory is read-only.
 
-:func:`njit` is the decorator factory the kernel uses. Before each function is decorated it asks
-numba's own locators (by building the function's cache object, which runs their search without
-compiling anything) whether the function can be cached where numba would put it; if so, the
-function is decorated with ``cache=True`` and numba does everything as usual. If not, the function
-is cached in a directory of this user's under the system's temporary directory
-(``tempfile.gettempdir()``, so ``TMPDIR`` chooses it; it is kept between processes, so the next
-process loads instead of compiling); if that cannot be written either, the function is compiled
-without a cache (each process compiles again). Either fallback emits ONE
-:class:`CompilationCacheWarning` per process, naming the place chosen and the environment
-variable that would give a lasting cache (``NUMBA_CACHE_DIR``). :func:`cache_status` says what was
-decided for each source file.
+What a cached function depends on. numba checks a cached function against its own source file
+only (numba's documentation, "Cache invalidation": a change in another file that the function
+calls is not seen), but the kernel inlines functions of plant/, compass/ and other envs/ modules
+(the wave gains, the rotations, the random streams): after an edit of one of those (a developer's
+editable install) numba would load the old machine code without a word. So the functions decorated
+here are cached in a directory named for numba's version and a hash of every Python file of the
+packages plant, compass and envs (:func:`source_hash`): after a change anywhere in them the
+directory is a new one, and the step is compiled again.
 
-What a cached function depends on. numba checks a cached function against a hash of its own source
-file only, but the kernel inlines functions of plant/, compass/ and other envs/ modules (the wave
-gains, the rotations, the random streams): after an edit of one of those (a developer's editable
-install) numba would load the old machine code without a word. So every function decorated here is
-cached under the hash of its own file AND of every Python file of the packages plant, compass and
-envs (:func:`source_hash`): a change anywhere in them compiles again.
+:func:`njit` is the decorator factory the kernel uses. The first time it decorates a function it
+chooses that directory, once per process, in numba's order: under ``NUMBA_CACHE_DIR`` if set, in the
+``__pycache__`` of this package, in the user's cache directory; the first that can be written (made,
+and a file written in it, as numba's locators check) is used. If none can, the functions are cached
+in a directory of this user's under the system's temporary directory (``tempfile.gettempdir()``, so
+``TMPDIR`` chooses it; it is kept between processes, so the next process loads instead of
+compiling); if that cannot be written either, they are compiled without a cache (each process
+compiles again). Either fallback emits ONE :class:`CompilationCacheWarning` per process, naming the
+place chosen and the environment variable that would give a lasting cache (``NUMBA_CACHE_DIR``).
+Each function is decorated with numba's public ``numba.njit(cache=True)`` while ``numba.config.CACHE_DIR``
+(the setting ``NUMBA_CACHE_DIR`` gives, which numba's first locator reads when the function is
+decorated) names the chosen directory, and the setting is restored at once, so that other
+libraries' numba functions keep numba's own choice. :func:`cache_status` says what was decided for
+each source file.
 
 The fallback directory is used only if it is this user's and writable by nobody else (a directory
 that someone else could write could hold machine code that this process would load); otherwise a
@@ -40,6 +45,7 @@ import hashlib
 import inspect
 import os
 import stat
+import sys
 import tempfile
 import types
 import warnings
@@ -47,7 +53,6 @@ from collections.abc import Callable
 from typing import Any
 
 import numba
-from numba.core.caching import FunctionCache
 
 __all__ = ["CompilationCacheWarning", "cache_status", "njit"]
 
@@ -56,11 +61,9 @@ class CompilationCacheWarning(UserWarning):
     """numba's cache could not be written where numba keeps it: a fallback (or no cache) is used."""
 
 
-# source file -> "numba" (numba's own locators), a fallback directory, or "none" (no cache).
+# source file -> the cache directory its functions were decorated with, or "none" (no cache).
 _decisions: dict[str, str] = {}
-_fallback_dir: str | None = None
-_fallback_tried = False
-_warned = False
+_chosen: str | None = None  # the cache directory of this process, or "none"; None: not chosen yet
 
 
 def _private_dir(path: str) -> bool:
@@ -94,38 +97,63 @@ def _make_fallback_dir() -> str | None:
         return None
 
 
-def _numba_can_cache(func: Callable[..., Any]) -> bool:
-    """Whether numba's own locators find a writable cache place for ``func`` (nothing is compiled)."""
+def _writable(path: str) -> bool:
+    """Whether ``path`` can be made and written in: numba's own check of a cache directory."""
     try:
-        FunctionCache(func)
-    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
+        os.makedirs(path, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError:
         return False
     return True
 
 
-def _decide(func: Callable[..., Any]) -> str:
-    """The cache decision for the source file of ``func`` (made once per file, warned once per process)."""
-    global _fallback_dir, _fallback_tried, _warned
-    source = inspect.getfile(func)
-    if source in _decisions:
-        return _decisions[source]
-    if _numba_can_cache(func):
-        decision = "numba"
-    else:
-        if not _fallback_tried:
-            _fallback_tried = True
-            _fallback_dir = _make_fallback_dir()
-        decision = "none" if _fallback_dir is None else _fallback_dir
-        if not _warned:
-            _warned = True
-            where = ("no cache: every process compiles the environments' step again (about 15 s)"
-                     if decision == "none" else f"a cache in the temporary directory {decision}")
-            warnings.warn(
-                f"numba cannot cache the compiled environments beside {os.path.dirname(source)} nor in the "
-                f"user's cache directory (both read-only); using {where}. Set NUMBA_CACHE_DIR to a writable "
-                "directory for a lasting cache.", CompilationCacheWarning, stacklevel=4)
-    _decisions[source] = decision
-    return decision
+def _user_cache_dir() -> str:
+    """The user's cache directory, where numba's user-wide locator puts its ``numba`` folder."""
+    if sys.platform == "win32":
+        return os.environ.get("LOCALAPPDATA") or os.path.expanduser("~")
+    if sys.platform == "darwin":
+        return os.path.expanduser("~/Library/Caches")
+    return os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache")
+
+
+def _cache_key() -> str:
+    """The name of the cache directory: numba's version and :func:`source_hash` (16 hex digits).
+
+    Returns
+    -------
+    str
+        ``numba-<version>-<hash>``; it changes with numba and with any Python file of plant, compass
+        and envs.
+    """
+    return f"numba-{numba.__version__}-{source_hash().hex()[:16]}"
+
+
+def _choose(source: str) -> str:
+    """The cache directory of this process (chosen once, warned once), or "none"."""
+    global _chosen
+    if _chosen is not None:
+        return _chosen
+    key = _cache_key()
+    candidates = []
+    if numba.config.CACHE_DIR:  # NUMBA_CACHE_DIR, the user's choice
+        candidates.append(os.path.join(numba.config.CACHE_DIR, "lubberline", key))
+    candidates += [os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__", key),
+                   os.path.join(_user_cache_dir(), "numba", "lubberline", key)]
+    for path in candidates:
+        if _writable(path):
+            _chosen = path
+            return path
+    fallback = _make_fallback_dir()
+    _chosen = "none" if fallback is None or not _writable(os.path.join(fallback, key)) else \
+        os.path.join(fallback, key)
+    where = ("no cache: every process compiles the environments' step again (about 15 s)"
+             if _chosen == "none" else f"a cache in the temporary directory {_chosen}")
+    warnings.warn(
+        f"numba cannot cache the compiled environments beside {os.path.dirname(os.path.abspath(__file__))} "
+        f"(for {os.path.basename(source)}) nor in the "
+        f"user's cache directory (both read-only); using {where}. Set NUMBA_CACHE_DIR to a writable "
+        "directory for a lasting cache.", CompilationCacheWarning, stacklevel=4)
+    return _chosen
 
 
 def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
@@ -135,7 +163,7 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
     ----------
     **options
         numba.njit's options (``nogil``, ``error_model``, ``inline``, ``parallel``, ...); not
-        ``cache``, which this factory decides per function.
+        ``cache``, which this factory decides.
 
     Returns
     -------
@@ -151,18 +179,17 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
         raise TypeError(f"njit decides cache itself; do not pass cache={options['cache']!r}")
 
     def decorate(func: Callable[..., Any]) -> Any:
-        decision = _decide(func)
-        if decision == "numba":
-            return _stamp_with_sources(numba.njit(cache=True, **options)(func))
-        if decision == "none":
+        source = inspect.getfile(func)
+        directory = _choose(source)
+        _decisions.setdefault(source, directory)
+        if directory == "none":
             return numba.njit(cache=False, **options)(func)
-        # numba's first locator is NUMBA_CACHE_DIR's; pointed at the fallback only while this
-        # function's cache is set up (the locator keeps its path), so other libraries' numba
-        # functions keep numba's own choice.
+        # numba's first locator reads CACHE_DIR when the function is decorated (its path is kept):
+        # pointed at the chosen directory only meanwhile, so other numba functions keep numba's choice.
         saved = numba.config.CACHE_DIR
-        numba.config.CACHE_DIR = decision
+        numba.config.CACHE_DIR = directory
         try:
-            return _stamp_with_sources(numba.njit(cache=True, **options)(func))
+            return numba.njit(cache=True, **options)(func)
         finally:
             numba.config.CACHE_DIR = saved
 
@@ -209,13 +236,6 @@ def tree_hash(root: str) -> bytes:
                     with open(path, "rb") as f:
                         digest.update(hashlib.sha256(f.read()).digest())
     return digest.digest()
-
-
-def _stamp_with_sources(dispatcher: Any) -> Any:
-    """Make ``dispatcher``'s cache index check :func:`source_hash` besides its own file's hash."""
-    cache_file = dispatcher._cache._cache_file  # numba's IndexDataCacheFile (numba >= 0.59)
-    cache_file._source_stamp = (cache_file._source_stamp, source_hash())
-    return dispatcher
 
 
 def with_globals(func: Callable[..., Any], **names: Any) -> Callable[..., Any]:
@@ -274,7 +294,8 @@ def cache_status() -> dict[str, str]:
     Returns
     -------
     dict
-        Source file path -> ``"numba"`` (numba's own cache place), the fallback directory's path,
-        or ``"none"`` (compiled without a cache).
+        Source file path -> the cache directory its functions were compiled for (under
+        ``NUMBA_CACHE_DIR``, this package's ``__pycache__``, the user's cache directory or the
+        temporary fallback), or ``"none"`` (compiled without a cache).
     """
     return dict(_decisions)

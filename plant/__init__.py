@@ -4,6 +4,8 @@ plant imports nothing else of lubberline: a ship model knows nothing of magnetis
 compass meet only in envs.
 """
 
+from importlib import metadata as _metadata
+
 from . import presets, seaway
 from .dynamics import Forcing, ShipBatch, ShipState, accelerations, continuous_model, initial_state, step
 from .gear import DEFAULT_RATE_LIMIT, DEFAULT_RUDDER_LIMIT, SteeringGear
@@ -92,3 +94,8 @@ __all__ += [
     "nondimensional",
     "sampled_zigzag",
 ]
+
+try:  # the installed distribution's version (importlib.metadata reads it; nothing heavy is imported)
+    __version__: str = _metadata.version("lubberline")
+except _metadata.PackageNotFoundError:  # a source tree on sys.path that was never installed
+    __version__ = "0+unknown"

@@ -21,6 +21,7 @@ Without ``fcntl`` (not a POSIX system) nothing of this happens and each process 
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -70,6 +71,15 @@ if os.path.exists(lock):  # (the session has not ended meanwhile)
     open(done, "w").close()
 """
 
+def _site() -> Path:
+    """The directory holding the envs package under test (a checkout, or site-packages of a wheel), found
+    without importing it: the background process starts there, so that it compiles the same files."""
+    spec = importlib.util.find_spec("envs")
+    if spec is None or spec.origin is None:
+        return ROOT
+    return Path(spec.origin).resolve().parents[1]
+
+
 _lock_path: Path | None = None
 _ready = False
 
@@ -109,8 +119,8 @@ def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config
         except BlockingIOError:
             return  # another worker of this run has started it
         # The child inherits the locked descriptor and holds the lock until it exits.
-        subprocess.Popen([sys.executable, "-c", _COMPILE_EVERY_BUILD, str(_lock_path), str(done)], cwd=ROOT,
-                         pass_fds=(fd,), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+        subprocess.Popen([sys.executable, "-c", _COMPILE_EVERY_BUILD, str(_lock_path), str(done)],
+                         cwd=_site(), pass_fds=(fd,), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL)
     finally:
         os.close(fd)

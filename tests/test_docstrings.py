@@ -12,6 +12,7 @@ docstring): their sections are checked, and every configuration keyword must be 
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import inspect
 import re
 import types
@@ -61,14 +62,24 @@ def _failures(dotted: str) -> list[str]:
     return [f"{code} {message}" for code, message in result["errors"] if code in REQUIRED]
 
 
-NAMES = [n for n in public_callables() if n not in GYMNASIUM_CLASSES]
+def _needs_missing_sb3(dotted: str) -> bool:
+    """envs' Stable-Baselines3 adapter without stable-baselines3 (the rl extra): a stand-in to skip."""
+    return (dotted.startswith("envs.sb3.") or dotted in {"envs.SB3VecEnv", "envs.make_sb3_vec_env",
+                                                         "envs.sb3_policy"}) and \
+        importlib.util.find_spec("stable_baselines3") is None
+
+
+NAMES = [pytest.param(n, marks=pytest.mark.skipif(
+    _needs_missing_sb3(n), reason=f"{n} needs stable-baselines3 (the rl extra), which is not installed"))
+         for n in public_callables() if n not in GYMNASIUM_CLASSES]
 
 
 def test_the_walk_finds_the_public_api():
     # The walk itself: a broken walk that found nothing would pass every test below.
-    assert len(NAMES) > 100
+    names = {p.values[0] for p in NAMES}
+    assert len(names) > 100
     assert {"plant.step", "compass.EarthField", "envs.evaluate", "autopilot.tune",
-            "autopilot.studies.deviation_impact", "plant.presets.get"} <= set(NAMES)
+            "autopilot.studies.deviation_impact", "plant.presets.get"} <= names
 
 
 @pytest.mark.parametrize("dotted", NAMES)

@@ -21,6 +21,8 @@ from types import SimpleNamespace
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+if not EXAMPLES.is_dir():  # the examples lie beside tests/ in a checkout and in the sdist
+    pytest.skip(f"no examples/ beside the tests ({EXAMPLES} is absent)", allow_module_level=True)
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # Scripts with a test of their own below run there; the RL examples are run (in-process, on a tiny

@@ -29,6 +29,8 @@ from envs.evaluation import evaluate
 from envs.sb3 import make_sb3_vec_env, sb3_policy
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+if not EXAMPLES.is_dir():  # the examples lie beside tests/ in a checkout and in the sdist
+    pytest.skip(f"no examples/ beside the tests ({EXAMPLES} is absent)", allow_module_level=True)
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 

@@ -21,6 +21,8 @@ import ray
 import envs
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+if not EXAMPLES.is_dir():  # the examples lie beside tests/ in a checkout and in the sdist
+    pytest.skip(f"no examples/ beside the tests ({EXAMPLES} is absent)", allow_module_level=True)
 
 
 def _recipe():

@@ -21,8 +21,9 @@ import pytest
 
 import envs.compilation as compilation
 
-ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("plant", "compass", "envs", "autopilot")
+SITE = Path(compilation.__file__).resolve().parents[1]
+"""Where the packages under test are: a checkout, or site-packages of an installed wheel."""
 DROP = "-dac_override,-dac_read_search,-fowner"
 
 # The child: import envs (and autopilot, when its first argument says so), compile and call one of the
@@ -51,7 +52,6 @@ print(json.dumps({
     "hits": stats.cache_hits and sum(stats.cache_hits.values()),
     "misses": stats.cache_misses and sum(stats.cache_misses.values()),
     "xyz": [x, y, z],
-    "cache": type(kernel._ned_to_body._cache).__name__,
 }))
 """
 
@@ -86,7 +86,7 @@ def readonly_install(tmp_path: Path):
     """A read-only copy of the packages, a read-only home, and a writable and an unwritable TMPDIR."""
     site = tmp_path / "site"
     for name in PACKAGES:
-        shutil.copytree(ROOT / name, site / name, ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(SITE / name, site / name, ignore=shutil.ignore_patterns("__pycache__"))
     home = tmp_path / "home"
     home.mkdir()
     tmp_ok = tmp_path / "tmp"
@@ -125,10 +125,11 @@ def test_readonly_install_falls_back_to_a_temporary_cache(readonly_install):
     fallback = tmp_ok / f"lubberline-numba-cache-{os.getuid()}"
     assert message.count(str(fallback)) == 1
     kernel_source = str(site / "envs" / "kernel.py")
-    assert first["status"][kernel_source] == str(fallback)
-    assert first["status"][str(site / "compass" / "frames.py")] == str(fallback)
-    assert first["cache"] == "FunctionCache" and first["misses"] == 1 and not first["hits"]
-    assert any(fallback.rglob("*.nbi")) and any(fallback.rglob("*.nbc"))  # the cache was written there
+    directory = Path(first["status"][kernel_source])
+    assert directory.parent == fallback and directory.name == compilation._cache_key()
+    assert first["status"][str(site / "compass" / "frames.py")] == str(directory)
+    assert first["misses"] == 1 and not first["hits"]
+    assert any(directory.rglob("*.nbi")) and any(directory.rglob("*.nbc"))  # the cache was written there
     # The result is the rotation's (psi with cos 0.6, sin 0.8, level): x = cN + sE, y = cE - sN, z = D.
     expected = [0.6 * 20e-6 + 0.8 * 1e-6, 0.6 * 1e-6 - 0.8 * 20e-6, 45e-6]
     assert first["xyz"] == pytest.approx(expected, rel=1e-15)
@@ -138,6 +139,17 @@ def test_readonly_install_falls_back_to_a_temporary_cache(readonly_install):
     assert len(second["warnings"]) == 1 and second["warnings"][0] == first["warnings"][0]
     assert second["hits"] == 1 and not second["misses"]
     assert second["xyz"] == first["xyz"]
+    # numba checks a function against its own file only; the kernel inlines plant's, compass's and envs'
+    # code, so an edit of any of those files must compile again (a new cache directory): here a file
+    # the rotation does not even come from.
+    seaway = site / "plant" / "seaway.py"
+    _writable(seaway)
+    seaway.write_text(seaway.read_text() + "\n# an edit\n")
+    _readonly(seaway)
+    third = run(tmp_ok, autopilot=False)
+    assert third["misses"] == 1 and not third["hits"]
+    assert third["status"][kernel_source] != first["status"][kernel_source]
+    assert Path(third["status"][kernel_source]).parent == fallback
 
 
 def test_readonly_install_without_any_writable_place_compiles_without_cache(readonly_install):
@@ -146,7 +158,7 @@ def test_readonly_install_without_any_writable_place_compiles_without_cache(read
     assert len(out["warnings"]) == 1, out["warnings"]
     assert "no cache" in out["warnings"][0][1]
     assert set(out["status"].values()) == {"none"}
-    assert out["cache"] == "NullCache" and not out["hits"]  # compiled, neither loaded nor saved
+    assert not out["hits"]  # compiled, nothing loaded (and below: nothing written)
     assert list(tmp_ro.iterdir()) == []
 
 
@@ -177,17 +189,23 @@ def test_import_envs_loads_neither_control_nor_matplotlib_nor_the_rl_libraries()
             "env.step(env.action_space.sample()); "
             "print(sorted(m for m in ('control', 'matplotlib', 'scipy.signal', 'stable_baselines3', 'torch') "
             "if m in sys.modules))")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=SITE, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
 
 
-def test_a_cached_function_is_checked_against_every_file_it_may_inline(tmp_path):
+def test_the_cache_directory_is_named_for_every_file_the_kernel_may_inline(tmp_path):
     """numba hashes a function's own file only; the kernel inlines plant's, compass's and envs' code, so
-    the cache index carries the hash of all of them, and an edit of any one changes it."""
-    from envs import kernel
+    the cache directory is named for numba's version and the hash of all of them, and an edit of any one
+    changes it."""
+    import numba
 
-    assert kernel.step._cache._cache_file._source_stamp[1] == compilation.source_hash()
+    from envs import kernel  # noqa: F401  (its functions are decorated: the directory is chosen)
+
+    key = compilation._cache_key()
+    assert key == f"numba-{numba.__version__}-{compilation.source_hash().hex()[:16]}"
+    assert compilation.cache_status() and all(
+        d == "none" or Path(d).name == key for d in compilation.cache_status().values())
     root = os.path.dirname(os.path.dirname(os.path.abspath(compilation.__file__)))
     for package in ("plant", "compass", "envs"):
         shutil.copytree(os.path.join(root, package), tmp_path / package,

@@ -13,7 +13,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import compass
 import envs
@@ -29,8 +28,18 @@ def test_checkers_pass_without_warnings(keywords):
         warnings.simplefilter("always")
         env = gym.make(ENV_ID, **keywords)
         check_env(env.unwrapped)  # with the render check of both render modes (spec.make)
-        sb3_check_env(CourseKeepingEnv(**keywords))
         env.close()
+    assert [str(w.message) for w in caught] == []
+
+
+@pytest.mark.parametrize("keywords", [{}, *MODES, {"sea_state": envs.ROUGH_SEA_STATE}],
+                         ids=["default", *envs.HEADING_MODES, "rough"])
+def test_sb3_checker_passes_without_warnings(keywords):
+    # Stable-Baselines3's own checker (the rl extra; without it only gymnasium's checks run).
+    checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        checker.check_env(CourseKeepingEnv(**keywords))
     assert [str(w.message) for w in caught] == []
 
 
@@ -60,7 +69,6 @@ def test_rough_sea_id_is_the_default_env_in_a_rough_sea():
         warnings.simplefilter("always")
         env = gym.make(envs.ROUGH_ENV_ID)
         check_env(env.unwrapped)
-        sb3_check_env(CourseKeepingEnv(sea_state=envs.ROUGH_SEA_STATE))
     assert [str(w.message) for w in caught] == []
     assert isinstance(env.unwrapped, CourseKeepingEnv)
     assert env.spec.max_episode_steps == envs.MAX_EPISODE_STEPS

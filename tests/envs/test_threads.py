@@ -11,6 +11,7 @@ import textwrap
 
 import pytest
 
+import envs
 from envs import threads
 
 
@@ -141,7 +142,7 @@ def test_every_threading_layer_gives_the_serial_numbers_from_threads_and_process
     script.write_text(_SCRIPT)
     env = dict(os.environ, NUMBA_THREADING_LAYER=layer, NUMBA_NUM_THREADS="2")
     env.pop("LUBBERLINE_THREADS", None)
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    root = os.path.dirname(os.path.dirname(os.path.abspath(envs.__file__)))  # a checkout or site-packages
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
     # the tbb wheel (pip install tbb) puts libtbb beside the interpreter's prefix, off the loader's path
     env["LD_LIBRARY_PATH"] = os.path.join(sys.prefix, "lib") + os.pathsep + env.get("LD_LIBRARY_PATH", "")
