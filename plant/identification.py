@@ -81,6 +81,9 @@ GRID_TOLERANCE = 1e-3
 """Largest deviation of a sample time from the run's uniform grid, as a fraction of the step."""
 
 _PASSES = 2
+_RESIDUAL_CAP = 1e8
+"""Largest weighted residual (in weights, i.e. noise standard deviations): a wild candidate's larger or
+non-finite errors count as this, so that the least-squares cost stays finite and comparable."""
 _FOH_GEAR = SteeringGear(rudder_limit=math.inf, rate_limit=1e9, time_constant=0.0)
 """A gear that follows the measured rudder exactly, so that plant.step's hull sees it linear between
 samples (a finite rate limit selects plant.step's first-order hold; 1e9 rad/s never binds)."""
@@ -603,14 +606,8 @@ def identify(
 
     def weighted(out: list, weights: tuple[float, float]) -> FloatArray:
         if not out:
-            return np.full(n_resid, 1e8)
-        parts = []
-        for (psi, r), run in zip(out, runs, strict=True):
-            parts.append((psi - run.heading) / weights[0])
-            if run.rate is not None:
-                parts.append((r - run.rate) / weights[1])
-        v = np.concatenate(parts)
-        return np.where(np.isfinite(v), np.clip(v, -1e8, 1e8), 1e8)
+            return np.full(n_resid, _RESIDUAL_CAP)
+        return np.concatenate(_weighted_errors(out, runs, weights))
 
     def residuals(theta: FloatArray, weights: tuple[float, float]) -> FloatArray:
         return weighted(outputs(theta), weights)
@@ -731,27 +728,57 @@ def _valid_start(structure: str, theta: FloatArray, n_model: int) -> FloatArray:
     return out
 
 
+def _capped_ratio(error: FloatArray, weight: float) -> FloatArray:
+    """``error / weight`` (``weight`` > 0), each capped at +-_RESIDUAL_CAP and a non-finite one set to it.
+
+    The cap is applied to the error before the division (at _RESIDUAL_CAP * weight), so that the
+    division cannot overflow: a wild candidate's model output may be near the largest float, and the
+    weight of a noise-free trial is some 1e-9 of the signal.
+    """
+    bound = _RESIDUAL_CAP * weight
+    finite = np.isfinite(error)
+    return np.where(finite, np.clip(np.where(finite, error, 0.0), -bound, bound) / weight, _RESIDUAL_CAP)
+
+
+def _weighted_errors(out: list, runs: list[_Run], w: tuple[float, float]) -> list[FloatArray]:
+    """The weighted (capped) heading and rate errors of every run, in the residual vector's order."""
+    parts = []
+    for (psi, r), run in zip(out, runs, strict=True):
+        parts.append(_capped_ratio(psi - run.heading, w[0]))
+        if run.rate is not None:
+            parts.append(_capped_ratio(r - run.rate, w[1]))
+    return parts
+
+
+def _rms(error: FloatArray) -> float:
+    """Root mean square of ``error``, computed without overflow (inf if an error is not finite)."""
+    scale = float(np.max(np.abs(error))) if error.size else 0.0
+    if not math.isfinite(scale):
+        return math.inf
+    if scale == 0.0:
+        return 0.0
+    return scale * float(np.sqrt(np.mean((error / scale) ** 2)))
+
+
 def _residual_weights(out: list, runs: list[_Run], w: tuple[float, float], scale_h: float,
                       scale_r: float) -> tuple[float, float]:
+    """The next pass's weights: each signal's RMS error at this pass's optimum (the previous weights if
+    that optimum's outputs are not finite)."""
     if not out:
         return w
-    eh = np.concatenate([psi - run.heading for (psi, _), run in zip(out, runs, strict=True)])
-    wh = max(float(np.sqrt(np.mean(eh**2))), 1e-12 * scale_h)
+    eh = _rms(np.concatenate([psi - run.heading for (psi, _), run in zip(out, runs, strict=True)]))
+    wh = max(eh, 1e-12 * scale_h) if math.isfinite(eh) else w[0]
     if runs[0].rate is None:
         return (wh, w[1])
-    er = np.concatenate([r - run.rate for (_, r), run in zip(out, runs, strict=True)])
-    return (wh, max(float(np.sqrt(np.mean(er**2))), 1e-12 * scale_r))
+    er = _rms(np.concatenate([r - run.rate for (_, r), run in zip(out, runs, strict=True)]))
+    return (wh, max(er, 1e-12 * scale_r) if math.isfinite(er) else w[1])
 
 
 def _unweighted(out: list, runs: list[_Run], w: tuple[float, float]) -> float:
+    """Sum of squared weighted errors under ``w`` (the capped ones, as the fit's cost counts them)."""
     if not out:
         return math.inf
-    total = 0.0
-    for (psi, r), run in zip(out, runs, strict=True):
-        total += float(np.sum(((psi - run.heading) / w[0]) ** 2))
-        if run.rate is not None:
-            total += float(np.sum(((r - run.rate) / w[1]) ** 2))
-    return total if math.isfinite(total) else math.inf
+    return float(sum(np.sum(part**2) for part in _weighted_errors(out, runs, w)))
 
 
 def _fit_percent(trial: Trial, measured: FloatArray, residual: FloatArray) -> float:

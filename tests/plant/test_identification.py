@@ -216,3 +216,34 @@ def test_nondimensional_forms_carry_a_ship_to_another_speed():
     norrbin = plant.at_speed(NORRBIN.steering, 100.0, 9.0, 6.0)
     assert norrbin.n3 == pytest.approx(0.6 * (9.0 / 6.0) ** 2)
     assert plant.at_speed(norrbin, 100.0, 6.0, 9.0).n3 == pytest.approx(0.6)
+
+
+@pytest.mark.parametrize("ship,model,manoeuvres,start", [
+    (plant.presets.get("mariner"), "second-order", [(10, 10, 4), (20, 20, 3)], {"K": 0.05, "T1": 0.5}),
+    (FIRST, "first-order", [(10, 10, 4)], {"K": 10.0, "T": 0.5}),
+    (FIRST, "first-order", [(10, 10, 4)], {"K": -1.0, "T": 0.5}),
+])
+def test_wild_candidates_of_a_noise_free_trial_neither_overflow_nor_mislead(ship, model, manoeuvres, start):
+    # From these starts the optimiser tries models whose simulated heading is near the largest float,
+    # divided by the weight of a noise-free trial (some 1e-9 rad): the residuals are capped before the
+    # division, so no overflow (a RuntimeWarning is an error here) and the fit still finds the ship.
+    trial = _trial(ship, *manoeuvres, bias=math.radians(0.5))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        warnings.simplefilter("ignore", plant.PoorlyExcitedTrialWarning)
+        res = plant.identify(trial, model, like=ship, start=start)
+    for name in plant.identification.MODEL_PARAMETERS[model]:
+        assert res.value(name) == pytest.approx(getattr(ship.steering, name), rel=1e-5), name
+
+
+def test_capped_residuals_are_the_ratio_within_the_cap_and_the_cap_beyond():
+    from plant.identification import _RESIDUAL_CAP, _capped_ratio, _rms
+
+    error = np.array([3e-10, -2e-10, 1e300, -np.inf, np.nan, 1.7e308, -5e-2])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        ratio = _capped_ratio(error, 1e-10)
+        assert _rms(np.array([1e200, -1e200])) == 1e200 and _rms(np.array([np.inf])) == math.inf
+    assert ratio[:2] == pytest.approx([3.0, -2.0], rel=1e-15)
+    assert list(ratio[2:]) == [_RESIDUAL_CAP, _RESIDUAL_CAP, _RESIDUAL_CAP, _RESIDUAL_CAP, -_RESIDUAL_CAP]
+    assert _rms(np.array([3.0, -4.0])) == pytest.approx(math.sqrt(12.5), rel=1e-15)
