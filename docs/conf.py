@@ -6,7 +6,8 @@ Build (from the repository root, with the ``docs`` extra installed)::
 
 The build runs the guide pages' code (myst-nb), so a failing example fails it. Cross-references to
 Python, NumPy, SciPy, python-control, Gymnasium and Matplotlib resolve offline: see
-docs/_ext/lubberline_docs.py, which writes their inventories at the start of the build.
+docs/_ext/lubberline_docs.py, which writes their inventories at the start of the build. The pages'
+MathJax is served from the build too (no network needed to read them).
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ templates_path = ["_templates"]
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
 root_doc = "index"
 
-# -- HTML: the theme of NumPy, SciPy and Matplotlib; MathJax for the math -----------------------------------
+# -- HTML: the theme of NumPy, SciPy and Matplotlib; MathJax for the math, served from the build -------------
 html_theme = "pydata_sphinx_theme"
 html_title = "lubberline"
 html_theme_options = {
@@ -54,8 +55,11 @@ html_theme_options = {
 }
 html_sidebars = {"index": []}
 html_show_sourcelink = False
-html_static_path = ["_static"]
+html_static_path = ["_static", lubberline_docs.mathjax_static_path()]
 html_css_files = ["lubberline.css"]
+# MathJax from the docs extra's sphinx-mathjax-offline, copied into _static/mathjax (the path above), so
+# that the pages render their equations without a network; relative to _static.
+mathjax_path = "mathjax/tex-chtml.js"
 
 # -- Markdown (MyST) -----------------------------------------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]

@@ -183,3 +183,4 @@ class NomotoSecondOrder:
 
 
 SteeringModel = NomotoFirstOrder | NomotoSecondOrder
+"""The type of a ship's steering model: a :class:`NomotoFirstOrder` or a :class:`NomotoSecondOrder`."""

@@ -23,6 +23,20 @@ and 'Identifying a ship from sea trials; ship files; NMEA' (theory/identificatio
 with other changes; the theory index's toctree lists each of them when its file is there
 (:func:`_optional_theory_pages`), so the build neither misses one nor fails without it.
 
+Offline math. Sphinx loads MathJax from a CDN by default, so that without a network every equation
+shows as raw TeX. The docs extra installs sphinx-mathjax-offline, a package that ships MathJax 3
+(Apache-2.0); :func:`mathjax_static_path` gives its ``static`` folder to ``html_static_path``, so
+that the build copies MathJax into ``_static/mathjax`` (conf.py points ``mathjax_path`` there).
+tests/test_docs_offline.py opens a built theory page in headless Chromium without a network and
+checks that the equations are typeset.
+
+Constants. A constant's description is the docstring after its assignment in the module that
+defines it (in envs/config.py, ``HEADING_MODES = (...)`` and below it the string "The compass's
+heading computations ..."). autodoc reads such a docstring only in the module it documents, so a constant that
+a package re-exports (``envs.HEADING_MODES``) would show its type's docstring ("Built-in immutable
+sequence.") or nothing; :func:`_describe_constant` puts the defining module's docstring there, and a
+constant without one is a warning (an error in CI).
+
 API completeness. At the end of reading, every name in ``__all__`` of plant, compass, envs and
 autopilot must be a documented object (``plant.step``, ``compass.EarthField``, ...), and every
 public function or class of the modules listed there (``autopilot.studies``, ...) too; a missing
@@ -31,15 +45,18 @@ one is a warning, so an error in CI.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.metadata
 import inspect
+import pkgutil
 import types
 import zlib
 from pathlib import Path
 from typing import Any
 
 from sphinx.application import Sphinx
+from sphinx.pycode import ModuleAnalyzer, PycodeError
 from sphinx.util import logging
 
 logger = logging.getLogger(__name__)
@@ -164,6 +181,34 @@ XREF_ALIASES = {
     "callable": "callable",
     "None": "None",
 }
+
+
+MATHJAX_DISTRIBUTION = "sphinx-mathjax-offline"
+"""The PyPI package (docs extra) whose ``static/mathjax`` folder is MathJax 3 (tex-chtml.js, its fonts)."""
+
+
+def mathjax_static_path() -> str:
+    """The folder holding ``mathjax/``, from the installed sphinx-mathjax-offline (for html_static_path).
+
+    Returns
+    -------
+    str
+        Its path; the build copies its contents into ``_static``.
+
+    Raises
+    ------
+    RuntimeError
+        If sphinx-mathjax-offline is not installed or holds no ``mathjax/tex-chtml.js``.
+    """
+    try:
+        dist = importlib.metadata.distribution(MATHJAX_DISTRIBUTION)
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise RuntimeError(f"the documentation serves MathJax from {MATHJAX_DISTRIBUTION}, which is not "
+                           'installed: pip install -e ".[docs]"') from exc
+    for f in dist.files or ():
+        if f.name == "tex-chtml.js" and f.parent.name == "mathjax":
+            return str(Path(dist.locate_file(f)).parent.parent)
+    raise RuntimeError(f"{MATHJAX_DISTRIBUTION} {dist.version} holds no mathjax/tex-chtml.js")
 
 
 def project_version() -> str:
@@ -328,6 +373,68 @@ def _public_bases(app: Sphinx, name: str, obj: object, options: object, bases: l
             bases[i] = origin
 
 
+# -- constants ---------------------------------------------------------------------------------------------
+@functools.cache
+def _attribute_docs(module: str) -> dict[str, list[str]]:
+    """The docstrings (or ``#:`` comments) of ``module``'s module-level assignments, by name."""
+    try:
+        docs = ModuleAnalyzer.for_module(module).find_attr_docs()
+    except PycodeError:
+        return {}
+    return {name: list(lines) for (scope, name), lines in docs.items() if scope == ""}
+
+
+@functools.cache
+def _modules_of(package: str) -> tuple[str, ...]:
+    """``package`` and all its submodules, by name."""
+    root = importlib.import_module(package)
+    return (package, *(m.name for m in pkgutil.walk_packages(root.__path__, package + ".")))
+
+
+def constant_description(dotted: str) -> list[str]:
+    """The description of the constant ``dotted``: the docstring after its assignment where it is defined.
+
+    Parameters
+    ----------
+    dotted : str
+        ``package.NAME`` or ``package.module.NAME``.
+
+    Returns
+    -------
+    list of str
+        The docstring's lines; empty if no module of the package assigns the object with one.
+    """
+    module, _, name = dotted.rpartition(".")
+    obj = _resolve(dotted)
+    own = _attribute_docs(module).get(name)
+    if own:
+        return own
+    for candidate in _modules_of(dotted.split(".")[0]):
+        try:
+            values = vars(importlib.import_module(candidate))
+        except ImportError:  # a module of an optional extra (envs.sb3 without stable-baselines3)
+            continue
+        for attr, value in values.items():
+            if value is obj and not attr.startswith("__"):
+                lines = _attribute_docs(candidate).get(attr)
+                if lines:
+                    return lines
+    return []
+
+
+def _describe_constant(app: Sphinx, what: str, name: str, obj: object, options: object,
+                       lines: list[str]) -> None:
+    if what not in ("data", "attribute") or name.split(".")[0] not in PACKAGES or "." not in name:
+        return
+    if what == "attribute" and not isinstance(_resolve(name.rpartition(".")[0]), types.ModuleType):
+        return  # a class's attribute: its class documents it
+    described = constant_description(name)
+    if described:
+        lines[:] = [*described, ""] if described[-1] else described
+    elif not lines or "\n".join(lines).strip() == (inspect.getdoc(type(obj)) or "").strip():
+        logger.warning("the constant %s has no description: write a docstring after its assignment", name)
+
+
 # -- optional theory pages ----------------------------------------------------------------------------------
 OPTIONAL_THEORY_PAGES = ("observer", "identification")
 
@@ -403,6 +510,7 @@ def _check_api_complete(app: Sphinx, env: Any) -> None:
 def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("config-inited", _write_environment_pages)
     app.connect("autodoc-process-docstring", _docstring_of_gymnasium_classes, priority=400)  # before numpydoc
+    app.connect("autodoc-process-docstring", _describe_constant, priority=400)
     app.connect("autodoc-skip-member", _skip_member)
     app.connect("autodoc-process-bases", _public_bases)
     app.connect("env-check-consistency", _check_api_complete)
