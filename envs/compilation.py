@@ -10,7 +10,7 @@ decoration (so at ``import envs``) when none is writable: a package installed re
 container or a CI sandbox whose home directory is read-only.
 
 What a cached function depends on. numba checks a cached function against its own source file
-only (numba's documentation, "Cache invalidation": a change in another file that the function
+only (numba's documentation, "Notes on caching": a change in another file that the function
 calls is not seen), but the kernel inlines functions of plant/, compass/ and other envs/ modules
 (the wave gains, the rotations, the random streams): after an edit of one of those (a developer's
 editable install) numba would load the old machine code without a word. So the functions decorated
@@ -128,7 +128,7 @@ def _cache_key() -> str:
     return f"numba-{numba.__version__}-{source_hash().hex()[:16]}"
 
 
-def _choose(source: str) -> str:
+def _choose() -> str:
     """The cache directory of this process (chosen once, warned once), or "none"."""
     global _chosen
     if _chosen is not None:
@@ -149,9 +149,8 @@ def _choose(source: str) -> str:
     where = ("no cache: every process compiles the environments' step again (about 15 s)"
              if _chosen == "none" else f"a cache in the temporary directory {_chosen}")
     warnings.warn(
-        f"numba cannot cache the compiled environments beside {os.path.dirname(os.path.abspath(__file__))} "
-        f"(for {os.path.basename(source)}) nor in the "
-        f"user's cache directory (both read-only); using {where}. Set NUMBA_CACHE_DIR to a writable "
+        f"numba cannot cache the compiled environments in {candidates[-2]} nor in the user's cache "
+        f"directory {candidates[-1]} (read-only); using {where}. Set NUMBA_CACHE_DIR to a writable "
         "directory for a lasting cache.", CompilationCacheWarning, stacklevel=4)
     return _chosen
 
@@ -180,7 +179,7 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
 
     def decorate(func: Callable[..., Any]) -> Any:
         source = inspect.getfile(func)
-        directory = _choose(source)
+        directory = _choose()
         _decisions.setdefault(source, directory)
         if directory == "none":
             return numba.njit(cache=False, **options)(func)
