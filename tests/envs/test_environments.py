@@ -36,7 +36,8 @@ def test_checkers_pass_without_warnings(keywords):
                          ids=["default", *envs.HEADING_MODES, "rough"])
 def test_sb3_checker_passes_without_warnings(keywords):
     # Stable-Baselines3's own checker (the rl extra; without it only gymnasium's checks run).
-    checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    checker = pytest.importorskip("stable_baselines3.common.env_checker", reason="stable-baselines3 is the "
+                                  'optional extra [rl]: pip install "lubberline[rl]"')
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         checker.check_env(CourseKeepingEnv(**keywords))
