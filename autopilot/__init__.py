@@ -24,6 +24,8 @@ neither envs, numba, gymnasium, matplotlib nor python-control):
   wave yaw moment's spectrum and its shaping filter).
 """
 
+from importlib import metadata as _metadata
+
 from ._lazy import lazy_attributes
 
 # Public name -> the module that holds it, imported when the name is first used (PEP 562), so
@@ -83,3 +85,8 @@ _LAZY = {
 # under autopilot (API reference), or in their modules.
 __all__ = sorted(name for name in _LAZY if name not in ("control", "simulation", "io"))
 __getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())
+
+try:  # the installed distribution's version (importlib.metadata reads it; nothing heavy is imported)
+    __version__: str = _metadata.version("lubberline")
+except _metadata.PackageNotFoundError:  # a source tree on sys.path that was never installed
+    __version__ = "0+unknown"

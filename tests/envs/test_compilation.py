@@ -1,4 +1,4 @@
-"""numba's cache on an install that cannot write (envs.compilation, plant.compiled), and what ``import envs``
+"""numba's cache on an install that cannot write (envs.compilation, plant.compiled); what ``import envs``
 loads.
 
 Each case runs in a fresh interpreter (subprocess) on a read-only copy of the four packages, with
@@ -23,8 +23,9 @@ import pytest
 
 import envs.compilation as compilation
 
-ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("plant", "compass", "envs", "autopilot")
+SITE = Path(compilation.__file__).resolve().parents[1]
+"""Where the packages under test are: a checkout, or site-packages of an installed wheel."""
 DROP = "-dac_override,-dac_read_search,-fowner"
 
 # The child: import envs (and autopilot, when its first argument says so), compile and call one of the
@@ -53,7 +54,6 @@ print(json.dumps({
     "hits": stats.cache_hits and sum(stats.cache_hits.values()),
     "misses": stats.cache_misses and sum(stats.cache_misses.values()),
     "xyz": [x, y, z],
-    "cache": type(kernel._wrap._cache).__name__,
 }))
 """
 
@@ -68,15 +68,13 @@ with warnings.catch_warnings(record=True) as caught:
     numba_at_import = "numba" in sys.modules
     batch = plant.ShipBatch.from_ship(plant.presets.get("frigate-9"), 2, 1.0)
     state = plant.step(batch, plant.initial_state(batch), [0.1, -0.3])
-loop = plant.dynamics._loop()
-stats = loop.stats
+stats = plant.dynamics._loop().stats
 print(json.dumps({
     "file": plant.__file__,
     "warnings": [[w.category.__name__, str(w.message)] for w in caught],
     "numba_at_import": numba_at_import,
     "hits": stats.cache_hits and sum(stats.cache_hits.values()),
     "misses": stats.cache_misses and sum(stats.cache_misses.values()),
-    "cache": type(loop._cache).__name__,
     "state": [list(map(float, field)) for field in state],
 }))
 """
@@ -112,7 +110,7 @@ def readonly_install(tmp_path: Path):
     """A read-only copy of the packages, a read-only home, and a writable and an unwritable TMPDIR."""
     site = tmp_path / "site"
     for name in PACKAGES:
-        shutil.copytree(ROOT / name, site / name, ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(SITE / name, site / name, ignore=shutil.ignore_patterns("__pycache__"))
     home = tmp_path / "home"
     home.mkdir()
     tmp_ok = tmp_path / "tmp"
@@ -153,10 +151,11 @@ def test_readonly_install_falls_back_to_a_temporary_cache(readonly_install):
     fallback = tmp_ok / f"lubberline-numba-cache-{os.getuid()}"
     assert message.count(str(fallback)) == 1
     kernel_source = str(site / "envs" / "kernel.py")
-    assert first["status"][kernel_source] == str(fallback)
-    assert first["status"][str(site / "compass" / "frames.py")] == str(fallback)
-    assert first["cache"] == "FunctionCache" and first["misses"] == 1 and not first["hits"]
-    assert any(fallback.rglob("*.nbi")) and any(fallback.rglob("*.nbc"))  # the cache was written there
+    directory = Path(first["status"][kernel_source])
+    assert directory.parent == fallback and directory.name == compilation._cache_key()
+    assert first["status"][str(site / "compass" / "frames.py")] == str(directory)
+    assert first["misses"] == 1 and not first["hits"]
+    assert any(directory.rglob("*.nbi")) and any(directory.rglob("*.nbc"))  # the cache was written there
     # The results are the wraps' (7 - 2 pi, -4 + 2 pi, 0.5).
     expected = [7.0 - 2.0 * math.pi, -4.0 + 2.0 * math.pi, 0.5]
     assert first["xyz"] == pytest.approx(expected, rel=1e-15, abs=0.0)
@@ -166,6 +165,17 @@ def test_readonly_install_falls_back_to_a_temporary_cache(readonly_install):
     assert len(second["warnings"]) == 1 and second["warnings"][0] == first["warnings"][0]
     assert second["hits"] == 1 and not second["misses"]
     assert second["xyz"] == first["xyz"]
+    # numba checks a function against its own file only; the kernel inlines plant's, compass's and envs'
+    # code, so an edit of any of those files must compile again (a new cache directory): here a file
+    # the wrap does not even come from.
+    seaway = site / "plant" / "seaway.py"
+    _writable(seaway)
+    seaway.write_text(seaway.read_text() + "\n# an edit\n")
+    _readonly(seaway)
+    third = run(tmp_ok, autopilot=False)
+    assert third["misses"] == 1 and not third["hits"]
+    assert third["status"][kernel_source] != first["status"][kernel_source]
+    assert Path(third["status"][kernel_source]).parent == fallback
 
 
 def test_readonly_install_without_any_writable_place_compiles_without_cache(readonly_install):
@@ -174,7 +184,7 @@ def test_readonly_install_without_any_writable_place_compiles_without_cache(read
     assert len(out["warnings"]) == 1, out["warnings"]
     assert "no cache" in out["warnings"][0][1]
     assert set(out["status"].values()) == {"none"}
-    assert out["cache"] == "NullCache" and not out["hits"]  # compiled, neither loaded nor saved
+    assert not out["hits"]  # compiled, nothing loaded (and below: nothing written)
     assert list(tmp_ro.iterdir()) == []
 
 
@@ -185,7 +195,7 @@ def test_plant_step_on_a_readonly_install_compiles_without_cache(readonly_instal
     assert len(out["warnings"]) == 1, out["warnings"]
     category, message = out["warnings"][0]
     assert category == "RuntimeWarning" and "cannot cache" in message and "NUMBA_CACHE_DIR" in message
-    assert out["cache"] == "NullCache" and not out["hits"]
+    assert not out["hits"] and not out["misses"]  # compiled, neither looked up nor loaded
     import plant
 
     batch = plant.ShipBatch.from_ship(plant.presets.get("frigate-9"), 2, 1.0)
@@ -199,7 +209,7 @@ def test_plant_step_on_a_readonly_install_caches_in_the_users_cache_directory(re
     cache_home = tmp_path / "cache"
     cache_home.mkdir()
     first = run(tmp_ok, child=PLANT_CHILD, cache_home=cache_home)
-    assert first["warnings"] == [] and first["cache"] == "FunctionCache"
+    assert first["warnings"] == []
     assert first["misses"] == 1 and not first["hits"]
     assert any(cache_home.rglob("*.nbi"))
     second = run(tmp_ok, child=PLANT_CHILD, cache_home=cache_home)
@@ -233,17 +243,23 @@ def test_import_envs_loads_neither_control_nor_matplotlib_nor_the_rl_libraries()
             "env.step(env.action_space.sample()); "
             "print(sorted(m for m in ('control', 'matplotlib', 'scipy.signal', 'stable_baselines3', 'torch') "
             "if m in sys.modules))")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=SITE, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
 
 
-def test_a_cached_function_is_checked_against_every_file_it_may_inline(tmp_path):
+def test_the_cache_directory_is_named_for_every_file_the_kernel_may_inline(tmp_path):
     """numba hashes a function's own file only; the kernel inlines plant's, compass's and envs' code, so
-    the cache index carries the hash of all of them, and an edit of any one changes it."""
-    from envs import kernel
+    the cache directory is named for numba's version and the hash of all of them, and an edit of any one
+    changes it."""
+    import numba
 
-    assert kernel.step._cache._cache_file._source_stamp[1] == compilation.source_hash()
+    from envs import kernel  # noqa: F401  (its functions are decorated: the directory is chosen)
+
+    key = compilation._cache_key()
+    assert key == f"numba-{numba.__version__}-{compilation.source_hash().hex()[:16]}"
+    assert compilation.cache_status() and all(
+        d == "none" or Path(d).name == key for d in compilation.cache_status().values())
     root = os.path.dirname(os.path.dirname(os.path.abspath(compilation.__file__)))
     for package in ("plant", "compass", "envs"):
         shutil.copytree(os.path.join(root, package), tmp_path / package,
