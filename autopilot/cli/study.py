@@ -153,22 +153,15 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     lines = [table.metadata.get("title", "Deviation impact"), _study_text(table), ""]
     per_mode: dict[str, Any] = {}
     for mode in args.modes:
-        sub = table.where(mode=mode)
-        gap = np.abs(sub["steady_error"] - sub["deviation"])
-        per_mode[mode] = {
-            "max_abs_steady_error_deg": _deg(float(np.max(np.abs(sub["steady_error"])))),
-            "max_abs_steady_error_minus_deviation_deg": _deg(float(np.max(gap))),
-            "mean_cost_increase": float(np.mean(sub["cost_increase"])),
-            "imo_pass": int(np.sum(sub["imo"])), "courses": len(sub),
+        figures = table.mode_summary(mode)
+        per_mode[mode] = m = {
+            "max_abs_steady_error_deg": _deg(figures["max_abs_steady_error"]),
+            "max_abs_steady_error_minus_deviation_deg": _deg(figures["max_abs_steady_error_minus_deviation"]),
+            "mean_cost_increase": figures["mean_cost_increase"],
+            "imo_pass": figures["imo_pass"], "courses": figures["courses"],
+            "rudder_from_compass_deg": _deg(figures["rudder_from_compass"]),
+            "heeling_to_rudder": figures["heeling_to_rudder"],
         }
-        m = per_mode[mode]
-        # over the courses: the RMS rudder motion the compass adds, per RMS heeling error
-        # (where the heeling error exceeds the sensor noise: below it the ratio measures the noise)
-        added = float(np.sqrt(np.mean(sub["rudder_from_compass"] ** 2)))
-        heel = float(np.sqrt(np.mean((sub["heeling_amplitude"] / math.sqrt(2.0)) ** 2)))
-        noise = float(np.sqrt(np.mean(sub["heading_noise"] ** 2)))
-        m["rudder_from_compass_deg"] = _deg(added)
-        m["heeling_to_rudder"] = added / heel if heel > noise else None
         lines.append(f"  {mode:<17} steady error up to {m['max_abs_steady_error_deg']:.2f} deg (measured - "
                      f"deviation within {m['max_abs_steady_error_minus_deviation_deg']:.2f} deg), J up "
                      f"{m['mean_cost_increase']:+.3g} rad^2 s on average, IMO heading limits met on "

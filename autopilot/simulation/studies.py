@@ -178,6 +178,42 @@ class StudyTable:
         rows = tuple(r for r in self.rows if all(r[i] == v for i, v in zip(idx, equal.values(), strict=True)))
         return StudyTable(self.columns, rows, self.units, self.metadata)
 
+    def mode_summary(self, mode: str) -> dict[str, Any]:
+        """The figures of one heading mode over the table's courses (SI units).
+
+        Parameters
+        ----------
+        mode : str
+            A heading mode of the table's ``mode`` column.
+
+        Returns
+        -------
+        dict
+            ``max_abs_steady_error`` (rad), ``max_abs_steady_error_minus_deviation`` (rad: how far the
+            measured steady error is from the deviation that predicts it), ``mean_cost_increase``
+            (rad^2 s, over the perfect compass), ``imo_pass`` (courses within the IMO static limit) and
+            ``courses``, ``rudder_from_compass`` (rad: the RMS over the courses of the rudder motion the
+            compass adds) and ``heeling_to_rudder`` (that per RMS heeling error, rad/rad; None where the
+            heeling error does not exceed the compass's noise, whose ratio it would then measure).
+        """
+        sub = self.where(mode=mode)
+        if not len(sub):
+            raise ValueError(f"mode must be one of the table's modes {sorted(set(self['mode']))}, "
+                             f"got {mode!r}")
+        added = float(np.sqrt(np.mean(sub["rudder_from_compass"] ** 2)))
+        heel = float(np.sqrt(np.mean((sub["heeling_amplitude"] / math.sqrt(2.0)) ** 2)))  # RMS of a sinusoid
+        noise = float(np.sqrt(np.mean(sub["heading_noise"] ** 2)))
+        gap = np.abs(sub["steady_error"] - sub["deviation"])
+        return {
+            "max_abs_steady_error": float(np.max(np.abs(sub["steady_error"]))),
+            "max_abs_steady_error_minus_deviation": float(np.max(gap)),
+            "mean_cost_increase": float(np.mean(sub["cost_increase"])),
+            "imo_pass": int(np.sum(sub["imo"])),
+            "courses": len(sub),
+            "rudder_from_compass": added,
+            "heeling_to_rudder": added / heel if heel > noise else None,
+        }
+
     def _edge(self) -> tuple[list[str], list[list[Any]]]:
         """Column names and rows in the user's units: angles in degrees."""
         names, conv = [], []

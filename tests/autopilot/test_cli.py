@@ -517,6 +517,11 @@ def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:
         assert got["cost"] == pytest.approx(want["cost"], rel=1e-12)
         assert got["imo"] == want["imo"]
     assert data["summary"]["calibrated"]["courses"] == 2
+    for mode in ("gimballed", "calibrated"):  # the summary is the library's, in degrees
+        want, got = table.mode_summary(mode), data["summary"][mode]
+        assert got["max_abs_steady_error_deg"] == pytest.approx(math.degrees(want["max_abs_steady_error"]))
+        assert got["rudder_from_compass_deg"] == pytest.approx(math.degrees(want["rudder_from_compass"]))
+        assert got["imo_pass"] == want["imo_pass"] and got["heeling_to_rudder"] == want["heeling_to_rudder"]
     header = csv_path.read_text().splitlines()[0].split(",")
     assert "steady_error_deg" in header and "mode" in header
     assert plot.read_bytes()[:8] == PNG_MAGIC

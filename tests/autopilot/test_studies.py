@@ -77,6 +77,23 @@ def test_steady_course_error_equals_the_deviation(calm_table: StudyTable) -> Non
     assert np.all(t["cost"] >= t["steady_error"] ** 2 * (200.0 - 120.0))
 
 
+
+def test_mode_summary_is_the_table_of_the_mode(calm_table: StudyTable) -> None:
+    for mode in ("gimballed", "strapdown"):
+        m, got = calm_table.where(mode=mode), calm_table.mode_summary(mode)
+        assert got["courses"] == COURSES.size and got["imo_pass"] == int(np.sum(m["imo"]))
+        assert got["max_abs_steady_error"] == np.max(np.abs(m["steady_error"]))
+        gap = np.abs(m["steady_error"] - m["deviation"])
+        assert got["max_abs_steady_error_minus_deviation"] == np.max(gap)
+        assert got["mean_cost_increase"] == pytest.approx(np.mean(m["cost_increase"]), rel=1e-15)
+        assert got["rudder_from_compass"] == pytest.approx(np.sqrt(np.mean(m["rudder_from_compass"] ** 2)))
+        heel = np.sqrt(np.mean(m["heeling_amplitude"] ** 2 / 2.0))  # RMS of the heeling error's sinusoid
+        noise = np.sqrt(np.mean(m["heading_noise"] ** 2))
+        ratio = got["heeling_to_rudder"]
+        assert (ratio is None) if heel <= noise else ratio == pytest.approx(got["rudder_from_compass"] / heel)
+    with pytest.raises(ValueError, match="mode must be one of the table's modes"):
+        calm_table.mode_summary("bogus")
+
 def test_deviation_column_is_the_exact_deviation_of_theory(calm_table: StudyTable) -> None:
     cfg = envs.CourseKeepingConfig.from_keywords(deviation_card=CARD)
     co = cfg.magnetism.coefficients(cfg.field)
