@@ -195,7 +195,7 @@ def test_plant_step_on_a_readonly_install_compiles_without_cache(readonly_instal
     assert len(out["warnings"]) == 1, out["warnings"]
     category, message = out["warnings"][0]
     assert category == "RuntimeWarning" and "cannot cache" in message and "NUMBA_CACHE_DIR" in message
-    assert not out["hits"] and not out["misses"]  # compiled, neither looked up nor loaded
+    assert not out["hits"] and list(tmp_ro.iterdir()) == []  # compiled: nothing loaded, nothing written
     import plant
 
     batch = plant.ShipBatch.from_ship(plant.presets.get("frigate-9"), 2, 1.0)
