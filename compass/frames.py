@@ -7,7 +7,7 @@ positive starboard side down, pitch theta positive bow up, heading psi clockwise
 
 The rotations and the wrap are scalar formulas (:mod:`compass.compiled`); the array functions run
 them over a batch in compiled loops. Every heading and course error in lubberline is wrapped by
-:func:`wrap_angle` (or, in compiled code, its formula :func:`wrap`).
+:func:`wrap_angle` (or, in compiled code, its formula ``compass.frames.wrap``).
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def wrap_angle(angle: ArrayLike) -> NDArray[np.float64] | float:
     Returns
     -------
     float or ndarray
-        ``angle`` shifted by a multiple of 2 pi into [-pi, pi) (:func:`wrap` of each); a Python float
+        ``angle`` shifted by a multiple of 2 pi into [-pi, pi) (``wrap`` of each); a Python float
         for scalar input (non-finite input gives nan).
     """
     w = _wrap_loop(angle)
