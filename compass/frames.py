@@ -213,11 +213,9 @@ def ned_to_body_xyz(north: ArrayLike, east: ArrayLike, down: ArrayLike,
     tuple of three arrays (or floats)
         Body x, y, z components, v_b = R_nb^T v_n, in the unit of the input.
     """
-    x = cpsi * north + spsi * east
-    y = cpsi * east - spsi * north
-    x1 = cth * x - sth * down
-    z1 = sth * x + cth * down
-    return x1, cphi * y + sphi * z1, cphi * z1 - sphi * y
+    # Rz(psi)^T into the level frame, then (Ry(theta) Rx(phi))^T.
+    return level_to_body_xyz(cpsi * north + spsi * east, cpsi * east - spsi * north, down,
+                             cphi, sphi, cth, sth)
 
 
 @formula
