@@ -61,6 +61,15 @@ OBS_COURSE_ERROR = 0
 OBS_RATE_OF_TURN = 1
 OBS_SIZE = 6
 
+DEFAULT_FILTER_RATIO = 10.0
+"""N of the derivative filter Tf = Td / N that :meth:`PDAutopilot.to_control` gives a PD without one
+when its derivative must act on the course error (``derivative_on="error"``): a proper C(s)
+whose derivative acts up to about 10 / Td rad/s, a decade above the loop's bandwidth."""
+
+DERIVATIVE_INPUTS = ("rate", "error")
+"""What the derivative of :meth:`PDAutopilot.to_control` acts on: the measured rate (as the autopilot)
+or the course error (the textbook C(s))."""
+
 
 @dataclass(frozen=True)
 class FilterRatio:
@@ -331,7 +340,9 @@ class PDAutopilot:
 
         ``C(s) = Kp (1 + Td s / (Tf s + 1) + 1 / (Ti s))`` (terms absent when
         the filter or integral is absent). Without a filter C(s) is improper
-        (``Kp (Td s + 1)``); the loop C G with a Nomoto model is proper.
+        (``Kp (Td s + 1)``); the loop C G with a Nomoto model is proper. The autopilot's
+        derivative acts on the measured rate, not on e: for a proper system with named signals use
+        :meth:`to_control` (``derivative_on="error"`` gives this C(s) with the default filter).
 
         Raises
         ------
@@ -355,6 +366,82 @@ class PDAutopilot:
             num = np.polyadd(kp * den, ti * np.polymul([1.0, 0.0], num))
             den = ti * np.polymul([1.0, 0.0], den)
         return control.tf(np.trim_zeros(num, "f") if np.any(num) else [0.0], den)
+
+    def to_control(self, derivative_on: str = "rate", name: str = "pd") -> control.StateSpace:
+        """The (linear, unclipped) PD as a python-control state space with named signals.
+
+        ``derivative_on="rate"`` (default) is the autopilot as it steers: inputs ``course_error``
+        (e, rad) and ``rate_of_turn`` (the measured r, rad/s), output ``delta_c`` (rad),
+        ``delta_c = -Kp (e + Td v + z / Ti)``; state ``rate_filtered`` (v, rad/s, ``Tf v' = r - v``)
+        with a derivative filter, ``integral`` (z, rad s, ``z' = e``) with integral action. Without
+        either it is a static gain, exact and proper: no filter is needed, since r is measured.
+
+        ``derivative_on="error"`` is the textbook controller on the error alone, input
+        ``course_error``, ``delta_c = -C(s) e`` with C(s) of :meth:`transfer_function`. Its
+        derivative needs a filter to be proper: the controller's own, else Tf = Td / N with
+        N = DEFAULT_FILTER_RATIO (10); state ``error_filtered`` (w, ``Tf w' = e - w``, so that
+        ``Td (e - w) / Tf`` is the filtered derivative ``Td s / (Tf s + 1) e``). Only the gains
+        matter for the loop analysis; a step in the set course then kicks the rudder, which the
+        autopilot's own law does not.
+
+        Parameters
+        ----------
+        derivative_on : {"rate", "error"}, optional
+            Where the derivative acts. Default "rate".
+        name : str, optional
+            The system's name (interconnect prefixes its states with it). Default "pd".
+
+        Returns
+        -------
+        control.StateSpace
+
+        Raises
+        ------
+        ValueError
+            Array parameters (a system is one controller), or an unknown ``derivative_on``.
+        """
+        import control
+
+        if self.shape != ():
+            raise ValueError(f"to_control() needs scalar parameters, got shape {self.shape}")
+        if derivative_on not in DERIVATIVE_INPUTS:
+            raise ValueError(f"derivative_on must be one of {DERIVATIVE_INPUTS}, got {derivative_on!r}")
+        kp, td = float(self.gain), float(self.derivative_time)
+        tf = self.filter_time_constant
+        on_error = derivative_on == "error"
+        if on_error and tf is None and td > 0.0:
+            tf = td / DEFAULT_FILTER_RATIO
+        inputs = ["course_error"] if on_error else ["course_error", "rate_of_turn"]
+        states, a_rows, b_rows, c, d = [], [], [], [], np.array([-kp] + [0.0] * (len(inputs) - 1))
+        if tf is not None and (td > 0.0 or not on_error):
+            tf = float(tf)
+            # the filter's input: e (error form) or r (rate form, input 1)
+            source = np.zeros(len(inputs))
+            source[0 if on_error else 1] = 1.0
+            states.append("error_filtered" if on_error else "rate_filtered")
+            a_rows.append([-1.0 / tf])
+            b_rows.append(source / tf)
+            if on_error:  # Td (e - w) / Tf
+                c.append(kp * td / tf)
+                d[0] -= kp * td / tf
+            else:  # Td v
+                c.append(-kp * td)
+        elif not on_error:
+            d[1] = -kp * td
+        if self.integral_time is not None:
+            states.append("integral")
+            a_rows.append([0.0])
+            unit = np.zeros(len(inputs))
+            unit[0] = 1.0
+            b_rows.append(unit)
+            c.append(-kp / float(self.integral_time))
+        n = len(states)
+        a = np.zeros((n, n))
+        for i, row in enumerate(a_rows):
+            a[i, i] = row[0]
+        b = np.array(b_rows).reshape(n, len(inputs))
+        return control.ss(a, b, np.array(c).reshape(1, n), d[np.newaxis, :], inputs=inputs,
+                          outputs=["delta_c"], states=states, name=name)
 
     def policy(self, rudder_limit: ArrayLike | None = None, dt: float | None = None) -> PDPolicy:
         """This controller as a policy for the environments (see :class:`PDPolicy`)."""

@@ -46,6 +46,7 @@ from plant.presets import as_ship
 from plant.ship import Ship
 
 from .controller import FilterRatio, PDAutopilot
+from .nomoto_form import is_control_system, nomoto_model
 
 if TYPE_CHECKING:  # python-control is imported where a transfer function is built
     import control
@@ -84,8 +85,8 @@ class LinearPlant(NamedTuple):
         return self.gear.transfer_function() * self.steering.transfer_function()
 
 
-_MODEL_KINDS = ("a NomotoFirstOrder, a NomotoSecondOrder, a plant.Ship, a preset name or the path of a "
-                "ship file")
+_MODEL_KINDS = ("a NomotoFirstOrder, a NomotoSecondOrder, a plant.Ship, a preset name, the path of a "
+                "ship file or a python-control system from rudder to yaw rate")
 
 
 def linearised(ship: Ship) -> Ship:
@@ -111,14 +112,16 @@ def linearised(ship: Ship) -> Ship:
 def as_linear_plant(model: object, name: str = "model") -> LinearPlant:
     """Resolve a Nomoto model (ideal gear), a plant.Ship, a preset name or a ship file into a LinearPlant.
 
+    A python-control system of the steering (rudder angle to yaw rate, first or second order:
+    autopilot.control.nomoto_form.nomoto_model) is the Nomoto model it realises, with an ideal gear.
     A Norrbin model (n3 != 0) enters by its linearisation about straight
     running (the cubic term has zero slope at r = 0, as in
     NomotoFirstOrder.linear_coefficients); ``LinearPlant.linearised`` says so.
 
     Parameters
     ----------
-    model : NomotoFirstOrder, NomotoSecondOrder, plant.Ship or LinearPlant
-        The ship (a bare Nomoto model has an ideal gear).
+    model : NomotoFirstOrder, NomotoSecondOrder, plant.Ship, LinearPlant, str, os.PathLike or control.LTI
+        The ship (a bare Nomoto model or a python-control system has an ideal gear).
     name : str, optional
         The argument's name in error messages.
 
@@ -131,9 +134,13 @@ def as_linear_plant(model: object, name: str = "model") -> LinearPlant:
     ------
     TypeError
         If ``model`` is of another kind.
+    ValueError
+        A python-control system not of Nomoto's form (nomoto_model), an unknown preset or ship file.
     """
     if isinstance(model, LinearPlant):
         return model
+    if is_control_system(model):
+        model = nomoto_model(model, name)
     if isinstance(model, str | os.PathLike):
         model = as_ship(model, name)  # a preset name or a ship file (ValueError naming it otherwise)
     if isinstance(model, NomotoFirstOrder | NomotoSecondOrder):
@@ -163,6 +170,9 @@ class ClosedLoop:
         State names, in order.
     gear_lag : bool
         True when the rudder is a state (gear time constant > 0).
+    command_column : ndarray, shape (n,)
+        g with ``A = A_open + g F``: where the command enters (the plant's B for an ideal gear,
+        1/Tg on delta for a lagging one).
     """
 
     a: NDArray[np.float64]
@@ -171,6 +181,7 @@ class ClosedLoop:
     x0: NDArray[np.float64]
     labels: tuple[str, ...]
     gear_lag: bool
+    command_column: NDArray[np.float64]
 
     @property
     def n_states(self) -> int:
@@ -188,14 +199,33 @@ class ClosedLoop:
         unit[i] = 1.0
         return (self.command - unit) / tg[..., np.newaxis]
 
-    def state_space(self, step: float = 1.0) -> control.StateSpace:
-        """python-control model of the (scalar) loop: no input; outputs [e, delta] (rad)."""
+    def state_space(self) -> control.StateSpace:
+        """python-control model of the (scalar) loop from the set course to course error and rudder angle.
+
+        The states are the loop's (``labels``) with the course error e replaced by the heading psi,
+        so that the set course enters as an input: the command ``F x`` reads e = psi - psi_ref,
+        hence ``B = -g F_e`` (and -1 on the integral). A is the autonomous loop's, so the free
+        response from ``x0`` (psi(0) = -1 rad, psi_ref = 0) is the course change of
+        :meth:`autopilot.analyse`'s step figures. Input ``psi_ref`` (rad); outputs
+        ``course_error`` = psi - psi_ref and ``delta`` (rad).
+
+        Returns
+        -------
+        control.StateSpace
+        """
         import control
 
         if self.a.ndim != 2:
             raise ValueError(f"state_space() needs a single loop, got batch shape {self.a.shape[:-2]}")
-        c = np.vstack([np.eye(self.n_states)[0], self.rudder])
-        return control.ss(self.a, np.zeros((self.n_states, 1)), c, np.zeros((2, 1)))
+        n = self.n_states
+        b = -self.command_column * self.command[0]
+        if "z" in self.labels:
+            b[self.labels.index("z")] -= 1.0
+        c = np.vstack([np.eye(n)[0], self.rudder])
+        d = np.array([[-1.0], [0.0 if self.gear_lag else -self.command[0]]])
+        states = ["psi" if label == "e" else label for label in self.labels]
+        return control.ss(self.a, b[:, np.newaxis], c, d, inputs=["psi_ref"],
+                          outputs=["course_error", "delta"], states=states)
 
 
 class LoopFamily:
@@ -380,11 +410,20 @@ def closed_loop(model: object, controller: PDAutopilot) -> ClosedLoop:
     a = np.broadcast_to(a, (*shape, fam.n, fam.n)).copy()
     f = np.broadcast_to(f, (*shape, fam.n)).copy()
     rudder = fam.rudder_row(f).copy()
-    return ClosedLoop(a=a, command=f, rudder=rudder, x0=fam.x0, labels=fam.labels, gear_lag=fam.gear_lag)
+    return ClosedLoop(a=a, command=f, rudder=rudder, x0=fam.x0, labels=fam.labels, gear_lag=fam.gear_lag,
+                      command_column=fam.g.copy())
 
 
 def loop_transfer_function(model: object, controller: PDAutopilot) -> control.TransferFunction:
     """Loop gain L(s) = C(s) Gear(s) G(s) of a single controller.
+
+    L is the loop broken at the rudder: its margins and ``1 / (1 + L)`` are the autopilot's. But
+    ``control.feedback(L, 1)`` is *not* the autopilot's response to a set course: it puts the
+    derivative on the course error, ``psi / psi_ref = C G / (1 + C G)``, with the zero of
+    ``Kp (1 + Td s)`` (a derivative kick on every course change, hence more overshoot). The
+    autopilot's derivative acts on the measured rate of turn, so its response is
+    ``Kp G / (1 + L)`` (no derivative zero; the same poles); build it with
+    :func:`autopilot.closed_loop_system`.
 
     Parameters
     ----------

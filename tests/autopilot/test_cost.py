@@ -196,8 +196,8 @@ def test_bad_model_and_controller():
         cost(3.0, ctrl)
     with pytest.raises(ValueError, match=r"a preset name .* or the path of a ship file"):
         cost("queen-mary", ctrl)  # a name is a preset or a ship file (plant.as_ship)
-    with pytest.raises(TypeError, match="model must be"):
-        cost(control.tf([1], [1, 1, 0]), ctrl)
+    with pytest.raises(ValueError, match="model has a pole at s = 0: that is rudder -> heading"):
+        cost(control.tf([1], [1, 1, 0]), ctrl)  # a python-control system must be rudder -> yaw rate
     with pytest.raises(TypeError, match="controller must be a PDAutopilot"):
         cost(MARINER2, (1.0, 10.0))
     with pytest.raises(ValueError, match="cost\\(\\) takes one controller"):
