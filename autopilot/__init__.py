@@ -17,6 +17,9 @@ neither envs, numba, gymnasium, matplotlib nor python-control):
 - :func:`tune`: the optimal gain and derivative time (``method="analytic"``, ``"simulation"``;
   other methods register with :func:`register_method`), a :class:`TuningResult`.
 - :func:`analyse`: poles, damping, margins, resonance peak and step-response figures of a loop.
+- :func:`closed_loop_system`: the loop as a python-control ``StateSpace`` with named signals (built by
+  ``control.interconnect``); :func:`steering_systems` (ship and gear), :meth:`PDAutopilot.to_control`,
+  :func:`nomoto_model` (a python-control rate system read as a Nomoto model, which :func:`tune` takes).
 - At sea: :class:`HeadingObserver` (the Kalman wave filter), :class:`NotchFilter`, :class:`FilteredPD`
   (the PD behind either, and its batched policy), :func:`seaway_cost` (the stationary cost of course
   keeping in waves), ``tune(..., sea_state=...)``, :func:`sensor_noise`, :func:`expected_heeling_error`

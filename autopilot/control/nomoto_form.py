@@ -39,7 +39,7 @@ def _trimmed(coefficients: NDArray[np.float64]) -> NDArray[np.float64]:
     c = np.asarray(coefficients, dtype=np.float64).ravel()
     scale = float(np.max(np.abs(c))) if c.size else 0.0
     keep = np.flatnonzero(np.abs(c) > RELATIVE_ZERO * scale)
-    return c[keep[0]:] if keep.size else np.zeros(1)
+    return c[keep[0] :] if keep.size else np.zeros(1)
 
 
 def nomoto_model(system: object, name: str = "model") -> NomotoFirstOrder | NomotoSecondOrder:
@@ -61,6 +61,7 @@ def nomoto_model(system: object, name: str = "model") -> NomotoFirstOrder | Nomo
     Returns
     -------
     plant.NomotoFirstOrder or plant.NomotoSecondOrder
+        The linear model (K 1/s, time constants s) whose r / delta is ``system``.
 
     Raises
     ------
@@ -72,13 +73,16 @@ def nomoto_model(system: object, name: str = "model") -> NomotoFirstOrder | Nomo
         a zero at s = 0.
     """
     if not is_control_system(system):
-        raise TypeError(f"{name} must be a control.TransferFunction or control.StateSpace, got "
-                        f"{type(system).__name__}")
+        raise TypeError(
+            f"{name} must be a control.TransferFunction or control.StateSpace, got {type(system).__name__}"
+        )
     import control
 
     if system.ninputs != 1 or system.noutputs != 1:
-        raise ValueError(f"{name} must have one input (rudder, rad) and one output (yaw rate, rad/s), got "
-                         f"{system.ninputs} inputs and {system.noutputs} outputs")
+        raise ValueError(
+            f"{name} must have one input (rudder, rad) and one output (yaw rate, rad/s), got "
+            f"{system.ninputs} inputs and {system.noutputs} outputs"
+        )
     if system.isdtime(strict=True):
         raise ValueError(f"{name} must be a continuous system (dt = 0), got dt = {system.dt!r}")
     tf = control.tf(system) if not isinstance(system, control.TransferFunction) else system
@@ -87,11 +91,15 @@ def nomoto_model(system: object, name: str = "model") -> NomotoFirstOrder | Nomo
     if not np.all(np.isfinite(np.concatenate([num, den]))):
         raise ValueError(f"{name} has non-finite coefficients: {tf}")
     if order not in (1, 2) or zeros >= order:
-        raise ValueError(f"{name} must be {_FORMS}; got a transfer function with {order} poles and "
-                         f"{zeros} zeros: {num.tolist()} / {den.tolist()}")
+        raise ValueError(
+            f"{name} must be {_FORMS}; got a transfer function with {order} poles and "
+            f"{zeros} zeros: {num.tolist()} / {den.tolist()}"
+        )
     if den[-1] == 0.0:
-        raise ValueError(f"{name} has a pole at s = 0: that is rudder -> heading; give rudder -> yaw rate "
-                         f"({_FORMS}), e.g. the heading transfer function times s")
+        raise ValueError(
+            f"{name} has a pole at s = 0: that is rudder -> heading; give rudder -> yaw rate "
+            f"({_FORMS}), e.g. the heading transfer function times s"
+        )
     if num[-1] == 0.0:
         raise ValueError(f"{name} has a zero gain at s = 0 (a zero at the origin), not {_FORMS}")
     num, den = num / den[-1], den / den[-1]
@@ -102,8 +110,10 @@ def nomoto_model(system: object, name: str = "model") -> NomotoFirstOrder | Nomo
     product, total = float(den[0]), float(den[1])
     disc = total * total - 4.0 * product
     if disc < 0.0:
-        raise ValueError(f"{name} has complex poles {np.roots(den).tolist()}: Nomoto's second-order model "
-                         f"has real time constants ({_FORMS})")
+        raise ValueError(
+            f"{name} has complex poles {np.roots(den).tolist()}: Nomoto's second-order model "
+            f"has real time constants ({_FORMS})"
+        )
     root = math.sqrt(disc)
     # The larger root without cancellation, the other from the product T1 T2.
     big = 0.5 * (total + math.copysign(root, total)) if total != 0.0 else 0.5 * root

@@ -3,8 +3,9 @@
 :func:`closed_loop_system` connects, with ``control.interconnect``, the subsystems of the linear
 loop of autopilot/control/loop.py as the autopilot sees it::
 
-    psi_ref --(-)--> compass (psi + psi_noise - psi_ref) --e--> pd --delta_c--> gear --delta--> ship --psi, r-->
-                     gyro (r + rate_noise) ----------------r-->                 yaw_disturbance -^
+    compass: e_measured = psi + psi_noise - psi_ref     gyro: r_measured = r + rate_noise
+    pd: (e_measured, r_measured) -> delta_c             gear: delta_c -> delta
+    ship: (delta, yaw_disturbance) -> (psi, r)          error: course_error = psi - psi_ref
 
 The PD's derivative acts on the measured rate of turn (PDAutopilot.to_control), so a change of
 the set course enters through the proportional (and integral) term only: the response from
@@ -60,15 +61,38 @@ def steering_systems(model: object) -> tuple[control.StateSpace, control.StateSp
     a, b = lp.steering.linear_coefficients
     n = a.shape[0]
     states = ["psi", "r", "x3"][:n]
-    ship = control.ss(a, np.hstack([b, b]), np.eye(n)[:2], np.zeros((2, 2)), inputs=["delta", "yaw_disturbance"],
-                      outputs=["psi", "r"], states=states, name="ship")
+    ship = control.ss(
+        a,
+        np.hstack([b, b]),
+        np.eye(n)[:2],
+        np.zeros((2, 2)),
+        inputs=["delta", "yaw_disturbance"],
+        outputs=["psi", "r"],
+        states=states,
+        name="ship",
+    )
     tg = lp.gear.time_constant
     if tg > 0.0:
-        gear = control.ss([[-1.0 / tg]], [[1.0 / tg]], [[1.0]], [[0.0]], inputs=["delta_c"], outputs=["delta"],
-                          states=["delta"], name="gear")
+        gear = control.ss(
+            [[-1.0 / tg]],
+            [[1.0 / tg]],
+            [[1.0]],
+            [[0.0]],
+            inputs=["delta_c"],
+            outputs=["delta"],
+            states=["delta"],
+            name="gear",
+        )
     else:
-        gear = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], inputs=["delta_c"],
-                          outputs=["delta"], name="gear")
+        gear = control.ss(
+            np.zeros((0, 0)),
+            np.zeros((0, 1)),
+            np.zeros((1, 0)),
+            [[1.0]],
+            inputs=["delta_c"],
+            outputs=["delta"],
+            name="gear",
+        )
     return ship, gear
 
 
@@ -80,8 +104,10 @@ def _controller(controller: object) -> PDAutopilot:
 
     if isinstance(controller, TuningResult):
         return controller.controller
-    raise TypeError(f"controller must be a PDAutopilot or a TuningResult (autopilot.tune), got "
-                    f"{type(controller).__name__}")
+    raise TypeError(
+        f"controller must be a PDAutopilot or a TuningResult (autopilot.tune), got "
+        f"{type(controller).__name__}"
+    )
 
 
 def closed_loop_system(model: object, controller: object, name: str = "autopilot_loop") -> control.StateSpace:
@@ -126,11 +152,13 @@ def closed_loop_system(model: object, controller: object, name: str = "autopilot
     pd = _controller(controller)
     lp: LinearPlant = as_linear_plant(model)
     ship, gear = steering_systems(lp)
-    compass = control.summing_junction(inputs=["psi", "psi_noise", "-psi_ref"], output="e_measured",
-                                       name="compass")
+    compass = control.summing_junction(
+        inputs=["psi", "psi_noise", "-psi_ref"], output="e_measured", name="compass"
+    )
     gyro = control.summing_junction(inputs=["r", "rate_noise"], output="r_measured", name="gyro")
     error = control.summing_junction(inputs=["psi", "-psi_ref"], output="course_error", name="error")
     law = pd.to_control("rate", name="pd")
     law.set_inputs(["e_measured", "r_measured"])
-    return control.interconnect([ship, gear, compass, gyro, law, error], inputs=list(INPUTS),
-                                outputs=list(OUTPUTS), name=name)
+    return control.interconnect(
+        [ship, gear, compass, gyro, law, error], inputs=list(INPUTS), outputs=list(OUTPUTS), name=name
+    )

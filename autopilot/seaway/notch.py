@@ -121,11 +121,31 @@ class NotchFilter:
         return dataclasses.replace(self, course=course)
 
     @functools.cached_property
+    def continuous(self) -> control.TransferFunction:
+        """The continuous notch N(s) of one signal (module docstring), rad/rad."""
+        w0 = self.wave_frequency
+        return control.tf([1.0, 0.0, w0 * w0], [1.0, 2.0 * self.damping * w0, w0 * w0], name="notch")
+
+    @functools.cached_property
     def discrete(self) -> control.StateSpace:
         """The discrete notch (one signal), a python-control state space with sample time dt."""
         w0 = self.wave_frequency
-        cont = control.tf([1.0, 0.0, w0 * w0], [1.0, 2.0 * self.damping * w0, w0 * w0])
-        return control.ss(control.c2d(cont, self.dt, method="tustin", prewarp_frequency=w0))
+        return control.ss(control.c2d(self.continuous, self.dt, method="tustin", prewarp_frequency=w0))
+
+    def to_control(self) -> control.StateSpace:
+        """Both notches as one discrete python-control system with named signals (sample time dt).
+
+        Inputs ``course_error``, ``rate_of_turn``, ``rudder`` (the last unused), outputs
+        ``course_error_filtered``, ``rate_of_turn_filtered``; states ``course_error_notch0``, ...,
+        ``rate_of_turn_notch1``: the :attr:`matrices` the policy and the seaway cost run.
+
+        Returns
+        -------
+        control.StateSpace
+        """
+        n = self.discrete.nstates
+        states = [f"{signal}_notch{i}" for signal in ("course_error", "rate_of_turn") for i in range(n)]
+        return self.matrices.to_control(self.dt, states, name="notch")
 
     @functools.cached_property
     def matrices(self) -> FilterMatrices:

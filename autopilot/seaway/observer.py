@@ -453,6 +453,22 @@ class HeadingObserver:
         out_d = mdl.output @ b[:n]
         return FilterMatrices(a, b, out_c, out_d)
 
+    def to_control(self) -> control.StateSpace:
+        """The observer as a discrete python-control system with named signals (sample time dt).
+
+        Inputs ``course_error``, ``rate_of_turn`` (unused without a rate gyro), ``rudder`` (rad,
+        rad/s, rad); outputs ``course_error_filtered``, ``rate_of_turn_filtered``: the low-frequency
+        estimates. States: the estimates ``e_hat``, ``r_hat``, ... of :attr:`model`'s states
+        (``bias_hat``, ``wave_z_hat``, ...) and ``rudder_previous``: the :attr:`matrices` the
+        policy and the seaway cost run.
+
+        Returns
+        -------
+        control.StateSpace
+        """
+        states = [f"{label}_hat" for label in self.model.labels] + ["rudder_previous"]
+        return self.matrices.to_control(self.dt, states, name="heading_observer")
+
     def initial_state(self, measurement: ArrayLike) -> FloatArray:
         """Filter states at rest on the first measurements, shape (N, n + 1).
 

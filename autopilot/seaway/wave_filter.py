@@ -22,12 +22,15 @@ design for another course (the encounter frequency depends on it).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 import plant
+
+if TYPE_CHECKING:  # python-control is imported where a system is built
+    import control
 
 FloatArray = NDArray[np.float64]
 
@@ -36,6 +39,9 @@ MEASUREMENTS = ("course_error", "rate_of_turn", "rudder")
 
 OUTPUTS = ("course_error", "rate_of_turn")
 """The entries of the filter's output u, in order (rad, rad/s)."""
+
+SYSTEM_OUTPUTS = ("course_error_filtered", "rate_of_turn_filtered")
+"""The output names of a filter as a python-control system (:meth:`FilterMatrices.to_control`)."""
 
 
 class FilterMatrices(NamedTuple):
@@ -60,6 +66,32 @@ class FilterMatrices(NamedTuple):
     def n_states(self) -> int:
         """Number of filter states n."""
         return int(self.a.shape[0])
+
+    def to_control(self, dt: float, states: list[str] | None = None, name: str = "wave_filter"
+                   ) -> control.StateSpace:
+        """The filter as a discrete python-control state space with sample time dt and named signals.
+
+        python-control's ``q_{k+1} = A q_k + B m_k, u_k = C q_k + D m_k`` is this form with
+        q_k = s_{k-1} (the filter state before sample k), so the matrices are the same.
+
+        Parameters
+        ----------
+        dt : float
+            Sample time, s.
+        states : list of str, optional
+            The state names (default python-control's).
+        name : str, optional
+            The system's name.
+
+        Returns
+        -------
+        control.StateSpace
+            Inputs :data:`MEASUREMENTS` (rad, rad/s, rad), outputs :data:`SYSTEM_OUTPUTS` (rad, rad/s).
+        """
+        import control
+
+        return control.ss(self.a, self.b, self.c, self.d, dt, inputs=list(MEASUREMENTS),
+                          outputs=list(SYSTEM_OUTPUTS), states=states, name=name)
 
     def frequency_response(self, omega: float, dt: float) -> NDArray[np.complex128]:
         """The (2, 3) transfer matrix ``D + C (z I - A)^-1 B`` at z = exp(j omega dt).

@@ -44,10 +44,12 @@ def tune(
 
     Parameters
     ----------
-    model : NomotoFirstOrder, NomotoSecondOrder, plant.Ship, str or os.PathLike
+    model : NomotoFirstOrder, NomotoSecondOrder, plant.Ship, str, os.PathLike or control.LTI
         The ship (a bare Nomoto model has an ideal gear; a Ship's gear lag
         enters the loop and its limits are checked against the step response),
-        or a preset name or the path of a ship file (plant.as_ship).
+        a preset name or the path of a ship file (plant.as_ship), or a python-control
+        system of the steering from rudder angle to yaw rate, K/(T s + 1) or
+        K (1 + T3 s)/((1 + T1 s)(1 + T2 s)), with an ideal gear (autopilot.nomoto_model).
     weight : float, optional
         Rudder weight lambda (>= 0, dimensionless). Default 0.1.
     step : float, optional
@@ -84,7 +86,7 @@ def tune(
     Raises
     ------
     ValueError
-        Unknown method, or bad weight, step or bounds.
+        Unknown method, or bad weight, step or bounds, or a python-control system not of Nomoto's form.
     TypeError
         A model of the wrong kind.
     TuningError
