@@ -19,6 +19,9 @@ Figures:
   curve's harmonics against compass heading;
 - :func:`study_figure`: course error against ordered course (deviation-impact
   study), one line per heading mode.
+
+Every legend stands to the right of its axes, off the data; a dense deviation table (a swing's
+log) is drawn with small light markers under the fitted curve.
 """
 
 from __future__ import annotations
@@ -52,8 +55,21 @@ _DPI = 110
 _J_LEVELS = (1.01, 1.02, 1.05, 1.1, 1.2, 1.5, 2.0, 3.0, 5.0)
 
 
+# A table denser than this is drawn with small, light markers, so that the fitted curve shows through.
+_DENSE_POINTS = 100
+
+
 def _deg(x: ArrayLike) -> NDArray[np.float64]:
     return np.degrees(np.asarray(x, dtype=np.float64))
+
+
+def _legend_beside(ax, ncol: int = 1) -> None:
+    """The axes' legend to the right of its frame, top-aligned: never over the data.
+
+    The constrained layout of every figure here makes room for it (and keeps the axes of a
+    column aligned).
+    """
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize="small", ncol=ncol)
 
 
 def save(fig: Figure, path: str | Path) -> Path:
@@ -113,7 +129,7 @@ def course_figure(
     ref_c = np.unwrap(ref)
     psi_c = ref_c + _wrap(psi - ref_c)
     comp_c = ref_c + _wrap(comp - ref_c)
-    fig = Figure(figsize=(9.0, 8.0), layout="constrained")
+    fig = Figure(figsize=(11.5, 8.0), layout="constrained")
     ax_h, ax_e, ax_r = fig.subplots(3, 1, sharex=True, height_ratios=(1.3, 1.0, 1.0))
     # Shift the continuous branch by whole turns so that it reads as a compass does (0 to 360 deg)
     # whenever it stays within one turn.
@@ -125,9 +141,9 @@ def course_figure(
     ax_h.plot(t, _deg(ref_c) - shift, "k--", lw=1.2, label="ordered course")
     ax_h.plot(t, _deg(psi_c) - shift, color="tab:blue", lw=1.6, label="true heading")
     ax_h.plot(t, _deg(comp_c) - shift, color="tab:orange", lw=1.0, alpha=0.85,
-              label="compass heading (+ variation)")
+              label="compass heading\n(+ variation)")
     ax_h.set_ylabel("heading (deg)")
-    ax_h.legend(loc="best", fontsize="small")
+    _legend_beside(ax_h)
     ax_h.grid(True, alpha=0.3)
 
     e_true, e_comp = _deg(_wrap(psi - ref)), _deg(_wrap(comp - ref))
@@ -136,13 +152,13 @@ def course_figure(
     ax_e.axhline(0.0, color="k", lw=0.8)
     if expected_error is not None:
         ax_e.axhline(math.degrees(expected_error), color="tab:purple", ls="--", lw=1.2,
-                     label=f"predicted steady error {math.degrees(expected_error):+.2f} deg (deviation)")
+                     label=f"predicted steady error {math.degrees(expected_error):+.2f} deg\n(deviation)")
     ax_e.set_ylabel("course error (deg)")
     # Zoom on the course keeping: the course change itself would flatten the interesting part.
     settled = t >= t[0] + 0.4 * (t[-1] - t[0]) if t.size > 1 else np.ones_like(t, dtype=bool)
     span = max(np.max(np.abs(e_true[settled])), np.max(np.abs(e_comp[settled])), 0.5) * 1.6
     ax_e.set_ylim(-span, span)
-    ax_e.legend(loc="lower right", fontsize="small", framealpha=0.9)
+    _legend_beside(ax_e)
     ax_e.grid(True, alpha=0.3)
 
     ax_r.plot(t, _deg(rudder), color="tab:green", lw=1.3, label="rudder angle")
@@ -153,7 +169,7 @@ def course_figure(
     ax_r.axhline(0.0, color="k", lw=0.8)
     ax_r.set_ylabel("rudder (deg, + to starboard)")
     ax_r.set_xlabel("time (s)")
-    ax_r.legend(loc="upper right", fontsize="small")
+    _legend_beside(ax_r)
     ax_r.grid(True, alpha=0.3)
     if title:
         fig.suptitle(title)
@@ -209,15 +225,15 @@ def tuning_figure(
     """
     if cost_map is None:
         cost_map = _cost_grid(result, grid_points, span)
-    fig = Figure(figsize=(12.0, 5.2), layout="constrained")
-    left, right = fig.subfigures(1, 2, width_ratios=(1.0, 1.1))
+    fig = Figure(figsize=(15.0, 5.6), layout="constrained")
+    left, right = fig.subfigures(1, 2, width_ratios=(1.0, 1.05))
     ax = left.subplots()
     _contour(ax, cost_map, result, analytic)
     if len(search_path):
         kp_td = np.asarray(search_path, dtype=np.float64)
         ax.plot(kp_td[:, 1], kp_td[:, 0], "-", color="tab:red", lw=1.0, marker=".", ms=4, alpha=0.8,
                 label="search path")
-        ax.legend(loc="lower left", fontsize="small", framealpha=0.9)
+        _legend_beside(ax)
     ax_m, ax_p = right.subplots(2, 1, sharex=True)
     _bode(ax_m, ax_p, result)
     name = result.plant.name or type(result.plant.steering).__name__
@@ -253,17 +269,17 @@ def _contour(ax, cmap: CostMap, result: TuningResult, analytic: TuningResult | N
         axis.set_minor_formatter(NullFormatter())
     if analytic is not None:
         ax.plot(analytic.derivative_time, analytic.gain, "k*", ms=13, mfc="gold",
-                label=f"analytic optimum Kp={analytic.gain:.3g}, Td={analytic.derivative_time:.3g} s")
+                label=f"analytic optimum\nKp={analytic.gain:.3g}, Td={analytic.derivative_time:.3g} s")
         ax.plot(result.derivative_time, result.gain, "D", color="tab:red", ms=8,
-                label=f"{result.method} optimum Kp={result.gain:.3g}, Td={result.derivative_time:.3g} s")
+                label=f"{result.method} optimum\nKp={result.gain:.3g}, Td={result.derivative_time:.3g} s")
     else:
         ax.plot(result.derivative_time, result.gain, "k*", ms=13, mfc="gold",
-                label=f"optimum Kp={result.gain:.3g}, Td={result.derivative_time:.3g} s, "
+                label=f"optimum Kp={result.gain:.3g},\nTd={result.derivative_time:.3g} s, "
                       f"J={result.cost.total:.3g}")
     ax.set_xlabel("derivative time Td (s)")
     ax.set_ylabel("gain Kp (rad/rad)")
     ax.set_title("J / J_opt (analytic, linear loop): contours", fontsize="medium")
-    ax.legend(loc="lower left", fontsize="small", framealpha=0.9)
+    _legend_beside(ax)
     ax.grid(True, which="both", alpha=0.2)
 
 
@@ -302,7 +318,7 @@ def _bode(ax_m, ax_p, result: TuningResult) -> None:
         ax_p.annotate("", xy=(wc, ph_c), xytext=(wc, ref),
                       arrowprops={"arrowstyle": "<->", "color": "tab:green", "lw": 1.5})
         ax_p.plot([], [], color="tab:green", lw=1.5,
-                  label=f"phase margin {a.phase_margin_deg:.1f} deg at {wc:.3g} rad/s")
+                  label=f"phase margin {a.phase_margin_deg:.1f} deg\nat {wc:.3g} rad/s")
     wp = a.phase_crossover_frequency
     if math.isfinite(wp) and math.isfinite(a.gain_margin):
         m_p = 20.0 * math.log10(abs(complex(loop(1j * wp))))
@@ -312,17 +328,17 @@ def _bode(ax_m, ax_p, result: TuningResult) -> None:
                       arrowprops={"arrowstyle": "<->", "color": "tab:red", "lw": 1.5})
         db = 20 * math.log10(a.gain_margin)
         text = (f"gain margin {db:.1f} dB" if a.gain_margin >= 1.0 else
-                f"lower gain margin {db:.1f} dB (unstable below {a.gain_margin:.2g} x Kp)")
-        ax_m.plot([], [], color="tab:red", lw=1.5, label=f"{text} at {wp:.3g} rad/s")
+                f"lower gain margin {db:.1f} dB\n(unstable below {a.gain_margin:.2g} x Kp)")
+        ax_m.plot([], [], color="tab:red", lw=1.5, label=f"{text}\nat {wp:.3g} rad/s")
     else:
-        ax_m.plot([], [], lw=0, label="gain margin infinite (phase never reaches -180 deg)")
+        ax_m.plot([], [], lw=0, label="gain margin infinite\n(phase never reaches -180 deg)")
     ax_m.set_ylabel("magnitude (dB)")
     ax_p.set_ylabel("phase (deg)")
     ax_p.set_xlabel("frequency w (rad/s)")
     ax_m.set_title(f"Loop gain, Mr = {a.resonance_peak:.3g} (closed loop)", fontsize="medium")
     for axis in (ax_m, ax_p):
         axis.grid(True, which="both", alpha=0.25)
-        axis.legend(loc="best", fontsize="small")
+        _legend_beside(axis)
 
 
 # ----------------------------------------------------------------------------- deviation
@@ -339,7 +355,7 @@ def deviation_figure(analysis: DeviationAnalysis, *, title: str = "") -> Figure:
     dev = np.asarray(analysis.deviations, dtype=np.float64)
     zz = np.linspace(0.0, 2.0 * math.pi, 721)
     coef = np.asarray(analysis.coefficients, dtype=np.float64)
-    fig = Figure(figsize=(9.0, 5.5), layout="constrained")
+    fig = Figure(figsize=(11.5, 5.5), layout="constrained")
     ax = fig.subplots()
     names = {1: "semicircular B sin z + C cos z", 2: "quadrantal D sin 2z + E cos 2z"}
     styles = ("--", ":", "-.", (0, (3, 1, 1, 1)), (0, (5, 2)))
@@ -349,17 +365,21 @@ def deviation_figure(analysis: DeviationAnalysis, *, title: str = "") -> Figure:
         part = coef[2 * k - 1] * np.sin(k * zz) + coef[2 * k] * np.cos(k * zz)
         amp = math.degrees(math.hypot(coef[2 * k - 1], coef[2 * k]))
         ax.plot(np.degrees(zz), np.degrees(part), ls=styles[(k - 1) % len(styles)], lw=1.3,
-                label=f"{names.get(k, f'harmonic {k}: sin {k}z, cos {k}z')}, amplitude {amp:.2f} deg")
-    ax.plot(np.degrees(zz), np.degrees(analysis(zz)), color="k", lw=2.0, label="fitted deviation curve")
-    ax.plot(np.degrees(np.mod(z, 2.0 * math.pi)), np.degrees(dev), "o", color="tab:red", ms=6,
-            label=f"deviation table ({z.size} headings)")
+                label=f"{names.get(k, f'harmonic {k}: sin {k}z, cos {k}z')},\namplitude {amp:.2f} deg")
+    ax.plot(np.degrees(zz), np.degrees(analysis(zz)), color="k", lw=2.0, zorder=3,
+            label="fitted deviation curve")
+    # A table, large markers; a swing's log of many headings, small light dots under the curve.
+    dense = z.size > _DENSE_POINTS
+    ax.plot(np.degrees(np.mod(z, 2.0 * math.pi)), np.degrees(dev), "o", color="tab:red",
+            ms=2.5 if dense else 6, alpha=0.35 if dense else 1.0, mew=0.0 if dense else 1.0,
+            zorder=2 if dense else 4, label=f"deviation table ({z.size} headings)")
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlim(0.0, 360.0)
     ax.set_xticks(np.arange(0.0, 361.0, 45.0))
     ax.set_xlabel("compass heading (deg)")
     ax.set_ylabel("deviation (deg, east +)")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+    _legend_beside(ax)
     ax.set_title(title or "Deviation curve and its harmonics")
     return fig
 
@@ -410,7 +430,7 @@ def study_figure(
         v = np.degrees(np.asarray(values, dtype=np.float64))[order]
         return np.append(v, v[0])
 
-    fig = Figure(figsize=(9.5, 7.5 if dynamic is not None else 5.8), layout="constrained")
+    fig = Figure(figsize=(12.0, 7.5 if dynamic is not None else 5.8), layout="constrained")
     if dynamic is not None:
         ax, ax_d = fig.subplots(2, 1, sharex=True, height_ratios=(1.6, 1.0))
     else:
@@ -435,7 +455,7 @@ def study_figure(
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small", ncol=2)
+    _legend_beside(ax)
     bottom = ax
     if ax_d is not None and dynamic is not None:
         for (label, values), mk in zip(dynamic.items(), markers * 4, strict=False):
@@ -445,7 +465,7 @@ def study_figure(
         ax_d.set_ylim(bottom=0.0)
         ax_d.set_ylabel(dynamic_ylabel)
         ax_d.grid(True, alpha=0.3)
-        ax_d.legend(loc="best", fontsize="small", ncol=2)
+        _legend_beside(ax_d)
         bottom = ax_d
     bottom.set_xlim(-5.0, 365.0)
     bottom.set_xticks(np.arange(0.0, 361.0, 45.0))

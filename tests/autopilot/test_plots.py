@@ -177,3 +177,85 @@ def test_study_figure_orders_courses_and_draws_each_series(tmp_path: Path) -> No
     np.testing.assert_allclose(line_by_label(ax_d, "gimballed").get_ydata(), [0.4, 0.2, 0.4, 0.2, 0.4])
     assert "limit 1.5 deg" in legend_texts(ax_d)
     assert plots.save(fig, tmp_path / "s.png").read_bytes()[:8] == PNG_MAGIC
+
+
+# ----------------------------------------------------------------------------- legends off the data
+def drawn_points(artist, ax, renderer) -> np.ndarray:
+    """Display coordinates of what ``artist`` draws inside ``ax``: its vertices and 40 points per segment."""
+    if hasattr(artist, "get_xydata"):
+        paths = [(artist.get_transform(), np.asarray(artist.get_xydata(), dtype=np.float64))]
+    else:  # a collection (contour lines, error bars)
+        transform = artist.get_transform()
+        paths = [(transform, np.asarray(p.vertices, dtype=np.float64)) for p in artist.get_paths()]
+    box = ax.get_window_extent(renderer)
+    out = []
+    for transform, xy in paths:
+        if xy.size == 0:
+            continue
+        d = transform.transform(xy)
+        d = d[np.all(np.isfinite(d), axis=1)]
+        if len(d) > 1:  # the straight segments between vertices, as drawn on the display
+            f = np.linspace(0.0, 1.0, 40)[:, None, None]
+            d = np.concatenate([d, (d[:-1] + f * (d[1:] - d[:-1])).reshape(-1, 2)])
+        inside = (d[:, 0] >= box.x0) & (d[:, 0] <= box.x1) & (d[:, 1] >= box.y0) & (d[:, 1] <= box.y1)
+        out.append(d[inside])  # clipped to the axes: only these are drawn
+    return np.concatenate(out) if out else np.zeros((0, 2))
+
+
+def assert_legends_off_the_data(fig: Figure, path: Path) -> None:
+    """Render ``fig`` to a PNG; no legend's box holds a drawn point of any line or collection."""
+    plots.save(fig, path)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert legends, "the figure has no legend"
+    boxes = [lg.get_window_extent(renderer) for lg in legends]
+    for ax in fig.axes:
+        for artist in [*ax.get_lines(), *ax.collections]:
+            pts = drawn_points(artist, ax, renderer)
+            for box in boxes:
+                x, y = pts[:, 0], pts[:, 1]
+                hit = (x > box.x0) & (x < box.x1) & (y > box.y0) & (y < box.y1)
+                assert not np.any(hit), f"legend at {box} covers {artist.get_label()!r} at {pts[hit][:3]}"
+
+
+def test_every_figures_legend_is_off_the_data(tmp_path: Path) -> None:
+    t = np.linspace(0.0, 600.0, 601)
+    ordered = np.full_like(t, math.radians(10.0))
+    true = math.radians(-10.0) + math.radians(20.0) * (1.0 - np.exp(-t / 40.0))
+    rudder = math.radians(36.0) * np.exp(-t / 30.0) * np.cos(t / 20.0)  # touches the gear limit
+    assert_legends_off_the_data(
+        plots.course_figure(t, ordered, true, true - math.radians(2.0), rudder,
+                            rudder_limit=math.radians(35.0), expected_error=math.radians(2.0)),
+        tmp_path / "c.png")
+    assert_legends_off_the_data(plots.tuning_figure(tune(plant.presets.get("tanker")), grid_points=21),
+                                tmp_path / "t.png")
+    courses = np.radians(np.arange(0.0, 360.0, 30.0))
+    assert_legends_off_the_data(
+        plots.study_figure(courses, {"gimballed": np.radians(3.0 * np.sin(courses))},
+                           limits=(math.radians(1.0),),
+                           dynamic={"gimballed": np.radians(0.4 + 0.1 * np.cos(courses))}),
+        tmp_path / "s.png")
+    rng = np.random.default_rng(1)
+    z = rng.uniform(0.0, 2.0 * math.pi, 1467)  # a swing's log
+    dev = np.radians(3.0 * np.sin(z) + 1.5 * np.sin(2.0 * z) + 0.8 * rng.standard_normal(z.size))
+    fig = plots.deviation_figure(compass.analyse_deviation(z, dev))
+    assert_legends_off_the_data(fig, tmp_path / "d.png")
+    # dense data small and light, under the fitted curve
+    (ax,) = fig.axes
+    table = line_by_label(ax, "deviation table (1467 headings)")
+    fit = line_by_label(ax, "fitted deviation curve")
+    assert table.get_markersize() <= 3.0 and table.get_alpha() <= 0.5
+    assert table.get_zorder() < fit.get_zorder()
+
+
+def test_the_legend_check_sees_a_legend_over_the_data(tmp_path: Path) -> None:
+    fig = Figure(layout="constrained")
+    ax = fig.subplots()
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="diagonal")
+    ax.legend(loc="center")
+    with pytest.raises(AssertionError, match="covers 'diagonal'"):
+        assert_legends_off_the_data(fig, tmp_path / "bad.png")
