@@ -210,13 +210,13 @@ class Evaluation:
         Raises
         ------
         ImportError
-            When pandas is not installed (it is optional: ``pip install pandas``).
+            When pandas is not installed (it is optional: ``pip install "lubberline[pandas]"``).
         """
         try:
             import pandas as pd
         except ImportError as exc:
-            raise ImportError("Evaluation.to_pandas needs pandas, an optional dependency: pip install pandas"
-                              ) from exc
+            raise ImportError('Evaluation.to_pandas needs pandas, an optional dependency: '
+                              'pip install "lubberline[pandas]" (or pip install pandas)') from exc
         values = (np.asarray(self.seeds, dtype=np.int64) if _fits_int64(self.seeds) else list(self.seeds),
                   self.returns, self.cost, self.cost_error, self.cost_rudder, self.rms_error, self.max_error,
                   self.steady_error, self.steady_rms, self.steady_deviation)

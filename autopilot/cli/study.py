@@ -68,20 +68,8 @@ def _mode_list(text: str) -> list[str]:
 
 
 def _edge_rows(table: Any) -> list[dict[str, Any]]:
-    """The study table's rows with angles in degrees (columns renamed _deg, _deg_s), as its CSV has them."""
-    rows = []
-    for row in table.to_rows():
-        out_row: dict[str, Any] = {}
-        for name, value in row.items():
-            unit = table.units[name]
-            if unit == "rad":
-                out_row[f"{name}_deg"] = _deg(value)
-            elif unit == "rad/s":
-                out_row[f"{name}_deg_s"] = _deg(value)
-            else:
-                out_row[name] = value
-        rows.append(out_row)
-    return rows
+    """The study table's rows with angles in degrees and units in the names, as its CSV has them."""
+    return table.to_edge_rows()
 
 
 _STUDY_TEXT_COLUMNS = (

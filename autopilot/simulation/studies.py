@@ -114,6 +114,43 @@ DEFAULT_BATCH_SIZE = 2048
 
 
 # ----------------------------------------------------------------------------- the table
+UNIT_SUFFIXES = {"rad": ("rad", "deg"), "rad/s": ("rad_s", "deg_s"), "s": ("s", "s"),
+                 "rad^2 s": ("rad2_s", "rad2_s"), "1": ("", ""), "": ("", "")}
+"""The column-name suffix of each unit of a table, (SI, with angles in degrees).
+
+The convention of every table the project writes (study CSVs, ``to_pandas`` frames, the ship
+files and trial CSVs it reads): ``<quantity>_<unit>``, the unit's factors joined by ``_`` and its
+powers as digits, a rate's ``_s`` read "per second" (``deg_s`` deg/s, ``rad_s`` rad/s, ``m_s``
+m/s) and the cost's ``rad2_s`` rad^2 s; no suffix for a dimensionless ratio, a text or a flag."""
+
+
+def column_name(name: str, unit: str, degrees: bool = False) -> str:
+    """A column's name with its unit (:data:`UNIT_SUFFIXES`), e.g. ``("cost", "rad^2 s") -> "cost_rad2_s"``.
+
+    Parameters
+    ----------
+    name : str
+        The quantity, e.g. "course".
+    unit : str
+        Its unit, a key of UNIT_SUFFIXES ("rad", "rad/s", "s", "rad^2 s", "1", "").
+    degrees : bool, optional
+        True: angles in degrees (the CSV), False (default): SI (radians).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        An unknown unit.
+    """
+    if unit not in UNIT_SUFFIXES:
+        raise ValueError(f"unit must be one of {sorted(UNIT_SUFFIXES)}, got {unit!r} (column {name!r})")
+    suffix = UNIT_SUFFIXES[unit][1 if degrees else 0]
+    return f"{name}_{suffix}" if suffix else name
+
+
 @dataclass(frozen=True)
 class StudyTable:
     """Rows of named columns, values in SI units (rad, rad/s, s, rad^2 s), degrees only when shown.
@@ -132,9 +169,11 @@ class StudyTable:
     Notes
     -----
     ``to_rows()`` gives dicts (SI); ``to_csv(path)`` writes the table with angles in degrees
-    (columns renamed ``..._deg`` and ``..._deg_s``); ``str(table)`` is a readable table in
-    degrees. Iterating gives the row dicts; ``table[i]`` a row dict, ``table[name]`` a column
-    as an array.
+    and every column named for its quantity and unit (:func:`column_name`: ``course_deg``,
+    ``rudder_rate_rms_deg_s``, ``cost_rad2_s``, ``heeling_period_s``); ``to_edge_rows()`` gives
+    those rows as dicts; ``to_pandas()`` a DataFrame in SI units, named the same way
+    (``course_rad``, ...); ``str(table)`` is a readable table in degrees. Iterating gives the row
+    dicts; ``table[i]`` a row dict, ``table[name]`` a column as an array.
     """
 
     columns: tuple[str, ...]
@@ -150,6 +189,8 @@ class StudyTable:
         missing = set(self.columns) - set(self.units)
         if missing:
             raise ValueError(f"units missing for columns {sorted(missing)}")
+        for c in self.columns:
+            column_name(c, self.units[c])  # a unit the CSV and pandas names know
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -216,30 +257,55 @@ class StudyTable:
 
     def _edge(self) -> tuple[list[str], list[list[Any]]]:
         """Column names and rows in the user's units: angles in degrees."""
-        names, conv = [], []
-        for c in self.columns:
-            unit = self.units[c]
-            if unit == "rad":
-                names.append(f"{c}_deg")
-                conv.append(math.degrees)
-            elif unit == "rad/s":
-                names.append(f"{c}_deg_s")
-                conv.append(math.degrees)
-            else:
-                names.append(c)
-                conv.append(None)
+        names = [column_name(c, self.units[c], degrees=True) for c in self.columns]
+        conv = [math.degrees if self.units[c] in ("rad", "rad/s") else None for c in self.columns]
         rows = [[f(v) if f is not None and isinstance(v, Real) else v for f, v in zip(conv, r, strict=True)]
                 for r in self.rows]
         return names, rows
 
+    def to_edge_rows(self) -> list[dict[str, Any]]:
+        """The rows as dicts in the CSV's names and units (angles in degrees, :func:`column_name`)."""
+        names, rows = self._edge()
+        return [dict(zip(names, r, strict=True)) for r in rows]
+
     def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Write the table as CSV, angles in degrees (columns ``..._deg``, ``..._deg_s``), a header row."""
+        """Write the table as CSV: a header row of :func:`column_name` names, angles in degrees."""
         names, rows = self._edge()
         with open(path, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(names)
             for r in rows:
                 w.writerow([repr(v) if isinstance(v, float) else v for v in r])
+
+    def to_pandas(self) -> Any:
+        """The table as a pandas DataFrame: one row per result, SI units in the column names.
+
+        Columns are :func:`column_name` of each column in SI (``mode``, ``course_rad``, ...,
+        ``rudder_rate_rms_rad_s``, ``cost_rad2_s``, ``heeling_period_s``, ``imo``), as
+        envs.Evaluation.to_pandas names its own (``cost_rad2_s``, ``true_error_rms_rad``, ...). The
+        table's scalar metadata (title, ship, gain, ...) and the units of the columns (``units``:
+        name -> unit) are in ``DataFrame.attrs``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per row of the table, in its order.
+
+        Raises
+        ------
+        ImportError
+            When pandas is not installed (it is optional: ``pip install "lubberline[pandas]"``).
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError('StudyTable.to_pandas needs pandas, an optional dependency: '
+                              'pip install "lubberline[pandas]" (or pip install pandas)') from exc
+        names = [column_name(c, self.units[c]) for c in self.columns]
+        frame = pd.DataFrame([list(r) for r in self.rows], columns=names)
+        frame.attrs.update({k: v for k, v in self.metadata.items() if isinstance(v, str | Real)})
+        frame.attrs["units"] = {n: self.units[c] for n, c in zip(names, self.columns, strict=True)}
+        return frame
 
     def __str__(self) -> str:
         names, rows = self._edge()

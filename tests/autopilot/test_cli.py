@@ -514,7 +514,7 @@ def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:
     for got, want in zip(data["rows"], table.to_rows(), strict=True):
         assert got["mode"] == want["mode"]
         assert got["steady_error_deg"] == pytest.approx(math.degrees(want["steady_error"]), rel=1e-12)
-        assert got["cost"] == pytest.approx(want["cost"], rel=1e-12)
+        assert got["cost_rad2_s"] == pytest.approx(want["cost"], rel=1e-12)
         assert got["imo"] == want["imo"]
     assert data["summary"]["calibrated"]["courses"] == 2
     for mode in ("gimballed", "calibrated"):  # the summary is the library's, in degrees

@@ -191,12 +191,20 @@ def test_table_csv_rows_and_text(calm_table: StudyTable, tmp_path) -> None:
     with open(path, newline="") as fh:
         read = list(csv.DictReader(fh))
     assert len(read) == len(calm_table)
-    assert "steady_error_deg" in read[0] and "rudder_rate_rms_deg_s" in read[0] and "cost" in read[0]
-    for row, back in zip(calm_table, read, strict=True):
-        assert back["mode"] == row["mode"]
-        assert float(back["course_deg"]) == math.degrees(row["course"])
+    # every column carries its unit: the suffix of UNIT_SUFFIXES, none only where the unit is 1 or none
+    header = list(read[0])
+    assert header[:4] == ["mode", "course_deg", "deviation_deg", "steady_error_deg"]
+    for name in ("rudder_rate_rms_deg_s", "cost_rad2_s", "cost_low_rad2_s", "heeling_period_s"):
+        assert name in header
+    bare = {c for c in calm_table.columns if calm_table.units[c] in ("", "1")}
+    assert {h for h in header if not h.endswith(("_deg", "_deg_s", "_s"))} == bare
+    for row, back, edge in zip(calm_table, read, calm_table.to_edge_rows(), strict=True):
+        assert back["mode"] == row["mode"] == edge["mode"]
+        assert float(back["course_deg"]) == math.degrees(row["course"]) == edge["course_deg"]
         assert float(back["steady_error_deg"]) == math.degrees(row["steady_error"])
-        assert float(back["cost"]) == row["cost"]
+        assert float(back["rudder_rate_rms_deg_s"]) == math.degrees(row["rudder_rate_rms"])
+        assert float(back["cost_rad2_s"]) == row["cost"] == edge["cost_rad2_s"]
+        assert float(back["heeling_period_s"]) == row["heeling_period"] or math.isnan(row["heeling_period"])
         assert back["imo"] == str(row["imo"])
     text = str(calm_table)
     assert text.splitlines()[0].startswith("Deviation impact: quick")
@@ -208,6 +216,47 @@ def test_table_csv_rows_and_text(calm_table: StudyTable, tmp_path) -> None:
         calm_table["colour"]
     with pytest.raises(KeyError, match="no column 'colour'"):
         calm_table.where(colour="red")
+
+
+def test_to_pandas_gives_one_row_per_result_with_si_units_in_the_names(calm_table: StudyTable) -> None:
+    pd = pytest.importorskip("pandas")
+    frame = calm_table.to_pandas()
+    assert isinstance(frame, pd.DataFrame) and len(frame) == len(calm_table)
+    names = [studies.column_name(c, calm_table.units[c]) for c in calm_table.columns]
+    assert list(frame.columns) == names
+    for name in ("course_rad", "rudder_rate_rms_rad_s", "cost_rad2_s", "heeling_period_s", "mode", "imo"):
+        assert name in names
+    # the same suffix as the evaluations' frames for the same quantity
+    assert "cost_rad2_s" in envs.evaluation.PANDAS_COLUMNS
+    for i, row in enumerate(calm_table):
+        for column, name in zip(calm_table.columns, names, strict=True):
+            got, want = frame[name].iloc[i], row[column]
+            assert got == want or (isinstance(want, float) and math.isnan(want) and math.isnan(got))
+    assert frame.attrs["ship"] == calm_table.metadata["ship"]
+    assert frame.attrs["units"]["cost_rad2_s"] == "rad^2 s"
+    gimballed = frame[frame["mode"] == "gimballed"]
+    np.testing.assert_array_equal(gimballed["steady_error_rad"],
+                                  calm_table.where(mode="gimballed")["steady_error"])
+
+
+def test_to_pandas_without_pandas_names_the_extra(calm_table: StudyTable, monkeypatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
+    with pytest.raises(ImportError, match=r'to_pandas needs pandas.*pip install "lubberline\[pandas\]"'):
+        calm_table.to_pandas()
+
+
+def test_column_names_carry_the_unit() -> None:
+    assert studies.column_name("cost", "rad^2 s") == "cost_rad2_s"
+    assert studies.column_name("course", "rad") == "course_rad"
+    assert studies.column_name("course", "rad", degrees=True) == "course_deg"
+    assert studies.column_name("rudder_rate_rms", "rad/s", degrees=True) == "rudder_rate_rms_deg_s"
+    assert studies.column_name("heeling_to_rudder", "1") == "heeling_to_rudder"
+    with pytest.raises(ValueError, match=r"unit must be one of .* got 'furlong'"):
+        studies.column_name("x", "furlong")
+    with pytest.raises(ValueError, match="unit must be one of"):
+        StudyTable(("a",), ((1.0,),), {"a": "furlong"})
 
 
 def test_table_validates_its_shape() -> None:

@@ -235,5 +235,5 @@ def test_to_pandas_without_pandas_says_how_to_get_it(monkeypatch):
     monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
     ev = evaluate(_constant(0.0), [0], episode_steps=3)
     with pytest.raises(ImportError, match=r"Evaluation.to_pandas needs pandas, an optional dependency: "
-                                          r"pip install pandas"):
+                                          r'pip install "lubberline\[pandas\]"'):
         ev.to_pandas()
