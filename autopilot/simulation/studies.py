@@ -139,6 +139,7 @@ def column_name(name: str, unit: str, degrees: bool = False) -> str:
     Returns
     -------
     str
+        ``name``, with ``_`` and the unit's suffix unless the unit is dimensionless or none.
 
     Raises
     ------
