@@ -435,9 +435,13 @@ def loop_transfer_function(model: object, controller: PDAutopilot) -> control.Tr
     Returns
     -------
     control.TransferFunction
-        L(s), heading error to heading, rad/rad (s in rad/s).
+        L(s), heading error to heading, rad/rad (s in rad/s); named "loop_gain", input
+        ``course_error``, output ``psi``.
     """
     lp = as_linear_plant(model)
     if not isinstance(controller, PDAutopilot):
         raise TypeError(f"controller must be a PDAutopilot, got {type(controller).__name__}")
-    return controller.transfer_function() * lp.transfer_function()
+    import control
+
+    return control.tf(controller.transfer_function() * lp.transfer_function(), inputs=["course_error"],
+                      outputs=["psi"], name="loop_gain")
