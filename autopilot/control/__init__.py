@@ -2,9 +2,10 @@
 
 The PD law (controller), the loop of Nomoto model, gear and PD as python-control and state-space
 objects (loop), the loop as named python-control systems built by interconnect (systems), a
-python-control steering system read as a Nomoto model (nomoto_form), the exact cost J of a course change by Lyapunov equations (cost), poles, margins
-and step figures (analysis), and the analytic optimal tuning (tuning). Sources: the theory pages
-'Nomoto models and the steering gear' and 'The PD autopilot and its optimal tuning'.
+python-control steering system read as a Nomoto model (nomoto_form), the exact cost J of a course
+change by Lyapunov equations (cost), poles, margins and step figures (analysis), and the analytic
+optimal tuning (tuning). Sources: the theory pages 'Nomoto models and the steering gear' and 'The
+PD autopilot and its optimal tuning'.
 """
 
 from .._lazy import lazy_attributes
