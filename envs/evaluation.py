@@ -50,6 +50,32 @@ PANDAS_COLUMNS = ("seed", "return_rad2_s", "cost_rad2_s", "cost_error_rad2_s", "
 """Columns of :meth:`Evaluation.to_pandas`, each named for its quantity and unit (rad2_s: rad^2 s)."""
 
 
+def import_pandas(user: str) -> Any:
+    """pandas, imported for ``user`` (a ``to_pandas`` method), or an ImportError naming the extra.
+
+    Parameters
+    ----------
+    user : str
+        What needs pandas, e.g. "Evaluation.to_pandas", for the message.
+
+    Returns
+    -------
+    module
+        The pandas module.
+
+    Raises
+    ------
+    ImportError
+        When pandas is not installed (it is optional: ``pip install "lubberline[pandas]"``).
+    """
+    try:
+        import pandas
+    except ImportError as exc:
+        raise ImportError(f'{user} needs pandas, an optional dependency: pip install "lubberline[pandas]" '
+                          "(or pip install pandas)") from exc
+    return pandas
+
+
 def _fits_int64(seeds: Sequence[int]) -> bool:
     """True when every seed fits an int64 column (seeds go up to 2**128; larger ones stay Python ints)."""
     return all(0 <= s < 2**63 for s in seeds)
@@ -212,11 +238,7 @@ class Evaluation:
         ImportError
             When pandas is not installed (it is optional: ``pip install "lubberline[pandas]"``).
         """
-        try:
-            import pandas as pd
-        except ImportError as exc:
-            raise ImportError('Evaluation.to_pandas needs pandas, an optional dependency: '
-                              'pip install "lubberline[pandas]" (or pip install pandas)') from exc
+        pd = import_pandas("Evaluation.to_pandas")
         values = (np.asarray(self.seeds, dtype=np.int64) if _fits_int64(self.seeds) else list(self.seeds),
                   self.returns, self.cost, self.cost_error, self.cost_rudder, self.rms_error, self.max_error,
                   self.steady_error, self.steady_rms, self.steady_deviation)

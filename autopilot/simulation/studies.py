@@ -297,11 +297,7 @@ class StudyTable:
         ImportError
             When pandas is not installed (it is optional: ``pip install "lubberline[pandas]"``).
         """
-        try:
-            import pandas as pd
-        except ImportError as exc:
-            raise ImportError('StudyTable.to_pandas needs pandas, an optional dependency: '
-                              'pip install "lubberline[pandas]" (or pip install pandas)') from exc
+        pd = envs.evaluation.import_pandas("StudyTable.to_pandas")
         names = [column_name(c, self.units[c]) for c in self.columns]
         frame = pd.DataFrame([list(r) for r in self.rows], columns=names)
         frame.attrs.update({k: v for k, v in self.metadata.items() if isinstance(v, str | Real)})
