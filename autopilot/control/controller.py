@@ -407,41 +407,30 @@ class PDAutopilot:
         if derivative_on not in DERIVATIVE_INPUTS:
             raise ValueError(f"derivative_on must be one of {DERIVATIVE_INPUTS}, got {derivative_on!r}")
         kp, td = float(self.gain), float(self.derivative_time)
-        tf = self.filter_time_constant
         on_error = derivative_on == "error"
+        tf = self.filter_time_constant
         if on_error and tf is None and td > 0.0:
             tf = td / DEFAULT_FILTER_RATIO
         inputs = ["course_error"] if on_error else ["course_error", "rate_of_turn"]
-        states, a_rows, b_rows, c, d = [], [], [], [], np.array([-kp] + [0.0] * (len(inputs) - 1))
-        if tf is not None and (td > 0.0 or not on_error):
+        # One first-order state per row: (name, pole, B row, C entry); D the static part.
+        rows: list[tuple[str, float, list[float], float]] = []
+        d = [-kp] if on_error else [-kp, -kp * td]
+        if tf is not None and on_error and td > 0.0:  # Td (e - w) / Tf, Tf w' = e - w
             tf = float(tf)
-            # the filter's input: e (error form) or r (rate form, input 1)
-            source = np.zeros(len(inputs))
-            source[0 if on_error else 1] = 1.0
-            states.append("error_filtered" if on_error else "rate_filtered")
-            a_rows.append([-1.0 / tf])
-            b_rows.append(source / tf)
-            if on_error:  # Td (e - w) / Tf
-                c.append(kp * td / tf)
-                d[0] -= kp * td / tf
-            else:  # Td v
-                c.append(-kp * td)
-        elif not on_error:
-            d[1] = -kp * td
-        if self.integral_time is not None:
-            states.append("integral")
-            a_rows.append([0.0])
-            unit = np.zeros(len(inputs))
-            unit[0] = 1.0
-            b_rows.append(unit)
-            c.append(-kp / float(self.integral_time))
-        n = len(states)
-        a = np.zeros((n, n))
-        for i, row in enumerate(a_rows):
-            a[i, i] = row[0]
-        b = np.array(b_rows).reshape(n, len(inputs))
-        return control.ss(a, b, np.array(c).reshape(1, n), d[np.newaxis, :], inputs=inputs,
-                          outputs=["delta_c"], states=states, name=name)
+            rows.append(("error_filtered", -1.0 / tf, [1.0 / tf], kp * td / tf))
+            d[0] -= kp * td / tf
+        elif tf is not None and not on_error:  # Td v, Tf v' = r - v
+            tf = float(tf)
+            rows.append(("rate_filtered", -1.0 / tf, [0.0, 1.0 / tf], -kp * td))
+            d[1] = 0.0
+        if self.integral_time is not None:  # z' = e
+            rows.append(("integral", 0.0, [1.0] + [0.0] * (len(inputs) - 1), -kp / float(self.integral_time)))
+        n = len(rows)
+        a = np.diag([r[1] for r in rows]).reshape(n, n)
+        b = np.array([r[2] for r in rows]).reshape(n, len(inputs))
+        c = np.array([r[3] for r in rows]).reshape(1, n)
+        return control.ss(a, b, c, np.array([d]), inputs=inputs, outputs=["delta_c"],
+                          states=[r[0] for r in rows], name=name)
 
     def policy(self, rudder_limit: ArrayLike | None = None, dt: float | None = None) -> PDPolicy:
         """This controller as a policy for the environments (see :class:`PDPolicy`)."""

@@ -206,7 +206,7 @@ class ClosedLoop:
         so that the set course enters as an input: the command ``F x`` reads e = psi - psi_ref,
         hence ``B = -g F_e`` (and -1 on the integral). A is the autonomous loop's, so the free
         response from ``x0`` (psi(0) = -1 rad, psi_ref = 0) is the course change of
-        :meth:`autopilot.analyse`'s step figures. Input ``psi_ref`` (rad); outputs
+        :func:`autopilot.analyse`'s step figures. Input ``psi_ref`` (rad); outputs
         ``course_error`` = psi - psi_ref and ``delta`` (rad).
 
         Returns
@@ -422,7 +422,7 @@ def loop_transfer_function(model: object, controller: PDAutopilot) -> control.Tr
     derivative on the course error, ``psi / psi_ref = C G / (1 + C G)``, with the zero of
     ``Kp (1 + Td s)`` (a derivative kick on every course change, hence more overshoot). The
     autopilot's derivative acts on the measured rate of turn, so its response is
-    ``Kp G / (1 + L)`` (no derivative zero; the same poles); build it with
+    ``Kp (1 + 1 / (Ti s)) Gear G / (1 + L)`` (no derivative zero; the same poles); build it with
     :func:`autopilot.closed_loop_system`.
 
     Parameters
