@@ -116,7 +116,7 @@ DEFAULT_BATCH_SIZE = 2048
 # ----------------------------------------------------------------------------- the table
 UNIT_SUFFIXES = {"rad": ("rad", "deg"), "rad/s": ("rad_s", "deg_s"), "s": ("s", "s"),
                  "rad^2 s": ("rad2_s", "rad2_s"), "1": ("", ""), "": ("", "")}
-"""The column-name suffix of each unit of a table, (SI, with angles in degrees).
+"""The column-name suffixes of each unit of a table: (in SI, with angles in degrees).
 
 The convention of every table the project writes (study CSVs, ``to_pandas`` frames, the ship
 files and trial CSVs it reads): ``<quantity>_<unit>``, the unit's factors joined by ``_`` and its
