@@ -62,12 +62,12 @@ OBS_RATE_OF_TURN = 1
 OBS_SIZE = 6
 
 DEFAULT_FILTER_RATIO = 10.0
-"""N of the derivative filter Tf = Td / N that :meth:`PDAutopilot.to_control` gives a PD without one
+"""N of the derivative filter Tf = Td / N that :meth:`autopilot.PDAutopilot.to_control` gives a PD without one
 when its derivative must act on the course error (``derivative_on="error"``): a proper C(s)
 whose derivative acts up to about 10 / Td rad/s, a decade above the loop's bandwidth."""
 
 DERIVATIVE_INPUTS = ("rate", "error")
-"""What the derivative of :meth:`PDAutopilot.to_control` acts on: the measured rate (as the autopilot)
+"""What the derivative of :meth:`autopilot.PDAutopilot.to_control` acts on: the measured rate (as the autopilot)
 or the course error (the textbook C(s))."""
 
 

@@ -3,7 +3,7 @@
 A control engineer often has the ship's steering as a transfer function from rudder angle (rad)
 to yaw rate (rad/s), first order ``K / (T s + 1)`` or second order
 ``K (1 + T3 s) / ((1 + T1 s)(1 + T2 s))``, as a python-control ``TransferFunction`` or
-``StateSpace``. :func:`nomoto_model` reads its coefficients as the project's
+``StateSpace``. :func:`autopilot.nomoto_model` reads its coefficients as the project's
 plant.NomotoFirstOrder or plant.NomotoSecondOrder (the heading integrator psi' = r is the
 model's own, so the system must not contain it). The realisation is exact: the model's rate
 transfer function has the system's coefficients.

@@ -1,6 +1,6 @@
 """The steering loop as python-control systems with named signals: ship, gear, sensors and the PD.
 
-:func:`closed_loop_system` connects, with ``control.interconnect``, the subsystems of the linear
+:func:`autopilot.closed_loop_system` connects, with ``control.interconnect``, the subsystems of the linear
 loop of autopilot/control/loop.py as the autopilot sees it::
 
     compass: e_measured = psi + psi_noise - psi_ref     gyro: r_measured = r + rate_noise
@@ -30,11 +30,11 @@ if TYPE_CHECKING:  # python-control is imported where a system is built
     import control
 
 INPUTS = ("psi_ref", "yaw_disturbance", "psi_noise", "rate_noise")
-"""Inputs of :func:`closed_loop_system`: the set course (rad), a yaw moment as the rudder angle that
+"""Inputs of :func:`autopilot.closed_loop_system`: the set course (rad), a yaw moment as the rudder angle that
 gives it (rad, added to the rudder), the compass's and the rate gyro's noise (rad, rad/s)."""
 
 OUTPUTS = ("psi", "r", "delta", "delta_c", "course_error")
-"""Outputs of :func:`closed_loop_system`: heading (rad), rate of turn (rad/s), rudder angle and
+"""Outputs of :func:`autopilot.closed_loop_system`: heading (rad), rate of turn (rad/s), rudder angle and
 command (rad), and the true course error psi - psi_ref (rad)."""
 
 
@@ -113,7 +113,7 @@ def _controller(controller: object) -> PDAutopilot:
 def closed_loop_system(model: object, controller: object, name: str = "autopilot_loop") -> control.StateSpace:
     """The closed steering loop as a python-control state space built by ``control.interconnect``.
 
-    Subsystems (module docstring): ``ship`` and ``gear`` (:func:`steering_systems`), ``compass``
+    Subsystems (module docstring): ``ship`` and ``gear`` (:func:`autopilot.steering_systems`), ``compass``
     (measured course error ``e_measured = psi + psi_noise - psi_ref``), ``gyro`` (``r_measured =
     r + rate_noise``), ``pd`` (:meth:`autopilot.PDAutopilot.to_control`, the derivative on the
     measured rate as the autopilot has it; its filter and integral action when it has them) and
@@ -137,8 +137,8 @@ def closed_loop_system(model: object, controller: object, name: str = "autopilot
     Returns
     -------
     control.StateSpace
-        Inputs :data:`INPUTS` (``psi_ref``, ``yaw_disturbance``, ``psi_noise``, ``rate_noise``),
-        outputs :data:`OUTPUTS` (``psi``, ``r``, ``delta``, ``delta_c``, ``course_error``).
+        Inputs :data:`autopilot.control.systems.INPUTS` (``psi_ref``, ``yaw_disturbance``, ``psi_noise``, ``rate_noise``),
+        outputs :data:`autopilot.control.systems.OUTPUTS` (``psi``, ``r``, ``delta``, ``delta_c``, ``course_error``).
 
     Raises
     ------

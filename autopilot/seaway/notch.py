@@ -137,7 +137,7 @@ class NotchFilter:
 
         Inputs ``course_error``, ``rate_of_turn``, ``rudder`` (the last unused), outputs
         ``course_error_filtered``, ``rate_of_turn_filtered``; states ``course_error_notch0``, ...,
-        ``rate_of_turn_notch1``: the :attr:`matrices` the policy and the seaway cost run.
+        ``rate_of_turn_notch1``: the ``matrices`` the policy and the seaway cost run.
 
         Returns
         -------

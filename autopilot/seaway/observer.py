@@ -458,8 +458,8 @@ class HeadingObserver:
 
         Inputs ``course_error``, ``rate_of_turn`` (unused without a rate gyro), ``rudder`` (rad,
         rad/s, rad); outputs ``course_error_filtered``, ``rate_of_turn_filtered``: the low-frequency
-        estimates. States: the estimates ``e_hat``, ``r_hat``, ... of :attr:`model`'s states
-        (``bias_hat``, ``wave_z_hat``, ...) and ``rudder_previous``: the :attr:`matrices` the
+        estimates. States: the estimates ``e_hat``, ``r_hat``, ... of ``model``'s states
+        (``bias_hat``, ``wave_z_hat``, ...) and ``rudder_previous``: the ``matrices`` the
         policy and the seaway cost run.
 
         Returns
