@@ -67,8 +67,8 @@ when its derivative must act on the course error (``derivative_on="error"``): a 
 whose derivative acts up to about 10 / Td rad/s, a decade above the loop's bandwidth."""
 
 DERIVATIVE_INPUTS = ("rate", "error")
-"""What the derivative of :meth:`autopilot.PDAutopilot.to_control` acts on: the measured rate (as the autopilot)
-or the course error (the textbook C(s))."""
+"""What the derivative of :meth:`autopilot.PDAutopilot.to_control` acts on: the measured rate (as
+the autopilot) or the course error (the textbook C(s))."""
 
 
 @dataclass(frozen=True)

@@ -137,8 +137,9 @@ def closed_loop_system(model: object, controller: object, name: str = "autopilot
     Returns
     -------
     control.StateSpace
-        Inputs :data:`autopilot.control.systems.INPUTS` (``psi_ref``, ``yaw_disturbance``, ``psi_noise``, ``rate_noise``),
-        outputs :data:`autopilot.control.systems.OUTPUTS` (``psi``, ``r``, ``delta``, ``delta_c``, ``course_error``).
+        Inputs :data:`autopilot.control.systems.INPUTS` (``psi_ref``, ``yaw_disturbance``,
+        ``psi_noise``, ``rate_noise``), outputs :data:`autopilot.control.systems.OUTPUTS` (``psi``,
+        ``r``, ``delta``, ``delta_c``, ``course_error``).
 
     Raises
     ------
