@@ -46,9 +46,9 @@ import math
 import os
 import tomllib
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
+from .atomic import atomic_open
 from .gear import SteeringGear
 from .motions import ShipMotions
 from .nomoto import NomotoFirstOrder, NomotoSecondOrder
@@ -204,7 +204,8 @@ def write_ship(ship: Any, path: str | os.PathLike[str] | None = None) -> str:
     text = HEADER + "\n" + tomli_w.dumps(ship_document(ship), multiline_strings=True)
     if path is not None:
         try:
-            Path(path).write_text(text, encoding="utf-8")
+            with atomic_open(path, "w", encoding="utf-8") as fh:  # the old file stays whole on any error
+                fh.write(text)
         except OSError as exc:
             raise ValueError(f"cannot write the ship file {str(path)!r}: {exc.strerror or exc}") from None
     return text

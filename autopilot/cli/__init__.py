@@ -11,22 +11,29 @@ physics of their own.
 Degrees at this edge only: every angle a user types or reads here is in degrees (options ending
 in ``-deg``), converted once to radians before the library is called; field strengths in
 microtesla (``-uT``). A user's mistake ends the command with one line on stderr and exit status 2
-(:func:`main`); ``LUBBERLINE_DEBUG=1`` shows the traceback instead. ``--json`` on every command
-prints one JSON object on stdout (infinities and NaN as null). Long runs show a progress bar on
-stderr when stderr is a terminal.
+(:func:`main`); ``LUBBERLINE_DEBUG=1`` shows the traceback instead. A warning of the library is
+one line ``lubberline: warning: ...`` on stderr. ``--json`` on every command prints one JSON
+object on stdout (infinities and NaN as null). Long runs show a progress bar on stderr when
+stderr is a terminal (or with ``--progress``).
+
+Output files are checked before the work (autopilot.io.outputs) and written whole or not at all;
+SIGTERM, like Ctrl-C, ends the command with the old file whole and no partial file left.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import io
 import os
+import signal
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from typing import Any
 
-from .common import EXIT_OK, EXIT_USER_ERROR, FORMATTER, Parser, UserError
+from .common import EXIT_OK, EXIT_USER_ERROR, FORMATTER, Parser, Terminated, UserError, one_line, warn
 
 __all__ = ["COMMANDS", "EXIT_OK", "EXIT_USER_ERROR", "UserError", "build_parser", "main"]
 
@@ -96,6 +103,40 @@ def _pole_warning() -> type[Warning]:
     return MagneticPoleWarning
 
 
+EXIT_INTERRUPTED = 130
+"""Exit status after Ctrl-C (SIGINT): 128 + 2, as a shell reports it."""
+
+EXIT_TERMINATED = 143
+"""Exit status after SIGTERM: 128 + 15."""
+
+
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise Terminated(f"signal {signum}")
+
+
+@contextlib.contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated` while the command runs (so files being written are removed).
+
+    Only in the main thread (the only one Python delivers signals to); the old handler is put back.
+    """
+    try:
+        old = signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread: signals cannot be handled here
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    """A warning as one line of its own on stderr, without the source line Python would show."""
+    warn(str(message))
+
+
 def main(argv: Sequence[str] | None = None, stdout: io.TextIOBase | None = None) -> int:
     """Run the command line; return the process exit status (0 done, 2 a user's mistake).
 
@@ -128,19 +169,23 @@ def main(argv: Sequence[str] | None = None, stdout: io.TextIOBase | None = None)
         if args.command is None:  # a command is required: the help, as for any usage error
             parser.print_help(sys.stderr)
             return EXIT_USER_ERROR
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _sigterm_raises():
+            warnings.simplefilter("default")  # each warning once per place, as one line (_show_warning)
+            warnings.showwarning = _show_warning
             # The commands print their own one-line warning where the compass is near a magnetic pole.
             warnings.filterwarnings("ignore", category=_pole_warning())
             return args.func(args, out)
     except (UserError, ValueError, _tuning_error()) as exc:
         if debug:
             raise
-        msg = " ".join(str(exc).split())
-        sys.stderr.write(f"lubberline: error: {msg}\n")
+        sys.stderr.write(f"lubberline: error: {one_line(str(exc))}\n")
         return EXIT_USER_ERROR
     except KeyboardInterrupt:
-        sys.stderr.write("lubberline: interrupted\n")
-        return 130
+        sys.stderr.write("lubberline: interrupted (the output being written, if any, was not replaced)\n")
+        return EXIT_INTERRUPTED
+    except Terminated:
+        sys.stderr.write("lubberline: terminated (the output being written, if any, was not replaced)\n")
+        return EXIT_TERMINATED
 
 
 def _tuning_error() -> type[Exception]:

@@ -1,5 +1,9 @@
 """The command line's common part: the error policy's UserError, output, parsing helpers, and the
 options every simulating command shares (the ship, the earth's field, the sea, the autopilot).
+
+The defaults every command shares are here, once (:data:`DEFAULT_SEED`, :data:`DEFAULT_EPISODES`,
+:data:`DEFAULT_DURATION_S`), as are the checks of the output files before the work (:func:`_outputs`)
+and the ranges a number typed at this edge must lie in (:func:`_bounded`).
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ import datetime as _dt
 import io
 import json
 import math
+import re
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -30,6 +35,42 @@ EXIT_USER_ERROR = 2
 """Exit status of a user's mistake (one line on stderr)."""
 
 _MICRO = 1e-6
+
+DEFAULT_SEED = 0
+"""The first seed of every command that draws random numbers (demo, tune, simulate, study)."""
+
+DEFAULT_EPISODES = 8
+"""Episodes of the commands that average over episodes (demo; tune --method simulation and --sea).
+The study's --episodes counts episodes per ordered course and heading mode, and defaults to
+:data:`STUDY_EPISODES` (its 8 courses x 4 modes already make 128 runs)."""
+
+STUDY_EPISODES = 4
+"""Default --episodes of ``lubberline study``: per ordered course and heading mode."""
+
+DEFAULT_DURATION_S = 900.0
+"""Simulated time per episode, s, of every command that simulates (demo, tune, simulate, study)."""
+
+MAX_FIELD_UT = 100.0
+"""Largest intensity of the earth's field typed at this edge, uT (the field is below 70 uT everywhere)."""
+
+MAX_PEAK_PERIOD_S = 30.0
+"""Longest peak period of a sea, s (the longest ocean swell); the shortest is :data:`MIN_PEAK_PERIOD_S`."""
+
+MIN_PEAK_PERIOD_S = 1.0
+"""Shortest peak period of a sea, s (a ripple of 1.6 m wavelength)."""
+
+MAX_WAVE_HEIGHT_M = 20.0
+"""Largest significant wave height, m (beyond the highest seas measured)."""
+
+MAX_DT_S = 60.0
+"""Longest control period, s."""
+
+WAVES_FROM_DEG = 150.0
+"""Default direction the waves come from, deg true (on the starboard quarter of a ship heading north)."""
+
+
+class Terminated(BaseException):
+    """SIGTERM, turned into an exception so that a file being written is removed and the old one kept."""
 
 
 class UserError(Exception):
@@ -134,6 +175,23 @@ def _nonnegative(text: str) -> float:
     return v
 
 
+def _bounded(lo: float, hi: float, unit: str = "", *, low_open: bool = False) -> Callable[[str], float]:
+    """A parser of a finite number in [lo, hi] (or (lo, hi] with ``low_open``), its range in the message."""
+
+    def parse(text: str) -> float:
+        v = _finite(text)
+        inside = (lo < v if low_open else lo <= v) and v <= hi
+        if not inside:
+            left = "(" if low_open else "["
+            unit_ = f" {unit}" if unit else ""
+            raise argparse.ArgumentTypeError(f"expected a number in {left}{lo:g}, {hi:g}]{unit_}, got "
+                                             f"{text!r}")
+        return v
+
+    parse.__name__ = "number"
+    return parse
+
+
 def _count(lo: int, hi: int) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
@@ -148,39 +206,51 @@ def _count(lo: int, hi: int) -> Callable[[str], int]:
     return parse
 
 
-def _preset(text: str) -> str:
+def _preset_name(text: str) -> str | None:
+    """The preset ``text`` names, whatever its letters' case (None if it names none)."""
     import plant
 
-    names = plant.presets.names()
-    if text not in names:
-        raise argparse.ArgumentTypeError(f"unknown ship preset {text!r}; known presets: {', '.join(names)}")
-    return text
+    by_lower = {n.lower(): n for n in plant.presets.names()}
+    return by_lower.get(text.strip().lower())
 
 
 def _ship_spec(text: str) -> str:
-    """A SHIP argument: a preset name or the path of a ship file (read, and checked, when used)."""
+    """A SHIP argument: a preset name (any case) or the path of a ship file (read, and checked, when used)."""
     import plant
 
     names = plant.presets.names()
-    if text in names or Path(text).is_file() or text.lower().endswith(".toml"):
+    if Path(text).is_file() or text.lower().endswith(".toml"):
         return text
+    preset = _preset_name(text)
+    if preset is not None:
+        return preset
     raise argparse.ArgumentTypeError(f"unknown ship preset {text!r} and no such ship file; known presets: "
                                      f"{', '.join(names)}; or the path of a ship file (.toml: "
                                      "'lubberline ship export mariner > my.toml' makes one)")
 
 
+DATE_YEARS = (1900, 2100)
+"""The years a --date may lie in (WMM2025 itself covers 2025-2030; beyond, --allow-outside-wmm)."""
+
+
 def _date(text: str) -> _dt.date | float:
+    lo, hi = DATE_YEARS
     try:
-        return _dt.date.fromisoformat(text)
+        day = _dt.date.fromisoformat(text)
     except ValueError:
-        pass
+        day = None
+    if day is not None:
+        if not lo <= day.year <= hi:
+            raise argparse.ArgumentTypeError(f"expected a date in the years {lo} to {hi}, got {text!r}")
+        return day
     try:
         year = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected a date YYYY-MM-DD or a decimal year such as 2027.5, got {text!r}") from None
-    if not math.isfinite(year):
-        raise argparse.ArgumentTypeError(f"expected a finite decimal year, got {text!r}")
+            f"expected a date YYYY-MM-DD or a decimal year such as 2027.5 (years {lo} to {hi}), got "
+            f"{text!r}") from None
+    if not lo <= year < hi + 1:  # false for nan
+        raise argparse.ArgumentTypeError(f"expected a decimal year in [{lo}, {hi + 1}), got {text!r}")
     return year
 
 
@@ -194,6 +264,9 @@ def _card(text: str) -> dict[str, float]:
 
 
 def _png(text: str) -> Path:
+    if text == "-":
+        raise argparse.ArgumentTypeError("a figure (PNG) is not written to standard output ('-'): give a "
+                                         "file name ending in .png")
     p = Path(text)
     if p.suffix.lower() != ".png":
         raise argparse.ArgumentTypeError(f"figure file must end in .png, got {text!r}")
@@ -253,9 +326,18 @@ def today() -> _dt.date:
     return _dt.date.today()
 
 
+_NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|bool_?|complex|str_)\d*\(([^()]*)\)")
+
+
+def one_line(message: str) -> str:
+    """``message`` for people on one line: whitespace runs as one space, numpy scalars' reprs
+    (``np.float64(2.5)``, which numpy 2 gives a value in ``!r``) as their plain value."""
+    return _NUMPY_REPR.sub(r"\1", " ".join(message.split()))
+
+
 def warn(message: str) -> None:
     """One warning line on stderr (the command goes on)."""
-    sys.stderr.write(f"lubberline: warning: {' '.join(message.split())}\n")
+    sys.stderr.write(f"lubberline: warning: {one_line(message)}\n")
 
 
 def _as_date(when: _dt.date | float) -> str:
@@ -370,8 +452,82 @@ def _save_figure(fig: Any, path: Path) -> str:
     try:
         plots.save(fig, path)
     except OSError as exc:
-        raise UserError(f"cannot write the figure {str(path)!r}: {exc.strerror or exc}") from None
+        raise UserError(f"cannot write the figure {str(path)!r}: {exc.strerror or exc} (the old file, if "
+                        "any, is unchanged)") from None
     return str(path)
+
+
+STDOUT = "-"
+"""The output (or input) name that means standard output (standard input)."""
+
+
+def _outputs(args: argparse.Namespace, outputs: Mapping[str, Any], inputs: Mapping[str, Any],
+             to_stdout: Sequence[str] = ()) -> bool:
+    """Check the output files before any work; True when one of them is standard output.
+
+    Refuses (UserError) an output that is the same file as an input or as another output, a
+    folder, a folder that is missing or not writable (autopilot.io.outputs.check_outputs), and
+    '-' for an output not in ``to_stdout`` or beside ``--json`` (both would write on stdout).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's arguments (``--json`` is read).
+    outputs, inputs : mapping of str to path or None
+        Each output and input by its option's name (None: not given).
+    to_stdout : sequence of str
+        The outputs that may be '-' (standard output).
+    """
+    from ..io.outputs import check_outputs
+
+    piped = [name for name, path in outputs.items() if path is not None and str(path) == STDOUT]
+    for name in piped:
+        if name not in to_stdout:
+            raise UserError(f"{name} cannot be '-' (standard output): give a file name")
+    if len(piped) > 1:
+        raise UserError(f"{' and '.join(piped)} cannot both be '-': only one output can go to standard "
+                        "output")
+    if piped and getattr(args, "json", False):
+        raise UserError(f"{piped[0]} - and --json both write on standard output: give {piped[0]} a file name "
+                        "or drop --json")
+    try:
+        check_outputs(outputs, inputs)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    return bool(piped)
+
+
+def _write_output(name: str, path: str, text: str, out: io.TextIOBase, **open_keywords: Any) -> None:
+    """Write ``text`` to the output ``name``: to ``out`` for '-', else atomically to the file ``path``."""
+    from ..io.outputs import atomic_open
+
+    if path == STDOUT:
+        out.write(text)
+        return
+    try:
+        with atomic_open(path, "w", **open_keywords) as fh:
+            fh.write(text)
+    except OSError as exc:
+        raise UserError(f"cannot write {name} {path!r}: {exc.strerror or exc} (the old file, if any, is "
+                        "unchanged)") from None
+
+
+def _check_steps(args: argparse.Namespace, duration: float, dt: float, episodes: int = 1,
+                 flag: str = "--duration-s") -> None:
+    """Refuse, before it starts, a run longer than the plant simulates (plant.simulate.MAX_STEPS steps)."""
+    from plant.simulate import MAX_STEPS
+
+    steps = round(duration / dt)
+    if steps * episodes > MAX_STEPS:
+        longest = MAX_STEPS * dt / episodes
+        raise UserError(f"{flag} {duration:g} s is {steps:,} steps of {dt:g} s"
+                        + (f" x {episodes} episodes" if episodes > 1 else "")
+                        + f": at most {MAX_STEPS:,} steps are simulated (at most {longest:g} s here)")
+
+
+def _progress(args: argparse.Namespace, total: int, label: str) -> Progress:
+    """A progress bar on stderr: on a terminal, or everywhere with --progress."""
+    return Progress(total, label, enabled=True if getattr(args, "progress", False) else None)
 
 
 def _deg(x: float) -> float:
@@ -523,22 +679,36 @@ class Parser(argparse.ArgumentParser):
 FORMATTER = argparse.RawDescriptionHelpFormatter
 
 
-def _add_common(p: argparse.ArgumentParser) -> None:
+def _add_common(p: argparse.ArgumentParser, progress: bool = False) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout (for scripts)")
+    if progress:
+        p.add_argument("--progress", action="store_true",
+                       help="show the progress bar on stderr even when stderr is not a terminal")
+
+
+OUTPUT_NOTE = ("Output files are written whole or not at all: to a temporary file beside the target, moved "
+               "over it only when complete (an interrupt, an error or a full disk leaves the old file as it "
+               "was); an existing file is replaced; an output that is one of the inputs is refused before "
+               "any work.")
+"""The sentence every command with output files has in its --help."""
 
 
 def _add_field(p: argparse.ArgumentParser, *, default_note: str) -> None:
     g = p.add_argument_group("earth's field",
                              f"Either a place and date (WMM2025) or the intensities. {default_note}")
-    g.add_argument("--latitude", type=_finite, metavar="DEG", help="latitude, deg north")
-    g.add_argument("--longitude", type=_finite, metavar="DEG", help="longitude, deg east")
+    g.add_argument("--latitude", type=_bounded(-90.0, 90.0, "deg"), metavar="DEG",
+                   help="latitude, deg north")
+    g.add_argument("--longitude", type=_bounded(-180.0, 360.0, "deg"), metavar="DEG",
+                   help="longitude, deg east")
     g.add_argument("--date", type=_date, metavar="DATE",
                    help="date YYYY-MM-DD or decimal year (default today; WMM2025 covers 2025-2030)")
-    g.add_argument("--horizontal-uT", dest="horizontal_uT", type=_positive, metavar="UT",
-                   help="horizontal intensity H, uT")
-    g.add_argument("--vertical-uT", dest="vertical_uT", type=_finite, metavar="UT",
-                   help="vertical intensity Z, uT (down positive)")
-    g.add_argument("--declination-deg", type=_finite, metavar="DEG",
+    g.add_argument("--horizontal-uT", dest="horizontal_uT", metavar="UT",
+                   type=_bounded(0.0, MAX_FIELD_UT, "uT", low_open=True),
+                   help=f"horizontal intensity H, uT, in (0, {MAX_FIELD_UT:g}]")
+    g.add_argument("--vertical-uT", dest="vertical_uT", type=_bounded(-MAX_FIELD_UT, MAX_FIELD_UT, "uT"),
+                   metavar="UT", help=f"vertical intensity Z, uT (down positive), in [-{MAX_FIELD_UT:g}, "
+                                      f"{MAX_FIELD_UT:g}]")
+    g.add_argument("--declination-deg", type=_bounded(-180.0, 180.0, "deg"), metavar="DEG",
                    help="declination (variation) with --horizontal-uT, deg east (default 0)")
     g.add_argument("--allow-outside-wmm", action="store_true",
                    help="extrapolate WMM2025 to a --date outside its validity (2025-2030)")
@@ -550,11 +720,12 @@ def _add_sea(g: Any, default: str | None, sea_help: str) -> None:
 
     named = ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items())
     g.add_argument("--sea", choices=tuple(SEA_STATES), default=default, help=f"{sea_help}; {named}")
-    g.add_argument("--wave-height-m", type=_nonnegative, metavar="M",
-                   help="significant wave height, overrides --sea")
-    g.add_argument("--peak-period-s", type=_positive, metavar="S", help="peak period, overrides --sea")
-    g.add_argument("--waves-from-deg", type=_finite, default=150.0, metavar="DEG",
-                   help="direction the waves come from, deg true (default 150)")
+    g.add_argument("--wave-height-m", type=_bounded(0.0, MAX_WAVE_HEIGHT_M, "m"), metavar="M",
+                   help=f"significant wave height, overrides --sea (0 to {MAX_WAVE_HEIGHT_M:g} m)")
+    g.add_argument("--peak-period-s", type=_bounded(MIN_PEAK_PERIOD_S, MAX_PEAK_PERIOD_S, "s"), metavar="S",
+                   help=f"peak period, overrides --sea ({MIN_PEAK_PERIOD_S:g} to {MAX_PEAK_PERIOD_S:g} s)")
+    g.add_argument("--waves-from-deg", type=_finite, default=WAVES_FROM_DEG, metavar="DEG",
+                   help=f"direction the waves come from, deg true (default {WAVES_FROM_DEG:g})")
     from ..simulation.recording import WAVE_COMPONENTS
 
     g.add_argument("--wave-components", type=_count(1, 256), default=WAVE_COMPONENTS, metavar="N",
@@ -589,10 +760,51 @@ def _add_sim(p: argparse.ArgumentParser, heading_mode: bool = True) -> None:
                    metavar="A,B,C,D,E[,J]",
                    help="deviation coefficients A..E in deg and heeling coefficient J "
                         "(default 0.5,3,-2,1.5,0.5,1)")
-    g.add_argument("--dt-s", type=_positive, default=1.0, metavar="S", help="control period (default 1 s)")
-    g.add_argument("--seed", type=_count(0, 2**31 - 1), default=0, help="random seed (default 0)")
+    g.add_argument("--dt-s", type=_dt_s, default=1.0, metavar="S", help=DT_HELP)
+    g.add_argument("--seed", type=_count(0, 2**31 - 1), default=DEFAULT_SEED,
+                   help=f"random seed (default {DEFAULT_SEED})")
+
+
+def _add_weight(p: Any) -> None:
+    """--weight: the rudder weight lambda, in [0, envs.config.MAX_WEIGHT]."""
+    from envs.config import MAX_WEIGHT
+
+    from ..control.cost import DEFAULT_WEIGHT
+
+    p.add_argument("--weight", type=_bounded(0.0, MAX_WEIGHT), default=DEFAULT_WEIGHT,
+                   help=f"rudder weight lambda (default {DEFAULT_WEIGHT:g}; at most {MAX_WEIGHT:g})")
+
+
+def _add_runs(p: Any, *, episodes: int | None = DEFAULT_EPISODES, seed: bool = True, what: str = "",
+              default_none: bool = False) -> None:
+    """--episodes (unless None), --seed (with ``seed``) and --duration-s, with the shared defaults.
+
+    ``what`` is appended to each help (such as "simulation: "); with ``default_none`` the options
+    default to None (the command then fills the defaults, and refuses them where they do not apply).
+    """
+    if episodes is not None:
+        p.add_argument("--episodes", type=_count(1, 100000), default=None if default_none else episodes,
+                       help=f"{what}episodes (default {episodes}; a 95 % interval needs at least 2)")
+    if seed:
+        p.add_argument("--seed", type=_count(0, 2**31 - 1), default=None if default_none else DEFAULT_SEED,
+                       help=f"{what}first seed (default {DEFAULT_SEED})")
+    p.add_argument("--duration-s", type=_positive, default=None if default_none else DEFAULT_DURATION_S,
+                   metavar="S", help=f"{what}simulated time per episode (default {DEFAULT_DURATION_S:g} s)")
+
+
+def _dt_s(text: str) -> float:
+    """A control period, s, from envs.config.MIN_DT to :data:`MAX_DT_S`."""
+    from envs.config import MIN_DT
+
+    return _bounded(MIN_DT, MAX_DT_S, "s")(text)
+
+
+DT_HELP = f"control period, s (default 1; at most {MAX_DT_S:g})"
+"""The help of every --dt-s."""
 
 
 def plus_minus(half_width: float, spec: str) -> str:
-    """The half-width of a confidence interval for people: "undefined" for one sample (nan)."""
-    return "undefined" if math.isnan(half_width) else format(half_width, spec)
+    """The half-width of a confidence interval for people: undefined for one sample (nan), and why."""
+    if math.isnan(half_width):
+        return "undefined (one episode: an interval needs --episodes >= 2)"
+    return format(half_width, spec)

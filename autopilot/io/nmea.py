@@ -50,6 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 import plant
 
 from .._checks import real_array, real_scalar
+from .outputs import atomic_open
 
 FloatArray = NDArray[np.float64]
 
@@ -686,7 +687,7 @@ def write_log(
     text = "".join(f"{s.render()}\r\n" for s in sentences)
     if isinstance(target, str | os.PathLike):
         try:
-            with open(target, "w", encoding="ascii", newline="") as fh:
+            with atomic_open(target, "w", encoding="ascii", newline="") as fh:  # whole or not at all
                 fh.write(text)
         except OSError as exc:
             raise ValueError(f"cannot write the NMEA log {str(target)!r}: {exc.strerror or exc}") from None

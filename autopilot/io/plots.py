@@ -38,6 +38,7 @@ from compass.deviation import DeviationAnalysis
 from ..control.cost import CostMap
 from ..control.loop import loop_transfer_function
 from ..control.tuning import TuningResult
+from .outputs import atomic_open
 
 __all__ = [
     "course_figure",
@@ -69,7 +70,8 @@ def save(fig: Figure, path: str | Path) -> Path:
     p = Path(path)
     if p.suffix.lower() != ".png":
         raise ValueError(f"figure file must end in .png, got {str(path)!r}")
-    fig.savefig(p, dpi=_DPI, format="png")
+    with atomic_open(p, "wb") as fh:  # a full disk or an interrupt leaves the old figure whole
+        fig.savefig(fh, dpi=_DPI, format="png")
     return p
 
 

@@ -44,6 +44,8 @@ from .cost import SeawayCost, SeawayProblem, cost_of_loop
 from .filtered import FilteredPD
 from .forcing import DEFAULT_RESONANCES
 from .noise import SensorNoise
+from .notch import NotchFilter
+from .observer import HeadingObserver
 
 OBJECTIVES = ("course-change", "seaway", "both")
 """What tune(..., objective=...) minimises (module docstring)."""
@@ -270,6 +272,9 @@ def tune_for_seaway(
         raise TypeError(f"sea_state must be a plant.SeaState, got {type(sea_state).__name__}")
     keeping_time = real_scalar("keeping_time", keeping_time, positive=True)
     course = real_scalar("course", course)
+    if wave_filter is not None and not isinstance(wave_filter, HeadingObserver | NotchFilter):
+        raise ValueError(f"wave_filter must be None, a HeadingObserver (autopilot.heading_observer) or a "
+                         f"NotchFilter designed for this ship and sea, got {wave_filter!r}")
     if dt is None:
         dt = 1.0 if wave_filter is None else wave_filter.dt
     dt = real_scalar("dt", dt, positive=True)

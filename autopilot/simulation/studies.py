@@ -74,6 +74,7 @@ import compass
 import envs
 import plant
 from compass.frames import wrap_angle
+from plant.atomic import atomic_open
 
 from ..control.controller import PDAutopilot
 from ..control.tuning import TuningResult
@@ -235,7 +236,7 @@ class StudyTable:
     def to_csv(self, path: str | os.PathLike[str]) -> None:
         """Write the table as CSV, angles in degrees (columns ``..._deg``, ``..._deg_s``), a header row."""
         names, rows = self._edge()
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+        with atomic_open(path, "w", newline="", encoding="utf-8") as fh:  # whole or not at all
             w = csv.writer(fh)
             w.writerow(names)
             for r in rows:
