@@ -6,7 +6,13 @@ meet only in envs.
 
 from importlib import metadata as _metadata
 
-from .deviation import DeviationAnalysis, analyse_deviation, coefficient_names, exact_deviation
+from .deviation import (
+    DeviationAnalysis,
+    PoorlyDeterminedDeviationWarning,
+    analyse_deviation,
+    coefficient_names,
+    exact_deviation,
+)
 from .field import EarthField, MagneticPoleWarning, body_field_xyz, decimal_year
 from .frames import (
     body_to_level,
@@ -46,6 +52,7 @@ __all__ = [
     "Inclinometer",
     "MagneticPoleWarning",
     "Magnetometer",
+    "PoorlyDeterminedDeviationWarning",
     "ShipMagnetism",
     "accelerometer_attitude",
     "analyse_deviation",
@@ -77,6 +84,7 @@ from .ellipsoid import EllipsoidFit, EllipsoidFitError, ellipsoid_fit
 from .swing import (
     PARAMETER_NAMES,
     PoorlyConditionedSwingWarning,
+    PoorlyFittedSwingWarning,
     SingleHeadingBC,
     SwingFit,
     UnidentifiableSwingError,
@@ -92,6 +100,7 @@ __all__ += [
     "EllipsoidFit",
     "EllipsoidFitError",
     "PoorlyConditionedSwingWarning",
+    "PoorlyFittedSwingWarning",
     "SingleHeadingBC",
     "SwingFit",
     "UnidentifiableSwingError",

@@ -26,6 +26,8 @@ and with zeta the magnetic heading
 
 from __future__ import annotations
 
+import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from numbers import Integral
@@ -33,7 +35,7 @@ from numbers import Integral
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._checks import finite_array
+from ._checks import finite_array, real_scalar
 from .frames import wrap_angle
 from .magnetism import DeviationCoefficients
 
@@ -42,6 +44,20 @@ from .magnetism import DeviationCoefficients
 _HEADING_TOLERANCE = 1e-9
 
 _CLASSICAL_NAMES = ("A", "B", "C", "D", "E", "F", "G", "H", "I")
+
+MAX_HEADING_GAP = math.radians(90.0)
+"""Widest sector of compass headings without an observation, rad, before :func:`analyse_deviation`
+warns: over a wider gap the harmonics are extrapolated, not measured."""
+
+NOISE_RATIO = 3.0
+"""Residual standard deviation, in multiples of the stated noise, above which :func:`analyse_deviation`
+warns (the series does not explain the table: a wrong heading column, a misread entry)."""
+
+
+class PoorlyDeterminedDeviationWarning(UserWarning):
+    """A deviation table that does not determine its coefficients well: a wide sector of headings
+    without an observation, no degree of freedom left to judge the fit, or residuals far above
+    the stated noise."""
 
 
 def coefficient_names(harmonics: int) -> tuple[str, ...]:
@@ -127,7 +143,8 @@ class DeviationAnalysis:
         return _design(z, int(n)) @ self.coefficients[:n]
 
 
-def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int = 2) -> DeviationAnalysis:
+def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int = 2,
+                      noise: float | None = None) -> DeviationAnalysis:
     """Fit the Fourier coefficients A, B, C, ... to a deviation card.
 
     Parameters
@@ -138,6 +155,9 @@ def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int
         Deviations at those headings, rad (east +).
     harmonics : int, optional
         Harmonic pairs to fit: 2 gives A..E (the classical five), 4 gives A..I.
+    noise : float, optional
+        The stated accuracy of the deviations, standard deviation, rad (> 0): a residual standard
+        deviation above :data:`NOISE_RATIO` times it warns.
 
     Returns
     -------
@@ -150,6 +170,13 @@ def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int
     ValueError
         When there are fewer than 1 + 2 harmonics distinct headings (modulo 2 pi), on shape mismatch
         or non-finite values.
+
+    Warns
+    -----
+    PoorlyDeterminedDeviationWarning
+        When no heading lies within a sector wider than :data:`MAX_HEADING_GAP`; when the distinct
+        headings are exactly as many as the coefficients (the fit interpolates the table and no
+        residual is left to judge it); when the residual is above :data:`NOISE_RATIO` x ``noise``.
 
     Notes
     -----
@@ -165,6 +192,8 @@ def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int
         raise ValueError(f"deviations must have the shape of headings {z.shape}, got shape {dev.shape}")
     if isinstance(harmonics, bool) or not isinstance(harmonics, Integral) or harmonics < 0:
         raise ValueError(f"harmonics must be an integer >= 0, got {harmonics!r}")
+    if noise is not None:
+        noise = real_scalar("noise", noise, positive=True)
     harmonics = int(harmonics)
     n_coef = 1 + 2 * harmonics
     ordered = np.sort(np.mod(z, 2 * np.pi))
@@ -193,8 +222,28 @@ def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int
         resid[kept - 1] = np.sqrt(np.sum(r * r) / (n - kept)) if n > kept else 0.0
     for arr in (coef, resid, z, dev):
         arr.setflags(write=False)
+    _warn_poorly_determined(float(np.max(gaps)), distinct, n_coef, float(resid[-1]), noise)
     return DeviationAnalysis(coef, coefficient_names(harmonics), harmonics,
                              "fourier" if equal else "least-squares", resid, z, dev)
+
+
+def _warn_poorly_determined(gap: float, distinct: int, n_coef: int, residual: float,
+                            noise: float | None) -> None:
+    """The warnings of :func:`analyse_deviation` (PoorlyDeterminedDeviationWarning)."""
+    if gap > MAX_HEADING_GAP:
+        warnings.warn(f"headings: no heading within a sector of {math.degrees(gap):.0f} deg: the "
+                      "coefficients are poorly determined (swing the ship through all headings)",
+                      PoorlyDeterminedDeviationWarning, stacklevel=3)
+    if distinct == n_coef:
+        warnings.warn(f"headings: {distinct} distinct headings for {n_coef} coefficients: the series "
+                      "passes through every entry and no residual is left to show an error in the table "
+                      "(give more headings, or fit fewer harmonics)", PoorlyDeterminedDeviationWarning,
+                      stacklevel=3)
+    if noise is not None and residual > NOISE_RATIO * noise:
+        warnings.warn(f"deviations: the residual standard deviation {math.degrees(residual):.3g} deg is "
+                      f"{residual / noise:.3g} times the stated noise {math.degrees(noise):.3g} deg: the "
+                      "series does not explain the table (a wrong heading column, a misread entry, or "
+                      "more harmonics needed)", PoorlyDeterminedDeviationWarning, stacklevel=3)
 
 
 def exact_deviation(coefficients: DeviationCoefficients | Sequence[float], heading: ArrayLike,

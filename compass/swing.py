@@ -74,6 +74,40 @@ class UnidentifiableSwingError(ValueError):
     """
 
 
+class PoorlyFittedSwingWarning(UserWarning):
+    """A swing whose residuals are far above the magnetometer's noise: Poisson's model with this
+    earth's field does not explain the readings (a wrong place or date, a wrong heading reference,
+    swapped axes), so its parameters mean little."""
+
+
+NOISE_RATIO = 5.0
+"""Residual standard deviation, in multiples of the stated noise, above which a fit warns
+(:class:`PoorlyFittedSwingWarning`; an honest fit's residual is about the noise)."""
+
+RESIDUAL_FIELD_FRACTION = 0.01
+"""Without a stated noise: the residual standard deviation, as a fraction of the earth's field
+(some 0.5 uT), above which a fit warns; a magnetometer's noise is a few hundredths of that."""
+
+
+def check_heading_degrees(heading_deg: ArrayLike) -> None:
+    """Refuse swing headings in degrees that look like radians: a swing turns through all headings.
+
+    Parameters
+    ----------
+    heading_deg : array_like, shape (n,)
+        The reference headings of a swing, deg.
+
+    Raises
+    ------
+    ValueError
+        When four or more headings all lie within +-2 pi (deg): headings given in radians.
+    """
+    h = finite_array("heading_deg", heading_deg).ravel()
+    if h.size >= 4 and float(np.max(np.abs(h))) <= 2.0 * math.pi:
+        raise ValueError(f"heading_deg spans only {np.min(h):.3g} to {np.max(h):.3g}: a swing turns the ship "
+                         "through all headings; give the headings in degrees, not radians")
+
+
 class PoorlyConditionedSwingWarning(UserWarning):
     """The swing determines some combinations of Poisson's parameters only barely."""
 
@@ -391,7 +425,8 @@ def _plane(v: NDArray[np.float64], scale: float) -> tuple[NDArray[np.float64], f
     return normal + 0.0, offset
 
 
-def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = False) -> SwingFit:
+def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = False,
+                  noise: float | None = None) -> SwingFit:
     """Poisson's parameters by linear regression on samples of known earth field.
 
     Each sample i pairs the earth's field in body axes b_i (from a reference
@@ -423,6 +458,10 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
         P, Q, R stand for c Z + P, f Z + Q, k Z + R). That model corrects the
         heading exactly on the plane it was fitted on (the level ship at this
         place) and nowhere else.
+    noise : float, optional
+        The magnetometer's noise, standard deviation per axis, T (> 0). A residual standard
+        deviation above :data:`NOISE_RATIO` times it warns; without it, above
+        :data:`RESIDUAL_FIELD_FRACTION` of the earth's field.
 
     Returns
     -------
@@ -443,6 +482,9 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
     PoorlyConditionedSwingWarning
         When the condition number exceeds ``WARN_CONDITION`` (1e6); names the
         barely separated combinations. Also for every lumped fit.
+    PoorlyFittedSwingWarning
+        When the residuals are far above the noise (see ``noise``): the readings do not follow
+        Poisson's model in this earth's field.
 
     Examples
     --------
@@ -462,6 +504,8 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
     """
     if not isinstance(lumped, bool):
         raise TypeError(f"lumped must be a bool, got {lumped!r}")
+    if noise is not None:
+        noise = real_scalar("noise", noise, positive=True)
     b = _samples("earth_body", earth_body)
     m = _samples("measured", measured)
     if b.shape != m.shape:
@@ -542,6 +586,7 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
     cov = cov_axis_major[np.ix_(_AXIS_MAJOR_TO_NAMES, _AXIS_MAJOR_TO_NAMES)]
     for arr in (cov, residuals, sigma_hat):
         arr.flags.writeable = False
+    _check_residuals(np.sqrt(np.diag(sigma_hat)), noise, scale)
     return SwingFit(
         magnetism=ShipMagnetism(soft, hard),
         covariance=cov,
@@ -551,6 +596,19 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
         dof=dof,
         lumped=lumped_names,
     )
+
+
+def _check_residuals(residual_std: NDArray[np.float64], noise: float | None, field_size: float) -> None:
+    """Warn when the residuals are far above the noise (or, without one, a percent of the field)."""
+    worst = float(np.max(residual_std))
+    limit = NOISE_RATIO * noise if noise is not None else RESIDUAL_FIELD_FRACTION * field_size
+    if worst > limit:
+        against = (f"{worst / noise:.3g} times the stated noise {noise:.3g} T" if noise is not None else
+                   f"{100 * worst / field_size:.3g} % of the earth's field {field_size:.3g} T")
+        warnings.warn(f"the swing's residuals (standard deviation up to {worst:.3g} T) are {against}: the "
+                      "readings do not follow Poisson's model in this earth's field (check the place and "
+                      "date, the heading reference and the axes of the readings)",
+                      PoorlyFittedSwingWarning, stacklevel=3)
 
 
 # --------------------------------------------------------------------------------------------

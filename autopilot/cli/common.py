@@ -784,7 +784,7 @@ def _add_runs(p: Any, *, episodes: int | None = DEFAULT_EPISODES, seed: bool = T
     """
     if episodes is not None:
         p.add_argument("--episodes", type=_count(1, 100000), default=None if default_none else episodes,
-                       help=f"{what}episodes (default {episodes}; a 95 % interval needs at least 2)")
+                       help=f"{what}episodes (default {episodes}; a 95 %% interval needs at least 2)")
     if seed:
         p.add_argument("--seed", type=_count(0, 2**31 - 1), default=None if default_none else DEFAULT_SEED,
                        help=f"{what}first seed (default {DEFAULT_SEED})")

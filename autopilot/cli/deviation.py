@@ -6,26 +6,32 @@ from __future__ import annotations
 import argparse
 import io
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from .common import (
     EXIT_OK,
+    OUTPUT_NOTE,
+    UserError,
     _add_common,
     _count,
-    _deg,
     _emit,
     _nmea_log,
     _nonnegative,
+    _outputs,
     _png,
+    _positive,
     _read_csv,
     _read_text,
     _save_figure,
     nmea_text,
 )
+
+MAX_AGE_S = 1.0
+"""Default --max-age-s (NMEA logs only): the largest age of the HDT paired with a compass sentence, s."""
 
 DEVIATION_COLUMNS = ("heading_deg", "deviation_deg")
 """Columns of the deviation CSV (see ``lubberline deviation --help``)."""
@@ -35,32 +41,38 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline deviation``."""
     import compass
 
+    _outputs(args, {"--plot": args.plot}, {"CSV|NMEA": args.csv})
     text = _read_text(args.csv)
     source: dict[str, Any] = {}
     if nmea_text(text):
         log = _nmea_log(args.csv, text)
-        z, dev, sources = log.deviation_table(max_age=args.max_age_s)
+        max_age = MAX_AGE_S if args.max_age_s is None else args.max_age_s
+        z, dev, sources = log.deviation_table(max_age=max_age)
         source = {"nmea": {"report": log.report(), "counts": log.counts, "variation_sources": sources}}
         what = f"NMEA log {args.csv} ({log.report()}); variation from " + ", ".join(
             f"{k} {v}" for k, v in sources.items() if v and k != "unpaired") + (
             f"; {sources['unpaired']} compass sentences without an HDT" if sources["unpaired"] else "")
         measured_deg = np.degrees(dev)
     else:
+        if args.max_age_s is not None:
+            raise UserError("--max-age-s pairs the sentences of an NMEA log; this is a CSV table")
         table = _read_csv(args.csv, DEVIATION_COLUMNS, text=text)
         z = np.radians(table["heading_deg"])
         dev = np.radians(table["deviation_deg"])
         what = f"Deviation table {args.csv}"
         measured_deg = table["deviation_deg"]
-    analysis = compass.analyse_deviation(z, dev, harmonics=args.harmonics)
+    noise = None if args.noise_deg is None else math.radians(args.noise_deg)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", compass.PoorlyDeterminedDeviationWarning)
+        analysis = compass.analyse_deviation(z, dev, harmonics=args.harmonics, noise=noise)
+    notes = [" ".join(str(w.message).split()) for w in caught
+             if issubclass(w.category, compass.PoorlyDeterminedDeviationWarning)]
     coef = analysis.degrees()
     lines = [f"{what}: {z.size} headings, {analysis.method} fit, "
              f"{analysis.harmonics} harmonic pair(s)",
+             *(f"  warning: {note}" for note in notes),
              "  coefficient    deg"]
-    gap = _largest_heading_gap(z)
-    if gap > math.radians(90.0):
-        lines.insert(1, f"  warning: no heading within a sector of {_deg(gap):.0f} deg: the coefficients are "
-                        "poorly determined (swing the ship through all headings)")
-        source["warning"] = lines[1].strip()
+    source["warnings"] = notes
     meaning = {"A": "constant", "B": "sin z", "C": "cos z", "D": "sin 2z", "E": "cos 2z", "F": "sin 3z",
                "G": "cos 3z", "H": "sin 4z", "I": "cos 4z"}
     for name, v in coef.items():
@@ -93,12 +105,6 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     return EXIT_OK
 
 
-def _largest_heading_gap(z: NDArray[np.float64]) -> float:
-    """The widest sector of compass headings (rad) with no sample in it."""
-    ordered = np.sort(np.mod(z, 2.0 * math.pi))
-    return float(np.max(np.diff(np.concatenate([ordered, ordered[:1] + 2.0 * math.pi]))))
-
-
 DESCRIPTION = "Fourier coefficients A, B, C, ... of a deviation table and the residual after each."
 """The subcommand's description in its --help."""
 
@@ -117,7 +123,10 @@ e.g.
 An NMEA 0183 log (first line starting with $) instead: each HDG (magnetic sensor heading) or
 HDM sentence is paired with the latest HDT (true heading) before it; deviation = (true heading -
 variation) - compass heading, the variation from the HDG sentence, else from the latest RMC,
-else WMM2025 at the latest RMC position and date. Lines not used are counted and reported."""
+else WMM2025 at the latest RMC position and date. Lines not used are counted and reported.
+A table that does not determine its coefficients (a sector of more than 90 deg without a
+heading, as many headings as coefficients, residuals above 3 x --noise-deg) warns.
+""" + OUTPUT_NOTE
 """The subcommand's examples in its --help."""
 
 
@@ -125,10 +134,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``lubberline deviation``."""
     p.add_argument("csv", metavar="CSV|NMEA", help="the table or an NMEA 0183 log (HDG/HDM and HDT), "
                                                    "'-' for stdin")
-    p.add_argument("--max-age-s", type=_nonnegative, default=1.0, metavar="S",
-                   help="NMEA: largest age of the HDT paired with a compass sentence (default 1 s)")
+    p.add_argument("--max-age-s", type=_nonnegative, metavar="S",
+                   help=f"NMEA logs only: largest age of the HDT paired with a compass sentence "
+                        f"(default {MAX_AGE_S:g} s)")
+    p.add_argument("--noise-deg", type=_positive, metavar="DEG",
+                   help="the table's stated accuracy (standard deviation), deg: a residual far above it "
+                        "warns (default: not stated, no such check)")
     p.add_argument("--harmonics", type=_count(0, 16), default=2,
                    help="harmonic pairs to fit (default 2: A..E; 4: A..I)")
     p.add_argument("--plot", type=_png, metavar="FILE",
-                   help="write the deviation curve and its harmonics (PNG)")
+                   help="write the deviation curve and its harmonics (PNG; an existing file is replaced)")
     _add_common(p)

@@ -5,23 +5,28 @@ from __future__ import annotations
 
 import argparse
 import io
+import sys
 import warnings
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .common import (
     EXIT_OK,
+    STDOUT,
     UserError,
     _add_common,
     _deg,
     _emit,
     _finite,
     _nmea_log,
+    _outputs,
     _read_csv,
     _read_text,
     _ship,
     _ship_spec,
+    _write_output,
     nmea_text,
 )
 
@@ -59,13 +64,19 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline identify``."""
     import plant
 
+    _check_options(args)
+    piped = _outputs(args, {"--ship-file": args.ship_file}, {"TRIAL": args.trial, "--like": args.like},
+                     to_stdout=("--ship-file",))
+    if args.ship_file not in (None, STDOUT) and Path(args.ship_file).exists() and not args.force:
+        raise UserError(f"--ship-file {args.ship_file!r} exists: a ship file describes your ship, so it is "
+                        "not replaced unless you pass --force (then atomically: the old file stays whole if "
+                        "anything fails)")
     trial, how = _read_trial(args.trial)
-    if args.like is not None and args.ship_file is None:
-        raise UserError("--like says where the rest of the ship comes from: it needs --ship-file")
     like = _ship(args.like or "mariner")
+    n1 = NORRBIN_N1 if args.n1 is None else args.n1
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", plant.PoorlyExcitedTrialWarning)
-        result = plant.identify(trial, args.model, rudder_offset=not args.no_offset, n1=args.n1, like=like)
+        result = plant.identify(trial, args.model, rudder_offset=not args.no_offset, n1=n1, like=like)
     del caught  # the same cautions are in result.warnings
     names = [n for n in result.model_names if n != "rudder_offset"]
     data: dict[str, Any] = {"file": args.trial, "model": args.model, "read": how}
@@ -99,22 +110,36 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
                      + ", ".join(f"{k} = {v:.4g}" for k, v in nd.items()))
     if args.ship_file is not None:
         ship = result.ship(like, name=args.name)
-        try:
-            ship.to_toml(args.ship_file)
-        except ValueError as exc:
-            raise UserError(str(exc)) from None
+        _write_output("--ship-file", args.ship_file, ship.to_toml(), out, encoding="utf-8")
         data["ship_file"] = args.ship_file
         template = args.like or "mariner"
         speed_from = "the trial" if cond["mean_speed"] is not None else template
-        lines.append(f"ship file: {args.ship_file} (steering identified; length, gear, roll model and hull "
+        where = "standard output" if piped else args.ship_file
+        lines.append(f"ship file: {where} (steering identified; length, gear, roll model and hull "
                      f"from {template}{'' if args.like else ', the default template'}; speed from "
                      f"{speed_from})")
-    _emit(args, "\n".join(lines), data, out)
+    # with the ship file on stdout the summary goes to stderr, so that a pipe gets the TOML alone
+    _emit(args, "\n".join(lines), data, sys.stderr if piped else out)
     return EXIT_OK
 
 
-DESCRIPTION = ("Fit a Nomoto steering model to a sea trial by output-error least squares "
-               "(plant.identify), with the parameters' standard errors.")
+NORRBIN_N1 = 1.0
+"""Default --n1 of --model norrbin: a directionally stable ship."""
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse the options that do not apply to what was asked (none is ignored silently)."""
+    if args.ship_file is None:
+        for flag, value in (("--like", args.like), ("--name", args.name), ("--force", args.force or None)):
+            if value is not None:
+                raise UserError(f"{flag} applies to the ship file written: it needs --ship-file")
+    if args.n1 is not None and args.model != "norrbin":
+        raise UserError(f"--n1 is the Norrbin model's n1: it needs --model norrbin (got --model "
+                        f"{args.model})")
+
+
+DESCRIPTION = ("Fit a Nomoto steering model to a sea trial (CSV or NMEA 0183) by output-error least squares "
+               "(plant.identify), with the parameters' standard errors; optionally write a ship file.")
 """The subcommand's description in its --help."""
 
 EPILOG = """examples:
@@ -133,7 +158,10 @@ An NMEA 0183 log instead (first line starting with $): HDT for the heading, RSA 
 ROT for the rate, VTG/RMC for the speed, each sample at the time of the latest RMC or ZDA.
 The model is simulated with the measured rudder and fitted to heading (and rate); a rudder
 offset (weather helm) and each run's initial heading and rate are fitted too. See the theory
-page 'Identifying a ship from sea trials; ship files; NMEA' (docs/theory/identification.md)."""
+page 'Identifying a ship from sea trials; ship files; NMEA' (docs/theory/identification.md).
+--ship-file never replaces an existing file without --force, and never the trial or the --like
+file; it is written whole or not at all (a temporary file beside it, moved over it when
+complete). --ship-file - prints the TOML on standard output (the summary then goes to stderr)."""
 """The subcommand's examples in its --help."""
 
 
@@ -145,9 +173,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", choices=plant.identification.MODELS, default="first-order",
                    help="model structure (default first-order)")
     p.add_argument("--no-offset", action="store_true", help="do not fit a rudder offset")
-    p.add_argument("--n1", type=_finite, default=1.0, help="norrbin: n1, held fixed (1 stable, -1 unstable)")
-    p.add_argument("--ship-file", metavar="FILE", help="write a ship file (TOML) with the identified "
-                                                       "steering")
+    p.add_argument("--n1", type=_finite, help=f"with --model norrbin: n1, held fixed (1 stable, -1 unstable; "
+                                             f"default {NORRBIN_N1:g})")
+    p.add_argument("--ship-file", metavar="FILE",
+                   help="write a ship file (TOML) with the identified steering ('-' for standard output); "
+                        "an existing file is refused unless --force")
+    p.add_argument("--force", action="store_true",
+                   help="with --ship-file: replace an existing ship file (atomically)")
     p.add_argument("--like", type=_ship_spec, metavar="SHIP",
                    help="with --ship-file: the preset or ship file the rest of the ship comes from "
                         "(default mariner)")

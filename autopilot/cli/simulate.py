@@ -7,20 +7,24 @@ import argparse
 import datetime as _dt
 import io
 import math
+import sys
 from typing import Any
 
-from ..control.cost import DEFAULT_WEIGHT
 from ..simulation import demo
 from ..simulation.recording import Recording, progress_units, record_course_change, steady_course_error
 from .common import (
     EXIT_OK,
-    Progress,
+    OUTPUT_NOTE,
+    STDOUT,
     UserError,
     _add_autopilot,
     _add_common,
     _add_field,
+    _add_runs,
     _add_sim,
+    _add_weight,
     _autopilot,
+    _check_steps,
     _controller,
     _course_plot,
     _deg,
@@ -30,8 +34,10 @@ from .common import (
     _filter_line,
     _finite,
     _nonnegative,
+    _outputs,
     _png,
     _positive,
+    _progress,
     _save_figure,
     _ship,
     _ship_spec,
@@ -41,24 +47,27 @@ from .common import (
 
 def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline simulate``."""
+    piped = _outputs(args, {"--plot": args.plot, "--nmea": args.nmea}, {"SHIP": args.ship},
+                     to_stdout=("--nmea",))
     ship = _ship(args.ship)
     change = math.radians(args.course_change_deg)
     if abs(args.course_change_deg) > 180.0:
         raise UserError(f"--course-change-deg must lie within +-180 deg, got {args.course_change_deg:g}")
+    _check_steps(args, args.duration_s, args.dt_s)
+    settle = args.settle_s if args.settle_s is not None else 0.5 * args.duration_s
+    if not 0.0 <= settle < args.duration_s:
+        raise UserError(f"--settle-s must lie in [0, --duration-s), got {settle:g}")
     field = _field(args, default_position=demo.DEMO_PORT[1:])
     _steering_field(field, args)
     step = change if change != 0.0 else math.radians(10.0)
     pd, tuned = _controller(args, ship, step)
     kw = _env_keywords(args, ship, field, math.radians(args.initial_heading_deg), change, args.duration_s)
     controller, filter_info = _autopilot(args, pd, kw, math.radians(args.initial_heading_deg) + change)
-    progress = Progress(progress_units(round(args.duration_s / args.dt_s)), "simulating")
+    progress = _progress(args, progress_units(round(args.duration_s / args.dt_s)), "simulating")
     try:
         run = record_course_change(controller, 1, args.seed, kw, progress)
     finally:
         progress.close()
-    settle = args.settle_s if args.settle_s is not None else 0.5 * args.duration_s
-    if not 0.0 <= settle < args.duration_s:
-        raise UserError(f"--settle-s must lie in [0, --duration-s), got {settle:g}")
     s = run.summary(0, settle)
     predicted = steady_course_error(run.config, float(run.info["ordered_course"][0, 0]))
     kp, td = float(controller.gain), float(controller.derivative_time)
@@ -100,13 +109,15 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         data["plot"] = _save_figure(_course_plot(run, 0, title, predicted), args.plot)
         lines.append(f"figure: {data['plot']}")
     if args.nmea is not None:
-        data["nmea"] = _write_nmea(args, run, field, ship)
-        lines.append(f"NMEA 0183 log: {data['nmea']} (RMC, HDT, HDG, ROT, RSA every {args.dt_s:g} s)")
-    _emit(args, "\n".join(lines), data, out)
+        data["nmea"] = _write_nmea(args, run, field, ship, out)
+        where = "standard output" if piped else data["nmea"]
+        lines.append(f"NMEA 0183 log: {where} (RMC, HDT, HDG, ROT, RSA every {args.dt_s:g} s)")
+    # with the log on stdout the summary goes to stderr, so that a pipe gets the log alone
+    _emit(args, "\n".join(lines), data, sys.stderr if piped else out)
     return EXIT_OK
 
 
-def _write_nmea(args: argparse.Namespace, run: Recording, field: Any, ship: Any) -> str:
+def _write_nmea(args: argparse.Namespace, run: Recording, field: Any, ship: Any, out: io.TextIOBase) -> str:
     """Write a simulated run as NMEA 0183 (``simulate --nmea``); the path written."""
     from ..io import nmea
 
@@ -119,7 +130,8 @@ def _write_nmea(args: argparse.Namespace, run: Recording, field: Any, ship: Any)
     lat, lon = (args.latitude, args.longitude) if args.latitude is not None else demo.DEMO_PORT[1:]
     declination = field.declination
     try:
-        nmea.write_log(args.nmea, info["time"], info["true_heading"], info["compass_heading"] - declination,
+        target = out if args.nmea == STDOUT else args.nmea
+        nmea.write_log(target, info["time"], info["true_heading"], info["compass_heading"] - declination,
                        info["deviation"], declination, run.rate[0], info["rudder"], start=start,
                        position=(lat, lon), speed=ship.speed)
     except ValueError as exc:
@@ -127,7 +139,8 @@ def _write_nmea(args: argparse.Namespace, run: Recording, field: Any, ship: Any)
     return args.nmea
 
 
-DESCRIPTION = "Steer a preset ship through a course change on the co-simulation and summarise it."
+DESCRIPTION = ("Steer a ship (a preset or a ship file) through a course change on the co-simulation and "
+               "summarise it; optionally plot it and write it as an NMEA 0183 log.")
 """The subcommand's description in its --help."""
 
 EPILOG = """examples:
@@ -139,7 +152,9 @@ EPILOG = """examples:
 Headings are true, in degrees clockwise from north; the compass heading plotted is the
 magnetic compass heading plus the variation, as the autopilot steers by it. In a sea the PD steers
 behind the Kalman heading observer (--wave-filter kalman, designed for the ship, the sea, the
-compass's noise and its heeling error on the new course); --wave-filter none is the plain PD."""
+compass's noise and its heeling error on the new course); --wave-filter none is the plain PD.
+--nmea - writes the log on standard output (the summary then goes to stderr).
+""" + OUTPUT_NOTE
 """The subcommand's examples in its --help."""
 
 
@@ -151,19 +166,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="ordered course change, + to starboard (default 60)")
     p.add_argument("--initial-heading-deg", type=_finite, default=0.0, metavar="DEG",
                    help="initial true heading (default 0)")
-    p.add_argument("--duration-s", type=_positive, default=900.0, metavar="S",
-                   help="simulated time (default 900)")
     p.add_argument("--settle-s", type=_nonnegative, metavar="S",
                    help="course-keeping figures from this time on (default half the duration)")
-    p.add_argument("--weight", type=_nonnegative, default=DEFAULT_WEIGHT,
-                   help="rudder weight lambda (default 0.1)")
+    _add_runs(p, episodes=None, seed=False)
+    _add_weight(p)
     p.add_argument("--kp", type=_positive, help="gain Kp (default: the analytic optimum)")
     p.add_argument("--td", type=_nonnegative, metavar="S", help="derivative time Td, s (with --kp)")
     p.add_argument("--plot", type=_png, metavar="FILE",
-                   help="write course, course error and rudder vs time (PNG)")
+                   help="write course, course error and rudder vs time (PNG; replaces an existing file)")
     p.add_argument("--nmea", metavar="FILE",
-                   help="write the voyage as NMEA 0183 (RMC, HDT, HDG, ROT, RSA each control step)")
+                   help="write the voyage as NMEA 0183 (RMC, HDT, HDG, ROT, RSA each control step; '-' for "
+                        "standard output; replaces an existing file)")
     _add_sim(p)
     _add_autopilot(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
-    _add_common(p)
+    _add_common(p, progress=True)

@@ -6,20 +6,24 @@ from __future__ import annotations
 import argparse
 import io
 import math
+import sys
 from typing import Any
 
 import numpy as np
 
-from ..control.cost import DEFAULT_WEIGHT
 from ..simulation import demo
 from .common import (
     EXIT_OK,
-    Progress,
+    OUTPUT_NOTE,
+    STUDY_EPISODES,
     UserError,
     _add_autopilot,
     _add_common,
     _add_field,
+    _add_runs,
     _add_sim,
+    _add_weight,
+    _check_steps,
     _controller,
     _count,
     _deg,
@@ -27,8 +31,10 @@ from .common import (
     _field,
     _finite,
     _nonnegative,
+    _outputs,
     _png,
     _positive,
+    _progress,
     _save_figure,
     _sea_state,
     _ship,
@@ -128,6 +134,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
                         "installation") from None
     from concurrent.futures import ProcessPoolExecutor
 
+    piped = _outputs(args, {"--csv": args.csv, "--plot": args.plot}, {"SHIP": args.ship},
+                     to_stdout=("--csv",))
+    _check_steps(args, args.duration_s, args.dt_s)
     ship = _ship(args.ship)
     courses = _courses(args)
     field = _field(args, default_position=demo.DEMO_PORT[1:])
@@ -136,7 +145,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     sea = _sea_state(args)
     kind = _wave_filter_kind(args, sea)
     executor = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
-    progress = Progress(1, "deviation-impact study")
+    progress = _progress(args, 1, "deviation-impact study")
     try:
         table = studies.deviation_impact(
             ship, controller, courses=[math.radians(c) for c in courses], modes=args.modes,
@@ -176,11 +185,12 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
                             "rows": _edge_rows(table)}
     if args.csv is not None:
         try:
-            table.to_csv(args.csv)
+            table.to_csv(out if piped else args.csv)
         except OSError as exc:
-            raise UserError(f"cannot write {args.csv!r}: {exc.strerror or exc}") from None
+            raise UserError(f"cannot write --csv {args.csv!r}: {exc.strerror or exc} (the old file, if any, "
+                            "is unchanged)") from None
         data["csv"] = args.csv
-        lines.append(f"table: {args.csv}")
+        lines.append(f"table: {'standard output' if piped else args.csv}")
     if args.plot is not None:
         from ..io import plots
 
@@ -202,7 +212,8 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
                   "(bars: scatter of the episodes); IMO MSC.116(73) limits dotted")
         data["plot"] = _save_figure(fig, args.plot)
         lines.append(f"figure: {data['plot']}")
-    _emit(args, "\n".join(lines), data, out)
+    # with the table on stdout the summary goes to stderr, so that a pipe gets the CSV alone
+    _emit(args, "\n".join(lines), data, sys.stderr if piped else out)
     return EXIT_OK
 
 
@@ -220,7 +231,10 @@ compass sails the same seeds. Per (mode, course): the steady true course error a
 deviation at the heading steered, RMS error, rudder and rudder rate, J and its increase over
 the perfect compass, the heeling-error amplitude at the roll period, and whether the heading
 meets IMO MSC.116(73) (static error <= 1.0 deg, dynamic <= 1.5 deg). The calibrated mode
-removes the magnetism estimated from a simulated swing."""
+removes the magnetism estimated from a simulated swing. --episodes counts per course and mode
+(default 4, where demo and tune average 8: 8 courses x 4 modes x 4 episodes already make 128
+runs); --csv - writes the table on standard output (the summary then goes to stderr).
+""" + OUTPUT_NOTE
 """The subcommand's examples in its --help."""
 
 
@@ -236,22 +250,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    default=["gimballed", "strapdown", "tilt-compensated", "calibrated"],
                    help="heading modes, comma-separated (default all four: "
                         "gimballed,strapdown,tilt-compensated,calibrated)")
-    p.add_argument("--episodes", type=_count(1, 100000), default=4,
-                   help="episodes per course and mode (default 4)")
-    p.add_argument("--duration-s", type=_positive, default=900.0, metavar="S",
-                   help="episode length (default 900 s; the second half is the steady state)")
-    p.add_argument("--weight", type=_nonnegative, default=DEFAULT_WEIGHT,
-                   help="rudder weight lambda (default 0.1)")
+    p.add_argument("--episodes", type=_count(1, 100000), default=STUDY_EPISODES,
+                   help=f"episodes per course and mode (default {STUDY_EPISODES}; the scatter needs at least "
+                        "2)")
+    _add_runs(p, episodes=None, seed=False, what="the second half is the steady state; ")
+    _add_weight(p)
     p.add_argument("--kp", type=_positive, help="gain Kp (default: the analytic optimum)")
     p.add_argument("--td", type=_nonnegative, metavar="S", help="derivative time Td, s (with --kp)")
     p.add_argument("--workers", type=_count(1, 256), default=1,
                    help="processes to spread the batches over (default 1: this process)")
     p.add_argument("--batch-size", type=_count(1, 1 << 20), default=2048,
                    help="largest number of ships stepped together (default 2048)")
-    p.add_argument("--csv", metavar="FILE", help="write the result table as CSV (angles in deg)")
+    p.add_argument("--csv", metavar="FILE",
+                   help="write the result table as CSV (angles in deg; '-' for standard output)")
     p.add_argument("--plot", type=_png, metavar="FILE",
                    help="write course error against ordered course (PNG)")
     _add_sim(p, heading_mode=False)
     _add_autopilot(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
-    _add_common(p)
+    _add_common(p, progress=True)

@@ -5,14 +5,25 @@ from __future__ import annotations
 
 import argparse
 import io
-import math
+import re
 import warnings
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .common import _MICRO, EXIT_OK, UserError, _add_common, _add_field, _deg, _emit, _field, _read_csv
+from .common import (
+    _MICRO,
+    EXIT_OK,
+    UserError,
+    _add_common,
+    _add_field,
+    _deg,
+    _emit,
+    _field,
+    _positive,
+    _read_csv,
+)
 
 SWING_COLUMNS = ("heading_deg", "roll_deg", "pitch_deg", "bx_uT", "by_uT", "bz_uT")
 """Columns of the swing CSV (see ``lubberline swing --help``)."""
@@ -27,12 +38,16 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     psi, roll, pitch = (np.radians(table[c]) for c in ("heading_deg", "roll_deg", "pitch_deg"))
     earth = field.body(psi, roll, pitch)
     measured = np.column_stack([table[c] for c in ("bx_uT", "by_uT", "bz_uT")]) * _MICRO
-    _check_swing_units(table["heading_deg"], measured, field)
+    _check_swing_units(measured, field)
+    swing.check_heading_degrees(table["heading_deg"])
     notes: list[str] = []
+    cautions = (swing.PoorlyConditionedSwingWarning, swing.PoorlyFittedSwingWarning)
+    noise = None if args.noise_uT is None else args.noise_uT * _MICRO
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", swing.PoorlyConditionedSwingWarning)
+        for category in cautions:
+            warnings.simplefilter("always", category)
         try:
-            fit = swing.least_squares(earth, measured, lumped=args.lumped)
+            fit = swing.least_squares(earth, measured, lumped=args.lumped, noise=noise)
         except swing.UnidentifiableSwingError as exc:
             raise UserError(str(exc).replace("pass lumped=True", "pass --lumped")) from None
         except ValueError as exc:
@@ -49,8 +64,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
                         "compass would not see the earth's field); the readings bx_uT, by_uT, bz_uT do not "
                         "follow the earth's field as the ship turns")
     for w in caught:
-        if issubclass(w.category, swing.PoorlyConditionedSwingWarning):
-            notes.append(str(w.message).replace("lumped=True", "--lumped"))
+        if issubclass(w.category, cautions):
+            notes.append(_in_microtesla(str(w.message)).replace("lumped=True", "--lumped")
+                         .replace("the stated noise", "--noise-uT"))
     names = swing.PARAMETER_NAMES
     values, errors = fit.parameters, fit.standard_errors
     units = [1.0] * 9 + [_MICRO] * 3
@@ -95,9 +111,14 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     return EXIT_OK
 
 
-def _check_swing_units(heading_deg: NDArray[np.float64], measured: NDArray[np.float64], field: Any) -> None:
-    """Refuse a swing log whose magnitudes do not fit the field at its place and date, or whose
-    headings look like radians."""
+def _in_microtesla(message: str) -> str:
+    """A library message with its field strengths in tesla (``1.23e-06 T``) written in microtesla."""
+    return re.sub(r"(-?\d+(?:\.\d*)?(?:e[-+]?\d+)?) T\b", lambda m: f"{float(m.group(1)) / _MICRO:.3g} uT",
+                  message)
+
+
+def _check_swing_units(measured: NDArray[np.float64], field: Any) -> None:
+    """Refuse a swing log whose magnitudes do not fit the field at its place and date."""
     from compass.swing import MAGNITUDE_RATIO_LIMIT
 
     total = field.total
@@ -109,10 +130,6 @@ def _check_swing_units(heading_deg: NDArray[np.float64], measured: NDArray[np.fl
             f"reading {i + 1} (bx_uT, by_uT, bz_uT) has magnitude {ratio[i] * total / _MICRO:.4g} uT against "
             f"the earth's field of {total / _MICRO:.4g} uT at this place and date ({bad.size} readings off "
             f"by more than {MAGNITUDE_RATIO_LIMIT:g} times): the columns must be in microtesla")
-    if heading_deg.size >= 4 and float(np.max(np.abs(heading_deg))) <= 2.0 * math.pi:
-        raise UserError(f"heading_deg spans only {np.min(heading_deg):.3g} to {np.max(heading_deg):.3g}: a "
-                        "swing turns the ship through all headings; give the headings in degrees, not "
-                        "radians")
 
 
 DESCRIPTION = ("Poisson's parameters of the ship's magnetism and their standard errors from "
@@ -132,7 +149,9 @@ CSV columns (header line required, '#' lines are comments, other columns ignored
                   measured field in ship axes (x forward, y starboard, z down), uT
 Poisson's model b' = (I + S) b + p is fitted by least squares (compass.least_squares); the
 readings must not all be level at one place (then only c Z + P, f Z + Q, k Z + R are
-determined: pass --lumped to fit that lumped model)."""
+determined: pass --lumped to fit that lumped model). A fit whose residuals are far above the
+noise (5 x --noise-uT, or 1 % of the earth's field) warns: the readings do not follow Poisson's
+model in that field (a wrong place or date, heading reference or axes)."""
 """The subcommand's examples in its --help."""
 
 
@@ -141,5 +160,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("csv", metavar="CSV", help="the readings, '-' for stdin")
     p.add_argument("--lumped", action="store_true",
                    help="accept a level swing at one place and fit the lumped model")
+    p.add_argument("--noise-uT", dest="noise_uT", type=_positive, metavar="UT",
+                   help="the magnetometer's noise (standard deviation per axis), uT: residuals above 5 times "
+                        "it warn (default: not stated; residuals above 1 %% of the earth's field warn)")
     _add_field(p, default_note="Required.")
     _add_common(p)

@@ -57,6 +57,7 @@ heading devices (THDs), annex 4.3.2; the theory pages 'Deviation coefficients', 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import math
@@ -65,7 +66,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from numbers import Integral, Real
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -233,10 +234,14 @@ class StudyTable:
                 for r in self.rows]
         return names, rows
 
-    def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Write the table as CSV, angles in degrees (columns ``..._deg``, ``..._deg_s``), a header row."""
+    def to_csv(self, path: str | os.PathLike[str] | TextIO) -> None:
+        """Write the table as CSV, angles in degrees (columns ``..._deg``, ``..._deg_s``), a header row.
+
+        ``path`` is a file (written whole or not at all: plant.atomic) or an open text stream.
+        """
         names, rows = self._edge()
-        with atomic_open(path, "w", newline="", encoding="utf-8") as fh:  # whole or not at all
+        with (atomic_open(path, "w", newline="", encoding="utf-8") if isinstance(path, str | os.PathLike)
+              else contextlib.nullcontext(path)) as fh:
             w = csv.writer(fh)
             w.writerow(names)
             for r in rows:

@@ -120,7 +120,7 @@ def test_simulate_writes_nmea_that_pynmea2_reads_and_deviation_analyses_it(tmp_p
     read = nmea.read_log(log)
     assert not read.has_problems
     out = run_json(["deviation", str(log)])
-    assert out["headings"] == 121 and "nmea" in out and "warning" in out  # 60 deg of headings only
+    assert out["headings"] == 121 and "nmea" in out and out["warnings"]  # 60 deg of headings only
 
 
 def test_every_ship_argument_takes_a_ship_file(tmp_path):
