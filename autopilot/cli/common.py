@@ -714,8 +714,12 @@ def _add_field(p: argparse.ArgumentParser, *, default_note: str) -> None:
                    help="extrapolate WMM2025 to a --date outside its validity (2025-2030)")
 
 
-def _add_sea(g: Any, default: str | None, sea_help: str) -> None:
-    """The sea's options (--sea, its overrides, the waves' direction and --wave-components) in group ``g``."""
+def _add_sea(g: Any, default: str | None, sea_help: str, given_only: bool = False) -> None:
+    """The sea's options (--sea, its overrides, the waves' direction and --wave-components) in group ``g``.
+
+    With ``given_only`` --waves-from-deg and --wave-components default to None (the command fills
+    the defaults, and refuses them where there is no sea).
+    """
     from plant.sea_states import SEA_STATES
 
     named = ", ".join(f"{k} {v[0]:g} m/{v[1]:g} s" for k, v in SEA_STATES.items())
@@ -724,11 +728,13 @@ def _add_sea(g: Any, default: str | None, sea_help: str) -> None:
                    help=f"significant wave height, overrides --sea (0 to {MAX_WAVE_HEIGHT_M:g} m)")
     g.add_argument("--peak-period-s", type=_bounded(MIN_PEAK_PERIOD_S, MAX_PEAK_PERIOD_S, "s"), metavar="S",
                    help=f"peak period, overrides --sea ({MIN_PEAK_PERIOD_S:g} to {MAX_PEAK_PERIOD_S:g} s)")
-    g.add_argument("--waves-from-deg", type=_finite, default=WAVES_FROM_DEG, metavar="DEG",
+    g.add_argument("--waves-from-deg", type=_finite, default=None if given_only else WAVES_FROM_DEG,
+                   metavar="DEG",
                    help=f"direction the waves come from, deg true (default {WAVES_FROM_DEG:g})")
     from ..simulation.recording import WAVE_COMPONENTS
 
-    g.add_argument("--wave-components", type=_count(1, 256), default=WAVE_COMPONENTS, metavar="N",
+    g.add_argument("--wave-components", type=_count(1, 256), default=None if given_only else WAVE_COMPONENTS,
+                   metavar="N",
                    help=f"sinusoids of the sea (default {WAVE_COMPONENTS}; the environments' own "
                         "default is 16)")
 

@@ -15,30 +15,31 @@ from compass.heeling import predicted_heeling_error
 from envs.evaluation import mean_half_width
 from plant.sea_states import named_sea_state
 
-from ..control.cost import DEFAULT_WEIGHT
 from ..simulation import demo
 from ..simulation.recording import WAVE_COMPONENTS, progress_units, record_course_change, steady_course_error
 from . import common
 from .common import (
     _MICRO,
     EXIT_OK,
-    Progress,
+    OUTPUT_NOTE,
     UserError,
     _add_autopilot,
     _add_common,
+    _add_runs,
+    _add_weight,
     _autopilot,
-    _count,
+    _bounded,
+    _check_steps,
     _course_plot,
     _date,
     _deg,
     _emit,
     _filter_line,
-    _finite,
     _linear_ship,
-    _nonnegative,
+    _outputs,
     _pd_options,
     _png,
-    _positive,
+    _progress,
     _save_figure,
     _ship,
     _ship_spec,
@@ -50,6 +51,9 @@ from .common import (
 DEMO_FIGURE = "lubberline-demo.png"
 """Default file name of the demo's figure (in the current directory)."""
 
+DEMO_SHIP = "mariner"
+"""The demo's ship when SHIP is not given."""
+
 
 def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline demo``."""
@@ -59,6 +63,16 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
 
     from ..control import tuning
 
+    if args.ship_option is not None:  # the old --ship SHIP
+        if args.ship is not None:
+            raise UserError(f"give SHIP once: positional {args.ship!r} and --ship {args.ship_option!r}")
+        args.ship = args.ship_option
+    args.ship = args.ship or DEMO_SHIP
+    if args.no_plot and args.plot is not None:
+        raise UserError("--plot and --no-plot contradict each other: give one")
+    plot = None if args.no_plot else (args.plot or Path(DEMO_FIGURE))
+    _outputs(args, {"--plot": plot}, {"SHIP": args.ship})
+    _check_steps(args, args.duration_s, demo.DEMO_DT, args.episodes)
     ship = _ship(args.ship)
     linear, _ = _linear_ship(ship)
     label = ("the Mariner (Chislett & Stroem-Tejsen 1965)" if args.ship == "mariner"
@@ -81,7 +95,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
           "scenario": envs.Scenario.fixed(initial, change), "wave_components": WAVE_COMPONENTS,
           "allow_blackout": args.allow_blackout}
     controller, filter_info = _autopilot(args, result.controller, kw, initial + change)
-    progress = Progress(2 * progress_units(round(args.duration_s)), "demo: simulating")
+    progress = _progress(args, 2 * progress_units(round(args.duration_s)), "demo: simulating")
     try:
         run = record_course_change(controller, args.episodes, args.seed, kw, progress)
         # The same course change in calm water with a perfect compass: what the gear limits alone do.
@@ -162,10 +176,10 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "heeling_error_rms_deg": _deg(heel_rms), "heeling_error_amplitude_deg": _deg(math.sqrt(2) * heel_rms),
         "heeling_error_predicted_rms_deg": _deg(heel_pred_rms), "roll_rms_deg": _deg(roll_rms),
     }
-    if not args.no_plot:
+    if plot is not None:
         data["plot"] = _save_figure(
             _course_plot(run, 0, f"{title}, 000 -> {change_deg:03.0f} deg off {place}, {demo.DEMO_SEA} sea, "
-                         "deviating heeling compass", predicted), args.plot)
+                         "deviating heeling compass", predicted), plot)
         lines.append(f"\n  figure: {data['plot']}")
     else:
         data["plot"] = None
@@ -173,45 +187,49 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     return EXIT_OK
 
 
-DESCRIPTION = "The main job on a built-in default: tune, simulate and report."
+DESCRIPTION = ("The main job on built-in defaults: tune the PD autopilot of a ship (the Mariner), sail it "
+               "through a 60 deg course change in a moderate sea on a deviating, heeling compass, and report "
+               "the gains, J, the steady course error and the heeling error, with a figure.")
 """The subcommand's description in its --help."""
 
 EPILOG = """examples:
   lubberline demo
   lubberline demo --plot mariner.png --episodes 32
+  lubberline demo tanker --no-plot
   lubberline demo --latitude 53.54 --longitude 9.97 --date 2027-06-01 --json
 
 The demo sails the Mariner (plant preset "mariner") with the PD autopilot tuned analytically
 for a 60 deg course change (000 -> 060 deg) off Southampton (50.90 N, 1.40 W) on today's date
 (WMM2025 field), in a moderate sea (Hs 2.5 m, Tp 8 s, waves from 150 deg), reading a
 tilt-compensated compass with the deviation card A 0.5, B 3, C -2, D 1.5, E 0.5 deg and a
-heeling coefficient J = 1."""
+heeling coefficient J = 1. SHIP is positional, as in every command (--ship SHIP is its old
+spelling). A --date outside WMM2025's validity (2025-2030) is refused unless
+--allow-outside-wmm; today beyond it is extrapolated with a warning.
+""" + OUTPUT_NOTE
 """The subcommand's examples in its --help."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``lubberline demo``."""
-    p.add_argument("--plot", type=_png, default=Path(DEMO_FIGURE), metavar="FILE",
-                   help=f"figure file (default {DEMO_FIGURE})")
+    p.add_argument("ship", type=_ship_spec, nargs="?", default=None, metavar="SHIP",
+                   help=f"a preset name or a ship file (TOML; default {DEMO_SHIP})")
+    p.add_argument("--plot", type=_png, metavar="FILE",
+                   help=f"figure file (default {DEMO_FIGURE}; an existing file is replaced)")
     p.add_argument("--no-plot", action="store_true", help="write no figure")
-    p.add_argument("--episodes", type=_count(1, 4096), default=16,
-                   help="number of simulated seeds (default 16)")
-    p.add_argument("--seed", type=_count(0, 2**31 - 1), default=2026, help="first seed (default 2026)")
-    p.add_argument("--duration-s", type=_positive, default=900.0, metavar="S",
-                   help="simulated time per seed (default 900 s)")
-    p.add_argument("--weight", type=_nonnegative, default=DEFAULT_WEIGHT,
-                   help="rudder weight lambda (default 0.1)")
-    p.add_argument("--latitude", type=_finite, metavar="DEG",
+    _add_runs(p)
+    _add_weight(p)
+    p.add_argument("--latitude", type=_bounded(-90.0, 90.0, "deg"), metavar="DEG",
                    help="another place than Southampton, deg north")
-    p.add_argument("--longitude", type=_finite, metavar="DEG", help="with --latitude, deg east")
+    p.add_argument("--longitude", type=_bounded(-180.0, 360.0, "deg"), metavar="DEG",
+                   help="with --latitude, deg east")
     p.add_argument("--date", type=_date, metavar="DATE",
-                   help="date YYYY-MM-DD (default today; beyond WMM2025's validity the field is "
-                        "extrapolated)")
+                   help="date YYYY-MM-DD or decimal year (default today; outside WMM2025's validity, "
+                        "2025-2030, refused unless --allow-outside-wmm)")
     p.add_argument("--allow-outside-wmm", action="store_true",
                    help="extrapolate WMM2025 to a --date outside its validity (2025-2030)")
     p.add_argument("--allow-blackout", action="store_true",
                    help="sail where the horizontal field is below 2 uT (the WMM's blackout zone) anyway")
-    p.add_argument("--ship", type=_ship_spec, default="mariner", metavar="SHIP",
-                   help="another ship: a preset name or a ship file (TOML; default mariner)")
+    p.add_argument("--ship", dest="ship_option", type=_ship_spec, metavar="SHIP",
+                   help=argparse.SUPPRESS)  # the old spelling of the positional SHIP, kept
     _add_autopilot(p)
-    _add_common(p)
+    _add_common(p, progress=True)

@@ -10,23 +10,32 @@ from typing import Any
 
 import numpy as np
 
-from ..control.cost import DEFAULT_WEIGHT
+from ..simulation.recording import WAVE_COMPONENTS
 from .common import (
+    DEFAULT_DURATION_S,
+    DEFAULT_EPISODES,
+    DEFAULT_SEED,
+    DT_HELP,
     EXIT_OK,
-    Progress,
+    OUTPUT_NOTE,
+    WAVES_FROM_DEG,
     UserError,
     _add_autopilot,
     _add_common,
+    _add_runs,
     _add_sea,
-    _count,
+    _add_weight,
+    _check_steps,
     _deg,
+    _dt_s,
     _emit,
     _finite,
     _linear_ship,
-    _nonnegative,
+    _outputs,
     _pd_options,
     _png,
     _positive,
+    _progress,
     _save_figure,
     _sea_state,
     _ship,
@@ -40,17 +49,20 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline tune``."""
     from ..simulation import tuning
 
+    _outputs(args, {"--plot": args.plot}, {"SHIP": args.ship})
+    step = math.radians(args.course_change_deg)
+    if args.course_change_deg == 0.0 or abs(args.course_change_deg) > 180.0:
+        raise UserError(f"--course-change-deg must be a non-zero course change within +-180 deg, got "
+                        f"{args.course_change_deg:g}")
+    seaway = args.sea is not None or args.wave_height_m is not None or args.peak_period_s is not None
+    if seaway and args.method != "analytic":
+        raise UserError("--sea tunes for the seaway on the linear loop (analytic); --method simulation "
+                        "is the calm-water course change's tuning on the co-simulation: give one of them")
+    _check_options(args, seaway)
     ship, linearised = _ship(args.ship), False
-    step = math.radians(args.step_deg)
-    if args.step_deg == 0.0 or abs(args.step_deg) > 180.0:
-        raise UserError(f"--step-deg must be a non-zero course change within +-180 deg, got "
-                        f"{args.step_deg:g}")
     analytic = None
     extra: dict[str, Any] = {}
-    if args.sea is not None or args.wave_height_m is not None or args.peak_period_s is not None:
-        if args.method != "analytic":
-            raise UserError("--sea tunes for the seaway on the linear loop (analytic); --method simulation "
-                            "is the calm-water course change's tuning on the co-simulation: give one of them")
+    if seaway:
         return _tune_seaway(args, ship, step, out)
     if args.method == "analytic":
         model, linearised = _linear_ship(ship)
@@ -65,8 +77,8 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
             raise UserError(f"--method simulation starts from the analytic optimum, which needs a linear "
                             f"steering model; {args.ship} has a Norrbin term (n3 = {ship.steering.n3:g} s^2)")
         options: dict[str, Any] = {"episodes": args.episodes, "seed": args.seed,
-                                   "env_kwargs": {"episode_duration": args.duration_s}}
-        progress = Progress(1, "tuning on the co-simulation")
+                                   "env_kwargs": {"episode_duration": args.duration_s}, **_pd_options(args)}
+        progress = _progress(args, 1, "tuning on the co-simulation")
         try:
             result = tuning.tune(ship, weight=args.weight, step=step, method="simulation", progress=progress,
                                  **options)
@@ -91,6 +103,46 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         text += f"\nfigure: {data['plot']}"
     _emit(args, text, data, out)
     return EXIT_OK
+
+
+SIMULATION_OPTIONS = ("episodes", "seed", "duration_s")
+"""The options (dests) of the simulations: --method simulation's, and the seaway cost's measurement."""
+
+SEAWAY_OPTIONS = ("course_deg", "objective", "keeping_time_s", "dt_s", "waves_from_deg", "wave_components",
+                  "wave_filter")
+"""The options (dests) that only a tuning for a sea (--sea, --wave-height-m, --peak-period-s) uses."""
+
+SEAWAY_DEFAULTS = {"course_deg": 30.0, "objective": "both", "keeping_time_s": 600.0, "dt_s": 1.0,
+                   "waves_from_deg": WAVES_FROM_DEG, "wave_components": WAVE_COMPONENTS}
+"""The defaults of :data:`SEAWAY_OPTIONS` (the options themselves default to None: not given)."""
+
+
+def _flag(dest: str) -> str:
+    return "--" + dest.replace("_", "-")
+
+
+def _check_options(args: argparse.Namespace, seaway: bool) -> None:
+    """Refuse an option the tuning asked for does not use (none is ignored silently); fill the defaults."""
+    if not seaway:
+        given = [_flag(d) for d in SEAWAY_OPTIONS if getattr(args, d) is not None]
+        if given:
+            raise UserError(f"{', '.join(given)} apply to a tuning for a sea: give --sea (or "
+                            "--wave-height-m, --peak-period-s) too")
+        if args.method == "analytic":
+            given = [_flag(d) for d in SIMULATION_OPTIONS if getattr(args, d) is not None]
+            if given:
+                raise UserError(f"{', '.join(given)} set the simulations of --method simulation or of a "
+                                "tuning for a sea (--sea); the analytic tuning of the course change "
+                                "simulates nothing")
+    for dest, default in {"episodes": DEFAULT_EPISODES, "seed": DEFAULT_SEED,
+                          "duration_s": DEFAULT_DURATION_S, **SEAWAY_DEFAULTS}.items():
+        if getattr(args, dest) is None:
+            setattr(args, dest, default)
+    if args.method == "simulation" and args.episodes < 2:
+        raise UserError(f"--method simulation compares the candidates' J by its 95 % interval over the "
+                        f"episodes: give --episodes >= 2, got {args.episodes}")
+    dt = args.dt_s if seaway else 1.0
+    _check_steps(args, args.duration_s, dt, args.episodes if seaway else 1)
 
 
 def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextIOBase) -> int:
@@ -125,7 +177,8 @@ def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextI
                          dt=args.dt_s,
                          noise=noise, **_pd_options(args))
     settle = min(SEAWAY_SETTLE, 0.5 * args.duration_s)
-    progress = Progress(progress_units(round(args.duration_s / args.dt_s)), "measuring the seaway cost")
+    steps = round(args.duration_s / args.dt_s)
+    progress = _progress(args, progress_units(steps), "measuring the seaway cost")
     try:
         run = record_course_change(result.autopilot, args.episodes, args.seed, kw, progress)
     finally:
@@ -235,13 +288,13 @@ def _tuning_data(result: Any, ship: str, linearised: bool) -> dict[str, Any]:
     return data
 
 
-DESCRIPTION = ("Tune the PD autopilot of a preset ship: minimise J = int (e^2 + lambda delta^2) "
-               "dt for a course change.")
+DESCRIPTION = ("Tune the PD autopilot of a ship (a preset or a ship file): minimise J = int (e^2 + lambda "
+               "delta^2) dt for a course change, analytically, on the co-simulation, or for a sea.")
 """The subcommand's description in its --help."""
 
 EPILOG = """examples:
   lubberline tune mariner
-  lubberline tune mariner --weight 0.5 --step-deg 20 --plot tune.png
+  lubberline tune mariner --weight 0.5 --course-change-deg 20 --plot tune.png
   lubberline tune tanker --json
   lubberline tune mariner --method simulation --episodes 16 --seed 1
   lubberline tune mariner --sea rough --json
@@ -255,7 +308,11 @@ method minimises J on the co-simulation (rudder limits, compass errors, waves). 
 gains are tuned for that sea on the sampled loop behind the wave filter (the Kalman heading
 observer by default): --objective both minimises J + T_k x the seaway cost (E[e^2] + lambda
 E[delta^2], rad^2, J per second of course keeping); the seaway cost is then measured on the
-co-simulation (a compass without ship magnetism, as the linear loop assumes)."""
+co-simulation (a compass without ship magnetism, as the linear loop assumes).
+--episodes, --seed and --duration-s set the simulations (--method simulation, or --sea); the
+options of the seaway group need --sea; an option that does not apply is refused.
+--step-deg is the old name of --course-change-deg.
+""" + OUTPUT_NOTE
 """The subcommand's examples in its --help."""
 
 
@@ -263,29 +320,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``lubberline tune``."""
     p.add_argument("ship", type=_ship_spec, metavar="SHIP", help="ship preset name (e.g. mariner) or "
                                                                  "ship file (TOML)")
-    p.add_argument("--weight", type=_nonnegative, default=DEFAULT_WEIGHT,
-                   help="rudder weight lambda (default 0.1)")
-    p.add_argument("--step-deg", type=_finite, default=10.0, metavar="DEG",
-                   help="course change (default 10 deg)")
+    _add_weight(p)
+    p.add_argument("--course-change-deg", type=_finite, default=10.0, metavar="DEG",
+                   help="the course change tuned for, + to starboard (default 10 deg)")
+    p.add_argument("--step-deg", dest="course_change_deg", type=_finite, default=argparse.SUPPRESS,
+                   help=argparse.SUPPRESS)  # the old name, kept
     p.add_argument("--method", choices=("analytic", "simulation"), default="analytic",
                    help="analytic (linear loop, default) or simulation (co-simulation)")
-    p.add_argument("--episodes", type=_count(1, 100000), default=8,
-                   help="simulation: episodes per candidate (default 8)")
-    p.add_argument("--seed", type=_count(0, 2**31 - 1), default=0, help="simulation: first seed (default 0)")
-    p.add_argument("--duration-s", type=_positive, default=600.0, metavar="S",
-                   help="simulation: episode length (default 600 s)")
+    _add_runs(p, what="simulation or --sea: ", default_none=True)
     p.add_argument("--plot", type=_png, metavar="FILE", help="write the J contour and the Bode plot (PNG)")
     g = p.add_argument_group("seaway", "With --sea the gains are tuned for that sea (the linear loop sampled "
                              "at --dt-s, with its wave filter), and the seaway cost is measured on "
                              "--episodes episodes of --duration-s of course keeping.")
-    _add_sea(g, None, "named sea state to tune for (default: none, the calm course change)")
-    g.add_argument("--course-deg", type=_finite, default=30.0, metavar="DEG",
+    _add_sea(g, None, "named sea state to tune for (default: none, the calm course change)", given_only=True)
+    g.add_argument("--course-deg", type=_finite, metavar="DEG",
                    help="the course kept, deg true (default 30: the waves from 120 deg off the bow)")
-    g.add_argument("--objective", choices=("course-change", "seaway", "both"), default="both",
+    g.add_argument("--objective", choices=("course-change", "seaway", "both"),
                    help="minimise the course change's J, the seaway cost, or J + T_k x seaway cost "
                         "(default both)")
-    g.add_argument("--keeping-time-s", type=_positive, default=600.0, metavar="S",
+    g.add_argument("--keeping-time-s", type=_positive, metavar="S",
                    help="T_k of --objective both: course keeping per course change (default 600 s)")
-    g.add_argument("--dt-s", type=_positive, default=1.0, metavar="S", help="control period (default 1 s)")
+    g.add_argument("--dt-s", type=_dt_s, metavar="S", help=DT_HELP)
     _add_autopilot(p)
-    _add_common(p)
+    _add_common(p, progress=True)
