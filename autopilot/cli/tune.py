@@ -126,12 +126,14 @@ def _check_options(args: argparse.Namespace, seaway: bool) -> None:
     if not seaway:
         given = [_flag(d) for d in SEAWAY_OPTIONS if getattr(args, d) is not None]
         if given:
-            raise UserError(f"{', '.join(given)} apply to a tuning for a sea: give --sea (or "
+            verb = "applies" if len(given) == 1 else "apply"
+            raise UserError(f"{', '.join(given)} {verb} to a tuning for a sea: give --sea (or "
                             "--wave-height-m, --peak-period-s) too")
         if args.method == "analytic":
             given = [_flag(d) for d in SIMULATION_OPTIONS if getattr(args, d) is not None]
             if given:
-                raise UserError(f"{', '.join(given)} set the simulations of --method simulation or of a "
+                verb = "sets" if len(given) == 1 else "set"
+                raise UserError(f"{', '.join(given)} {verb} the simulations of --method simulation or of a "
                                 "tuning for a sea (--sea); the analytic tuning of the course change "
                                 "simulates nothing")
     for dest, default in {"episodes": DEFAULT_EPISODES, "seed": DEFAULT_SEED,

@@ -122,9 +122,9 @@ def test_no_command_prints_help_and_exits_2(capsys: pytest.CaptureFixture[str]) 
     [
         (["tune", "queen-mary"], ("unknown ship preset 'queen-mary'", "mariner")),
         (["tune", "mariner", "--weight", "abc"], ("--weight", "expected a number, got 'abc'")),
-        (["tune", "mariner", "--weight", "-1"], ("--weight", ">= 0")),
+        (["tune", "mariner", "--weight", "-1"], ("--weight", "[0, 1e+06]")),
         (["tune", "mariner", "--step-deg", "nan"], ("--step-deg", "finite")),
-        (["tune", "mariner", "--step-deg", "0"], ("--step-deg", "non-zero")),
+        (["tune", "mariner", "--step-deg", "0"], ("--course-change-deg", "non-zero")),
         (["tune", "mariner", "--plot", "figure.pdf"], ("--plot", ".png")),
         (["tune"], ("SHIP",)),
         (["frobnicate"], ("invalid choice",)),
@@ -239,7 +239,7 @@ def test_tune_plot_writes_a_png(tmp_path: Path) -> None:
 def test_tune_plot_into_missing_directory_is_one_line(tmp_path: Path,
                                                       capsys: pytest.CaptureFixture[str]) -> None:
     code = cli.main(["tune", "mariner", "--plot", str(tmp_path / "no" / "such" / "dir.png")])
-    assert_one_line_error(capsys, code, "cannot write the figure")
+    assert_one_line_error(capsys, code, "--plot", "does not exist")  # refused before the tuning
 
 
 # ----------------------------------------------------------------------------- deviation
@@ -370,8 +370,8 @@ def test_level_swing_needs_lumped(tmp_path: Path, capsys: pytest.CaptureFixture[
         (["--latitude", "50"], "must be given together"),
         (["--latitude", "50", "--longitude", "1", "--horizontal-uT", "20", "--vertical-uT", "40"],
          "not both"),
-        (["--horizontal-uT", "0", "--vertical-uT", "40"], "> 0"),
-        (["--latitude", "95", "--longitude", "1"], "latitude_deg"),
+        (["--horizontal-uT", "0", "--vertical-uT", "40"], "--horizontal-uT: expected a number in (0, 100] uT"),
+        (["--latitude", "95", "--longitude", "1"], "--latitude: expected a number in [-90, 90] deg"),
     ],
 )
 def test_swing_field_errors(tmp_path: Path, extra: list[str], fragment: str,
