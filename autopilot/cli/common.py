@@ -326,12 +326,13 @@ def today() -> _dt.date:
     return _dt.date.today()
 
 
-_NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|bool_?|complex|str_)\d*\(([^()]*)\)")
+_NUMPY_REPR = re.compile(r"(?<!['\"])np\.(?:float|int|uint|bool_?|complex|str_)\d*\(([^()]*)\)")
 
 
 def one_line(message: str) -> str:
     """``message`` for people on one line: whitespace runs as one space, numpy scalars' reprs
-    (``np.float64(2.5)``, which numpy 2 gives a value in ``!r``) as their plain value."""
+    (``np.float64(2.5)``, which numpy 2 gives a value in ``!r``) as their plain value (not inside
+    a quoted text: that is the user's own)."""
     return _NUMPY_REPR.sub(r"\1", " ".join(message.split()))
 
 

@@ -53,7 +53,8 @@ def check_outputs(outputs: Mapping[str, str | os.PathLike[str] | None],
         Naming the output and why: the same file as an input or as another output, a folder,
         a folder that does not exist, is not a folder, or is not writable.
     """
-    files = {k: v for k, v in (inputs or {}).items() if v is not None and str(v) != STDOUT}
+    files = {k: v for k, v in (inputs or {}).items()
+             if v is not None and str(v) != STDOUT and Path(v).exists()}
     seen: dict[str, str | os.PathLike[str]] = {}
     for name, path in outputs.items():
         if path is None or str(path) == STDOUT:
