@@ -370,7 +370,8 @@ def test_level_swing_needs_lumped(tmp_path: Path, capsys: pytest.CaptureFixture[
         (["--latitude", "50"], "must be given together"),
         (["--latitude", "50", "--longitude", "1", "--horizontal-uT", "20", "--vertical-uT", "40"],
          "not both"),
-        (["--horizontal-uT", "0", "--vertical-uT", "40"], "--horizontal-uT: expected a number in (0, 100] uT"),
+        (["--horizontal-uT", "0", "--vertical-uT", "40"],
+         "--horizontal-uT: expected a number in (0, 100] uT"),
         (["--latitude", "95", "--longitude", "1"], "--latitude: expected a number in [-90, 90] deg"),
     ],
 )
