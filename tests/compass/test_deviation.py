@@ -9,6 +9,7 @@ from compass import (
     EarthField,
     ElectronicCompass,
     Magnetometer,
+    PoorlyDeterminedDeviationWarning,
     ShipMagnetism,
     analyse_deviation,
     coefficient_names,
@@ -31,6 +32,10 @@ def synthesise(coef, z):
     return out
 
 
+# Round trips on exact cards: 9 headings for 9 coefficients, random gaps of more than 90 deg, both
+# warn that a real card would be poorly determined (test_poorly_determined_tables_warn); here the
+# exactness is the point.
+@pytest.mark.filterwarnings("ignore::compass.PoorlyDeterminedDeviationWarning")
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.floats(-0.1, 0.1), min_size=9, max_size=9), st.floats(0.0, 2 * np.pi),
        st.sampled_from([9, 12, 24, 36]))
@@ -45,6 +50,7 @@ def test_round_trip_equally_spaced(coef, start, n):
     np.testing.assert_allclose(an(z), synthesise(coef, z), atol=1e-14)
 
 
+@pytest.mark.filterwarnings("ignore::compass.PoorlyDeterminedDeviationWarning")
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.floats(-0.1, 0.1), min_size=5, max_size=5), st.integers(0, 2**31))
 def test_round_trip_unequally_spaced(coef, seed):
@@ -79,10 +85,30 @@ def test_names_beyond_four_harmonics():
     assert coefficient_names(0) == ("A",)
     assert coefficient_names(6)[-4:] == ("sin5", "cos5", "sin6", "cos6")
     z = np.linspace(0, 2 * np.pi, 13, endpoint=False)
-    an = analyse_deviation(z, np.sin(6 * z), harmonics=6)
+    with pytest.warns(PoorlyDeterminedDeviationWarning, match="13 distinct headings for 13 coefficients"):
+        an = analyse_deviation(z, np.sin(6 * z), harmonics=6)
     assert an["sin6"] == pytest.approx(1.0) and an.as_dict()["A"] == pytest.approx(0.0, abs=1e-15)
     with pytest.raises(KeyError, match="no coefficient 'J'"):
         an["J"]
+
+
+def test_poorly_determined_tables_warn():
+    import warnings
+
+    coef = np.radians([0.5, 3.0, -2.0, 1.0, 0.25])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a good card: eight equally spaced headings, no warning
+        analyse_deviation(EQUAL_8, synthesise(coef, EQUAL_8), noise=np.radians(0.1))
+    half = np.radians(np.arange(0.0, 180.0, 20.0))  # nine headings over half the compass
+    with pytest.warns(PoorlyDeterminedDeviationWarning, match="no heading within a sector of 200 deg"):
+        analyse_deviation(half, synthesise(coef, half))
+    with pytest.warns(PoorlyDeterminedDeviationWarning, match="5 distinct headings for 5 coefficients"):
+        analyse_deviation([*EQUAL_8[::2].tolist(), 1.0], np.zeros(5))
+    misread = synthesise(coef, EQUAL_8) + np.where(np.arange(8) == 3, np.radians(3.0), 0.0)
+    with pytest.warns(PoorlyDeterminedDeviationWarning, match=r"times the stated noise 0\.1 deg"):
+        analyse_deviation(EQUAL_8, misread, noise=np.radians(0.1))
+    with pytest.raises(ValueError, match="noise"):
+        analyse_deviation(EQUAL_8, misread, noise=0.0)
 
 
 @settings(max_examples=40, deadline=None)

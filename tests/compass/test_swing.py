@@ -25,6 +25,7 @@ from compass.swing import (
     MIN_SAMPLES,
     PARAMETER_NAMES,
     PoorlyConditionedSwingWarning,
+    PoorlyFittedSwingWarning,
     SwingFit,
     UnidentifiableSwingError,
     four_heading,
@@ -317,6 +318,24 @@ def test_well_conditioned_swing_does_not_warn():
         warnings.simplefilter("error")
         fit = least_squares(b, m)
     assert 1.0 < fit.condition_number < 1e3
+
+
+def test_a_swing_fitted_in_the_wrong_field_warns():
+    truth = ship(2)
+    zeta, roll = swing_with_heel(HAMBURG)
+    _, m = simulate(HAMBURG, truth, zeta, roll, 0.0, Magnetometer(noise=5e-8), np.random.default_rng(1))
+    right = HAMBURG.body(zeta + HAMBURG.declination, roll, 0.0)
+    wrong = LISBON.body(zeta + LISBON.declination, roll, 0.0)  # the readings of Hamburg, fitted at Lisbon
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fit = least_squares(right, m, noise=5e-8)  # an honest fit: the residual is the noise
+    assert float(np.max(np.sqrt(np.diag(fit.residual_covariance)))) < 2 * 5e-8
+    with pytest.warns(PoorlyFittedSwingWarning, match=r"% of the earth's field"):
+        least_squares(wrong, m)
+    with pytest.warns(PoorlyFittedSwingWarning, match=r"times the stated noise 5e-08 T"):
+        least_squares(wrong, m, noise=5e-8)
+    with pytest.raises(ValueError, match="noise"):
+        least_squares(right, m, noise=-1.0)
 
 
 def test_least_squares_covariance_coverage_over_seeds():
