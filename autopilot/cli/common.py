@@ -513,8 +513,7 @@ def _write_output(name: str, path: str, text: str, out: io.TextIOBase, **open_ke
                         "unchanged)") from None
 
 
-def _check_steps(args: argparse.Namespace, duration: float, dt: float, episodes: int = 1,
-                 flag: str = "--duration-s") -> None:
+def _check_steps(duration: float, dt: float, episodes: int = 1, flag: str = "--duration-s") -> None:
     """Refuse, before it starts, a run longer than the plant simulates (plant.simulate.MAX_STEPS steps)."""
     from plant.simulate import MAX_STEPS
 

@@ -72,7 +72,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         raise UserError("--plot and --no-plot contradict each other: give one")
     plot = None if args.no_plot else (args.plot or Path(DEMO_FIGURE))
     _outputs(args, {"--plot": plot}, {"SHIP": args.ship})
-    _check_steps(args, args.duration_s, demo.DEMO_DT, args.episodes)
+    _check_steps(args.duration_s, demo.DEMO_DT, args.episodes)
     ship = _ship(args.ship)
     linear, _ = _linear_ship(ship)
     label = ("the Mariner (Chislett & Stroem-Tejsen 1965)" if args.ship == "mariner"

@@ -53,7 +53,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     change = math.radians(args.course_change_deg)
     if abs(args.course_change_deg) > 180.0:
         raise UserError(f"--course-change-deg must lie within +-180 deg, got {args.course_change_deg:g}")
-    _check_steps(args, args.duration_s, args.dt_s)
+    _check_steps(args.duration_s, args.dt_s)
     settle = args.settle_s if args.settle_s is not None else 0.5 * args.duration_s
     if not 0.0 <= settle < args.duration_s:
         raise UserError(f"--settle-s must lie in [0, --duration-s), got {settle:g}")

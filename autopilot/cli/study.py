@@ -136,7 +136,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
 
     piped = _outputs(args, {"--csv": args.csv, "--plot": args.plot}, {"SHIP": args.ship},
                      to_stdout=("--csv",))
-    _check_steps(args, args.duration_s, args.dt_s)
+    _check_steps(args.duration_s, args.dt_s)
     ship = _ship(args.ship)
     courses = _courses(args)
     field = _field(args, default_position=demo.DEMO_PORT[1:])
@@ -253,7 +253,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--episodes", type=_count(1, 100000), default=STUDY_EPISODES,
                    help=f"episodes per course and mode (default {STUDY_EPISODES}; the scatter needs at least "
                         "2)")
-    _add_runs(p, episodes=None, seed=False, what="the second half is the steady state; ")
+    _add_runs(p, episodes=None, seed=False)
     _add_weight(p)
     p.add_argument("--kp", type=_positive, help="gain Kp (default: the analytic optimum)")
     p.add_argument("--td", type=_nonnegative, metavar="S", help="derivative time Td, s (with --kp)")

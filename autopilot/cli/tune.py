@@ -144,7 +144,7 @@ def _check_options(args: argparse.Namespace, seaway: bool) -> None:
         raise UserError(f"--method simulation compares the candidates' J by its 95 % interval over the "
                         f"episodes: give --episodes >= 2, got {args.episodes}")
     dt = args.dt_s if seaway else 1.0
-    _check_steps(args, args.duration_s, dt, args.episodes if seaway else 1)
+    _check_steps(args.duration_s, dt, args.episodes if seaway else 1)
 
 
 def _tune_seaway(args: argparse.Namespace, ship: Any, step: float, out: io.TextIOBase) -> int:
