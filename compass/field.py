@@ -244,7 +244,14 @@ def decimal_year(date: _dt.date | float) -> float:
     -------
     float
         The decimal year, e.g. 2026.5 for 2 July 2026.
+
+    Raises
+    ------
+    ValueError
+        A date or decimal year outside the years 1000 to 3000.
     """
+    if isinstance(date, _dt.date) and not 1000 <= date.year <= 3000:
+        raise ValueError(f"date must lie in the years 1000 to 3000, got {date.isoformat()}")
     if isinstance(date, _dt.datetime):
         start = _dt.datetime(date.year, 1, 1, tzinfo=date.tzinfo)
         length = _dt.datetime(date.year + 1, 1, 1, tzinfo=date.tzinfo) - start

@@ -51,6 +51,9 @@ def test_wmm_accepts_dates_and_refuses_outside_life():
     assert a == b == c
     assert decimal_year(dt.date(2027, 1, 1)) == 2027.0
     assert decimal_year(dt.datetime(2026, 1, 1, 12)) == pytest.approx(2026 + 0.5 / 365)
+    for far in (dt.date(9999, 12, 31), dt.datetime(9999, 12, 31, 12), dt.date(1, 1, 1)):
+        with pytest.raises(ValueError, match="date must lie in the years 1000 to 3000"):  # not OverflowError
+            decimal_year(far)
     with pytest.raises(ValueError, match="outside the life of WMM2025"):
         EarthField.from_wmm(50.0, -4.0, 2031.0)
     with pytest.raises(ValueError, match="allow_outside_model"):
