@@ -157,7 +157,7 @@ def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int
         Harmonic pairs to fit: 2 gives A..E (the classical five), 4 gives A..I.
     noise : float, optional
         The stated accuracy of the deviations, standard deviation, rad (> 0): a residual standard
-        deviation above :data:`NOISE_RATIO` times it warns.
+        deviation above ``NOISE_RATIO`` times it warns.
 
     Returns
     -------
@@ -174,9 +174,9 @@ def analyse_deviation(headings: ArrayLike, deviations: ArrayLike, harmonics: int
     Warns
     -----
     PoorlyDeterminedDeviationWarning
-        When no heading lies within a sector wider than :data:`MAX_HEADING_GAP`; when the distinct
+        When no heading lies within a sector wider than ``MAX_HEADING_GAP``; when the distinct
         headings are exactly as many as the coefficients (the fit interpolates the table and no
-        residual is left to judge it); when the residual is above :data:`NOISE_RATIO` x ``noise``.
+        residual is left to judge it); when the residual is above ``NOISE_RATIO`` x ``noise``.
 
     Notes
     -----

@@ -460,8 +460,8 @@ def least_squares(earth_body: ArrayLike, measured: ArrayLike, *, lumped: bool = 
         place) and nowhere else.
     noise : float, optional
         The magnetometer's noise, standard deviation per axis, T (> 0). A residual standard
-        deviation above :data:`NOISE_RATIO` times it warns; without it, above
-        :data:`RESIDUAL_FIELD_FRACTION` of the earth's field.
+        deviation above :data:`compass.swing.NOISE_RATIO` times it warns; without it, above
+        :data:`compass.swing.RESIDUAL_FIELD_FRACTION` of the earth's field.
 
     Returns
     -------

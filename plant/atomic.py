@@ -44,7 +44,7 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **open_keywords: 
     mode : {"w", "wb"}, optional
         Text or binary. Default "w".
     **open_keywords
-        Passed to :func:`open` (``encoding``, ``newline``).
+        Passed to ``open`` (``encoding``, ``newline``).
 
     Yields
     ------

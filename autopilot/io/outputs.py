@@ -1,7 +1,7 @@
 """The autopilot's output files: checked before the work, written whole or not at all.
 
 Every file the autopilot writes (NMEA logs, study tables, figures, and through plant the ship
-files) goes through :func:`atomic_open` (plant.atomic): a temporary file beside the target,
+files) goes through :func:`plant.atomic.atomic_open`: a temporary file beside the target,
 flushed, fsynced and moved into place with ``os.replace`` only when complete, removed on any
 error or interrupt, so the old file stays whole. :func:`check_outputs` refuses, before any
 work, an output that is the same file as an input (the same path, or the same inode through a
