@@ -57,6 +57,7 @@ heading devices (THDs), annex 4.3.2; the theory pages 'Deviation coefficients', 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import math
@@ -65,7 +66,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from numbers import Integral, Real
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -74,6 +75,7 @@ import compass
 import envs
 import plant
 from compass.frames import wrap_angle
+from plant.atomic import atomic_open
 
 from ..control.controller import PDAutopilot
 from ..control.tuning import TuningResult
@@ -269,10 +271,14 @@ class StudyTable:
         names, rows = self._edge()
         return [dict(zip(names, r, strict=True)) for r in rows]
 
-    def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Write the table as CSV: a header row of :func:`column_name` names, angles in degrees."""
+    def to_csv(self, path: str | os.PathLike[str] | TextIO) -> None:
+        """Write the table as CSV: a header row of :func:`column_name` names, angles in degrees.
+
+        ``path`` is a file (written whole or not at all: plant.atomic) or an open text stream.
+        """
         names, rows = self._edge()
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+        with (atomic_open(path, "w", newline="", encoding="utf-8") if isinstance(path, str | os.PathLike)
+              else contextlib.nullcontext(path)) as fh:
             w = csv.writer(fh)
             w.writerow(names)
             for r in rows:
