@@ -134,7 +134,9 @@ class Hull(NamedTuple):
 
     matrix: np.ndarray  # (7, 16): plant.ShipBatch.transition of the ship
     substeps: int
-    cubic: float  # n3 / T, s
+    bech: float  # the characteristic's n2 / T or n2 / (T1 T2) (plant.dynamics.nonlinear_coefficients)
+    cubic: float  # n3 / T or n3 / (T1 T2)
+    quintic: float  # n5 / T or n5 / (T1 T2)
     quadratic: float  # b_phi, 1/rad
 
 
@@ -316,9 +318,9 @@ def _hull_at(i, action, state, hull, gear, sea, time):
     d1 = _rudder_end(d0, min(max(action[i], -1.0), 1.0) * gear.limit, gear)
     x = (state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.roll[i], state.roll_rate[i],
          state.pitch[i], state.pitch_rate[i])
-    y = _advance(i, x, d0, d1, (sea.helm[i], 0.0, 0.0), hull.matrix, hull.substeps, hull.cubic,
-                 hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re,
-                 sea.gain_im)
+    y = _advance(i, x, d0, d1, (sea.helm[i], 0.0, 0.0), hull.matrix, hull.substeps, hull.bech,
+                 hull.cubic, hull.quintic, hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re,
+                 sea.rot_im, sea.gain_re, sea.gain_im)
     state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.rudder[i] = y[0], y[1], y[2], d1
     state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i] = y[3], y[4], y[5], y[6]
     time[i] += gear.dt
@@ -472,6 +474,6 @@ def new_work(state: NDArray[np.float64], hull: Hull, gear: GearTerms, sea: Seawa
 def hull_of(batch: ShipBatch) -> Hull:
     """The :class:`Hull` of the first ship of ``batch`` (plant.ShipBatch: its substep matrix, substeps and
     nonlinear coefficients)."""
-    cubic, quadratic = batch.nonlinear[0]
+    bech, cubic, quintic, quadratic = batch.nonlinear[0]
     matrix = np.array(batch.transition[0])  # a writable copy: numba types read-only arrays apart
-    return Hull(matrix, int(batch.substeps[0]), float(cubic), float(quadratic))
+    return Hull(matrix, int(batch.substeps[0]), float(bech), float(cubic), float(quintic), float(quadratic))

@@ -7,15 +7,19 @@ compass meet only in envs.
 from importlib import metadata as _metadata
 
 from . import presets, seaway
+from .characteristic import CharacteristicFit, identify_characteristic, steady_points
 from .dynamics import Forcing, ShipBatch, ShipState, accelerations, continuous_model, initial_state, step
 from .gear import DEFAULT_RATE_LIMIT, DEFAULT_RUDDER_LIMIT, SteeringGear
 from .identification import IdentificationResult, PoorlyExcitedTrialWarning, identify
 from .manoeuvres import (
+    SpiralResult,
     TurningCircleResult,
     ZigZagResult,
     imo_first_overshoot_limit,
     imo_second_overshoot_limit,
     initial_turning,
+    reverse_spiral,
+    spiral,
     steady_rate_of_turn,
     turning_circle,
     zigzag,
@@ -51,6 +55,7 @@ __all__ = [
     "ShipBatch",
     "ShipMotions",
     "ShipState",
+    "SpiralResult",
     "SteeringGear",
     "SteeringModel",
     "Trajectory",
@@ -66,10 +71,12 @@ __all__ = [
     "initial_turning",
     "presets",
     "quadratic_roll_damping",
+    "reverse_spiral",
     "sample_waves",
     "sample_waves_per_ship",
     "seaway",
     "simulate",
+    "spiral",
     "steady_rate_of_turn",
     "step",
     "turning_circle",
@@ -82,6 +89,7 @@ __all__ = [
 
 # Bringing your own ship: identification from a trial, the ship file, non-dimensional forms.
 __all__ += [
+    "CharacteristicFit",
     "IdentificationResult",
     "PoorlyExcitedTrialWarning",
     "Trial",
@@ -90,9 +98,11 @@ __all__ += [
     "as_ship",
     "at_speed",
     "identify",
+    "identify_characteristic",
     "nomoto_from_zigzag",
     "nondimensional",
     "sampled_zigzag",
+    "steady_points",
 ]
 
 try:  # the installed distribution's version (importlib.metadata reads it; nothing heavy is imported)

@@ -9,8 +9,9 @@ pitch rate) and the rudder angle delta (plant.state). The model is
 
 (:func:`continuous_model`; Nomoto, Norrbin: Fossen, Handbook of Marine Craft Hydrodynamics and
 Motion Control (2011), ch. 7), with the rudder command held over the step, a constant forcing
-f_const, the waves' sum of sinusoids (plant.seaway, integrated exactly) and the Norrbin term
-n_yaw = -(n3 / T) r^3 and the quadratic roll damping n_roll = -b_phi |p| p.
+f_const, the waves' sum of sinusoids (plant.seaway, integrated exactly), the nonlinear part of the
+steering characteristic n_yaw = -(n2 |r| r + n3 r^3 + n5 r^5) / T (into r'; a second-order model's into its
+third state, over T1 T2: plant.nomoto) and the quadratic roll damping n_roll = -b_phi |p| p.
 
 Method. The gear's end point is exact (plant.gear.rudder_end). The hull sees the rudder through a
 first-order hold (a linear ramp from delta(t) to delta(t + dt): exact while the gear ramps at its
@@ -63,8 +64,9 @@ def continuous_model(ship: Ship) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Linear continuous-time model of one ship: x' = A x + b_delta delta + B_f f.
 
     The states are x = [psi, r, x3, phi, p, theta, q] (rad, rad/s, rad/s^2, rad, rad/s, rad,
-    rad/s; x3 is 0 for a first-order ship). The nonlinear terms are not included: the Norrbin
-    cubic term adds -n3 r^3 / T to row 1 and the quadratic roll damping -b_phi abs(p) p to row 4
+    rad/s; x3 is 0 for a first-order ship). The nonlinear terms are not included: the steering
+    characteristic adds -(n2 |r| r + n3 r^3 + n5 r^5) / T to row 1 (a second-order model: over T1 T2 to row
+    2, :func:`yaw_nonlinear_row`) and the quadratic roll damping -b_phi abs(p) p to row 4
     (plant.seaway.norrbin_acceleration, plant.seaway.roll_quadratic_acceleration).
 
     Parameters
@@ -113,11 +115,26 @@ _RUDDER_START, _RUDDER_END, _FORCE = 7, 8, 9
 _YAW_NL_END, _ROLL_NL_END = 13, 15
 
 
-def nonlinear_coefficients(ship: Ship) -> tuple[float, float]:
-    """The ship's nonlinear acceleration coefficients (n3 / T in s, b_phi in 1/rad); zeros if linear."""
+def nonlinear_coefficients(ship: Ship) -> tuple[float, float, float, float]:
+    """The ship's nonlinear acceleration coefficients; zeros if linear.
+
+    Returns
+    -------
+    bech, cubic, quintic : float
+        n2 / T, n3 / T and n5 / T of a first-order model, the same over T1 T2 of a second-order
+        one: plant.seaway.norrbin_acceleration's coefficients for the row
+        :func:`yaw_nonlinear_row`.
+    quadratic : float
+        b_phi, 1/rad.
+    """
     st = ship.steering
-    cubic = st.n3 / st.T if isinstance(st, NomotoFirstOrder) else 0.0
-    return cubic, ship.motions.roll_damping_quadratic
+    scale = st.T if isinstance(st, NomotoFirstOrder) else st.T1 * st.T2
+    return st.n2 / scale, st.n3 / scale, st.n5 / scale, ship.motions.roll_damping_quadratic
+
+
+def yaw_nonlinear_row(ship: Ship) -> int:
+    """The state the characteristic's nonlinear term drives: 1 (r) for first order, 2 (x3) for second."""
+    return 1 if isinstance(ship.steering, NomotoFirstOrder) else 2
 
 
 def substep_matrices(ship: Ship, h: float) -> tuple[FloatArray, FloatArray]:
@@ -142,9 +159,9 @@ def substep_matrices(ship: Ship, h: float) -> tuple[FloatArray, FloatArray]:
     a, b, bf = continuous_model(ship)
     n = N_STATES
     # Van Loan: augmented state [x, u, s] for each held input, u' = s (the ramp's slope), s' = 0;
-    # the constant forcing f' = 0. Inputs with a ramp: the rudder (b), the Norrbin acceleration (into
-    # r', row 1) and the quadratic roll damping (into p', row 4).
-    ramps = (b, np.eye(n)[1], np.eye(n)[4])
+    # the constant forcing f' = 0. Inputs with a ramp: the rudder (b), the characteristic's nonlinear
+    # term (into r', row 1, or the second order's x3', row 2) and the quadratic roll damping (p', row 4).
+    ramps = (b, np.eye(n)[yaw_nonlinear_row(ship)], np.eye(n)[4])
     size = n + 2 * len(ramps) + 3
     m = np.zeros((size, size))
     m[:n, :n] = a
@@ -199,14 +216,17 @@ class ShipBatch:
     continuous : tuple of 3 arrays
         Each ship's continuous model (:func:`continuous_model`): A (N, 7, 7), b_delta (N, 7),
         B_f (N, 7, 3).
-    nonlinear : (N, 2) array
-        Each ship's ``plant.dynamics.nonlinear_coefficients``: n3 / T in s, b_phi in 1/rad.
+    nonlinear : (N, 4) array
+        Each ship's ``plant.dynamics.nonlinear_coefficients``: the characteristic's |r| r, cubic and
+        quintic coefficients and b_phi in 1/rad.
     gear : tuple of N plant.gear.GearTerms
         Each ship's gear constants for the step (SteeringGear.terms(dt)).
     rudder_jumps : (N,) bool array
         SteeringGear.rudder_jumps of each ship: its rudder is held at its end value over the step.
     _gear_table : (N, 9) array
         Internal: ``gear`` as numbers (the compiled loop's input; flags as 0.0 and 1.0).
+    yaw_nonlinear_row : (N,) int array
+        Each ship's :func:`yaw_nonlinear_row`.
     """
 
     ships: tuple[Ship, ...]
@@ -223,6 +243,7 @@ class ShipBatch:
     gear: tuple[GearTerms, ...] = field(repr=False)
     rudder_jumps: NDArray[np.bool_] = field(repr=False)
     _gear_table: FloatArray = field(repr=False)
+    yaw_nonlinear_row: NDArray[np.intp] = field(repr=False)
 
     @classmethod
     def from_ships(cls, ships: Sequence[Ship], dt: float) -> ShipBatch:
@@ -251,10 +272,10 @@ class ShipBatch:
         cache: dict[Ship, tuple] = {}
         for s in ships:
             if s not in cache:
-                cubic, quad = nonlinear_coefficients(s)
-                count = seaway.substeps(dt, cubic != 0.0 or quad != 0.0, s.motions.roll_period)
+                coefficients = nonlinear_coefficients(s)
+                count = seaway.substeps(dt, any(c != 0.0 for c in coefficients), s.motions.roll_period)
                 rows, phi = substep_matrices(s, dt / count)
-                cache[s] = (rows, phi, count, continuous_model(s), (cubic, quad), s.gear.terms(dt))
+                cache[s] = (rows, phi, count, continuous_model(s), coefficients, s.gear.terms(dt))
         per_ship = [cache[s] for s in ships]
         transition = np.array([c[0] for c in per_ship])
         phi = np.array([c[1] for c in per_ship])
@@ -262,7 +283,7 @@ class ShipBatch:
         a_c = np.array([c[3][0] for c in per_ship])
         b_c = np.array([c[3][1] for c in per_ship])
         bf_c = np.array([c[3][2] for c in per_ship])
-        nl = np.array([c[4] for c in per_ship]).reshape(n, 2)
+        nl = np.array([c[4] for c in per_ship]).reshape(n, 4)
         gear = tuple(c[5] for c in per_ship)
         table = np.array(gear, dtype=np.float64).reshape(n, len(GearTerms._fields))
         rudder_limit = table[:, GearTerms._fields.index("limit")].copy()
@@ -270,11 +291,12 @@ class ShipBatch:
         lag_index = np.flatnonzero([g.lagged for g in gear])
         jumps = np.array([g.jumps for g in gear], dtype=np.bool_)
         nonlinear_index = np.flatnonzero(np.any(nl != 0.0, axis=1))
+        rows_nl = np.array([yaw_nonlinear_row(s) for s in ships], dtype=np.intp)
         for arr in (transition, phi, counts, rudder_limit, rate_step, lag_index, nonlinear_index, a_c, b_c,
-                    bf_c, nl, table, jumps):
+                    bf_c, nl, table, jumps, rows_nl):
             arr.setflags(write=False)
         return cls(ships, dt, transition, phi, counts, rudder_limit, rate_step, lag_index, nonlinear_index,
-                   (a_c, b_c, bf_c), nl, gear, jumps, table)
+                   (a_c, b_c, bf_c), nl, gear, jumps, table, rows_nl)
 
     @classmethod
     def from_ship(cls, ship: Ship, n: int, dt: float) -> ShipBatch:
@@ -438,7 +460,7 @@ def _linear_row(t, s, x, rs, re, f, n_yaw, n_roll):
             + t[s, 10] * f[1] + t[s, 11] * f[2] + t[s, 12] * n_yaw + t[s, 14] * n_roll)
 
 
-def substep(t, x, rs, re, f, w, cubic, quadratic):
+def substep(t, x, rs, re, f, w, bech, cubic, quintic, quadratic):
     """One substep of one ship: the exact linear step, the waves' increment, the nonlinear corrector.
 
     Parameters
@@ -454,8 +476,9 @@ def substep(t, x, rs, re, f, w, cubic, quadratic):
         angles), rad.
     w : tuple of 7 floats
         The waves' increment over the substep (plant.seaway.wave_increment).
-    cubic, quadratic : float
-        n3 / T (s) and b_phi (1/rad); both 0 for a linear ship.
+    bech, cubic, quintic, quadratic : float
+        :func:`nonlinear_coefficients`: the characteristic's (into the row that ``t``'s nonlinear
+        columns drive) and b_phi (1/rad); all 0 for a linear ship.
 
     Returns
     -------
@@ -464,8 +487,8 @@ def substep(t, x, rs, re, f, w, cubic, quadratic):
         linearly over the substep: the end value from a predictor (the start value held), then one
         corrector with the predicted end.
     """
-    nonlinear = cubic != 0.0 or quadratic != 0.0
-    n_yaw0 = norrbin_acceleration(x[1], cubic) if nonlinear else 0.0
+    nonlinear = bech != 0.0 or cubic != 0.0 or quintic != 0.0 or quadratic != 0.0
+    n_yaw0 = norrbin_acceleration(x[1], bech, cubic, quintic) if nonlinear else 0.0
     n_roll0 = roll_quadratic_acceleration(x[4], quadratic) if nonlinear else 0.0
     y0 = w[0] + _linear_row(t, 0, x, rs, re, f, n_yaw0, n_roll0)
     y1 = w[1] + _linear_row(t, 1, x, rs, re, f, n_yaw0, n_roll0)
@@ -480,7 +503,7 @@ def substep(t, x, rs, re, f, w, cubic, quadratic):
     ye, yr = _YAW_NL_END, _ROLL_NL_END
     e0, e1, e2, e3, e4, e5, e6 = t[0, ye], t[1, ye], t[2, ye], t[3, ye], t[4, ye], t[5, ye], t[6, ye]
     g0, g1, g2, g3, g4, g5, g6 = t[0, yr], t[1, yr], t[2, yr], t[3, yr], t[4, yr], t[5, yr], t[6, yr]
-    n_yaw1 = norrbin_acceleration(y1 + e1 * n_yaw0 + g1 * n_roll0, cubic)
+    n_yaw1 = norrbin_acceleration(y1 + e1 * n_yaw0 + g1 * n_roll0, bech, cubic, quintic)
     n_roll1 = roll_quadratic_acceleration(y4 + e4 * n_yaw0 + g4 * n_roll0, quadratic)
     return (y0 + (e0 * n_yaw1 + g0 * n_roll1), y1 + (e1 * n_yaw1 + g1 * n_roll1),
             y2 + (e2 * n_yaw1 + g2 * n_roll1), y3 + (e3 * n_yaw1 + g3 * n_roll1),
@@ -488,7 +511,8 @@ def substep(t, x, rs, re, f, w, cubic, quadratic):
             y6 + (e6 * n_yaw1 + g6 * n_roll1))
 
 
-def advance(i, x, d0, d1, f, t, substeps, cubic, quadratic, jumps, z_re, z_im, rot_re, rot_im, gain_re,
+def advance(i, x, d0, d1, f, t, substeps, bech, cubic, quintic, quadratic, jumps, z_re, z_im, rot_re, rot_im,
+            gain_re,
             gain_im):
     """Ship i over one step: its substeps, with the rudder's path cut into them and the waves.
 
@@ -506,7 +530,7 @@ def advance(i, x, d0, d1, f, t, substeps, cubic, quadratic, jumps, z_re, z_im, r
         The ship's substep matrix.
     substeps : int
         Substeps per step.
-    cubic, quadratic : float
+    bech, cubic, quintic, quadratic : float
         :func:`nonlinear_coefficients`.
     jumps : bool
         SteeringGear.rudder_jumps: the rudder is d1 over the whole step (else a ramp from d0).
@@ -530,7 +554,8 @@ def advance(i, x, d0, d1, f, t, substeps, cubic, quadratic, jumps, z_re, z_im, r
             rs = start + dd * (k / n)
             re = d1 if k == n - 1 else start + dd * ((k + 1) / n)
         w = wave_increment(i, z_re, z_im, rot_re, rot_im, gain_re, gain_im)
-        x0, x1, x2, x3, x4, x5, x6 = substep(t, (x0, x1, x2, x3, x4, x5, x6), rs, re, f, w, cubic, quadratic)
+        x0, x1, x2, x3, x4, x5, x6 = substep(t, (x0, x1, x2, x3, x4, x5, x6), rs, re, f, w, bech, cubic,
+                                             quintic, quadratic)
     return x0, x1, x2, x3, x4, x5, x6
 
 
@@ -548,7 +573,8 @@ def _step_ships(x, command, force, transition, substeps, nonlinear, gear, z_re, 
         d1 = rudder_end(d0, command[i], terms)
         y = advance(i, (x[0, i], x[1, i], x[2, i], x[4, i], x[5, i], x[6, i], x[7, i]), d0, d1,
                     (force[i, 0], force[i, 1], force[i, 2]), transition[i], substeps[i], nonlinear[i, 0],
-                    nonlinear[i, 1], terms.jumps, z_re, z_im, rot_re, rot_im, gain_re, gain_im)
+                    nonlinear[i, 1], nonlinear[i, 2], nonlinear[i, 3], terms.jumps, z_re, z_im, rot_re,
+                    rot_im, gain_re, gain_im)
         out[0, i], out[1, i], out[2, i], out[3, i] = y[0], y[1], y[2], d1
         out[4, i], out[5, i], out[6, i], out[7, i] = y[3], y[4], y[5], y[6]
 
@@ -612,8 +638,9 @@ def _accelerations(batch: ShipBatch, x: FloatArray, rudder: FloatArray, f_const:
         f = f_const + np.stack([np.vecdot(w[:, 0], z_re), np.vecdot(w[:, 1], z_im),
                                 np.vecdot(w[:, 2], z_im)], axis=1)
     d = np.matmul(a, x[:, :, None])[:, :, 0] + b * rudder[:, None] + np.matmul(bf, f[:, :, None])[:, :, 0]
-    d[:, 1] += norrbin_acceleration(x[:, 1], nl[:, 0])
-    d[:, 4] += roll_quadratic_acceleration(x[:, 4], nl[:, 1])
+    rows = np.arange(batch.n)
+    d[rows, batch.yaw_nonlinear_row] += norrbin_acceleration(x[:, 1], nl[:, 0], nl[:, 1], nl[:, 2])
+    d[:, 4] += roll_quadratic_acceleration(x[:, 4], nl[:, 3])
     return d[:, [1, 4, 6]]
 
 

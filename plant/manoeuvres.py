@@ -37,7 +37,7 @@ import numpy as np
 
 from ._checks import real_scalar
 from .dynamics import ShipBatch, ShipState, initial_state, step
-from .nomoto import NomotoSecondOrder
+from .nomoto import NomotoFirstOrder, NomotoSecondOrder, SteeringModel
 from .ship import Ship
 from .simulate import MAX_STEPS, Trajectory, track_increment
 
@@ -353,8 +353,8 @@ class TurningCircleResult:
     tactical_diameter : float
         Distance across the original course at 180 deg heading change, m.
     steady_diameter : float
-        2 U / abs(r_ss) of the steady turn the model settles in, m (closed form: r_ss = K delta, or
-        the stable root of n3 r^3 + n1 r = K delta); nan when the model has no stable steady turn
+        2 U / abs(r_ss) of the steady turn the model settles in, m (r_ss the stable root of
+        H(r) = K delta, :func:`steady_rate_of_turn`); nan when the model has no stable steady turn
         (a linear directionally unstable model diverges).
     time_90, time_180 : float
         Times to 90 and 180 deg of heading change, s.
@@ -417,9 +417,9 @@ def _crossing(rec_rows: list, target: float, speed: float) -> tuple[float, float
 def steady_rate_of_turn(ship: Ship, rudder: float) -> float:
     """Rate of turn of the stable steady turn with a constant rudder angle.
 
-    First order: the real root r of n3 r^3 + n1 r = K delta with (3 n3 r^2 + n1) / T > 0 (a
-    stable equilibrium); with several, the one turning the way the rudder turns a stable ship.
-    Second order (linear): K delta if the model is directionally stable, else nan.
+    The real root r of H(r) = n1 r + n2 |r| r + n3 r^3 + n5 r^5 = K delta (plant.nomoto) that is a
+    stable equilibrium: H'(r) / T > 0 (first order), H'(r) / (T1 T2) > 0 and (T1 + T2) / (T1 T2) > 0
+    (second order); with several, the one turning the way the rudder turns a stable ship.
 
     Parameters
     ----------
@@ -435,14 +435,30 @@ def steady_rate_of_turn(ship: Ship, rudder: float) -> float:
         exists.
     """
     rudder = real_scalar("rudder", rudder)
-    st = ship.steering
+    rates = _steady_rates(ship.steering, rudder, stable=True)
+    return rates[-1] if rates else math.nan
+
+
+def _steady_rates(st: SteeringModel, rudder: float, *, stable: bool) -> list[float]:
+    """The real roots r of H(r) = K delta that are stable (or unstable) equilibria, ordered so that the
+    last turns most the way the rudder turns a stable ship."""
+    # H is a polynomial on either side of r = 0 (|r| r = r^2 or -r^2): the roots of each on its side
+    roots = [root for side in (1.0, -1.0)
+             for root in np.roots([st.n5, 0.0, st.n3, side * st.n2, st.n1, -st.K * rudder])
+             if np.isfinite(root) and side * root.real >= 0.0]
     if isinstance(st, NomotoSecondOrder):
-        return st.K * rudder if st.directionally_stable else math.nan
-    roots = np.roots([st.n3, 0.0, st.n1, -st.K * rudder]) if st.n3 else np.array([st.K * rudder / st.n1])
-    stable = [r.real for r in roots if abs(r.imag) < 1e-12 and (3 * st.n3 * r.real**2 + st.n1) / st.T > 0]
-    if not stable:
-        return math.nan
-    return max(stable, key=lambda r: r * math.copysign(1.0, st.K * rudder))
+        scale, damped = st.T1 * st.T2, (st.T1 + st.T2) / (st.T1 * st.T2) > 0.0
+    else:
+        scale, damped = st.T, True
+    out = []
+    for root in roots:
+        if abs(root.imag) > 1e-9 * max(1.0, abs(root)):
+            continue
+        r = root.real
+        slope = st.n1 + 2.0 * st.n2 * abs(r) + r * r * (3.0 * st.n3 + 5.0 * st.n5 * r * r)
+        if (damped and slope / scale > 0.0) == stable and not any(abs(r - o) <= 1e-12 * abs(r) for o in out):
+            out.append(float(r))
+    return sorted(out, key=lambda r: r * math.copysign(1.0, rudder) if rudder else r)
 
 
 def turning_circle(
@@ -552,3 +568,219 @@ def _check_steps(max_time: float, dt: float) -> None:
     if steps > MAX_STEPS:
         raise ValueError(f"max_time / dt must be at most {MAX_STEPS:,} steps, got max_time {max_time:g} s "
                          f"and dt {dt!r} s ({steps:,.0f} steps): is dt in seconds?")
+
+
+# ---------------------------------------------------------------- spirals
+SPIRAL_RUDDERS_DEG = (25.0, 20.0, 15.0, 10.0, 5.0, 3.0, 2.0, 1.0, 0.5, 0.0, -0.5, -1.0, -2.0, -3.0, -5.0,
+                      -10.0, -15.0, -20.0, -25.0)
+"""The direct spiral's rudder angles, deg, from starboard to port (run down and back up: MSC/Circ.1053)."""
+
+
+@dataclass(frozen=True, eq=False)
+class SpiralResult:
+    """Result of a direct or reverse spiral: the steady rate of turn against the rudder angle.
+
+    Parameters
+    ----------
+    rudder : (n,) array
+        Rudder angle of each point, rad, in the order run (direct: as ordered; reverse: the mean
+        rudder that held the rate).
+    rate : (n,) array
+        Steady rate of turn of each point, rad/s (direct: reached with the rudder held; reverse:
+        as ordered).
+    settled : (n,) bool array
+        True where the point settled within the time allowed (its rate changed by less than the
+        tolerance over the last window), False where it was cut off.
+    reverse : bool
+        True for a reverse spiral (Bech), False for a direct one (Dieudonne).
+    trajectory : plant.Trajectory
+        The whole run (times s, angles rad, positions m).
+    """
+
+    rudder: np.ndarray
+    rate: np.ndarray
+    settled: np.ndarray
+    reverse: bool
+    trajectory: Trajectory
+
+    @property
+    def loop(self) -> tuple[float, float] | None:
+        """The hysteresis loop of a direct spiral run down and back up: (lowest, highest) rudder angle, rad,
+        at which the two passes settled on steady turns of opposite sides; None without a loop (a
+        directionally stable ship, or a reverse spiral, which has a single valued curve)."""
+        if self.reverse:
+            return None
+        inside = []
+        seen: dict[float, float] = {}
+        floor = 1e-3 * float(np.max(np.abs(self.rate)))  # rates this small are straight running
+        for d, r in zip(self.rudder, self.rate, strict=True):
+            key = round(float(d), 12)
+            if key in seen and seen[key] * r < 0.0 and min(abs(seen[key]), abs(r)) > floor:
+                inside.append(float(d))
+            seen[key] = float(r)
+        return (min(inside), max(inside)) if inside else None
+
+    def table(self) -> str:
+        """The points as a text table, in degrees and degrees per second."""
+        kind = "reverse spiral" if self.reverse else "direct spiral"
+        lines = [f"{kind}: rudder deg, steady rate of turn deg/s"]
+        for d, r, ok in zip(self.rudder, self.rate, self.settled, strict=True):
+            lines.append(f"  {math.degrees(d):7.2f}  {math.degrees(r):8.4f}{'' if ok else '  (not settled)'}")
+        loop = self.loop
+        if loop is not None:
+            lines.append(f"  loop: {math.degrees(loop[0]):.2f} to {math.degrees(loop[1]):.2f} deg")
+        return "\n".join(lines)
+
+
+def _spiral_options(ship: Ship, dt: float, window: float | None, max_hold: float | None
+                    ) -> tuple[float, float, float]:
+    if not isinstance(ship, Ship):
+        raise TypeError(f"ship must be a Ship, got {type(ship).__name__}")
+    dt = real_scalar("dt", dt, positive=True)
+    st = ship.steering
+    slow = abs(st.T) if isinstance(st, NomotoFirstOrder) else max(abs(st.T1), abs(st.T2))
+    window = 0.5 * slow if window is None else real_scalar("window", window, positive=True)
+    max_hold = 40.0 * slow if max_hold is None else real_scalar("max_hold", max_hold, positive=True)
+    _check_steps(max_hold, dt)
+    return dt, max(window, dt), max_hold
+
+
+def _settled(history: list[float], steps: int, tolerance: float) -> bool:
+    """True when the last value differs from each of the values a quarter, half, three quarters and all
+    of ``steps`` samples before by less than tolerance (not merely at the turning points of a slow
+    oscillation)."""
+    if len(history) <= steps:
+        return False
+    last = history[-1]
+    return all(abs(last - history[-1 - (steps * k) // 4]) < tolerance for k in (1, 2, 3, 4))
+
+
+def spiral(ship: Ship, rudders: np.ndarray | None = None, *, dt: float = 1.0, window: float | None = None,
+           max_hold: float | None = None, tolerance: float = 1e-4) -> SpiralResult:
+    """Direct spiral (Dieudonne; IMO MSC.137(76) 4.2.4, MSC/Circ.1053 3.3): each rudder angle held until
+    the rate of turn is steady, in turn, from a steady turn at the first.
+
+    Run down and back up (the default), a directionally unstable ship shows its hysteresis loop: in a
+    range of small rudder angles it keeps turning the way it turned before (:attr:`SpiralResult.loop`).
+
+    Parameters
+    ----------
+    ship : Ship
+        The ship (its steering model and gear).
+    rudders : (n,) array, optional
+        The rudder angles in the order they are held, rad, within the gear's limit. Default:
+        SPIRAL_RUDDERS_DEG (within the limit) down and back up.
+    dt : float, optional
+        Step, s (default 1).
+    window : float, optional
+        The rate is steady when it changed by less than ``tolerance`` times its size plus 1e-7
+        rad/s over this time, s. Default half the slowest time constant.
+    max_hold : float, optional
+        Longest time each angle is held, s (then the point is marked not settled). Default 40 times
+        the slowest time constant.
+    tolerance : float, optional
+        Relative change of the rate over ``window`` that counts as steady (default 1e-4).
+
+    Returns
+    -------
+    SpiralResult
+        The rudder angles as held (rad) and the steady rates they gave (rad/s).
+    """
+    dt, window, max_hold = _spiral_options(ship, dt, window, max_hold)
+    tolerance = real_scalar("tolerance", tolerance, positive=True)
+    if rudders is None:
+        down = [math.radians(a) for a in SPIRAL_RUDDERS_DEG if math.radians(abs(a)) <= ship.gear.rudder_limit]
+        rudders = np.array(down + down[-2::-1])
+    rudders = np.asarray(rudders, dtype=np.float64)
+    if rudders.ndim != 1 or rudders.size == 0 or not np.isfinite(rudders).all():
+        raise ValueError(f"rudders must be a non-empty 1-d array of finite angles (rad), got {rudders!r}")
+    if np.any(np.abs(rudders) > ship.gear.rudder_limit):
+        raise ValueError(f"rudders must be within the gear's limit {ship.gear.rudder_limit!r} rad, "
+                         f"got {rudders!r}")
+    batch = ShipBatch.from_ship(ship, 1, dt)
+    first = steady_rate_of_turn(ship, float(rudders[0]))
+    state = initial_state(batch, yaw_rate=0.0 if math.isnan(first) else first, rudder=float(rudders[0]))
+    rec = _Recorder(ship, state, float(rudders[0]))
+    t, steps = 0.0, max(1, round(window / dt))
+    rates, settled = [], []
+    for delta in rudders:
+        history = [float(state.yaw_rate[0])]
+        ok = False
+        for _ in range(max(1, round(max_hold / dt))):
+            state = step(batch, state, float(delta), check=False)
+            t += dt
+            rec.add(t, state, float(delta))
+            history.append(float(state.yaw_rate[0]))
+            if float(state.rudder[0]) == delta and _settled(history, steps,
+                                                            tolerance * abs(history[-1]) + 1e-7):
+                ok = True
+                break
+        rates.append(history[-1])
+        settled.append(ok)
+    return SpiralResult(rudders.copy(), np.array(rates), np.array(settled), False, rec.trajectory())
+
+
+def reverse_spiral(ship: Ship, rates: np.ndarray, *, dt: float = 1.0, window: float | None = None,
+                   max_hold: float | None = None, tolerance: float = 1e-4) -> SpiralResult:
+    """Reverse spiral (Bech; MSC/Circ.1053 3.3.2): each rate of turn held by steering, the mean rudder
+    that holds it measured.
+
+    The helmsman is a proportional-integral rate controller, delta = k_p (r_c - r) + (k_p / T_i) integral
+    of (r_c - r), with k_p = 10 / abs(K) rad per rad/s (the sign of the rudder's effect) and T_i the slowest
+    time constant (or 30 s, if larger); it holds the unstable part of a directionally unstable ship's
+    curve too, so the curve comes out single valued. The rudder of a point is the mean over the last
+    ``window``.
+
+    Parameters
+    ----------
+    ship : Ship
+        The ship (its steering model and gear).
+    rates : (n,) array
+        The rates of turn to hold, rad/s, in order.
+    dt, window, max_hold, tolerance : float, optional
+        As for :func:`spiral`; the rudder angle's change over the window is what must settle.
+
+    Returns
+    -------
+    SpiralResult
+        The mean rudder angles (rad) and the ordered rates (rad/s).
+    """
+    dt, window, max_hold = _spiral_options(ship, dt, window, max_hold)
+    tolerance = real_scalar("tolerance", tolerance, positive=True)
+    rates = np.asarray(rates, dtype=np.float64)
+    if rates.ndim != 1 or rates.size == 0 or not np.isfinite(rates).all():
+        raise ValueError(f"rates must be a non-empty 1-d array of finite rates of turn (rad/s), "
+                         f"got {rates!r}")
+    st = ship.steering
+    slow = abs(st.T) if isinstance(st, NomotoFirstOrder) else max(abs(st.T1), abs(st.T2))
+    # the rudder's sign at high frequency (K / T, K T3 / (T1 T2)): a directionally unstable ship's
+    # negative K is that of its unstable branch, not of the rudder's effect
+    high = st.K / st.T if isinstance(st, NomotoFirstOrder) else st.K / (st.T1 * st.T2)
+    kp = math.copysign(10.0 / abs(st.K), high)
+    ki = kp / max(slow, 30.0)
+    batch = ShipBatch.from_ship(ship, 1, dt)
+    state = initial_state(batch, yaw_rate=float(rates[0]))
+    rec = _Recorder(ship, state, 0.0)
+    t, steps, integral = 0.0, max(1, round(window / dt)), 0.0
+    rudders, settled = [], []
+    limit = ship.gear.rudder_limit
+    for target in rates:
+        history = [float(state.rudder[0])]
+        ok = False
+        for _ in range(max(1, round(max_hold / dt))):
+            error = float(target) - float(state.yaw_rate[0])
+            command = kp * error + ki * integral
+            if abs(command) < limit:  # no wind-up against the rudder limit
+                integral += error * dt
+            command = min(max(command, -limit), limit)
+            state = step(batch, state, command, check=False)
+            t += dt
+            rec.add(t, state, command)
+            history.append(float(state.rudder[0]))
+            if (_settled(history, steps, tolerance * abs(history[-1]) + 1e-7)
+                    and abs(error) < tolerance * abs(float(target)) + 1e-7):
+                ok = True
+                break
+        rudders.append(float(np.mean(history[-steps:])))
+        settled.append(ok)
+    return SpiralResult(np.array(rudders), rates.copy(), np.array(settled), True, rec.trajectory())

@@ -31,18 +31,47 @@ Sources
   (2011), ch. 7. From mariner.m: m' = 798e-5 (so V = m' L^3 / 2 = 16 630 m^3) and
   Y'_delta = 278e-5. Beam 23.17 m and draught 8.23 m are the Mariner's published main
   particulars (Chislett & Stroem-Tejsen 1965).
+  Steering characteristic (the full-rudder behaviour): n3 = 1.866e4 s^2, n5 = 1.788e8 s^4, fitted
+  to the spiral of the nonlinear model of the same tests (MSS mariner.m, surge, sway and yaw with
+  its third-order hydrodynamic derivatives; benchmarks/steering_characteristics.py). That ship
+  loses 22 % of its speed in a 35 deg turn, the Nomoto model none: the fit aims at the geometric
+  mean of the rate and the diameter, so both come out high by the same factor (rate 3 % high at
+  2 to 10 deg, 8 % at 20, 20 % at 35; tactical diameter 7.5 L against mariner.m's 6.5 L, which
+  is above IMO's 5 L: the model of the source says so). The linearisation at straight running is
+  unchanged.
 - Frigate: J. van Amerongen (1982), "Adaptive steering of ships", PhD thesis, Delft, as
-  in MSS frigate.m: L = 100 m, Norrbin n1 = 1 and (U m/s: K 1/s, T s, n3 s^2)
+  in MSS frigate.m: L = 100 m, Norrbin n1 = 1 and (U m/s: K 1/s, T s, n3 s^2/deg^2)
   6: 0.08, 20, 0.4;  9: 0.18, 27, 0.6;  12: 0.23, 21, 0.3; rudder 30 deg, 10 deg/s,
   time constant 1 s.
 - Zeefakkel (small vessel, 45 m, beam 8 m): van Amerongen (1982) as in MSS zeefakkel.m:
-  n3 = 0.4, (U, K, T) = (5.0 m/s, 0.50 1/s, 31 s); rudder 30 deg, 10 deg/s, time constant 1 s.
+  n3 = 0.4 s^2/deg^2, (U, K, T) = (5.0 m/s, 0.50 1/s, 31 s); rudder 30 deg, 10 deg/s, time
+  constant 1 s.
+- Units of van Amerongen's n3: MSS states no unit. They are read as per (deg/s)^2, i.e. the
+  model written with r in deg/s (K and T are the same in either unit), so n3 [s^2] = n3 (180 /
+  pi)^2. Read per (rad/s)^2 the cubic term would change the rate of turn by under 1 % at the
+  rates these ships reach (nothing to identify a speed-dependent coefficient from), and the
+  zeefakkel would turn in 0.87 L, far tighter than any ship; per (deg/s)^2 her tactical diameter
+  at 30 deg is 4.1 L, and the non-dimensional n3' = n3 (U / L)^2 = 5 to 16 of all four ships is
+  of the order of the Mariner's 43. The frigates' tactical diameters at 30 deg come out 5.1 to
+  5.7 L: above the 5 L of IMO's standard (MSC.137(76)), which is not written for warships (SOLAS
+  regulation I/3 leaves ships of war out of IMO's instruments); this is what the source's model
+  gives.
 - Oil tanker (directionally unstable): K = -0.019 1/s, T1 = -124.1 s, T2 = 16.4 s,
   T3 = 46.0 s from Fossen's MSS toolbox ExNomoto.m (the tanker of the Handbook's Nomoto
   example, after Astrom & Kallstrom (1976), "Identification of ship steering dynamics",
   Automatica 12). Its length 350 m and speed 8.1 m/s are typical of a fully loaded VLCC and
   are not taken from a source that states them with these steering constants: Fossen's
   Handbook (2011), ch. 7, table of Nomoto constants, is where to confirm them.
+  Steering characteristic: n2 = -179.6 s (Bech's |r| r term, with the sign of T1 T2), an
+  engineering estimate from another tanker's nonlinear model: the Esso 190 000 dwt tanker of
+  W. B. van Berlekom and T. A. Goddard (1972), "Maneuvering of large tankers", Trans. SNAME 80
+  (MSS tanker.m, deep water), its spiral in non-dimensional form (r L / U against the rudder)
+  fitted from 3 to 35 deg with the speed loss in the turn split as for the Mariner
+  (benchmarks/steering_characteristics.py; a cubic and a quintic term fit to zero). Below 3 deg
+  the preset's own linearisation decides: its spiral loop spans +-4.2 deg of rudder, tanker.m's
+  +-0.4 deg (tanker.m's ship is far less unstable at straight running, K' = K L / U about -4
+  against the preset's -0.82). Tactical diameter at 35 deg 4.2 L (tanker.m's ship: 3.8 L in
+  steady turn at its 10 deg rudder limit, 2.1 L at 35 deg with two thirds of its speed lost).
 """
 
 from __future__ import annotations
@@ -70,6 +99,9 @@ def _roll_damping(linear: float, at_ten_degrees: float) -> dict[str, float]:
 _MARINER_L = 160.93
 _MARINER_U = 7.7175
 _MARINER_VOLUME = 798e-5 * _MARINER_L**3 / 2.0  # m' = m / (rho L^3 / 2), mariner.m
+# The characteristic fitted to mariner.m's spiral (benchmarks/steering_characteristics.py --fit):
+_MARINER_N3 = 1.866e4  # s^2
+_MARINER_N5 = 1.788e8  # s^4
 
 
 def _mariner_motions() -> ShipMotions:
@@ -95,11 +127,12 @@ def mariner() -> Ship:
     Returns
     -------
     Ship
-        K = 0.185 1/s, T1 = 118 s, T2 = 7.8 s, T3 = 18.5 s; L = 160.93 m, U = 7.7175 m/s (15 kn);
+        K = 0.185 1/s, T1 = 118 s, T2 = 7.8 s, T3 = 18.5 s, the characteristic n3 = 1.866e4 s^2,
+        n5 = 1.788e8 s^4 (fitted to mariner.m); L = 160.93 m, U = 7.7175 m/s (15 kn);
         the default steering gear; roll period 15.2 s (estimate), named "mariner".
     """
-    return Ship(NomotoSecondOrder(K=0.185, T1=118.0, T2=7.8, T3=18.5), SteeringGear(), _mariner_motions(),
-                _MARINER_L, _MARINER_U, "mariner")
+    return Ship(NomotoSecondOrder(K=0.185, T1=118.0, T2=7.8, T3=18.5, n3=_MARINER_N3, n5=_MARINER_N5),
+                SteeringGear(), _mariner_motions(), _MARINER_L, _MARINER_U, "mariner")
 
 
 def mariner_first_order() -> Ship:
@@ -108,14 +141,17 @@ def mariner_first_order() -> Ship:
     Returns
     -------
     Ship
-        K = 0.185 1/s, T = 107.3 s and the hull, speed and gear of :func:`mariner`, named
+        K = 0.185 1/s, T = 107.3 s, the characteristic of :func:`mariner` and the hull, speed and
+        gear of :func:`mariner`, named
         "mariner-first-order".
     """
-    return Ship(NomotoFirstOrder(K=0.185, T=107.3), SteeringGear(), _mariner_motions(),
-                _MARINER_L, _MARINER_U, "mariner-first-order")
+    return Ship(NomotoFirstOrder(K=0.185, T=107.3, n3=_MARINER_N3, n5=_MARINER_N5), SteeringGear(),
+                _mariner_motions(), _MARINER_L, _MARINER_U, "mariner-first-order")
 
 
 # ---------------------------------------------------------------- frigate
+_PER_DEG2 = (180.0 / math.pi) ** 2
+"""van Amerongen's n3, per (deg/s)^2, in SI (per (rad/s)^2): see the module's sources."""
 _FRIGATE = {6.0: (0.08, 20.0, 0.4), 9.0: (0.18, 27.0, 0.6), 12.0: (0.23, 21.0, 0.3)}
 _VAN_AMERONGEN_GEAR = SteeringGear(rudder_limit=math.radians(30.0), rate_limit=math.radians(10.0),
                                    time_constant=1.0)
@@ -159,8 +195,9 @@ def frigate(speed: float = 9.0) -> Ship:
     Returns
     -------
     Ship
-        L = 100 m, the Norrbin model of that speed (K 1/s, T s, n3 s^2: see the module's
-        sources), a gear of 30 deg, 10 deg/s and 1 s lag; named "frigate-6", "frigate-9" or
+        L = 100 m, the Norrbin model of that speed (K 1/s, T s, n3 in s^2 from the source's
+        s^2/deg^2: see the module's sources), a gear of 30 deg, 10 deg/s and 1 s lag; named
+        "frigate-6", "frigate-9" or
         "frigate-12".
 
     Raises
@@ -171,8 +208,8 @@ def frigate(speed: float = 9.0) -> Ship:
     if speed not in _FRIGATE:
         raise ValueError(f"speed must be one of {sorted(_FRIGATE)} m/s (the published points), got {speed!r}")
     k, t, n3 = _FRIGATE[speed]
-    return Ship(NomotoFirstOrder(K=k, T=t, n1=1.0, n3=n3), _VAN_AMERONGEN_GEAR, _frigate_motions(), 100.0,
-                speed, f"frigate-{speed:g}")
+    return Ship(NomotoFirstOrder(K=k, T=t, n1=1.0, n3=n3 * _PER_DEG2), _VAN_AMERONGEN_GEAR,
+                _frigate_motions(), 100.0, speed, f"frigate-{speed:g}")
 
 
 # ---------------------------------------------------------------- small vessel
@@ -213,7 +250,8 @@ def zeefakkel() -> Ship:
     Returns
     -------
     Ship
-        K = 0.50 1/s, T = 31 s, n3 = 0.4 s^2; L = 45 m, U = 5 m/s; a gear of 30 deg, 10 deg/s and
+        K = 0.50 1/s, T = 31 s, n3 = 0.4 s^2/deg^2 = 1313 s^2; L = 45 m, U = 5 m/s; a gear of 30 deg,
+        10 deg/s and
         1 s lag; roll period 7.2 s (estimate), named "zeefakkel".
     """
     b, d, gm = 8.0, 2.5, 0.8  # beam published (zeefakkel.m); draught and GM estimates
@@ -227,8 +265,8 @@ def zeefakkel() -> Ship:
         beam=b, draught=d, displacement=0.5 * 45.0 * b * d, metacentric_height=gm, centre_of_gravity=3.2,
         rudder_force_coefficient=_rudder_force_estimate(45.0, b, d),
     )
-    return Ship(NomotoFirstOrder(K=0.50, T=31.0, n1=1.0, n3=0.4), _VAN_AMERONGEN_GEAR, motions, 45.0, 5.0,
-                "zeefakkel")
+    return Ship(NomotoFirstOrder(K=0.50, T=31.0, n1=1.0, n3=0.4 * _PER_DEG2), _VAN_AMERONGEN_GEAR, motions,
+                45.0, 5.0, "zeefakkel")
 
 
 # ---------------------------------------------------------------- unstable tanker
@@ -238,7 +276,8 @@ def tanker() -> Ship:
     Returns
     -------
     Ship
-        K = -0.019 1/s, T1 = -124.1 s, T2 = 16.4 s, T3 = 46.0 s; L = 350 m, U = 8.1 m/s (typical
+        K = -0.019 1/s, T1 = -124.1 s, T2 = 16.4 s, T3 = 46.0 s, the characteristic n2 = -179.6 s
+        (an estimate, see the module's sources); L = 350 m, U = 8.1 m/s (typical
         values, see the module's sources); the default gear; roll period 19.7 s (estimate),
         named "tanker".
     """
@@ -253,8 +292,9 @@ def tanker() -> Ship:
         beam=b, draught=d, displacement=0.83 * l_ * b * d, metacentric_height=gm, centre_of_gravity=16.0,
         rudder_force_coefficient=_rudder_force_estimate(l_, b, d),
     )
-    return Ship(NomotoSecondOrder(K=-0.019, T1=-124.1, T2=16.4, T3=46.0), SteeringGear(), motions, l_, 8.1,
-                "tanker")
+    # the characteristic fitted to tanker.m's spiral, non-dimensional (benchmarks/steering_characteristics.py)
+    steering = NomotoSecondOrder(K=-0.019, T1=-124.1, T2=16.4, T3=46.0, n2=-179.6)
+    return Ship(steering, SteeringGear(), motions, l_, 8.1, "tanker")
 
 
 _PRESETS: dict[str, Callable[[], Ship]] = {

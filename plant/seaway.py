@@ -254,22 +254,26 @@ def roll_quadratic_acceleration(roll_rate, coefficient):
     return -coefficient * (abs(roll_rate) * roll_rate)
 
 
-def norrbin_acceleration(yaw_rate, coefficient):
-    """Yaw acceleration of the Norrbin cubic term, -(n3 / T) r^3, rad/s^2.
+def norrbin_acceleration(yaw_rate, bech, cubic, quintic):
+    """Yaw acceleration of the steering characteristic's nonlinear terms, -(c2 |r| r + c3 r^3 + c5 r^5).
 
     Parameters
     ----------
     yaw_rate : float or array
         r, rad/s.
-    coefficient : float or array
-        n3 / T, s (plant.NomotoFirstOrder's n3 over its T).
+    bech, cubic, quintic : float or array
+        c2 = n2 / T (1), c3 = n3 / T (s) and c5 = n5 / T (s^3) of a first-order model
+        (plant.NomotoFirstOrder); for a second-order model n2, n3 and n5 over T1 T2, and the result is
+        the third yaw state's
+        derivative (plant.dynamics.nonlinear_coefficients).
 
     Returns
     -------
     float or array
-        rad/s^2.
+        rad/s^2 (rad/s^3 for the second order's third state).
     """
-    return -coefficient * (yaw_rate * yaw_rate * yaw_rate)
+    r2 = yaw_rate * yaw_rate
+    return -yaw_rate * (bech * abs(yaw_rate) + r2 * (cubic + quintic * r2))
 
 
 def phasor_at(frequency: FloatArray, phase: FloatArray, time) -> ComplexArray:

@@ -71,6 +71,8 @@ KEYS: dict[str, tuple[str, str]] = {
     "T3": ("T3_s", SI),
     "n1": ("n1", SI),
     "n3": ("n3_s2", SI),
+    "n5": ("n5_s4", SI),
+    "n2": ("n2_s", SI),
     # plant.SteeringGear
     "rudder_limit": ("rudder_limit_deg", DEGREES),
     "rate_limit": ("rate_limit_deg_s", DEGREES),
@@ -104,8 +106,9 @@ TABLES: dict[str, type | None] = {"steering": None, "gear": SteeringGear, "motio
 HEADER = """\
 # lubberline ship file: one plant.Ship (plant.Ship.from_toml reads it; every command's SHIP takes it).
 # Units are in the key names (_m, _m_s, _s, _per_s, _s2, _m3, _per_rad); angles in degrees (_deg,
-# _deg_s). [steering] model is "first-order", "norrbin" (first order with n1, n3_s2) or
-# "second-order". Unknown keys are refused. Key table: docs/theory/identification.md.
+# _deg_s). [steering] model is "first-order", "norrbin" (first order with n1, n3_s2, n2_s, n5_s4)
+# or "second-order" (n2_s, n3_s2, n5_s4 optional). Unknown keys are refused. Key table:
+# docs/theory/identification.md.
 """
 
 
@@ -174,6 +177,9 @@ def ship_document(ship: Any) -> dict[str, Any]:
                 model = _model_name(value)
                 if model == "first-order":  # n1 = 1, n3 = 0: the defaults, left out
                     table = {k: v for k, v in table.items() if k not in (key_of("n1"), key_of("n3"))}
+                # a linear characteristic's zero coefficients: the defaults, left out
+                zeros = (key_of("n2"), key_of("n3"), key_of("n5"))
+                table = {k: v for k, v in table.items() if k not in zeros or v != 0.0}
                 table = {"model": model, **table}
             tables[f.name] = table
         else:

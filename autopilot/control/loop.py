@@ -71,7 +71,7 @@ class LinearPlant(NamedTuple):
 
     @property
     def linearised(self) -> bool:
-        """True when the steering model is nonlinear (Norrbin n3 != 0) and enters by its linearisation."""
+        """True when the steering model is nonlinear (a characteristic) and enters by its linearisation."""
         return not self.steering.is_linear
 
     @property
@@ -89,7 +89,7 @@ _MODEL_KINDS = ("a NomotoFirstOrder, a NomotoSecondOrder, a plant.Ship, a preset
 
 
 def linearised(ship: Ship) -> Ship:
-    """The ship with a Norrbin term n3 dropped: its steering linearised about straight running.
+    """The ship with its characteristic's nonlinear terms dropped: steering linearised at straight running.
 
     Parameters
     ----------
@@ -99,13 +99,13 @@ def linearised(ship: Ship) -> Ship:
     Returns
     -------
     plant.Ship
-        ``ship``, or a copy whose first-order steering has n3 = 0.
+        ``ship``, or a copy whose steering is its ``linear_part()`` (n2 = n3 = n5 = 0).
     """
     if not isinstance(ship, Ship):
         raise TypeError(f"ship must be a plant.Ship, got {type(ship).__name__}")
     if getattr(ship.steering, "is_linear", True):
         return ship
-    return dataclasses.replace(ship, steering=dataclasses.replace(ship.steering, n3=0.0))
+    return dataclasses.replace(ship, steering=ship.steering.linear_part())
 
 
 def as_linear_plant(model: object, name: str = "model") -> LinearPlant:

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 import scipy.integrate
+from characteristic_ode import add_characteristic
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -15,6 +16,11 @@ from plant import presets
 
 def _ideal(ship: plant.Ship) -> plant.Ship:
     return plant.Ship(ship.steering, plant.SteeringGear.ideal(), ship.motions, ship.length, ship.speed)
+
+
+def _linear(ship: plant.Ship) -> plant.Ship:
+    """The ship with its steering linearised about straight running (the closed forms are linear)."""
+    return dataclasses.replace(ship, steering=ship.steering.linear_part())
 
 
 def _run(batch, commands, forcing=None, state=None):
@@ -33,7 +39,7 @@ def _run(batch, commands, forcing=None, state=None):
 # one-substep path again, for more steps.
 @pytest.mark.parametrize("dt", [0.1, 0.7, 2.0])
 def test_first_order_step_response_is_exact(dt):
-    ship = _ideal(presets.get("mariner-first-order"))
+    ship = _ideal(_linear(presets.get("mariner-first-order")))
     k, t_ = ship.steering.K, ship.steering.T
     delta = math.radians(7.0)
     batch = plant.ShipBatch.from_ship(ship, 1, dt)
@@ -66,7 +72,7 @@ def test_first_order_step_response_exact_for_any_ship(k, t_, delta, dt):
 
 @pytest.mark.parametrize("dt", [0.1, 1.3])
 def test_second_order_step_response_is_exact(dt):
-    ship = _ideal(presets.get("mariner"))
+    ship = _ideal(_linear(presets.get("mariner")))
     s = ship.steering
     k, t1, t2, t3 = s.K, s.T1, s.T2, s.T3
     delta = math.radians(-5.0)
@@ -84,7 +90,7 @@ def test_second_order_step_response_is_exact(dt):
 
 def test_full_linear_model_matches_continuous_integration():
     """Yaw, roll and pitch with forcing: exact ZOH against a tight ODE solution (linear roll damping)."""
-    base = _ideal(presets.get("mariner"))
+    base = _ideal(_linear(presets.get("mariner")))
     ship = dataclasses.replace(base, motions=dataclasses.replace(base.motions, roll_damping_quadratic=0.0))
     dt = 0.5
     batch = plant.ShipBatch.from_ship(ship, 1, dt)
@@ -101,7 +107,7 @@ def test_full_linear_model_matches_continuous_integration():
 
 
 def test_steady_turn_heel_matches_closed_form():
-    ship = _ideal(presets.get("mariner-first-order"))
+    ship = _ideal(_linear(presets.get("mariner-first-order")))
     delta = math.radians(5.0)
     batch = plant.ShipBatch.from_ship(ship, 1, 5.0)
     states = _run(batch, np.full((900, 1), delta))
@@ -226,16 +232,16 @@ def test_step_is_pure():
 
 def test_nonlinear_terms_converge_to_a_tight_ode_solution():
     """Norrbin term and quadratic roll damping (exponential trapezoidal rule) against DOP853 at rtol 1e-12:
-    a few parts in a million at the substeps the batch takes, and second order (the error falls fourfold when
+    a few parts in 1e5 at the substeps the batch takes, and second order (the error falls fourfold when
     the substep halves)."""
     base = presets.get("frigate-9")
     ideal = plant.Ship(base.steering, plant.SteeringGear.ideal(), base.motions, base.length, base.speed)
     a, b, _ = plant.continuous_model(ideal)
-    cubic, quad = plant.dynamics.nonlinear_coefficients(ideal)
+    quad = ideal.motions.roll_damping_quadratic
 
     def rhs(t, x):
         d = a @ x + b * 0.3
-        d[1] -= cubic * x[1] ** 3
+        add_characteristic(d, x, ideal)
         d[4] -= quad * abs(x[4]) * x[4]
         return d
 
@@ -247,7 +253,7 @@ def test_nonlinear_terms_converge_to_a_tight_ode_solution():
         got = np.array([s.heading[0], s.yaw_rate[0], s.roll[0], s.roll_rate[0]])
         return np.abs(got - ref[[0, 1, 3, 4]]) / np.abs(ref[[0, 1, 3, 4]]).max()
 
-    assert error(0.5).max() < 5e-6
+    assert error(0.5).max() < 1e-4
     coarse, fine = error(0.8), error(0.4)  # one substep each (T_phi / 12 = 0.8 s)
     assert np.all(fine[coarse > 1e-9] < coarse[coarse > 1e-9] / 3.0)
 
@@ -353,10 +359,11 @@ def _rate_limited(ship: plant.Ship) -> plant.Ship:
     return dataclasses.replace(ship, gear=dataclasses.replace(ship.gear, time_constant=0.0))
 
 
-# Hull, gear and waves together against DOP853 at rtol 1e-12 on the continuous model: second-order
-# Nomoto with quadratic roll damping (mariner) and Norrbin with quadratic roll damping (frigate-9),
-# a rate-limited gear and a lagged one, in a sea from the bow quarter.
-@pytest.mark.parametrize("name", ["mariner", "frigate-9"])
+# Hull, gear and waves together against DOP853 at rtol 1e-12 on the continuous model, at dt 0.5, 1 and
+# 2 s: second-order Nomoto with its nonlinear characteristic (mariner; the unstable tanker) and Norrbin
+# (frigate-9), each with quadratic roll damping, a rate-limited gear and a lagged one, in a sea from the
+# bow quarter.
+@pytest.mark.parametrize("name", ["mariner", "frigate-9", "tanker"])
 @pytest.mark.parametrize("lagged", [False, True])
 def test_step_in_waves_with_its_gear_matches_a_tight_ode_solution(name, lagged):
     """The rudder commands change every 8 s, within the angle limit. Without lag each change is a ramp
@@ -372,7 +379,7 @@ def test_step_in_waves_with_its_gear_matches_a_tight_ode_solution(name, lagged):
     commands = np.cumsum(steps)
     duration = 8.0 * commands.size
     a, b, bf = plant.continuous_model(ship)
-    cubic, quad = plant.dynamics.nonlinear_coefficients(ship)
+    quad = ship.motions.roll_damping_quadratic
     sea = plant.SeaState(2.5, 8.0, direction=math.radians(40.0))
     comps = plant.sample_waves(sea, plant.ShipBatch.from_ship(ship, 1, 1.0), np.random.default_rng(4), 12)
 
@@ -382,7 +389,7 @@ def test_step_in_waves_with_its_gear_matches_a_tight_ode_solution(name, lagged):
     def hull(t, x, delta, resp):
         f = resp.forcing(t)
         d = a @ x + b * delta + bf @ np.array([f.yaw[0], f.roll[0], f.pitch[0]])
-        d[1] -= cubic * x[1] ** 3
+        add_characteristic(d, x, ship)
         d[4] -= quad * abs(x[4]) * x[4]
         return d
 
@@ -425,8 +432,8 @@ def test_step_in_waves_with_its_gear_matches_a_tight_ode_solution(name, lagged):
         want = np.array(want)
         scale = np.abs(want).max(axis=0)
         err = np.abs(got[:, [0, 1, 2, 4, 5, 6, 7]] - want).max(axis=0) / np.where(scale > 0, scale, 1.0)
-        # yaw and pitch: exact but for the Norrbin term's corrector (a few 1e-8 of the rate); roll: the
-        # quadratic damping's corrector, second order in the substep (T_phi / 12): up to 1.2e-3 of the
-        # roll rate's amplitude (frigate-9 at dt 2 s)
-        yaw = 1e-6 if cubic else 2e-11
+        # yaw and pitch: exact but for the characteristic's corrector, second order in the substep (up to
+        # 2e-4 of the rate: frigate-9 at full rudder); roll: the quadratic damping's corrector: up to 1.2e-3
+        # of the roll rate's amplitude (frigate-9 at dt 2 s)
+        yaw = 2e-11 if ship.steering.is_linear else 1e-3
         np.testing.assert_array_less(err, [yaw, yaw, yaw, 3e-3, 3e-3, 2e-11, 2e-11], err_msg=f"dt {dt}")

@@ -20,6 +20,12 @@ HEADING_NOISE = math.radians(0.2)
 RATE_NOISE = math.radians(0.02)
 
 
+def _linear_preset(name):
+    """The preset with its steering linearised about straight running (the models these fits identify)."""
+    ship = plant.presets.get(name)
+    return plant.Ship(ship.steering.linear_part(), ship.gear, ship.motions, ship.length, ship.speed, name)
+
+
 def _ship(steering, like="mariner"):
     base = plant.presets.get(like)
     return plant.Ship(steering, base.gear, base.motions, base.length, base.speed, "test")
@@ -41,7 +47,7 @@ def _trial(ship, *manoeuvres, dt=1.0, bias=0.0, with_rate=True):
 @pytest.mark.parametrize("name", ["mariner", "mariner-first-order", "tanker"])
 @pytest.mark.parametrize("dt", [0.5, 1.0, 2.0])
 def test_the_fits_simulation_is_plants_own_to_rounding(name, dt):
-    ship = plant.presets.get(name)
+    ship = _linear_preset(name)
     tr = plant.sampled_zigzag(ship, math.radians(20.0), math.radians(5.0 if name == "tanker" else 20.0),
                               dt=dt, reversals=2)
     run = _grid(plant.Trial.from_trajectory(tr))[0]
@@ -53,8 +59,8 @@ def test_the_fits_simulation_is_plants_own_to_rounding(name, dt):
 
 @pytest.mark.parametrize("ship,model,manoeuvres", [
     (FIRST, "first-order", [(10, 10, 4)]),
-    (plant.presets.get("mariner"), "second-order", [(10, 10, 4), (20, 20, 3)]),
-    (plant.presets.get("tanker"), "second-order", [(10, 2, 2), (35, 2, 2)]),
+    (_linear_preset("mariner"), "second-order", [(10, 10, 4), (20, 20, 3)]),
+    (_linear_preset("tanker"), "second-order", [(10, 2, 2), (35, 2, 2)]),
     (UNSTABLE_FIRST, "first-order", [(20, 5, 2), (10, 10, 2)]),
     (NORRBIN, "norrbin", [(10, 10, 3), (20, 20, 3)]),
 ])
@@ -121,8 +127,8 @@ def test_the_95_percent_intervals_cover_the_truth_over_many_noise_seeds():
     (FIRST, "first-order", [(10, 10, 4)], True),
     (FIRST, "first-order", [(10, 10, 4)], False),
     (UNSTABLE_FIRST, "first-order", [(20, 5, 2), (10, 10, 2)], True),
-    (plant.presets.get("mariner"), "second-order", [(10, 10, 4), (20, 20, 3)], True),
-    (plant.presets.get("tanker"), "second-order", [(10, 2, 2), (35, 2, 2)], True),
+    (_linear_preset("mariner"), "second-order", [(10, 10, 4), (20, 20, 3)], True),
+    (_linear_preset("tanker"), "second-order", [(10, 2, 2), (35, 2, 2)], True),
     (NORRBIN, "norrbin", [(10, 10, 3), (20, 20, 3)], True),
 ])
 def test_coverage_of_every_model_over_200_seeds(ship, model, manoeuvres, with_rate):
@@ -186,7 +192,7 @@ def test_missing_samples_of_whole_steps_are_allowed():
 
 
 def test_the_classical_zigzag_analysis_agrees_with_the_output_error_fit():
-    ship = plant.presets.get("mariner-first-order")
+    ship = _linear_preset("mariner-first-order")
     result = plant.zigzag(ship, math.radians(10.0))
     classical = plant.nomoto_from_zigzag(plant.ZigZagSummary.from_result(result, ship.gear.rate_limit))
     # Nomoto's K between extremes is exact for a first-order ship; T from the figures within 0.5 %
@@ -206,7 +212,7 @@ def test_zigzag_summary_checks_its_figures():
 
 
 def test_nondimensional_forms_carry_a_ship_to_another_speed():
-    st = plant.presets.get("mariner").steering
+    st = _linear_preset("mariner").steering
     nd = plant.nondimensional(st, 160.93, 7.7175)
     assert nd["K'"] == pytest.approx(0.185 * 160.93 / 7.7175)
     assert nd["T1'"] == pytest.approx(118 * 7.7175 / 160.93)
@@ -219,7 +225,7 @@ def test_nondimensional_forms_carry_a_ship_to_another_speed():
 
 
 @pytest.mark.parametrize("ship,model,manoeuvres,start", [
-    (plant.presets.get("mariner"), "second-order", [(10, 10, 4), (20, 20, 3)], {"K": 0.05, "T1": 0.5}),
+    (_linear_preset("mariner"), "second-order", [(10, 10, 4), (20, 20, 3)], {"K": 0.05, "T1": 0.5}),
     (FIRST, "first-order", [(10, 10, 4)], {"K": 10.0, "T": 0.5}),
     (FIRST, "first-order", [(10, 10, 4)], {"K": -1.0, "T": 0.5}),
 ])

@@ -1,5 +1,6 @@
 """Zig-zag, turning circle and the IMO criteria (plant/manoeuvres.py)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,7 +12,9 @@ from plant import presets
 
 
 def _ideal(ship):
-    return plant.Ship(ship.steering, plant.SteeringGear.ideal(), ship.motions, ship.length, ship.speed)
+    """The ship linearised about straight running, with an ideal gear (the closed forms' model)."""
+    return plant.Ship(ship.steering.linear_part(), plant.SteeringGear.ideal(), ship.motions, ship.length,
+                      ship.speed)
 
 
 @pytest.mark.parametrize("lv,first,second", [(5.0, 10.0, 25.0), (10.0, 10.0, 25.0), (20.0, 15.0, 32.5),
@@ -80,7 +83,7 @@ def test_mariner_against_imo():
     assert z20.first_limit == math.radians(25.0) and z20.second_limit is None
     expected = z10.first_overshoot <= z10.first_limit and z10.second_overshoot <= z10.second_limit
     assert z10.passes_imo is expected
-    assert 0 < z10.first_overshoot < z10.second_overshoot
+    assert 0 < z10.first_overshoot and 0 < z10.second_overshoot
     # the rudder really alternates at the switching headings
     tr = z10.trajectory
     for te in z10.execute_times[1:3]:
@@ -90,11 +93,19 @@ def test_mariner_against_imo():
     assert other.passes_imo is None
 
 
-def test_unstable_tanker_fails_the_zigzag():
-    # a first overshoot of about 60 deg against the 20 deg limit, at 0.5 s as at the default 0.1 s
-    z = plant.zigzag(presets.get("tanker"), math.radians(10.0), dt=0.5, max_time=2000.0)
+def test_unstable_tanker_zigzag():
+    # the linearisation: a first overshoot of about 60 deg against the 20 deg limit, at 0.5 s as at the
+    # default 0.1 s
+    tanker = presets.get("tanker")
+    linear = dataclasses.replace(tanker, steering=tanker.steering.linear_part())
+    z = plant.zigzag(linear, math.radians(10.0), dt=0.5, max_time=2000.0)
     assert z.first_overshoot > z.first_limit
     assert z.passes_imo is False
+    # with its characteristic the ship comes back, late: the second overshoot near three times the first
+    # (12 and 32 deg), inside IMO's 20 and 40 deg for L / V = 43 s
+    z = plant.zigzag(presets.get("tanker"), math.radians(10.0), dt=0.5, max_time=2000.0)
+    assert z.second_overshoot > 2.5 * z.first_overshoot
+    assert z.passes_imo is True
 
 
 def test_turning_circle_against_quadrature():
@@ -125,12 +136,16 @@ def test_turning_circle_against_quadrature():
     assert port.tactical_diameter == pytest.approx(starboard.tactical_diameter, rel=1e-12)
 
 
-def test_steady_rate_of_turn_norrbin():
-    ship = presets.get("frigate-9")
+@pytest.mark.parametrize("name", ["frigate-9", "mariner", "tanker"])
+def test_steady_rate_of_turn_solves_the_characteristic(name):
+    ship = presets.get(name)
     st = ship.steering
     r = plant.steady_rate_of_turn(ship, 0.3)
-    assert st.n3 * r**3 + st.n1 * r == pytest.approx(st.K * 0.3, rel=1e-12)
-    assert math.isnan(plant.steady_rate_of_turn(presets.get("tanker"), 0.3))
+    assert st.n5 * r**5 + st.n3 * r**3 + st.n2 * abs(r) * r + st.n1 * r == pytest.approx(st.K * 0.3,
+                                                                                   rel=1e-12)
+    assert r > 0.0  # to starboard, as the rudder; the unstable tanker too, on its stable branch
+    # the tanker's linearisation has no stable turn
+    assert math.isnan(plant.steady_rate_of_turn(_ideal(presets.get("tanker")), 0.3))
 
 
 def test_initial_turning():

@@ -34,7 +34,7 @@ def test_mariner_numbers():
 def test_frigate_published_points():
     for speed, (k, t, n3) in {6: (0.08, 20, 0.4), 9: (0.18, 27, 0.6), 12: (0.23, 21, 0.3)}.items():
         s = presets.get(f"frigate-{speed}").steering
-        assert (s.K, s.T, s.n1, s.n3) == (k, t, 1.0, n3)
+        assert (s.K, s.T, s.n1, s.n3) == (k, t, 1.0, n3 * (180.0 / math.pi) ** 2)  # s^2/deg^2 in SI
     with pytest.raises(ValueError, match="speed"):
         presets.frigate(7.0)
 

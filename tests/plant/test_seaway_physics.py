@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 import scipy.linalg
+from characteristic_ode import add_characteristic
 
 import plant
 from plant import presets, seaway
@@ -21,8 +22,9 @@ STABLE = [n for n in presets.names() if presets.get(n).steering.directionally_st
 
 
 def _linear(ship: plant.Ship) -> plant.Ship:
-    """The ship without its quadratic roll damping (a linear ship unless it has a Norrbin term)."""
-    return dataclasses.replace(ship, motions=dataclasses.replace(ship.motions, roll_damping_quadratic=0.0))
+    """The ship without its quadratic roll damping and with its steering linearised: a linear ship."""
+    return dataclasses.replace(ship, steering=ship.steering.linear_part(),
+                               motions=dataclasses.replace(ship.motions, roll_damping_quadratic=0.0))
 
 
 @pytest.mark.parametrize("name", presets.names())
@@ -172,14 +174,14 @@ def test_step_in_waves_matches_a_tight_ode_solution():
     comps = plant.sample_waves(plant.SeaState(2.5, 8.0, direction=math.radians(100)),
                                plant.ShipBatch.from_ship(ideal, 1, 2.0), np.random.default_rng(5), 12)
     a, b, bf = continuous_model(ideal)
-    cubic, quad = plant.dynamics.nonlinear_coefficients(ideal)
+    quad = ideal.motions.roll_damping_quadratic
     resp = plant.wave_response(plant.ShipBatch.from_ship(ideal, 1, 2.0), comps)
     delta = 0.05
 
     def rhs(t, x):
         f = resp.forcing(t)
         d = a @ x + b * delta + bf @ np.array([f.yaw[0], f.roll[0], f.pitch[0]])
-        d[1] += seaway.norrbin_acceleration(x[1], cubic)
+        add_characteristic(d, x, ideal)
         d[4] += seaway.roll_quadratic_acceleration(x[4], quad)
         return d
 
@@ -197,10 +199,11 @@ def test_step_in_waves_matches_a_tight_ode_solution():
                             state.pitch[0]])
         want = sol.y[[0, 1, 3, 4, 5], 1:].T
         scale = np.abs(want).max(axis=0)
-        # heading, rate and pitch are exact but for the tiny Norrbin term; roll carries the corrector's
-        # second-order error (substeps of T_phi / 12): under a per cent of its amplitude after 50 periods
+        # pitch is exact; heading, rate (the Norrbin term) and roll (the quadratic damping) carry the
+        # corrector's second-order error (substeps of T_phi / 12): under a per cent of their amplitude
+        # after 50 roll periods
         np.testing.assert_array_less(np.abs(np.array(got) - want).max(axis=0) / scale,
-                                     [1e-6, 1e-6, 1e-2, 1e-2, 1e-9])
+                                     [1e-2, 1e-2, 1e-2, 1e-2, 1e-9])
 
 
 def _free_decay(motions, amplitude, duration, dt=0.1):
