@@ -7,7 +7,7 @@ through a 10 and a 60 deg course change, with the preset's gear (35 deg, 2.32 de
 0.2 s lag within the rate limit) and the rudder measured from the ship's straight-running angle (the
 autopilot's rudder offset trimmed). For each change the script prints J = int (e^2 + lambda delta^2) dt
 over 1200 s, the overshoot, and the best PD on the same ship (Nelder-Mead in log Kp, log Td from the
-analytic gains), and the same for the preset (plant.step at 0.1 s), so that the preset's error in the
+analytic gains), and the same for the preset (plant.step at 0.25 s), so that the preset's error in the
 closed loop is seen beside the model's.
 
 Run: ``python benchmarks/nonlinear_mariner_pd.py`` (a few minutes).
@@ -59,7 +59,7 @@ def reference_run(kp: float, td: float, change: float, samples: int = 2401) -> d
             "peak_rudder": float(np.abs(sol.y[4] - d0).max())}
 
 
-def preset_run(kp: float, td: float, change: float, dt: float = 0.1) -> dict[str, float]:
+def preset_run(kp: float, td: float, change: float, dt: float = 0.25) -> dict[str, float]:
     """The same on the mariner preset (plant.step; J by the trapezoidal rule)."""
     ship = plant.presets.get("mariner")
     batch = plant.ShipBatch.from_ship(ship, 1, dt)

@@ -7,7 +7,7 @@ compass meet only in envs.
 from importlib import metadata as _metadata
 
 from . import presets, seaway
-from .characteristic import CharacteristicFit, identify_characteristic, steady_points
+from .characteristic import CharacteristicFit, identify_characteristic, linear_range, steady_points
 from .dynamics import Forcing, ShipBatch, ShipState, accelerations, continuous_model, initial_state, step
 from .gear import DEFAULT_RATE_LIMIT, DEFAULT_RUDDER_LIMIT, SteeringGear
 from .identification import IdentificationResult, PoorlyExcitedTrialWarning, identify
@@ -99,6 +99,7 @@ __all__ += [
     "at_speed",
     "identify",
     "identify_characteristic",
+    "linear_range",
     "nomoto_from_zigzag",
     "nondimensional",
     "sampled_zigzag",

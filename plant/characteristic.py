@@ -228,3 +228,38 @@ def steady_points(turns: Sequence[object]) -> tuple[np.ndarray, np.ndarray]:
     if not turns or not all(isinstance(t, TurningCircleResult) for t in turns):
         raise TypeError(f"turns must be a non-empty sequence of plant.TurningCircleResult, got {turns!r}")
     return (np.array([t.rudder for t in turns]), np.array([t.trajectory.r[-1] for t in turns]))
+
+
+def linear_range(steering: object, tolerance: float = 0.1) -> tuple[float, float]:
+    """Where the linear model holds: the rate of turn, and its rudder angle, up to which the characteristic
+    stays within ``tolerance`` of its linear part.
+
+    For a directionally stable ship H(r) / (n1 r) = K delta / r is the ratio of the linear model's
+    steady rate to the nonlinear ship's at the same rudder, so within the range the linear gain is
+    within ``tolerance`` of the nonlinear ship's; for an unstable one the range is that of the rates
+    (the rudder angle is that of the unstable branch).
+
+    Parameters
+    ----------
+    steering : plant.NomotoFirstOrder or plant.NomotoSecondOrder
+        The steering model.
+    tolerance : float, optional
+        Relative departure of H(r) from n1 r (default 0.1).
+
+    Returns
+    -------
+    rate : float
+        The rate of turn, rad/s (inf for a linear model).
+    rudder : float
+        The steady rudder angle abs(H(rate) / K) at that rate, rad (inf for a linear model).
+    """
+    tolerance = real_scalar("tolerance", tolerance, positive=True)
+    if getattr(steering, "is_linear", True):
+        return math.inf, math.inf
+    n1, n2, n3, n5 = (getattr(steering, n) for n in ("n1", "n2", "n3", "n5"))
+    # |H(r) / (n1 r) - 1| = |n2 r + n3 r^2 + n5 r^4| / |n1| (r > 0) grows from 0: its first crossing
+    bound = tolerance * abs(n1)
+    crossings = [z for side in (1.0, -1.0) for z in np.roots([n5, 0.0, n3, n2, -side * bound])]
+    positive = [float(z.real) for z in crossings if abs(z.imag) <= 1e-9 * abs(z) and z.real > 0.0]
+    rate = min(positive)
+    return rate, abs(steering.characteristic(rate) / steering.K)

@@ -54,6 +54,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
+from plant.characteristic import linear_range
 from plant.gear import DEFAULT_RUDDER_LIMIT
 from plant.nomoto import NomotoFirstOrder
 
@@ -141,6 +142,14 @@ class TuningResult(HoldsPD):
         """The step-response figures (see :class:`StepFigures`)."""
         return self.analysis.step_response
 
+    @property
+    def beyond_linear_range(self) -> bool:
+        """True when the course change's peak rudder passes the rudder angle up to which the ship's linear
+        gain is within 10 % of its nonlinear characteristic's (plant.linear_range): the linear loop's
+        figures are then optimistic, and the simulated tuning on the nonlinear ship is the one to trust."""
+        s = self.step_response
+        return s is not None and s.peak_rudder > linear_range(self.plant.steering)[1]
+
     def summary(self) -> str:
         """A short table for people (angles in degrees)."""
         a, s, c = self.analysis, self.analysis.step_response, self.cost
@@ -168,7 +177,13 @@ class TuningResult(HoldsPD):
         if any(self.at_bound):
             lines.append(f"  note: {self.message}")
         if self.plant.linearised:
-            lines.append("  note: Norrbin model linearised about straight running (n3 r^3 left out)")
+            lines.append("  note: steering characteristic linearised about straight running (its nonlinear "
+                         "terms left out)")
+        if self.beyond_linear_range:
+            bound = math.degrees(linear_range(self.plant.steering)[1])
+            lines.append(f"  warning: the step's peak rudder passes the {bound:.2g} deg up to which the "
+                         "linear gain is within 10 % of the ship's; tune by simulation "
+                         "(method=\"simulation\") on the nonlinear ship")
         return "\n".join(lines)
 
 

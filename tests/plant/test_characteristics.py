@@ -91,3 +91,17 @@ def test_the_characteristic_is_checked():
         plant.NomotoSecondOrder(K=-0.02, T1=-100.0, T2=10.0, T3=20.0, n3=5.0)
     with pytest.raises(ValueError, match="n5"):
         plant.NomotoSecondOrder(K=0.2, T1=100.0, T2=10.0, T3=20.0, n5=-5.0)
+
+
+@pytest.mark.parametrize("name", presets.names())
+def test_linear_range_is_where_the_linear_gain_departs_by_ten_per_cent(name):
+    ship = presets.get(name)
+    st = ship.steering
+    rate, rudder = plant.linear_range(st)
+    assert abs(st.characteristic(rate) / (st.n1 * rate) - 1.0) == pytest.approx(0.1, rel=1e-9)
+    inside = np.linspace(0.0, rate, 50)[1:-1]
+    assert np.all(np.abs(np.array([st.characteristic(r) for r in inside]) / (st.n1 * inside) - 1.0) < 0.1)
+    if st.directionally_stable:
+        # the linear model's steady rate K delta against the nonlinear ship's at that rudder
+        assert st.K * rudder / plant.steady_rate_of_turn(ship, rudder) == pytest.approx(1.1, rel=1e-9)
+    assert plant.linear_range(st.linear_part()) == (math.inf, math.inf)
