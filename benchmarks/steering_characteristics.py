@@ -130,13 +130,21 @@ def table() -> None:
     for key in ("advance", "tactical_diameter", "steady_diameter"):
         got = getattr(tc, key)
         print(f"{key:>18} {got:8.0f} {ref[key]:8.0f} ratio {got / ref[key]:6.3f}")
-    print("\npresets at their largest rudder: tactical and steady diameter / L")
+    print("\npresets against IMO MSC.137(76): turning circle at the largest rudder (L), initial turning (L),"
+          "\n10/10 zig-zag overshoots and 20/20 first overshoot (deg, IMO limits in brackets), linear range")
     for name in plant.presets.names():
         ship = plant.presets.get(name)
         tc = plant.turning_circle(ship, ship.gear.rudder_limit)
-        print(f"{name:>20} {math.degrees(ship.gear.rudder_limit):4.0f} deg"
-              f"  TD {tc.tactical_diameter / ship.length:5.2f}"
-              f"  SD {tc.steady_diameter / ship.length:5.2f}  advance {tc.advance / ship.length:5.2f}")
+        z10 = plant.zigzag(ship, math.radians(10.0), dt=0.5, max_time=3000.0)
+        z20 = plant.zigzag(ship, math.radians(20.0), dt=0.5, max_time=3000.0)
+        ell = ship.length
+        print(f"{name:>20} {math.degrees(ship.gear.rudder_limit):3.0f} deg: advance {tc.advance / ell:4.2f}, "
+              f"TD {tc.tactical_diameter / ell:4.2f}, SD {tc.steady_diameter / ell:4.2f}; initial "
+              f"{plant.initial_turning(ship, dt=0.5) / ell:4.2f}; "
+              f"10/10 {math.degrees(z10.first_overshoot):5.1f} "
+              f"({math.degrees(z10.first_limit):.0f}) {math.degrees(z10.second_overshoot):5.1f} "
+              f"({math.degrees(z10.second_limit):.0f}); 20/20 {math.degrees(z20.first_overshoot):5.1f} (25); "
+              f"linear to {math.degrees(plant.linear_range(ship.steering)[1]):.2f} deg")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -52,9 +52,7 @@ def main() -> None:
     args = parser.parse_args()
 
     ship = plant.presets.get(args.ship)
-    if not ship.steering.is_linear:  # a Norrbin model: tune its linearisation about straight running
-        ship = plant.Ship(plant.NomotoFirstOrder(ship.steering.K, ship.steering.T, ship.steering.n1),
-                          ship.gear, ship.motions, ship.length, ship.speed, ship.name)
+    # a nonlinear characteristic enters the analytic tuning by its linearisation about straight running
     step = math.radians(args.step_deg)  # degrees at the edge only
     result = tune(ship, weight=args.weight, step=step)
     print(result.summary())

@@ -40,7 +40,8 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline tune``."""
     from ..simulation import tuning
 
-    ship, linearised = _ship(args.ship), False
+    ship = _ship(args.ship)
+    linearised = _linear_ship(ship)[1]  # a nonlinear characteristic: tune() linearises it and says so
     step = math.radians(args.step_deg)
     if args.step_deg == 0.0 or abs(args.step_deg) > 180.0:
         raise UserError(f"--step-deg must be a non-zero course change within +-180 deg, got "
@@ -53,17 +54,13 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
                             "is the calm-water course change's tuning on the co-simulation: give one of them")
         return _tune_seaway(args, ship, step, out)
     if args.method == "analytic":
-        model, linearised = _linear_ship(ship)
-        result = tuning.tune(model, weight=args.weight, step=step, **_pd_options(args))
+        result = tuning.tune(ship, weight=args.weight, step=step, **_pd_options(args))
         text = result.summary()
     else:
         _load_simulated()
         if "simulation" not in tuning.methods():
             raise UserError("the simulated tuning (autopilot.simulation.simulated) is not available in this "
                             "installation")
-        if not getattr(ship.steering, "is_linear", True):
-            raise UserError(f"--method simulation starts from the analytic optimum, which needs a linear "
-                            f"steering model; {args.ship} has a Norrbin term (n3 = {ship.steering.n3:g} s^2)")
         options: dict[str, Any] = {"episodes": args.episodes, "seed": args.seed,
                                    "env_kwargs": {"episode_duration": args.duration_s}}
         progress = Progress(1, "tuning on the co-simulation")
@@ -75,9 +72,6 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         analytic = result.analytic
         text = result.summary()
         extra = _simulated_data(result)
-    if linearised:
-        text += (f"\n  note: {args.ship} has a Norrbin term n3 = {ship.steering.n3:g} s^2; the analytic "
-                 "loop is its linearisation about straight running (n3 dropped)")
     data = _tuning_data(result, args.ship, linearised)
     if analytic is not None:
         data["analytic"] = _tuning_data(analytic, args.ship, linearised)
@@ -249,9 +243,10 @@ EPILOG = """examples:
 
 J = integral (e^2 + lambda delta^2) dt of a course change (the theory page 'The PD autopilot
 and its optimal tuning', docs/theory/autopilot.md). The analytic
-method solves a Lyapunov equation on the linear loop (Nomoto + gear lag); a preset with a
-Norrbin term (frigates, zeefakkel) is linearised about straight running. The simulation
-method minimises J on the co-simulation (rudder limits, compass errors, waves). With --sea the
+method solves a Lyapunov equation on the linear loop (Nomoto + gear lag); a ship's nonlinear
+steering characteristic (every preset's) is linearised about straight running. The simulation
+method minimises J on the co-simulation (the characteristic, rudder limits, compass errors,
+waves). With --sea the
 gains are tuned for that sea on the sampled loop behind the wave filter (the Kalman heading
 observer by default): --objective both minimises J + T_k x the seaway cost (E[e^2] + lambda
 E[delta^2], rad^2, J per second of course keeping); the seaway cost is then measured on the

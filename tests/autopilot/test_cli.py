@@ -206,7 +206,7 @@ def test_tune_json_equals_the_library(tmp_path: Path) -> None:
     assert data["phase_margin_deg"] == ref.analysis.phase_margin_deg
     assert data["gain_margin"] is None  # infinite: JSON null
     assert data["step_deg"] == pytest.approx(20.0, rel=1e-15)
-    assert data["linearised"] is False
+    assert data["linearised"] is True  # the preset's characteristic, linearised at straight running
     assert data["saturates"] == ref.step_response.saturates
 
 
@@ -226,7 +226,7 @@ def test_tune_norrbin_preset_is_linearised() -> None:
     assert data["linearised"] is True
     assert data["gain"] == ref.gain and data["J"] == ref.cost.total
     _, text = run(["tune", "frigate-9"])
-    assert "linearisation about straight running" in text
+    assert "linearised about straight running" in text
 
 
 def test_tune_plot_writes_a_png(tmp_path: Path) -> None:
@@ -489,9 +489,9 @@ def test_tune_simulation_json_equals_the_library(tmp_path: Path) -> None:
     assert path.read_bytes()[:8] == PNG_MAGIC
 
 
-def test_tune_simulation_refuses_a_norrbin_preset(capsys: pytest.CaptureFixture[str]) -> None:
-    code = cli.main(["tune", "zeefakkel", "--method", "simulation"])
-    assert_one_line_error(capsys, code, "Norrbin", "zeefakkel")
+def test_tune_simulation_runs_on_the_nonlinear_preset() -> None:
+    data = run_json(["tune", "zeefakkel", "--method", "simulation", "--episodes", "1", "--duration-s", "120"])
+    assert data["linearised"] is True and "simulation" in data and data["gain"] > 0.0
 
 
 def test_study_json_csv_and_plot_equal_the_library(tmp_path: Path) -> None:

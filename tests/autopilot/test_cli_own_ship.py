@@ -61,6 +61,7 @@ def test_identify_prints_parameters_with_standard_errors_and_writes_a_ship_file(
 
 def test_identify_reads_an_nmea_log(tmp_path):
     ship = plant.presets.get("mariner-first-order")
+    ship = plant.Ship(ship.steering.linear_part(), ship.gear, ship.motions, ship.length, ship.speed)
     tr = plant.sampled_zigzag(ship, math.radians(20.0), dt=1.0, reversals=3)
     log = tmp_path / "trial.nmea"
     import datetime as dt

@@ -138,6 +138,8 @@ def run_closed_loop(ship, controller, steps=500, change=0.5235987755982988, dt=1
 @pytest.mark.parametrize("waves", [True, False])
 def test_without_waves_the_observer_pd_is_the_plain_pd(name, waves):
     ship = plant.presets.get(name)
+    # the observer's model is the ship's linear part: on that ship its prediction is exact
+    ship = dataclasses.replace(ship, steering=ship.steering.linear_part())
     if name == "tanker":
         ship = dataclasses.replace(ship, gear=plant.SteeringGear(rudder_limit=math.radians(89.0)))
     tuned = autopilot.tune(ship, step=math.radians(30.0)).controller
@@ -158,7 +160,9 @@ def test_without_waves_the_observer_pd_is_the_plain_pd(name, waves):
 
 def test_without_waves_the_observer_pd_is_the_plain_pd_in_the_environment():
     """The same in the co-simulation (perfect compass, calm sea); its float32 observations limit the match."""
+    linear = dataclasses.replace(MARINER, steering=MARINER.steering.linear_part())  # the observer's model
     kw = dict(
+        ship=linear,
         sea_state=plant.SeaState.calm(),
         magnetism=compass.ShipMagnetism.none(),
         magnetometer=compass.Magnetometer.perfect(),
@@ -167,9 +171,9 @@ def test_without_waves_the_observer_pd_is_the_plain_pd_in_the_environment():
         scenario=envs.Scenario.fixed(0.0, math.radians(30.0)),
         episode_duration=400.0,
     )
-    pd = autopilot.tune(MARINER, step=math.radians(30.0)).controller
+    pd = autopilot.tune(linear, step=math.radians(30.0)).controller
     runs = []
-    for ctrl in (pd, autopilot.FilteredPD(pd, autopilot.HeadingObserver(MARINER, ROUGH, 1.0, course=COURSE))):
+    for ctrl in (pd, autopilot.FilteredPD(pd, autopilot.HeadingObserver(linear, ROUGH, 1.0, course=COURSE))):
         env = envs.CourseKeepingVectorEnv(num_envs=2, **kw)
         policy = ctrl.policy(rudder_limit=MARINER.gear.rudder_limit, dt=1.0)
         obs, _ = env.reset(seed=0)
