@@ -51,14 +51,14 @@ registered TimeLimit ends them at another time (600 registered steps would end a
 its TimeLimit (CourseKeepingEnv.match_time_limit), and ``env.spec.max_episode_steps`` says the
 length."""
 
-REWARD_THRESHOLD = -8.69
-"""``reward_threshold`` of ENV_ID: 1.1 times the mean return (-7.898 rad^2 s) of the PD autopilot
+REWARD_THRESHOLD = -9.32
+"""``reward_threshold`` of ENV_ID: 1.1 times the mean return (-8.469 rad^2 s) of the PD autopilot
 tuned analytically for the default ship and lambda (``autopilot.tune``) over the episodes of seeds
 0..999, so a policy has learnt the environment when its mean cost J is within 10 % of the tuned
 PD's. Measured by ``python benchmarks/reward_threshold.py``."""
 
-ROUGH_REWARD_THRESHOLD = -9.23
-"""``reward_threshold`` of ROUGH_ENV_ID: 1.1 times the same PD's mean return there (-8.395 rad^2 s),
+ROUGH_REWARD_THRESHOLD = -10.50
+"""``reward_threshold`` of ROUGH_ENV_ID: 1.1 times the same PD's mean return there (-9.549 rad^2 s),
 measured alike."""
 
 if ENV_ID not in gymnasium.registry:  # importing twice (or reloading) must not register twice

@@ -17,7 +17,9 @@ from autopilot.seaway.cost import SeawayProblem, seaway_cost
 from autopilot.seaway.observer import discretise, rudder_held
 from compass.frames import wrap_angle
 
-MARINER = plant.presets.get("mariner")
+_PRESET = plant.presets.get("mariner")
+MARINER = plant.Ship(_PRESET.steering.linear_part(), _PRESET.gear, _PRESET.motions, _PRESET.length,
+                     _PRESET.speed, _PRESET.name)  # the seaway cost is the linear loop's: the ship's linear part
 ROUGH = plant.SeaState(4.0, 10.0, direction=math.radians(150.0))
 COURSE = math.radians(30.0)
 NOISE = autopilot.SensorNoise(math.radians(0.3), math.radians(0.02), True)
@@ -231,6 +233,7 @@ def test_cost_equals_the_environments_mean_reward_rate():
         scenario=envs.Scenario.fixed(course, 0.0),
         episode_duration=1800.0,
         wave_components=256,
+        ship=MARINER,
     )
     config = envs.CourseKeepingConfig.from_keywords(**kw)
     noise = autopilot.sensor_noise(config, course)

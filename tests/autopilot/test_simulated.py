@@ -157,7 +157,10 @@ def test_validation_seeds_measure_on_other_episodes() -> None:
 
 
 def test_compass_noise_share_of_the_rudder_rate() -> None:
-    kw = dict(ship=MARINER, episode_duration=120.0, gyro=envs.RateGyro(noise=math.radians(0.2)),
+    # the linear ship: the shares are differences of mean squares, which the characteristic's nonlinearity
+    # in the course change would blur
+    linear = dataclasses.replace(MARINER, steering=MARINER.steering.linear_part())
+    kw = dict(ship=linear, episode_duration=120.0, gyro=envs.RateGyro(noise=math.radians(0.2)),
               sea_state=plant.SeaState.calm())
     d = simulate_gains(kw, [3.5], [12.0], (0, 1), noise_free=True)[0]
     assert d.rudder_rate_rms_noise_free < d.rudder_rate_rms  # the sensors' noise adds rudder rate

@@ -31,7 +31,8 @@ def _run(env, policy, seed=0):
 @pytest.mark.parametrize("ship_name", ["mariner", "mariner-first-order"])
 def test_pd_return_equals_the_analytic_cost(ship_name):
     """Linear loop (ideal gear, perfect compass, calm sea, small dt): -return = autopilot.control.cost's J."""
-    ship = dataclasses.replace(plant.presets.get(ship_name),
+    preset = plant.presets.get(ship_name)
+    ship = dataclasses.replace(preset, steering=preset.steering.linear_part(),
                                gear=plant.SteeringGear(rudder_limit=0.5 * math.pi, rate_limit=math.inf))
     step, weight = math.radians(10.0), 0.1
     pd = autopilot.tune(ship, weight=weight, step=step).controller
@@ -154,10 +155,11 @@ def test_wave_phase_rotation_stays_on_the_exact_phase():
 
 
 def test_cost_uses_the_wrapped_true_error_while_circling():
-    """Hard over for 400 s: the ship turns full circles, the true error stays wrapped, each step's cost
-    of the error is at most pi^2 dt (but in the steps that cross the wrap, integrated along the
-    continuous error: at most (pi + |d psi|)^2 dt), and the Hermite rule tracks e^2 closely."""
-    env = CourseKeepingEnv(sea_state=plant.SeaState.calm(), episode_duration=400.0, **PERFECT)
+    """Hard over for 1200 s: the ship turns full circles (the Mariner at 0.73 deg/s), the true error stays
+    wrapped, each step's cost of the error is at most pi^2 dt (but in the steps that cross the wrap,
+    integrated along the continuous error: at most (pi + |d psi|)^2 dt), and the Hermite rule tracks e^2
+    closely."""
+    env = CourseKeepingEnv(sea_state=plant.SeaState.calm(), episode_duration=1200.0, **PERFECT)
     _, info = _run(env, lambda obs: np.ones(1, dtype=np.float32))
     turned = np.sum(np.abs(np.diff(np.unwrap(info["true_heading"]))))
     assert turned > 4.0 * math.pi
@@ -171,7 +173,7 @@ def test_cost_uses_the_wrapped_true_error_while_circling():
     # The same manoeuvre at dt / 10 (constant command, calm sea: the same trajectory up to plant's
     # O(dt^2) error where the rudder's ramp ends inside a step): its summed costs are the reference
     # for each coarse step's integral (a trapezoid rule on e^2 would be off by about 2 %).
-    fine = CourseKeepingEnv(sea_state=plant.SeaState.calm(), episode_duration=400.0, dt=0.1, **PERFECT)
+    fine = CourseKeepingEnv(sea_state=plant.SeaState.calm(), episode_duration=1200.0, dt=0.1, **PERFECT)
     _, finfo = _run(fine, lambda obs: np.ones(1, dtype=np.float32))
     assert np.allclose(finfo["true_heading"][::10], info["true_heading"], rtol=0, atol=1e-3)
     reference = finfo["cost_error"][1:].reshape(-1, 10).sum(axis=1)

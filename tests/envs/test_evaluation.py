@@ -32,7 +32,7 @@ def _constant(value: float):
 def _ideal_gear_first_order() -> plant.Ship:
     ship = plant.presets.get("mariner-first-order")
     gear = plant.SteeringGear(rudder_limit=ship.gear.rudder_limit, rate_limit=math.inf, time_constant=0.0)
-    return dataclasses.replace(ship, gear=gear)
+    return dataclasses.replace(ship, steering=ship.steering.linear_part(), gear=gear)  # the closed form's
 
 
 def test_zero_rudder_keeps_the_initial_error_so_j_is_e0_squared_t():
