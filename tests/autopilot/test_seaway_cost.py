@@ -18,8 +18,9 @@ from autopilot.seaway.observer import discretise, rudder_held
 from compass.frames import wrap_angle
 
 _PRESET = plant.presets.get("mariner")
+# the seaway cost is the linear loop's: the ship's linear part
 MARINER = plant.Ship(_PRESET.steering.linear_part(), _PRESET.gear, _PRESET.motions, _PRESET.length,
-                     _PRESET.speed, _PRESET.name)  # the seaway cost is the linear loop's: the ship's linear part
+                     _PRESET.speed, _PRESET.name)
 ROUGH = plant.SeaState(4.0, 10.0, direction=math.radians(150.0))
 COURSE = math.radians(30.0)
 NOISE = autopilot.SensorNoise(math.radians(0.3), math.radians(0.02), True)
