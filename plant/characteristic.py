@@ -2,7 +2,7 @@
 
 A steady turn of rate r needs the rudder angle delta = delta_0 + H(r) / K, with the characteristic
 H(r) = n1 r + n2 |r| r + n3 r^3 + n5 r^5 (plant.nomoto) and delta_0 the rudder of straight running.
-The points of a direct or reverse spiral (plant.spiral, plant.reverse_spiral; IMO MSC/Circ.1053 3.3)
+The points of a direct or reverse spiral (plant.spiral, plant.reverse_spiral; IMO MSC/Circ.1053)
 or the steady ends of turning circles at several rudder angles give that curve point by point; it is
 linear in delta_0, 1 / K and n_k / K, so the fit is linear least squares (the rudder angle the
 dependent variable: the reverse spiral's measured mean rudder), its covariance the residual variance
@@ -11,7 +11,7 @@ times (X^T X)^-1, and that of K and the n_k by the first-order (delta method) pr
 
 Sources: M. I. Bech and L. Wagner Smitt (1969), "Analogue simulation of ship manoeuvres",
 Hy-14, Hydro- og Aerodynamisk Laboratorium, Lyngby (the reverse spiral and the characteristic);
-IMO MSC/Circ.1053 (2002), explanatory notes to the standards for ship manoeuvrability, 3.3.
+IMO MSC/Circ.1053 (2002), explanatory notes to the standards for ship manoeuvrability (the spiral tests).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Standard manoeuvres (zig-zag, turning circle) and the IMO manoeuvrability criteria.
+"""Standard manoeuvres (zig-zag, turning circle, direct and reverse spiral) and the IMO criteria.
 
 Definitions and criteria: IMO Resolution MSC.137(76), "Standards for ship manoeuvrability"
 (adopted 4 December 2002), annex, 4.2 (manoeuvres) and 5.3 (criteria), checked against the
@@ -24,7 +24,9 @@ the integrator's order, not at the O(dt) of switching on the sample grid.
 The track of a Nomoto model is integrated from U and psi (no drift angle, no speed loss in
 the turn; see simulate.py). A linear Nomoto model over-predicts the rate of turn at large
 rudder angles (its steady rate K delta grows without bound), so its turning circles are
-small; the Norrbin term (n3) is what bends the curve.
+small; the steering characteristic H(r) (plant.nomoto) is what bends the curve. The spirals
+(IMO MSC/Circ.1053, the explanatory notes to MSC.137(76): Dieudonne's direct spiral and
+Bech's reverse spiral) measure that curve point by point.
 """
 
 from __future__ import annotations
@@ -573,7 +575,7 @@ def _check_steps(max_time: float, dt: float) -> None:
 # ---------------------------------------------------------------- spirals
 SPIRAL_RUDDERS_DEG = (25.0, 20.0, 15.0, 10.0, 5.0, 3.0, 2.0, 1.0, 0.5, 0.0, -0.5, -1.0, -2.0, -3.0, -5.0,
                       -10.0, -15.0, -20.0, -25.0)
-"""The direct spiral's rudder angles, deg, from starboard to port (run down and back up: MSC/Circ.1053)."""
+"""The direct spiral's rudder angles, deg, from starboard to port (run down and back up)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -657,7 +659,7 @@ def _settled(history: list[float], steps: int, tolerance: float) -> bool:
 
 def spiral(ship: Ship, rudders: np.ndarray | None = None, *, dt: float = 1.0, window: float | None = None,
            max_hold: float | None = None, tolerance: float = 1e-4) -> SpiralResult:
-    """Direct spiral (Dieudonne; IMO MSC.137(76) 4.2.4, MSC/Circ.1053 3.3): each rudder angle held until
+    """Direct spiral (Dieudonne; IMO MSC/Circ.1053, the notes to MSC.137(76)): each rudder angle held until
     the rate of turn is steady, in turn, from a steady turn at the first.
 
     Run down and back up (the default), a directionally unstable ship shows its hysteresis loop: in a
@@ -722,7 +724,7 @@ def spiral(ship: Ship, rudders: np.ndarray | None = None, *, dt: float = 1.0, wi
 
 def reverse_spiral(ship: Ship, rates: np.ndarray, *, dt: float = 1.0, window: float | None = None,
                    max_hold: float | None = None, tolerance: float = 1e-4) -> SpiralResult:
-    """Reverse spiral (Bech; MSC/Circ.1053 3.3.2): each rate of turn held by steering, the mean rudder
+    """Reverse spiral (Bech; IMO MSC/Circ.1053): each rate of turn held by steering, the mean rudder
     that holds it measured.
 
     The helmsman is a proportional-integral rate controller, delta = k_p (r_c - r) + (k_p / T_i) integral
