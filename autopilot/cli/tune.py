@@ -59,23 +59,20 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         raise UserError("--sea tunes for the seaway on the linear loop (analytic); --method simulation "
                         "is the calm-water course change's tuning on the co-simulation: give one of them")
     _check_options(args, seaway)
-    ship, linearised = _ship(args.ship), False
+    ship = _ship(args.ship)
+    linearised = _linear_ship(ship)[1]  # a nonlinear characteristic: tune() linearises it and says so
     analytic = None
     extra: dict[str, Any] = {}
     if seaway:
         return _tune_seaway(args, ship, step, out)
     if args.method == "analytic":
-        model, linearised = _linear_ship(ship)
-        result = tuning.tune(model, weight=args.weight, step=step, **_pd_options(args))
+        result = tuning.tune(ship, weight=args.weight, step=step, **_pd_options(args))
         text = result.summary()
     else:
         _load_simulated()
         if "simulation" not in tuning.methods():
             raise UserError("the simulated tuning (autopilot.simulation.simulated) is not available in this "
                             "installation")
-        if not getattr(ship.steering, "is_linear", True):
-            raise UserError(f"--method simulation starts from the analytic optimum, which needs a linear "
-                            f"steering model; {args.ship} has a Norrbin term (n3 = {ship.steering.n3:g} s^2)")
         options: dict[str, Any] = {"episodes": args.episodes, "seed": args.seed,
                                    "env_kwargs": {"episode_duration": args.duration_s}, **_pd_options(args)}
         progress = _progress(args, 1, "tuning on the co-simulation")
@@ -87,9 +84,6 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         analytic = result.analytic
         text = result.summary()
         extra = _simulated_data(result)
-    if linearised:
-        text += (f"\n  note: {args.ship} has a Norrbin term n3 = {ship.steering.n3:g} s^2; the analytic "
-                 "loop is its linearisation about straight running (n3 dropped)")
     data = _tuning_data(result, args.ship, linearised)
     if analytic is not None:
         data["analytic"] = _tuning_data(analytic, args.ship, linearised)
@@ -304,9 +298,10 @@ EPILOG = """examples:
 
 J = integral (e^2 + lambda delta^2) dt of a course change (the theory page 'The PD autopilot
 and its optimal tuning', docs/theory/autopilot.md). The analytic
-method solves a Lyapunov equation on the linear loop (Nomoto + gear lag); a preset with a
-Norrbin term (frigates, zeefakkel) is linearised about straight running. The simulation
-method minimises J on the co-simulation (rudder limits, compass errors, waves). With --sea the
+method solves a Lyapunov equation on the linear loop (Nomoto + gear lag); a ship's nonlinear
+steering characteristic (every preset's) is linearised about straight running. The simulation
+method minimises J on the co-simulation (the characteristic, rudder limits, compass errors,
+waves). With --sea the
 gains are tuned for that sea on the sampled loop behind the wave filter (the Kalman heading
 observer by default): --objective both minimises J + T_k x the seaway cost (E[e^2] + lambda
 E[delta^2], rad^2, J per second of course keeping); the seaway cost is then measured on the
