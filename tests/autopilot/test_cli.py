@@ -491,7 +491,7 @@ def test_tune_simulation_json_equals_the_library(tmp_path: Path) -> None:
 
 
 def test_tune_simulation_runs_on_the_nonlinear_preset() -> None:
-    data = run_json(["tune", "zeefakkel", "--method", "simulation", "--episodes", "1", "--duration-s", "120"])
+    data = run_json(["tune", "zeefakkel", "--method", "simulation", "--episodes", "2", "--duration-s", "120"])
     assert data["linearised"] is True and "simulation" in data and data["gain"] > 0.0
 
 
