@@ -38,6 +38,42 @@ MIN_RUN_SAMPLES = 10
 MAX_HEADING_JUMP = math.pi
 """Largest heading change between two samples, rad: more is a wrapped heading or a glitch."""
 
+MAX_RUN_LABEL = 2**53
+"""Largest magnitude of a run label: every whole number up to it is exact in float64 (beyond,
+labels read from a file would round into each other or overflow int64)."""
+
+GAP_FACTOR = 5.0
+"""A step longer than this many median steps is a gap that starts a new run (:func:`split_at_gaps`)."""
+
+
+def split_at_gaps(time: ArrayLike, gap: float | None = None) -> NDArray[np.int64]:
+    """Run labels 0, 1, 2, ... for a record: a break in ``time`` longer than ``gap`` starts a new run.
+
+    The rule for every record without run labels (a trial CSV, an NMEA log): a manoeuvre is not
+    simulated across a gap, whose rudder is unknown.
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+        Sample times, s.
+    gap : float, optional
+        Longest step within a run, s (> 0). Default :data:`GAP_FACTOR` times the median step.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+    """
+    t = _samples("time", time, None)
+    if t.size < 2:
+        return np.zeros(t.size, dtype=np.int64)
+    steps = np.diff(t)
+    if gap is None:
+        forward = steps[steps > 0.0]
+        limit = GAP_FACTOR * float(np.median(forward)) if forward.size else math.inf
+    else:
+        limit = real_scalar("gap", gap, positive=True)
+    return np.concatenate([[0], np.cumsum(steps > limit)]).astype(np.int64)
+
 
 def _samples(name: str, value: ArrayLike, n: int | None) -> FloatArray:
     try:
@@ -120,6 +156,10 @@ class Trial:
             raw = _samples("run", self.run, n)
             if np.any(raw != np.round(raw)):
                 raise ValueError(f"run must hold whole numbers (run labels), got {self.run!r}")
+            if np.any(np.abs(raw) > MAX_RUN_LABEL):
+                i = int(np.argmax(np.abs(raw) > MAX_RUN_LABEL))
+                raise ValueError(f"run labels must lie within +-2**53 (exact whole numbers), got {raw[i]:g} "
+                                 f"at sample {i}")
             labels = raw.astype(np.int64)
         labels.setflags(write=False)
         object.__setattr__(self, "run", labels)

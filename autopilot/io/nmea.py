@@ -17,15 +17,33 @@ package) and the sentences used are (sentence, usual talkers, what it gives)
 (NMEA 0183 standard, version 4.11 (2018), National Marine Electronics Association; the
 fields as pynmea2 names them.) Time comes from the sentences: every sentence takes the time of
 the latest RMC or ZDA before it (their fractions of a second honoured), as seconds from the
-log's first time. A line is used only when it is a whole sentence with a correct checksum, a
-known talker, and fields that parse; every other line is counted by what was wrong with it
-(bad checksum, no checksum or cut short, not NMEA at all, unknown sentence type or talker, bad
-or invalid fields, no time yet) and reported by :meth:`NMEALog.report`: never fatal, never
-dropped without a count.
+log's first time. A lost or corrupt time mark is recognised by its consequence, a sentence
+(type and talker) arriving more often since the last mark than in any of the recent seconds:
+from it to the next mark the sentences have no known time and are counted, not used, so that
+no second's data takes the time of the second before. A time of day that starts again at 00:00
+with a date that did not advance is taken as the next day (counted). A line is used only when
+it is a whole sentence with a correct checksum, a known talker, and fields that parse and lie
+in their ranges (headings 0-360 deg, rudder within +-90 deg, speeds below 60 kn, variation and
+deviation within +-180 deg, latitude within +-90 deg; numbers as NMEA writes them, digits with
+one optional point and sign); every other line is counted by what was wrong with it (bad
+checksum, no checksum or cut short, not NMEA at all, unknown sentence type or talker, bad or
+invalid fields, no time yet) and reported by :meth:`NMEALog.report`: never fatal, never dropped
+without a count.
+
+Several true-heading sources (HDT from a gyro, HE, and a satellite compass, GP or GN, say) are
+kept apart: one is used, the one asked for, else the one with the most sentences (the first in
+the log on a tie), and the others are reported. A heading that jumps from its neighbours by
+more than a ship can turn (``max_rate``, default :data:`MAX_TURN_RATE`, over the time between
+them plus one second, the resolution of the time marks) is an outlier: dropped, counted, and
+warned of (:class:`LogWarning`). Compass sentences (HDG, HDM) are paired with the true heading
+of the same time mark, whatever their order within it, else with the true heading interpolated
+between the time marks around them.
 
 Writing (:func:`write_log`). One RMC (or ZDA), HDT, HDG (magnetic sensor heading with the
 deviation and variation fields), ROT and RSA per sample, built by pynmea2 with their
-checksums, so that any NMEA tool or chart plotter can replay a simulated voyage.
+checksums, so that any NMEA tool or chart plotter can replay a simulated voyage. A track laid
+off across a pole is folded back over it (the latitude stays within +-90 deg, the longitude
+goes over to the other side).
 
 Units: the API is SI and radians; degrees, knots and deg/min only in the sentences.
 """
@@ -38,10 +56,10 @@ import io
 import math
 import os
 import re
-from collections import Counter
+import warnings
+from collections import Counter, deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -72,7 +90,23 @@ KNOTS = 1852.0 / 3600.0
 EARTH_RADIUS = 6371000.0
 """Mean earth radius, m: the written positions are the track laid off from the start on a sphere."""
 
+MAX_TURN_RATE = math.radians(20.0)
+"""Largest rate of turn a heading may show between samples, rad/s (20 deg/s): displacement ships
+turn at a few deg/s at most, a planing craft's hardest turn at some 20 deg/s; more is a glitch of
+the sensor or the link."""
+
+MAX_SPEED_KNOTS = 60.0
+"""Largest speed accepted from RMC or VTG, knots: faster than any ship the Nomoto models describe."""
+
 _CHECKSUM = re.compile(r"\*[0-9A-Fa-f]{2}\s*$")
+_DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)")
+"""A number as NMEA 0183 writes it (Python's float() also takes '1_0.5', '1e3', 'inf', 'nan')."""
+_HISTORY = 8
+"""Seconds (time marks) over which the usual number of each sentence per second is taken."""
+
+
+class LogWarning(UserWarning):
+    """Something in a log was dropped that a user should know of (heading outliers)."""
 
 
 # ============================================================================ reading
@@ -109,7 +143,7 @@ class NMEALog:
     start : datetime.datetime or None
         UTC time of the first time mark (RMC or ZDA); None when there was none.
     true_heading : Series
-        HDT: true heading, rad.
+        HDT: true heading, rad, of the one source used (``heading_source``), outliers dropped.
     compass : Series
         HDG and HDM: columns compass heading (rad), deviation field (rad, NaN if empty),
         variation field (rad, NaN if empty), 1 for HDG or 0 for HDM.
@@ -129,6 +163,10 @@ class NMEALog:
         Lines read, used, and each kind of problem (see :meth:`report`).
     problems : tuple of str
         The first few problems, each with its line number.
+    heading_source : str or None
+        The talker whose HDT sentences give ``true_heading`` (None when the log has none).
+    heading_sources : dict of str to int
+        Every HDT talker and its number of usable sentences.
     """
 
     source: str
@@ -143,6 +181,8 @@ class NMEALog:
     dates: tuple[_dt.date, ...]
     counts: dict[str, Any]
     problems: tuple[str, ...] = field(repr=False)
+    heading_source: str | None = None
+    heading_sources: dict[str, int] = field(default_factory=dict)
 
     def report(self) -> str:
         """One line on how the log was read: lines used, and every kind of line not used, counted."""
@@ -152,9 +192,19 @@ class NMEALog:
                            ("no_checksum", "without checksum or cut short"), ("bad_checksum", "bad checksum"),
                            ("malformed", "malformed"), ("bad_field", "bad fields"),
                            ("invalid", "flagged invalid"), ("untimed", "before the first RMC/ZDA"),
-                           ("time_backwards", "time marks going back")):
+                           ("time_backwards", "time marks going back"),
+                           ("mark_lost", "after a lost or corrupt RMC/ZDA (no time known)"),
+                           ("date_not_advanced", "time marks past midnight with the date not advanced "
+                                                 "(taken as the next day)"),
+                           ("outliers", "headings dropped as outliers (jumps beyond the rate a ship "
+                                        "can turn)")):
             if c.get(key):
                 parts.append(f"{c[key]} {label}")
+        if len(self.heading_sources) > 1:
+            others = ", ".join(f"{k} {v}" for k, v in sorted(self.heading_sources.items())
+                               if k != self.heading_source)
+            parts.append(f"true heading (HDT) from {self.heading_source} "
+                         f"({self.heading_sources[self.heading_source]}); not used: {others}")
         for key, label in (("unknown_talker", "unknown talker"), ("unknown_sentence", "unknown sentence"),
                            ("unused_sentence", "not used")):
             if c.get(key):
@@ -167,7 +217,8 @@ class NMEALog:
         """True when some line was not used for a reason other than being blank or of a type not needed."""
         c = self.counts
         return bool(c["not_nmea"] or c["no_checksum"] or c["bad_checksum"] or c["malformed"] or c["bad_field"]
-                    or c["invalid"] or c["untimed"] or c["time_backwards"] or c["unknown_talker"])
+                    or c["invalid"] or c["untimed"] or c["time_backwards"] or c["unknown_talker"]
+                    or c["mark_lost"] or c["outliers"])
 
     # ------------------------------------------------------------------ identification trial
     def trial(self, *, gap: float | None = None, name: str | None = None) -> plant.Trial:
@@ -176,8 +227,8 @@ class NMEALog:
         Parameters
         ----------
         gap : float, optional
-            A break longer than this between used time marks starts a new run, s (default five
-            times the median step).
+            A break longer than this between used time marks starts a new run, s (default
+            :func:`plant.trial.split_at_gaps`'s: five times the median step).
         name : str, optional
             The trial's label (default the source).
 
@@ -224,9 +275,7 @@ class NMEALog:
             speed = self.speed.value[np.maximum(idx, 0)]  # the latest speed (or the first, before it)
             if np.any(speed <= 0.0):
                 speed = None  # a ship lying still or a log without speed through the water
-        steps = np.diff(t)
-        limit = 5.0 * float(np.median(steps)) if gap is None else real_scalar("gap", gap, positive=True)
-        run = np.concatenate([[0], np.cumsum(steps > limit)])
+        run = plant.trial.split_at_gaps(t, gap)
         heading = np.unwrap(psi[complete])
         return plant.Trial(t, heading, rudder[complete], None if rate is None else rate[complete], speed, run,
                            self.source if name is None else name)
@@ -235,7 +284,10 @@ class NMEALog:
     def deviation_table(self, *, max_age: float = 1.0) -> tuple[FloatArray, FloatArray, dict[str, int]]:
         """Compass headings and their deviations, from HDG/HDM against HDT.
 
-        Each compass sentence is paired with the latest HDT at most ``max_age`` s before it. The
+        Each compass sentence is paired with the true heading (HDT) of the same time mark (the
+        one nearest to it in the log when there are several, before or after it), else with the
+        true heading interpolated (along the shorter arc) between the HDT before and after it when
+        both are at most ``max_age`` s away; a compass sentence with neither is unpaired. The
         deviation is (true heading - variation) - compass heading, wrapped, east positive; the
         compass heading is HDG's magnetic sensor heading (or HDM's heading: a compass that sends
         HDM without correcting its deviation sends its compass heading; one that corrects it
@@ -245,7 +297,8 @@ class NMEALog:
         Parameters
         ----------
         max_age : float, optional
-            Largest age of the HDT paired with a compass sentence, s (>= 0). Default 1.
+            Largest time between a compass sentence and each of the two HDT its true heading is
+            interpolated between, s (>= 0). Default 1.
 
         Returns
         -------
@@ -271,10 +324,8 @@ class NMEALog:
                              "compass with")
         import compass
 
-        # the latest HDT by line order before each compass sentence
-        hdt_line, hdt_t, hdt_v = self.true_heading.line, self.true_heading.time, self.true_heading.value
-        j = np.searchsorted(hdt_line, self.compass.line) - 1
-        paired = (j >= 0) & (self.compass.time - hdt_t[np.maximum(j, 0)] <= max_age)
+        true_at = _true_heading_at(self.true_heading, self.compass.time, self.compass.line, max_age)
+        paired = np.isfinite(true_at)
         sources = Counter({"HDG": 0, "RMC": 0, "WMM": 0, "unpaired": int(np.sum(~paired))})
         z_all, dev_all = [], []
         pos = self.position
@@ -296,12 +347,33 @@ class NMEALog:
                     sources["WMM"] += 1
             else:
                 sources["HDG"] += 1
-            true = hdt_v[j[i]]
+            true = true_at[i]
             z_all.append(z)
             dev_all.append(float(compass.wrap_angle(true - var - z)))
         if not z_all:
-            raise ValueError(f"{self.source}: no compass sentence has an HDT within {max_age:g} s before it")
+            raise ValueError(f"{self.source}: no compass sentence has an HDT at its time mark or HDT "
+                             f"within {max_age:g} s on both sides of it")
         return np.array(z_all), np.array(dev_all), dict(sources)
+
+
+def _true_heading_at(hdt: Series, time: FloatArray, line: NDArray[np.int64], max_age: float) -> FloatArray:
+    """The true heading at each (time, line) of another sentence: the HDT of the same time mark nearest
+    in line order, else interpolated between the HDT around it within ``max_age`` s (NaN: none)."""
+    out = np.full(time.size, np.nan)
+    ht, hv, hl = hdt.time, hdt.value, hdt.line
+    if ht.size == 0:
+        return out
+    lo = np.searchsorted(ht, time, side="left")
+    hi = np.searchsorted(ht, time, side="right")
+    for i in range(time.size):
+        a, b = int(lo[i]), int(hi[i])
+        if b > a:  # HDT at the same time mark: the one nearest in the log
+            out[i] = hv[a + int(np.argmin(np.abs(hl[a:b] - line[i])))]
+        elif 0 < a < ht.size and time[i] - ht[a - 1] <= max_age and ht[a] - time[i] <= max_age:
+            f = (time[i] - ht[a - 1]) / (ht[a] - ht[a - 1])
+            step = math.remainder(hv[a] - hv[a - 1], 2.0 * math.pi)
+            out[i] = (hv[a - 1] + f * step) % (2.0 * math.pi)
+    return out
 
 
 @functools.lru_cache(maxsize=1024)
@@ -318,15 +390,47 @@ class _Reader:
         self.counts: dict[str, Any] = {
             "lines": 0, "used": 0, "blank": 0, "not_nmea": 0, "no_checksum": 0, "bad_checksum": 0,
             "malformed": 0, "bad_field": 0, "invalid": 0, "untimed": 0, "time_backwards": 0,
+            "mark_lost": 0, "date_not_advanced": 0, "outliers": 0,
             "unknown_talker": Counter(), "unknown_sentence": Counter(), "unused_sentence": Counter()}
         self.problems: list[str] = []
-        self.rows: dict[str, list] = {k: [] for k in ("hdt", "compass", "rot", "rsa", "speed", "position")}
+        self.rows: dict[str, list] = {k: [] for k in ("compass", "rot", "rsa", "speed", "position")}
         self.marks: list[float] = []
         self.dates: list[_dt.date] = []
         self.start: _dt.datetime | None = None
         self.now: float | None = None  # time of the latest good mark, s
         self.last_mark: _dt.datetime | None = None
         self.date: _dt.date | None = None
+        self.stale_date: tuple[_dt.date, _dt.date] | None = None  # (date sent, date meant) past midnight
+        self.group: Counter = Counter()  # (sentence, talker) since the latest mark
+        self.history: deque[Counter] = deque(maxlen=_HISTORY)  # the groups of the recent marks
+        self.lost = False  # a mark was lost: no time until the next one
+        self.hdt: dict[str, list] = {}  # true-heading rows per talker
+        self.max_rate = MAX_TURN_RATE
+
+    def size(self) -> int:
+        """Rows and marks stored so far (a sentence is used when it adds one)."""
+        return sum(len(v) for v in self.rows.values()) + sum(len(v) for v in self.hdt.values()) + len(
+            self.marks)
+
+    def timed(self, kind: str, talker: str, line_no: int) -> bool:
+        """Whether a data sentence has a time: False before the first mark and after a lost one."""
+        if self.now is None:
+            if self.lost:
+                self.counts["mark_lost"] += 1
+            else:
+                self.problem("untimed", line_no, f"{kind} before any valid RMC or ZDA: it has no time")
+            return False
+        key = (kind, talker)
+        self.group[key] += 1
+        if len(self.history) >= 2:
+            usual = max(h[key] for h in self.history)
+            if usual and self.group[key] > usual:  # more than in any recent second: a mark was lost
+                self.problem("mark_lost", line_no, f"{kind} from {talker} once more than in any of the "
+                                                   "recent seconds: the RMC/ZDA before it was lost or "
+                                                   "corrupt; no time until the next one")
+                self.now, self.lost, self.group = None, True, Counter()
+                return False
+        return True
 
     def problem(self, key: str, line_no: int, text: str) -> None:
         self.counts[key] += 1
@@ -336,6 +440,15 @@ class _Reader:
     def mark(self, when: _dt.datetime, line_no: int) -> bool:
         if self.start is None:
             self.start = when
+        if self.stale_date is not None and when.date() == self.stale_date[0]:
+            when = _dt.datetime.combine(self.stale_date[1], when.timetz())
+            self.counts["date_not_advanced"] += 1
+        elif (self.last_mark is not None and when < self.last_mark and _dt.timedelta(0)
+              <= when + _dt.timedelta(days=1) - self.last_mark <= _dt.timedelta(hours=1)):
+            # 00:00 again on the same date: a receiver that did not advance its date at midnight
+            self.stale_date = (when.date(), when.date() + _dt.timedelta(days=1))
+            when += _dt.timedelta(days=1)
+            self.counts["date_not_advanced"] += 1
         if self.last_mark is not None and when < self.last_mark:
             self.problem("time_backwards", line_no, f"time {when.isoformat()} is before the previous mark "
                                                     f"{self.last_mark.isoformat()}")
@@ -344,25 +457,44 @@ class _Reader:
         self.last_mark = when
         self.now = (when - self.start).total_seconds()
         self.marks.append(self.now)
+        if not self.lost:
+            self.history.append(self.group)
+        self.group, self.lost = Counter(), False
         return True
 
 
-def _number(value: Any) -> float:
-    """A sentence field as a finite float (pynmea2 gives the raw text for fields it does not convert,
-    and for a field that does not parse)."""
+def _raw(msg: Any, name: str) -> str:
+    """A field's text as the sentence has it (pynmea2's attributes have passed it through float() or
+    Decimal(), which take '1_0.5')."""
+    i = msg.name_to_idx[name]
+    return msg.data[i] if i < len(msg.data) else ""
+
+
+def _number(value: Any, low: float = -math.inf, high: float = math.inf) -> float:
+    """A sentence field's text as a float: an NMEA decimal number within [low, high]."""
     if value is None or value == "":
         raise ValueError("empty field")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"not a number: {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"not finite: {value!r}")
+    if not isinstance(value, str) or not _DECIMAL.fullmatch(value.strip()):
+        raise ValueError(f"not a number: {value!r}")
+    v = float(value)
+    if not low <= v <= high:
+        raise ValueError(f"{value!r} is outside [{low:g}, {high:g}]")
     return v
 
 
+def _coordinate(text: str, direction: str, degree_digits: int, limit: float, hemispheres: str) -> float:
+    """A latitude (ddmm.mm, N/S) or longitude (dddmm.mm, E/W) field as signed degrees."""
+    if not re.fullmatch(rf"\d{{{degree_digits}}}\d\d(\.\d*)?", text or ""):
+        raise ValueError(f"position {text!r} is not {'d' * degree_digits}mm.mm")
+    minutes = float(text[degree_digits:])
+    value = int(text[:degree_digits]) + minutes / 60.0
+    if minutes >= 60.0 or value > limit or direction not in hemispheres:
+        raise ValueError(f"position {text!r} {direction!r} is outside +-{limit:g} deg")
+    return value if direction == hemispheres[0] else -value
+
+
 def _signed(value: Any, direction: Any, positive: str, negative: str) -> float:
-    v = _number(value)
+    v = _number(value, 0.0, 180.0)
     if direction == positive:
         return v
     if direction == negative:
@@ -381,12 +513,17 @@ def _handle(msg: Any, rd: _Reader, line_no: int) -> None:
     """One parsed sentence of a used type into the reader's rows (ValueError for a bad field)."""
     kind = msg.sentence_type
     if kind in ("RMC", "ZDA"):
-        if msg.timestamp is None or isinstance(msg.timestamp, str):
-            raise ValueError(f"time {msg.data[0]!r}")
+        if not re.fullmatch(r"\d{6}(\.\d*)?", _raw(msg, "timestamp")) or not isinstance(msg.timestamp,
+                                                                                          _dt.time):
+            raise ValueError(f"time {_raw(msg, 'timestamp')!r}")
         if kind == "RMC":
-            date = msg.datestamp if not isinstance(msg.datestamp, str) else None
+            text = _raw(msg, "datestamp")
+            if text and not re.fullmatch(r"\d{6}", text):
+                raise ValueError(f"date {text!r}")
+            date = msg.datestamp if text else None
         else:
-            date = _dt.date(int(_number(msg.year)), int(_number(msg.month)), int(_number(msg.day)))
+            date = _dt.date(int(_number(_raw(msg, "year"), 1, 9999)), int(_number(_raw(msg, "month"), 1, 12)),
+                            int(_number(_raw(msg, "day"), 1, 31)))
         date = date or rd.date
         if date is None:
             raise ValueError("no date (and no earlier one to carry)")
@@ -400,57 +537,83 @@ def _handle(msg: Any, rd: _Reader, line_no: int) -> None:
                                                "position and "
                                                "speed are not")
                 return
-            lat, lon = float(msg.latitude), float(msg.longitude)
-            if not (msg.lat and msg.lon and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
-                raise ValueError("position")
-            var = _optional_signed(msg.mag_variation or None, msg.mag_var_dir or None)
+            lat = _coordinate(_raw(msg, "lat"), _raw(msg, "lat_dir"), 2, 90.0, "NS")
+            lon = _coordinate(_raw(msg, "lon"), _raw(msg, "lon_dir"), 3, 180.0, "EW")
+            var = _optional_signed(_raw(msg, "mag_variation") or None, _raw(msg, "mag_var_dir") or None)
+            speed = _raw(msg, "spd_over_grnd")
+            speed = _number(speed, 0.0, MAX_SPEED_KNOTS) * KNOTS if speed else None
             rd.rows["position"].append((rd.now, line_no, lat, lon, var))
-            rd.dates.append(date)
-            if msg.spd_over_grnd not in (None, ""):
-                rd.rows["speed"].append((rd.now, line_no, _number(msg.spd_over_grnd) * KNOTS))
+            rd.dates.append(rd.last_mark.date())
+            if speed is not None:
+                rd.rows["speed"].append((rd.now, line_no, speed))
         return
-    if rd.now is None:
-        rd.problem("untimed", line_no, f"{kind} before any valid RMC or ZDA: it has no time")
+    if not rd.timed(kind, msg.talker, line_no):
         return
     if kind == "HDT":
         if msg.hdg_true != "T":
             raise ValueError(f"HDT indicator {msg.hdg_true!r} is not T")
-        rd.rows["hdt"].append((rd.now, line_no, math.radians(_number(msg.heading))))
+        rd.hdt.setdefault(msg.talker, []).append((rd.now, line_no,
+                                                  math.radians(_number(_raw(msg, "heading"), 0.0, 360.0))))
     elif kind in ("HDG", "HDM"):
-        heading = math.radians(_number(msg.heading))
+        heading = math.radians(_number(_raw(msg, "heading"), 0.0, 360.0))
         if kind == "HDM":
             if msg.magnetic != "M":
                 raise ValueError(f"HDM indicator {msg.magnetic!r} is not M")
             rd.rows["compass"].append((rd.now, line_no, heading, math.nan, math.nan, 0.0))
         else:
-            dev = _optional_signed(msg.deviation, msg.dev_dir)
-            var = _optional_signed(msg.variation, msg.var_dir)
+            dev = _optional_signed(_raw(msg, "deviation"), _raw(msg, "dev_dir"))
+            var = _optional_signed(_raw(msg, "variation"), _raw(msg, "var_dir"))
             rd.rows["compass"].append((rd.now, line_no, heading, dev, var, 1.0))
     elif kind == "ROT":
         if msg.status != "A":
             rd.problem("invalid", line_no, "ROT status is not A (valid)")
             return
-        rd.rows["rot"].append((rd.now, line_no, math.radians(_number(msg.rate_of_turn)) / 60.0))
+        limit = 60.0 * math.degrees(rd.max_rate)  # deg/min
+        rd.rows["rot"].append((rd.now, line_no, math.radians(_number(_raw(msg, "rate_of_turn"), -limit,
+                                                                     limit)) / 60.0))
     elif kind == "RSA":
         if msg.rsa_starboard_status != "A":
             rd.problem("invalid", line_no, "RSA starboard (single) rudder status is not A (valid)")
             return
-        rd.rows["rsa"].append((rd.now, line_no, math.radians(_number(msg.rsa_starboard))))
+        rd.rows["rsa"].append((rd.now, line_no, math.radians(_number(_raw(msg, "rsa_starboard"), -90.0,
+                                                                     90.0))))
     elif kind == "VTG":
-        if msg.spd_over_grnd_kts not in (None, ""):
-            v = _number(msg.spd_over_grnd_kts) * KNOTS
+        if _raw(msg, "spd_over_grnd_kts"):
+            v = _number(_raw(msg, "spd_over_grnd_kts"), 0.0, MAX_SPEED_KNOTS) * KNOTS
         else:
-            v = _number(msg.spd_over_grnd_kmph) / 3.6
+            v = _number(_raw(msg, "spd_over_grnd_kmph"), 0.0, MAX_SPEED_KNOTS * 1.852) / 3.6
         rd.rows["speed"].append((rd.now, line_no, v))
 
 
-def read_log(source: str | os.PathLike[str] | Iterable[str]) -> NMEALog:
+def _file_lines(path: str | os.PathLike[str]) -> Iterable[str]:
+    """The lines of a text file, read as they are used (a long log is never held whole)."""
+    label = str(path)
+    try:
+        with open(path, encoding="utf-8", errors="strict", newline=None) as fh:
+            yield from fh
+    except OSError as exc:
+        raise ValueError(f"cannot read the NMEA log {label!r}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{label!r} is not a text (NMEA 0183) file: a byte is not UTF-8 "
+                         f"({exc.reason})") from None
+
+
+def read_log(source: str | os.PathLike[str] | Iterable[str], *, heading_source: str | None = None,
+             max_rate: float = MAX_TURN_RATE) -> NMEALog:
     """Read an NMEA 0183 log (module docstring: the sentences, the time, what is counted).
 
     Parameters
     ----------
     source : str, os.PathLike or iterable of str
         A file (UTF-8 or ASCII text, one sentence a line) or the lines themselves.
+    heading_source : str, optional
+        The talker whose HDT sentences are the true heading ("HE" a gyro, "GP" or "GN" a
+        satellite compass, ...). Default: the talker with the most HDT sentences (the first in
+        the log on a tie). Several sources are never merged.
+    max_rate : float, optional
+        Largest rate of turn a heading may show between samples, rad/s (> 0): a heading (HDT,
+        HDG, HDM) jumping further is an outlier, dropped with a count and a :class:`LogWarning`;
+        a ROT beyond it is a bad field. Default :data:`MAX_TURN_RATE`.
 
     Returns
     -------
@@ -459,25 +622,29 @@ def read_log(source: str | os.PathLike[str] | Iterable[str]) -> NMEALog:
     Raises
     ------
     ValueError
-        When the file cannot be read (nothing of it is used then). Bad lines are counted, not
-        raised.
+        When the file cannot be read (nothing of it is used then), or ``heading_source`` is not
+        a talker of the log's HDT sentences. Bad lines are counted, not raised.
+
+    Warns
+    -----
+    LogWarning
+        When heading outliers were dropped.
     """
     import pynmea2
 
+    if heading_source is not None and (not isinstance(heading_source, str) or heading_source not in
+                                       KNOWN_TALKERS):
+        raise ValueError(f"heading_source must be an NMEA talker identifier such as 'HE' or 'GP', got "
+                         f"{heading_source!r}")
+    max_rate = real_scalar("max_rate", max_rate, positive=True)
     if isinstance(source, str | os.PathLike):
         label = str(source)
-        try:
-            text = Path(source).read_text(encoding="utf-8", errors="strict")
-        except OSError as exc:
-            raise ValueError(f"cannot read the NMEA log {label!r}: {exc.strerror or exc}") from None
-        except UnicodeDecodeError as exc:
-            raise ValueError(f"{label!r} is not a text (NMEA 0183) file: byte {exc.start} is not "
-                             "UTF-8") from None
-        lines: Iterable[str] = text.splitlines()
+        lines: Iterable[str] = _file_lines(source)
     else:
         label = "<lines>"
         lines = source
     rd = _Reader()
+    rd.max_rate = max_rate
     for line_no, raw in enumerate(lines, start=1):
         rd.counts["lines"] += 1
         if not isinstance(raw, str):
@@ -520,26 +687,80 @@ def read_log(source: str | os.PathLike[str] | Iterable[str]) -> NMEALog:
                 rd.problems.append(f"line {line_no}: unknown talker {talker!r}")
             continue
         try:
-            before = sum(len(v) for v in rd.rows.values()) + len(rd.marks)
+            before = rd.size()
             _handle(msg, rd, line_no)
-            if sum(len(v) for v in rd.rows.values()) + len(rd.marks) > before:
+            if rd.size() > before:
                 rd.counts["used"] += 1
         except (ValueError, TypeError, AttributeError, OverflowError) as exc:
             rd.problem("bad_field", line_no, f"{kind}: a field does not parse ({exc})")
-    counts = {k: (dict(v) if isinstance(v, Counter) else v) for k, v in rd.counts.items()}
 
-    def series(key: str) -> Series:
-        rows = rd.rows[key]
+    def series(rows: list, width: int = 1) -> Series:
         if not rows:
-            return Series(np.zeros(0), np.zeros(0) if key not in ("compass", "position") else
-                          np.zeros((0, 4 if key == "compass" else 3)), np.zeros(0, dtype=np.int64))
+            return Series(np.zeros(0), np.zeros(0) if width == 1 else np.zeros((0, width)),
+                          np.zeros(0, dtype=np.int64))
         a = np.array(rows, dtype=np.float64)
         value = a[:, 2] if a.shape[1] == 3 else a[:, 2:]
         return Series(a[:, 0], value, a[:, 1].astype(np.int64))
 
-    return NMEALog(label, rd.start, series("hdt"), series("compass"), series("rot"), series("rsa"),
-                   series("speed"), series("position"), np.array(rd.marks), tuple(rd.dates), counts,
-                   tuple(rd.problems))
+    sources = {k: len(v) for k, v in rd.hdt.items()}
+    if heading_source is not None and sources and heading_source not in sources:
+        found = ", ".join(f"{k} ({v})" for k, v in sorted(sources.items()))
+        raise ValueError(f"{label}: no HDT sentence from heading_source {heading_source!r}; the log's "
+                         f"true-heading talkers: {found}")
+    chosen = heading_source if heading_source is not None else (max(sources, key=sources.get) if sources
+                                                                else None)
+    true_heading, dropped_t = _drop_outliers(series(rd.hdt.get(chosen, [])), max_rate)
+    compass_rows, dropped_c = _drop_outliers(series(rd.rows["compass"], 4), max_rate)
+    rd.counts["outliers"] = dropped_t.size + dropped_c.size
+    if rd.counts["outliers"]:
+        lines_dropped = np.sort(np.concatenate([true_heading.line[:0], dropped_t, dropped_c]))
+        warnings.warn(f"{label}: {rd.counts['outliers']} heading(s) dropped as outliers, jumping from their "
+                      f"neighbours faster than {math.degrees(max_rate):g} deg/s (first at line "
+                      f"{lines_dropped[0]})", LogWarning, stacklevel=2)
+    counts = {k: (dict(v) if isinstance(v, Counter) else v) for k, v in rd.counts.items()}
+    return NMEALog(label, rd.start, true_heading, compass_rows, series(rd.rows["rot"]),
+                   series(rd.rows["rsa"]), series(rd.rows["speed"]), series(rd.rows["position"], 3),
+                   np.array(rd.marks), tuple(rd.dates), counts, tuple(rd.problems), chosen, sources)
+
+
+def _drop_outliers(series: Series, max_rate: float) -> tuple[Series, NDArray[np.int64]]:
+    """The series without its heading outliers (column 0, rad), and the lines of those dropped.
+
+    A sample is kept when its heading lies within ``max_rate`` (dt + 1 s) of the last kept one; a
+    run of three or more that agree among themselves but not with it is kept too (the heading
+    really went there: a restart of the sensor, not a glitch), and then a lone first sample before
+    it is dropped.
+    """
+    n = len(series)
+    if n < 2:
+        return series, np.zeros(0, dtype=np.int64)
+    heading = series.value if series.value.ndim == 1 else series.value[:, 0]
+    t = series.time
+    two_pi = 2.0 * math.pi
+
+    def close(i: int, j: int) -> bool:
+        jump = abs((heading[j] - heading[i] + math.pi) % two_pi - math.pi)
+        return jump <= max_rate * (abs(t[j] - t[i]) + 1.0)
+
+    keep = np.zeros(n, dtype=bool)
+    keep[0] = True
+    last, pending = 0, []
+    for i in range(1, n):
+        if close(last, i):
+            keep[i], last, pending = True, i, []
+            continue
+        if pending and not close(pending[-1], i):
+            pending = []
+        pending.append(i)
+        if len(pending) >= 3:
+            keep[pending] = True
+            if np.count_nonzero(keep[: pending[0]]) == 1:
+                keep[: pending[0]] = False  # the lone first sample was the glitch
+            last, pending = i, []
+    if keep.all():
+        return series, np.zeros(0, dtype=np.int64)
+    value = series.value[keep]
+    return Series(series.time[keep], value, series.line[keep]), series.line[~keep]
 
 
 def looks_like_nmea(text: str) -> bool:
