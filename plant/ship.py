@@ -19,6 +19,87 @@ from .nomoto import NomotoFirstOrder, NomotoSecondOrder
 if TYPE_CHECKING:  # python-control is imported where a transfer function is built, not by
     import control  # "import plant" (an environment worker never needs it)
 
+# Where the models are meaningful. The Nomoto models linearise a hull's yaw at forward speed, so
+# their parameters are bounded through the non-dimensional K' = K L / U, T' = T U / L, n3' =
+# n3 (U / L)^2 (plant.nondimensional): published ships lie well inside these ranges (Fossen,
+# Handbook of Marine Craft Hydrodynamics and Motion Control (2011), ch. 7; Clarke, "The foundations
+# of steering and manoeuvring", IFAC MCMC (2003): K' 0.5 to 5, |T'| 0.3 to 10), which are set a
+# factor of ten or so wider so that no real ship is refused.
+SPEED_RANGE = (0.5, 30.0)
+"""Speed U, m/s: below 1 kn a rudder hardly steers (the forward-speed linearisation fails); 30 m/s
+(58 kn) is the top of fast craft."""
+LENGTH_RANGE = (5.0, 500.0)
+"""Length L, m: a small boat to beyond the largest ships afloat (some 460 m)."""
+GAIN_RANGE = (0.02, 50.0)
+"""|K'| = |K| L / U, dimensionless."""
+TIME_CONSTANT_RANGE = (0.01, 50.0)
+"""|T'| = |T| U / L (and T1', T2'; T3' from 0), dimensionless."""
+CUBIC_RANGE = (0.0, 100.0)
+"""n3' = n3 (U / L)^2, dimensionless (published Norrbin terms are below 1)."""
+N1_RANGE = (0.1, 10.0)
+"""|n1|, dimensionless (1 stable, -1 unstable; other values rescale K and T)."""
+
+
+def _within(name: str, value: float, low: float, high: float, unit: str, scale: str = "") -> None:
+    if not low <= abs(value) <= high:
+        raise ValueError(f"{name} must have a magnitude in [{low:.3g}, {high:.3g}] {unit}{scale}, got "
+                         f"{value:.6g} {unit}".rstrip())
+
+
+def check_steering(steering: object, length: float | None = None, speed: float | None = None) -> None:
+    """Check that a steering model is one a ship can have (:data:`GAIN_RANGE` and the other ranges).
+
+    With ``length`` and ``speed`` the ranges are the non-dimensional ones at that length and
+    speed; without, the widest they allow over :data:`LENGTH_RANGE` and :data:`SPEED_RANGE`. The
+    signs must be those of a rudder that turns the ship to starboard at first: K / T > 0 (first
+    order), K / T1 > 0 with T2 > 0 and T3 >= 0 (second order).
+
+    Parameters
+    ----------
+    steering : NomotoFirstOrder or NomotoSecondOrder
+        Other models are not checked here.
+    length : float, optional
+        L, m.
+    speed : float, optional
+        U, m/s.
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter, its value and its allowed range (in SI units).
+    """
+    if length is not None and speed is not None:
+        u_l_low = u_l_high = speed / length
+        at = f" (at L = {length:g} m, U = {speed:g} m/s)"
+    else:
+        u_l_low, u_l_high = SPEED_RANGE[0] / LENGTH_RANGE[1], SPEED_RANGE[1] / LENGTH_RANGE[0]
+        at = " (for any ship)"
+    k_low, k_high = GAIN_RANGE[0] * u_l_low, GAIN_RANGE[1] * u_l_high
+    t_low, t_high = TIME_CONSTANT_RANGE[0] / u_l_high, TIME_CONSTANT_RANGE[1] / u_l_low
+    if isinstance(steering, NomotoFirstOrder):
+        _within("K", steering.K, k_low, k_high, "1/s", at)
+        _within("T", steering.T, t_low, t_high, "s", at)
+        _within("n1", steering.n1, *N1_RANGE, "")
+        n3_high = CUBIC_RANGE[1] / u_l_low**2
+        if not steering.n3 <= n3_high:
+            raise ValueError(f"n3 must lie in [0, {n3_high:.3g}] s^2{at}, got {steering.n3:.6g} s^2")
+        if not steering.K / steering.T > 0.0:
+            raise ValueError(f"K and T must have the same sign (the rudder turns the ship to starboard "
+                             f"first: r' = K delta / T), got K = {steering.K:.6g} 1/s, T = "
+                             f"{steering.T:.6g} s")
+    elif isinstance(steering, NomotoSecondOrder):
+        _within("K", steering.K, k_low, k_high, "1/s", at)
+        _within("T1", steering.T1, t_low, t_high, "s", at)
+        if not t_low <= steering.T2 <= t_high:
+            raise ValueError(f"T2 must lie in [{t_low:.3g}, {t_high:.3g}] s{at} (T1 carries an unstable "
+                             f"ship's sign), got {steering.T2:.6g} s")
+        if not 0.0 <= steering.T3 <= t_high:
+            raise ValueError(f"T3 must lie in [0, {t_high:.3g}] s{at} (the rudder's lead), got "
+                             f"{steering.T3:.6g} s")
+        if not steering.K / steering.T1 > 0.0:
+            raise ValueError(f"K and T1 must have the same sign (the rudder turns the ship to starboard "
+                             f"first), got K = {steering.K:.6g} 1/s, T1 = {steering.T1:.6g} s")
+
 
 @dataclass(frozen=True)
 class Ship:
@@ -33,9 +114,11 @@ class Ship:
     motions : ShipMotions
         Roll and pitch model and hull data for wave forcing.
     length : float
-        Length between perpendiculars L, m (> 0).
+        Length between perpendiculars L, m, within :data:`LENGTH_RANGE` (5-500 m).
     speed : float
-        Service speed U, m/s (> 0), at which the steering model holds.
+        Service speed U, m/s, within :data:`SPEED_RANGE` (0.5-30 m/s), at which the steering
+        model holds; the steering's parameters must lie in the ranges of :func:`check_steering`
+        at this length and speed.
     name : str, optional
         A label.
     notes : str, optional
@@ -63,6 +146,12 @@ class Ship:
             raise TypeError(f"motions must be a ShipMotions, got {type(self.motions).__name__}")
         object.__setattr__(self, "length", real_scalar("length", self.length, positive=True))
         object.__setattr__(self, "speed", real_scalar("speed", self.speed, positive=True))
+        _within("length", self.length, *LENGTH_RANGE, "m")
+        _within("speed", self.speed, *SPEED_RANGE, "m/s")
+        check_steering(self.steering, self.length, self.speed)
+        if not self.motions.beam < self.length:
+            raise ValueError(f"motions.beam must be below the length ({self.length:g} m): a hull is longer "
+                             f"than it is wide, got {self.motions.beam:g} m")
         if not isinstance(self.name, str):
             raise TypeError(f"name must be a str, got {self.name!r}")
         if not isinstance(self.notes, str):

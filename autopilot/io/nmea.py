@@ -872,6 +872,8 @@ def write_log(
     if position is not None:
         lat0, lon0 = (real_scalar(n_, p) for n_, p in zip(("latitude_deg", "longitude_deg"), position,
                                                                          strict=True))
+        if not -90.0 <= lat0 <= 90.0:
+            raise ValueError(f"latitude_deg must lie in [-90, 90], got {lat0!r}")
         if speed is None:
             raise ValueError("speed must be given with position (the track is laid off from it)")
         v = real_array("speed", speed)
@@ -881,7 +883,12 @@ def write_log(
         north = np.concatenate([[0.0], np.cumsum(v[:-1] * dt * np.cos(psi[:-1]))])
         east = np.concatenate([[0.0], np.cumsum(v[:-1] * dt * np.sin(psi[:-1]))])
         lat = lat0 + np.degrees(north / EARTH_RADIUS)
-        lon = lon0 + np.degrees(east / (EARTH_RADIUS * math.cos(math.radians(lat0))))
+        lon = lon0 + np.degrees(east / (EARTH_RADIUS * max(math.cos(math.radians(lat0)), 1e-9)))
+        # across a pole the track comes down the other side: latitude folded, longitude + 180 deg
+        folded = np.mod(lat + 90.0, 360.0)
+        over = folded > 180.0
+        lat = np.where(over, 270.0 - folded, folded - 90.0)
+        lon = np.where(over, lon + 180.0, lon)
     sentences = []
     for k in range(n):
         when = start + _dt.timedelta(seconds=float(t[k]))
