@@ -80,6 +80,22 @@ CORRELATION_LIMIT = 0.995
 GRID_TOLERANCE = 1e-3
 """Largest deviation of a sample time from the run's uniform grid, as a fraction of the step."""
 
+MAX_GRID_FILL = 10
+"""Largest ratio of a run's grid steps to its samples: a run mostly gap is not one manoeuvre (and a
+lone sample far away, t = 1e9 s say, would make a grid of a billion steps)."""
+
+MAX_SAMPLE_STEP = 60.0
+"""Longest median sample step, s: a ship's steering (time constants of 5 to 300 s) is not seen by
+samples further apart; a longer step is a time in ms or a record of something else."""
+
+MAX_FIT_SIZE = 20_000_000
+"""Largest residuals x parameters of a fit: the Jacobian and its copies in the solver take some
+40 bytes each (800 MB here); a longer record is refused rather than exhausting the memory."""
+
+RATE_UNIT_TOLERANCE = 3.0
+"""A measured rate further than this factor from the heading's derivative is in the wrong unit (57.3
+for deg/s given as rad/s, 60 for a rate per minute)."""
+
 _PASSES = 2
 _RESIDUAL_CAP = 1e8
 """Largest weighted residual (in weights, i.e. noise standard deviations): a wild candidate's larger or
@@ -271,6 +287,11 @@ def _grid(trial: Trial) -> list[_Run]:
         t = trial.time[sl] - trial.time[sl][0]
         h = float(np.median(np.diff(t)))
         k = t / h
+        if k[-1] > MAX_GRID_FILL * t.size + 100:
+            raise ValueError(f"run {label} spans {t[-1]:g} s, {k[-1]:.3g} steps of {h:g} s, for only "
+                             f"{t.size} samples: more than {MAX_GRID_FILL} steps per sample is mostly gap "
+                             "(a time far off, or a gap that should start a new run: "
+                             "plant.trial.split_at_gaps)")
         index = np.round(k).astype(np.intp)
         if np.any(np.abs(k - index) > GRID_TOLERANCE):
             i = int(np.argmax(np.abs(k - index) > GRID_TOLERANCE))
@@ -522,8 +543,12 @@ def identify(
     Raises
     ------
     ValueError
-        An unknown model, a trial whose rudder never moves, too few samples for the number of
-        parameters, samples off a uniform grid, or a fit that does not converge.
+        An unknown model, a trial whose rudder never moves, a trial that fails
+        :func:`check_trial` (units, excitation), too few samples for the number of parameters
+        or too many for :data:`MAX_FIT_SIZE`, samples off a uniform grid or mostly gap, a fit
+        that does not converge, or a fit that is not believable: standard errors zero or not
+        finite, a fit below 0 %, or parameters outside the ranges of
+        :func:`plant.ship.check_steering`.
     TypeError
         ``trial`` not a Trial.
 
@@ -552,6 +577,7 @@ def identify(
                          "throughout: "
                          "it does not excite the steering; a zig-zag, turning or pseudo-random rudder "
                          "manoeuvre is needed")
+    check_trial(trial)
     runs = _grid(trial)
     model_names = MODEL_PARAMETERS[model] + (("rudder_offset",) if rudder_offset else ())
     n_model = len(model_names)
@@ -561,6 +587,10 @@ def identify(
     if n_resid <= 2 * len(names):
         raise ValueError(f"the trial is too short: {trial.n} samples for {len(names)} parameters "
                          f"({', '.join(model_names)} and each run's initial heading and rate)")
+    if n_resid * len(names) > MAX_FIT_SIZE:
+        raise ValueError(f"the trial is too large to fit in bounded memory: {trial.n} samples in {len(runs)} "
+                         f"run(s) give {n_resid} residuals x {len(names)} parameters, more than "
+                         f"{MAX_FIT_SIZE:.3g}; fit a part of it, or every k-th sample")
 
     def split(theta: FloatArray) -> tuple[FloatArray, float, FloatArray, FloatArray]:
         off = theta[n_model - 1] if rudder_offset else 0.0
@@ -705,6 +735,7 @@ def identify(
     notes = _check_excited(model, names, sol.x, cov, n_model)
     p, *_ = split(sol.x)
     steering = _steering(model, p, n1)
+    _check_believable(model, model_names, sol.x, cov, s2, fit, steering)
     for note in notes:
         warnings.warn(note, PoorlyExcitedTrialWarning, stacklevel=2)
     for arr in (sol.x, cov):
@@ -713,6 +744,73 @@ def identify(
         steering, model, names, sol.x, cov, residual, fit, noise,
         dict(zip(model_names, (float(v) for v in starts[0]), strict=True)), trial.conditions(), tuple(notes),
         float(r @ r), int(dof), n1, fitted, trial)
+
+
+def check_trial(trial: Trial) -> None:
+    """Refuse a trial whose units or excitation cannot give a model (called by :func:`identify`).
+
+    Checks, each a ValueError naming what is wrong and what was expected: the rudder within
+    +-90 deg (a rudder angle in degrees given as radians is not), the median sample step at
+    most :data:`MAX_SAMPLE_STEP` (a time in ms is not), a heading that changes beyond its noise
+    (a constant one excites nothing), and a measured rate within :data:`RATE_UNIT_TOLERANCE`
+    of the heading's derivative, of its sign (deg/s or a rate per minute are not rad/s).
+
+    Parameters
+    ----------
+    trial : Trial
+    """
+    big = float(np.max(np.abs(trial.rudder)))
+    if big > math.pi / 2.0:
+        raise ValueError(f"trial.rudder reaches {big:.4g} rad ({math.degrees(big):.4g} deg): a rudder angle "
+                         "lies within +-90 deg (pi/2 rad); degrees given as radians?")
+    steps = np.concatenate([np.diff(trial.time[sl]) for sl in trial.run_slices()])
+    step = float(np.median(steps))
+    if step > MAX_SAMPLE_STEP:
+        raise ValueError(f"trial.time has a median step of {step:g} s: a ship's steering needs samples at "
+                         f"most {MAX_SAMPLE_STEP:g} s apart; time in ms?")
+    spread = max(float(np.ptp(trial.heading[sl])) for sl in trial.run_slices())
+    noise = max(_noise_floor(trial.heading[sl]) for sl in trial.run_slices())
+    if spread <= 10.0 * noise:
+        raise ValueError(f"trial.heading hardly changes (over {math.degrees(spread):.3g} deg at most, "
+                         f"against a noise of {math.degrees(noise):.3g} deg): the rudder did not turn the "
+                         "ship, the trial does not excite its steering")
+    if trial.rate is None:
+        return
+    slopes = []
+    for sl in trial.run_slices():
+        d = np.gradient(trial.heading[sl], trial.time[sl])
+        slopes.append((float(trial.rate[sl] @ d), float(d @ d), float(trial.rate[sl] @ trial.rate[sl])))
+    rd, dd, rr = (sum(v) for v in zip(*slopes, strict=True))
+    if dd > 0.0 and rr > 0.0 and abs(rd) > 0.5 * math.sqrt(dd * rr):  # rate and derivative correlated
+        ratio = rd / dd
+        if not 1.0 / RATE_UNIT_TOLERANCE <= ratio <= RATE_UNIT_TOLERANCE:
+            raise ValueError(f"trial.rate is {ratio:.3g} times the heading's derivative (least squares): "
+                             "the rate must be in rad/s with the heading's sign (57.3: deg/s given as "
+                             "rad/s; 60: a rate per minute; negative: the opposite sign)")
+
+
+def _check_believable(structure: str, model_names: tuple[str, ...], theta: FloatArray, cov: FloatArray,
+                      s2: float, fit: dict[str, float],
+                      steering: NomotoFirstOrder | NomotoSecondOrder) -> None:
+    """Refuse a fit that is not a result: non-finite or (for an imperfect fit) zero standard errors, a
+    fit below 0 % or not finite, or a model no ship has (plant.ship.check_steering)."""
+    from .ship import check_steering
+
+    what = f"the {structure} fit is not believable"
+    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))[: len(model_names)]
+    for name, v, e in zip(model_names, theta, se, strict=False):
+        if not math.isfinite(e) or (e == 0.0 and s2 > 0.0):
+            raise ValueError(f"{what}: {name} = {v:.6g} has a standard error of {e:g}: the trial does not "
+                             "determine it (its outputs do not depend on it)")
+    for signal, pct in fit.items():
+        if not math.isfinite(pct) or pct < 0.0:
+            raise ValueError(f"{what}: it fits the {signal} at {pct:.3g} % (worse than its mean): the model "
+                             "does not describe this record (units, rudder sign, or a record of something "
+                             "else?)")
+    try:
+        check_steering(steering)
+    except ValueError as exc:
+        raise ValueError(f"{what}: {exc}") from None
 
 
 def _valid_start(structure: str, theta: FloatArray, n_model: int) -> FloatArray:

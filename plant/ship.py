@@ -33,7 +33,7 @@ LENGTH_RANGE = (5.0, 500.0)
 GAIN_RANGE = (0.02, 50.0)
 """|K'| = |K| L / U, dimensionless."""
 TIME_CONSTANT_RANGE = (0.01, 50.0)
-"""|T'| = |T| U / L (and T1', T2'; T3' from 0), dimensionless."""
+"""|T'| = |T| U / L (and T1', T2'; |T3'| at most the upper end), dimensionless."""
 CUBIC_RANGE = (0.0, 100.0)
 """n3' = n3 (U / L)^2, dimensionless (published Norrbin terms are below 1)."""
 N1_RANGE = (0.1, 10.0)
@@ -52,7 +52,7 @@ def check_steering(steering: object, length: float | None = None, speed: float |
     With ``length`` and ``speed`` the ranges are the non-dimensional ones at that length and
     speed; without, the widest they allow over :data:`LENGTH_RANGE` and :data:`SPEED_RANGE`. The
     signs must be those of a rudder that turns the ship to starboard at first: K / T > 0 (first
-    order), K / T1 > 0 with T2 > 0 and T3 >= 0 (second order).
+    order), K / T1 > 0 with T2 > 0 (second order).
 
     Parameters
     ----------
@@ -93,8 +93,8 @@ def check_steering(steering: object, length: float | None = None, speed: float |
         if not t_low <= steering.T2 <= t_high:
             raise ValueError(f"T2 must lie in [{t_low:.3g}, {t_high:.3g}] s{at} (T1 carries an unstable "
                              f"ship's sign), got {steering.T2:.6g} s")
-        if not 0.0 <= steering.T3 <= t_high:
-            raise ValueError(f"T3 must lie in [0, {t_high:.3g}] s{at} (the rudder's lead), got "
+        if not abs(steering.T3) <= t_high:
+            raise ValueError(f"T3 must have a magnitude of at most {t_high:.3g} s{at}, got "
                              f"{steering.T3:.6g} s")
         if not steering.K / steering.T1 > 0.0:
             raise ValueError(f"K and T1 must have the same sign (the rudder turns the ship to starboard "
