@@ -5,6 +5,7 @@ options every simulating command shares (the ship, the earth's field, the sea, t
 from __future__ import annotations
 
 import argparse
+import array
 import csv
 import dataclasses
 import datetime as _dt
@@ -13,7 +14,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -323,18 +324,21 @@ def _read_text(path: str) -> str:
 
 
 def _read_csv(path: str, columns: Sequence[str], optional: Sequence[str] = (),
-              text: str | None = None) -> dict[str, NDArray[np.float64]]:
+              text: str | Iterable[str] | None = None,
+              max_rows: int | None = None) -> dict[str, NDArray[np.float64]]:
     """Numeric columns of a CSV file ('-' for stdin); '#' lines are comments; extra columns are ignored.
 
     ``optional`` columns are read when the header names them (and absent from the result otherwise);
-    ``text`` is the file's text when the caller has read it already.
+    ``text`` is the file's text (or its lines, read as they come) when the caller has it already; a
+    file of more than ``max_rows`` data rows is refused as soon as the row after them is read.
     """
     text = _read_text(path) if text is None else text
-    lines = [(i + 1, line) for i, line in enumerate(text.splitlines())
-             if line.strip() and not line.lstrip().startswith("#")]
-    if not lines:
+    lines = ((i + 1, line) for i, line in enumerate(text.splitlines() if isinstance(text, str) else text)
+             if line.strip() and not line.lstrip().startswith("#"))
+    first = next(lines, None)
+    if first is None:
         raise UserError(f"{path!r} is empty: expected a header line with columns {', '.join(columns)}")
-    header_no, header = lines[0]
+    header_no, header = first
     names = [h.strip() for h in next(csv.reader([header]))]
     missing = [c for c in columns if c not in names]
     if missing:
@@ -342,9 +346,19 @@ def _read_csv(path: str, columns: Sequence[str], optional: Sequence[str] = (),
                         f"name {', '.join(columns)} (found {', '.join(names)})")
     columns = [*columns, *(c for c in optional if c in names)]
     index = [names.index(c) for c in columns]
-    rows: list[list[float]] = []
-    numbers = (n for n, _ in lines[1:])
-    for line_no, row in zip(numbers, csv.reader(line for _, line in lines[1:]), strict=True):
+    rows = array.array("d")  # 8 bytes a value: a long file in bounded memory
+    current = [header_no]
+
+    def body() -> Iterable[str]:
+        for n, line in lines:
+            current[0] = n
+            yield line
+
+    for row in csv.reader(body()):
+        line_no = current[0]
+        if max_rows is not None and len(rows) >= max_rows * len(columns):
+            raise UserError(f"{path!r} has more than {max_rows} data rows, the most this command reads "
+                            "(in bounded memory); give a part of it, or every k-th row")
         if len(row) < len(names):
             raise UserError(f"{path!r} line {line_no}: expected {len(names)} fields, got {len(row)}")
         values = []
@@ -357,11 +371,11 @@ def _read_csv(path: str, columns: Sequence[str], optional: Sequence[str] = (),
             if not math.isfinite(v):
                 raise UserError(f"{path!r} line {line_no}: {c} {cell!r} is not a finite number")
             values.append(v)
-        rows.append(values)
+        rows.extend(values)
     if not rows:
         raise UserError(f"{path!r} has a header but no data rows")
-    table = np.array(rows, dtype=np.float64)
-    return {c: table[:, j] for j, c in enumerate(columns)}
+    table = np.frombuffer(rows, dtype=np.float64).reshape(-1, len(columns))
+    return {c: table[:, j].copy() for j, c in enumerate(columns)}
 
 
 def _save_figure(fig: Any, path: Path) -> str:

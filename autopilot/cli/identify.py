@@ -4,8 +4,13 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import io
+import itertools
+import math
+import sys
 import warnings
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -17,9 +22,7 @@ from .common import (
     _deg,
     _emit,
     _finite,
-    _nmea_log,
     _read_csv,
-    _read_text,
     _ship,
     _ship_spec,
     nmea_text,
@@ -33,21 +36,71 @@ TRIAL_OPTIONAL_COLUMNS = ("rate_deg_s", "speed_m_s", "run")
 """Optional columns of the trial CSV."""
 
 
-def _read_trial(path: str) -> tuple[Any, dict[str, Any]]:
+def _file_lines(path: str) -> Iterator[str]:
+    """The lines of a file ('-' for stdin) as they are read (a long trial is never held whole)."""
+    try:
+        if path == "-":
+            yield from sys.stdin
+            return
+        with open(path, encoding="utf-8-sig") as fh:
+            yield from fh
+    except OSError as exc:
+        raise UserError(f"cannot read {path!r}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise UserError(f"{path!r} is not a UTF-8 text (CSV or NMEA) file") from None
+
+
+def _units_plausible(path: str, table: dict[str, Any]) -> None:
+    """Refuse degree columns whose values look like radians (the library sees only radians)."""
+    for column, bound in (("heading_deg", math.pi), ("rudder_deg", math.pi / 2.0)):
+        big = float(np.max(np.abs(table[column])))
+        if big <= bound and np.ptp(table[column]) > 0.0:  # a constant column: the library says why
+            raise UserError(f"{path!r}: column {column} stays within +-{bound:.4g} (at most {big:.4g}): "
+                            "radians in a degree column? A trial's "
+                            + ("heading turns by more than that" if column == "heading_deg" else
+                               "rudder goes beyond that"))
+
+
+def _read_trial(path: str, heading_source: str | None = None) -> tuple[Any, dict[str, Any]]:
     """The plant.Trial of a trial CSV or NMEA log, and how the file was read."""
     import plant
 
-    text = _read_text(path)
-    if nmea_text(text):
-        log = _nmea_log(path, text)
-        return log.trial(name=path), {"format": "nmea", "report": log.report(), "counts": log.counts}
-    table = _read_csv(path, TRIAL_COLUMNS, TRIAL_OPTIONAL_COLUMNS, text=text)
+    from ..io import nmea
+
+    lines = _file_lines(path)
+    head = []
+    for line in lines:
+        head.append(line)
+        if line.strip():
+            break
+    lines = itertools.chain(head, lines)
+    if nmea_text("".join(head)):
+        if heading_source is not None and heading_source not in nmea.KNOWN_TALKERS:
+            raise UserError(f"--heading-source must be an NMEA talker such as HE or GP, got "
+                            f"{heading_source!r}")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", nmea.LogWarning)
+            log = nmea.read_log(lines, heading_source=heading_source)
+        log = dataclasses.replace(log, source=path)
+        if log.counts["used"] == 0:
+            raise UserError(f"{path!r}: no usable NMEA sentence ({log.report()})")
+        return log.trial(name=path), {"format": "nmea", "report": log.report(), "counts": log.counts,
+                                      "heading_source": log.heading_source,
+                                      "heading_sources": log.heading_sources,
+                                      "warnings": [str(w.message) for w in caught]}
+    if heading_source is not None:
+        raise UserError("--heading-source chooses among an NMEA log's HDT talkers: a CSV has one heading")
+    table = _read_csv(path, TRIAL_COLUMNS, TRIAL_OPTIONAL_COLUMNS, text=lines,
+                      max_rows=plant.identification.MAX_FIT_SIZE // 10)
+    _units_plausible(path, table)
     heading = np.radians(np.unwrap(table["heading_deg"], period=360.0))
     run = table.get("run")
     if run is not None and np.any(run != np.round(run)):
         raise UserError(f"{path!r}: column run must hold whole numbers (one label per manoeuvre)")
     rate = np.radians(table["rate_deg_s"]) if "rate_deg_s" in table else None
     try:
+        if run is None:  # runs split at gaps, as in an NMEA log
+            run = plant.trial.split_at_gaps(table["time_s"])
         trial = plant.Trial(table["time_s"], heading, np.radians(table["rudder_deg"]), rate,
                             table.get("speed_m_s"), run, name=path)
     except ValueError as exc:
@@ -59,7 +112,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline identify``."""
     import plant
 
-    trial, how = _read_trial(args.trial)
+    trial, how = _read_trial(args.trial, args.heading_source)
     if args.like is not None and args.ship_file is None:
         raise UserError("--like says where the rest of the ship comes from: it needs --ship-file")
     like = _ship(args.like or "mariner")
@@ -87,9 +140,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
                           "heading_range_deg": _deg(cond["heading_range"]),
                           "mean_speed_m_s": cond["mean_speed"],
                           "rate_measured": bool(cond["rate_measured"])}
-    data["warnings"] = list(result.warnings)
+    data["warnings"] = [*how.get("warnings", ()), *result.warnings]
     lines = [f"Trial {args.trial}" + (f" ({how['report']})" if how["format"] == "nmea" else "") + ":",
-             result.summary()]
+             *(f"  warning: {w}" for w in how.get("warnings", ())), result.summary()]
     speed = cond["mean_speed"] if cond["mean_speed"] is not None else (like.speed if args.like else None)
     length = like.length if args.like else None
     if speed is not None and length is not None:
@@ -129,8 +182,17 @@ CSV columns (header line required, '#' lines are comments, other columns ignored
   rate_deg_s    (optional) measured rate of turn, deg/s
   speed_m_s     (optional) speed, m/s
   run           (optional) manoeuvre label, a whole number: several manoeuvres in one file
+A CSV without a run column is split into runs at gaps (steps over five times the median), as
+an NMEA log is. Degree columns whose values stay within +-pi (heading) or +-pi/2 (rudder) are
+refused as radians; a rate that is not the heading's derivative (57x: rad/s; 60x: per minute),
+a median step over 60 s (ms?), or a heading that does not change are refused too, and so is a
+fit that is not believable (standard errors zero or not finite, a fit below 0 %, a K or T no
+ship has): one line, exit 2, no ship file.
 An NMEA 0183 log instead (first line starting with $): HDT for the heading, RSA for the rudder,
-ROT for the rate, VTG/RMC for the speed, each sample at the time of the latest RMC or ZDA.
+ROT for the rate, VTG/RMC for the speed, each sample at the time of the latest RMC or ZDA
+(the seconds after a lost one are left out). With HDT from several talkers (a gyro HE and a
+satellite compass GP, say) the one with the most sentences is used, or --heading-source's;
+heading outliers (jumps beyond 20 deg/s) are dropped with a warning.
 The model is simulated with the measured rudder and fitted to heading (and rate); a rudder
 offset (weather helm) and each run's initial heading and rate are fitted too. See the theory
 page 'Identifying a ship from sea trials; ship files; NMEA' (docs/theory/identification.md)."""
@@ -152,4 +214,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --ship-file: the preset or ship file the rest of the ship comes from "
                         "(default mariner)")
     p.add_argument("--name", metavar="NAME", help="with --ship-file: the ship's name")
+    p.add_argument("--heading-source", metavar="TALKER",
+                   help="NMEA log: the talker whose HDT is the true heading (e.g. HE gyro, GP or GN "
+                        "satellite compass; default the one with the most HDT sentences)")
     _add_common(p)
