@@ -179,8 +179,9 @@ class Trial:
         for s, e in bounds:
             label = int(labels[s])
             if e - s < MIN_RUN_SAMPLES:
-                raise ValueError(f"run {label} is too short: {e - s} sample(s), at least {MIN_RUN_SAMPLES} "
-                                 "are needed to show the ship's response to its rudder")
+                raise ValueError(f"run {label} is too short: {e - s} sample(s) (t = {time[s]:g} s to "
+                                 f"{time[e - 1]:g} s), at least {MIN_RUN_SAMPLES} are needed to show the "
+                                 "ship's response to its rudder")
             dt = np.diff(time[s:e])
             if np.any(dt <= 0.0):
                 i = s + int(np.flatnonzero(dt <= 0.0)[0])

@@ -772,17 +772,20 @@ def looks_like_nmea(text: str) -> bool:
 
 
 # ============================================================================ writing
+def _degrees_minutes(a: float, digits: int) -> str:
+    """``a`` >= 0 deg as d..dmm.mmmm, the minutes rounded first (59.99996 min carries to the next degree)."""
+    minutes = round(a * 60.0, 4)
+    d = int(minutes // 60.0)
+    return f"{d:0{digits}d}{minutes - 60.0 * d:07.4f}"
+
+
 def _latitude(lat: float) -> tuple[str, str]:
-    a = abs(lat)
-    d = int(a)
-    return f"{d:02d}{(a - d) * 60.0:07.4f}", "N" if lat >= 0 else "S"
+    return _degrees_minutes(abs(lat), 2), "N" if lat >= 0 else "S"
 
 
 def _longitude(lon: float) -> tuple[str, str]:
     lon = (lon + 180.0) % 360.0 - 180.0
-    a = abs(lon)
-    d = int(a)
-    return f"{d:03d}{(a - d) * 60.0:07.4f}", "E" if lon >= 0 else "W"
+    return _degrees_minutes(abs(lon), 3), "E" if lon >= 0 else "W"
 
 
 def _angle360(rad: float) -> str:
