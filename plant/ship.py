@@ -6,11 +6,14 @@ stepping of dynamics.py. Sources of the models: nomoto.py, gear.py, motions.py.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from . import shipfile
+import numpy as np
+
+from . import seaway, shipfile
 from ._checks import real_scalar
 from .gear import SteeringGear
 from .motions import ShipMotions
@@ -32,12 +35,18 @@ LENGTH_RANGE = (5.0, 500.0)
 """Length L, m: a small boat to beyond the largest ships afloat (some 460 m)."""
 GAIN_RANGE = (0.02, 50.0)
 """|K'| = |K| L / U, dimensionless."""
-TIME_CONSTANT_RANGE = (0.01, 50.0)
+TIME_CONSTANT_RANGE = (0.05, 50.0)
 """|T'| = |T| U / L (and T1', T2'; |T3'| at most the upper end), dimensionless."""
-CUBIC_RANGE = (0.0, 100.0)
+CUBIC_RANGE = (0.0, 10.0)
 """n3' = n3 (U / L)^2, dimensionless (published Norrbin terms are below 1)."""
 N1_RANGE = (0.1, 10.0)
 """|n1|, dimensionless (1 stable, -1 unstable; other values rescale K and T)."""
+BLOCK_COEFFICIENT_RANGE = (0.25, 0.95)
+"""C_B = displacement / (L B d): a planing craft's to a full tanker's."""
+HEEL_LIMIT = math.radians(45.0)
+"""Largest static heel at full rudder, from the rudder's force and from the linear steady turn
+(k_rudder delta_max, k_turn U K delta_max), rad: beyond it the linear roll model means nothing
+(the IMO's intact-stability code asks below 10 deg in a turn)."""
 
 
 def _within(name: str, value: float, low: float, high: float, unit: str, scale: str = "") -> None:
@@ -149,13 +158,50 @@ class Ship:
         _within("length", self.length, *LENGTH_RANGE, "m")
         _within("speed", self.speed, *SPEED_RANGE, "m/s")
         check_steering(self.steering, self.length, self.speed)
-        if not self.motions.beam < self.length:
-            raise ValueError(f"motions.beam must be below the length ({self.length:g} m): a hull is longer "
-                             f"than it is wide, got {self.motions.beam:g} m")
+        self._check_hull()
         if not isinstance(self.name, str):
             raise TypeError(f"name must be a str, got {self.name!r}")
         if not isinstance(self.notes, str):
             raise TypeError(f"notes must be a str, got {self.notes!r}")
+
+    def _check_hull(self) -> None:
+        """The hull data must fit the length and speed (BLOCK_COEFFICIENT_RANGE, HEEL_LIMIT), and a
+        Norrbin term must stay within what plant.step integrates stably."""
+        m = self.motions
+        st = self.steering
+        if isinstance(st, NomotoFirstOrder) and st.n3 > 0.0:
+            # the cubic term is integrated explicitly over substeps of at most T_phi / 12
+            # (plant.seaway.max_substep): its stiffness 3 n3 r^2 / |T| times the substep must stay
+            # below 1 (a Heun corrector is stable below 2) up to the full-rudder steady rate, and up
+            # to 20 deg/s, which waves and transients may reach where the rudder is weak
+            full = self.gear.rudder_limit if math.isfinite(self.gear.rudder_limit) else math.radians(35.0)
+            roots = np.roots([st.n3, 0.0, st.n1, -abs(st.K) * full])
+            rate = max(float(np.max(np.abs(roots[np.abs(roots.imag) < 1e-9].real))), math.radians(20.0))
+            stiffness = 3.0 * st.n3 * rate**2 / abs(st.T)
+            substep = seaway.max_substep(m.roll_period)
+            if not stiffness * substep <= 1.0:
+                raise ValueError(f"n3 = {st.n3:.6g} s^2 makes a turn at {rate:.3g} rad/s (full rudder, or "
+                                 f"20 deg/s) too stiff to integrate: 3 n3 r^2 / |T| = {stiffness:.3g} 1/s "
+                                 f"over substeps of {substep:.3g} s (T_phi / 12) must stay below 1; a "
+                                 "smaller n3 or a larger T")
+        if not m.beam < self.length:
+            raise ValueError(f"motions.beam must be below the length ({self.length:g} m): a hull is longer "
+                             f"than it is wide, got {m.beam:g} m")
+        cb = m.displacement / (self.length * m.beam * m.draught)
+        lo, hi = BLOCK_COEFFICIENT_RANGE
+        if not lo <= cb <= hi:
+            raise ValueError(f"motions.displacement must give a block coefficient displacement / (L B d) in "
+                             f"[{lo:g}, {hi:g}], i.e. lie in [{lo * self.length * m.beam * m.draught:.4g}, "
+                             f"{hi * self.length * m.beam * m.draught:.4g}] m^3 for L = {self.length:g} m, "
+                             f"B = {m.beam:g} m, d = {m.draught:g} m; got {m.displacement:.6g} m^3")
+        full = self.gear.rudder_limit if math.isfinite(self.gear.rudder_limit) else math.radians(35.0)
+        for what, heel in (("the rudder's force", self.rudder_heel_gain * full),
+                           ("the steady turn", self.turn_heel_gain * abs(self.steering.K) * full)):
+            if not abs(heel) <= HEEL_LIMIT:
+                raise ValueError(f"the ship heels {math.degrees(abs(heel)):.3g} deg at full rudder from "
+                                 f"{what} (at U = {self.speed:g} m/s): more than "
+                                 f"{math.degrees(HEEL_LIMIT):g} deg, where the linear roll model ends; the "
+                                 "hull data (motions) do not fit this length, speed and steering")
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Ship:
