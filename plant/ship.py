@@ -41,12 +41,10 @@ CUBIC_RANGE = (0.0, 10.0)
 """n3' = n3 (U / L)^2, dimensionless (published Norrbin terms are below 1)."""
 N1_RANGE = (0.1, 10.0)
 """|n1|, dimensionless (1 stable, -1 unstable; other values rescale K and T)."""
-BLOCK_COEFFICIENT_RANGE = (0.25, 0.95)
-"""C_B = displacement / (L B d): a planing craft's to a full tanker's."""
 HEEL_LIMIT = math.radians(45.0)
-"""Largest static heel at full rudder, from the rudder's force and from the linear steady turn
-(k_rudder delta_max, k_turn U K delta_max), rad: beyond it the linear roll model means nothing
-(the IMO's intact-stability code asks below 10 deg in a turn)."""
+"""Largest static heel from the rudder's force at full rudder, k_rudder delta_max, rad (which grows as
+L^2 U^2 / displacement): beyond it the linear roll model means nothing (the IMO's intact-stability
+code asks for less than 10 deg in a turn)."""
 
 
 def _within(name: str, value: float, low: float, high: float, unit: str, scale: str = "") -> None:
@@ -165,8 +163,8 @@ class Ship:
             raise TypeError(f"notes must be a str, got {self.notes!r}")
 
     def _check_hull(self) -> None:
-        """The hull data must fit the length and speed (BLOCK_COEFFICIENT_RANGE, HEEL_LIMIT), and a
-        Norrbin term must stay within what plant.step integrates stably."""
+        """The hull data must fit the length and speed (beam, HEEL_LIMIT), and a Norrbin term must stay
+        within what plant.step integrates stably."""
         m = self.motions
         st = self.steering
         if isinstance(st, NomotoFirstOrder) and st.n3 > 0.0:
@@ -187,21 +185,14 @@ class Ship:
         if not m.beam < self.length:
             raise ValueError(f"motions.beam must be below the length ({self.length:g} m): a hull is longer "
                              f"than it is wide, got {m.beam:g} m")
-        cb = m.displacement / (self.length * m.beam * m.draught)
-        lo, hi = BLOCK_COEFFICIENT_RANGE
-        if not lo <= cb <= hi:
-            raise ValueError(f"motions.displacement must give a block coefficient displacement / (L B d) in "
-                             f"[{lo:g}, {hi:g}], i.e. lie in [{lo * self.length * m.beam * m.draught:.4g}, "
-                             f"{hi * self.length * m.beam * m.draught:.4g}] m^3 for L = {self.length:g} m, "
-                             f"B = {m.beam:g} m, d = {m.draught:g} m; got {m.displacement:.6g} m^3")
         full = self.gear.rudder_limit if math.isfinite(self.gear.rudder_limit) else math.radians(35.0)
-        for what, heel in (("the rudder's force", self.rudder_heel_gain * full),
-                           ("the steady turn", self.turn_heel_gain * abs(self.steering.K) * full)):
-            if not abs(heel) <= HEEL_LIMIT:
-                raise ValueError(f"the ship heels {math.degrees(abs(heel)):.3g} deg at full rudder from "
-                                 f"{what} (at U = {self.speed:g} m/s): more than "
-                                 f"{math.degrees(HEEL_LIMIT):g} deg, where the linear roll model ends; the "
-                                 "hull data (motions) do not fit this length, speed and steering")
+        heel = abs(self.rudder_heel_gain * full)
+        if not heel <= HEEL_LIMIT:
+            raise ValueError(f"the ship heels {math.degrees(heel):.3g} deg at full rudder from the rudder's "
+                             f"force (k_rudder = {self.rudder_heel_gain:.3g} at L = {self.length:g} m, U = "
+                             f"{self.speed:g} m/s): more than {math.degrees(HEEL_LIMIT):g} deg, where the "
+                             "linear roll model ends; the hull data (motions) do not fit this length and "
+                             "speed")
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Ship:
