@@ -261,6 +261,14 @@ def _build(path: str, table: str | None, cls: type, values: dict[str, Any], raw:
                 unit = " (the message in SI units, rad)" if KEYS[name][1] == DEGREES else ""
                 raise ValueError(f"{_where(path, table, key)} = {raw.get(key)!r} is not allowed: "
                                  f"{msg}{unit}") from None
+        for part_name, part in values.items():  # a check of the whole ship on a part's field
+            if dataclasses.is_dataclass(part) and part_name in TABLES:
+                for f in dataclasses.fields(part):
+                    if msg.startswith(f.name + " ") and f.name in KEYS:
+                        value = getattr(part, f.name)
+                        value = _degrees(value) if KEYS[f.name][1] == DEGREES else value
+                        raise ValueError(f"{_where(path, part_name, key_of(f.name))} = {value!r} is not "
+                                         f"allowed: {msg}") from None
         raise ValueError(f"{path}: {'[' + table + '] ' if table else ''}{msg}") from None
 
 

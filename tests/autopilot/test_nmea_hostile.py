@@ -115,7 +115,7 @@ def test_a_compass_sentence_without_hdt_in_its_second_takes_the_interpolated_hea
     lines = [_sentence("GPZDA,120000.00,01,06,2026,00,00"), _sentence("HEHDT,359.00,T"),
              _sentence("GPZDA,120001.00,01,06,2026,00,00"), _sentence("HCHDG,0.00,0.0,E,0.0,E"),
              _sentence("GPZDA,120002.00,01,06,2026,00,00"), _sentence("HEHDT,3.00,T")]
-    z, deviation, sources = nmea.read_log(lines).deviation_table()
+    _, deviation, sources = nmea.read_log(lines).deviation_table()
     assert sources["unpaired"] == 0 and math.degrees(deviation[0]) == pytest.approx(1.0, abs=1e-9)
     # beyond max_age on either side there is nothing to pair with
     with pytest.raises(ValueError, match="no compass sentence has an HDT"):
@@ -176,7 +176,8 @@ def test_a_glitch_on_the_first_heading_is_dropped_too():
 def test_a_real_fast_turn_is_not_an_outlier():
     lines = []
     for k in range(10):
-        lines += [_sentence(f"GPZDA,12000{k}.00,01,06,2026,00,00"), _sentence(f"HEHDT,{(15.0 * k) % 360:.2f},T")]
+        lines += [_sentence(f"GPZDA,12000{k}.00,01,06,2026,00,00"),
+                  _sentence(f"HEHDT,{(15.0 * k) % 360:.2f},T")]
     with warnings.catch_warnings():
         warnings.simplefilter("error", nmea.LogWarning)
         log = nmea.read_log(lines)

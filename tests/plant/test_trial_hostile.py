@@ -40,7 +40,8 @@ def test_the_clean_record_fits():
 
 
 @pytest.mark.parametrize("change,match", [
-    (lambda t, p, d, r: (t, p, np.degrees(d), r), r"rudder reaches .* deg\): a rudder angle lies within \+-90"),
+    (lambda t, p, d, r: (t, p, np.degrees(d), r),
+     r"rudder reaches .* deg\): a rudder angle lies within \+-90"),
     (lambda t, p, d, r: (1000.0 * t, p, d, r / 1000.0), r"median step of 1000 s.*time in ms\?"),
     (lambda t, p, d, r: (t, p, d, np.degrees(r)), r"rate is 5[67]\.\d times the heading's derivative"),
     (lambda t, p, d, r: (t, p, d, 60.0 * r), r"rate is (59|60)\.\d times the heading's derivative"),
@@ -57,7 +58,7 @@ def test_implausible_units_and_no_excitation_are_refused_before_fitting(change, 
 
 
 def test_a_reversed_rudder_sign_is_not_a_result():
-    t, psi, rudder, rate = _record()
+    t, psi, rudder, _ = _record()
     with pytest.raises(ValueError, match=r"not believable: K and T must have the same sign"):
         plant.identify(plant.Trial(t, psi, -rudder))
 
@@ -124,5 +125,6 @@ def test_gaps_split_runs():
 def test_a_record_too_large_for_bounded_memory_is_refused(monkeypatch):
     t, psi, rudder, rate = _record()
     monkeypatch.setattr(identification, "MAX_FIT_SIZE", 1000)
-    with pytest.raises(ValueError, match=r"too large to fit in bounded memory: 237 samples.*474 residuals x 5"):
+    with pytest.raises(ValueError, match=r"too large to fit in bounded memory: 237 samples.*474 residuals "
+                                         r"x 5"):
         plant.identify(plant.Trial(t, psi, rudder, rate))
