@@ -88,9 +88,10 @@ MAX_SAMPLE_STEP = 60.0
 """Longest median sample step, s: a ship's steering (time constants of 5 to 300 s) is not seen by
 samples further apart; a longer step is a time in ms or a record of something else."""
 
-MAX_FIT_SIZE = 20_000_000
-"""Largest residuals x parameters of a fit: the Jacobian and its copies in the solver take some
-40 bytes each (800 MB here); a longer record is refused rather than exhausting the memory."""
+MAX_FIT_SIZE = 10_000_000
+"""Largest residuals x parameters of a fit: the Jacobian, its copies in the solver and the outputs of
+the perturbed simulations take some 150 bytes each at the peak (1.5 GB here); a longer record is
+refused rather than exhausting the memory."""
 
 RATE_UNIT_TOLERANCE = 3.0
 """A measured rate further than this factor from the heading's derivative is in the wrong unit (57.3
@@ -341,29 +342,30 @@ def _simulate_linear(model: NomotoFirstOrder | NomotoSecondOrder, run: _Run, off
     if isinstance(model, NomotoSecondOrder):  # start with r' = 0, as plant.initial_state does
         x0[2] = -model.K * model.T3 / (model.T1 * model.T2) * u[0]
     w0 = x0 - m * u[0]
-    free = _free_responses(model, run.step, u.size) @ w0
+    impulse = np.zeros(u.size + 1)
+    impulse[0] = 1.0
+    free = [scipy.signal.lfilter(num @ w0, den, impulse)[1:] for num in _free_numerators(model, run.step)]
     psi = scipy.signal.lfilter(num_u[0], den, u) + free[0] + m[0] * u
     r = scipy.signal.lfilter(num_u[1], den, u) + free[1] + m[1] * u
     return psi, r
 
 
 @functools.lru_cache(maxsize=256)
-def _free_responses(model: NomotoFirstOrder | NomotoSecondOrder, h: float, length: int) -> FloatArray:
-    """(2, length, n): heading and rate rows of ad^k e_j, k = 0 .. length - 1, for each unit state e_j.
+def _free_numerators(model: NomotoFirstOrder | NomotoSecondOrder, h: float) -> FloatArray:
+    """(2, n + 1, n): numerators of the heading and rate rows of ad^k w0 (the free response), per w0_j.
 
-    Each is the impulse response (delayed by one step) of the system (ad, e_j, C), whose transfer
-    function's numerator is det(zI - ad + e_j c) - det(zI - ad).
+    The free response from w0 is the impulse response (delayed by one step) of the system (ad, w0,
+    C), whose transfer function's numerator, det(zI - ad + w0 c) - det(zI - ad), is linear in w0:
+    column j is the numerator for the unit state e_j. Small and cached; the response itself is
+    filtered for each call (a cached response per model would hold a record's length for each of
+    the fit's many candidate models).
     """
-    import scipy.signal  # lazily: see the imports
     ad, _, _, den = _discrete(model, h)
     n = ad.shape[0]
-    impulse = np.zeros(length + 1)
-    impulse[0] = 1.0
-    out = np.empty((2, length, n))
+    out = np.empty((2, den.size, n))
     for j in range(n):
         for row in range(2):
-            num = np.poly(ad - np.outer(np.eye(n)[j], np.eye(n)[row])) - den
-            out[row, :, j] = scipy.signal.lfilter(num, den, impulse)[1:]
+            out[row, :, j] = np.poly(ad - np.outer(np.eye(n)[j], np.eye(n)[row])) - den
     out.setflags(write=False)
     return out
 
@@ -793,11 +795,17 @@ def _check_believable(structure: str, model_names: tuple[str, ...], theta: Float
                       s2: float, fit: dict[str, float],
                       steering: NomotoFirstOrder | NomotoSecondOrder) -> None:
     """Refuse a fit that is not a result: non-finite or (for an imperfect fit) zero standard errors, a
-    fit below 0 % or not finite, or a model no ship has (plant.ship.check_steering)."""
+    fit below 0 % or not finite, or a model no ship has (plant.ship.check_steering; a parameter the
+    trial did not determine, already warned of, is not held to its range)."""
     from .ship import check_steering
 
     what = f"the {structure} fit is not believable"
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))[: len(model_names)]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov[: se.size, : se.size] / np.outer(se, se)
+    undetermined = tuple(n for i, n in enumerate(model_names)
+                         if se[i] > RELATIVE_ERROR_LIMIT * abs(theta[i])
+                         or np.any(np.abs(np.delete(corr[i], i)) > CORRELATION_LIMIT))
     for name, v, e in zip(model_names, theta, se, strict=False):
         if not math.isfinite(e) or (e == 0.0 and s2 > 0.0):
             raise ValueError(f"{what}: {name} = {v:.6g} has a standard error of {e:g}: the trial does not "
@@ -808,7 +816,7 @@ def _check_believable(structure: str, model_names: tuple[str, ...], theta: Float
                              "does not describe this record (units, rudder sign, or a record of something "
                              "else?)")
     try:
-        check_steering(steering)
+        check_steering(steering, skip=undetermined)
     except ValueError as exc:
         raise ValueError(f"{what}: {exc}") from None
 

@@ -47,13 +47,15 @@ L^2 U^2 / displacement): beyond it the linear roll model means nothing (the IMO'
 code asks for less than 10 deg in a turn)."""
 
 
-def _within(name: str, value: float, low: float, high: float, unit: str, scale: str = "") -> None:
-    if not low <= abs(value) <= high:
+def _within(name: str, value: float, low: float, high: float, unit: str, scale: str = "",
+            skip: tuple[str, ...] = ()) -> None:
+    if name not in skip and not low <= abs(value) <= high:
         raise ValueError(f"{name} must have a magnitude in [{low:.3g}, {high:.3g}] {unit}{scale}, got "
                          f"{value:.6g} {unit}".rstrip())
 
 
-def check_steering(steering: object, length: float | None = None, speed: float | None = None) -> None:
+def check_steering(steering: object, length: float | None = None, speed: float | None = None, *,
+                   skip: tuple[str, ...] = ()) -> None:
     """Check that a steering model is one a ship can have (:data:`GAIN_RANGE` and the other ranges).
 
     With ``length`` and ``speed`` the ranges are the non-dimensional ones at that length and
@@ -69,6 +71,9 @@ def check_steering(steering: object, length: float | None = None, speed: float |
         L, m.
     speed : float, optional
         U, m/s.
+    skip : tuple of str, optional
+        Parameters not checked (with the sign conditions they enter): those a fit did not
+        determine, whose values mean nothing.
 
     Raises
     ------
@@ -84,26 +89,26 @@ def check_steering(steering: object, length: float | None = None, speed: float |
     k_low, k_high = GAIN_RANGE[0] * u_l_low, GAIN_RANGE[1] * u_l_high
     t_low, t_high = TIME_CONSTANT_RANGE[0] / u_l_high, TIME_CONSTANT_RANGE[1] / u_l_low
     if isinstance(steering, NomotoFirstOrder):
-        _within("K", steering.K, k_low, k_high, "1/s", at)
-        _within("T", steering.T, t_low, t_high, "s", at)
-        _within("n1", steering.n1, *N1_RANGE, "")
+        _within("K", steering.K, k_low, k_high, "1/s", at, skip)
+        _within("T", steering.T, t_low, t_high, "s", at, skip)
+        _within("n1", steering.n1, *N1_RANGE, "", "", skip)
         n3_high = CUBIC_RANGE[1] / u_l_low**2
-        if not steering.n3 <= n3_high:
+        if "n3" not in skip and not steering.n3 <= n3_high:
             raise ValueError(f"n3 must lie in [0, {n3_high:.3g}] s^2{at}, got {steering.n3:.6g} s^2")
-        if not steering.K / steering.T > 0.0:
+        if not {"K", "T"} & set(skip) and not steering.K / steering.T > 0.0:
             raise ValueError(f"K and T must have the same sign (the rudder turns the ship to starboard "
                              f"first: r' = K delta / T), got K = {steering.K:.6g} 1/s, T = "
                              f"{steering.T:.6g} s")
     elif isinstance(steering, NomotoSecondOrder):
-        _within("K", steering.K, k_low, k_high, "1/s", at)
-        _within("T1", steering.T1, t_low, t_high, "s", at)
-        if not t_low <= steering.T2 <= t_high:
+        _within("K", steering.K, k_low, k_high, "1/s", at, skip)
+        _within("T1", steering.T1, t_low, t_high, "s", at, skip)
+        if "T2" not in skip and not t_low <= steering.T2 <= t_high:
             raise ValueError(f"T2 must lie in [{t_low:.3g}, {t_high:.3g}] s{at} (T1 carries an unstable "
                              f"ship's sign), got {steering.T2:.6g} s")
-        if not abs(steering.T3) <= t_high:
+        if "T3" not in skip and not abs(steering.T3) <= t_high:
             raise ValueError(f"T3 must have a magnitude of at most {t_high:.3g} s{at}, got "
                              f"{steering.T3:.6g} s")
-        if not steering.K / steering.T1 > 0.0:
+        if not {"K", "T1"} & set(skip) and not steering.K / steering.T1 > 0.0:
             raise ValueError(f"K and T1 must have the same sign (the rudder turns the ship to starboard "
                              f"first), got K = {steering.K:.6g} 1/s, T1 = {steering.T1:.6g} s")
 

@@ -115,7 +115,8 @@ e.g.
   45,3.2
   ...
 An NMEA 0183 log (first line starting with $) instead: each HDG (magnetic sensor heading) or
-HDM sentence is paired with the latest HDT (true heading) before it; deviation = (true heading -
+HDM sentence is paired with the HDT (true heading) of its time mark, else with the HDT
+interpolated between the ones before and after it; deviation = (true heading -
 variation) - compass heading, the variation from the HDG sentence, else from the latest RMC,
 else WMM2025 at the latest RMC position and date. Lines not used are counted and reported."""
 """The subcommand's examples in its --help."""
@@ -126,7 +127,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("csv", metavar="CSV|NMEA", help="the table or an NMEA 0183 log (HDG/HDM and HDT), "
                                                    "'-' for stdin")
     p.add_argument("--max-age-s", type=_nonnegative, default=1.0, metavar="S",
-                   help="NMEA: largest age of the HDT paired with a compass sentence (default 1 s)")
+                   help="NMEA: largest time between a compass sentence and each HDT its true heading is "
+                        "interpolated between, when its own time mark has none (default 1 s)")
     p.add_argument("--harmonics", type=_count(0, 16), default=2,
                    help="harmonic pairs to fit (default 2: A..E; 4: A..I)")
     p.add_argument("--plot", type=_png, metavar="FILE",
