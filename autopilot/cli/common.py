@@ -14,6 +14,7 @@ import json
 import math
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -403,7 +404,11 @@ def _nmea_log(path: str, text: str) -> Any:
     """The log read from ``text`` (the file ``path``); a UserError when nothing of it is usable."""
     from ..io import nmea
 
-    log = nmea.read_log(text.splitlines())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", nmea.LogWarning)
+        log = nmea.read_log(text.splitlines())
+    for w in caught:  # heading outliers dropped: one line each
+        warn(str(w.message).replace("<lines>", path))
     log = dataclasses.replace(log, source=path)
     if log.counts["used"] == 0:
         raise UserError(f"{path!r}: no usable NMEA sentence ({log.report()})")

@@ -87,7 +87,7 @@ def _read_trial(path: str, heading_source: str | None = None) -> tuple[Any, dict
         return log.trial(name=path), {"format": "nmea", "report": log.report(), "counts": log.counts,
                                       "heading_source": log.heading_source,
                                       "heading_sources": log.heading_sources,
-                                      "warnings": [str(w.message) for w in caught]}
+                                      "warnings": [str(w.message).replace("<lines>", path) for w in caught]}
     if heading_source is not None:
         raise UserError("--heading-source chooses among an NMEA log's HDT talkers: a CSV has one heading")
     table = _read_csv(path, TRIAL_COLUMNS, TRIAL_OPTIONAL_COLUMNS, text=lines,

@@ -141,7 +141,7 @@ def _sentence(body: str) -> str:
     return f"${body}*{checksum:02X}"
 
 
-def test_a_log_glitch_is_printed_as_a_warning_line(tmp_path):
+def test_a_log_glitch_is_printed_as_a_warning_line(tmp_path, capsys):
     t, h, d, r = _record()
     rad = np.radians(np.unwrap(h, period=360.0))
     buf = io.StringIO()
@@ -154,7 +154,11 @@ def test_a_log_glitch_is_printed_as_a_warning_line(tmp_path):
     path = tmp_path / "glitch.nmea"
     path.write_text("\n".join(lines) + "\n")
     code, out = run(["identify", str(path)])
-    assert code == 0 and "  warning: " in out and "dropped as outliers" in out
+    assert code == 0 and f"  warning: {path}: 1 heading(s) dropped as outliers" in out
+    code, out = run(["deviation", str(path)])
+    err = capsys.readouterr().err
+    assert code == 0 and f"lubberline: warning: {path}: 1 heading(s) dropped as outliers" in err
+    assert "Warning" not in err and "warnings.warn" not in err
 
 
 # ============================================================================ ships that can sail
