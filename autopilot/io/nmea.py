@@ -713,7 +713,7 @@ def read_log(source: str | os.PathLike[str] | Iterable[str], *, heading_source: 
     compass_rows, dropped_c = _drop_outliers(series(rd.rows["compass"], 4), max_rate)
     rd.counts["outliers"] = dropped_t.size + dropped_c.size
     if rd.counts["outliers"]:
-        lines_dropped = np.sort(np.concatenate([true_heading.line[:0], dropped_t, dropped_c]))
+        lines_dropped = np.sort(np.concatenate([dropped_t, dropped_c]))
         warnings.warn(f"{label}: {rd.counts['outliers']} heading(s) dropped as outliers, jumping from their "
                       f"neighbours faster than {math.degrees(max_rate):g} deg/s (first at line "
                       f"{lines_dropped[0]})", LogWarning, stacklevel=2)
