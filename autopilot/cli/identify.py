@@ -187,7 +187,8 @@ an NMEA log is. Degree columns whose values stay within +-pi (heading) or +-pi/2
 refused as radians; a rate that is not the heading's derivative (57x: rad/s; 60x: per minute),
 a median step over 60 s (ms?), or a heading that does not change are refused too, and so is a
 fit that is not believable (standard errors zero or not finite, a fit below 0 %, a K or T no
-ship has): one line, exit 2, no ship file.
+ship has): one line, exit 2, no ship file. A CSV of more than 1,000,000 rows is refused while
+it is read (a fit's memory is bounded: plant.identification.MAX_FIT_SIZE).
 An NMEA 0183 log instead (first line starting with $): HDT for the heading, RSA for the rudder,
 ROT for the rate, VTG/RMC for the speed, each sample at the time of the latest RMC or ZDA
 (the seconds after a lost one are left out). With HDT from several talkers (a gyro HE and a
