@@ -121,7 +121,8 @@ e.g.
   45,3.2
   ...
 An NMEA 0183 log (first line starting with $) instead: each HDG (magnetic sensor heading) or
-HDM sentence is paired with the latest HDT (true heading) before it; deviation = (true heading -
+HDM sentence is paired with the HDT (true heading) of its time mark, else with the HDT
+interpolated between the ones before and after it; deviation = (true heading -
 variation) - compass heading, the variation from the HDG sentence, else from the latest RMC,
 else WMM2025 at the latest RMC position and date. Lines not used are counted and reported.
 A table that does not determine its coefficients (a sector of more than 90 deg without a
@@ -135,7 +136,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("csv", metavar="CSV|NMEA", help="the table or an NMEA 0183 log (HDG/HDM and HDT), "
                                                    "'-' for stdin")
     p.add_argument("--max-age-s", type=_nonnegative, metavar="S",
-                   help=f"NMEA logs only: largest age of the HDT paired with a compass sentence "
+                   help=f"NMEA logs only: largest time between a compass sentence and each HDT its true "
+                        f"heading is interpolated between, when its own time mark has none "
                         f"(default {MAX_AGE_S:g} s)")
     p.add_argument("--noise-deg", type=_positive, metavar="DEG",
                    help="the table's stated accuracy (standard deviation), deg: a residual far above it "
