@@ -37,8 +37,6 @@ GAIN_RANGE = (0.02, 50.0)
 """|K'| = |K| L / U, dimensionless."""
 TIME_CONSTANT_RANGE = (0.05, 50.0)
 """|T'| = |T| U / L (and T1', T2'; |T3'| at most the upper end), dimensionless."""
-CUBIC_RANGE = (0.0, 10.0)
-"""n3' = n3 (U / L)^2, dimensionless (published Norrbin terms are below 1)."""
 N1_RANGE = (0.1, 10.0)
 """|n1|, dimensionless (1 stable, -1 unstable; other values rescale K and T)."""
 HEEL_LIMIT = math.radians(45.0)
@@ -92,9 +90,6 @@ def check_steering(steering: object, length: float | None = None, speed: float |
         _within("K", steering.K, k_low, k_high, "1/s", at, skip)
         _within("T", steering.T, t_low, t_high, "s", at, skip)
         _within("n1", steering.n1, *N1_RANGE, "", "", skip)
-        n3_high = CUBIC_RANGE[1] / u_l_low**2
-        if "n3" not in skip and not steering.n3 <= n3_high:
-            raise ValueError(f"n3 must lie in [0, {n3_high:.3g}] s^2{at}, got {steering.n3:.6g} s^2")
         if not {"K", "T"} & set(skip) and not steering.K / steering.T > 0.0:
             raise ValueError(f"K and T must have the same sign (the rudder turns the ship to starboard "
                              f"first: r' = K delta / T), got K = {steering.K:.6g} 1/s, T = "
@@ -168,25 +163,12 @@ class Ship:
             raise TypeError(f"notes must be a str, got {self.notes!r}")
 
     def _check_hull(self) -> None:
-        """The hull data must fit the length and speed (beam, HEEL_LIMIT), and a Norrbin term must stay
-        within what plant.step integrates stably."""
+        """The hull data must fit the length and speed (beam, HEEL_LIMIT), and a nonlinear steering
+        characteristic must stay within what plant.step integrates stably."""
         m = self.motions
         st = self.steering
-        if isinstance(st, NomotoFirstOrder) and st.n3 > 0.0:
-            # the cubic term is integrated explicitly over substeps of at most T_phi / 12
-            # (plant.seaway.max_substep): its stiffness 3 n3 r^2 / |T| times the substep must stay
-            # below 1 (a Heun corrector is stable below 2) up to the full-rudder steady rate, and up
-            # to 20 deg/s, which waves and transients may reach where the rudder is weak
-            full = self.gear.rudder_limit if math.isfinite(self.gear.rudder_limit) else math.radians(35.0)
-            roots = np.roots([st.n3, 0.0, st.n1, -abs(st.K) * full])
-            rate = max(float(np.max(np.abs(roots[np.abs(roots.imag) < 1e-9].real))), math.radians(20.0))
-            stiffness = 3.0 * st.n3 * rate**2 / abs(st.T)
-            substep = seaway.max_substep(m.roll_period)
-            if not stiffness * substep <= 1.0:
-                raise ValueError(f"n3 = {st.n3:.6g} s^2 makes a turn at {rate:.3g} rad/s (full rudder, or "
-                                 f"20 deg/s) too stiff to integrate: 3 n3 r^2 / |T| = {stiffness:.3g} 1/s "
-                                 f"over substeps of {substep:.3g} s (T_phi / 12) must stay below 1; a "
-                                 "smaller n3 or a larger T")
+        if not st.is_linear:
+            self._check_characteristic_stiffness()
         if not m.beam < self.length:
             raise ValueError(f"motions.beam must be below the length ({self.length:g} m): a hull is longer "
                              f"than it is wide, got {m.beam:g} m")
@@ -198,6 +180,36 @@ class Ship:
                              f"{self.speed:g} m/s): more than {math.degrees(HEEL_LIMIT):g} deg, where the "
                              "linear roll model ends; the hull data (motions) do not fit this length and "
                              "speed")
+
+    def _check_characteristic_stiffness(self) -> None:
+        """The characteristic's nonlinear part must be integrable by plant.step's substeps.
+
+        It is integrated explicitly (a predictor and one corrector) over substeps of at most T_phi / 12
+        (plant.seaway.max_substep): its stiffness |H'(r) - n1| / T (first order; |T1 + T2| for the
+        second, whose slow mode carries the turn) times the substep must stay below 1 (a Heun
+        corrector is stable below 2) for every rate up to the one at which the characteristic asks
+        for 1.5 times the full rudder: the full-rudder turn with a margin for the waves' yaw and the
+        overshoot of a course change (a ship cannot turn much faster than its full-rudder steady
+        rate, and at that rate the nonlinear term damps any faster one).
+        """
+        st = self.steering
+        full = self.gear.rudder_limit if math.isfinite(self.gear.rudder_limit) else math.radians(35.0)
+        rates = np.linspace(0.0, math.radians(30.0), 3001)
+        demand = np.abs(np.array([st.characteristic(float(r)) for r in rates]))
+        beyond = np.flatnonzero(demand > 1.5 * abs(st.K) * full)
+        rates = rates[: beyond[0] + 1] if beyond.size else rates
+        n2, n3, n5 = st.n2, st.n3, st.n5
+        slope = 2.0 * abs(n2) * rates + 3.0 * n3 * rates**2 + 5.0 * n5 * rates**4
+        time_scale = abs(st.T) if isinstance(st, NomotoFirstOrder) else abs(st.T1 + st.T2)
+        worst = int(np.argmax(slope))
+        stiffness = float(slope[worst]) / time_scale
+        substep = seaway.max_substep(self.motions.roll_period)
+        if not stiffness * substep <= 1.0:
+            raise ValueError(f"the steering characteristic (n2 = {n2:.6g} s, n3 = {n3:.6g} s^2, n5 = "
+                             f"{n5:.6g} s^4) is too stiff to integrate at {rates[worst]:.3g} rad/s (up "
+                             f"to 1.5 x full rudder): |H'(r) - n1| / T = {stiffness:.3g} 1/s over "
+                             f"substeps of {substep:.3g} s (T_phi / 12) must stay below 1; smaller "
+                             "nonlinear terms or a larger time constant")
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Ship:

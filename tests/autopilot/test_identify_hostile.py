@@ -17,7 +17,9 @@ import plant
 from autopilot import cli
 from autopilot.io import nmea
 
-SHIP = plant.presets.get("frigate-6")
+_PRESET = plant.presets.get("frigate-6")
+# the linear first-order model a linear fit can recover exactly (the preset turns on its characteristic)
+SHIP = dataclasses.replace(_PRESET, steering=_PRESET.steering.linear_part())
 COLUMNS = ("time_s", "heading_deg", "rudder_deg", "rate_deg_s")
 
 
@@ -177,7 +179,7 @@ BASE = plant.presets.get("mariner")
     (dict(steering=plant.NomotoSecondOrder(K=-0.185, T1=118.0, T2=7.8, T3=18.5)), r"K and T1 must have the "
                                                                                    "same sign"),
     (dict(steering=plant.NomotoFirstOrder(K=0.185, T=-107.0)), r"K and T must have the same sign"),
-    (dict(steering=plant.NomotoFirstOrder(K=0.185, T=107.0, n3=1e9)), r"n3 must lie in \[0, "),
+    (dict(steering=plant.NomotoFirstOrder(K=0.185, T=107.0, n3=1e9)), r"too stiff to integrate"),
     (dict(steering=plant.NomotoFirstOrder(K=0.185, T=107.0, n1=1e-3)), r"n1 must have a magnitude in"),
     (dict(steering=plant.NomotoFirstOrder(K=0.185, T=5.0, n3=4e3)), r"too stiff to integrate"),
     (dict(length=20.0), r"motions.beam must be below the length"),

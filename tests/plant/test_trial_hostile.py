@@ -4,6 +4,7 @@ are not results (plant/trial.py, plant/identification.py)."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import warnings
@@ -14,7 +15,9 @@ import pytest
 import plant
 from plant import identification
 
-SHIP = plant.presets.get("frigate-6")
+_PRESET = plant.presets.get("frigate-6")
+# the linear first-order model a linear fit can recover exactly (the preset turns on its characteristic)
+SHIP = dataclasses.replace(_PRESET, steering=_PRESET.steering.linear_part())
 
 
 @functools.lru_cache(maxsize=1)
