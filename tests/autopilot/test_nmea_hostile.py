@@ -4,6 +4,7 @@ not advance at midnight, and a track across the pole (autopilot/io/nmea.py)."""
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import functools
 import io
@@ -18,7 +19,9 @@ import compass
 import plant
 from autopilot.io import nmea
 
-SHIP = plant.presets.get("frigate-6")
+_PRESET = plant.presets.get("frigate-6")
+# the linear first-order model a linear fit can recover exactly (the preset turns on its characteristic)
+SHIP = dataclasses.replace(_PRESET, steering=_PRESET.steering.linear_part())
 
 
 def _sentence(body: str) -> str:
