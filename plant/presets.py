@@ -326,7 +326,7 @@ def get(name: str) -> Ship:
     Parameters
     ----------
     name : str
-        One of :func:`names`.
+        One of :func:`names`, in any case.
 
     Returns
     -------
@@ -338,9 +338,9 @@ def get(name: str) -> Ship:
     ValueError
         An unknown name; the message lists the known ones.
     """
-    if not isinstance(name, str) or name not in _PRESETS:
+    if not isinstance(name, str) or name.lower() not in _PRESETS:
         raise ValueError(f"unknown ship preset {name!r}; known presets: {', '.join(_PRESETS)}")
-    return _PRESETS[name]()
+    return _PRESETS[name.lower()]()  # "Mariner" and "MARINER" are the mariner
 
 
 def as_ship(value: object, name: str = "ship") -> Ship:

@@ -51,3 +51,8 @@ def test_tanker_is_directionally_unstable():
     t = presets.get("tanker")
     assert t.steering.T1 < 0 and not t.steering.directionally_stable
     assert math.isclose(t.steering.K, -0.019)
+
+
+@pytest.mark.parametrize("spelling", ["MARINER", "Mariner", "mariner"])
+def test_preset_names_are_case_insensitive(spelling):
+    assert plant.presets.get(spelling) == plant.presets.get("mariner")
