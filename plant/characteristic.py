@@ -1,7 +1,7 @@
 """Identification of the steering characteristic from a spiral or turning trial.
 
 A steady turn of rate r needs the rudder angle delta = delta_0 + H(r) / K, with the characteristic
-H(r) = n1 r + n2 |r| r + n3 r^3 + n5 r^5 (plant.nomoto) and delta_0 the rudder of straight running.
+H(r) = n1 r + n2 abs(r) r + n3 r^3 + n5 r^5 (plant.nomoto) and delta_0 the rudder of straight running.
 The points of a direct or reverse spiral (plant.spiral, plant.reverse_spiral; IMO MSC/Circ.1053)
 or the steady ends of turning circles at several rudder angles give that curve point by point; it is
 linear in delta_0, 1 / K and n_k / K, so the fit is linear least squares (the rudder angle the
@@ -28,7 +28,7 @@ from ._checks import real_scalar
 from .manoeuvres import SpiralResult, TurningCircleResult
 
 TERMS = ("n2", "n3", "n5")
-"""The characteristic's nonlinear coefficients that can be fitted (|r| r, r^3, r^5)."""
+"""The characteristic's nonlinear coefficients that can be fitted (abs(r) r, r^3, r^5)."""
 
 _POWERS = {"n2": 2, "n3": 3, "n5": 5}
 _UNITS = {"K": "1/s", "n2": "s", "n3": "s^2", "n5": "s^4", "rudder_offset": "rad"}

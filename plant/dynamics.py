@@ -10,8 +10,8 @@ pitch rate) and the rudder angle delta (plant.state). The model is
 (:func:`continuous_model`; Nomoto, Norrbin: Fossen, Handbook of Marine Craft Hydrodynamics and
 Motion Control (2011), ch. 7), with the rudder command held over the step, a constant forcing
 f_const, the waves' sum of sinusoids (plant.seaway, integrated exactly), the nonlinear part of the
-steering characteristic n_yaw = -(n2 |r| r + n3 r^3 + n5 r^5) / T (into r'; a second-order model's into its
-third state, over T1 T2: plant.nomoto) and the quadratic roll damping n_roll = -b_phi |p| p.
+steering characteristic n_yaw = -(n2 abs(r) r + n3 r^3 + n5 r^5) / T (into r'; a second-order model's into its
+third state, over T1 T2: plant.nomoto) and the quadratic roll damping n_roll = -b_phi abs(p) p.
 
 Method. The gear's end point is exact (plant.gear.rudder_end). The hull sees the rudder through a
 first-order hold (a linear ramp from delta(t) to delta(t + dt): exact while the gear ramps at its
@@ -65,8 +65,8 @@ def continuous_model(ship: Ship) -> tuple[FloatArray, FloatArray, FloatArray]:
 
     The states are x = [psi, r, x3, phi, p, theta, q] (rad, rad/s, rad/s^2, rad, rad/s, rad,
     rad/s; x3 is 0 for a first-order ship). The nonlinear terms are not included: the steering
-    characteristic adds -(n2 |r| r + n3 r^3 + n5 r^5) / T to row 1 (a second-order model: over T1 T2 to row
-    2, :func:`yaw_nonlinear_row`) and the quadratic roll damping -b_phi abs(p) p to row 4
+    characteristic adds -(n2 abs(r) r + n3 r^3 + n5 r^5) / T to row 1 (a second-order model: over T1 T2 to row
+    2, :func:`plant.dynamics.yaw_nonlinear_row`) and the quadratic roll damping -b_phi abs(p) p to row 4
     (plant.seaway.norrbin_acceleration, plant.seaway.roll_quadratic_acceleration).
 
     Parameters
@@ -123,7 +123,7 @@ def nonlinear_coefficients(ship: Ship) -> tuple[float, float, float, float]:
     bech, cubic, quintic : float
         n2 / T, n3 / T and n5 / T of a first-order model, the same over T1 T2 of a second-order
         one: plant.seaway.norrbin_acceleration's coefficients for the row
-        :func:`yaw_nonlinear_row`.
+        :func:`plant.dynamics.yaw_nonlinear_row`.
     quadratic : float
         b_phi, 1/rad.
     """
@@ -217,7 +217,7 @@ class ShipBatch:
         Each ship's continuous model (:func:`continuous_model`): A (N, 7, 7), b_delta (N, 7),
         B_f (N, 7, 3).
     nonlinear : (N, 4) array
-        Each ship's ``plant.dynamics.nonlinear_coefficients``: the characteristic's |r| r, cubic and
+        Each ship's ``plant.dynamics.nonlinear_coefficients``: the characteristic's abs(r) r, cubic and
         quintic coefficients and b_phi in 1/rad.
     gear : tuple of N plant.gear.GearTerms
         Each ship's gear constants for the step (SteeringGear.terms(dt)).
@@ -226,7 +226,7 @@ class ShipBatch:
     _gear_table : (N, 9) array
         Internal: ``gear`` as numbers (the compiled loop's input; flags as 0.0 and 1.0).
     yaw_nonlinear_row : (N,) int array
-        Each ship's :func:`yaw_nonlinear_row`.
+        Each ship's :func:`plant.dynamics.yaw_nonlinear_row`.
     """
 
     ships: tuple[Ship, ...]

@@ -546,9 +546,10 @@ def identify(
     ------
     ValueError
         An unknown model, a trial whose rudder never moves, a trial that fails
-        :func:`check_trial` (units, excitation), too few samples for the number of parameters
-        or too many for :data:`MAX_FIT_SIZE`, samples off a uniform grid or mostly gap, a fit
-        that does not converge, or a fit that is not believable: standard errors zero or not
+        :func:`plant.identification.check_trial` (units, excitation), too few samples for the
+        number of parameters or too many for :data:`plant.identification.MAX_FIT_SIZE`, samples
+        off a uniform grid or mostly gap, a fit that does not converge, or a fit that is not
+        believable: standard errors zero or not
         finite, a fit below 0 %, or parameters outside the ranges of
         :func:`plant.ship.check_steering`.
     TypeError
@@ -749,7 +750,7 @@ def identify(
 
 
 def check_trial(trial: Trial) -> None:
-    """Refuse a trial whose units or excitation cannot give a model (called by :func:`identify`).
+    """Refuse a trial whose units or excitation cannot give a model (called by :func:`plant.identify`).
 
     Checks, each a ValueError naming what is wrong and what was expected: the rudder within
     +-90 deg (a rudder angle in degrees given as radians is not), the median sample step at

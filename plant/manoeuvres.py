@@ -402,7 +402,7 @@ class TurningCircleResult:
 
 
 def _crossing(rec_rows: list, target: float, speed: float) -> tuple[float, float, float]:
-    """Time, x, y where |psi| first reaches target (Hermite in time, track within the step)."""
+    """Time, x, y where abs(psi) first reaches target (Hermite in time, track within the step)."""
     for (t0, p0, v0, *_a, x0, y0), (t1, p1, v1, *_b) in itertools.pairwise(rec_rows):
         s = 1.0 if p1 >= 0 else -1.0
         if s * p1 >= target > s * p0:
@@ -419,7 +419,7 @@ def _crossing(rec_rows: list, target: float, speed: float) -> tuple[float, float
 def steady_rate_of_turn(ship: Ship, rudder: float) -> float:
     """Rate of turn of the stable steady turn with a constant rudder angle.
 
-    The real root r of H(r) = n1 r + n2 |r| r + n3 r^3 + n5 r^5 = K delta (plant.nomoto) that is a
+    The real root r of H(r) = n1 r + n2 abs(r) r + n3 r^3 + n5 r^5 = K delta (plant.nomoto) that is a
     stable equilibrium: H'(r) / T > 0 (first order), H'(r) / (T1 T2) > 0 and (T1 + T2) / (T1 T2) > 0
     (second order); with several, the one turning the way the rudder turns a stable ship.
 
@@ -444,7 +444,7 @@ def steady_rate_of_turn(ship: Ship, rudder: float) -> float:
 def _steady_rates(st: SteeringModel, rudder: float, *, stable: bool) -> list[float]:
     """The real roots r of H(r) = K delta that are stable (or unstable) equilibria, ordered so that the
     last turns most the way the rudder turns a stable ship."""
-    # H is a polynomial on either side of r = 0 (|r| r = r^2 or -r^2): the roots of each on its side
+    # H is a polynomial on either side of r = 0 (abs(r) r = r^2 or -r^2): the roots of each on its side
     roots = [root for side in (1.0, -1.0)
              for root in np.roots([st.n5, 0.0, st.n3, side * st.n2, st.n1, -st.K * rudder])
              if np.isfinite(root) and side * root.real >= 0.0]

@@ -11,13 +11,13 @@ one.) Second order, with the same characteristic (Bech's form, n1 = 1)::
 
     T1 T2 r'' + (T1 + T2) r' + H(r) = K (delta + T3 delta'),     psi' = r
 
-The steering characteristic is the odd function H(r) = n1 r + n2 |r| r + n3 r^3
+The steering characteristic is the odd function H(r) = n1 r + n2 abs(r) r + n3 r^3
 + n5 r^5: H(r) / K is the rudder angle of the steady turn of rate r (the spiral
 curve, plant.manoeuvres.spiral). Norrbin's cubic alone bends the curve too
 gently for a ship whose rate of turn saturates within a few degrees of rudder,
 as the Mariner's does (its steady rate grows from 0.39 to 0.61 deg/s between 5
 and 35 deg): n5 r^5 is the next odd term. A directionally unstable ship's loop
-is set by where the curve turns back: Bech's |r| r term turns it back at small
+is set by where the curve turns back: Bech's abs(r) r term turns it back at small
 rates without stiffening the full-rudder turn as the higher powers do. Every
 term keeps H odd (the same turn to either side) and leaves the linearisation at
 r = 0 untouched (H'(0) = n1), so K and the time constants stay those of straight
@@ -58,7 +58,7 @@ if TYPE_CHECKING:  # python-control is imported where a transfer function is bui
 class NomotoFirstOrder:
     """First-order Nomoto model, optionally with a nonlinear characteristic (Norrbin).
 
-    ``T r' + n5 r^5 + n3 r^3 + n2 |r| r + n1 r = K delta``, ``psi' = r``.
+    ``T r' + n5 r^5 + n3 r^3 + n2 abs(r) r + n1 r = K delta``, ``psi' = r``.
 
     Parameters
     ----------
@@ -78,7 +78,7 @@ class NomotoFirstOrder:
     n5 : float, optional
         Quintic coefficient of the characteristic, s^4; 0 (default). Must be >= 0.
     n2 : float, optional
-        Coefficient of |r| r in the characteristic (Bech), s; 0 (default). Must be >= 0.
+        Coefficient of abs(r) r in the characteristic (Bech), s; 0 (default). Must be >= 0.
     """
 
     K: float
@@ -102,7 +102,7 @@ class NomotoFirstOrder:
         return self.n2 == 0.0 and self.n3 == 0.0 and self.n5 == 0.0
 
     def characteristic(self, yaw_rate: float) -> float:
-        """H(r) = n1 r + n2 |r| r + n3 r^3 + n5 r^5, rad/s: K times the steady rudder angle of the rate r."""
+        """H(r) = n1 r + n2 abs(r) r + n3 r^3 + n5 r^5, rad/s: K times the steady rudder angle of rate r."""
         return _characteristic(yaw_rate, self.n1, self.n2, self.n3, self.n5)
 
     def linear_part(self) -> NomotoFirstOrder:
@@ -145,7 +145,7 @@ class NomotoSecondOrder:
     """Second-order Nomoto model, optionally with a nonlinear characteristic (Bech).
 
     ``T1 T2 r'' + (T1 + T2) r' + H(r) = K (delta + T3 delta')``, ``psi' = r``, with the characteristic
-    H(r) = r + n2 |r| r + n3 r^3 + n5 r^5.
+    H(r) = r + n2 abs(r) r + n3 r^3 + n5 r^5.
 
     Parameters
     ----------
@@ -155,7 +155,7 @@ class NomotoSecondOrder:
         Time constants, s. T1 and T2 non-zero (T1 < 0 for a directionally
         unstable ship); T3 finite (zero is allowed: no rudder-rate lead).
     n3, n5, n2 : float, optional
-        Cubic (s^2), quintic (s^4) and |r| r (s) coefficients of the characteristic;
+        Cubic (s^2), quintic (s^4) and abs(r) r (s) coefficients of the characteristic;
         0 (default) gives the linear model. Each is zero or has the sign of
         T1 T2, so that large turning rates are damped.
     """
@@ -191,7 +191,7 @@ class NomotoSecondOrder:
         return self.n2 == 0.0 and self.n3 == 0.0 and self.n5 == 0.0
 
     def characteristic(self, yaw_rate: float) -> float:
-        """H(r) = r + n2 |r| r + n3 r^3 + n5 r^5, rad/s: K times the steady rudder angle of the rate r."""
+        """H(r) = r + n2 abs(r) r + n3 r^3 + n5 r^5, rad/s: K times the steady rudder angle of the rate r."""
         return _characteristic(yaw_rate, 1.0, self.n2, self.n3, self.n5)
 
     def linear_part(self) -> NomotoSecondOrder:

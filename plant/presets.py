@@ -62,7 +62,7 @@ Sources
   Automatica 12). Its length 350 m and speed 8.1 m/s are typical of a fully loaded VLCC and
   are not taken from a source that states them with these steering constants: Fossen's
   Handbook (2011), ch. 7, table of Nomoto constants, is where to confirm them.
-  Steering characteristic: n2 = -179.6 s (Bech's |r| r term, with the sign of T1 T2), an
+  Steering characteristic: n2 = -179.6 s (Bech's abs(r) r term, with the sign of T1 T2), an
   engineering estimate from another tanker's nonlinear model: the Esso 190 000 dwt tanker of
   W. B. van Berlekom and T. A. Goddard (1972), "Maneuvering of large tankers", Trans. SNAME 80
   (MSS tanker.m, deep water), its spiral in non-dimensional form (r L / U against the rudder)

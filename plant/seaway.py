@@ -255,7 +255,7 @@ def roll_quadratic_acceleration(roll_rate, coefficient):
 
 
 def norrbin_acceleration(yaw_rate, bech, cubic, quintic):
-    """Yaw acceleration of the steering characteristic's nonlinear terms, -(c2 |r| r + c3 r^3 + c5 r^5).
+    """Yaw acceleration of the steering characteristic's nonlinear terms, -(c2 abs(r) r + c3 r^3 + c5 r^5).
 
     Parameters
     ----------

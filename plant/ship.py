@@ -34,11 +34,11 @@ SPEED_RANGE = (0.5, 30.0)
 LENGTH_RANGE = (5.0, 500.0)
 """Length L, m: a small boat to beyond the largest ships afloat (some 460 m)."""
 GAIN_RANGE = (0.02, 50.0)
-"""|K'| = |K| L / U, dimensionless."""
+"""abs(K') = abs(K) L / U, dimensionless."""
 TIME_CONSTANT_RANGE = (0.05, 50.0)
-"""|T'| = |T| U / L (and T1', T2'; |T3'| at most the upper end), dimensionless."""
+"""abs(T') = abs(T) U / L (and T1', T2'; abs(T3') at most the upper end), dimensionless."""
 N1_RANGE = (0.1, 10.0)
-"""|n1|, dimensionless (1 stable, -1 unstable; other values rescale K and T)."""
+"""abs(n1), dimensionless (1 stable, -1 unstable; other values rescale K and T)."""
 HEEL_LIMIT = math.radians(45.0)
 """Largest static heel from the rudder's force at full rudder, k_rudder delta_max, rad (which grows as
 L^2 U^2 / displacement): beyond it the linear roll model means nothing (the IMO's intact-stability
@@ -54,11 +54,12 @@ def _within(name: str, value: float, low: float, high: float, unit: str, scale: 
 
 def check_steering(steering: object, length: float | None = None, speed: float | None = None, *,
                    skip: tuple[str, ...] = ()) -> None:
-    """Check that a steering model is one a ship can have (:data:`GAIN_RANGE` and the other ranges).
+    """Check that a steering model is one a ship can have (:data:`plant.ship.GAIN_RANGE`, the others).
 
     With ``length`` and ``speed`` the ranges are the non-dimensional ones at that length and
-    speed; without, the widest they allow over :data:`LENGTH_RANGE` and :data:`SPEED_RANGE`. The
-    signs must be those of a rudder that turns the ship to starboard at first: K / T > 0 (first
+    speed; without, the widest they allow over :data:`plant.ship.LENGTH_RANGE` and
+    :data:`plant.ship.SPEED_RANGE`. The signs must be those of a rudder that turns the ship to
+    starboard at first: K / T > 0 (first
     order), K / T1 > 0 with T2 > 0 (second order).
 
     Parameters
@@ -121,10 +122,10 @@ class Ship:
     motions : ShipMotions
         Roll and pitch model and hull data for wave forcing.
     length : float
-        Length between perpendiculars L, m, within :data:`LENGTH_RANGE` (5-500 m).
+        Length between perpendiculars L, m, within :data:`plant.ship.LENGTH_RANGE` (5-500 m).
     speed : float
-        Service speed U, m/s, within :data:`SPEED_RANGE` (0.5-30 m/s), at which the steering
-        model holds; the steering's parameters must lie in the ranges of :func:`check_steering`
+        Service speed U, m/s, within :data:`plant.ship.SPEED_RANGE` (0.5-30 m/s), at which the steering
+        model holds; the steering's parameters must lie in the ranges of :func:`plant.ship.check_steering`
         at this length and speed.
     name : str, optional
         A label.

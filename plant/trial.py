@@ -43,7 +43,8 @@ MAX_RUN_LABEL = 2**53
 labels read from a file would round into each other or overflow int64)."""
 
 GAP_FACTOR = 5.0
-"""A step longer than this many median steps is a gap that starts a new run (:func:`split_at_gaps`)."""
+"""A step longer than this many median steps is a gap that starts a new run
+(:func:`plant.trial.split_at_gaps`)."""
 
 
 def split_at_gaps(time: ArrayLike, gap: float | None = None) -> NDArray[np.int64]:
@@ -57,7 +58,7 @@ def split_at_gaps(time: ArrayLike, gap: float | None = None) -> NDArray[np.int64
     time : array_like, shape (n,)
         Sample times, s.
     gap : float, optional
-        Longest step within a run, s (> 0). Default :data:`GAP_FACTOR` times the median step.
+        Longest step within a run, s (> 0). Default :data:`plant.trial.GAP_FACTOR` times the median step.
 
     Returns
     -------
