@@ -73,7 +73,8 @@ _inclinometer = compiled.jit(inclinometer_errors, _inline)
 _step_cost = _inline(reward.step_cost)
 _rudder_end = inlined(rudder_end, _inline)
 _advance = inlined(advance, _inline)
-_reading_normals = streams.reading_normals
+_reading_uniforms = streams.reading_uniforms
+_normals = streams.normals
 _ONE = np.uint64(1)
 
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
@@ -332,10 +333,11 @@ def _draw_span(lo, hi, rows, keys, episodes, readings, noise):
     """The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,
     inclinometer roll, pitch, rate gyro), from each ship's stream (envs.streams: its key, episode and
     reading count, which then advances by one)."""
-    for j in range(lo, hi):
+    for j in range(lo, hi):  # Philox's 128-bit products: scalar code
         i = rows[j]
-        _reading_normals(keys[0, i], keys[1, i], episodes[i], readings[i], noise, j)
+        _reading_uniforms(keys[0, i], keys[1, i], episodes[i], readings[i], noise, j)
         readings[i] += _ONE
+    _normals(noise, lo, hi)  # Box-Muller in arithmetic only: vectorised across the ships
 
 
 @_inline

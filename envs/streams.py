@@ -30,7 +30,9 @@ together. A ship never seeded is keyed by fresh entropy from the operating syste
 
 Uniforms are numpy's doubles of a 64-bit word, (w >> 11) 2**-53 in [0, 1); standard normals come
 in pairs by the Box-Muller transform (Box & Muller 1958) of two uniforms u, v:
-sqrt(-2 ln(1 - u)) (cos 2 pi v, sin 2 pi v).
+sqrt(-2 ln(1 - u)) (cos 2 pi v, sin 2 pi v), in plain arithmetic that a loop over ships vectorises:
+ln(1 - u) (1 - u is exact: u is a multiple of 2**-53) and the cosine and sine by envs.elementary,
+within 1 ulp of libm's.
 
 Why not one numpy Generator per ship: creating 65,536 Generators and reaching them from
 compiled code (numba's typed lists) took seconds at a reset of a large batch; keys and counters
@@ -51,6 +53,7 @@ from numpy.typing import NDArray
 
 from . import compilation
 from .config import NOISE_CHANNELS
+from .elementary import log, sin_cos
 
 _jit = compilation.njit(nogil=True, error_model="numpy")
 _inline = compilation.njit(nogil=True, error_model="numpy", inline="always")
@@ -132,9 +135,53 @@ def uniform(word):
 @_inline
 def normal_pair(u, v):
     """Two independent standard normals from two uniforms in [0, 1) (Box-Muller)."""
-    radius = math.sqrt(-2.0 * math.log1p(-u))
-    angle = _TWO_PI * v
-    return radius * math.cos(angle), radius * math.sin(angle)
+    radius = math.sqrt(-2.0 * log(1.0 - u))
+    s, c = sin_cos(_TWO_PI * v)
+    return radius * c, radius * s
+
+
+@_inline
+def reading_uniforms(k0, k1, episode, reading, out, j):
+    """The six uniforms of a ship's reading into out[j, 0:6] (what :func:`normals` turns into normals).
+
+    Parameters
+    ----------
+    k0, k1 : numpy.uint64
+        The ship's key (its seed's low and high words).
+    episode, reading : numpy.uint64
+        Episodes since the seed, readings since the episode's reset (0 at the reset).
+    out : (n, 6) float64 array
+        Receives the uniforms in row j: the first block's four words, the second block's first two.
+    j : int
+        The row.
+    """
+    a0, a1, a2, a3 = philox(reading, episode, _READING, _ZERO, k0, k1)
+    b0, b1, _, _ = philox(reading, episode, _READING, _ONE, k0, k1)
+    out[j, 0], out[j, 1], out[j, 2] = uniform(a0), uniform(a1), uniform(a2)
+    out[j, 3], out[j, 4], out[j, 5] = uniform(a3), uniform(b0), uniform(b1)
+
+
+@_inline
+def normals(out, lo, hi):
+    """Rows lo..hi - 1 of ``out`` (n, 6), uniforms of :func:`reading_uniforms`, turned into the readings'
+    normals in place (magnetometer x, y, z, inclinometer roll, pitch, rate gyro): Box-Muller of the pairs
+    (columns 0, 1), (2, 3), (4, 5).
+
+    The transform runs on a copy whose columns are rows (six contiguous runs of the ships' numbers):
+    a loop of arithmetic over contiguous numbers is what LLVM vectorises across ships (four at a time
+    with AVX2); along a row of ``out`` the stride is not known when compiling."""
+    m = hi - lo
+    w = np.empty((6, m))
+    for t in range(m):
+        for c in range(6):
+            w[c, t] = out[lo + t, c]
+    for c in range(0, 6, 2):
+        a, b = w[c], w[c + 1]
+        for t in range(m):
+            a[t], b[t] = normal_pair(a[t], b[t])
+    for t in range(m):
+        for c in range(6):
+            out[lo + t, c] = w[c, t]
 
 
 @_inline
@@ -152,11 +199,8 @@ def reading_normals(k0, k1, episode, reading, out, j):
     j : int
         The row.
     """
-    a0, a1, a2, a3 = philox(reading, episode, _READING, _ZERO, k0, k1)
-    b0, b1, _, _ = philox(reading, episode, _READING, _ONE, k0, k1)
-    out[j, 0], out[j, 1] = normal_pair(uniform(a0), uniform(a1))
-    out[j, 2], out[j, 3] = normal_pair(uniform(a2), uniform(a3))
-    out[j, 4], out[j, 5] = normal_pair(uniform(b0), uniform(b1))
+    reading_uniforms(k0, k1, episode, reading, out, j)
+    normals(out, j, j + 1)
 
 
 @_jit

@@ -142,7 +142,7 @@ def test_one_step_equals_the_numpy_composition(name):
 
     # the compass at the new state, with the numbers of the ships' streams (numpy's Philox)
     s = sim.ship
-    z = np.array(sim._noise[:n])  # the step's normals: the streams' (libm's log and cos: to the last bit)
+    z = np.array(sim._noise[:n])  # the step's normals (envs.elementary's log, cos, sin: numpy's to an ulp)
     want_z = np.array([reading_normals(100 + i, 0, int(readings[i])) for i in range(n)])
     np.testing.assert_allclose(z, want_z, rtol=1e-15, atol=1e-16)
     np.testing.assert_array_equal(sim._readings, readings + 1)
@@ -202,8 +202,8 @@ def test_the_compiled_draws_are_the_streams_numbers():
     before = readings.copy()
     kernel.draw(1, rows, keys, episodes, readings, noise)
     for j, i in enumerate(rows):
-        # the same words and uniforms (tests/envs/test_streams.py); libm's and numpy's log, cos and sin
-        # may differ in the last bit
+        # the same words and uniforms (tests/envs/test_streams.py); envs.elementary's and numpy's log, cos
+        # and sin may differ in the last bit
         want = reading_normals(seeds[i], int(episodes[i]), int(before[i]))
         np.testing.assert_allclose(noise[j], want, rtol=1e-15, atol=1e-16)
     counted = before.copy()
