@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._checks import angles, generator
 from .compiled import formula, gufunc
+from .elementary import sin_cos
 from .field import EarthField
 from .frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz, wrap_angle
 from .magnetism import ShipMagnetism, poisson_xyz, remove_magnetism_xyz
@@ -328,7 +329,7 @@ def heading_of(x: float, y: float) -> float:
 
 @formula
 def cos_sin(roll: float, pitch: float) -> tuple:
-    """The levelling's numbers.
+    """The levelling's numbers (compass.elementary.sin_cos of each angle).
 
     Parameters
     ----------
@@ -340,7 +341,9 @@ def cos_sin(roll: float, pitch: float) -> tuple:
     tuple of four floats
         (cos roll, sin roll, cos pitch, sin pitch).
     """
-    return math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    sr, cr = sin_cos(roll)
+    sp, cp = sin_cos(pitch)
+    return cr, sr, cp, sp
 
 
 @formula
@@ -390,7 +393,8 @@ def _compass_heading_loop(psi, roll, pitch, m_roll, m_pitch, nx, ny, nz, poisson
                           out):
     mode = flags[0]
     t = cos_sin(roll, pitch)
-    b = sensor_field(ned[0], ned[1], ned[2], math.cos(psi), math.sin(psi), t[0], t[1], t[2], t[3],
+    spsi, cpsi = sin_cos(psi)
+    b = sensor_field(ned[0], ned[1], ned[2], cpsi, spsi, t[0], t[1], t[2], t[3],
                      terms_tuple(poisson), flags[1] != 0, mode == GIMBALLED)
     x, y = levelled_xy(b[0], b[1], b[2], nx, ny, nz, sensor_tuple(terms), mode, terms_tuple(inverse), True,
                        cos_sin(m_roll, m_pitch))

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .compiled import formula, gufunc
+from .elementary import sin_cos
 from .field import EarthField
 from .heading import (
     GIMBALLED,
@@ -232,7 +233,7 @@ def three_headings(north: float, east: float, down: float, psi: float, roll: flo
     tuple of five floats
         The three headings (rad in [-pi, pi)), then the measured reading's Xh and Yh (T).
     """
-    cpsi, spsi = math.cos(psi), math.sin(psi)
+    spsi, cpsi = sin_cos(psi)
     true = cos_sin(roll, pitch)
     measured = noise_free = true
     level_upright = False
@@ -241,6 +242,39 @@ def three_headings(north: float, east: float, down: float, psi: float, roll: flo
         if biased:
             noise_free = cos_sin(l_roll, l_pitch)
             level_upright = True
+    return headings_of_levelling(north, east, down, cpsi, spsi, true, measured, noise_free, nx, ny, nz,
+                                 poisson, has_poisson, sensor, mode, inverse, level_upright, upright)
+
+
+@formula
+def headings_of_levelling(north: float, east: float, down: float, cpsi: float, spsi: float, true: tuple,
+                          measured: tuple, noise_free: tuple, nx: float, ny: float, nz: float, poisson: tuple,
+                          has_poisson: bool, sensor: tuple, mode: int, inverse: tuple, level_upright: bool,
+                          upright: tuple) -> tuple:
+    """:func:`three_headings` from the cosines and sines of its angles (which a compiled loop over ships
+    computes beforehand, vectorised: compass.elementary.sin_cos_reduced, the same bits).
+
+    Parameters
+    ----------
+    north, east, down : float
+        The earth's field in NED, T.
+    cpsi, spsi : float
+        cos and sin of the true heading.
+    true, measured, noise_free : tuple of 4 floats
+        :func:`compass.heading.cos_sin` of the true roll and pitch, of the inclinometer's measured ones
+        and of its noise-free ones (as :func:`three_headings` chooses them: the true ones where not
+        levelled, not biased).
+    nx, ny, nz, poisson, has_poisson, sensor, mode, inverse : as :func:`three_headings`
+    level_upright : bool
+        The upright reading is levelled with ``upright`` (levelled and biased).
+    upright : tuple of 4 floats
+        As :func:`three_headings`.
+
+    Returns
+    -------
+    tuple of five floats
+        As :func:`three_headings`.
+    """
     hx, hy, hz = sensor_field(north, east, down, cpsi, spsi, true[0], true[1], true[2], true[3], poisson,
                               has_poisson, mode == GIMBALLED)
     ux, uy, uz = upright_field(north, east, down, cpsi, spsi, poisson, has_poisson)

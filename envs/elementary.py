@@ -9,13 +9,12 @@ of them runs four ships an instruction:
 - :func:`log`: fdlibm's arrangement (Sun Microsystems 1993, e_log.c): x = 2^k m with m in
   [sqrt(1/2), sqrt(2)), ln m = 2 atanh(f / (2 + f)) with f = m - 1, the series of atanh to its
   eleventh term (the remainder is below 1e-19 of the value), k ln 2 added in two parts;
-- :func:`sin_cos`: Cody & Waite's reduction (1980, "Software Manual for the Elementary Functions") by
-  the nearest multiple n of pi / 2, subtracted in three parts (fdlibm's split: the first two of 33
-  significant bits, so n times them is exact for abs(n) < 2**20), the Taylor polynomials of sin and
-  cos on [-pi/4, pi/4] (to r^17 and r^18) and the quadrant's swap and signs as selects.
+- :data:`sin_cos`: compass.elementary.sin_cos_reduced compiled (the compass's formula: Cody & Waite's
+  reduction, Taylor polynomials), so that the compass's cosines and sines computed here are its own.
 
 Both are within 1 ulp of glibc's (tests/envs/test_elementary.py; benchmarks/vector_math.py measures
-the accuracy and the speed). envs.streams draws its normals with them.
+the accuracy and the speed). envs.streams draws its normals with them, envs.kernel the compass's
+cosines and sines.
 """
 
 from __future__ import annotations
@@ -26,11 +25,16 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
+from compass import compiled
+from compass.elementary import SIN_COS_LIMIT, sin_cos_reduced
+
 from . import compilation
 
-__all__ = ["log", "sin_cos"]
+__all__ = ["SIN_COS_LIMIT", "log", "sin_cos"]
 
 _inline = compilation.njit(nogil=True, error_model="numpy", inline="always")
+sin_cos = compiled.jit(sin_cos_reduced, _inline)
+"""compass.elementary.sin_cos_reduced compiled for inlining: (sin x, cos x) for abs(x) < SIN_COS_LIMIT."""
 
 
 @intrinsic
@@ -61,19 +65,6 @@ _EXPONENT_FLOAT = 0x4330000000000000  # of 2**52
 _EXPONENT_BIAS = 4503599627370496.0 + 1023.0  # 2**52 + the exponent's bias
 # 1 / (2k + 1) for k = 1..11: 2 atanh s = 2 s (1 + s^2 / 3 + s^4 / 5 + ...), abs(s) < 0.172 here
 _A1, _A2, _A3, _A4, _A5, _A6, _A7, _A8, _A9, _A10, _A11 = (1.0 / (2 * k + 1) for k in range(1, 12))
-
-_TWO_OVER_PI = 2.0 / math.pi
-# pi / 2 = _P1 + _P2 + _P3 (to 118 bits); _P1 and _P2 have 33 significant bits.
-_P1 = 1.57079632673412561417e+00
-_P2 = 6.07710050630396597660e-11
-_P3 = 2.02226624879595063154e-21
-_ROUND = 6755399441055744.0  # 1.5 * 2**52: (v + _ROUND) - _ROUND is v rounded to the nearest integer
-SIN_COS_LIMIT = 1.0e6
-"""rad: :func:`sin_cos` holds for abs(x) below it (the reduction's n below 2**20)."""
-# Taylor coefficients (-1)^k / (2k + 1)! for k = 1..8 and (-1)^k / (2k)! for k = 1..9
-_S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = ((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
-_C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9 = ((-1.0) ** k / math.factorial(2 * k) for k in range(1, 10))
-
 
 @_inline
 def log(x):
@@ -106,34 +97,3 @@ def log(x):
     # ln m = f - (f^2 / 2 - s (f^2 / 2 + R)) with R = 2 (s^2 / 3 + s^4 / 5 + ...) = 2 z p
     hf = 0.5 * f * f
     return k * _LN2_HI - ((hf - (s * (hf + 2.0 * z * p) + k * _LN2_LO)) - f)
-
-
-@_inline
-def sin_cos(x):
-    """(sin x, cos x) of an angle, rad (no branch, no call).
-
-    Parameters
-    ----------
-    x : float
-        rad, abs(x) < :data:`SIN_COS_LIMIT` (no check: beyond it the reduction loses bits).
-
-    Returns
-    -------
-    tuple of two floats
-        sin x and cos x, within 1 ulp of libm's (2 ulp beyond 1e4 rad); sin(-0.0) is +0.0.
-    """
-    n = (x * _TWO_OVER_PI + _ROUND) - _ROUND
-    r = ((x - n * _P1) - n * _P2) - n * _P3
-    s = r * r
-    ps = _S1 + s * (_S2 + s * (_S3 + s * (_S4 + s * (_S5 + s * (_S6 + s * (_S7 + s * _S8))))))
-    pc = _C1 + s * (_C2 + s * (_C3 + s * (_C4 + s * (_C5 + s * (_C6 + s * (_C7 + s * (_C8 + s * _C9)))))))
-    sr = r + r * s * ps
-    cr = 1.0 + s * pc
-    # the quadrant n mod 4 as q = n - 4 round(n / 4) in {-2, -1, 0, 1, 2} (-2 and 2 the same one)
-    q = n - 4.0 * ((0.25 * n + _ROUND) - _ROUND)
-    odd = q == 1.0 or q == -1.0
-    sv = cr if odd else sr
-    cv = sr if odd else cr
-    sv = -sv if (q == 2.0 or q == -2.0 or q == -1.0) else sv
-    cv = -cv if (q == 2.0 or q == -2.0 or q == 1.0) else cv
-    return sv, cv

@@ -50,9 +50,10 @@ from numba.experimental import structref
 from numpy.typing import NDArray
 
 from compass import compiled
+from compass.elementary import SIN_COS_LIMIT, sin_cos_reduced
 from compass.frames import wrap
 from compass.heading import CALIBRATED, TILT_COMPENSATED
-from compass.readings import three_headings
+from compass.readings import headings_of_levelling
 from compass.sensors import inclinometer_errors
 from plant import ShipBatch, ShipState
 from plant.compiled import inlined
@@ -68,7 +69,8 @@ _jit = compilation.njit(nogil=True, error_model="numpy")
 # parameter tuples for every ship).
 _inline = compilation.njit(nogil=True, error_model="numpy", inline="always")
 _wrap = compiled.jit(wrap, _inline)
-_three_headings = compiled.jit(three_headings, _inline)
+_headings = compiled.jit(headings_of_levelling, _inline)
+_sin_cos = compiled.jit(sin_cos_reduced, _inline)
 _inclinometer = compiled.jit(inclinometer_errors, _inline)
 _step_cost = _inline(reward.step_cost)
 _rudder_end = inlined(rudder_end, _inline)
@@ -203,20 +205,23 @@ structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
 
 @_inline
-def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, stepping, p, f, obs, info,
-               memory, i, j):
+def sense_ship(psi, r, delta, roll, pitch, m_roll, trig, z, poisson, ref, time, last, stepping, p, f, obs,
+               info, memory, i, j):
     """Compass, rate, cost, observation and info of one ship (numbers and tuples in, results written out).
 
     Parameters
     ----------
     psi, r, delta, roll, pitch : float
         Heading (rad), yaw rate (rad/s), rudder, roll and pitch (rad) now.
+    m_roll : float
+        The inclinometer's measured roll (:func:`inclinometer_angles`), rad.
+    trig : tuple
+        cos and sin of the heading, then the levelling's cosines and sines (compass.heading.cos_sin) of
+        the true, the measured and the noise-free roll and pitch (:func:`_levelling`).
     z : tuple of 6 floats
         The reading's standard normals (magnetometer x, y, z, inclinometer roll, pitch, gyro).
     poisson : tuple of 12 floats
         The ship's Poisson terms (I + S row-major, then P, Q, R in T); unused without magnetism.
-    given : tuple of 4 floats
-        Measured and noise-free roll and pitch of an accelerometer (switch incl_given), rad.
     ref, time : float
         Ordered course (rad) and time (s).
     last : tuple of 5 floats
@@ -231,26 +236,18 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
         The ship's index (its memory) and its output column.
     """
     mode = f.mode
-    # The inclinometer: measured and noise-free angles (compass.sensors.inclinometer_model).
-    m_roll, m_pitch, l_roll, l_pitch = roll, pitch, roll, pitch
-    if f.inclinometer:
-        if f.incl_given:
-            m_roll, m_pitch, l_roll, l_pitch = given
-        else:
-            rb, pb, rn, pn = p.roll_bias, p.pitch_bias, p.roll_noise, p.pitch_noise
-            l_roll, l_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, 0.0, 0.0, False)
-            m_roll, m_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, z[3], z[4], f.incl_noise)
-    # The three readings (compass.readings.three_headings): measured, noise-free, upright; the
-    # magnetometer's noise 0 + sigma z, as Generator.normal.
+    # The three readings (compass.readings.three_headings, from the cosines and sines): measured,
+    # noise-free, upright; the magnetometer's noise 0 + sigma z, as Generator.normal.
     nx = ny = nz = 0.0
     if p.mag_noise > 0.0:
         s = p.mag_noise
         nx, ny, nz = 0.0 + s * z[0], 0.0 + s * z[1], 0.0 + s * z[2]
     sensor = (p.mag_matrix, f.mag_matrix, p.mag_bias, f.mag_bias, p.mag_limit, p.mag_resolution)
-    levelled = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED)
-    measured, noise_free, upright, mx, my = _three_headings(
-        p.north, p.east, p.down, psi, roll, pitch, m_roll, m_pitch, l_roll, l_pitch, nx, ny, nz, poisson,
-        f.poisson, sensor, mode, p.calibration, levelled, f.biased, p.upright)
+    cpsi, spsi, true, measured, noise_free = trig
+    level_upright = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED) and f.biased
+    measured, noise_free, upright, mx, my = _headings(
+        p.north, p.east, p.down, cpsi, spsi, true, measured, noise_free, nx, ny, nz, poisson, f.poisson,
+        sensor, mode, p.calibration, level_upright, p.upright)
     # Angles (envs.cosim): the compass heading referenced to true north by the declination, errors.
     decl = p.declination
     zc = measured + decl
@@ -300,15 +297,85 @@ def _clip(v, lo, hi):
 
 
 @_inline
-def _sense_at(i, j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info):
-    """:func:`sense_ship` of ship i (its state, its standard normals noise[j]) into column j."""
+def inclinometer_angles(roll, pitch, z3, z4, given, p, f):
+    """The inclinometer's measured and noise-free roll and pitch of a ship, rad
+    (compass.sensors.inclinometer_model; the true angles without one; an accelerometer's as given)."""
+    m_roll, m_pitch, l_roll, l_pitch = roll, pitch, roll, pitch
+    if f.inclinometer:
+        if f.incl_given:
+            m_roll, m_pitch, l_roll, l_pitch = given
+        else:
+            rb, pb, rn, pn = p.roll_bias, p.pitch_bias, p.roll_noise, p.pitch_noise
+            l_roll, l_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, 0.0, 0.0, False)
+            m_roll, m_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, z3, z4, f.incl_noise)
+    return m_roll, m_pitch, l_roll, l_pitch
+
+
+# The angles whose cosines and sines the compass takes, rows of a span's scratch array.
+_PSI, _ROLL, _PITCH, _M_ROLL, _M_PITCH, _L_ROLL, _L_PITCH = range(7)
+
+
+@_inline
+def _levelling(lo, hi, rows, state, noise, given, p, f):
+    """The angles of ships rows[lo:hi] and their sines and cosines, as (7, hi - lo) arrays.
+
+    Rows :data:`_PSI` .. :data:`_L_PITCH`: the heading, roll and pitch and :func:`inclinometer_angles`.
+    The sines and cosines are compass.elementary.sin_cos's, computed in loops over contiguous
+    numbers of arithmetic only, which LLVM vectorises (four ships at a time), then libm's for angles
+    beyond its range, as compass.elementary.sin_cos does it.
+    """
+    m = hi - lo
+    angle, sine, cosine = np.empty((7, m)), np.empty((7, m)), np.empty((7, m))
+    for t in range(m):  # scalar: an indexed gather, the inclinometer's branches
+        j = lo + t
+        i = rows[j]
+        roll, pitch = state.roll[i], state.pitch[i]
+        g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f.incl_given else (0.0, 0.0, 0.0, 0.0)
+        a = inclinometer_angles(roll, pitch, noise[j, 3], noise[j, 4], g, p, f)
+        angle[_PSI, t], angle[_ROLL, t], angle[_PITCH, t] = state.heading[i], roll, pitch
+        angle[_M_ROLL, t], angle[_M_PITCH, t], angle[_L_ROLL, t], angle[_L_PITCH, t] = a
+    for k in range(7):
+        x, sk, ck = angle[k], sine[k], cosine[k]
+        for t in range(m):  # vectorised
+            sk[t], ck[t] = _sin_cos(x[t])
+    for k in range(7):
+        for t in range(m):
+            if not abs(angle[k, t]) < SIN_COS_LIMIT:
+                sine[k, t], cosine[k, t] = math.sin(angle[k, t]), math.cos(angle[k, t])
+    return angle, sine, cosine
+
+
+@_inline
+def _sense_at(i, j, t, angle, sine, cosine, state, noise, poisson, ref, time, p, f, memory, stepping, obs,
+              info):
+    """:func:`sense_ship` of ship i (its state, its standard normals noise[j], its angles in column t of
+    :func:`_levelling`'s arrays) into column j."""
     z = (noise[j, 0], noise[j, 1], noise[j, 2], noise[j, 3], noise[j, 4], noise[j, 5])
     pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
           poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
-    g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f.incl_given else (0.0, 0.0, 0.0, 0.0)
+    true = (cosine[_ROLL, t], sine[_ROLL, t], cosine[_PITCH, t], sine[_PITCH, t])
+    measured = noise_free = true
+    if f.inclinometer and (f.mode == TILT_COMPENSATED or f.mode == CALIBRATED):  # levelled
+        measured = (cosine[_M_ROLL, t], sine[_M_ROLL, t], cosine[_M_PITCH, t], sine[_M_PITCH, t])
+        if f.biased:
+            noise_free = (cosine[_L_ROLL, t], sine[_L_ROLL, t], cosine[_L_PITCH, t], sine[_L_PITCH, t])
+    trig = (cosine[_PSI, t], sine[_PSI, t], true, measured, noise_free)
     before = (memory.error[i], memory.heading_true[i], memory.rate[i], memory.rudder[i], memory.heading[i])
-    sense_ship(state.heading[i], state.yaw_rate[i], state.rudder[i], state.roll[i], state.pitch[i], z, pm, g,
-               ref[i], time[i], before, stepping, p, f, obs, info, memory, i, j)
+    sense_ship(state.heading[i], state.yaw_rate[i], state.rudder[i], state.roll[i], state.pitch[i],
+               angle[_M_ROLL, t], trig, z, pm, ref[i], time[i], before, stepping, p, f, obs, info, memory,
+               i, j)
+
+
+@_inline
+def _sense_rows(lo, hi, rows, w, stepping, obs, inf):
+    """The sensing of ships rows[lo:hi] into columns lo..hi - 1: their angles' cosines and sines for the
+    span at once (:func:`_levelling`), then each ship's :func:`sense_ship`."""
+    state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
+    p, f, memory = w.sensing, w.switches, w.memory
+    angle, sine, cosine = _levelling(lo, hi, rows, state, noise, given, p, f)
+    for j in range(lo, hi):
+        _sense_at(rows[j], j, j - lo, angle, sine, cosine, state, noise, poisson, ref, time, p, f, memory,
+                  stepping, obs, inf)
 
 
 @_inline
@@ -350,11 +417,7 @@ def _info(m):
 def _sense_span(lo, hi, work, rows, stepping, obs, info):
     """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[j], into obs[j] and
     column j of the info."""
-    w = work
-    state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
-    p, f, memory, inf = w.sensing, w.switches, w.memory, _info(info)
-    for j in range(lo, hi):
-        _sense_at(rows[j], j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, inf)
+    _sense_rows(lo, hi, rows, work, stepping, obs, _info(info))
 
 
 @_jit
@@ -374,13 +437,8 @@ def _step_span(lo, hi, work, action, obs, info):
     state, hull, gear, sea, time = w.state, w.hull, w.gear, w.sea, w.time
     for i in range(lo, hi):
         _hull_at(i, action, state, hull, gear, sea, time)
-    noise = w.noise
-    _draw_span(lo, hi, w.rows, w.keys, w.episodes, w.readings, noise)
-    poisson, given, ref = w.poisson, w.given, w.ref
-    p, f, memory, inf = w.sensing, w.switches, w.memory, _info(info)
-    stepping = p.dt > 0.0
-    for j in range(lo, hi):
-        _sense_at(j, j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, inf)
+    _draw_span(lo, hi, w.rows, w.keys, w.episodes, w.readings, w.noise)
+    _sense_rows(lo, hi, w.rows, w, w.sensing.dt > 0.0, obs, _info(info))  # rows[j] = j
 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on

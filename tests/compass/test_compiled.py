@@ -16,6 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import compass
+from compass.elementary import sin_cos
 from compass.heading import MODE_NUMBERS, heading_of, levelled_xy, sensor_field
 from compass.readings import compass_readings, three_headings, upright_level
 from compass.sensors import inclinometer_errors, sensor_tuple
@@ -67,10 +68,12 @@ def test_compass_heading_is_the_chain_of_formulas():
         got = compass.compass_heading(FIELD, MAG, biased, mode, psi, roll, pitch, None, roll + 0.01, pitch,
                                       calibration=CAL)
         for i in range(20):
-            c = math.cos(roll[i]), math.sin(roll[i]), math.cos(pitch[i]), math.sin(pitch[i])
-            b = sensor_field(*FIELD.ned, math.cos(psi[i]), math.sin(psi[i]), *c, tuple(MAG.poisson_row), True,
-                             mode == "gimballed")
-            level = math.cos(roll[i] + 0.01), math.sin(roll[i] + 0.01), c[2], c[3]
+            # compass.elementary.sin_cos (libm's to an ulp: tests/envs/test_elementary.py)
+            (sr, cr), (sp, cp), (ss, cs) = sin_cos(roll[i]), sin_cos(pitch[i]), sin_cos(psi[i])
+            c = cr, sr, cp, sp
+            b = sensor_field(*FIELD.ned, cs, ss, *c, tuple(MAG.poisson_row), True, mode == "gimballed")
+            sm, cm = sin_cos(roll[i] + 0.01)
+            level = cm, sm, c[2], c[3]
             x, y = levelled_xy(*b, 0.0, 0.0, 0.0, sensor, MODE_NUMBERS[mode], tuple(CAL.inverse_row), True,
                                level)
             assert got[i] == heading_of(x, y)

@@ -34,8 +34,9 @@ def test_log_is_libm_within_one_ulp():
     rng = np.random.default_rng(0)
     # Box-Muller's arguments 1 - u (u a multiple of 2**-53 in [0, 1)), the edges, and numbers of any size
     x = np.concatenate((1.0 - rng.integers(0, 2**53, 200_000) * 2.0**-53,
-                        [1.0, 2.0**-53, 0.5, 2.0, math.sqrt(2.0), math.sqrt(0.5), np.nextafter(math.sqrt(2.0), 3.0),
-                         np.nextafter(1.0, 0.0), np.nextafter(1.0, 2.0), 1e300, 2.2250738585072014e-308],
+                        [1.0, 2.0**-53, 0.5, 2.0, math.sqrt(2.0), math.sqrt(0.5), np.nextafter(1.0, 0.0),
+                         np.nextafter(math.sqrt(2.0), 3.0), np.nextafter(1.0, 2.0), 1e300,
+                         2.2250738585072014e-308],
                         np.exp(rng.uniform(-700, 700, 50_000))))
     got = np.empty_like(x)
     _logs(x, got)
