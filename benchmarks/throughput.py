@@ -8,8 +8,10 @@ Prints steps per second (sub-environment steps: num_envs x vector steps) of
 - the vector environment through ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``
   at 1, 64, 1024 and 4096 ships beside CartPole's ``CartPoleVectorEnv`` at the same sizes;
 
-and the ratio ours / CartPole's (targets: >= 0.5 for the single env; >= 0.3 for the vector env at
-1024 ships on an idle machine, >= 0.2 with one competing busy process).
+and the ratio ours / CartPole's, and our ns per ship-step (sub-environment step). Targets: >= 1.0 for
+the single env; for the vector env at 1024 ships >= 0.4 on one thread (``LUBBERLINE_THREADS=serial``),
+>= 0.6 on an idle machine with the timed thread choice, >= 0.35 beside one busy process.
+benchmarks/kernel_stages.py splits a ship-step into its stages and compares it with the machine's peak.
 Actions are drawn beforehand; episodes (and CartPole's terminations) autoreset as in training.
 
 On a shared machine the rates drift while it runs; ``--repeats R`` measures each pair R times,
@@ -23,7 +25,7 @@ algorithms make (``info.get("episode")`` for every sub-environment).
 
 ``--large`` instead times large batches (:func:`time_large_batches`): a reset of all ships of a
 vector env of 4,096 and of 65,536 ships (target: under 0.5 s at 65,536) beside CartPoleVectorEnv's,
-and a step's cost per ship at both sizes (target: no worse at 65,536 than at 4,096).
+and a step's cost per ship at both sizes (target: at most 1.1 x at 65,536 what it is at 4,096).
 
 ``--load K`` runs K CPU-bound busy processes during the measurement (each a spinning Python loop,
 as a learner beside the environments keeps a core busy) and says so in the output.
@@ -249,7 +251,7 @@ def _measure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
                   f"{1e6 * r['step_per_ship']:13.3f} {1e6 * r['cart_step_per_ship']:8.4f}")
         first, last = rows[0], rows[-1]
         ratio = last["step_per_ship"] / first["step_per_ship"]
-        print(f"per-ship step cost at {last['ships']} / at {first['ships']}: {ratio:.2f} (target <= 1); "
+        print(f"per-ship step cost at {last['ships']} / at {first['ships']}: {ratio:.2f} (target <= 1.1); "
               f"reset of {last['ships']}: {last['reset']:.3f} s (target < 0.5 s)")
         return
 
@@ -283,12 +285,14 @@ def _measure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
         cart.close()
 
     print(f"{'case':34s} {'N':>5s} {'lubberline steps/s':>19s} {'CartPole steps/s':>17s} "
-          f"{'us/step ours':>13s} {'us/step Cart':>13s} {'ratio':>6s}  threads at the end")
+          f"{'us/step ours':>13s} {'us/step Cart':>13s} {'ns/ship-step':>13s} {'ratio':>6s}  "
+          "threads at the end")
     for name, n, a, b, kind in rows:
-        print(f"{name:34s} {n:5d} {a:19,.0f} {b:17,.0f} {1e6 * n / a:13.1f} {1e6 * n / b:13.1f} {a / b:6.3f}"
-              f"  {kind}")
-    print("targets: single env ratio >= 0.5; vector env at N = 1024 ratio >= 0.3 idle, >= 0.2 with one "
-          "busy process")
+        print(f"{name:34s} {n:5d} {a:19,.0f} {b:17,.0f} {1e6 * n / a:13.1f} {1e6 * n / b:13.1f} "
+              f"{1e9 / a:13.1f} {a / b:6.3f}  {kind}")
+    print("targets (issue 23): single env ratio >= 1.0; vector env at N = 1024 ratio >= 0.4 on one "
+          "thread (LUBBERLINE_THREADS=serial), >= 0.6 idle with the timed thread choice, >= 0.35 with one "
+          "busy process (--load 1)")
 
 
 if __name__ == "__main__":
