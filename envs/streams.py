@@ -81,7 +81,7 @@ _DOUBLE = 1.0 / 9007199254740992.0  # 2**-53
 _TWO_PI = 2.0 * math.pi
 
 if NOISE_CHANNELS != 6:
-    raise ImportError("envs.streams.reading_normals draws six normals a reading: follow NOISE_CHANNELS")
+    raise ImportError("envs.streams.reading_uniforms draws six numbers a reading: follow NOISE_CHANNELS")
 
 
 @intrinsic
@@ -182,25 +182,6 @@ def normals(out, lo, hi):
     for t in range(m):
         for c in range(6):
             out[lo + t, c] = w[c, t]
-
-
-@_inline
-def reading_normals(k0, k1, episode, reading, out, j):
-    """The six standard normals of a ship's reading into out[j, 0:6].
-
-    Parameters
-    ----------
-    k0, k1 : numpy.uint64
-        The ship's key (its seed's low and high words).
-    episode, reading : numpy.uint64
-        Episodes since the seed, readings since the episode's reset (0 at the reset).
-    out : (n, 6) float64 array
-        Receives the normals in row j: magnetometer x, y, z, inclinometer roll, pitch, rate gyro.
-    j : int
-        The row.
-    """
-    reading_uniforms(k0, k1, episode, reading, out, j)
-    normals(out, j, j + 1)
 
 
 @_jit
