@@ -1,25 +1,34 @@
-"""The co-simulation's step compiled with numba: one loop over the ships, each ship's step in registers.
+"""The co-simulation's step compiled with numba: loops over a span of ships, stage by stage.
 
 Why compiled. A step of one ship is a few dozen numpy operations on small arrays (the ship, the
 waves, three compass readings, the cost, the observation), so numpy's fixed cost per call (about
 half a microsecond) dominates a single environment, and at a thousand ships the passes over memory
-do. Here each ship is stepped by scalar code in one compiled loop.
+do. Here a span of ships is stepped by compiled loops, one stage after the other.
 
-What it runs, per ship (the data path of the co-simulation):
+What runs, in this order, over a span of ships (the data path of the co-simulation); "vectorised"
+marks the loops of plain arithmetic over contiguous numbers that LLVM runs four ships an instruction
+(AVX2), the others run ship after ship in scalar code:
 
-- the gear and the hull (:func:`_hull_at`): plant.gear.rudder_end (the gear's exact end point),
+- the gear and the hull (:func:`_hull_at`, scalar: its inner loops over the wave components and
+  the substeps keep the loop over ships scalar): plant.gear.rudder_end (the gear's exact end point),
   then plant.dynamics.advance (the exact linear substep, the waves' increment of plant.seaway with
   the gains of plant.wave_response, the nonlinear predictor and corrector), plant's own functions
   compiled from their source;
-- the noise (:func:`_draw_span`): six standard normals from the ship's own counter-based stream
-  (envs.streams: Philox4x64 keyed by its seed, counted by episode and reading);
-- the compass (:func:`sense_ship`): the inclinometer's bias and noise
-  (compass.sensors.inclinometer_errors; an accelerometer's angles come precomputed by
-  compass.sensors), then the measured, the noise-free and the upright heading of
-  compass.readings.three_headings (the earth's field in body axes, Poisson's equations, the
-  magnetometer's errors, the levelling of the mode, the heading: compass's formulas, inlined); then
-  the wrapped angles (compass.frames.wrap), the measured rate, the step's cost (envs.reward.step_cost:
-  the Hermite integral of e^2 and the rudder's), the clipped observation and the info, written into
+- the noise (:func:`_draw_span`): each ship's six uniforms from its own counter-based stream
+  (envs.streams.reading_uniforms: Philox4x64 keyed by its seed, counted by episode and reading;
+  scalar, 128-bit products), then Box-Muller's normals of the span (envs.streams.normals with
+  envs.elementary's log and sin_cos: vectorised);
+- the compass's angles (:func:`_levelling`): the inclinometer's measured and noise-free angles
+  (:func:`inclinometer_angles`: compass.sensors.inclinometer_errors; an accelerometer's angles come
+  precomputed by compass.sensors; scalar), then the cosines and sines of the heading and of the
+  roll and pitch of each reading (compass.elementary.sin_cos_reduced: vectorised, libm's beyond its
+  range as compass.elementary.sin_cos);
+- the compass and the rest (:func:`sense_ship`, scalar): the measured, the noise-free and the
+  upright heading of compass.readings.headings_of_levelling (the earth's field in body axes,
+  Poisson's equations, the magnetometer's errors, the levelling of the mode, the heading: compass's
+  formulas, inlined, the same bits as compass.readings.three_headings); then the wrapped angles
+  (compass.frames.wrap), the measured rate, the step's cost (envs.reward.step_cost: the Hermite
+  integral of e^2 and the rudder's), the clipped observation and the info, written into
   preallocated arrays.
 
 Named structures. The compiled code works on NamedTuples (numba compiles attribute access on them
