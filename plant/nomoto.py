@@ -105,6 +105,10 @@ class NomotoFirstOrder:
         """H(r) = n1 r + n2 abs(r) r + n3 r^3 + n5 r^5, rad/s: K times the steady rudder angle of rate r."""
         return _characteristic(yaw_rate, self.n1, self.n2, self.n3, self.n5)
 
+    def characteristic_slope(self, yaw_rate: float) -> float:
+        """dH/dr = n1 + 2 n2 abs(r) + 3 n3 r^2 + 5 n5 r^4: the characteristic's slope at rate r."""
+        return _characteristic_slope(yaw_rate, self.n1, self.n2, self.n3, self.n5)
+
     def linear_part(self) -> NomotoFirstOrder:
         """The model linearised about straight running: n2 = n3 = n5 = 0."""
         return NomotoFirstOrder(K=self.K, T=self.T, n1=self.n1)
@@ -194,6 +198,10 @@ class NomotoSecondOrder:
         """H(r) = r + n2 abs(r) r + n3 r^3 + n5 r^5, rad/s: K times the steady rudder angle of the rate r."""
         return _characteristic(yaw_rate, 1.0, self.n2, self.n3, self.n5)
 
+    def characteristic_slope(self, yaw_rate: float) -> float:
+        """dH/dr = 1 + 2 n2 abs(r) + 3 n3 r^2 + 5 n5 r^4: the characteristic's slope at rate r."""
+        return _characteristic_slope(yaw_rate, 1.0, self.n2, self.n3, self.n5)
+
     def linear_part(self) -> NomotoSecondOrder:
         """The model linearised about straight running: n2 = n3 = n5 = 0."""
         return NomotoSecondOrder(K=self.K, T1=self.T1, T2=self.T2, T3=self.T3)
@@ -244,6 +252,11 @@ class NomotoSecondOrder:
 def _characteristic(r: float, n1: float, n2: float, n3: float, n5: float) -> float:
     r2 = r * r
     return r * (n1 + n2 * abs(r) + r2 * (n3 + n5 * r2))
+
+
+def _characteristic_slope(r: float, n1: float, n2: float, n3: float, n5: float) -> float:
+    r2 = r * r
+    return n1 + 2.0 * n2 * abs(r) + r2 * (3.0 * n3 + 5.0 * n5 * r2)
 
 
 SteeringModel = NomotoFirstOrder | NomotoSecondOrder

@@ -200,7 +200,8 @@ class Ship:
         beyond = np.flatnonzero(demand > 1.5 * abs(st.K) * full)
         rates = rates[: beyond[0] + 1] if beyond.size else rates
         n2, n3, n5 = st.n2, st.n3, st.n5
-        slope = 2.0 * abs(n2) * rates + 3.0 * n3 * rates**2 + 5.0 * n5 * rates**4
+        linear_slope = st.characteristic_slope(0.0)
+        slope = np.abs(np.array([st.characteristic_slope(float(r)) for r in rates]) - linear_slope)
         time_scale = abs(st.T) if isinstance(st, NomotoFirstOrder) else abs(st.T1 + st.T2)
         worst = int(np.argmax(slope))
         stiffness = float(slope[worst]) / time_scale

@@ -244,44 +244,21 @@ def tune(
     bounds: Bounds = DEFAULT_BOUNDS,
     **options: object,
 ) -> TuningResult:
-    """Optimal gain and derivative time of the PD autopilot for ``model``.
+    """Optimal gain and derivative time of the PD autopilot for ``model``, by a registered method.
+
+    The calm-water layer of autopilot.tune: it knows the analytic method and the methods registered
+    with :func:`register_method` ("simulation" registers itself when autopilot.simulation is
+    imported). autopilot.tune documents the parameters and every method's options.
 
     Parameters
     ----------
-    model : NomotoFirstOrder, NomotoSecondOrder, plant.Ship, str, os.PathLike or control.LTI
-        The ship (a bare Nomoto model has an ideal gear; a Ship's gear lag
-        enters the loop and its limits are checked against the step response),
-        a preset name or the path of a ship file (plant.as_ship), or a python-control
-        system of the steering from rudder angle to yaw rate, K/(T s + 1) or
-        K (1 + T3 s)/((1 + T1 s)(1 + T2 s)), with an ideal gear (autopilot.nomoto_model).
-    weight : float, optional
-        Rudder weight lambda (>= 0, dimensionless). Default 0.1.
-    step : float, optional
-        Course change, rad (non-zero). Default 10 deg. The analytic optimum does
-        not depend on it (J scales as E^2); the saturation check does.
-    method : str, optional
-        "analytic" (default), "simulation" (minimise J measured on the co-simulation,
-        autopilot/simulation/simulated.py; needs a plant.Ship or a preset name, returns a
-        SimulatedTuningResult) or a method registered with :func:`register_method`.
-    bounds : ((float, float), (float, float)), optional
-        Search box for (Kp, Td), Td in s. Default ((1e-3, 1e3), (1e-2, 1e4)).
-    **options
-        Passed to the method. analytic: ``derivative_filter`` (None, Tf in s or
-        FilterRatio) and ``integral_time`` (None or Ti in s), held fixed;
-        ``start`` (Kp, Td) to override the closed-form start. simulation: also
-        ``episodes`` (int, default 8) or ``seeds`` (one int per episode; or ``seed``,
-        the first of ``episodes`` consecutive ones, default 0), ``env_kwargs`` (keywords of
-        envs.CourseKeepingVectorEnv: compass, sea state, dt, scenario, ...), ``tolerance``
-        (relative resolution of the gains, default 0.01), ``max_batches`` (default 40),
-        ``progress`` (a callable ``progress(done, total)`` or a tqdm-like object) and
-        ``executor`` (any concurrent.futures.Executor: the candidates' episodes run there, the
-        result unchanged).
+    model, weight, step, method, bounds, **options
+        As for autopilot.tune.
 
     Returns
     -------
     TuningResult
-        The optimal controller (Kp, Td s), J and its parts (rad^2 s), and the loop's figures
-        (:class:`SimulatedTuningResult` for ``method="simulation"``).
+        The optimal controller (Kp, Td s), J and its parts (rad^2 s), and the loop's figures.
 
     Raises
     ------

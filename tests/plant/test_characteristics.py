@@ -105,3 +105,13 @@ def test_linear_range_is_where_the_linear_gain_departs_by_ten_per_cent(name):
         # the linear model's steady rate K delta against the nonlinear ship's at that rudder
         assert st.K * rudder / plant.steady_rate_of_turn(ship, rudder) == pytest.approx(1.1, rel=1e-9)
     assert plant.linear_range(st.linear_part()) == (math.inf, math.inf)
+
+
+@pytest.mark.parametrize("name", presets.names())
+def test_characteristic_slope_is_the_derivative_of_the_characteristic(name):
+    """plant.ship's stiffness check reads the slope: it must be dH/dr (central differences, O(h^2))."""
+    steering = presets.get(name).steering
+    h = 1e-6
+    for r in np.linspace(-0.03, 0.03, 12):  # 12 points miss r = 0, where abs(r) r has no second derivative
+        numeric = (steering.characteristic(r + h) - steering.characteristic(r - h)) / (2.0 * h)
+        assert steering.characteristic_slope(r) == pytest.approx(numeric, rel=1e-6, abs=1e-9)
