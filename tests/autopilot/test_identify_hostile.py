@@ -8,18 +8,16 @@ import datetime as dt
 import functools
 import io
 import json
-import math
 
+import noisy_zigzag
 import numpy as np
 import pytest
+from noisy_zigzag import SHIP
 
 import plant
 from autopilot import cli
 from autopilot.io import nmea
 
-_PRESET = plant.presets.get("frigate-6")
-# the linear first-order model a linear fit can recover exactly (the preset turns on its characteristic)
-SHIP = dataclasses.replace(_PRESET, steering=_PRESET.steering.linear_part())
 COLUMNS = ("time_s", "heading_deg", "rudder_deg", "rate_deg_s")
 
 
@@ -31,11 +29,8 @@ def run(argv):
 @functools.lru_cache(maxsize=1)
 def _record():
     """A 10/10 zig-zag in the CSV's units: s, deg (wrapped), deg, deg/s."""
-    tr = plant.sampled_zigzag(SHIP, math.radians(10.0), dt=1.0, reversals=4)
-    rng = np.random.default_rng(0)
-    psi = tr.psi + math.radians(0.05) * rng.standard_normal(tr.t.size)
-    rate = tr.r + math.radians(0.01) * rng.standard_normal(tr.t.size)
-    return tr.t, np.degrees(psi) % 360.0, np.degrees(tr.rudder), np.degrees(rate)
+    t, psi, rudder, rate = noisy_zigzag.trial()
+    return t, np.degrees(psi) % 360.0, np.degrees(rudder), np.degrees(rate)
 
 
 def _csv(path, columns, names=COLUMNS):

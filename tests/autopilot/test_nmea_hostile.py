@@ -4,24 +4,21 @@ not advance at midnight, and a track across the pole (autopilot/io/nmea.py)."""
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as dt
 import functools
 import io
 import math
 import warnings
 
+import noisy_zigzag
 import numpy as np
 import pynmea2
 import pytest
+from noisy_zigzag import SHIP
 
 import compass
 import plant
 from autopilot.io import nmea
-
-_PRESET = plant.presets.get("frigate-6")
-# the linear first-order model a linear fit can recover exactly (the preset turns on its characteristic)
-SHIP = dataclasses.replace(_PRESET, steering=_PRESET.steering.linear_part())
 
 
 def _sentence(body: str) -> str:
@@ -36,12 +33,9 @@ def _field(line: str, i: int) -> str:
 @functools.lru_cache(maxsize=1)
 def _zigzag_lines() -> tuple[str, ...]:
     """A 10/10 zig-zag of a first-order ship, 1 Hz, with gyro and rate noise, as NMEA lines."""
-    tr = plant.sampled_zigzag(SHIP, math.radians(10.0), dt=1.0, reversals=4)
-    rng = np.random.default_rng(0)
-    psi = tr.psi + math.radians(0.05) * rng.standard_normal(tr.t.size)
-    rate = tr.r + math.radians(0.01) * rng.standard_normal(tr.t.size)
+    t, psi, rudder, rate = noisy_zigzag.trial()
     buf = io.StringIO()
-    nmea.write_log(buf, tr.t, psi, psi, np.zeros(tr.t.size), 0.0, rate, tr.rudder,
+    nmea.write_log(buf, t, psi, psi, np.zeros(t.size), 0.0, rate, rudder,
                    start=dt.datetime(2026, 3, 1, 8, 0, 0), position=(50.0, -1.0), speed=SHIP.speed)
     return tuple(buf.getvalue().splitlines())
 
