@@ -11,7 +11,9 @@ Public API (each name is imported from its layer when first used, so ``import au
 neither envs, numba, gymnasium, matplotlib nor python-control):
 
 - :class:`PDAutopilot`, :class:`FilterRatio`, :class:`PDState`, :class:`PDPolicy`: the control law,
-  its explicit state and its policy interface for envs/.
+  its explicit state and its policy interface for envs/; :class:`TurningPD` and
+  :class:`TurningPolicy`: the PD that follows a turn's reference (envs.TurnReference) with the
+  rudder of the turn fed forward through the ship's Nomoto inverse.
 - :func:`cost`, :func:`cost_map`: J = int (e^2 + lambda delta^2) dt of a course change, exact by
   Lyapunov equations (one loop, or a grid in one batched call).
 - :func:`tune`: the optimal gain and derivative time (``method="analytic"``, ``"simulation"``;
@@ -44,6 +46,8 @@ _LAZY = {
     "PDAutopilot": ".control.controller",
     "PDPolicy": ".control.controller",
     "PDState": ".control.controller",
+    "TurningPD": ".control.turning",
+    "TurningPolicy": ".control.turning",
     "DEFAULT_STEP": ".control.cost",
     "DEFAULT_WEIGHT": ".control.cost",
     "CostMap": ".control.cost",

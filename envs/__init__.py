@@ -33,6 +33,7 @@ from .config import (
 )
 from .cosim import INFO_KEYS, CoSim
 from .course_keeping import CourseKeepingEnv
+from .turns import DEG_PER_MIN, REFERENCE_INFO_KEYS, TurnReference, achievable_rate, course_schedule
 from .vector import CourseKeepingVectorEnv
 
 ENV_ID = "lubberline/CourseKeeping-v0"
@@ -80,11 +81,13 @@ if ROUGH_ENV_ID not in gymnasium.registry:
 __all__ = [
     "DEFAULT_DEVIATION_CARD",
     "DEFAULT_SEA_STATE",
+    "DEG_PER_MIN",
     "ENV_ID",
     "HEADING_MODES",
     "INFO_KEYS",
     "MAX_EPISODE_STEPS",
     "RATE_SOURCES",
+    "REFERENCE_INFO_KEYS",
     "REWARD_THRESHOLD",
     "ROUGH_ENV_ID",
     "ROUGH_REWARD_THRESHOLD",
@@ -96,6 +99,9 @@ __all__ = [
     "Randomisation",
     "RateGyro",
     "Scenario",
+    "TurnReference",
+    "achievable_rate",
+    "course_schedule",
 ]
 
 # Evaluation of any policy (envs.evaluation), and the Stable-Baselines3 adapter (envs.sb3), loaded on

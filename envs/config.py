@@ -51,6 +51,8 @@ import plant
 # envs may import compass, so no copy of it here.
 from compass._checks import real_scalar as _real
 
+from .turns import TurnReference, check_schedule
+
 HEADING_MODES = ("gimballed", "strapdown", "tilt-compensated", "calibrated")
 """The compass's heading computations (see compass.ElectronicCompass)."""
 
@@ -436,6 +438,13 @@ class CourseKeepingConfig:
         What is drawn anew each episode (deviation card, sea state).
     wave_components : int
         Number of wave components per sub-environment.
+    turn : envs.turns.TurnReference or None
+        The reference a course change follows (bound to ``ship``): the ordered course moves from the
+        heading to the set course at the preset rate; None (default) orders the set course at once
+        (a step).
+    course_schedule : tuple of (float, float)
+        Later changes of the set course, (time s, course rad true) with increasing times: each
+        followed by the reference with ``turn``, a step without; () (default) none.
     """
 
     ship: plant.Ship
@@ -455,6 +464,8 @@ class CourseKeepingConfig:
     gyro: RateGyro
     randomise: Randomisation
     wave_components: int
+    turn: TurnReference | None = None
+    course_schedule: tuple[tuple[float, float], ...] = ()
 
     @property
     def rudder_limit(self) -> float:
@@ -506,6 +517,8 @@ class CourseKeepingConfig:
         randomise: Randomisation | bool | None = None,
         wave_components: int = 16,
         allow_blackout: bool = False,
+        turn: TurnReference | None = None,
+        course_schedule: Sequence[tuple[float, float]] | None = None,
     ) -> CourseKeepingConfig:
         """Resolve and validate the environments' keywords (documented in CourseKeepingEnv).
 
@@ -603,11 +616,15 @@ class CourseKeepingConfig:
         if isinstance(wave_components, bool) or not isinstance(wave_components, Integral) \
                 or not 1 <= wave_components <= 256:
             raise ValueError(f"wave_components must be an int in [1, 256], got {wave_components!r}")
+        # the course change's reference, bound to this ship (its rate and radius checked against its rudder)
+        turn_ = None if turn is None else _instance("turn", turn, TurnReference,
+                                                    "None or an envs.TurnReference").for_ship(ship_)
+        schedule = () if course_schedule is None else check_schedule(course_schedule)
         config = cls(ship=ship_, field=field_, magnetism=magnetism_, deviation_card=card,
                      magnetometer=magnetometer_, inclinometer=inclinometer_, heading_mode=mode,
                      calibration=calibration, sea_state=sea, dt=dt_, episode_steps=steps,
                      scenario=scenario_, weight=weight_, rate_source=rate, gyro=gyro_, randomise=rand,
-                     wave_components=int(wave_components))
+                     wave_components=int(wave_components), turn=turn_, course_schedule=schedule)
         if rand.randomises_sea:
             # Each reset builds a SeaState from the drawn values: refuse, now, a box whose steepest corner
             # (the largest Hs with the shortest Tp) breaks (plant.SeaState would refuse it mid-run).

@@ -73,6 +73,7 @@ from compass.sensors import inclinometer_model
 from . import kernel, reward, streams, threads
 from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
 from .episode_sea import EpisodeSeas
+from .turns import REFERENCE_INFO_KEYS, CourseReferences
 
 PARALLEL_MIN = threads.PARALLEL_MIN
 """Ships from which a step may run on numba's threads (envs.threads: the choice is timed as it runs)."""
@@ -129,16 +130,18 @@ class StepOutput:
     """What a batched step or reset returns, leading axis the ships concerned.
 
     ``observation`` float32 (n, 6); ``info`` a dict of float64 (n,) arrays (rows of one new
-    matrix each call, INFO_KEYS order: the caller may keep or modify them); ``reward`` (n,), minus
-    the step's cost. ``floats``: the info of the first ship as a new dict of Python floats (for one
-    ship).
+    matrix each call, INFO_KEYS order, then the ``extra`` arrays, REFERENCE_INFO_KEYS of a turn or a
+    course schedule: the caller may keep or modify them); ``reward`` (n,), minus the step's cost.
+    ``floats``: the info of the first ship as a new dict of Python floats (for one ship).
     """
 
-    __slots__ = ("_info", "matrix", "observation")
+    __slots__ = ("_info", "extra", "matrix", "observation")
 
-    def __init__(self, observation: NDArray[np.float32], matrix: NDArray[np.float64]) -> None:
+    def __init__(self, observation: NDArray[np.float32], matrix: NDArray[np.float64],
+                 extra: dict[str, NDArray[np.float64]] | None = None) -> None:
         self.observation = observation
         self.matrix = matrix
+        self.extra = extra
         self._info = None
 
     @property
@@ -146,13 +149,18 @@ class StepOutput:
         """The info arrays, (n,) each."""
         if self._info is None:
             self._info = dict(zip(INFO_KEYS, self.matrix[:_REWARD], strict=True))
+            if self.extra is not None:
+                self._info.update(self.extra)
         return self._info
 
     @property
     def floats(self) -> dict[str, float]:
         """The first ship's info as Python floats (a new dict)."""
         m = self.matrix
-        return _info_dict((m.ravel() if m.shape[1] == 1 else m[:, 0]).tolist())
+        out = _info_dict((m.ravel() if m.shape[1] == 1 else m[:, 0]).tolist())
+        if self.extra is not None:
+            out.update({k: float(v[0]) for k, v in self.extra.items()})
+        return out
 
     @property
     def reward(self) -> NDArray[np.float64]:
@@ -214,6 +222,11 @@ class CoSim:
         self.time = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
         self.ordered_course = np.zeros(n)
+        # A course change along a reference (a turn) or set courses changed later (envs.turns): the
+        # ordered course each step is the reference's, and the info says the set course and r_d, rdot_d.
+        self._references = (CourseReferences(c.turn, c.course_schedule, n)
+                            if c.turn is not None or c.course_schedule else None)
+        self.info_keys = INFO_KEYS + (REFERENCE_INFO_KEYS if self._references is not None else ())
         m = c.wave_components
         self._episode_seas = EpisodeSeas(self.batch)
         self.response = _calm_response(n, m, c.dt / float(self.batch.substeps[0]))  # until the first reset
@@ -365,7 +378,10 @@ class CoSim:
         if k == self.n:
             self._uniform, self._k = True, 0
         self.steps[rows] = 0
-        self.ordered_course[rows] = course
+        if self._references is None:
+            self.ordered_course[rows] = course
+        else:  # (course is the scenario's set course, the waves' reference course)
+            self.ordered_course[rows] = self._references.reset(rows, heading0, change)
         return self._sense(rows, stepping=False)
 
     def _anchor_phases(self, rows: NDArray[np.intp]) -> None:
@@ -380,6 +396,11 @@ class CoSim:
         """Advance every ship by dt with rudder commands ``action`` (fractions of the limit, float64 (N,))."""
         if self._choice.possible and _forked:
             self._use_threads()
+        moving = self._references is not None and self._references.turn is not None
+        if moving:  # the references at the step's end, and what the step's cost needs from its start
+            before = (self._memory[:3].copy(), self._references.heading.copy(), self._references.rate.copy())
+        if self._references is not None:
+            self.ordered_course[:] = self._references.advance(self.time + self.dt)
         if self._accelerometer:
             out = self._step_split(action)
         else:
@@ -391,6 +412,10 @@ class CoSim:
             else:  # a small batch (a single environment): serial, nothing to time
                 kernel.step(1, self._work, action, obs, matrix)
             out = StepOutput(obs, matrix)
+        if moving:
+            self._moving_cost(out, *before)
+        if self._references is not None:
+            out.extra = self._references.info(None)
         if self._uniform:
             self._k += 1
             if self._k % ANCHOR == 0:
@@ -401,6 +426,24 @@ class CoSim:
             if anchor.any():
                 self._anchor_phases(np.flatnonzero(anchor))
         return out
+
+    def _moving_cost(self, out: StepOutput, memory: NDArray[np.float64], heading: NDArray[np.float64],
+                     rate: NDArray[np.float64]) -> None:
+        """The step's error cost against a moving reference, in place of the compiled step's.
+
+        The compiled step integrates e = psi - psi_ref with psi_ref held over the step (e' = r); along a
+        turn e' = r - r_d and e grows by the change of psi less that of psi_d. The same Hermite integral
+        (envs.reward.step_cost) with those ends and slopes; ``memory`` holds the error, heading and rate
+        at the step's start, ``heading`` and ``rate`` the reference's there.
+        """
+        ref = self._references
+        e0 = memory[0]
+        e1 = e0 + (self._state[0] - memory[1]) - (ref.heading - heading)
+        m = out.matrix
+        c = self.config
+        m[_COST_E], _ = reward.step_cost(e0, e1, memory[2] - rate, self._state[1] - ref.rate, 0.0, 0.0, c.dt,
+                                         c.weight, self._par.hermite, True)
+        m[_REWARD] = -(m[_COST_E] + m[_COST_D])
 
     def _step_split(self, action: NDArray[np.float64]) -> StepOutput:
         """A step whose sensing needs the accelerations (an accelerometer): the compiled gear, hull and
@@ -433,6 +476,8 @@ class CoSim:
         matrix = np.empty((_INFO_ROWS, k))
         threads.run(kernel.sense_parallel, kernel.sense, self._choice, self._chunks, self._work, rows,
                     stepping, obs, matrix, timing=False)
+        if not stepping and self._references is not None:  # (a step adds them in step)
+            return StepOutput(obs, matrix, self._references.info(rows))
         return StepOutput(obs, matrix)
 
     def _inclinometer_angles(self, rows: NDArray[np.int64]) -> None:

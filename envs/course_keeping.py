@@ -238,6 +238,7 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.render_mode = check_render_mode(render_mode)
         self.config = CourseKeepingConfig.from_keywords(**keywords)
         self._sim = CoSim(self.config, 1)
+        self.info_keys = self._sim.info_keys  # envs.INFO_KEYS, and envs.turns.REFERENCE_INFO_KEYS with a turn
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.config.dt)))

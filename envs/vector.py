@@ -30,7 +30,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from .config import CourseKeepingConfig
-from .cosim import INFO_KEYS, CoSim
+from .cosim import CoSim
 from .course_keeping import RENDER_MODES, check_render_mode, float_actions
 from .streams import SEED_LIMIT, check_seed
 
@@ -151,6 +151,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         self.num_envs = int(num_envs)
         self.max_episode_steps = self.config.episode_steps
         self._sim = CoSim(self.config, self.num_envs)
+        self.info_keys = self._sim.info_keys  # envs.INFO_KEYS, and envs.turns.REFERENCE_INFO_KEYS with a turn
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
@@ -217,7 +218,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         if len(rows) == self.num_envs:
             obs = out.observation
             infos = {}
-            for k in INFO_KEYS:
+            for k in self.info_keys:
                 infos[k] = out.info[k]
                 infos[f"_{k}"] = self._true.copy()
             if self.render_mode is not None:  # (kept for render() only)
@@ -226,7 +227,7 @@ class CourseKeepingVectorEnv(VectorEnv):
             obs = self._last_obs.copy()
             obs[rows] = out.observation
             infos = {}
-            for k in INFO_KEYS:
+            for k in self.info_keys:
                 full = np.zeros(self.num_envs)
                 full[rows] = out.info[k]
                 infos[k] = full
@@ -272,13 +273,13 @@ class CourseKeepingVectorEnv(VectorEnv):
             obs[rows] = first.observation
             reward[rows] = 0.0
             truncated[rows] = False
-            for k in INFO_KEYS:
+            for k in self.info_keys:
                 info[k][rows] = first.info[k]
         ended = truncated  # (no sub-environment terminates)
         if self.autoreset_mode is AutoresetMode.SAME_STEP and ended.any():
             infos.update(self._reset_same_step(np.flatnonzero(ended), obs, info))
-        masks = np.ones((len(INFO_KEYS), self.num_envs), dtype=np.bool_)  # one allocation, a row each
-        for k, m in zip(INFO_KEYS, masks, strict=True):
+        masks = np.ones((len(self.info_keys), self.num_envs), dtype=np.bool_)  # one allocation, a row each
+        for k, m in zip(self.info_keys, masks, strict=True):
             infos[k] = info[k]
             infos[f"_{k}"] = m
         # What the next step resets first: NEXT_STEP's pending autoresets, or (DISABLED) what it refuses.
@@ -308,14 +309,14 @@ class CourseKeepingVectorEnv(VectorEnv):
         for i in rows:
             final_obs[i] = obs[i].copy()
         final_info: dict[str, NDArray] = {}
-        for k in INFO_KEYS:
+        for k in self.info_keys:
             column = np.zeros(self.num_envs)
             column[rows] = info[k][rows]
             final_info[k] = column
             final_info[f"_{k}"] = mask.copy()
         first = self._sim.reset(rows)
         obs[rows] = first.observation
-        for k in INFO_KEYS:
+        for k in self.info_keys:
             info[k][rows] = first.info[k]
         return {"final_obs": final_obs, "_final_obs": mask.copy(), "final_info": final_info,
                 "_final_info": mask.copy()}

@@ -43,6 +43,7 @@ from .common import (
     _ship_spec,
     _steering_field,
 )
+from .turns import add_turn_arguments, following, turn_data, turn_figures, turn_line, turn_reference
 
 
 def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
@@ -61,15 +62,21 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     _steering_field(field, args)
     step = change if change != 0.0 else math.radians(10.0)
     pd, tuned = _controller(args, ship, step)
+    turn = turn_reference(args, ship)
     kw = _env_keywords(args, ship, field, math.radians(args.initial_heading_deg), change, args.duration_s)
+    if turn is not None:
+        kw["turn"] = turn
     controller, filter_info = _autopilot(args, pd, kw, math.radians(args.initial_heading_deg) + change)
+    controller = following(controller, turn, ship)
     progress = _progress(args, progress_units(round(args.duration_s / args.dt_s)), "simulating")
     try:
         run = record_course_change(controller, 1, args.seed, kw, progress)
     finally:
         progress.close()
     s = run.summary(0, settle)
-    predicted = steady_course_error(run.config, float(run.info["ordered_course"][0, 0]))
+    set_course = run.info.get("set_course", run.info["ordered_course"])  # (with a turn, psi_d starts on the heading)
+    predicted = steady_course_error(run.config, float(set_course[0, 0]))
+    turned = turn_figures(run, 0, predicted)
     kp, td = float(controller.gain), float(controller.derivative_time)
     sea = run.config.sea_state
     lines = [
@@ -82,6 +89,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         f"lambda int delta^2 = {s['J_rudder']:.4g})"
         + (f";  analytic J of the linear loop {tuned.cost.total:.4g}"
            if tuned is not None and change else ""),
+        turn_line(turn, turned),
         f"  overshoot {100 * s['overshoot']:.1f} %   peak rudder {s['rudder_max_deg']:.1f} deg   "
         f"{s['time_at_rudder_limit_s']:g} s at the gear limit "
         f"({s['time_at_rudder_limit_after_60s_s']:g} s after the first 60 s)",
@@ -101,7 +109,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
                 "peak_period_s": sea.peak_period, "from_deg": args.waves_from_deg},
         "gain": kp, "derivative_time_s": td, **filter_info,
         "J_analytic": tuned.cost.total if tuned is not None and change else None,
-        "steady_error_predicted_deg": _deg(predicted), "settle_s": settle, **s,
+        "steady_error_predicted_deg": _deg(predicted), "settle_s": settle, **s, **turned, **turn_data(turn),
     }
     if args.plot is not None:
         title = (f"{args.ship}: {args.course_change_deg:+g} deg course change, {args.sea} sea, "
@@ -148,6 +156,7 @@ EPILOG = """examples:
   lubberline simulate mariner --course-change-deg 30 --sea rough --plot run.png
   lubberline simulate frigate-9 --kp 2 --td 10 --heading-mode strapdown --json
   lubberline simulate mariner --course-change-deg 30 --sea rough --wave-filter none
+  lubberline simulate mariner --course-change-deg 90 --turn-rate-deg-min 30 --json
 
 Headings are true, in degrees clockwise from north; the compass heading plotted is the
 magnetic compass heading plus the variation, as the autopilot steers by it. In a sea the PD steers
@@ -179,5 +188,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "standard output; replaces an existing file)")
     _add_sim(p)
     _add_autopilot(p)
+    add_turn_arguments(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
     _add_common(p, progress=True)

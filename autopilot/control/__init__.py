@@ -4,7 +4,8 @@ The PD law (controller), the loop of Nomoto model, gear and PD as python-control
 objects (loop), the loop as named python-control systems built by interconnect (systems), a
 python-control steering system read as a Nomoto model (nomoto_form), the exact cost J of a course
 change by Lyapunov equations (cost), poles, margins and step figures (analysis), and the analytic
-optimal tuning (tuning). Sources: the theory pages 'Nomoto models and the steering gear' and 'The
+optimal tuning (tuning), and the PD that follows a turn's reference with the feed-forward through the
+ship's Nomoto inverse (turning). Sources: the theory pages 'Nomoto models and the steering gear' and 'The
 PD autopilot and its optimal tuning'.
 """
 
@@ -50,6 +51,11 @@ _LAZY = {  # "cost" is the module (autopilot.control.cost the function)
     "register_method": ".tuning",
     "tune": ".tuning",
     "tuning": ".tuning:module",
+    "REFERENCE_KEYS": ".turning",
+    "TurningPD": ".turning",
+    "TurningPolicy": ".turning",
+    "feed_forward": ".turning",
+    "turning": ".turning:module",
 }
 
 __all__ = sorted(_LAZY)

@@ -220,20 +220,24 @@ class PDAutopilot:
         return self.derivative_filter is not None or self.integral_time is not None
 
     # ------------------------------------------------------------ control law
-    def _law(self, error: NDArray, rate: NDArray, integral: NDArray | float
+    def _law(self, error: NDArray, rate: NDArray, integral: NDArray | float, feed_forward: ArrayLike = 0.0
              ) -> tuple[NDArray, NDArray]:
-        """Unclipped and clipped command, rad."""
+        """Unclipped and clipped command, rad (the feed-forward rudder added before the clip)."""
         total = error + self.derivative_time * rate
         if self.integral_time is not None:
             total = total + integral / self.integral_time
         raw = -self.gain * total
+        if np.any(feed_forward):
+            raw = raw + np.asarray(real_array("feed_forward", feed_forward))
         return raw, np.clip(raw, -self.rudder_limit, self.rudder_limit)
 
-    def command(self, error: ArrayLike, rate: ArrayLike) -> NDArray[np.float64] | float:
+    def command(self, error: ArrayLike, rate: ArrayLike, feed_forward: ArrayLike = 0.0
+                ) -> NDArray[np.float64] | float:
         """Rudder command of the memoryless PD law, rad.
 
-        ``delta_c = clip(-Kp (e + Td r), +-rudder_limit)``, broadcast over the
-        errors, rates and (array) parameters.
+        ``delta_c = clip(-Kp (e + Td r) + delta_ff, +-rudder_limit)``, broadcast over the
+        errors, rates and (array) parameters; ``feed_forward`` delta_ff (rad, default 0) is the
+        rudder of a turn's reference (autopilot.TurningPD).
 
         Parameters
         ----------
@@ -260,7 +264,7 @@ class PDAutopilot:
                 "use initial_state() and step(state, error, rate, dt)"
             )
         e, r = self._inputs(error, rate)
-        _, out = self._law(e, r, 0.0)
+        _, out = self._law(e, r, 0.0, feed_forward)
         return float(out) if np.ndim(out) == 0 else out
 
     def _inputs(self, error: ArrayLike, rate: ArrayLike) -> tuple[NDArray, NDArray]:
@@ -290,7 +294,7 @@ class PDAutopilot:
         return PDState(rate_filtered=r.copy(), integral=np.zeros(shape))
 
     def step(
-        self, state: PDState, error: ArrayLike, rate: ArrayLike, dt: float
+        self, state: PDState, error: ArrayLike, rate: ArrayLike, dt: float, feed_forward: ArrayLike = 0.0
     ) -> tuple[NDArray[np.float64], PDState]:
         """Advance the controller by one sample of length dt; return (command, new state).
 
@@ -311,6 +315,9 @@ class PDAutopilot:
             Course error, rad (wrapped here), and measured rate of turn, rad/s.
         dt : float
             Sample time, s (> 0).
+        feed_forward : float or array_like, optional
+            Rudder added to the PD's command before the clip, rad (default 0): a turn's
+            feed-forward (autopilot.TurningPD); the anti-windup sees the total.
         """
         if not isinstance(state, PDState):
             raise TypeError(f"state must be a PDState (from initial_state()), got {type(state).__name__}")
@@ -322,7 +329,7 @@ class PDAutopilot:
             v = np.broadcast_to(r, np.broadcast_shapes(r.shape, np.shape(v_prev))).astype(np.float64)
         else:
             v = v_prev + (-np.expm1(-dt / tf)) * (r - v_prev)
-        raw, out = self._law(e, v, z)
+        raw, out = self._law(e, v, z, feed_forward)
         if self.integral_time is not None:
             # Conditional integration: u = -Kp z / Ti + ..., so integrating e > 0 lowers u.
             winding = ((raw > self.rudder_limit) & (e < 0)) | ((raw < -self.rudder_limit) & (e > 0))
@@ -514,14 +521,16 @@ class PDPolicy:
             raise ValueError(f"mask must have the batch shape {self._state.integral.shape}, got {m.shape}")
         self._restart = m if self._restart is None else (self._restart | m)
 
-    def __call__(self, observation: ArrayLike) -> NDArray[np.float32]:
+    def __call__(self, observation: ArrayLike, feed_forward: ArrayLike = 0.0) -> NDArray[np.float32]:
+        """The action for ``observation`` ((6,) or (N, 6)); ``feed_forward`` (rad, per ship) is added to
+        the PD's command (:meth:`PDAutopilot.step`)."""
         obs = real_array("observation", observation)
         if obs.ndim not in (1, 2) or obs.shape[-1] != OBS_SIZE:
             raise ValueError(f"observation must have shape ({OBS_SIZE},) or (N, {OBS_SIZE}), got {obs.shape}")
         error, rate = obs[..., OBS_COURSE_ERROR], obs[..., OBS_RATE_OF_TURN]
         c = self.controller
         if not c.has_state:
-            u = np.asarray(c.command(error, rate))
+            u = np.asarray(c.command(error, rate, feed_forward))
         else:
             if self._state is None:
                 self._state = c.initial_state(error.shape, rate)
@@ -535,6 +544,6 @@ class PDPolicy:
                 self._state = PDState(*(np.where(self._restart, f, s) for f, s in
                                         zip(fresh, self._state, strict=True)))
                 self._restart = None
-            u, self._state = c.step(self._state, error, rate, self.dt)
+            u, self._state = c.step(self._state, error, rate, self.dt, feed_forward)
         action = np.clip(u / self.rudder_limit, -1.0, 1.0).astype(np.float32)
         return action[..., np.newaxis]

@@ -39,7 +39,8 @@ class Recording:
     ----------
     info : dict of str to ndarray
         ``info[key]`` has shape (n_ships, steps + 1): the reset values, then one column per step
-        (the keys of envs.INFO_KEYS).
+        (the keys of envs.INFO_KEYS, and with a turn or a course schedule
+        envs.turns.REFERENCE_INFO_KEYS).
     cost : ndarray, shape (n_ships,)
         J = sum of the step costs of each ship, rad^2 s.
     config : envs.CourseKeepingConfig
@@ -132,8 +133,9 @@ def record_course_change(controller: Any, episodes: int, seed: int, env_keywords
 
     Parameters
     ----------
-    controller : PDAutopilot or FilteredPD
-        Anything with ``policy(rudder_limit=, dt=)``.
+    controller : PDAutopilot, FilteredPD or TurningPD
+        Anything with ``policy(rudder_limit=, dt=)``; a policy whose ``reads_info`` is True is called
+        with the info too (autopilot.TurningPolicy).
     episodes : int
         Ships, sub-environment i seeded with ``seed + i``.
     seed : int
@@ -151,19 +153,20 @@ def record_course_change(controller: Any, episodes: int, seed: int, env_keywords
     env = envs.CourseKeepingVectorEnv(num_envs=episodes, **env_keywords)
     try:
         policy = controller.policy(rudder_limit=env.config.rudder_limit, dt=env.config.dt)
+        reads_info = getattr(policy, "reads_info", False)
         obs, info = env.reset(seed=seed)
         steps = env.max_episode_steps
-        record = {k: np.empty((episodes, steps + 1)) for k in envs.INFO_KEYS}
-        for k in envs.INFO_KEYS:
+        record = {k: np.empty((episodes, steps + 1)) for k in env.info_keys}
+        for k in env.info_keys:
             record[k][:, 0] = info[k]
         rate = np.empty((episodes, steps + 1))
         rate[:, 0] = obs[:, 1]
         cost = np.zeros(episodes)
         chunk = max(steps // 50, 1)
         for i in range(steps):
-            obs, reward, _, _, info = env.step(policy(obs))
+            obs, reward, _, _, info = env.step(policy(obs, info) if reads_info else policy(obs))
             cost -= reward
-            for k in envs.INFO_KEYS:
+            for k in env.info_keys:
                 record[k][:, i + 1] = info[k]
             rate[:, i + 1] = obs[:, 1]
             if progress is not None and (i + 1) % chunk == 0:

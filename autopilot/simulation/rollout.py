@@ -35,6 +35,7 @@ import envs
 from compass.frames import wrap_angle
 
 from ..control.controller import PDAutopilot, PDPolicy
+from ..control.turning import TurningPD, TurningPolicy
 from ..seaway.filtered import FilteredPD
 
 SATURATION_TOLERANCE = 1e-9
@@ -145,6 +146,9 @@ class RolloutGroup:
     wave_filter : HeadingObserver or NotchFilter, optional
         A wave filter the candidates steer behind (autopilot.FilteredPD), designed for this
         configuration's ship, sea and dt; None (default): the plain PD.
+
+    In a configuration with a turn (``env_kwargs["turn"]``, an envs.TurnReference) the candidates
+    follow its reference with the feed-forward rudder (autopilot.TurningPD).
     """
 
     env_kwargs: Mapping[str, Any]
@@ -424,11 +428,14 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
         kp = np.repeat(g.gains, e)
         td = np.repeat(g.derivative_times, e)
         ctrl = PDAutopilot(kp, td, rudder_limit=limit, **g.controller_options)
-        if g.wave_filter is None:
+        pilot = ctrl if g.wave_filter is None else FilteredPD(ctrl, g.wave_filter)
+        if env.config.turn is not None:  # the candidates follow the turn's reference with its feed-forward
+            policy = TurningPD(pilot, env.config.ship.steering).policy(rudder_limit=limit, dt=env.config.dt,
+                                                                       ship=env.config.ship)
+        elif g.wave_filter is None:
             policy = PDPolicy(ctrl, rudder_limit=limit, dt=env.config.dt)
         else:
-            policy = FilteredPD(ctrl, g.wave_filter).policy(rudder_limit=limit, dt=env.config.dt,
-                                                            ship=env.config.ship)
+            policy = pilot.policy(rudder_limit=limit, dt=env.config.dt, ship=env.config.ship)
         built.append((env, policy))
     steps = {env.max_episode_steps for env, _ in built}
     dts = {env.config.dt for env, _ in built}
@@ -442,15 +449,16 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
         obs, info = env.reset(seed=list(g_seeds) * g.candidates)
         acc = _Accumulator(env, settle)
         acc.start(info)
-        states.append([obs, acc])
+        states.append([obs, acc, info])
     marks = set()
     if on_tick is not None and ticks > 0:
         marks = {round((i + 1) * n_steps / ticks) for i in range(ticks)}
     try:
         for k in range(n_steps):
             for (env, policy), st in zip(built, states, strict=True):
-                obs, _, _, _, info = env.step(policy(st[0]))
-                st[0] = obs
+                action = policy(st[0], st[2]) if isinstance(policy, TurningPolicy) else policy(st[0])
+                obs, _, _, _, info = env.step(action)
+                st[0], st[2] = obs, info
                 st[1].add(info)
             if k + 1 in marks:
                 on_tick()
