@@ -47,6 +47,7 @@ from .common import (
     _wmm,
     plus_minus,
 )
+from .turns import add_turn_arguments, following, turn_data, turn_figures, turn_line, turn_reference
 
 DEMO_FIGURE = "lubberline-demo.png"
 """Default file name of the demo's figure (in the current directory)."""
@@ -90,11 +91,13 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     _steering_field(field, args)
     sea = named_sea_state(demo.DEMO_SEA, demo.DEMO_WAVES_FROM)
     result = tuning.tune(linear, weight=args.weight, step=change, **_pd_options(args))
+    turn = turn_reference(args, ship, demo.DEMO_TURN_RATE_DEG_MIN)
     kw = {"ship": ship, "field": field, "deviation_card": envs.DEFAULT_DEVIATION_CARD, "sea_state": sea,
           "dt": demo.DEMO_DT, "episode_duration": args.duration_s, "weight": args.weight,
           "scenario": envs.Scenario.fixed(initial, change), "wave_components": WAVE_COMPONENTS,
-          "allow_blackout": args.allow_blackout}
+          "allow_blackout": args.allow_blackout, **({} if turn is None else {"turn": turn})}
     controller, filter_info = _autopilot(args, result.controller, kw, initial + change)
+    controller = following(controller, turn, ship)
     progress = _progress(args, 2 * progress_units(round(args.duration_s)), "demo: simulating")
     try:
         run = record_course_change(controller, args.episodes, args.seed, kw, progress)
@@ -122,6 +125,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     heel_pred = predicted_heeling_error(co, run.info["roll"][:, keep], pitch, z)
     heel_pred_rms = float(np.sqrt(np.mean(heel_pred**2)))
     s = result.step_response
+    turned = turn_figures(run, 0, predicted)
     lines = [
         f"lubberline demo: {label} changes course 000 -> {change_deg:03.0f} deg off "
         f"{place} on {when}",
@@ -138,6 +142,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         f"  PD autopilot, analytic optimum for lambda = {args.weight:g}:  Kp = {result.gain:.3f}   "
         f"Td = {result.derivative_time:.2f} s",
         _filter_line(filter_info),
+        turn_line(turn, turned) + f" (seed {args.seed})",
         f"    phase margin {result.analysis.phase_margin_deg:.1f} deg, "
         f"Mr {result.analysis.resonance_peak:.3f}"
         + (f"; the linear {change_deg:g} deg step: overshoot {100 * s.overshoot:.1f} %, would need "
@@ -148,6 +153,8 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         f"  J simulated, {demo.DEMO_SEA} sea and this compass "
         f"({args.duration_s:g} s, {args.episodes} seeds): "
         f"{j_mean:.2f} +- {plus_minus(j_ci, '.2f')} rad^2 s (95 %)",
+        *(["    (the simulated J of a turn is that of the error to its reference; the analytic J a step's)"]
+          if turn is not None else []),
         "",
         f"  steady true course error the deviation causes: {_deg(predicted):+.2f} deg predicted "
         f"(the deviation at the ordered course),",
@@ -175,6 +182,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "steady_error_simulated_ci95_deg": _deg(steady_ci),
         "heeling_error_rms_deg": _deg(heel_rms), "heeling_error_amplitude_deg": _deg(math.sqrt(2) * heel_rms),
         "heeling_error_predicted_rms_deg": _deg(heel_pred_rms), "roll_rms_deg": _deg(roll_rms),
+        **turned, **turn_data(turn),
     }
     if plot is not None:
         data["plot"] = _save_figure(
@@ -197,11 +205,13 @@ EPILOG = """examples:
   lubberline demo --plot mariner.png --episodes 32
   lubberline demo tanker --no-plot
   lubberline demo --latitude 53.54 --longitude 9.97 --date 2027-06-01 --json
+  lubberline demo --no-turn
 
 The demo sails the Mariner (plant preset "mariner") with the PD autopilot tuned analytically
-for a 60 deg course change (000 -> 060 deg) off Southampton (50.90 N, 1.40 W) on today's date
-(WMM2025 field), in a moderate sea (Hs 2.5 m, Tp 8 s, waves from 150 deg), reading a
-tilt-compensated compass with the deviation card A 0.5, B 3, C -2, D 1.5, E 0.5 deg and a
+for a 60 deg course change (000 -> 060 deg), turning at 30 deg/min (--turn-rate-deg-min, or
+--turn-radius-m; --no-turn orders the new course at once), off Southampton (50.90 N, 1.40 W)
+on today's date (WMM2025 field), in a moderate sea (Hs 2.5 m, Tp 8 s, waves from 150 deg),
+reading a tilt-compensated compass with the deviation card A 0.5, B 3, C -2, D 1.5, E 0.5 deg and a
 heeling coefficient J = 1. SHIP is positional, as in every command (--ship SHIP is its old
 spelling). A --date outside WMM2025's validity (2025-2030) is refused unless
 --allow-outside-wmm; today beyond it is extrapolated with a warning.
@@ -232,4 +242,5 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ship", dest="ship_option", type=_ship_spec, metavar="SHIP",
                    help=argparse.SUPPRESS)  # the old spelling of the positional SHIP, kept
     _add_autopilot(p)
+    add_turn_arguments(p, step_option=True, default_note=f"default: {demo.DEMO_TURN_RATE_DEG_MIN:g} deg/min")
     _add_common(p, progress=True)

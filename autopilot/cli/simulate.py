@@ -74,7 +74,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     finally:
         progress.close()
     s = run.summary(0, settle)
-    set_course = run.info.get("set_course", run.info["ordered_course"])  # (with a turn, psi_d starts on the heading)
+    set_course = run.info.get("set_course", run.info["ordered_course"])  # (a turn starts on the heading)
     predicted = steady_course_error(run.config, float(set_course[0, 0]))
     turned = turn_figures(run, 0, predicted)
     kp, td = float(controller.gain), float(controller.derivative_time)

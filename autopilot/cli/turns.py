@@ -117,7 +117,7 @@ def turn_data(turn: Any) -> dict[str, Any]:
 
 
 def following(controller: Any, turn: Any, ship: Any) -> Any:
-    """``controller`` (PDAutopilot or FilteredPD) following ``turn`` (autopilot.TurningPD); itself for None."""
+    """``controller`` (PDAutopilot or FilteredPD) following ``turn`` (autopilot.TurningPD), or itself."""
     if turn is None:
         return controller
     from ..control.turning import TurningPD

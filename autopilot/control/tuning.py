@@ -271,7 +271,8 @@ def tune(
         ``start`` (Kp, Td) to override the closed-form start. simulation: also
         ``episodes`` (int, default 8) or ``seeds`` (one int per episode; or ``seed``,
         the first of ``episodes`` consecutive ones, default 0), ``env_kwargs`` (keywords of
-        envs.CourseKeepingVectorEnv: compass, sea state, dt, scenario, ...), ``tolerance``
+        envs.CourseKeepingVectorEnv: compass, sea state, dt, scenario, ``turn`` for a course
+        change at a preset rate, which the candidates then follow with its feed-forward, ...), ``tolerance``
         (relative resolution of the gains, default 0.01), ``max_batches`` (default 40),
         ``progress`` (a callable ``progress(done, total)`` or a tqdm-like object) and
         ``executor`` (any concurrent.futures.Executor: the candidates' episodes run there, the

@@ -1,8 +1,9 @@
 """The setting of the built-in demonstration (``lubberline demo``): a port, a compass card, a sea.
 
 The Mariner (plant preset "mariner") changes course 000 -> 060 deg off Southampton, a busy port
-with a steep dip (66 deg), in a moderate sea from 150 deg (on the starboard beam of the new
-course), reading a tilt-compensated compass with the environments' default deviation card.
+with a steep dip (66 deg), turning at 30 deg/min, in a moderate sea from 150 deg (on the starboard
+beam of the new course), reading a tilt-compensated compass with the environments' default
+deviation card.
 """
 
 from __future__ import annotations
@@ -26,3 +27,7 @@ DEMO_WAVES_FROM = math.radians(150.0)
 
 DEMO_DT = 1.0
 """The demo's control period, s."""
+
+DEMO_TURN_RATE_DEG_MIN = 30.0
+"""The demo's preset rate of turn, deg/min: a cargo ship's usual rate in a course change, well within the
+Mariner's 44 deg/min at full rudder (a ship whose rudder allows less turns at four fifths of its rate)."""

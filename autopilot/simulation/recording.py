@@ -86,6 +86,9 @@ class Recording:
         rate = np.diff(rud) / np.diff(t)
         change = info["ordered_course"][0] - info["true_heading"][0]
         e_all = info["true_error"]
+        if "set_course" in info:  # a turn's ordered course starts on the heading: measure from the set course
+            change = float(compass.wrap_angle(info["set_course"][0] - info["true_heading"][0]))
+            e_all = np.asarray(compass.wrap_angle(info["true_heading"] - info["set_course"]))
         # Overshoot beyond the new course, as a fraction of the course change (0 if it never crosses).
         over = max(0.0, float(np.max(np.sign(change) * e_all))) / abs(change) if change else 0.0
         limit = self.config.rudder_limit

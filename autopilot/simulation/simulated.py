@@ -530,7 +530,11 @@ def tune_by_simulation(
         sea_state, dt, episode_duration, scenario, rate_source, gyro, randomise,
         wave_components); not ``ship``, ``num_envs`` or a ``weight`` other than ``weight``.
         Default: the environments' defaults (Mariner-like moderate sea, default deviation card,
-        WMM field in the Strait of Dover, 600 s episodes, dt = 1 s).
+        WMM field in the Strait of Dover, 600 s episodes, dt = 1 s). With ``turn`` (an
+        envs.TurnReference) the course change follows the turn's reference and the candidates
+        follow it with the feed-forward (autopilot.TurningPD): J is then that of the error to the
+        reference, and the analytic start (unchanged: the feed-forward adds no loop dynamics) is
+        the PD that returns an initial course error to the reference at least cost.
     derivative_filter, integral_time : optional
         Fixed PD options (see PDAutopilot), as for the analytic tuning.
     tolerance : float, optional
