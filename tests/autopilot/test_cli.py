@@ -428,7 +428,7 @@ def test_simulate_plot(tmp_path: Path) -> None:
 
 def test_demo_small(tmp_path: Path) -> None:
     path = tmp_path / "demo.png"
-    data = run_json(["demo", "--episodes", "3", "--duration-s", "400", "--plot", str(path)])
+    data = run_json(["demo", "--episodes", "3", "--duration-s", "400", "--plot", str(path), "--no-turn"])
     ref = tune(plant.presets.get("mariner"), step=math.radians(60.0))
     assert data["gain"] == ref.gain and data["derivative_time_s"] == ref.derivative_time
     assert data["J_analytic"] == ref.cost.total
@@ -448,6 +448,13 @@ def test_demo_small(tmp_path: Path) -> None:
     assert data["heeling_error_rms_deg"] > 0.0
     assert data["heeling_error_predicted_rms_deg"] == pytest.approx(data["heeling_error_rms_deg"], rel=0.3)
     assert path.read_bytes()[:8] == PNG_MAGIC
+    assert data["turn_rate_deg_min"] is None
+    # By default the demo turns at 30 deg/min: its simulated J, of the error to the reference, is far below
+    # the step's, and it overshoots the heading it settles on (set course plus deviation) by little.
+    turning = run_json(["demo", "--episodes", "1", "--duration-s", "400", "--no-plot"])
+    assert turning["turn_rate_deg_min"] == pytest.approx(30.0)
+    assert turning["J_simulated_calm_perfect_compass"] < 0.1 * data["J_simulated_calm_perfect_compass"]
+    assert turning["overshoot_deg"] < 1.0 and turning["max_rate_of_turn_deg_min"] < 40.0
 
 
 # ----------------------------------------------------------------------------- the console script

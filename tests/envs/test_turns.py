@@ -120,7 +120,7 @@ def test_a_turn_needs_the_ship_for_a_radius_or_the_default_acceleration():
         TurnReference(radius=1000.0).rate  # noqa: B018
     with pytest.raises(ValueError, match="needs the ship"):
         TurnReference(rate_of_turn=RATE).angular_acceleration  # noqa: B018
-    with pytest.raises(TypeError, match="turn must be None or an envs.TurnReference"):
+    with pytest.raises(TypeError, match=r"turn must be None or an envs\.TurnReference"):
         CourseKeepingEnv(turn=0.01)
     with pytest.raises(ValueError, match="rate_of_turn must be at most"):
         CourseKeepingEnv(turn=TurnReference(rate_of_turn=0.1))  # checked against the env's ship
