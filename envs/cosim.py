@@ -28,6 +28,13 @@ course; the deviation is not corrected. Info quantities per ship (rad):
   the theory page 'Heeling error', docs/theory/heeling-error.md, -(dev_heeled - dev), about
   +J phi cos z for roll).
 
+Turns. With a turn (envs.turns.TurnReference) the ordered course of each ship is, each step, the
+reference psi_d(t) from its initial heading to its set course (and along the later changes of a course
+schedule), evaluated in closed form before the step; the compiled step's error cost, which holds the
+ordered course over the step, is then replaced by the same Hermite integral of e = psi - psi_d with
+the slopes r - r_d (:meth:`CoSim._moving_cost`). The waves' reference course stays the scenario's set
+course.
+
 Waves. The sea's sinusoids are integrated exactly over each step (plant.seaway, plant.wave_response)
 with the directional factors and encounter frequencies of the ordered course (the reference
 course of the sampled sea: exact while the ship holds its course). The components' phasors

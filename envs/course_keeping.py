@@ -141,7 +141,10 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     the level, noise-free compass at this heading, east positive), ``heeling_error`` (noise-free
     compass heading heeled minus upright at this heading), ``roll``, ``pitch``, ``rudder``,
     ``cost_error`` (the step's integral of e_true^2, rad^2 s) and ``cost_rudder`` (of lambda
-    delta^2, rad^2 s).
+    delta^2, rad^2 s). With a `turn` or a `course_schedule` also ``set_course`` (the course the
+    ordered course goes to), ``reference_rate`` r_d (rad/s) and ``reference_acceleration`` rdot_d
+    (rad/s^2) of the reference; ``ordered_course`` is then the reference psi_d (``info_keys`` lists
+    the keys).
 
     ## Rewards
 
@@ -151,7 +154,8 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     reward = -(cost_error + cost_rudder). The error is integrated with the cubic Hermite
     interpolant of e and e' = r, the rudder along the path the steering gear follows. Minus the
     return is therefore the J = integral of (e^2 + lambda delta^2) dt that the PD autopilot's
-    tuning minimises.
+    tuning minimises. With a `turn` psi_ref is the reference psi_d(t) and e the true error to it,
+    integrated with e' = r - r_d.
 
     ## Starting State
 
@@ -220,6 +224,13 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     * `wave_components`: sinusoids per sea (default 16).
     * `allow_blackout`: simulate a field in the WMM's blackout zone (H < 2 uT) anyway (default
       False).
+    * `turn`: an ``envs.TurnReference`` (a preset rate of turn or radius, checked against the
+      ship's rudder limit): the ordered course follows the reference from the initial heading to
+      the set course, at most at the preset rate and without overshoot (the theory page 'Turns at a
+      preset rate', docs/theory/turns.md); None (default): the set course is ordered at once.
+    * `course_schedule`: later set courses, a sequence of (time s, course rad true) with increasing
+      times (``envs.course_schedule`` makes one from a log): each followed along the reference with
+      a `turn`, a step without; default none. The observation space is the same with either.
 
     ```python
     import envs, gymnasium as gym
