@@ -310,7 +310,8 @@ def evaluate(policy: Policy, seeds: Sequence[int], *, steady_fraction: float = 0
     ----------
     policy : callable
         Observation batch (N, 6) float32 -> actions (N, 1) or (N,). If it has a ``reset()``
-        method (a stateful PD policy), that is called first.
+        method (a stateful PD policy), that is called first; if its ``reads_info`` is True (a policy
+        that follows a turn's reference, autopilot.TurningPolicy) it is called ``policy(obs, info)``.
     seeds : sequence of int
         One episode per seed (non-negative); sub-environment i is seeded with ``seeds[i]``.
     steady_fraction : float, optional
@@ -370,8 +371,9 @@ def _run(env: CourseKeepingVectorEnv, policy: Policy, seeds: tuple[int, ...], st
     keys = ("time", "true_error", "compass_error", "deviation", "rudder")
     traj = {k: [info[k].copy()] for k in keys} if record else {}
     alive = np.ones(n, dtype=np.bool_)
+    reads_info = getattr(policy, "reads_info", False) is True
     for k in range(1, steps + 1):
-        action = np.asarray(policy(obs), dtype=np.float64)
+        action = np.asarray(policy(obs, info) if reads_info else policy(obs), dtype=np.float64)
         if action.size != n:
             raise ValueError(f"policy must return {n} actions (shape ({n}, 1)) for observations of shape "
                              f"{obs.shape}, got shape {action.shape}")

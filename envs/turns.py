@@ -87,7 +87,7 @@ def achievable_rate(ship: plant.Ship) -> float:
 
 
 def smallest_radius(ship: plant.Ship) -> float:
-    """The radius of the steady turn at full rudder, U / :func:`achievable_rate`, m.
+    """The radius of the steady turn at full rudder, U / :func:`envs.achievable_rate`, m.
 
     Parameters
     ----------
@@ -130,24 +130,25 @@ class TurnReference:
 
     Give exactly one of ``rate_of_turn`` and ``radius``, and at most one of ``acceleration`` and
     ``time_constant``. What the ship decides (the rate of a radius, the default acceleration, the
-    checks against the rudder limit) needs the ship: :meth:`for_ship` binds it (the environments
-    bind their own ship; a reference given with a ``ship`` is checked at construction).
+    checks against the rudder limit) needs the ship: :meth:`envs.TurnReference.for_ship` binds it
+    (the environments bind their own ship; a reference given with a ``ship`` is checked at
+    construction).
 
     Parameters
     ----------
     rate_of_turn : float, optional
         The preset rate of turn R, rad/s (> 0; at most the rate the rudder allows,
-        :func:`achievable_rate`).
+        :func:`envs.achievable_rate`).
     radius : float, optional
         Instead, the preset radius rho, m (> 0; at least the ship's steady radius at full rudder,
-        :func:`smallest_radius`): R = U / rho at the ship's speed U.
+        :func:`envs.turns.smallest_radius`): R = U / rho at the ship's speed U.
     acceleration : float, optional
         The angular acceleration A, rad/s^2 (> 0).
     time_constant : float, optional
         Instead, the time the reference takes to gain the rate R from rest, s (> 0): A = R / time.
-        Default (neither given): the ship's Nomoto time constant (:func:`yaw_time_constant`).
+        Default (neither given): the ship's Nomoto time constant (:func:`envs.turns.yaw_time_constant`).
     ship : plant.Ship, optional
-        The ship the turn is for (see :meth:`for_ship`).
+        The ship the turn is for (see :meth:`envs.TurnReference.for_ship`).
 
     Raises
     ------
@@ -408,7 +409,7 @@ class CourseReferences:
     turn : TurnReference or None
         Bound to the ship.
     schedule : tuple of (float, float)
-        As :func:`check_schedule` gives it.
+        As :func:`envs.turns.check_schedule` gives it.
     n : int
         Number of ships.
     """

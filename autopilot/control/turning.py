@@ -47,7 +47,7 @@ from .._checks import real_array
 from .controller import OBS_COURSE_ERROR, OBS_RATE_OF_TURN, OBS_SIZE, HoldsPD, PDAutopilot, PDPolicy
 
 REFERENCE_KEYS = ("ordered_course", "set_course", "reference_rate", "reference_acceleration")
-"""The info a :class:`TurningPolicy` reads (rad, rad/s, rad/s^2); without the last three (an
+"""The info a :class:`autopilot.TurningPolicy` reads (rad, rad/s, rad/s^2); without the last three (an
 environment without a turn) it is the plain PD."""
 
 
@@ -85,7 +85,8 @@ class TurningPD(HoldsPD):
     autopilot : PDAutopilot or autopilot.FilteredPD
         The PD law (its gains, filter, integral and rudder limit), or the PD behind a wave filter.
     steering : plant.NomotoFirstOrder or plant.NomotoSecondOrder
-        The ship's steering model, inverted for the feed-forward (:func:`feed_forward`).
+        The ship's steering model, inverted for the feed-forward
+        (:func:`autopilot.control.turning.feed_forward`).
 
     Raises
     ------
@@ -116,7 +117,7 @@ class TurningPD(HoldsPD):
         return self.controller.rudder_limit
 
     def feed_forward(self, rate: ArrayLike, acceleration: ArrayLike) -> NDArray[np.float64]:
-        """The turn's rudder (:func:`feed_forward` of the steering model), rad."""
+        """The turn's rudder (:func:`autopilot.control.turning.feed_forward` of the steering model), rad."""
         return feed_forward(self.steering, rate, acceleration)
 
     def command(self, error: ArrayLike, rate: ArrayLike, reference_rate: ArrayLike = 0.0,
@@ -132,18 +133,19 @@ class TurningPD(HoldsPD):
 
     def policy(self, rudder_limit: ArrayLike | None = None, dt: float | None = None,
                ship: Any = None) -> TurningPolicy:
-        """This autopilot as a policy of the environments' observations and infos (:class:`TurningPolicy`)."""
+        """This autopilot as a policy of the environments' observations and infos
+        (:class:`autopilot.TurningPolicy`)."""
         return TurningPolicy(self, rudder_limit=rudder_limit, dt=dt, ship=ship)
 
 
 class TurningPolicy:
-    """A :class:`TurningPD` as a callable ``policy(observation, info) -> action``.
+    """A :class:`autopilot.TurningPD` as a callable ``policy(observation, info) -> action``.
 
     ``observation`` as :class:`autopilot.PDPolicy` takes it ((6,) or (N, 6)); ``info`` the
     environment's info of that observation (a dict of floats, or of (N,) arrays), of which
-    :data:`REFERENCE_KEYS` are read. Without the reference's keys (an environment without a turn)
-    the policy is the plain PD (or FilteredPD). State, ``reset(mask)`` and the action as
-    :class:`autopilot.PDPolicy` (behind a wave filter: its policy's).
+    :data:`autopilot.control.turning.REFERENCE_KEYS` are read. Without the reference's keys (an
+    environment without a turn) the policy is the plain PD (or FilteredPD). State, ``reset(mask)``
+    and the action as :class:`autopilot.PDPolicy` (behind a wave filter: its policy's).
 
     Parameters
     ----------

@@ -163,12 +163,14 @@ VARIANTS = [
     {"randomise": Randomisation.default(), "heading_mode": "gimballed"},
     {"inclinometer": compass.Inclinometer(roll_noise=0.003, pitch_bias=0.01, lever_arm=(20.0, 2.0, -15.0)),
      "ship": "mariner-first-order"},
+    {"turn": envs.TurnReference(rate_of_turn=0.0087), "course_schedule": ((12.0, 1.0), (15.0, -2.0))},
 ]
 
 
 @pytest.mark.parametrize(("keywords", "episode", "steps"),
                          [(v, 20, 45) for v in VARIANTS] + [({}, 70, 145)],
-                         ids=["default", "compass-rate", "randomised", "accelerometer", "long-episodes"])
+                         ids=["default", "compass-rate", "randomised", "accelerometer", "turn",
+                              "long-episodes"])
 def test_vector_env_equals_sync_vector_env(keywords, episode, steps):
     n = 5 if episode < 64 else 3
     vec = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", episode_steps=episode,
