@@ -36,6 +36,7 @@ from compass.frames import wrap_angle
 
 from ..control.controller import PDAutopilot, PDPolicy
 from ..seaway.filtered import FilteredPD
+from .alarms import AlarmSettings, RolloutAlarms
 
 SATURATION_TOLERANCE = 1e-9
 """Relative closeness to a gear limit counted as saturated (the gear clips exactly at its limit)."""
@@ -145,6 +146,9 @@ class RolloutGroup:
     wave_filter : HeadingObserver or NotchFilter, optional
         A wave filter the candidates steer behind (autopilot.FilteredPD), designed for this
         configuration's ship, sea and dt; None (default): the plain PD.
+    alarms : autopilot.simulation.alarms.AlarmSettings, optional
+        Watch the off-heading alarm and the heading monitor in the statistics window (the
+        ``*_alarm`` statistics); None (default): not watched (nan).
     """
 
     env_kwargs: Mapping[str, Any]
@@ -152,6 +156,7 @@ class RolloutGroup:
     derivative_times: NDArray[np.float64]
     controller_options: Mapping[str, Any] = field(default_factory=dict)
     wave_filter: Any = None
+    alarms: AlarmSettings | None = None
 
     def __post_init__(self) -> None:
         kp = np.atleast_1d(np.asarray(self.gains, dtype=np.float64))
@@ -166,6 +171,8 @@ class RolloutGroup:
         object.__setattr__(self, "derivative_times", td)
         object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
         object.__setattr__(self, "controller_options", dict(self.controller_options))
+        if self.alarms is not None and not isinstance(self.alarms, AlarmSettings):
+            raise TypeError(f"alarms must be None or an AlarmSettings, got {type(self.alarms).__name__}")
 
     @property
     def candidates(self) -> int:
@@ -207,6 +214,9 @@ class RolloutStats:
     rudder_saturation, rate_saturation : ndarray
         Fraction of the steps with the rudder at its angle limit, and with it moving at its rate
         limit (over the whole episode).
+    off_heading_alarm, heading_monitor_alarm : ndarray
+        Seconds during which the off-heading alarm and the heading monitor's alarm are raised in
+        the window (autopilot.simulation.alarms; nan when the group watches no alarms).
     """
 
     cost: NDArray[np.float64]
@@ -225,6 +235,8 @@ class RolloutStats:
     rudder_rate_rms: NDArray[np.float64]
     rudder_saturation: NDArray[np.float64]
     rate_saturation: NDArray[np.float64]
+    off_heading_alarm: NDArray[np.float64]
+    heading_monitor_alarm: NDArray[np.float64]
 
     def candidate(self, m: int) -> RolloutStats:
         """The statistics of candidate m alone (arrays of shape (1, E))."""
@@ -234,8 +246,10 @@ class RolloutStats:
 class _Accumulator:
     """Online sums of one vector environment's sub-environments."""
 
-    def __init__(self, env: envs.CourseKeepingVectorEnv, settle_time: float) -> None:
+    def __init__(self, env: envs.CourseKeepingVectorEnv, settle_time: float,
+                 alarms: AlarmSettings | None = None, seeds: Sequence[int] = ()) -> None:
         n = env.num_envs
+        self.alarms = None if alarms is None else RolloutAlarms(alarms, seeds, env.max_episode_steps)
         cfg = env.config
         self.n = n
         self.dt = cfg.dt
@@ -275,6 +289,8 @@ class _Accumulator:
         if info["time"][0] <= self.settle_time + 1e-9 * self.dt:
             return
         self.window += 1
+        if self.alarms is not None:
+            self.alarms.update(self.steps, info)
         e = info["true_error"]
         self.e_sum += e
         self.e_sq += e * e
@@ -312,6 +328,10 @@ class _Accumulator:
             noise_rms = np.sqrt(self.noise_sq / w)
         else:
             e_mean = h_mean = e_rms = h_std = dev = heel_rms = roll_rms = noise_rms = nan
+        if self.alarms is not None:
+            off_heading, monitor = self.alarms.off_heading.seconds(), self.alarms.monitor.seconds()
+        else:
+            off_heading = monitor = nan
         crossings = self.heel_cross - 1
         with np.errstate(invalid="ignore", divide="ignore"):
             period = np.where(crossings >= 1, 2.0 * (self.heel_last - self.heel_first)
@@ -325,6 +345,7 @@ class _Accumulator:
             rudder_rms=shape(np.sqrt(self.d_sq / steps)),
             rudder_rate_rms=shape(np.sqrt(self.rate_sq / steps) / self.dt),
             rudder_saturation=shape(self.sat / steps), rate_saturation=shape(self.rate_sat / steps),
+            off_heading_alarm=shape(off_heading), heading_monitor_alarm=shape(monitor),
         )
 
 
@@ -440,7 +461,7 @@ def run_groups(groups: Sequence[RolloutGroup], seeds: Sequence[int], *,
     states = []
     for (env, _policy), g, g_seeds in zip(built, groups, per_group, strict=True):
         obs, info = env.reset(seed=list(g_seeds) * g.candidates)
-        acc = _Accumulator(env, settle)
+        acc = _Accumulator(env, settle, g.alarms, list(g_seeds) * g.candidates)
         acc.start(info)
         states.append([obs, acc])
     marks = set()

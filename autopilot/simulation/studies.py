@@ -36,6 +36,14 @@ each of the compass's heading modes, through a sea state, and reports per (mode,
   rudder follow; a wave filter that models it (autopilot.HeadingObserver with a heeling error) keeps
   it off the rudder. ``wave_filter`` runs the study with the autopilot behind a filter.
 
+- the bridge's alarms (autopilot.simulation.alarms): ``off_heading_alarm``, the seconds per episode
+  during which the off-heading alarm is raised (the compass heading the autopilot steers by against
+  the ordered course: the sea and the heeling error sound it), and ``heading_monitor_alarm``, those
+  of the heading monitor (the compass against a gyro, true heading plus its own noise: the
+  deviation sounds it), both in the steady-state window. They are kept online in the rollout's
+  accumulator, like every other statistic of the study, so that no trajectory is stored however
+  many episodes a batch holds.
+
 Modes: "gimballed", "strapdown", "tilt-compensated" and "calibrated"; the calibrated compass
 removes the magnetism estimated by a simulated swing (:func:`simulated_swing`: readings of the
 study's own magnetometer and inclinometer, with their noise, at headings all round with varying
@@ -82,6 +90,7 @@ from ..control.tuning import TuningResult
 from ..seaway.filtered import FilteredPD
 from ..seaway.notch import NotchFilter
 from ..seaway.observer import HeadingObserver
+from .alarms import AlarmSettings
 from .rollout import (
     ProgressReporter,
     RolloutGroup,
@@ -716,6 +725,7 @@ COLUMNS = (
     ("heading_noise", "rad"),
     ("imo_static", ""), ("imo_dynamic", ""), ("imo", ""),
     ("rudder_from_compass", "rad"), ("heeling_to_rudder", "1"),
+    ("off_heading_alarm", "s"), ("heading_monitor_alarm", "s"),
 )
 """The columns of a deviation-impact table and their units (see :func:`deviation_impact`)."""
 
@@ -764,6 +774,7 @@ def deviation_impact(
     executor: Executor | None = None,
     progress: object = None,
     wave_filter: str | HeadingObserver | NotchFilter | None = None,
+    alarms: AlarmSettings | None = None,
 ) -> StudyTable:
     """The deviation-impact study: steering errors and costs per heading mode and ordered course.
 
@@ -827,6 +838,10 @@ def deviation_impact(
         course), "notch" a NotchFilter per course; an instance is used as given (redesigned per course
         by the policy). Default None: the plain PD (or ``autopilot``'s own filter if it is a
         FilteredPD).
+    alarms : autopilot.simulation.alarms.AlarmSettings, optional
+        The off-heading alarm's and the heading monitor's limits and delays and the monitor's
+        true-heading noise (default ``AlarmSettings()``: the defaults of
+        autopilot.simulation.alarms), watched after ``settle_time``.
 
     Returns
     -------
@@ -847,6 +862,11 @@ def deviation_impact(
         raise ValueError(f"wave_filter must be None, one of {list(WAVE_FILTER_KINDS)}, a HeadingObserver or "
                          f"a NotchFilter, got {wave_filter!r}")
     ctrl = _controller(autopilot)
+    if alarms is None:
+        alarms = AlarmSettings()
+    elif not isinstance(alarms, AlarmSettings):
+        raise TypeError(f"alarms must be None or an autopilot.simulation.alarms.AlarmSettings, got "
+                        f"{type(alarms).__name__}")
     courses_ = _courses(courses)
     modes_ = _modes(modes)
     seeds_ = episode_seeds(None if seeds is not None else episodes, seed, seeds)
@@ -902,7 +922,7 @@ def deviation_impact(
         labels.append(("perfect", course))
         for m in modes_:
             kw = dict(base, scenario=scen, **mode_kwargs[m])
-            groups.append(RolloutGroup(kw, kp, td, opts, _group_filter(wave_filter, kw, course)))
+            groups.append(RolloutGroup(kw, kp, td, opts, _group_filter(wave_filter, kw, course), alarms))
             labels.append((m, course))
     stats = sweep(groups, seeds_, batch_size=batch_size, executor=executor, settle_time=settle_time,
                   progress=progress)
@@ -940,6 +960,7 @@ def deviation_impact(
                 inc / float(np.mean(jp)) if np.mean(jp) > 0 else math.nan,
                 dynamic, period, static, dynamic, noise, ok_static, ok_dynamic, ok_static and ok_dynamic,
                 excess, excess / heel_rms if heel_rms > noise else math.nan,
+                float(np.mean(s.off_heading_alarm)), float(np.mean(s.heading_monitor_alarm)),
             ))
     metadata = {
         "title": (f"Deviation impact: {config.ship.name or 'ship'}, Kp = {float(ctrl.gain):.4g}, "
@@ -954,5 +975,7 @@ def deviation_impact(
         "wave_filter": _filter_name(wave_filter),
         "imo": ("IMO MSC.116(73) annex 4.3.2: static <= 1.0 deg; dynamic amplitude <= 1.5 deg, "
                 "and <= 0.5 deg unless its period is >= 30 s"),
+        "alarms": alarms,
+        "alarm_window": config.episode_duration - settle_time,
     }
     return StudyTable(tuple(c for c, _ in COLUMNS), tuple(rows), dict(COLUMNS), metadata)
