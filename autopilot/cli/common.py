@@ -790,6 +790,38 @@ def _add_sim(p: argparse.ArgumentParser, heading_mode: bool = True) -> None:
                    help=f"random seed (default {DEFAULT_SEED})")
 
 
+def _alarm_limit(text: str) -> float:
+    """An alarm limit in degrees, in (0, 180)."""
+    v = _finite(text)
+    if not 0.0 < v < 180.0:
+        raise argparse.ArgumentTypeError(f"expected a limit in deg, > 0 and < 180, got {text!r}")
+    return v
+
+
+def _add_alarms(p: Any) -> None:
+    """--off-heading-deg and --heading-monitor-deg: the limits of the bridge's alarms."""
+    from ..simulation import alarms
+
+    g = p.add_argument_group("alarms (the heading control system's, IMO MSC.64(67) annex 3)")
+    g.add_argument("--off-heading-deg", type=_alarm_limit, default=math.degrees(alarms.OFF_HEADING_LIMIT),
+                   metavar="L", help="off-heading alarm limit: compass heading off the set heading by more "
+                                     f"than L deg for over {alarms.OFF_HEADING_DELAY:g} s (default "
+                                     f"{math.degrees(alarms.OFF_HEADING_LIMIT):g})")
+    g.add_argument("--heading-monitor-deg", type=_alarm_limit, default=math.degrees(alarms.MONITOR_LIMIT),
+                   metavar="L", help="heading monitor limit: compass against a gyro (true heading with "
+                                     f"{math.degrees(alarms.GYRO_NOISE):g} deg of noise) apart by more than "
+                                     f"L deg for over {alarms.MONITOR_DELAY:g} s (default "
+                                     f"{math.degrees(alarms.MONITOR_LIMIT):g})")
+
+
+def _alarm_settings(args: argparse.Namespace) -> Any:
+    """The alarms' settings of --off-heading-deg and --heading-monitor-deg."""
+    from ..simulation.alarms import AlarmSettings
+
+    return AlarmSettings(off_heading_limit=math.radians(args.off_heading_deg),
+                         monitor_limit=math.radians(args.heading_monitor_deg))
+
+
 def _add_weight(p: Any) -> None:
     """--weight: the rudder weight lambda, in [0, envs.config.MAX_WEIGHT]."""
     from envs.config import MAX_WEIGHT

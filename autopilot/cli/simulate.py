@@ -17,12 +17,14 @@ from .common import (
     OUTPUT_NOTE,
     STDOUT,
     UserError,
+    _add_alarms,
     _add_autopilot,
     _add_common,
     _add_field,
     _add_runs,
     _add_sim,
     _add_weight,
+    _alarm_settings,
     _autopilot,
     _check_steps,
     _controller,
@@ -72,6 +74,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     predicted = steady_course_error(run.config, float(run.info["ordered_course"][0, 0]))
     kp, td = float(controller.gain), float(controller.derivative_time)
     sea = run.config.sea_state
+    bridge = _alarms(args, run, settle)
     lines = [
         f"{args.ship}: course change {args.course_change_deg:+g} deg from {args.initial_heading_deg:g} deg, "
         f"{args.duration_s:g} s, {args.sea} sea (Hs {sea.significant_height:g} m, Tp {sea.peak_period:g} s, "
@@ -92,6 +95,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         f"  roll RMS {s['roll_rms_deg']:.2f} deg   heeling error RMS {s['heeling_error_rms_deg']:.2f} deg "
         f"(max {s['heeling_error_max_deg']:.2f})   rudder RMS {s['rudder_rms_deg']:.2f} deg, "
         f"rate RMS {s['rudder_rate_rms_deg_s']:.3f} deg/s",
+        f"  after {settle:g} s: off-heading alarm ({args.off_heading_deg:g} deg) raised "
+        f"{bridge['off_heading_alarm_s']:g} s, heading monitor ({args.heading_monitor_deg:g} deg against a "
+        f"gyro) {bridge['heading_monitor_alarm_s']:g} s",
     ]
     data: dict[str, Any] = {
         "ship": args.ship, "course_change_deg": args.course_change_deg,
@@ -102,6 +108,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "gain": kp, "derivative_time_s": td, **filter_info,
         "J_analytic": tuned.cost.total if tuned is not None and change else None,
         "steady_error_predicted_deg": _deg(predicted), "settle_s": settle, **s,
+        "off_heading_deg": args.off_heading_deg, "heading_monitor_deg": args.heading_monitor_deg,
+        "off_heading_alarm_s": bridge["off_heading_alarm_s"],
+        "heading_monitor_alarm_s": bridge["heading_monitor_alarm_s"],
     }
     if args.plot is not None:
         title = (f"{args.ship}: {args.course_change_deg:+g} deg course change, {args.sea} sea, "
@@ -115,6 +124,18 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     # with the log on stdout the summary goes to stderr, so that a pipe gets the log alone
     _emit(args, "\n".join(lines), data, sys.stderr if piped else out)
     return EXIT_OK
+
+
+def _alarms(args: argparse.Namespace, run: Recording, settle: float) -> dict[str, float]:
+    """The bridge's alarms on the run from ``settle`` s on (the turn left out, as an autopilot does)."""
+    from ..simulation import alarms
+
+    settings = _alarm_settings(args)
+    return alarms.alarm_summary(
+        {k: v[0] for k, v in run.info.items()}, run.config.rudder_limit, alarms.monitor_rng(args.seed),
+        start_s=settle, off_heading_limit_rad=settings.off_heading_limit,
+        off_heading_delay_s=settings.off_heading_delay, monitor_limit_rad=settings.monitor_limit,
+        monitor_delay_s=settings.monitor_delay, gyro_noise_rad=settings.gyro_noise)
 
 
 def _write_nmea(args: argparse.Namespace, run: Recording, field: Any, ship: Any, out: io.TextIOBase) -> str:
@@ -178,6 +199,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="write the voyage as NMEA 0183 (RMC, HDT, HDG, ROT, RSA each control step; '-' for "
                         "standard output; replaces an existing file)")
     _add_sim(p)
+    _add_alarms(p)
     _add_autopilot(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
     _add_common(p, progress=True)

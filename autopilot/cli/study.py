@@ -17,12 +17,14 @@ from .common import (
     OUTPUT_NOTE,
     STUDY_EPISODES,
     UserError,
+    _add_alarms,
     _add_autopilot,
     _add_common,
     _add_field,
     _add_runs,
     _add_sim,
     _add_weight,
+    _alarm_settings,
     _check_steps,
     _controller,
     _count,
@@ -87,6 +89,8 @@ _STUDY_TEXT_COLUMNS = (
     ("static_heading_error", "static", "deg", "{:+.2f}"),
     ("dynamic_heading_error", "dynamic", "deg", "{:.2f}"), ("imo", "IMO", "", "{}"),
     ("rudder_from_compass", "rudder from compass", "deg", "{:.2f}"),
+    ("off_heading_alarm", "off-heading alarm", "s", "{:.0f}"),
+    ("heading_monitor_alarm", "monitor alarm", "s", "{:.0f}"),
 )
 
 
@@ -140,7 +144,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
             deviation_card=args.deviation_card, field=field, sea_state=sea,
             episodes=args.episodes, seed=args.seed, duration=args.duration_s, dt=args.dt_s,
             weight=args.weight, batch_size=args.batch_size, executor=executor, progress=progress,
-            wave_filter=None if kind == "none" else kind,
+            wave_filter=None if kind == "none" else kind, alarms=_alarm_settings(args),
             env_kwargs={"wave_components": args.wave_components,
                         "allow_blackout": args.allow_blackout})
     finally:
@@ -218,7 +222,9 @@ through the sea, steered by its analytically tuned PD autopilot (or --kp/--td); 
 compass sails the same seeds. Per (mode, course): the steady true course error against the
 deviation at the heading steered, RMS error, rudder and rudder rate, J and its increase over
 the perfect compass, the heeling-error amplitude at the roll period, and whether the heading
-meets IMO MSC.116(73) (static error <= 1.0 deg, dynamic <= 1.5 deg). The calibrated mode
+meets IMO MSC.116(73) (static error <= 1.0 deg, dynamic <= 1.5 deg), and the seconds per
+episode the off-heading alarm and the heading monitor are raised after the first half of it
+(--off-heading-deg, --heading-monitor-deg). The calibrated mode
 removes the magnetism estimated from a simulated swing. --episodes counts per course and mode
 (default 4, where demo and tune average 8: 8 courses x 4 modes x 4 episodes already make 128
 runs); --csv - writes the table on standard output (the summary then goes to stderr).
@@ -254,6 +260,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", type=_png, metavar="FILE",
                    help="write course error against ordered course (PNG)")
     _add_sim(p, heading_mode=False)
+    _add_alarms(p)
     _add_autopilot(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
     _add_common(p, progress=True)

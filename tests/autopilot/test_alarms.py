@@ -216,3 +216,53 @@ def test_the_monitor_is_quiet_on_a_perfect_compass_and_sounds_where_card_b_excee
     assert np.all(monitor[dev < 4.5 * DEG] == 0.0)
     # the compass steers the ordered course: the off-heading alarm does not see the deviation
     np.testing.assert_array_equal(card_b["off_heading_alarm"], 0.0)
+
+
+# ----------------------------------------------------------------------------- command line
+def _cli(argv: list[str]) -> tuple[int, str]:
+    import io
+
+    from autopilot import cli
+
+    out = io.StringIO()
+    return cli.main(argv, stdout=out), out.getvalue()
+
+
+def test_simulate_reports_the_alarms_of_its_limits() -> None:
+    import json
+
+    base = ["simulate", "mariner", "--duration-s", "300", "--course-change-deg", "30", "--json"]
+    code, text = _cli([*base, "--heading-monitor-deg", "1"])
+    assert code == 0, text
+    tight = json.loads(text)
+    code, text = _cli([*base, "--heading-monitor-deg", "30", "--off-heading-deg", "30"])
+    loose = json.loads(text)
+    # the default card's deviation on 030 is above 1 deg: the monitor sounds; at 30 deg nothing does
+    assert tight["heading_monitor_alarm_s"] > 0.0 and tight["heading_monitor_deg"] == 1.0
+    assert loose["heading_monitor_alarm_s"] == 0.0 and loose["off_heading_alarm_s"] == 0.0
+    code, text = _cli([*base[:-1], "--heading-monitor-deg", "1"])
+    assert "heading monitor (1 deg against a gyro)" in text
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate", "mariner", "--off-heading-deg", "0"],
+    ["simulate", "mariner", "--heading-monitor-deg", "nan"],
+    ["study", "--heading-monitor-deg", "180"],
+    ["study", "--off-heading-deg", "-5"],
+])
+def test_bad_alarm_limits_are_one_line_and_exit_2(argv: list[str], capsys: pytest.CaptureFixture) -> None:
+    code, _ = _cli(argv)
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1 and argv[-2] in err
+
+
+def test_study_command_line_has_the_alarm_columns() -> None:
+    import json
+
+    code, text = _cli(["study", "mariner", "--courses-deg", "90", "--modes", "gimballed",
+                       "--episodes", "1", "--duration-s", "120", "--sea", "calm", "--deviation-card",
+                       "0,6,0,0,0,0", "--heading-monitor-deg", "5", "--json"])
+    assert code == 0, text
+    [row] = json.loads(text)["rows"]
+    assert row["heading_monitor_alarm_s"] > 0.0 and "off_heading_alarm_s" in row
