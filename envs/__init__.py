@@ -33,10 +33,15 @@ from .config import (
 )
 from .cosim import INFO_KEYS, CoSim
 from .course_keeping import CourseKeepingEnv
+from .route import Route
+from .track_keeping import TrackKeepingEnv, TrackKeepingVectorEnv
 from .vector import CourseKeepingVectorEnv
 
 ENV_ID = "lubberline/CourseKeeping-v0"
 """The registered id."""
+
+TRACK_ENV_ID = "lubberline/TrackKeeping-v0"
+"""The track-keeping environment's registered id (envs.TrackKeepingEnv: a position, a current, a route)."""
 
 ROUGH_ENV_ID = "lubberline/CourseKeepingRough-v0"
 """The rough-sea variant's registered id: ENV_ID with ``sea_state=ROUGH_SEA_STATE``."""
@@ -76,6 +81,12 @@ if ROUGH_ENV_ID not in gymnasium.registry:
         reward_threshold=ROUGH_REWARD_THRESHOLD,
         kwargs={"sea_state": ROUGH_SEA_STATE},
     )
+if TRACK_ENV_ID not in gymnasium.registry:
+    gymnasium.register(
+        id=TRACK_ENV_ID,
+        entry_point="envs.track_keeping:TrackKeepingEnv",
+        vector_entry_point="envs.track_keeping:TrackKeepingVectorEnv",
+    )
 
 __all__ = [
     "DEFAULT_DEVIATION_CARD",
@@ -89,13 +100,17 @@ __all__ = [
     "ROUGH_ENV_ID",
     "ROUGH_REWARD_THRESHOLD",
     "ROUGH_SEA_STATE",
+    "TRACK_ENV_ID",
     "CoSim",
     "CourseKeepingConfig",
     "CourseKeepingEnv",
     "CourseKeepingVectorEnv",
     "Randomisation",
     "RateGyro",
+    "Route",
     "Scenario",
+    "TrackKeepingEnv",
+    "TrackKeepingVectorEnv",
 ]
 
 # Evaluation of any policy (envs.evaluation), and the Stable-Baselines3 adapter (envs.sb3), loaded on

@@ -237,7 +237,7 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def __init__(self, render_mode: str | None = None, **keywords: Any) -> None:
         self.render_mode = check_render_mode(render_mode)
         self.config = CourseKeepingConfig.from_keywords(**keywords)
-        self._sim = CoSim(self.config, 1)
+        self._sim = self._simulation(self.config, 1)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.config.dt)))
@@ -250,6 +250,10 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._started = False
         self._last_info: dict[str, float] | None = None
         self._renderer = None
+
+    def _simulation(self, config: CourseKeepingConfig, n: int) -> CoSim:
+        """The co-simulation the environment steps (a subclass may give its own)."""
+        return CoSim(config, n)
 
     @property
     def spec(self) -> EnvSpec | None:

@@ -139,6 +139,8 @@ class CourseKeepingVectorEnv(VectorEnv):
     metadata: ClassVar[dict[str, Any]] = {
         "render_modes": list(RENDER_MODES), "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
+    info_keys: ClassVar[tuple[str, ...]] = INFO_KEYS
+    """The keys of the infos (a subclass may add its own)."""
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
                  render_mode: str | None = None,
@@ -150,7 +152,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         self.config = CourseKeepingConfig.from_keywords(max_episode_steps=max_episode_steps, **keywords)
         self.num_envs = int(num_envs)
         self.max_episode_steps = self.config.episode_steps
-        self._sim = CoSim(self.config, self.num_envs)
+        self._sim = self._simulation(self.config, self.num_envs)
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
@@ -164,6 +166,10 @@ class CourseKeepingVectorEnv(VectorEnv):
         self._renderer = None
         self._true = np.ones(self.num_envs, dtype=np.bool_)
         self._true.setflags(write=False)
+
+    def _simulation(self, config: CourseKeepingConfig, n: int) -> CoSim:
+        """The co-simulation the environment steps (a subclass may give its own)."""
+        return CoSim(config, n)
 
     # -- seeding ---------------------------------------------------------------------------------------
     def _check_seed(self, seed: int | list[int | None] | None) -> int | list[int | None] | None:
@@ -217,7 +223,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         if len(rows) == self.num_envs:
             obs = out.observation
             infos = {}
-            for k in INFO_KEYS:
+            for k in self.info_keys:
                 infos[k] = out.info[k]
                 infos[f"_{k}"] = self._true.copy()
             if self.render_mode is not None:  # (kept for render() only)
@@ -226,7 +232,7 @@ class CourseKeepingVectorEnv(VectorEnv):
             obs = self._last_obs.copy()
             obs[rows] = out.observation
             infos = {}
-            for k in INFO_KEYS:
+            for k in self.info_keys:
                 full = np.zeros(self.num_envs)
                 full[rows] = out.info[k]
                 infos[k] = full
@@ -272,13 +278,13 @@ class CourseKeepingVectorEnv(VectorEnv):
             obs[rows] = first.observation
             reward[rows] = 0.0
             truncated[rows] = False
-            for k in INFO_KEYS:
+            for k in self.info_keys:
                 info[k][rows] = first.info[k]
         ended = truncated  # (no sub-environment terminates)
         if self.autoreset_mode is AutoresetMode.SAME_STEP and ended.any():
             infos.update(self._reset_same_step(np.flatnonzero(ended), obs, info))
-        masks = np.ones((len(INFO_KEYS), self.num_envs), dtype=np.bool_)  # one allocation, a row each
-        for k, m in zip(INFO_KEYS, masks, strict=True):
+        masks = np.ones((len(self.info_keys), self.num_envs), dtype=np.bool_)  # one allocation, a row each
+        for k, m in zip(self.info_keys, masks, strict=True):
             infos[k] = info[k]
             infos[f"_{k}"] = m
         # What the next step resets first: NEXT_STEP's pending autoresets, or (DISABLED) what it refuses.
@@ -308,14 +314,14 @@ class CourseKeepingVectorEnv(VectorEnv):
         for i in rows:
             final_obs[i] = obs[i].copy()
         final_info: dict[str, NDArray] = {}
-        for k in INFO_KEYS:
+        for k in self.info_keys:
             column = np.zeros(self.num_envs)
             column[rows] = info[k][rows]
             final_info[k] = column
             final_info[f"_{k}"] = mask.copy()
         first = self._sim.reset(rows)
         obs[rows] = first.observation
-        for k in INFO_KEYS:
+        for k in self.info_keys:
             info[k][rows] = first.info[k]
         return {"final_obs": final_obs, "_final_obs": mask.copy(), "final_info": final_info,
                 "_final_info": mask.copy()}
