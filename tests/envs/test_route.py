@@ -20,7 +20,8 @@ def test_cross_and_along_track_of_a_rotated_leg():
         s, e = rng.uniform(-500, 500, 2)
         # a point s along the track and e to its right (starboard: the bearing + 90 deg)
         right = chi + math.pi / 2
-        p = start + s * np.array([math.cos(chi), math.sin(chi)]) + e * np.array([math.cos(right), math.sin(right)])
+        p = (start + s * np.array([math.cos(chi), math.sin(chi)])
+             + e * np.array([math.cos(right), math.sin(right)]))
         assert float(r.along_track(0, p[0], p[1])) == pytest.approx(s, abs=1e-7)
         assert float(r.cross_track(0, p[0], p[1])) == pytest.approx(e, abs=1e-7)
 
