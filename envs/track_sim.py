@@ -165,7 +165,8 @@ class TrackSettings:
             switch = route.wheel_over_along_track(radius, reach_)
             if (switch[:-1] < 0.0).any():
                 k = int(np.flatnonzero(switch[:-1] < 0.0)[0])
-                raise ValueError(f"turn_radius={radius:g} m with reach {reach_:g} m puts the wheel-over point "
+                raise ValueError(f"turn_radius={radius:g} m with reach {reach_:g} m puts the wheel-over "
+                                 "point "
                                  f"of waypoint {k + 1} ({route.names[k + 1]}) before the start of leg "
                                  f"{k} "
                                  f"({route.lengths[k]:.0f} m long): give a smaller turn_radius")
