@@ -303,7 +303,7 @@ def _seeds(seeds: object) -> tuple[int, ...]:
 
 
 def evaluate(policy: Policy, seeds: Sequence[int], *, steady_fraction: float = 0.5, record: bool = False,
-             **keywords: Any) -> Evaluation:
+             vector_env: type | None = None, **keywords: Any) -> Evaluation:
     """Run ``policy`` for one episode per seed, all seeds batched in one vector environment.
 
     Parameters
@@ -318,6 +318,10 @@ def evaluate(policy: Policy, seeds: Sequence[int], *, steady_fraction: float = 0
         (the last 300 s of the default 600 s: a course change of up to 45 deg has settled).
     record : bool, optional
         Keep the sampled trajectories (see Evaluation.trajectories).
+    vector_env : type, optional
+        The native vector environment to run (default :class:`envs.CourseKeepingVectorEnv`; e.g.
+        envs.TrackKeepingVectorEnv, whose observations are wider and whose returns also hold the
+        cross-track cost: its whole J is ``-Evaluation.returns``).
     **keywords
         The environment's configuration (see envs.CourseKeepingEnv), e.g. ``episode_steps``.
 
@@ -340,7 +344,7 @@ def evaluate(policy: Policy, seeds: Sequence[int], *, steady_fraction: float = 0
             or not 0.0 < steady_fraction <= 1.0:
         raise ValueError(f"steady_fraction must be a number in (0, 1], got {steady_fraction!r}")
     n = len(seeds_)
-    env = CourseKeepingVectorEnv(num_envs=n, **keywords)
+    env = (CourseKeepingVectorEnv if vector_env is None else vector_env)(num_envs=n, **keywords)
     try:
         return _run(env, policy, seeds_, float(steady_fraction), bool(record))
     finally:

@@ -274,9 +274,10 @@ class Trained:
 
 
 def train(timesteps: int, n_envs: int, seed: int, validation: list[int], eval_every: int,
-          env_keywords: dict[str, Any], env_id: str = envs.ENV_ID) -> Trained:
+          env_keywords: dict[str, Any], env_id: str = envs.ENV_ID,
+          curve_class: type[LearningCurve] = LearningCurve) -> Trained:
     """PPO on the env ``env_id`` (with ``env_keywords``) through the SB3 adapter, behind VecMonitor and
-    VecNormalize."""
+    VecNormalize; ``curve_class`` evaluates the learning curve (another env's evaluation)."""
     # Rollout length per ship: 256, or less for a small budget (a multiple of 16, so that the rollout
     # of 16 ships divides into minibatches of 256 and small budgets still make updates).
     n_steps = 256 if timesteps >= 256 * n_envs else max(16, (timesteps // n_envs) // 16 * 16)
@@ -286,7 +287,7 @@ def train(timesteps: int, n_envs: int, seed: int, validation: list[int], eval_ev
                 gamma=0.99, gae_lambda=0.95, learning_rate=3e-4, clip_range=0.2, ent_coef=0.0,
                 policy_kwargs={"net_arch": [64, 64], "log_std_init": -1.0}, seed=seed, device="cpu",
                 verbose=0)
-    curve = LearningCurve(eval_every, validation, env_keywords)
+    curve = curve_class(eval_every, validation, env_keywords)
     episodes = EpisodeReturns()
     start = time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=[curve, episodes])
