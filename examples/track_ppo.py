@@ -18,9 +18,9 @@ Policies compared:
 - the heading-mode PD: the same PD holding the leg's bearing (no position feedback), to show what
   the position is worth.
 
-The budget is small (``--timesteps``, default 50 000 steps per seed: a few tens of thousands, what
-the shared 2-core machine trains in minutes); the comparison says so beside its table
-(docs/results/reinforcement-learning.md).
+The budget is small (``--timesteps``, default 300 000 steps per seed, 31 episodes of each of the 16
+ships: minutes on 2 cores; CourseKeeping's trainings take 500 000); the comparison says so beside its
+table (docs/results/reinforcement-learning.md).
 
 Usage::
 
@@ -48,7 +48,7 @@ import envs
 from envs.evaluation import Evaluation, evaluate, mean_interval
 
 ENV_ID = "lubberline/TrackKeeping-v0"
-DEFAULT_TIMESTEPS = 50_000
+DEFAULT_TIMESTEPS = 300_000
 VALIDATION_SEED0 = 100_000
 TEST_SEED0 = 200_000
 
@@ -152,9 +152,13 @@ def main(argv: list[str] | None = None) -> int:
     tuned = autopilot.tune(config.ship, weight=config.weight)
     pd = tuned.controller.policy(rudder_limit=config.rudder_limit)
     baselines = {"heading-mode PD": CourseKeepingColumns(pd)}
-    track_controller = getattr(autopilot, "track_controller", None)
-    if track_controller is not None:
-        baselines["ILOS + PD"] = track_controller(config, track, tuned)
+    try:
+        from autopilot.control.guidance import track_policy
+    except ImportError:  # an installation without the track controller: the heading-mode PD alone
+        print("autopilot.control.guidance is not available: the ILOS + PD baseline is left out")
+    else:
+        baselines["ILOS + PD"] = track_policy(config.ship, tuned.controller, "track", track.turn_radius,
+                                              track.track_scale, config.dt)
     results = {name: figures(track_evaluate(pol, test, **keywords), config, track)
                for name, pol in baselines.items()}
     rows = []

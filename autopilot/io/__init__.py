@@ -1,5 +1,5 @@
-"""autopilot.io: the autopilot's data in and out: NMEA 0183 logs (nmea), figures (plots), and
-the output files' checks and atomic writing (outputs)."""
+"""autopilot.io: the autopilot's data in and out: NMEA 0183 logs (nmea) and a route's sentences
+(nmea_route), figures (plots), and the output files' checks and atomic writing (outputs)."""
 
 from .._lazy import lazy_attributes
 
@@ -7,6 +7,7 @@ from .._lazy import lazy_attributes
 # that importing the package loads none of its dependencies.
 _LAZY = {
     "nmea": ".nmea:module",
+    "nmea_route": ".nmea_route:module",
     "outputs": ".outputs:module",
     "plots": ".plots:module",
 }

@@ -1,6 +1,6 @@
 """autopilot.simulation: the autopilot on the co-simulation (envs).
 
-Batched rollouts of candidate controllers (rollout), the sensors' noise and heeling error measured
+The bridge's alarms (alarms), batched rollouts of candidate controllers (rollout), the sensors' noise and heeling error measured
 on an environment and the heading observer designed from them (sensing), the tuning on the
 co-simulation (simulated) and ``tune`` over every method (tuning), the deviation-impact studies
 and their sweeps over executors (studies; Ray: ray_executor). Sources: the theory pages
@@ -12,6 +12,8 @@ from .._lazy import lazy_attributes
 # Public name -> the module that holds it, imported when the name is first used (PEP 562), so
 # that importing the package loads none of its dependencies.
 _LAZY = {
+    "AlarmSettings": ".alarms",
+    "alarms": ".alarms:module",
     "RolloutGroup": ".rollout",
     "RolloutStats": ".rollout",
     "episode_seeds": ".rollout",
