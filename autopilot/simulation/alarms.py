@@ -12,7 +12,7 @@ numbers came from.
 The signals are sampled; between samples they are taken as linear (the difference of two headings
 along the shorter arc), so the time a limit is crossed is exact for a ramp whatever the step, and
 the alarm times do not depend on dt for piecewise-linear signals. A difference "exceeds" the limit
-when |wrap(difference)| > limit (strictly); the alarm is raised once it has exceeded the limit
+when ``abs(wrap(difference)) > limit`` (strictly); the alarm is raised once it has exceeded the limit
 continuously for ``delay`` s and cleared when it falls back to or below the limit; the time an
 alarm is raised is the sum over its raisings. :func:`alarm_intervals` gives the raisings, the
 ``*_time`` functions their total, :class:`AlarmTimer` the same online (one step of many ships at
