@@ -58,20 +58,24 @@ class TrackKeepingEnv(CourseKeepingEnv):
 
     ## Observation Space
 
-    ``Box(low, high, (10,), float32)``: CourseKeeping's six (0 the compass's course error from the
+    ``Box(low, high, (13,), float32)``: CourseKeeping's six (0 the compass's course error from the
     active leg's bearing, 1 the measured rate of turn, 2 the rudder, 3 and 4 sin and cos of the
     compass heading, 5 the measured roll), then
 
     | Num | Observation                                                          | Min  | Max | Unit |
     |-----|----------------------------------------------------------------------|------|-----|------|
     | 6   | cross-track error / L (positive: to starboard of the track)           | -50  | 50  |      |
-    | 7   | distance to go to the leg's wheel-over point (last leg: its end) / L | -100 | 100 |      |
-    | 8   | sin of the course change at the active leg's end waypoint (0 on the last leg) | -1 | 1 | |
-    | 9   | cos of it (1 on the last leg)                                        | -1   | 1   |      |
+    | 7   | along-track distance from the leg's start waypoint / L               | -100 | 100 |      |
+    | 8   | distance to go to the leg's wheel-over point (last leg: its end) / L | -100 | 100 |      |
+    | 9   | sin of the course change at the leg's start waypoint (0 on the first) | -1  | 1   |      |
+    | 10  | cos of it (1 on the first leg)                                       | -1   | 1   |      |
+    | 11  | sin of the course change at the leg's end waypoint (0 on the last)   | -1   | 1   |      |
+    | 12  | cos of it (1 on the last leg)                                        | -1   | 1   |      |
 
     L is ``track_scale`` (default the ship's length, 160.93 m for the Mariner). The position is the
     true one (a GNSS receiver without error): what a track controller needs beside the compass is
-    the cross-track error, the way to the next turn and the turn's size.
+    the cross-track error, where the ship is along the leg (to follow the turn onto it, of the size
+    9 and 10 give, on the turn's circle) and the way to the next turn and its size.
 
     ``info`` holds CourseKeeping's keys and ``north``, ``east`` (the position, m, from the route's
     origin or the ship's start), ``cross_track`` (m), ``along_track`` (m along the active leg),
@@ -138,7 +142,7 @@ class TrackKeepingVectorEnv(CourseKeepingVectorEnv):
     The vector form of ``lubberline/TrackKeeping-v0`` (:class:`TrackKeepingEnv`), as
     :class:`envs.CourseKeepingVectorEnv` is of CourseKeeping: the same keywords (``num_envs``,
     ``autoreset_mode``, ``max_episode_steps``, ``render_mode`` and the single environment's), the
-    single environment's observations (num_envs, 10), rewards and info keys, bit for bit equal to
+    single environment's observations (num_envs, 13), rewards and info keys, bit for bit equal to
     ``gymnasium.make_vec(..., vectorization_mode="sync")`` for the same seed and actions.
     """
 

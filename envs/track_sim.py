@@ -65,7 +65,8 @@ TRACK_KEYS = ("north", "east", "cross_track", "along_track", "leg", "waypoints_r
 TRACK_INFO_KEYS = INFO_KEYS + TRACK_KEYS
 """All info keys of TrackKeeping, in order."""
 
-TRACK_OBS = ("cross_track", "to_go", "sin_next_change", "cos_next_change")
+TRACK_OBS = ("cross_track", "along_track", "to_go", "sin_change", "cos_change", "sin_next_change",
+             "cos_next_change")
 """The observations TrackKeeping appends to CourseKeeping's six (see TrackKeepingEnv)."""
 
 OBS_TRACK_SIZE = OBS_SIZE + len(TRACK_OBS)
@@ -74,7 +75,8 @@ CROSS_TRACK_BOUND = 50.0
 """Bound of observation 6, the cross-track error / L (50 ship lengths for the default L)."""
 
 TO_GO_BOUND = 100.0
-"""Bound of observation 7, the distance to the wheel-over point (or the last waypoint) / L."""
+"""Bound of observations 7 and 8, the distance along the leg and to its wheel-over point (or the last
+waypoint), / L."""
 
 DEFAULT_TURN_RADIUS = 1000.0
 """Default turn radius of the wheel-over, m (the Mariner turns on 606 m hard over: see TrackSettings)."""
@@ -180,7 +182,7 @@ class TrackSettings:
 
 class TrackStepOutput:
     """What TrackSim's step or reset returns: as envs.cosim.StepOutput, with the track's
-    observations (n, 10) and info rows (TRACK_INFO_KEYS)."""
+    observations (n, 13) and info rows (TRACK_INFO_KEYS)."""
 
     __slots__ = ("_info", "matrix", "observation")
 
@@ -224,10 +226,10 @@ def _track_uniforms(keys, episodes, rows, out):
 
 @_inline
 def _load_leg(i, k, route, legs, leg):
-    """Make leg ``k`` of the route ship i's active leg (legs: start n, e, bearing, length, switch, change)."""
+    """Make leg ``k`` of the route ship i's active leg (the rows of TrackSim._legs)."""
     leg[i] = k
     legs[0, i], legs[1, i], legs[2, i] = route[0, k], route[1, k], route[2, k]
-    legs[3, i], legs[4, i], legs[5, i] = route[3, k], route[4, k], route[5, k]
+    legs[3, i], legs[4, i], legs[5, i], legs[6, i] = route[3, k], route[4, k], route[5, k], route[6, k]
 
 
 @_inline
@@ -256,7 +258,7 @@ def _reset_ships(rows, u, heading, course, ranges, route, given, track_length, p
             b = course[j]
             leg[i] = 0
             legs[0, i], legs[1, i], legs[2, i] = offset * math.sin(b), -offset * math.cos(b), b
-            legs[3, i], legs[4, i], legs[5, i] = track_length, math.inf, 0.0
+            legs[3, i], legs[4, i], legs[5, i], legs[6, i] = track_length, math.inf, 0.0, 0.0
             pos[0, i] = 0.0
             pos[1, i] = 0.0
         flags[0, i] = 0.0  # the last waypoint passed
@@ -303,9 +305,12 @@ def _finish(rows, stepping, state, dt, speed, route, last, pos, legs, leg, flags
             obs[j, 0] = min(max(ce, -error_bound), error_bound)
         to_go = (legs[4, i] if legs[4, i] < math.inf else legs[3, i]) - along
         obs[j, k_obs] = min(max(cross / scale, -CROSS_TRACK_BOUND), CROSS_TRACK_BOUND)
-        obs[j, k_obs + 1] = min(max(to_go / scale, -TO_GO_BOUND), TO_GO_BOUND)
-        obs[j, k_obs + 2] = math.sin(legs[5, i])
-        obs[j, k_obs + 3] = math.cos(legs[5, i])
+        obs[j, k_obs + 1] = min(max(along / scale, -TO_GO_BOUND), TO_GO_BOUND)
+        obs[j, k_obs + 2] = min(max(to_go / scale, -TO_GO_BOUND), TO_GO_BOUND)
+        obs[j, k_obs + 3] = math.sin(legs[6, i])
+        obs[j, k_obs + 4] = math.cos(legs[6, i])
+        obs[j, k_obs + 5] = math.sin(legs[5, i])
+        obs[j, k_obs + 6] = math.cos(legs[5, i])
         t = _BASE_ROWS
         matrix[t, j], matrix[t + 1, j], matrix[t + 2, j] = pos[0, i], pos[1, i], cross
         matrix[t + 3, j], matrix[t + 4, j] = along, float(leg[i])
@@ -334,7 +339,7 @@ class TrackSim:
         self.n = n
         self.dt = config.dt
         self.obs_high = np.concatenate((self.cosim.obs_high, np.array(
-            [CROSS_TRACK_BOUND, TO_GO_BOUND, 1.0, 1.0], dtype=np.float32)))
+            [CROSS_TRACK_BOUND, TO_GO_BOUND, TO_GO_BOUND, 1.0, 1.0, 1.0, 1.0], dtype=np.float32)))
         self.obs_low = -self.obs_high
         self._error_bound = float(self.cosim.obs_high[0])
         self._ranges = np.array([*s.cross_track_offset, *s.current_speed, *s.current_from])
@@ -344,13 +349,15 @@ class TrackSim:
             switch = route.wheel_over_along_track(s.turn_radius, s.reach)
             change = np.array([route.course_change(k + 1) for k in range(legs - 1)] + [0.0])
             self._route = np.array([route.north_m[:-1], route.east_m[:-1], route.bearings, route.lengths,
-                                    switch, change])
+                                    switch, change, np.concatenate(([0.0], change[:-1]))])
             self._last = legs - 1
         else:
-            self._route = np.zeros((6, 1))
+            self._route = np.zeros((7, 1))
             self._last = 0
         self._pos = np.zeros((4, n))  # north, east, the heading at the last step (rad), the cross-track
-        self._legs = np.zeros((6, n))  # the active leg: start north, east, bearing, length, switch, change
+        # the active leg: start north, east, bearing, length, switch (along-track), the course change at its
+        # end waypoint and at its start waypoint
+        self._legs = np.zeros((7, n))
         self._leg = np.zeros(n, dtype=np.int64)
         self._flags = np.zeros((1, n))
         self._velocity = np.zeros((2, n))  # the current's, north and east, m/s

@@ -58,7 +58,7 @@ def test_registration_make_and_make_vec():
     vec = gym.make_vec(TRACK_ENV_ID, num_envs=4, vectorization_mode="vector_entry_point")
     assert isinstance(vec.unwrapped, TrackKeepingVectorEnv)
     obs, info = vec.reset(seed=0)
-    assert obs.shape == (4, 10) and vec.observation_space.contains(obs)
+    assert obs.shape == (4, 13) and vec.observation_space.contains(obs)
     assert set(TRACK_INFO_KEYS) <= set(info)
 
 
@@ -132,7 +132,11 @@ def test_position_cost_and_reward_follow_their_definitions():
         cost = 0.5 * 2.0 * (y0**2 + y0 * y1 + y1**2) / 3.0 / 100.0**2
         assert info["cost_track"] == pytest.approx(cost, rel=1e-12)
         assert reward == -(info["cost_error"] + info["cost_rudder"]) - info["cost_track"]
-        assert obs[6] == np.float32(y1 / 100.0)
+        assert obs[6] == np.float32(y1 / 100.0) and obs[7] == np.float32(info["along_track"] / 100.0)
+        assert obs[8] == np.float32((ROUTE.wheel_over_along_track(1000.0, env.track.reach)[0]
+                                     - info["along_track"]) / 100.0)
+        # the first leg: no turn onto it; a turn of 90 deg to starboard at its end
+        assert tuple(obs[9:]) == (0.0, 1.0, 1.0, np.float32(math.cos(math.pi / 2)))
 
 
 def test_legs_switch_at_the_wheel_over_point_and_waypoints_are_counted():
