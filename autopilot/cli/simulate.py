@@ -12,6 +12,7 @@ from typing import Any
 
 from ..simulation import demo
 from ..simulation.recording import Recording, progress_units, record_course_change, steady_course_error
+from . import route
 from .common import (
     EXIT_OK,
     OUTPUT_NOTE,
@@ -47,6 +48,8 @@ from .common import (
 
 def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline simulate``."""
+    if args.route is not None:  # a route sailed (autopilot/cli/route.py)
+        return route.run(args, out)
     piped = _outputs(args, {"--plot": args.plot, "--nmea": args.nmea}, {"SHIP": args.ship},
                      to_stdout=("--nmea",))
     ship = _ship(args.ship)
@@ -148,6 +151,7 @@ EPILOG = """examples:
   lubberline simulate mariner --course-change-deg 30 --sea rough --plot run.png
   lubberline simulate frigate-9 --kp 2 --td 10 --heading-mode strapdown --json
   lubberline simulate mariner --course-change-deg 30 --sea rough --wave-filter none
+  lubberline simulate mariner --route examples/four_waypoints.gpx --current-knots 1 --mode heading
 
 Headings are true, in degrees clockwise from north; the compass heading plotted is the
 magnetic compass heading plus the variation, as the autopilot steers by it. In a sea the PD steers
@@ -177,6 +181,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--nmea", metavar="FILE",
                    help="write the voyage as NMEA 0183 (RMC, HDT, HDG, ROT, RSA each control step; '-' for "
                         "standard output; replaces an existing file)")
+    route.add_arguments(p)
     _add_sim(p)
     _add_autopilot(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
