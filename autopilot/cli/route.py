@@ -166,31 +166,34 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     record = route_record(sailed, plane)
     # The alarms (off_heading_alarm_s, heading_monitor_alarm_s) and --nmea of a route are read from
     # ``sailed`` (the info per step) and ``record`` (route_record) here.
-    lines, data = _report(args, ship, route, sailed, pd, tuned, radius, current)
+    lines, data = _report(args, route, sailed, record, pd, tuned, radius, current)
     if args.mode == "track":
         data["lookahead_m"] = ILOS.for_ship(ship, pd).lookahead
     _emit(args, "\n".join(lines), data, out if out is not None else sys.stdout)
     return EXIT_OK
 
 
-def _report(args: argparse.Namespace, ship: Any, route: Any, sailed: Any, pd: Any, tuned: Any, radius: float,
-            current: float) -> tuple[list[str], dict[str, Any]]:
-    """The printed lines and the JSON object of a sailed route."""
+def _report(args: argparse.Namespace, route: Any, sailed: Any, record: dict[str, NDArray], pd: Any,
+            tuned: Any, radius: float, current: float) -> tuple[list[str], dict[str, Any]]:
+    """The printed lines and the JSON object of a sailed route (per leg also how close the ship passed
+    its end waypoint: a turn of radius R through dchi passes R (1 / cos(dchi / 2) - 1) off it)."""
     legs = []
     on = sailed.on_legs
     leg = sailed.info["leg"].astype(int)
+    north, east = sailed.info["north"], sailed.info["east"]
     for k in range(route.legs):
         e = sailed.info["cross_track"][on & (leg == k)]
-        legs.append({"from": route.names[k], "to": route.names[k + 1],
+        approach = float(np.min(np.hypot(north - route.north_m[k + 1], east - route.east_m[k + 1])))
+        legs.append({"from": route.names[k], "to": route.names[k + 1], "closest_approach_m": approach,
                      "bearing_deg": math.degrees(route.bearing(k)) % 360.0, "length_m": route.length(k),
                      "cross_track_error_rms_m": float(np.sqrt(np.mean(e * e))) if e.size else None,
                      "cross_track_error_max_m": float(np.max(np.abs(e))) if e.size else None})
     rms, worst, reached = sailed.cross_track_rms, sailed.cross_track_max, sailed.waypoints_reached
     kp, td = float(pd.gain), float(pd.derivative_time)
     lines = [
-        f"{args.ship}: route {args.route} ({route.waypoints} waypoints, {np.sum(route.lengths) / 1852.0:.2f} nm) "
-        f"in {args.mode} mode, current {args.current_knots:g} kn from {args.current_from_deg:g} deg, "
-        f"turn radius {radius:g} m, {args.sea} sea, {args.heading_mode} compass",
+        f"{args.ship}: route {args.route} ({route.waypoints} waypoints, "
+        f"{np.sum(route.lengths) / 1852.0:.2f} nm) in {args.mode} mode, current {args.current_knots:g} kn "
+        f"from {args.current_from_deg:g} deg, turn radius {radius:g} m, {args.sea} sea, {args.heading_mode} compass",
         f"  autopilot Kp = {kp:.4g}, Td = {td:.4g} s" + ("  (analytic optimum)" if tuned is not None else ""),
         f"  cross-track error on the legs (from the end of each turn): RMS {rms:.1f} m, max {worst:.1f} m",
         f"  waypoints reached {reached} of {route.waypoints - 1}",
@@ -199,13 +202,14 @@ def _report(args: argparse.Namespace, ship: Any, route: Any, sailed: Any, pd: An
         if item["cross_track_error_rms_m"] is not None:
             lines.append(f"    {item['from']} -> {item['to']} ({item['bearing_deg']:05.1f} deg, "
                          f"{item['length_m']:.0f} m): RMS {item['cross_track_error_rms_m']:.1f} m, "
-                         f"max {item['cross_track_error_max_m']:.1f} m")
+                         f"max {item['cross_track_error_max_m']:.1f} m; passed {item['to']} at "
+                         f"{item['closest_approach_m']:.0f} m")
     data: dict[str, Any] = {
         "ship": args.ship, "route": args.route, "mode": args.mode, "waypoints": list(route.names),
         "current_knots": args.current_knots, "current_from_deg": args.current_from_deg,
         "current_m_s": current, "turn_radius_m": radius, "heading_mode": args.heading_mode,
         "seed": args.seed, "gain": kp, "derivative_time_s": td, "duration_s": float(sailed.info["time"][-1]),
         "cross_track_error_rms_m": rms, "cross_track_error_max_m": worst, "waypoints_reached": reached,
-        "legs": legs,
+        "legs": legs, "final_distance_to_destination_m": float(record["distance_to_destination_m"][-1]),
     }
     return lines, data

@@ -124,10 +124,11 @@ class ILOS:
 
     def heading_offset(self, cross_track: ArrayLike, integral: ArrayLike) -> NDArray[np.float64]:
         """psi_d - chi_p = -atan((e + kappa e_i) / Delta), rad."""
-        return -np.arctan((np.asarray(cross_track) + self.integral_gain * np.asarray(integral)) / self.lookahead)
+        e = np.asarray(cross_track) + self.integral_gain * np.asarray(integral)
+        return -np.arctan(e / self.lookahead)
 
     def integral_rate(self, cross_track: ArrayLike, integral: ArrayLike) -> NDArray[np.float64]:
-        """de_i/dt = Delta e / (Delta^2 + (e + kappa e_i)^2), 1/s * m ... (e_i in s: m per m/s)."""
+        """de_i/dt = Delta e / (Delta^2 + (e + kappa e_i)^2) (e_i in s: kappa e_i is in m)."""
         e = np.asarray(cross_track, dtype=np.float64)
         d = self.lookahead
         return d * e / (d * d + (e + self.integral_gain * np.asarray(integral)) ** 2)

@@ -156,8 +156,8 @@ class TrackStudyRow:
 
 
 def track_study(route: envs.Route, ship: str | plant.Ship = "mariner", *, current_knots: float = 1.0,
-                current_from: float = 0.0, cards: Sequence[str] = tuple(CARDS), seas: Sequence[str] = ("calm",
-                                                                                                        "moderate"),
+                current_from: float = 0.0, cards: Sequence[str] = tuple(CARDS),
+                seas: Sequence[str] = ("calm", "moderate"),
                 modes: Sequence[str] = MODES, seed: int = 0, dt: float = 1.0,
                 turn_radius: float = envs.track_sim.DEFAULT_TURN_RADIUS, **env_keywords: Any
                 ) -> list[TrackStudyRow]:
@@ -209,6 +209,6 @@ def track_study(route: envs.Route, ship: str | plant.Ship = "mariner", *, curren
                 for mode in modes:
                     policy = track_policy(s, controller, mode, turn_radius, s.length, dt)
                     run = sail(policy, kw, seed, mode)
-                    rows.append(TrackStudyRow(mode, card, sea, knots, run.cross_track_rms, run.cross_track_max,
-                                              run.waypoints_reached))
+                    rows.append(TrackStudyRow(mode, card, sea, knots, run.cross_track_rms,
+                                              run.cross_track_max, run.waypoints_reached))
     return rows
