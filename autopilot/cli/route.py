@@ -193,7 +193,8 @@ def _report(args: argparse.Namespace, route: Any, sailed: Any, record: dict[str,
     lines = [
         f"{args.ship}: route {args.route} ({route.waypoints} waypoints, "
         f"{np.sum(route.lengths) / 1852.0:.2f} nm) in {args.mode} mode, current {args.current_knots:g} kn "
-        f"from {args.current_from_deg:g} deg, turn radius {radius:g} m, {args.sea} sea, {args.heading_mode} compass",
+        f"from {args.current_from_deg:g} deg, turn radius {radius:g} m, {args.sea} sea, "
+        f"{args.heading_mode} compass",
         f"  autopilot Kp = {kp:.4g}, Td = {td:.4g} s" + ("  (analytic optimum)" if tuned is not None else ""),
         f"  cross-track error on the legs (from the end of each turn): RMS {rms:.1f} m, max {worst:.1f} m",
         f"  waypoints reached {reached} of {route.waypoints - 1}",
