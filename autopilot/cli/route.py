@@ -62,18 +62,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _route(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """The GPX file's route: (the GpxRoute, its tangent plane, the envs.Route on it)."""
-    import envs
-
-    from ..io.geodesy import LocalTangentPlane
-    from ..io.gpx import read_route
+    from ..io.gpx import route_on_plane
 
     try:
-        gpx = read_route(args.route)
+        route, plane, gpx = route_on_plane(args.route)
     except ValueError as exc:
         raise UserError(f"--route {exc}") from None
-    plane = LocalTangentPlane(float(gpx.latitude_deg[0]), float(gpx.longitude_deg[0]))
-    north, east = plane.to_north_east(gpx.latitude_deg, gpx.longitude_deg)
-    return gpx, plane, envs.Route(north, east, gpx.names)
+    return gpx, plane, route
 
 
 def route_record(run: Any, plane: Any, speed_m_s: NDArray[np.float64] | None = None,

@@ -19,13 +19,15 @@ at -1 / (2 n tau_h), 2 n times slower (n = 2: four times, the usual time-scale s
 cascade). For the Mariner at 15 kn with its tuned PD (tau_h = 20.3 s) Delta = 314 m, about 2 ship
 lengths (Fossen's 1.5 to 2.5 L).
 
-Turns at a preset radius. At the wheel-over point (the environment switches the leg there) the
-ordered heading turns from the old bearing to the new one at the rate U / R (a circle of radius R
-tangent to both legs: envs.Route), the rate fed to the PD as its reference (its derivative acts
-on r - r_ref), and ILOS takes over when the turn is complete. The ship lags the turning reference by
-its heading loop's velocity error, 1 / (K Kp) seconds (the steady rudder r / K needs the error
-r / (K Kp)): the reach U / (K Kp) that the wheel-over point is moved ahead by (:func:`reach`).
-Heading mode is the same turn with the leg's bearing held afterwards: no position feedback.
+Turns at a preset radius. At the wheel-over point the environment switches to the next leg
+(envs.Route: R tan(|dchi| / 2) + reach before the waypoint). In track mode the path is then the
+circle of radius R tangent to both legs, up to its tangent point on the new leg, and the leg after it:
+ILOS steers off the path's direction (the circle's tangent, or the leg's bearing) from the
+cross-track error to the path, and the circle's rate U / R is the PD's rate reference (its
+derivative acts on r - r_ref). In heading mode the ordered heading turns from the old bearing to the
+new one at U / R, then holds the bearing (no position feedback). The ship lags a turning reference
+by its heading loop's velocity error, 1 / (K Kp) seconds (the steady rudder r / K needs the error
+r / (K Kp)): the reach U / (K Kp) of :func:`reach`.
 
 Sources: E. Borhaug, A. Pavlov and K. Y. Pettersen, Integral LOS control for path following of
 underactuated marine surface vessels in the presence of constant ocean currents, 47th IEEE CDC

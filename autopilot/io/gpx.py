@@ -13,13 +13,14 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from plant.atomic import atomic_open
 
-__all__ = ["GpxRoute", "read_route", "write_route"]
+__all__ = ["GpxRoute", "read_route", "route_on_plane", "write_route"]
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,29 @@ def read_route(path: str | os.PathLike[str]) -> GpxRoute:
     for a in (lat, lon):
         a.setflags(write=False)
     return GpxRoute(names, lat, lon, source)
+
+
+def route_on_plane(path: str | os.PathLike[str]) -> tuple[Any, Any, GpxRoute]:
+    """The GPX file's route on the tangent plane at its first waypoint.
+
+    Returns
+    -------
+    (envs.Route, autopilot.io.geodesy.LocalTangentPlane, GpxRoute)
+        The route in metres north and east of its first waypoint, the plane, the route as read.
+
+    Raises
+    ------
+    ValueError
+        As :func:`read_route`.
+    """
+    import envs
+
+    from .geodesy import LocalTangentPlane
+
+    gpx = read_route(path)
+    plane = LocalTangentPlane(float(gpx.latitude_deg[0]), float(gpx.longitude_deg[0]))
+    north, east = plane.to_north_east(gpx.latitude_deg, gpx.longitude_deg)
+    return envs.Route(north, east, gpx.names), plane, gpx
 
 
 def _coordinate(path: str | os.PathLike[str], value: object, what: str, limit: float, index: int) -> float:
