@@ -91,11 +91,19 @@ class TrackKeepingEnv(CourseKeepingEnv):
     (integrated exactly for e linear over the step). Default ``track_weight`` 1: a ship a tenth of
     its length off the track costs 0.01 per second, as much as a course error of 5.7 deg.
 
-    ## Starting State, Episode End
+    ## Starting State
 
-    As CourseKeeping (never terminated; truncated after ``episode_duration``). The track's draws
-    (offset, current speed and direction) come from the ship's own counter-based stream, so the same
-    seed gives the same trajectory, and a vector environment equals single ones bit for bit.
+    On a route the ship starts on its first waypoint (moved across the track by the drawn
+    ``cross_track_offset``), heading along the first leg; on a drawn track it starts
+    ``cross_track_offset`` off it, on the scenario's initial heading, the track's bearing the
+    scenario's ordered course. The rest as CourseKeeping. The track's draws (offset, current speed
+    and direction) come from the ship's own counter-based stream (envs.streams), so the same seed
+    gives the same trajectory, and a vector environment equals single ones bit for bit.
+
+    ## Episode End
+
+    As CourseKeeping: never terminated, truncated after ``episode_duration`` (passing the last
+    waypoint ends nothing: the ship sails on along the last leg's line).
 
     ## Arguments
 
@@ -139,11 +147,42 @@ class TrackKeepingEnv(CourseKeepingEnv):
 class TrackKeepingVectorEnv(CourseKeepingVectorEnv):
     """``num_envs`` track-keeping ships in one batched simulation: the native vector environment.
 
-    The vector form of ``lubberline/TrackKeeping-v0`` (:class:`TrackKeepingEnv`), as
-    :class:`envs.CourseKeepingVectorEnv` is of CourseKeeping: the same keywords (``num_envs``,
-    ``autoreset_mode``, ``max_episode_steps``, ``render_mode`` and the single environment's), the
-    single environment's observations (num_envs, 13), rewards and info keys, bit for bit equal to
+    ## Description
+
+    The vector form of ``lubberline/TrackKeeping-v0`` (:class:`envs.TrackKeepingEnv`), as
+    :class:`envs.CourseKeepingVectorEnv` is of CourseKeeping, bit for bit equal to
     ``gymnasium.make_vec(..., vectorization_mode="sync")`` for the same seed and actions.
+
+    ## Action Space
+
+    ``Box(-1.0, 1.0, (num_envs, 1), float32)``: per sub-environment the rudder command / its limit.
+
+    ## Observation Space
+
+    ``Box(low, high, (num_envs, 13), float32)``: per sub-environment the single environment's 13
+    observations; the infos a dict of float64 arrays (num_envs,) with its keys and ``_key`` masks.
+
+    ## Rewards
+
+    float64 (num_envs,): per sub-environment the single environment's reward (0 in the step that
+    autoresets it in NEXT_STEP mode).
+
+    ## Starting State
+
+    As the single environment's, drawn per sub-environment from its own stream.
+
+    ## Episode End
+
+    As CourseKeepingVectorEnv (autoreset modes NEXT_STEP, SAME_STEP, DISABLED).
+
+    ## Arguments
+
+    * `num_envs`, `max_episode_steps`, `autoreset_mode`, `render_mode`: as CourseKeepingVectorEnv.
+    * all keywords of the single environment (`route`, `current_speed`, ... and CourseKeeping's).
+
+    ## Version History
+
+    * v0: Initial release.
     """
 
     info_keys: ClassVar[tuple[str, ...]] = TRACK_INFO_KEYS

@@ -27,7 +27,8 @@ PACKAGES = ("plant", "compass", "envs", "autopilot")
 # Returns section, or a return value without a description.
 REQUIRED = {"GL08", "PR01", "PR02", "PR07", "RT01", "RT03"}
 
-GYMNASIUM_CLASSES = ("envs.CourseKeepingEnv", "envs.CourseKeepingVectorEnv")
+GYMNASIUM_CLASSES = ("envs.CourseKeepingEnv", "envs.CourseKeepingVectorEnv", "envs.TrackKeepingEnv",
+                     "envs.TrackKeepingVectorEnv")
 GYMNASIUM_SECTIONS = ("Description", "Action Space", "Observation Space", "Rewards", "Starting State",
                       "Episode End", "Arguments", "Version History")
 

@@ -64,7 +64,8 @@ logger = logging.getLogger(__name__)
 PACKAGES = ("plant", "compass", "envs", "autopilot")
 
 # Classes whose docstrings follow Gymnasium's template (Markdown); docs/environments.md shows them.
-GYMNASIUM_PAGES = ("envs.CourseKeepingEnv", "envs.CourseKeepingVectorEnv")
+GYMNASIUM_PAGES = ("envs.CourseKeepingEnv", "envs.CourseKeepingVectorEnv", "envs.TrackKeepingEnv",
+                   "envs.TrackKeepingVectorEnv")
 
 # Gymnasium's environment-page sections, in its order.
 GYMNASIUM_SECTIONS = ("Description", "Action Space", "Observation Space", "Rewards", "Starting State",
