@@ -113,3 +113,11 @@ def test_command_line_refuses_bad_currents_in_one_line(tmp_path, capsys, argv, f
     write_route(path, [51.0, 51.03], [1.5, 1.5])
     code, out = _cli(["simulate", "mariner", "--route", str(path), *argv], capsys)
     assert code == 2 and out.err.count("\n") == 1 and fragment in out.err
+
+
+def test_the_guide_writes_the_example_route():
+    """docs/guide/route.md writes the waypoints of examples/four_waypoints.gpx (its build runs elsewhere)."""
+    text = (Path(__file__).parents[2] / "docs" / "guide" / "route.md").read_text()
+    g = read_route(EXAMPLE)
+    flat = " ".join(text.split())
+    assert str(g.latitude_deg.tolist()) in flat and str(g.longitude_deg.tolist()) in flat
