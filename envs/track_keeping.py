@@ -58,20 +58,24 @@ class TrackKeepingEnv(CourseKeepingEnv):
 
     ## Observation Space
 
-    ``Box(low, high, (10,), float32)``: CourseKeeping's six (0 the compass's course error from the
+    ``Box(low, high, (13,), float32)``: CourseKeeping's six (0 the compass's course error from the
     active leg's bearing, 1 the measured rate of turn, 2 the rudder, 3 and 4 sin and cos of the
     compass heading, 5 the measured roll), then
 
     | Num | Observation                                                          | Min  | Max | Unit |
     |-----|----------------------------------------------------------------------|------|-----|------|
     | 6   | cross-track error / L (positive: to starboard of the track)           | -50  | 50  |      |
-    | 7   | distance to go to the leg's wheel-over point (last leg: its end) / L | -100 | 100 |      |
-    | 8   | sin of the course change at the active leg's end waypoint (0 on the last leg) | -1 | 1 | |
-    | 9   | cos of it (1 on the last leg)                                        | -1   | 1   |      |
+    | 7   | along-track distance from the leg's start waypoint / L               | -100 | 100 |      |
+    | 8   | distance to go to the leg's wheel-over point (last leg: its end) / L | -100 | 100 |      |
+    | 9   | sin of the course change at the leg's start waypoint (0 on the first) | -1  | 1   |      |
+    | 10  | cos of it (1 on the first leg)                                       | -1   | 1   |      |
+    | 11  | sin of the course change at the leg's end waypoint (0 on the last)   | -1   | 1   |      |
+    | 12  | cos of it (1 on the last leg)                                        | -1   | 1   |      |
 
     L is ``track_scale`` (default the ship's length, 160.93 m for the Mariner). The position is the
     true one (a GNSS receiver without error): what a track controller needs beside the compass is
-    the cross-track error, the way to the next turn and the turn's size.
+    the cross-track error, where the ship is along the leg (to follow the turn onto it, of the size
+    9 and 10 give, on the turn's circle) and the way to the next turn and its size.
 
     ``info`` holds CourseKeeping's keys and ``north``, ``east`` (the position, m, from the route's
     origin or the ship's start), ``cross_track`` (m), ``along_track`` (m along the active leg),
@@ -87,11 +91,19 @@ class TrackKeepingEnv(CourseKeepingEnv):
     (integrated exactly for e linear over the step). Default ``track_weight`` 1: a ship a tenth of
     its length off the track costs 0.01 per second, as much as a course error of 5.7 deg.
 
-    ## Starting State, Episode End
+    ## Starting State
 
-    As CourseKeeping (never terminated; truncated after ``episode_duration``). The track's draws
-    (offset, current speed and direction) come from the ship's own counter-based stream, so the same
-    seed gives the same trajectory, and a vector environment equals single ones bit for bit.
+    On a route the ship starts on its first waypoint (moved across the track by the drawn
+    ``cross_track_offset``), heading along the first leg; on a drawn track it starts
+    ``cross_track_offset`` off it, on the scenario's initial heading, the track's bearing the
+    scenario's ordered course. The rest as CourseKeeping. The track's draws (offset, current speed
+    and direction) come from the ship's own counter-based stream (envs.streams), so the same seed
+    gives the same trajectory, and a vector environment equals single ones bit for bit.
+
+    ## Episode End
+
+    As CourseKeeping: never terminated, truncated after ``episode_duration`` (passing the last
+    waypoint ends nothing: the ship sails on along the last leg's line).
 
     ## Arguments
 
@@ -135,11 +147,42 @@ class TrackKeepingEnv(CourseKeepingEnv):
 class TrackKeepingVectorEnv(CourseKeepingVectorEnv):
     """``num_envs`` track-keeping ships in one batched simulation: the native vector environment.
 
-    The vector form of ``lubberline/TrackKeeping-v0`` (:class:`TrackKeepingEnv`), as
-    :class:`envs.CourseKeepingVectorEnv` is of CourseKeeping: the same keywords (``num_envs``,
-    ``autoreset_mode``, ``max_episode_steps``, ``render_mode`` and the single environment's), the
-    single environment's observations (num_envs, 10), rewards and info keys, bit for bit equal to
+    ## Description
+
+    The vector form of ``lubberline/TrackKeeping-v0`` (:class:`envs.TrackKeepingEnv`), as
+    :class:`envs.CourseKeepingVectorEnv` is of CourseKeeping, bit for bit equal to
     ``gymnasium.make_vec(..., vectorization_mode="sync")`` for the same seed and actions.
+
+    ## Action Space
+
+    ``Box(-1.0, 1.0, (num_envs, 1), float32)``: per sub-environment the rudder command / its limit.
+
+    ## Observation Space
+
+    ``Box(low, high, (num_envs, 13), float32)``: per sub-environment the single environment's 13
+    observations; the infos a dict of float64 arrays (num_envs,) with its keys and ``_key`` masks.
+
+    ## Rewards
+
+    float64 (num_envs,): per sub-environment the single environment's reward (0 in the step that
+    autoresets it in NEXT_STEP mode).
+
+    ## Starting State
+
+    As the single environment's, drawn per sub-environment from its own stream.
+
+    ## Episode End
+
+    As CourseKeepingVectorEnv (autoreset modes NEXT_STEP, SAME_STEP, DISABLED).
+
+    ## Arguments
+
+    * `num_envs`, `max_episode_steps`, `autoreset_mode`, `render_mode`: as CourseKeepingVectorEnv.
+    * all keywords of the single environment (`route`, `current_speed`, ... and CourseKeeping's).
+
+    ## Version History
+
+    * v0: Initial release.
     """
 
     info_keys: ClassVar[tuple[str, ...]] = TRACK_INFO_KEYS
