@@ -109,13 +109,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--timesteps", type=int, default=1024 if SMALL else DEFAULT_TIMESTEPS)
     p.add_argument("--eval-seeds", type=int, default=3 if SMALL else 32)
     p.add_argument("--eval-every", type=int, default=1024 if SMALL else 25_000)
+    p.add_argument("--episode-steps", type=int, default=48 if SMALL else None,
+                   help="steps per episode (default the env's: 600 s)")
     p.add_argument("--out", type=Path, default=Path("track_ppo"))
     p.add_argument("--evaluate-only", action="store_true", help="load the saved agents, do not train")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     keywords = registered_keywords(ENV_ID)
-    if SMALL:
-        keywords["episode_steps"] = 48
+    if args.episode_steps is not None:
+        keywords["episode_steps"] = args.episode_steps
     args.out.mkdir(parents=True, exist_ok=True)
     validation = list(range(VALIDATION_SEED0, VALIDATION_SEED0 + args.eval_seeds))
     test = list(range(TEST_SEED0, TEST_SEED0 + args.eval_seeds))

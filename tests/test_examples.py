@@ -29,7 +29,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # budget) by tests/test_rl_examples.py; every other example runs here as it is.
 CHECKED = {"tune_ship.py", "swing_and_calibrate.py", "deviation_study.py", "from_trial_to_autopilot.py",
            "seaway_comparison.py"}
-RL_TESTED = {"train_ppo.py", "fixed_magnetism_experiment.py"}
+RL_TESTED = {"train_ppo.py", "fixed_magnetism_experiment.py", "track_ppo.py"}
 # Examples of an optional extra, tested (or skipped with the reason) in a file of their own.
 OWN_TEST = {"rllib_ppo.py": "test_rllib_example.py"}
 OTHERS = [s for s in SCRIPTS if s.name not in CHECKED | RL_TESTED | set(OWN_TEST)]

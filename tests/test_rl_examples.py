@@ -185,3 +185,39 @@ def test_train_ppo_in_the_rough_sea_compares_with_the_observer_pd(tmp_path, caps
     assert row.startswith("| CourseKeepingRough-v0 | 0 | ") and row.count("|") == 8
     assert f"{diff:+.2f} [" in row and row in printed
     assert "PPO - observer-PD: " in printed and "observer-PD (Kp " in printed
+
+
+def test_track_ppo_compares_the_agent_with_the_track_controller_on_the_same_cost(tmp_path, capsys):
+    track_ppo = _load("track_ppo")
+    args = ["--seeds", "0", "--timesteps", "1024", "--eval-seeds", "3", "--eval-every", "1024",
+            "--episode-steps", "60", "--out", str(tmp_path)]
+    assert track_ppo.main(args) == 0
+    printed = capsys.readouterr().out
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert {"heading-mode PD", "ILOS + PD", "PPO seed 0"} <= set(results["results"])
+    assert "| ILOS + PD |" in printed and "| PPO seed 0 |" in printed
+    # the saved agent loads and scores the same on the same seeds (a deterministic policy)
+    assert track_ppo.main([*args, "--evaluate-only"]) == 0
+    again = json.loads((tmp_path / "results.json").read_text())
+    assert again["results"]["PPO seed 0"]["J"] == results["results"]["PPO seed 0"]["J"]
+    # the cross-track RMS solved from the cost is the RMS of the cross-track error stepped by hand (the
+    # cost integrates (e0^2 + e0 e1 + e1^2) / 3 over each step: e linear in time)
+    keywords = {**track_ppo.registered_keywords(track_ppo.ENV_ID), "episode_steps": 60}
+    env = envs.TrackKeepingVectorEnv(num_envs=3, **keywords)
+    from autopilot import tune
+    from autopilot.control.guidance import track_policy
+
+    config, track = env.config, env.track
+    policy = track_policy(config.ship, tune(config.ship, weight=config.weight).controller, "track",
+                          track.turn_radius, track.track_scale, config.dt)
+    policy.reset()
+    obs, info = env.reset(seed=[200_000, 200_001, 200_002])
+    e0, square = info["cross_track"], np.zeros(3)
+    for _ in range(60):
+        obs, _, _, _, info = env.step(policy(obs))
+        e1 = info["cross_track"]
+        square += config.dt * (e0 * e0 + e0 * e1 + e1 * e1) / 3.0
+        e0 = e1
+    env.close()
+    expected = float(np.sqrt(np.mean(square / (60 * config.dt))))
+    assert results["results"]["ILOS + PD"]["cross_track_rms_m"] == pytest.approx(expected, rel=1e-6)
