@@ -139,6 +139,8 @@ class CourseKeepingVectorEnv(VectorEnv):
     metadata: ClassVar[dict[str, Any]] = {
         "render_modes": list(RENDER_MODES), "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
+    info_keys: ClassVar[tuple[str, ...]] = INFO_KEYS
+    """The keys of the infos (a subclass may add its own)."""
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
                  render_mode: str | None = None,
@@ -150,7 +152,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         self.config = CourseKeepingConfig.from_keywords(max_episode_steps=max_episode_steps, **keywords)
         self.num_envs = int(num_envs)
         self.max_episode_steps = self.config.episode_steps
-        self._sim = CoSim(self.config, self.num_envs)
+        self._sim = self._simulation(self.config, self.num_envs)
         self.info_keys = self._sim.info_keys  # envs.INFO_KEYS, and envs.turns.REFERENCE_INFO_KEYS with a turn
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -165,6 +167,10 @@ class CourseKeepingVectorEnv(VectorEnv):
         self._renderer = None
         self._true = np.ones(self.num_envs, dtype=np.bool_)
         self._true.setflags(write=False)
+
+    def _simulation(self, config: CourseKeepingConfig, n: int) -> CoSim:
+        """The co-simulation the environment steps (a subclass may give its own)."""
+        return CoSim(config, n)
 
     # -- seeding ---------------------------------------------------------------------------------------
     def _check_seed(self, seed: int | list[int | None] | None) -> int | list[int | None] | None:

@@ -12,17 +12,20 @@ from typing import Any
 
 from ..simulation import demo
 from ..simulation.recording import Recording, progress_units, record_course_change, steady_course_error
+from . import route
 from .common import (
     EXIT_OK,
     OUTPUT_NOTE,
     STDOUT,
     UserError,
+    _add_alarms,
     _add_autopilot,
     _add_common,
     _add_field,
     _add_runs,
     _add_sim,
     _add_weight,
+    _alarm_settings,
     _autopilot,
     _check_steps,
     _controller,
@@ -48,6 +51,8 @@ from .turns import add_turn_arguments, following, turn_data, turn_figures, turn_
 
 def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     """``lubberline simulate``."""
+    if args.route is not None:  # a route sailed (autopilot/cli/route.py)
+        return route.run(args, out)
     piped = _outputs(args, {"--plot": args.plot, "--nmea": args.nmea}, {"SHIP": args.ship},
                      to_stdout=("--nmea",))
     ship = _ship(args.ship)
@@ -79,6 +84,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     turned = turn_figures(run, 0, predicted)
     kp, td = float(controller.gain), float(controller.derivative_time)
     sea = run.config.sea_state
+    bridge = _alarms(args, run, settle)
     lines = [
         f"{args.ship}: course change {args.course_change_deg:+g} deg from {args.initial_heading_deg:g} deg, "
         f"{args.duration_s:g} s, {args.sea} sea (Hs {sea.significant_height:g} m, Tp {sea.peak_period:g} s, "
@@ -100,6 +106,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         f"  roll RMS {s['roll_rms_deg']:.2f} deg   heeling error RMS {s['heeling_error_rms_deg']:.2f} deg "
         f"(max {s['heeling_error_max_deg']:.2f})   rudder RMS {s['rudder_rms_deg']:.2f} deg, "
         f"rate RMS {s['rudder_rate_rms_deg_s']:.3f} deg/s",
+        f"  after {settle:g} s: off-heading alarm ({args.off_heading_deg:g} deg) raised "
+        f"{bridge['off_heading_alarm_s']:g} s, heading monitor ({args.heading_monitor_deg:g} deg against a "
+        f"gyro) {bridge['heading_monitor_alarm_s']:g} s",
     ]
     data: dict[str, Any] = {
         "ship": args.ship, "course_change_deg": args.course_change_deg,
@@ -110,6 +119,9 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         "gain": kp, "derivative_time_s": td, **filter_info,
         "J_analytic": tuned.cost.total if tuned is not None and change else None,
         "steady_error_predicted_deg": _deg(predicted), "settle_s": settle, **s, **turned, **turn_data(turn),
+        "off_heading_deg": args.off_heading_deg, "heading_monitor_deg": args.heading_monitor_deg,
+        "off_heading_alarm_s": bridge["off_heading_alarm_s"],
+        "heading_monitor_alarm_s": bridge["heading_monitor_alarm_s"],
     }
     if args.plot is not None:
         title = (f"{args.ship}: {args.course_change_deg:+g} deg course change, {args.sea} sea, "
@@ -123,6 +135,18 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     # with the log on stdout the summary goes to stderr, so that a pipe gets the log alone
     _emit(args, "\n".join(lines), data, sys.stderr if piped else out)
     return EXIT_OK
+
+
+def _alarms(args: argparse.Namespace, run: Recording, settle: float) -> dict[str, float]:
+    """The bridge's alarms on the run from ``settle`` s on (the turn left out, as an autopilot does)."""
+    from ..simulation import alarms
+
+    settings = _alarm_settings(args)
+    return alarms.alarm_summary(
+        {k: v[0] for k, v in run.info.items()}, run.config.rudder_limit, alarms.monitor_rng(args.seed),
+        start_s=settle, off_heading_limit_rad=settings.off_heading_limit,
+        off_heading_delay_s=settings.off_heading_delay, monitor_limit_rad=settings.monitor_limit,
+        monitor_delay_s=settings.monitor_delay, gyro_noise_rad=settings.gyro_noise)
 
 
 def _write_nmea(args: argparse.Namespace, run: Recording, field: Any, ship: Any, out: io.TextIOBase) -> str:
@@ -157,6 +181,7 @@ EPILOG = """examples:
   lubberline simulate frigate-9 --kp 2 --td 10 --heading-mode strapdown --json
   lubberline simulate mariner --course-change-deg 30 --sea rough --wave-filter none
   lubberline simulate mariner --course-change-deg 90 --turn-rate-deg-min 30 --json
+  lubberline simulate mariner --route examples/four_waypoints.gpx --current-knots 1 --mode heading
 
 Headings are true, in degrees clockwise from north; the compass heading plotted is the
 magnetic compass heading plus the variation, as the autopilot steers by it. In a sea the PD steers
@@ -186,7 +211,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--nmea", metavar="FILE",
                    help="write the voyage as NMEA 0183 (RMC, HDT, HDG, ROT, RSA each control step; '-' for "
                         "standard output; replaces an existing file)")
+    route.add_arguments(p)
     _add_sim(p)
+    _add_alarms(p)
     _add_autopilot(p)
     add_turn_arguments(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
