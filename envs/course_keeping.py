@@ -249,7 +249,9 @@ class CourseKeepingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.render_mode = check_render_mode(render_mode)
         self.config = CourseKeepingConfig.from_keywords(**keywords)
         self._sim = self._simulation(self.config, 1)
-        self.info_keys = self._sim.info_keys  # envs.INFO_KEYS, and envs.turns.REFERENCE_INFO_KEYS with a turn
+        # the infos' keys: envs.INFO_KEYS, with envs.turns.REFERENCE_INFO_KEYS under a turn, the track's
+        # with envs.TrackKeepingEnv's simulation
+        self.info_keys = self._sim.info_keys
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.config.dt)))

@@ -8,7 +8,7 @@ step, the active leg switched at its wheel-over point and the ordered course set
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from .config import CourseKeepingConfig
 from .course_keeping import CourseKeepingEnv
 from .route import Route
-from .track_sim import TRACK_INFO_KEYS, TrackSettings, TrackSim
+from .track_sim import TrackSettings, TrackSim
 from .vector import CourseKeepingVectorEnv
 
 TRACK_KEYWORDS = ("route", "current_speed", "current_from", "cross_track_offset", "turn_radius", "reach",
@@ -184,8 +184,6 @@ class TrackKeepingVectorEnv(CourseKeepingVectorEnv):
 
     * v0: Initial release.
     """
-
-    info_keys: ClassVar[tuple[str, ...]] = TRACK_INFO_KEYS
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
                  render_mode: str | None = None, autoreset_mode: Any = None, **keywords: Any) -> None:

@@ -139,8 +139,6 @@ class CourseKeepingVectorEnv(VectorEnv):
     metadata: ClassVar[dict[str, Any]] = {
         "render_modes": list(RENDER_MODES), "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
-    info_keys: ClassVar[tuple[str, ...]] = INFO_KEYS
-    """The keys of the infos (a subclass may add its own)."""
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
                  render_mode: str | None = None,
@@ -153,7 +151,9 @@ class CourseKeepingVectorEnv(VectorEnv):
         self.num_envs = int(num_envs)
         self.max_episode_steps = self.config.episode_steps
         self._sim = self._simulation(self.config, self.num_envs)
-        self.info_keys = self._sim.info_keys  # envs.INFO_KEYS, and envs.turns.REFERENCE_INFO_KEYS with a turn
+        # the infos' keys: envs.INFO_KEYS, with envs.turns.REFERENCE_INFO_KEYS under a turn, the track's
+        # with envs.TrackKeepingVectorEnv's simulation
+        self.info_keys = self._sim.info_keys
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
