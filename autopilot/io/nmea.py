@@ -915,14 +915,24 @@ def write_log(
         sentences.append(pynmea2.ROT(tk["ROT"], "ROT", (rot, "A")))
         rsa = f"{math.degrees(arrays['rudder'][k]):.2f}"
         sentences.append(pynmea2.RSA(tk["RSA"], "RSA", (rsa, "A", "", "")))
-    text = "".join(f"{s.render()}\r\n" for s in sentences)
+    write_text(target, "".join(f"{s.render()}\r\n" for s in sentences))
+    return len(sentences)
+
+
+def write_text(target: str | os.PathLike[str] | io.TextIOBase, text: str) -> None:
+    """Write a log's text to a file (whole or not at all: plant.atomic) or a text stream.
+
+    Raises
+    ------
+    ValueError
+        When the file cannot be written (naming it; the old file, if any, is left as it was).
+    """
     if isinstance(target, str | os.PathLike):
         try:
-            with atomic_open(target, "w", encoding="ascii", newline="") as fh:  # whole or not at all
+            with atomic_open(target, "w", encoding="ascii", newline="") as fh:
                 fh.write(text)
         except OSError as exc:
             raise ValueError(f"cannot write the NMEA log {str(target)!r}: {exc.strerror or exc}") from None
     else:
         target.write(text)
-    return len(sentences)
 

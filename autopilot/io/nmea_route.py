@@ -36,8 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .nmea import _CHECKSUM, KNOTS, _angle360, _file_lines, _latitude, _longitude
-from .outputs import atomic_open
+from .nmea import _CHECKSUM, KNOTS, _angle360, _file_lines, _latitude, _longitude, write_text
 
 FloatArray = NDArray[np.float64]
 
@@ -198,15 +197,7 @@ def write_route_log(target: str | os.PathLike[str] | io.TextIOBase, record: Mapp
                              "they must be the same voyage")
         for k, group in enumerate(groups):
             lines += group + route[per_row * k: per_row * (k + 1)]
-    text = "".join(f"{s}\r\n" for s in lines)
-    if isinstance(target, str | os.PathLike):
-        try:
-            with atomic_open(target, "w", encoding="ascii", newline="") as fh:
-                fh.write(text)
-        except OSError as exc:
-            raise ValueError(f"cannot write the NMEA log {str(target)!r}: {exc.strerror or exc}") from None
-    else:
-        target.write(text)
+    write_text(target, "".join(f"{s}\r\n" for s in lines))
     return len(lines)
 
 

@@ -1,10 +1,10 @@
 """autopilot.simulation: the autopilot on the co-simulation (envs).
 
-The bridge's alarms (alarms), batched rollouts of candidate controllers (rollout), the sensors' noise and heeling error measured
-on an environment and the heading observer designed from them (sensing), the tuning on the
-co-simulation (simulated) and ``tune`` over every method (tuning), the deviation-impact studies
-and their sweeps over executors (studies; Ray: ray_executor). Sources: the theory pages
-'Simulated tuning' and 'Deviation coefficients'.
+The bridge's alarms (alarms), batched rollouts of candidate controllers (rollout), the sensors'
+noise and heeling error measured on an environment and the heading observer designed from them
+(sensing), the tuning on the co-simulation (simulated) and ``tune`` over every method (tuning),
+the deviation-impact studies and their sweeps over executors (studies; Ray: ray_executor).
+Sources: the theory pages 'Simulated tuning', 'Deviation coefficients' and 'The bridge's alarms'.
 """
 
 from .._lazy import lazy_attributes

@@ -214,10 +214,8 @@ def off_heading_time(time_s: ArrayLike, heading_rad: ArrayLike, set_heading_rad:
     float
         s.
     """
-    t = _time(time_s)
-    a = _series("heading_rad", heading_rad, t.size)
-    b = _series("set_heading_rad", set_heading_rad, t.size)
-    return _alarm_seconds(t, wrap_angle(a - b), limit_rad, delay_s)
+    return _headings_apart(time_s, ("heading_rad", heading_rad), ("set_heading_rad", set_heading_rad),
+                           limit_rad, delay_s)
 
 
 def heading_monitor_time(time_s: ArrayLike, heading_a_rad: ArrayLike, heading_b_rad: ArrayLike,
@@ -241,10 +239,15 @@ def heading_monitor_time(time_s: ArrayLike, heading_a_rad: ArrayLike, heading_b_
     float
         s.
     """
+    return _headings_apart(time_s, ("heading_a_rad", heading_a_rad), ("heading_b_rad", heading_b_rad),
+                           limit_rad, delay_s)
+
+
+def _headings_apart(time_s: ArrayLike, a: tuple[str, ArrayLike], b: tuple[str, ArrayLike], limit_rad: float,
+                    delay_s: float) -> float:
+    """Seconds of alarm on two headings (each with its argument's name) apart by more than the limit."""
     t = _time(time_s)
-    a = _series("heading_a_rad", heading_a_rad, t.size)
-    b = _series("heading_b_rad", heading_b_rad, t.size)
-    return _alarm_seconds(t, wrap_angle(a - b), limit_rad, delay_s)
+    return _alarm_seconds(t, wrap_angle(_series(*a, t.size) - _series(*b, t.size)), limit_rad, delay_s)
 
 
 def rudder_limit_time(time_s: ArrayLike, rudder_rad: ArrayLike, limit_rad: float,
