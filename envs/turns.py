@@ -55,6 +55,7 @@ def yaw_time_constant(ship: plant.Ship) -> float:
     Parameters
     ----------
     ship : plant.Ship
+        The ship (its steering model, gear and speed).
 
     Returns
     -------
@@ -76,6 +77,7 @@ def achievable_rate(ship: plant.Ship) -> float:
     Parameters
     ----------
     ship : plant.Ship
+        The ship (its steering model, gear and speed).
 
     Returns
     -------
@@ -92,6 +94,7 @@ def smallest_radius(ship: plant.Ship) -> float:
     Parameters
     ----------
     ship : plant.Ship
+        The ship (its steering model, gear and speed).
 
     Returns
     -------
@@ -206,6 +209,7 @@ class TurnReference:
         Parameters
         ----------
         ship : plant.Ship or str
+            The ship, or a preset name.
 
         Returns
         -------
@@ -281,6 +285,7 @@ class TurnReference:
         Parameters
         ----------
         plan : TurnPlan
+            The turns (:meth:`plan`).
         time : array_like
             Time since each turn's start, s (>= 0; broadcast against the plan).
 

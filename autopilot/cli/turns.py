@@ -71,7 +71,9 @@ def turn_figures(run: Any, row: int, steady_error: float) -> dict[str, float]:
     Parameters
     ----------
     run : autopilot.simulation.recording.Recording
+        The recorded run.
     row : int
+        Its ship.
     steady_error : float
         The steady true course error on the set course (the deviation there), rad.
 

@@ -150,6 +150,7 @@ class TurningPolicy:
     Parameters
     ----------
     autopilot : TurningPD
+        The autopilot to run.
     rudder_limit : float or array_like, optional
         rad; default the controller's.
     dt : float, optional
