@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import scipy.integrate
@@ -12,7 +11,7 @@ import scipy.integrate
 import compass
 import envs
 import plant
-from envs import ENV_ID, CourseKeepingEnv, CourseKeepingVectorEnv, TurnReference
+from envs import CourseKeepingEnv, CourseKeepingVectorEnv, TurnReference
 from envs.turns import DEG_PER_MIN, achievable_rate, course_schedule, smallest_radius, yaw_time_constant
 
 MARINER = plant.presets.get("mariner")
@@ -174,48 +173,25 @@ def test_no_turn_is_todays_step_bit_for_bit():
         assert np.array_equal(ra[0], rb[0]) and ra[1:] == rb[1:]
 
 
-def _rollout(env, seed, actions):
-    out = [env.reset(seed=seed)]
-    out += [env.step(a) for a in actions]
-    return out
-
-
-def _equal(a, b):
-    if isinstance(a, dict):
-        return set(a) == set(b) and all(_equal(a[k], b[k]) for k in a)
-    if isinstance(a, tuple | list):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    return np.array_equal(np.asarray(a), np.asarray(b))
-
-
 TURNING = {"turn": TurnReference(rate_of_turn=RATE), "course_schedule": ((25.0, 2.0), (31.0, -1.0))}
-
-
-def test_same_seed_same_turn_and_vector_equals_sync():
-    actions = np.random.default_rng(1).uniform(-1.3, 1.3, (45, 4, 1)).astype(np.float32)
-    vec = gym.make_vec(ENV_ID, num_envs=4, vectorization_mode="vector_entry_point", episode_steps=20,
-                       **TURNING)
-    sync = gym.make_vec(ENV_ID, num_envs=4, vectorization_mode="sync", episode_steps=20, **TURNING)
-    a, b = _rollout(vec, 11, actions), _rollout(sync, 11, actions)
-    assert all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    assert {"set_course", "reference_rate", "reference_acceleration"} <= set(a[-1][4])
-    again = _rollout(gym.make_vec(ENV_ID, num_envs=4, vectorization_mode="vector_entry_point",
-                                  episode_steps=20, **TURNING), 11, actions)
-    assert all(_equal(x, y) for x, y in zip(a, again, strict=True))
+# (the vector environment equals gymnasium's SyncVectorEnv with these: tests/envs/test_environments.py)
 
 
 def test_one_ship_vector_equals_the_single_env_with_a_turn():
     actions = np.random.default_rng(2).uniform(-1, 1, (40, 1)).astype(np.float32)
     vec = CourseKeepingVectorEnv(num_envs=1, episode_steps=50, **TURNING)
-    single = CourseKeepingEnv(episode_steps=50, **TURNING)
+    single, again = (CourseKeepingEnv(episode_steps=50, **TURNING) for _ in range(2))
     obs_v, info_v = vec.reset(seed=5)
     obs_s, info_s = single.reset(seed=5)
+    assert again.reset(seed=5)[1] == info_s  # same seed, same episode
     assert np.array_equal(obs_v[0], obs_s) and all(info_v[k][0] == info_s[k] for k in single.info_keys)
     for act in actions:
         obs_v, r_v, _, _, info_v = vec.step(act[None, :])
         obs_s, r_s, _, _, info_s = single.step(act)
+        assert again.step(act)[4] == info_s
         assert np.array_equal(obs_v[0], obs_s) and r_v[0] == r_s
         assert all(info_v[k][0] == info_s[k] for k in single.info_keys)
+    assert {"set_course", "reference_rate", "reference_acceleration"} <= set(info_s)
 
 
 def test_a_schedule_changes_the_set_course_by_a_step_or_along_the_turn():
