@@ -9,7 +9,7 @@ rudder of the turn fed forward through the ship's Nomoto inverse).
 The reference here is the exact, time-optimal profile of a double integrator with a rate limit R
 and an acceleration limit A: constant angular acceleration A up to the preset rate R, the rate held,
 then the symmetric stop at -A that ends with zero rate exactly on the set course (a short change
-never reaches R: accelerate, then stop, peak rate sqrt(A |change|)). From a moving start (a new set
+never reaches R: accelerate, then stop, peak rate sqrt(A abs(change))). From a moving start (a new set
 course given during a turn) the same profile starts at the reference's present rate. Closed form in
 time, evaluated (not integrated) at each step, so the reference at a given time is the same whatever
 the control period. It is chosen over the reference filter of Fossen (a third-order low pass with
