@@ -46,7 +46,16 @@ from .common import (
     _ship_spec,
     _steering_field,
 )
-from .turns import add_turn_arguments, following, turn_data, turn_figures, turn_line, turn_reference
+from .turns import (
+    add_set_course_log_argument,
+    add_turn_arguments,
+    following,
+    logged_set_course,
+    turn_data,
+    turn_figures,
+    turn_line,
+    turn_reference,
+)
 
 
 def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
@@ -68,7 +77,12 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     step = change if change != 0.0 else math.radians(10.0)
     pd, tuned = _controller(args, ship, step)
     turn = turn_reference(args, ship)
+    logged = logged_set_course(args)
+    if logged is not None:  # the ship starts on the log's first set course; the log orders the rest
+        args.initial_heading_deg, args.course_change_deg, change = math.degrees(logged[0]) % 360.0, 0.0, 0.0
     kw = _env_keywords(args, ship, field, math.radians(args.initial_heading_deg), change, args.duration_s)
+    if logged is not None and logged[1]:
+        kw["course_schedule"] = logged[1]
     if turn is not None:
         kw["turn"] = turn
     controller, filter_info = _autopilot(args, pd, kw, math.radians(args.initial_heading_deg) + change)
@@ -80,7 +94,7 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
         progress.close()
     s = run.summary(0, settle)
     set_course = run.info.get("set_course", run.info["ordered_course"])  # (a turn starts on the heading)
-    predicted = steady_course_error(run.config, float(set_course[0, 0]))
+    predicted = steady_course_error(run.config, float(set_course[0, -1]))  # the last set course
     turned = turn_figures(run, 0, predicted)
     kp, td = float(controller.gain), float(controller.derivative_time)
     sea = run.config.sea_state
@@ -216,5 +230,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     _add_alarms(p)
     _add_autopilot(p)
     add_turn_arguments(p)
+    add_set_course_log_argument(p)
     _add_field(p, default_note="Default: WMM2025 at Southampton today.")
     _add_common(p, progress=True)

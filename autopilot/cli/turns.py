@@ -37,6 +37,40 @@ def add_turn_arguments(p: argparse.ArgumentParser, *, step_option: bool = False,
                        help="order the set course at once (a step), the rudder at its limit")
 
 
+def add_set_course_log_argument(p: argparse.ArgumentParser) -> None:
+    """--set-course-log: the set course of an NMEA APB log drives the run."""
+    p.add_argument("--set-course-log", metavar="FILE.nmea",
+                   help="steer the set course of this NMEA 0183 log's APB sentences (the heading to steer, "
+                        "timed by its RMC or ZDA): the ship starts on the first one and each later change "
+                        "is ordered when the log made it (followed at the preset rate with "
+                        "--turn-rate-deg-min or --turn-radius-m); replaces --initial-heading-deg and "
+                        "--course-change-deg")
+
+
+def logged_set_course(args: argparse.Namespace) -> tuple[float, tuple[tuple[float, float], ...]] | None:
+    """The initial heading (rad) and the course schedule of ``--set-course-log``; None without it.
+
+    The log's first set course is the initial heading (no course change at the start); every later
+    change is an entry of the environments' ``course_schedule`` at its time from the first APB (s).
+    A malformed log is a UserError naming the option, the file and the line.
+    """
+    path = getattr(args, "set_course_log", None)
+    if path is None:
+        return None
+    import envs
+
+    from ..io.nmea_route import read_apb
+
+    try:
+        time_s, course = read_apb(path)
+    except OSError as exc:
+        raise UserError(f"--set-course-log {path}: cannot read it ({exc.strerror or exc})") from None
+    except ValueError as exc:
+        raise UserError(f"--set-course-log {exc}") from None
+    schedule = envs.course_schedule(time_s - time_s[0], course)
+    return float(course[0]), schedule[1:]
+
+
 def turn_reference(args: argparse.Namespace, ship: Any, default_rate_deg_min: float | None = None) -> Any:
     """The envs.TurnReference the options ask for, bound to ``ship``; None for a step.
 

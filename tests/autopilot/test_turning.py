@@ -137,3 +137,44 @@ def test_bad_turns_are_one_line_and_exit_2(argv, fragments, capsys):
     assert code == cli.EXIT_USER_ERROR and err.count("\n") == 1 and err.startswith("lubberline: error: ")
     for f in fragments:
         assert f in err, (f, err)
+
+
+def _apb_log(path, changes):
+    """An NMEA log of RMC and APB each 10 s whose heading to steer changes at the (time s, deg) given."""
+    import pynmea2
+
+    lines = []
+    for k in range(0, 31):
+        t = 10.0 * k
+        course = [c for when, c in changes if when <= t][-1]
+        hh, mm, ss = 12, (10 * k) // 60, (10 * k) % 60
+        body = f"GPRMC,{hh:02d}{mm:02d}{ss:02d}.00,A,5000.0000,N,00100.0000,W,15.00,0.00,010626,,,A"
+        lines.append(f"${body}*{pynmea2.NMEASentence.checksum(body):02X}")
+        c = f"{course:.2f}"
+        fields = ("A", "A", "0.000", "L", "N", "V", "V", c, "T", "WP2", c, "T", c, "T", "A")
+        lines.append(pynmea2.APB("GP", "APB", fields).render())
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+def test_an_apb_log_drives_the_set_course(tmp_path):
+    """--set-course-log: the ship starts on the log's first set course and follows its change at the
+    preset rate; the recorded set course is the log's (calm sea, no deviation: the ship ends on it)."""
+    log = _apb_log(tmp_path / "apb.nmea", [(0.0, 30.0), (60.0, 75.0)])
+    code, text = _run(["simulate", "mariner", "--set-course-log", log, "--turn-rate-deg-min", "30",
+                       "--sea", "calm", "--deviation-card", "0,0,0,0,0,0", "--duration-s", "400", "--json"])
+    assert code == 0
+    data = json.loads(text)
+    assert data["initial_heading_deg"] == pytest.approx(30.0) and data["course_change_deg"] == 0.0
+    assert abs(data["mean_true_error_deg"]) < 0.2  # settled on 075 after the logged change
+    assert data["overshoot_deg"] <= 1.0 and abs(data["max_rate_of_turn_deg_min"] - 30.0) <= 3.0
+
+
+def test_a_malformed_apb_log_is_one_line_naming_the_option(tmp_path, capsys):
+    bad = tmp_path / "bad.nmea"
+    bad.write_text("$GPAPB,A,A,0.0,L,N,V,V,45.0,T,WP2,45.0,T,45.0,T,A*00\n")
+    code = cli.main(["simulate", "mariner", "--set-course-log", str(bad), "--duration-s", "10"],
+                    stdout=io.StringIO())
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_USER_ERROR and err.count("\n") == 1 and "--set-course-log" in err, err
+    assert "line 1" in err, err
