@@ -114,7 +114,8 @@ class TrackKeepingEnv(CourseKeepingEnv):
       below the ship's speed.
     * `current_from`: the direction the current comes FROM, rad, a number or a range (default any).
     * `cross_track_offset`: m, a number or a range (default 0 on a route, +-2 L on a drawn track).
-    * `turn_radius`: the preset turn radius of the wheel-over, m (default 1000).
+    * `turn_radius`: the preset turn radius of the wheel-over, m (default 1000; at least the radius of
+      the ship's steady turn at full rudder).
     * `reach`: the run before the ship turns after the wheel-over, m (default L, the ship's length).
     * `track_weight`: the weight of the cross-track cost (default 1).
     * `track_scale`: L, m (default the ship's length).

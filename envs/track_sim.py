@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+import plant
 from compass import compiled
 from compass._checks import real_scalar
 from compass.frames import wrap
@@ -79,7 +80,8 @@ TO_GO_BOUND = 100.0
 waypoint), / L."""
 
 DEFAULT_TURN_RADIUS = 1000.0
-"""Default turn radius of the wheel-over, m (the Mariner turns on 606 m hard over: see TrackSettings)."""
+"""Default turn radius of the wheel-over, m (the Mariner turns on 603 m hard over, the least radius
+TrackSettings takes for it)."""
 
 _BASE_ROWS = len(kernel.INFO_FIELDS)
 _REWARD = kernel.INFO_FIELDS.index("reward")
@@ -160,6 +162,11 @@ class TrackSettings:
             cross_track_offset = 0.0 if route is not None else (-2.0 * ship.length, 2.0 * ship.length)
         offset = _range("cross_track_offset", cross_track_offset, "m")
         radius = real_scalar("turn_radius", turn_radius, positive=True)
+        hard_over = plant.steady_rate_of_turn(ship, ship.gear.rudder_limit)
+        if math.isfinite(hard_over) and radius < ship.speed / abs(hard_over):
+            raise ValueError(f"turn_radius must be at least the radius the ship turns on hard over "
+                             f"({ship.speed / abs(hard_over):.0f} m: its steady turn at the rudder limit), "
+                             f"got {turn_radius!r}")
         reach_ = ship.length if reach is None else real_scalar("reach", reach, nonnegative=True)
         weight = real_scalar("track_weight", track_weight, nonnegative=True)
         scale = ship.length if track_scale is None else real_scalar("track_scale", track_scale, positive=True)

@@ -20,6 +20,7 @@ import math
 import os
 from pathlib import Path
 
+import envs
 from autopilot.io.gpx import route_on_plane
 from autopilot.simulation.track_study import track_study
 
@@ -35,7 +36,8 @@ def main() -> None:
     parser.add_argument("--current-from-deg", type=float, default=0.0,
                         help="the direction it comes from, deg (default 0)")
     args = parser.parse_args()
-    route, _, _ = route_on_plane(args.route)
+    north, east, _, gpx = route_on_plane(args.route)
+    route = envs.Route(north, east, gpx.names)
     rows = track_study(route, "mariner", current_knots=args.current_knots,
                        current_from=math.radians(args.current_from_deg),
                        seas=("calm",) if SMALL else ("calm", "moderate"))

@@ -62,13 +62,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _route(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """The GPX file's route: (the GpxRoute, its tangent plane, the envs.Route on it)."""
+    import envs
+
     from ..io.gpx import route_on_plane
 
     try:
-        route, plane, gpx = route_on_plane(args.route)
+        north, east, plane, gpx = route_on_plane(args.route)
     except ValueError as exc:
         raise UserError(f"--route {exc}") from None
-    return gpx, plane, route
+    return gpx, plane, envs.Route(north, east, gpx.names)
 
 
 def route_record(run: Any, plane: Any, speed_m_s: NDArray[np.float64] | None = None,

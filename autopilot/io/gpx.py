@@ -95,27 +95,29 @@ def read_route(path: str | os.PathLike[str]) -> GpxRoute:
     return GpxRoute(names, lat, lon, source)
 
 
-def route_on_plane(path: str | os.PathLike[str]) -> tuple[Any, Any, GpxRoute]:
+def route_on_plane(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], NDArray[np.float64], Any,
+                                                         GpxRoute]:
     """The GPX file's route on the tangent plane at its first waypoint.
+
+    ``envs.Route(north_m, east_m, gpx.names)`` is the route the environments sail.
 
     Returns
     -------
-    (envs.Route, autopilot.io.geodesy.LocalTangentPlane, GpxRoute)
-        The route in metres north and east of its first waypoint, the plane, the route as read.
+    (north_m, east_m, plane, gpx)
+        The waypoints in metres north and east of the first (ndarrays), the plane
+        (autopilot.io.geodesy.LocalTangentPlane) and the route as read (GpxRoute).
 
     Raises
     ------
     ValueError
         As :func:`read_route`.
     """
-    import envs
-
     from .geodesy import LocalTangentPlane
 
     gpx = read_route(path)
     plane = LocalTangentPlane(float(gpx.latitude_deg[0]), float(gpx.longitude_deg[0]))
     north, east = plane.to_north_east(gpx.latitude_deg, gpx.longitude_deg)
-    return envs.Route(north, east, gpx.names), plane, gpx
+    return np.asarray(north), np.asarray(east), plane, gpx
 
 
 def _coordinate(path: str | os.PathLike[str], value: object, what: str, limit: float, index: int) -> float:

@@ -182,3 +182,35 @@ def test_bad_track_keywords_name_themselves():
         TrackKeepingEnv(route=ROUTE, turn_radius=20000.0)
     with pytest.raises(ValueError, match="turn_radius"):
         TrackKeepingEnv(turn_radius=0.0)
+    with pytest.raises(ValueError, match="hard over"):  # the Mariner turns on 603 m at full rudder
+        TrackKeepingEnv(turn_radius=500.0)
+
+
+def test_drawn_tracks_offsets_and_currents_lie_in_their_ranges():
+    vec = TrackKeepingVectorEnv(num_envs=64, cross_track_offset=(-100.0, 50.0), current_speed=(0.2, 0.6),
+                                current_from=(0.0, math.pi))
+    _, info = vec.reset(seed=0)
+    cross = info["cross_track"]
+    assert (cross >= -100.0).all() and (cross <= 50.0).all() and np.ptp(cross) > 100.0
+    vn, ve = vec._sim.current
+    speed, towards = np.hypot(vn, ve), np.arctan2(ve, vn)
+    assert (speed >= 0.2 - 1e-12).all() and (speed <= 0.6 + 1e-12).all()
+    came = np.mod(towards + math.pi, 2 * math.pi)  # from within [0, pi]
+    assert (came <= math.pi + 1e-9).all()
+    # the track's bearing is the drawn ordered course, and the ship starts on the drawn heading
+    np.testing.assert_array_equal(info["north"], 0.0)
+
+
+def test_a_copied_environment_steps_as_the_original():
+    import copy
+    import pickle
+
+    env = TrackKeepingEnv(route=ROUTE, current_speed=0.4)
+    env.reset(seed=1)
+    for a in (0.2, -0.1, 0.3):
+        env.step(np.array([a], dtype=np.float32))
+    twins = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    a = np.array([0.5], dtype=np.float32)
+    out = env.step(a)
+    for twin in twins:
+        assert _equal(twin.step(a), out)
