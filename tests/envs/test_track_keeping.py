@@ -142,7 +142,7 @@ def test_position_cost_and_reward_follow_their_definitions():
 def test_legs_switch_at_the_wheel_over_point_and_waypoints_are_counted():
     """Steered by hand onto each leg's bearing, the ship leaves each leg where along-track reaches
     the leg's length less R tan(|dchi| / 2) + reach, and the ordered course follows."""
-    radius, reach = 500.0, 100.0
+    radius, reach = 700.0, 100.0
     env = TrackKeepingEnv(route=ROUTE, current_speed=0.0, turn_radius=radius, reach=reach, dt=1.0,
                           episode_duration=3000.0, sea_state=envs.config.DEFAULT_SEA_STATE)
     obs, info = env.reset(seed=0)
