@@ -48,7 +48,7 @@ from compass.frames import wrap_angle
 from .._checks import real_array, real_scalar
 from .controller import PDAutopilot, PDPolicy
 
-__all__ = ["ILOS", "TrackPolicy", "heading_loop_time_constant", "lookahead", "reach"]
+__all__ = ["ILOS", "TrackPolicy", "heading_loop_time_constant", "lookahead", "reach", "track_policy"]
 
 OBS_TRACK_SIZE = 13
 """TrackKeeping's observation length (envs.TrackKeepingEnv): CourseKeeping's six, then the cross-track
@@ -82,14 +82,34 @@ def heading_loop_time_constant(ship: object, controller: PDAutopilot) -> float:
 
 
 def lookahead(speed: float, time_constant: float, separation: float = SEPARATION) -> float:
-    """The lookahead Delta = n U tau_h, m (the module docstring)."""
+    """The lookahead Delta = n U tau_h, m (the module docstring).
+
+    Parameters
+    ----------
+    speed : float
+        U, m/s.
+    time_constant : float
+        tau_h, s (:func:`heading_loop_time_constant`).
+    separation : float, optional
+        n (default SEPARATION).
+    """
     u = real_scalar("speed", speed, positive=True)
     return real_scalar("separation", separation, positive=True) * u * real_scalar(
         "time_constant", time_constant, positive=True)
 
 
 def reach(speed: float, steering_gain: float, controller: PDAutopilot) -> float:
-    """The reach U / (K Kp), m: how far the ship lags a turning reference (the module docstring)."""
+    """The reach U / (K Kp), m: how far the ship lags a turning reference (the module docstring).
+
+    Parameters
+    ----------
+    speed : float
+        U, m/s.
+    steering_gain : float
+        K of the ship's Nomoto model, 1/s.
+    controller : PDAutopilot
+        The heading autopilot (its gain Kp).
+    """
     u = real_scalar("speed", speed, nonnegative=True)
     k = real_scalar("steering_gain", steering_gain, positive=True)
     return u / (k * float(controller.gain))
@@ -258,7 +278,27 @@ class TrackPolicy:
 
 def track_policy(ship: object, controller: PDAutopilot, mode: str, turn_radius: float, track_scale: float,
                  dt: float, separation: float = SEPARATION) -> TrackPolicy:
-    """The TrackPolicy of ``mode`` ("track": ILOS.for_ship; "heading": none) for ``ship``."""
+    """The TrackPolicy of ``mode`` for ``ship``.
+
+    Parameters
+    ----------
+    ship : plant.Ship or str
+        The ship (a preset name or a ship file's path): its speed and rudder limit.
+    controller : PDAutopilot
+        The heading autopilot (memoryless).
+    mode : str
+        "track" (ILOS.for_ship) or "heading" (no guidance).
+    turn_radius, track_scale : float
+        The environment's ``turn_radius`` and ``track_scale``, m.
+    dt : float
+        The environment's control period, s.
+    separation : float, optional
+        n of the lookahead rule (default SEPARATION).
+
+    Returns
+    -------
+    TrackPolicy
+    """
     import plant
 
     s = plant.as_ship(ship, "ship")
@@ -267,5 +307,3 @@ def track_policy(ship: object, controller: PDAutopilot, mode: str, turn_radius: 
     guidance = ILOS.for_ship(s, controller, separation) if mode == "track" else None
     return TrackPolicy(controller, guidance, s.speed, turn_radius, track_scale, dt, s.gear.rudder_limit)
 
-
-__all__ += ["track_policy"]
