@@ -9,10 +9,10 @@ the ship at p has
     cross-track  e = (p - p_k) . (-sin chi_k, cos chi_k)    (positive: the ship to starboard of the track)
 
 Wheel-over. A ship that turns from leg k - 1 onto leg k on a circle of radius R meets both legs
-tangentially: the circle touches leg k - 1 at R tan(|dchi| / 2) before waypoint k, dchi the course change
+tangentially: the circle touches leg k - 1 at R tan(abs(dchi) / 2) before waypoint k, dchi the course change
 there. A ship does not enter the circle the moment the rudder is put over: it runs on for its reach
 (the advance before it turns, a property of the ship and its autopilot), so the wheel-over point lies
-R tan(|dchi| / 2) + reach before the waypoint.
+R tan(abs(dchi) / 2) + reach before the waypoint.
 
 Sources: T. I. Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, 2nd ed. (2021),
 12.4 (path-following: the path-tangential frame, cross-track error, circle of acceptance and the
@@ -177,14 +177,14 @@ class Route:
         return dn * math.cos(chi) + de * math.sin(chi)
 
     def turn_distance(self, waypoint: int, radius: float) -> float:
-        """R tan(|dchi| / 2): where a turn of radius R at the inner waypoint ``waypoint`` meets the legs, m
+        """R tan(abs(dchi) / 2): where a turn of radius R at the inner waypoint ``waypoint`` meets the legs, m
         before (and after) the waypoint."""
         r = real_scalar("radius", radius, nonnegative=True)
         return r * math.tan(0.5 * abs(self.course_change(waypoint)))
 
     def wheel_over_distance(self, waypoint: int, radius: float, reach: float = 0.0) -> float:
         """The wheel-over point's distance before the inner waypoint ``waypoint``, m:
-        R tan(|dchi| / 2) + reach (the module's docstring)."""
+        R tan(abs(dchi) / 2) + reach (the module's docstring)."""
         return self.turn_distance(waypoint, radius) + real_scalar("reach", reach, nonnegative=True)
 
     def wheel_over_along_track(self, radius: float, reach: float = 0.0) -> NDArray[np.float64]:

@@ -47,7 +47,7 @@ class TrackKeepingEnv(CourseKeepingEnv):
     one, a straight track of its own: bearing the scenario's ordered course, the ship starting on the
     scenario's initial heading, ``cross_track_offset`` off the track. The current (``current_speed``,
     ``current_from``) is drawn per episode (equal ends fix it). The active leg switches to the next one
-    at the wheel-over point, ``turn_radius`` tan(|dchi| / 2) + ``reach`` before the waypoint, and the
+    at the wheel-over point, ``turn_radius`` tan(abs(dchi) / 2) + ``reach`` before the waypoint, and the
     ordered course is the active leg's bearing: the course error of observation 0 is measured from it
     (a heading-mode autopilot steers the chart's course by holding it at zero; a track controller
     steers off it to close the cross-track error).

@@ -5,7 +5,7 @@ unchanged) and adds each ship's position, north and east of the route's origin, 
 it is advanced by the exact chord of the step's turn (plant.kinematics.chord: exact for a constant
 rate of turn over the step) plus the current's drift (its velocity times dt; no sway of the turn).
 Each ship follows the legs of its route: the active leg becomes the next one at its wheel-over
-point (R tan(|dchi| / 2) + reach before the waypoint, envs.route), and the ordered course of the
+point (R tan(abs(dchi) / 2) + reach before the waypoint, envs.route), and the ordered course of the
 co-simulation (``ref``, what the compass's course error is measured from) is the active leg's
 bearing, set before each step. The step's cost adds the cross-track term
 

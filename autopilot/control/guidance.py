@@ -20,7 +20,7 @@ cascade). For the Mariner at 15 kn with its tuned PD (tau_h = 20.3 s) Delta = 31
 lengths (Fossen's 1.5 to 2.5 L).
 
 Turns at a preset radius. At the wheel-over point the environment switches to the next leg
-(envs.Route: R tan(|dchi| / 2) + reach before the waypoint). In track mode the path is then the
+(envs.Route: R tan(abs(dchi) / 2) + reach before the waypoint). In track mode the path is then the
 circle of radius R tangent to both legs, up to its tangent point on the new leg, and the leg after it:
 ILOS steers off the path's direction (the circle's tangent, or the leg's bearing) from the
 cross-track error to the path, and the circle's rate U / R is the PD's rate reference (its
@@ -163,7 +163,7 @@ class TrackPolicy:
     (observations 6, 7, 8, times L) and the course change at the leg's start (9, 10). When the
     distance to go jumps up by more than SWITCH_JUMP L the environment has switched to the next leg.
     Track mode follows the path of legs and turns: on the turn's circle (radius R, tangent to the leg
-    R tan(|dchi| / 2) past its start waypoint) while the ship is short of that point, on the leg
+    R tan(abs(dchi) / 2) past its start waypoint) while the ship is short of that point, on the leg
     after it; ILOS orders the heading off the path's direction from the cross-track error to the
     path, and the circle's rate U / R is the PD's rate reference. Heading mode turns the ordered
     heading from the old bearing to the new one at U / R from the switch, then holds the bearing. The

@@ -1,9 +1,9 @@
 """Routes in GPX files (GPS Exchange Format 1.0 and 1.1), read and written with gpxpy.
 
 A route is a sequence of waypoints (latitude, longitude on WGS84, deg; a name each). Read from a GPX
-file it is the first ``<rte>`` with points (its ``<rtept>``s, what chart plotters export as a
-route), else the first ``<trk>``'s points (its segments in order), else the file's ``<wpt>``s in
-the order written.
+file it is the first ``<rte>`` with points (its ``<rtept>`` points, what chart plotters export as a
+route), else the points of the first ``<trk>`` (its segments in order), else the file's ``<wpt>``
+points in the order written.
 
 Source: TopoGrafix, GPX 1.1 Schema Documentation (https://www.topografix.com/GPX/1/1/).
 """

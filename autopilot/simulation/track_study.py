@@ -6,7 +6,7 @@ mode (the course set from the chart, each leg's bearing, steered on the compass:
 heeling error uncorrected) and track mode (ILOS on the ship's position). Both turn onto the next leg
 at the preset radius from the same wheel-over points. What the study reports per run is the
 cross-track error on the legs, each leg measured from the end of the turn onto it (where the turn's
-circle meets the leg, R tan(|dchi| / 2) past the waypoint; the first leg from its start) up to the
+circle meets the leg, R tan(abs(dchi) / 2) past the waypoint; the first leg from its start) up to the
 next wheel-over point (the last leg up to its last waypoint): its RMS and maximum, and the
 waypoints reached (envs.TrackKeepingEnv's count).
 
@@ -88,7 +88,7 @@ class RouteRun:
 
     @property
     def cross_track_max(self) -> float:
-        """Largest |cross-track error| on the legs, m."""
+        """Largest abs(cross-track error) on the legs, m."""
         e = self.info["cross_track"][self.on_legs]
         return float(np.max(np.abs(e))) if e.size else math.nan
 
