@@ -48,8 +48,8 @@ from compass.frames import wrap
 from plant.kinematics import chord
 
 from . import compilation, kernel, streams
-from .config import CourseKeepingConfig, Scenario
-from .cosim import INFO_KEYS, OBS_SIZE, CoSim
+from .config import CourseKeepingConfig, Scenario, _interval
+from .cosim import INFO_KEYS, OBS_SIZE, CoSim, StepOutput
 from .route import Route
 
 _jit = compilation.njit(nogil=True, error_model="numpy")
@@ -96,13 +96,7 @@ _COMPASS_ERROR = INFO_KEYS.index("compass_error")
 def _range(name: str, value: object, unit: str, *, nonnegative: bool = False) -> tuple[float, float]:
     """A number or a (low, high) range, as (low, high) floats, or an error naming ``name``."""
     if isinstance(value, Sequence) and not isinstance(value, str | bytes):
-        if len(value) != 2:
-            raise ValueError(f"{name} must be a number or a (low, high) range ({unit}), got {value!r}")
-        lo = real_scalar(f"{name}[0]", value[0], nonnegative=nonnegative)
-        hi = real_scalar(f"{name}[1]", value[1], nonnegative=nonnegative)
-        if lo > hi:
-            raise ValueError(f"{name} must have low <= high, got {value!r}")
-        return lo, hi
+        return _interval(f"{name} ({unit})", value, nonnegative=nonnegative)
     v = real_scalar(name, value, nonnegative=nonnegative)
     return v, v
 
@@ -187,16 +181,11 @@ class TrackSettings:
         return Scenario.fixed(route.bearing(0), 0.0)
 
 
-class TrackStepOutput:
-    """What TrackSim's step or reset returns: as envs.cosim.StepOutput, with the track's
-    observations (n, 13) and info rows (TRACK_INFO_KEYS)."""
+class TrackStepOutput(StepOutput):
+    """What TrackSim's step or reset returns: envs.cosim.StepOutput with the track's observations
+    (n, 13) and info rows (TRACK_INFO_KEYS); its reward row holds the track's reward."""
 
-    __slots__ = ("_info", "matrix", "observation")
-
-    def __init__(self, observation: NDArray[np.float32], matrix: NDArray[np.float64]) -> None:
-        self.observation = observation
-        self.matrix = matrix
-        self._info = None
+    __slots__ = ()
 
     @property
     def info(self) -> dict[str, NDArray[np.float64]]:
@@ -214,11 +203,6 @@ class TrackStepOutput:
         out = dict(zip(INFO_KEYS, column[:_BASE_INFO], strict=True))
         out.update(zip(TRACK_KEYS, column[_BASE_ROWS:], strict=True))
         return out
-
-    @property
-    def reward(self) -> NDArray[np.float64]:
-        """-(cost_error + cost_rudder) - cost_track, (n,)."""
-        return self.matrix[_REWARD]
 
 
 @_jit
