@@ -194,8 +194,3 @@ class Route:
         for k in range(self.legs - 1):
             out[k] = self._lengths[k] - self.wheel_over_distance(k + 1, radius, reach)
         return out
-
-    def shifted(self, north_m: float, east_m: float) -> Route:
-        """The same route moved by (north_m, east_m), m."""
-        dn, de = real_scalar("north_m", north_m), real_scalar("east_m", east_m)
-        return Route(self.north_m + dn, self.east_m + de, self.names)

@@ -368,11 +368,6 @@ class TrackSim:
         """The ships' currents (north, east), m/s, shape (2, N) (a copy)."""
         return self._velocity.copy()
 
-    @property
-    def ordered_course(self) -> NDArray[np.float64]:
-        """The ordered course of every ship: its active leg's bearing, rad (a view)."""
-        return self.cosim.ordered_course
-
     def _track_length(self) -> float:
         """The length of a drawn straight track: longer than any episode sails."""
         c = self.cosim.config
