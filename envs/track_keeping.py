@@ -47,7 +47,7 @@ class TrackKeepingEnv(CourseKeepingEnv):
     one, a straight track of its own: bearing the scenario's ordered course, the ship starting on the
     scenario's initial heading, ``cross_track_offset`` off the track. The current (``current_speed``,
     ``current_from``) is drawn per episode (equal ends fix it). The active leg switches to the next one
-    at the wheel-over point, ``turn_radius`` tan(|dchi| / 2) + ``reach`` before the waypoint, and the
+    at the wheel-over point, ``turn_radius`` tan(abs(dchi) / 2) + ``reach`` before the waypoint, and the
     ordered course is the active leg's bearing: the course error of observation 0 is measured from it
     (a heading-mode autopilot steers the chart's course by holding it at zero; a track controller
     steers off it to close the cross-track error).
@@ -114,7 +114,8 @@ class TrackKeepingEnv(CourseKeepingEnv):
       below the ship's speed.
     * `current_from`: the direction the current comes FROM, rad, a number or a range (default any).
     * `cross_track_offset`: m, a number or a range (default 0 on a route, +-2 L on a drawn track).
-    * `turn_radius`: the preset turn radius of the wheel-over, m (default 1000).
+    * `turn_radius`: the preset turn radius of the wheel-over, m (default 1000; at least the radius of
+      the ship's steady turn at full rudder).
     * `reach`: the run before the ship turns after the wheel-over, m (default L, the ship's length).
     * `track_weight`: the weight of the cross-track cost (default 1).
     * `track_scale`: L, m (default the ship's length).

@@ -5,7 +5,7 @@ unchanged) and adds each ship's position, north and east of the route's origin, 
 it is advanced by the exact chord of the step's turn (plant.kinematics.chord: exact for a constant
 rate of turn over the step) plus the current's drift (its velocity times dt; no sway of the turn).
 Each ship follows the legs of its route: the active leg becomes the next one at its wheel-over
-point (R tan(|dchi| / 2) + reach before the waypoint, envs.route), and the ordered course of the
+point (R tan(abs(dchi) / 2) + reach before the waypoint, envs.route), and the ordered course of the
 co-simulation (``ref``, what the compass's course error is measured from) is the active leg's
 bearing, set before each step. The step's cost adds the cross-track term
 
@@ -41,14 +41,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+import plant
 from compass import compiled
 from compass._checks import real_scalar
 from compass.frames import wrap
 from plant.kinematics import chord
 
 from . import compilation, kernel, streams
-from .config import CourseKeepingConfig, Scenario
-from .cosim import INFO_KEYS, OBS_SIZE, CoSim
+from .config import CourseKeepingConfig, Scenario, _interval
+from .cosim import INFO_KEYS, OBS_SIZE, CoSim, StepOutput
 from .route import Route
 
 _jit = compilation.njit(nogil=True, error_model="numpy")
@@ -79,7 +80,8 @@ TO_GO_BOUND = 100.0
 waypoint), / L."""
 
 DEFAULT_TURN_RADIUS = 1000.0
-"""Default turn radius of the wheel-over, m (the Mariner turns on 606 m hard over: see TrackSettings)."""
+"""Default turn radius of the wheel-over, m (the Mariner turns on 603 m hard over, the least radius
+TrackSettings takes for it)."""
 
 _BASE_ROWS = len(kernel.INFO_FIELDS)
 _REWARD = kernel.INFO_FIELDS.index("reward")
@@ -94,13 +96,7 @@ _COMPASS_ERROR = INFO_KEYS.index("compass_error")
 def _range(name: str, value: object, unit: str, *, nonnegative: bool = False) -> tuple[float, float]:
     """A number or a (low, high) range, as (low, high) floats, or an error naming ``name``."""
     if isinstance(value, Sequence) and not isinstance(value, str | bytes):
-        if len(value) != 2:
-            raise ValueError(f"{name} must be a number or a (low, high) range ({unit}), got {value!r}")
-        lo = real_scalar(f"{name}[0]", value[0], nonnegative=nonnegative)
-        hi = real_scalar(f"{name}[1]", value[1], nonnegative=nonnegative)
-        if lo > hi:
-            raise ValueError(f"{name} must have low <= high, got {value!r}")
-        return lo, hi
+        return _interval(f"{name} ({unit})", value, nonnegative=nonnegative)
     v = real_scalar(name, value, nonnegative=nonnegative)
     return v, v
 
@@ -160,6 +156,11 @@ class TrackSettings:
             cross_track_offset = 0.0 if route is not None else (-2.0 * ship.length, 2.0 * ship.length)
         offset = _range("cross_track_offset", cross_track_offset, "m")
         radius = real_scalar("turn_radius", turn_radius, positive=True)
+        hard_over = plant.steady_rate_of_turn(ship, ship.gear.rudder_limit)
+        if math.isfinite(hard_over) and radius < ship.speed / abs(hard_over):
+            raise ValueError(f"turn_radius must be at least the radius the ship turns on hard over "
+                             f"({ship.speed / abs(hard_over):.0f} m: its steady turn at the rudder limit), "
+                             f"got {turn_radius!r}")
         reach_ = ship.length if reach is None else real_scalar("reach", reach, nonnegative=True)
         weight = real_scalar("track_weight", track_weight, nonnegative=True)
         scale = ship.length if track_scale is None else real_scalar("track_scale", track_scale, positive=True)
@@ -180,16 +181,11 @@ class TrackSettings:
         return Scenario.fixed(route.bearing(0), 0.0)
 
 
-class TrackStepOutput:
-    """What TrackSim's step or reset returns: as envs.cosim.StepOutput, with the track's
-    observations (n, 13) and info rows (TRACK_INFO_KEYS)."""
+class TrackStepOutput(StepOutput):
+    """What TrackSim's step or reset returns: envs.cosim.StepOutput with the track's observations
+    (n, 13) and info rows (TRACK_INFO_KEYS); its reward row holds the track's reward."""
 
-    __slots__ = ("_info", "matrix", "observation")
-
-    def __init__(self, observation: NDArray[np.float32], matrix: NDArray[np.float64]) -> None:
-        self.observation = observation
-        self.matrix = matrix
-        self._info = None
+    __slots__ = ()
 
     @property
     def info(self) -> dict[str, NDArray[np.float64]]:
@@ -207,11 +203,6 @@ class TrackStepOutput:
         out = dict(zip(INFO_KEYS, column[:_BASE_INFO], strict=True))
         out.update(zip(TRACK_KEYS, column[_BASE_ROWS:], strict=True))
         return out
-
-    @property
-    def reward(self) -> NDArray[np.float64]:
-        """-(cost_error + cost_rudder) - cost_track, (n,)."""
-        return self.matrix[_REWARD]
 
 
 @_jit
@@ -381,11 +372,6 @@ class TrackSim:
     def current(self) -> NDArray[np.float64]:
         """The ships' currents (north, east), m/s, shape (2, N) (a copy)."""
         return self._velocity.copy()
-
-    @property
-    def ordered_course(self) -> NDArray[np.float64]:
-        """The ordered course of every ship: its active leg's bearing, rad (a view)."""
-        return self.cosim.ordered_course
 
     def _track_length(self) -> float:
         """The length of a drawn straight track: longer than any episode sails."""

@@ -20,7 +20,7 @@ cascade). For the Mariner at 15 kn with its tuned PD (tau_h = 20.3 s) Delta = 31
 lengths (Fossen's 1.5 to 2.5 L).
 
 Turns at a preset radius. At the wheel-over point the environment switches to the next leg
-(envs.Route: R tan(|dchi| / 2) + reach before the waypoint). In track mode the path is then the
+(envs.Route: R tan(abs(dchi) / 2) + reach before the waypoint). In track mode the path is then the
 circle of radius R tangent to both legs, up to its tangent point on the new leg, and the leg after it:
 ILOS steers off the path's direction (the circle's tangent, or the leg's bearing) from the
 cross-track error to the path, and the circle's rate U / R is the PD's rate reference (its
@@ -48,7 +48,7 @@ from compass.frames import wrap_angle
 from .._checks import real_array, real_scalar
 from .controller import PDAutopilot, PDPolicy
 
-__all__ = ["ILOS", "TrackPolicy", "heading_loop_time_constant", "lookahead", "reach"]
+__all__ = ["ILOS", "TrackPolicy", "heading_loop_time_constant", "lookahead", "reach", "track_policy"]
 
 OBS_TRACK_SIZE = 13
 """TrackKeeping's observation length (envs.TrackKeepingEnv): CourseKeeping's six, then the cross-track
@@ -82,14 +82,34 @@ def heading_loop_time_constant(ship: object, controller: PDAutopilot) -> float:
 
 
 def lookahead(speed: float, time_constant: float, separation: float = SEPARATION) -> float:
-    """The lookahead Delta = n U tau_h, m (the module docstring)."""
+    """The lookahead Delta = n U tau_h, m (the module docstring).
+
+    Parameters
+    ----------
+    speed : float
+        U, m/s.
+    time_constant : float
+        tau_h, s (:func:`heading_loop_time_constant`).
+    separation : float, optional
+        n (default SEPARATION).
+    """
     u = real_scalar("speed", speed, positive=True)
     return real_scalar("separation", separation, positive=True) * u * real_scalar(
         "time_constant", time_constant, positive=True)
 
 
 def reach(speed: float, steering_gain: float, controller: PDAutopilot) -> float:
-    """The reach U / (K Kp), m: how far the ship lags a turning reference (the module docstring)."""
+    """The reach U / (K Kp), m: how far the ship lags a turning reference (the module docstring).
+
+    Parameters
+    ----------
+    speed : float
+        U, m/s.
+    steering_gain : float
+        K of the ship's Nomoto model, 1/s.
+    controller : PDAutopilot
+        The heading autopilot (its gain Kp).
+    """
     u = real_scalar("speed", speed, nonnegative=True)
     k = real_scalar("steering_gain", steering_gain, positive=True)
     return u / (k * float(controller.gain))
@@ -143,7 +163,7 @@ class TrackPolicy:
     (observations 6, 7, 8, times L) and the course change at the leg's start (9, 10). When the
     distance to go jumps up by more than SWITCH_JUMP L the environment has switched to the next leg.
     Track mode follows the path of legs and turns: on the turn's circle (radius R, tangent to the leg
-    R tan(|dchi| / 2) past its start waypoint) while the ship is short of that point, on the leg
+    R tan(abs(dchi) / 2) past its start waypoint) while the ship is short of that point, on the leg
     after it; ILOS orders the heading off the path's direction from the cross-track error to the
     path, and the circle's rate U / R is the PD's rate reference. Heading mode turns the ordered
     heading from the old bearing to the new one at U / R from the switch, then holds the bearing. The
@@ -258,7 +278,27 @@ class TrackPolicy:
 
 def track_policy(ship: object, controller: PDAutopilot, mode: str, turn_radius: float, track_scale: float,
                  dt: float, separation: float = SEPARATION) -> TrackPolicy:
-    """The TrackPolicy of ``mode`` ("track": ILOS.for_ship; "heading": none) for ``ship``."""
+    """The TrackPolicy of ``mode`` for ``ship``.
+
+    Parameters
+    ----------
+    ship : plant.Ship or str
+        The ship (a preset name or a ship file's path): its speed and rudder limit.
+    controller : PDAutopilot
+        The heading autopilot (memoryless).
+    mode : str
+        "track" (ILOS.for_ship) or "heading" (no guidance).
+    turn_radius, track_scale : float
+        The environment's ``turn_radius`` and ``track_scale``, m.
+    dt : float
+        The environment's control period, s.
+    separation : float, optional
+        n of the lookahead rule (default SEPARATION).
+
+    Returns
+    -------
+    TrackPolicy
+    """
     import plant
 
     s = plant.as_ship(ship, "ship")
@@ -267,5 +307,3 @@ def track_policy(ship: object, controller: PDAutopilot, mode: str, turn_radius: 
     guidance = ILOS.for_ship(s, controller, separation) if mode == "track" else None
     return TrackPolicy(controller, guidance, s.speed, turn_radius, track_scale, dt, s.gear.rudder_limit)
 
-
-__all__ += ["track_policy"]

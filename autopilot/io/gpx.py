@@ -1,9 +1,9 @@
 """Routes in GPX files (GPS Exchange Format 1.0 and 1.1), read and written with gpxpy.
 
 A route is a sequence of waypoints (latitude, longitude on WGS84, deg; a name each). Read from a GPX
-file it is the first ``<rte>`` with points (its ``<rtept>``s, what chart plotters export as a
-route), else the first ``<trk>``'s points (its segments in order), else the file's ``<wpt>``s in
-the order written.
+file it is the first ``<rte>`` with points (its ``<rtept>`` points, what chart plotters export as a
+route), else the points of the first ``<trk>`` (its segments in order), else the file's ``<wpt>``
+points in the order written.
 
 Source: TopoGrafix, GPX 1.1 Schema Documentation (https://www.topografix.com/GPX/1/1/).
 """
@@ -95,27 +95,29 @@ def read_route(path: str | os.PathLike[str]) -> GpxRoute:
     return GpxRoute(names, lat, lon, source)
 
 
-def route_on_plane(path: str | os.PathLike[str]) -> tuple[Any, Any, GpxRoute]:
+def route_on_plane(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], NDArray[np.float64], Any,
+                                                         GpxRoute]:
     """The GPX file's route on the tangent plane at its first waypoint.
+
+    ``envs.Route(north_m, east_m, gpx.names)`` is the route the environments sail.
 
     Returns
     -------
-    (envs.Route, autopilot.io.geodesy.LocalTangentPlane, GpxRoute)
-        The route in metres north and east of its first waypoint, the plane, the route as read.
+    (north_m, east_m, plane, gpx)
+        The waypoints in metres north and east of the first (ndarrays), the plane
+        (autopilot.io.geodesy.LocalTangentPlane) and the route as read (GpxRoute).
 
     Raises
     ------
     ValueError
         As :func:`read_route`.
     """
-    import envs
-
     from .geodesy import LocalTangentPlane
 
     gpx = read_route(path)
     plane = LocalTangentPlane(float(gpx.latitude_deg[0]), float(gpx.longitude_deg[0]))
     north, east = plane.to_north_east(gpx.latitude_deg, gpx.longitude_deg)
-    return envs.Route(north, east, gpx.names), plane, gpx
+    return np.asarray(north), np.asarray(east), plane, gpx
 
 
 def _coordinate(path: str | os.PathLike[str], value: object, what: str, limit: float, index: int) -> float:
