@@ -814,6 +814,17 @@ def _add_alarms(p: Any) -> None:
                                      f"{math.degrees(alarms.MONITOR_LIMIT):g})")
 
 
+def _nmea_start(args: argparse.Namespace) -> Any:
+    """The UTC time of a written NMEA log's first sample: noon of --date (today by default)."""
+    import datetime as _dt
+
+    date = args.date if args.date is not None else _dt.date.today()
+    if not isinstance(date, _dt.date):  # a decimal year
+        year = math.floor(date)
+        date = _dt.date(year, 1, 1) + _dt.timedelta(days=(date - year) * 365.25)
+    return _dt.datetime(date.year, date.month, date.day, 12, 0, 0, tzinfo=_dt.UTC)
+
+
 def _alarm_settings(args: argparse.Namespace) -> Any:
     """The alarms' settings of --off-heading-deg and --heading-monitor-deg."""
     from ..simulation.alarms import AlarmSettings

@@ -22,13 +22,17 @@ from numpy.typing import NDArray
 
 from .common import (
     EXIT_OK,
+    STDOUT,
     UserError,
+    _alarm_settings,
     _check_steps,
     _controller,
     _emit,
     _field,
     _finite,
+    _nmea_start,
     _nonnegative,
+    _outputs,
     _sea_state,
     _ship,
     _steering_field,
@@ -73,6 +77,16 @@ def _route(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     return gpx, plane, envs.Route(north, east, gpx.names)
 
 
+def velocity_over_ground(info: dict[str, NDArray[np.float64]]) -> tuple[NDArray, NDArray]:
+    """The ship's velocity north and east over ground per step, m/s: each step's displacement over its
+    duration (the first sample takes the first step's)."""
+    dt = np.diff(info["time"])
+    if not dt.size:
+        return np.zeros(1), np.zeros(1)
+    v_n, v_e = np.diff(info["north"]) / dt, np.diff(info["east"]) / dt
+    return np.concatenate((v_n[:1], v_n)), np.concatenate((v_e[:1], v_e))
+
+
 def route_record(run: Any, plane: Any, speed_m_s: NDArray[np.float64] | None = None,
                  arrival_radius: float = ARRIVAL_RADIUS_M) -> dict[str, NDArray]:
     """The per-step record of a sailed route that the NMEA route writer takes (XTE, APB, RMB).
@@ -87,7 +101,8 @@ def route_record(run: Any, plane: Any, speed_m_s: NDArray[np.float64] | None = N
     plane : autopilot.io.geodesy.LocalTangentPlane
         The route's tangent plane (for the destination's latitude and longitude).
     speed_m_s : ndarray, optional
-        The speed per step, m/s; default the speed over ground from the positions.
+        The velocity made good towards the destination per step (RMB's closing velocity), m/s;
+        default the velocity over ground from the positions projected on the line to the destination.
     arrival_radius : float, optional
         The arrival circle's radius, m (default 0.1 nautical mile).
 
@@ -110,11 +125,11 @@ def route_record(run: Any, plane: Any, speed_m_s: NDArray[np.float64] | None = N
     lat, lon = np.atleast_1d(lat), np.atleast_1d(lon)
     two_pi = 2.0 * math.pi
     bearing = route.bearings[leg]
-    if speed_m_s is None:
-        dt = np.diff(info["time"])
-        sog = np.hypot(np.diff(north), np.diff(east)) / dt
-        speed_m_s = np.concatenate((sog[:1], sog)) if sog.size else np.zeros(1)
     distance = np.hypot(dest_n - north, dest_e - east)
+    if speed_m_s is None:
+        v_n, v_e = velocity_over_ground(info)
+        towards = np.maximum(distance, 1e-9)
+        speed_m_s = (v_n * (dest_n - north) + v_e * (dest_e - east)) / towards
     return {
         "time_s": info["time"].copy(),
         "cross_track_m": info["cross_track"].copy(),
@@ -137,8 +152,10 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     from ..control.guidance import ILOS, track_policy
     from ..simulation import track_study
 
-    if args.nmea is not None or args.plot is not None:
-        raise UserError("--nmea and --plot are not written for a route (--route) by this command yet")
+    if args.plot is not None:
+        raise UserError("--plot is not drawn for a route (--route); --json gives the track's figures")
+    piped = _outputs(args, {"--nmea": args.nmea}, {"SHIP": args.ship, "--route": args.route},
+                     to_stdout=("--nmea",))
     if args.wave_filter not in (None, "none"):
         raise UserError(f"--wave-filter {args.wave_filter} does not apply with --route: the route is steered "
                         "by the plain PD (give --wave-filter none or leave it out)")
@@ -161,13 +178,74 @@ def run(args: argparse.Namespace, out: io.TextIOBase) -> int:
     policy = track_policy(ship, pd, args.mode, radius, ship.length, args.dt_s)
     sailed = track_study.sail(policy, kw, args.seed, args.mode)
     record = route_record(sailed, plane)
-    # The alarms (off_heading_alarm_s, heading_monitor_alarm_s) and --nmea of a route are read from
-    # ``sailed`` (the info per step) and ``record`` (route_record) here.
     lines, data = _report(args, route, sailed, record, pd, tuned, radius, current)
     if args.mode == "track":
         data["lookahead_m"] = ILOS.for_ship(ship, pd).lookahead
-    _emit(args, "\n".join(lines), data, out if out is not None else sys.stdout)
+    bridge = route_alarms(args, sailed, ship.gear.rudder_limit)
+    data.update(bridge)
+    lines.append(f"  off-heading alarm ({args.off_heading_deg:g} deg, on the legs) "
+                 f"{bridge['off_heading_alarm_s']:.0f} s; heading monitor ({args.heading_monitor_deg:g} deg "
+                 f"against the gyro) {bridge['heading_monitor_alarm_s']:.0f} s")
+    if args.nmea is not None:
+        data["nmea"] = _write_route_nmea(args, sailed, record, plane, field, out)
+        where = "standard output" if piped else data["nmea"]
+        lines.append(f"NMEA 0183 log: {where} (RMC, HDT, HDG, ROT, RSA, XTE, APB, RMB every "
+                     f"{args.dt_s:g} s)")
+    # with the log on stdout the summary goes to stderr, so that a pipe gets the log alone
+    _emit(args, "\n".join(lines), data, sys.stderr if piped else (out if out is not None else sys.stdout))
     return EXIT_OK
+
+
+def route_alarms(args: argparse.Namespace, sailed: Any, rudder_limit: float) -> dict[str, float]:
+    """The bridge's alarms on a sailed route (autopilot.simulation.alarms), s.
+
+    The off-heading alarm compares the compass heading with the heading the mode orders (each leg's
+    bearing, or ILOS's course in track mode) and is watched on the legs only, from the end of each turn
+    as the cross-track figures are (a turn's own heading error left out); the heading monitor compares
+    the compass with a gyro (the true heading and its noise) over the whole voyage.
+    """
+    from compass.frames import wrap_angle
+
+    from ..simulation import alarms
+
+    settings = _alarm_settings(args)
+    info = sailed.info
+    t = info["time"]
+    off = np.where(sailed.on_legs, wrap_angle(info["compass_error"] - sailed.desired_offset), 0.0)
+    gyro = alarms.true_heading_source(info["true_heading"], alarms.monitor_rng(args.seed),
+                                      settings.gyro_noise)
+    return {
+        "off_heading_deg": args.off_heading_deg, "heading_monitor_deg": args.heading_monitor_deg,
+        "off_heading_alarm_s": alarms.off_heading_time(t, off, 0.0, settings.off_heading_limit,
+                                                       settings.off_heading_delay),
+        "heading_monitor_alarm_s": alarms.heading_monitor_time(
+            t, info["compass_heading"], gyro, settings.monitor_limit, settings.monitor_delay),
+        "rudder_limit_s": alarms.rudder_limit_time(t, info["rudder"], rudder_limit),
+    }
+
+
+def _write_route_nmea(args: argparse.Namespace, sailed: Any, record: dict[str, NDArray], plane: Any,
+                      field: Any, out: io.TextIOBase) -> str:
+    """Write a sailed route as NMEA 0183: the voyage (RMC at the ship's position, HDT, HDG, ROT, RSA)
+    and after each sample the route's XTE, APB and RMB; the path written (``--nmea``)."""
+    from ..io import nmea
+    from ..io.nmea_route import write_route_log
+
+    info = sailed.info
+    start = _nmea_start(args)
+    lat, lon = plane.to_latitude_longitude(info["north"], info["east"])
+    declination = field.declination
+    voyage = io.StringIO()
+    rate = np.gradient(np.unwrap(info["true_heading"]), info["time"])
+    try:
+        nmea.write_log(voyage, info["time"], info["true_heading"], info["compass_heading"] - declination,
+                       info["deviation"], declination, rate, info["rudder"], start=start,
+                       track=(lat, lon), speed=np.hypot(*velocity_over_ground(info)))
+        write_route_log(out if args.nmea == STDOUT else args.nmea, record,
+                        voyage=voyage.getvalue().splitlines())
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    return args.nmea
 
 
 def _report(args: argparse.Namespace, route: Any, sailed: Any, record: dict[str, NDArray], pd: Any,

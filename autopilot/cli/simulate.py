@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import io
 import math
 import sys
@@ -36,6 +35,7 @@ from .common import (
     _field,
     _filter_line,
     _finite,
+    _nmea_start,
     _nonnegative,
     _outputs,
     _png,
@@ -168,11 +168,7 @@ def _write_nmea(args: argparse.Namespace, run: Recording, field: Any, ship: Any,
     from ..io import nmea
 
     info = {k: v[0] for k, v in run.info.items()}
-    date = args.date if args.date is not None else _dt.date.today()
-    if not isinstance(date, _dt.date):  # a decimal year
-        year = math.floor(date)
-        date = _dt.date(year, 1, 1) + _dt.timedelta(days=(date - year) * 365.25)
-    start = _dt.datetime(date.year, date.month, date.day, 12, 0, 0, tzinfo=_dt.UTC)
+    start = _nmea_start(args)
     lat, lon = (args.latitude, args.longitude) if args.latitude is not None else demo.DEMO_PORT[1:]
     declination = field.declination
     try:

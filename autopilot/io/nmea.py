@@ -813,6 +813,7 @@ def write_log(
     position: tuple[float, float] | None = None,
     speed: float | ArrayLike | None = None,
     talkers: dict[str, str] | None = None,
+    track: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> int:
     """Write a voyage as NMEA 0183 sentences (with checksums, by pynmea2), one group per sample.
 
@@ -846,6 +847,9 @@ def write_log(
     talkers : dict, optional
         Talker per sentence, default {"RMC": "GP", "ZDA": "GP", "HDT": "HE", "HDG": "HC",
         "ROT": "TI", "RSA": "II"}.
+    track : (array_like, array_like), optional
+        The ship's latitude and longitude at each sample, deg (RMC), instead of a track laid off from
+        ``position`` (a simulated route's, current included); needs ``speed`` (over ground).
 
     Returns
     -------
@@ -873,6 +877,17 @@ def write_log(
     tk = {"RMC": "GP", "ZDA": "GP", "HDT": "HE", "HDG": "HC", "ROT": "TI", "RSA": "II", **(talkers or {})}
     lat = lon = None
     v = None
+    if track is not None:
+        if position is not None:
+            raise ValueError("give position (a track laid off from it) or track (the positions), not both")
+        lat, lon = (real_array(f"track[{i}]", p, ndim=1) for i, p in enumerate(track))
+        if lat.shape != (n,) or lon.shape != (n,) or np.any(np.abs(lat) > 90.0):
+            raise ValueError(f"track must be latitudes in [-90, 90] and longitudes, deg, of the shape of "
+                             f"time ({n},), got {lat.shape} and {lon.shape}")
+        if speed is None:
+            raise ValueError("speed must be given with track (RMC's speed over ground)")
+        v = real_array("speed", speed)
+        v = np.broadcast_to(v, (n,)) if v.ndim == 0 else v
     if position is not None:
         lat0, lon0 = (real_scalar(n_, p) for n_, p in zip(("latitude_deg", "longitude_deg"), position,
                                                                          strict=True))

@@ -71,6 +71,10 @@ def test_route_record_follows_the_run():
     assert rec["arrived"].dtype == bool and not rec["arrived"][0]
     # the first leg runs east into the current from the east: over the ground the speed less the current's
     np.testing.assert_allclose(np.median(rec["speed_m_s"][first]), ship.speed - 0.3, rtol=1e-3)
+    # RMB's closing velocity: the rate at which the distance to the destination falls
+    closing = -np.diff(d) / np.diff(run.info["time"])
+    same_leg = first[1:] & first[:-1]
+    np.testing.assert_allclose(rec["speed_m_s"][1:][same_leg], closing[same_leg], rtol=2e-3, atol=2e-3)
     bearing = route.bearings[0] % (2 * math.pi)
     np.testing.assert_allclose(rec["bearing_origin_to_destination_rad"][first], bearing)
 
@@ -121,3 +125,46 @@ def test_the_guide_writes_the_example_route():
     g = read_route(EXAMPLE)
     flat = " ".join(text.split())
     assert str(g.latitude_deg.tolist()) in flat and str(g.longitude_deg.tolist()) in flat
+
+
+def test_command_line_route_nmea_parses_and_its_route_sentences_match_the_record(tmp_path, capsys):
+    """--nmea with --route: every line parses (pynmea2, checksums), one RMC and one XTE, APB, RMB per
+    sample; APB names the route's waypoints in turn, and RMB says when the ship is inside the last one's
+    arrival circle (it passes it closer than that)."""
+    import pynmea2
+
+    log = tmp_path / "route.nmea"
+    argv = ["simulate", "mariner", "--route", str(EXAMPLE), "--sea", "calm", "--nmea", str(log), "--json"]
+    code, out = _cli(argv, capsys)
+    assert code == 0, out.err
+    data = json.loads(out.out)
+    counts = {}
+    destinations = []
+    arrived = set()
+    for line in log.read_text().splitlines():
+        msg = pynmea2.parse(line, check=True)
+        counts[msg.sentence_type] = counts.get(msg.sentence_type, 0) + 1
+        if msg.sentence_type == "APB" and (not destinations or destinations[-1] != msg.dest_waypoint_id):
+            destinations.append(msg.dest_waypoint_id)
+        if msg.sentence_type == "RMB" and msg.arrival_alarm == "A":
+            arrived.add(msg.dest_waypoint_id)
+    steps = round(data["duration_s"]) + 1
+    assert counts == dict.fromkeys(("RMC", "HDT", "HDG", "ROT", "RSA", "XTE", "APB", "RMB"), steps)
+    assert destinations == data["waypoints"][1:]
+    assert data["legs"][-1]["closest_approach_m"] < 185.2 and "END" in arrived
+
+
+def test_command_line_route_heading_monitor_sounds_on_card_b_only(capsys):
+    """Card B 6 deg: the compass is 6 deg off on the eastbound legs, beyond a 5 deg monitor; no card (and a
+    perfect magnetometer's noise only): the monitor is silent."""
+    base = ["simulate", "mariner", "--route", str(EXAMPLE), "--sea", "calm", "--mode", "heading",
+            "--heading-monitor-deg", "5", "--json"]
+    code, out = _cli([*base, "--deviation-card", "0,6,0,0,0,0"], capsys)
+    assert code == 0, out.err
+    card_b = json.loads(out.out)
+    code, out = _cli([*base, "--deviation-card", "0,0,0,0,0,0"], capsys)
+    assert code == 0, out.err
+    clean = json.loads(out.out)
+    assert clean["heading_monitor_alarm_s"] == 0.0
+    assert card_b["heading_monitor_alarm_s"] > 600.0  # most of the two 3 nm eastbound legs (~740 s each)
+    assert {"off_heading_alarm_s", "rudder_limit_s"} <= card_b.keys()
