@@ -24,7 +24,9 @@ def test_rotations_equal_the_stacked_matrices(v, psi, phi, theta):
     v = np.array(v)
     m = r_nb(psi, phi, theta)
     level = r_level(phi, theta)
-    tol = 4e-16 * max(1.0, np.abs(v).max())
+    # the two sides sum products of three sines and cosines in other orders: a few ulps of the vector's size
+    # apart (hypothesis found 2 ulps, 4.4e-16, at phi = 2e-6, theta = 1.125)
+    tol = 8.0 * np.finfo(float).eps * max(1.0, np.abs(v).max())
     np.testing.assert_allclose(ned_to_body(v, psi, phi, theta), m.T @ v, rtol=0, atol=tol)
     np.testing.assert_allclose(level_to_body(v, phi, theta), level.T @ v, rtol=0, atol=tol)
     np.testing.assert_allclose(body_to_level(v, phi, theta), level @ v, rtol=0, atol=tol)
