@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from vector_of_one import assert_vector_of_one_equals_single
 
 import envs
 from envs import TRACK_ENV_ID, Route, TrackKeepingEnv, TrackKeepingVectorEnv
@@ -88,23 +89,9 @@ def test_vector_env_equals_sync_vector_env(keywords):
 
 
 def test_vector_env_with_one_ship_equals_the_single_env():
-    actions = np.random.default_rng(2).uniform(-1, 1, (40, 1)).astype(np.float32)
     vec = TrackKeepingVectorEnv(num_envs=1, episode_steps=15, route=ROUTE, current_speed=(0.0, 1.0))
     single = TrackKeepingEnv(episode_steps=15, route=ROUTE, current_speed=(0.0, 1.0))
-    obs_v, info_v = vec.reset(seed=5)
-    obs_s, info_s = single.reset(seed=5)
-    assert np.array_equal(obs_v[0], obs_s) and all(info_v[k][0] == info_s[k] for k in TRACK_INFO_KEYS)
-    single_done = False
-    for a in actions:
-        obs_v, r_v, _, tr_v, info_v = vec.step(a[None, :])
-        if single_done:
-            obs_s, info_s = single.reset()
-            r_s, tr_s = 0.0, False
-        else:
-            obs_s, r_s, _, tr_s, info_s = single.step(a)
-        single_done = tr_s
-        assert np.array_equal(obs_v[0], obs_s) and r_v[0] == r_s and tr_v[0] == tr_s
-        assert all(info_v[k][0] == info_s[k] for k in TRACK_INFO_KEYS)
+    assert_vector_of_one_equals_single(vec, single, TRACK_INFO_KEYS)
 
 
 def test_position_cost_and_reward_follow_their_definitions():
