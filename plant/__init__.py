@@ -6,7 +6,7 @@ compass meet only in envs.
 
 from importlib import metadata as _metadata
 
-from . import presets, seaway
+from . import kinematics, presets, seaway
 from .characteristic import CharacteristicFit, identify_characteristic, linear_range, steady_points
 from .dynamics import Forcing, ShipBatch, ShipState, accelerations, continuous_model, initial_state, step
 from .gear import DEFAULT_RATE_LIMIT, DEFAULT_RUDDER_LIMIT, SteeringGear
@@ -69,6 +69,7 @@ __all__ = [
     "imo_second_overshoot_limit",
     "initial_state",
     "initial_turning",
+    "kinematics",
     "presets",
     "quadratic_roll_damping",
     "reverse_spiral",
