@@ -12,7 +12,7 @@ import json
 import noisy_zigzag
 import numpy as np
 import pytest
-from noisy_zigzag import SHIP
+from noisy_zigzag import SHIP, sentence
 
 import plant
 from autopilot import cli
@@ -110,17 +110,12 @@ def test_a_csv_longer_than_a_fit_takes_is_refused_while_reading(tmp_path, capsys
 
 
 def test_heading_source_chooses_the_talker_and_is_refused_for_a_csv(tmp_path, capsys):
-    t, h, d, r = _record()
-    rad = np.radians(np.unwrap(h, period=360.0))
-    buf = io.StringIO()
-    nmea.write_log(buf, t, rad, rad, np.zeros(t.size), 0.0, np.radians(r), np.radians(d),
-                   start=dt.datetime(2026, 3, 1, 8), position=(50.0, -1.0), speed=SHIP.speed)
     log = tmp_path / "two.nmea"
     lines = []
-    for line in buf.getvalue().splitlines():
+    for line in noisy_zigzag.nmea_lines():
         lines.append(line)
         if "HEHDT" in line:  # a satellite compass 3 deg off
-            lines.append(_sentence(f"GPHDT,{(float(line.split(',')[1]) + 3.0) % 360:.2f},T"))
+            lines.append(sentence(f"GPHDT,{(float(line.split(',')[1]) + 3.0) % 360:.2f},T"))
     log.write_text("\n".join(lines) + "\n")
     data = json.loads(run(["identify", str(log), "--json"])[1])
     assert data["read"]["heading_source"] == "HE" and set(data["read"]["heading_sources"]) == {"HE", "GP"}
@@ -133,21 +128,11 @@ def test_heading_source_chooses_the_talker_and_is_refused_for_a_csv(tmp_path, ca
     assert code == 2 and "a CSV has one heading" in capsys.readouterr().err
 
 
-def _sentence(body: str) -> str:
-    checksum = functools.reduce(lambda a, c: a ^ ord(c), body, 0)
-    return f"${body}*{checksum:02X}"
-
-
 def test_a_log_glitch_is_printed_as_a_warning_line(tmp_path, capsys):
-    t, h, d, r = _record()
-    rad = np.radians(np.unwrap(h, period=360.0))
-    buf = io.StringIO()
-    nmea.write_log(buf, t, rad, rad, np.zeros(t.size), 0.0, np.radians(r), np.radians(d),
-                   start=dt.datetime(2026, 3, 1, 8), position=(50.0, -1.0), speed=SHIP.speed)
-    lines = buf.getvalue().splitlines()
+    lines = list(noisy_zigzag.nmea_lines())
     i = [k for k, line in enumerate(lines) if "HDT" in line][100]
     value = float(lines[i].split(",")[1])
-    lines[i] = _sentence(f"HEHDT,{(value + 180.0) % 360:.2f},T")
+    lines[i] = sentence(f"HEHDT,{(value + 180.0) % 360:.2f},T")
     path = tmp_path / "glitch.nmea"
     path.write_text("\n".join(lines) + "\n")
     code, out = run(["identify", str(path)])

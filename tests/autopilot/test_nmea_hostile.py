@@ -14,30 +14,15 @@ import noisy_zigzag
 import numpy as np
 import pynmea2
 import pytest
-from noisy_zigzag import SHIP
+from noisy_zigzag import SHIP, sentence
 
 import compass
 import plant
 from autopilot.io import nmea
 
 
-def _sentence(body: str) -> str:
-    checksum = functools.reduce(lambda a, c: a ^ ord(c), body, 0)
-    return f"${body}*{checksum:02X}"
-
-
 def _field(line: str, i: int) -> str:
     return line.split("*")[0].split(",")[i]
-
-
-@functools.lru_cache(maxsize=1)
-def _zigzag_lines() -> tuple[str, ...]:
-    """A 10/10 zig-zag of a first-order ship, 1 Hz, with gyro and rate noise, as NMEA lines."""
-    t, psi, rudder, rate = noisy_zigzag.trial()
-    buf = io.StringIO()
-    nmea.write_log(buf, t, psi, psi, np.zeros(t.size), 0.0, rate, rudder,
-                   start=dt.datetime(2026, 3, 1, 8, 0, 0), position=(50.0, -1.0), speed=SHIP.speed)
-    return tuple(buf.getvalue().splitlines())
 
 
 def _fit(lines) -> plant.IdentificationResult:
@@ -49,11 +34,11 @@ def _fit(lines) -> plant.IdentificationResult:
 
 @functools.lru_cache(maxsize=1)
 def _clean_fit() -> plant.IdentificationResult:
-    return _fit(_zigzag_lines())
+    return _fit(noisy_zigzag.nmea_lines())
 
 
 def test_the_clean_log_reads_without_a_problem():
-    log = nmea.read_log(list(_zigzag_lines()))
+    log = nmea.read_log(list(noisy_zigzag.nmea_lines()))
     assert not log.has_problems, log.report()
     res = _clean_fit()
     assert res.value("K") == pytest.approx(SHIP.steering.K, rel=2e-3)
@@ -61,7 +46,7 @@ def test_the_clean_log_reads_without_a_problem():
 
 @pytest.mark.parametrize("how", ["lost", "corrupt"])
 def test_lost_or_corrupt_time_marks_leave_k_and_t_within_the_clean_fits_interval(how):
-    lines = list(_zigzag_lines())
+    lines = list(noisy_zigzag.nmea_lines())
     rmc = [i for i, line in enumerate(lines) if "RMC" in line][20::40]
     if how == "lost":
         lines = [line for i, line in enumerate(lines) if i not in set(rmc)]
@@ -77,7 +62,7 @@ def test_lost_or_corrupt_time_marks_leave_k_and_t_within_the_clean_fits_interval
 
 
 def test_no_second_takes_the_time_of_the_second_before_it():
-    lines = list(_zigzag_lines())
+    lines = list(noisy_zigzag.nmea_lines())
     rmc = [i for i, line in enumerate(lines) if "RMC" in line]
     gone = rmc[50]
     log = nmea.read_log(lines[:gone] + lines[gone + 1:])
@@ -96,11 +81,11 @@ def test_hdt_after_hdg_in_the_same_second_gives_the_right_card():
     lines = []
     for k in range(n):
         when = dt.datetime(2026, 3, 1, 8, 0, 0) + dt.timedelta(seconds=k)
-        lines.append(_sentence(f"GPZDA,{when:%H%M%S}.00,01,03,2026,00,00"))
+        lines.append(sentence(f"GPZDA,{when:%H%M%S}.00,01,03,2026,00,00"))
         d = math.degrees(dev[k])
-        lines.append(_sentence(f"HCHDG,{math.degrees(psi[k] - dev[k]) % 360:.2f},{abs(d):.2f},"
+        lines.append(sentence(f"HCHDG,{math.degrees(psi[k] - dev[k]) % 360:.2f},{abs(d):.2f},"
                                f"{'E' if d >= 0 else 'W'},0.00,E"))
-        lines.append(_sentence(f"HEHDT,{math.degrees(psi[k]) % 360:.2f},T"))
+        lines.append(sentence(f"HEHDT,{math.degrees(psi[k]) % 360:.2f},T"))
     z, deviation, sources = nmea.read_log(lines).deviation_table()
     assert sources["unpaired"] == 0 and z.size == n
     card = compass.analyse_deviation(z, deviation)
@@ -109,9 +94,9 @@ def test_hdt_after_hdg_in_the_same_second_gives_the_right_card():
 
 
 def test_a_compass_sentence_without_hdt_in_its_second_takes_the_interpolated_heading():
-    lines = [_sentence("GPZDA,120000.00,01,06,2026,00,00"), _sentence("HEHDT,359.00,T"),
-             _sentence("GPZDA,120001.00,01,06,2026,00,00"), _sentence("HCHDG,0.00,0.0,E,0.0,E"),
-             _sentence("GPZDA,120002.00,01,06,2026,00,00"), _sentence("HEHDT,3.00,T")]
+    lines = [sentence("GPZDA,120000.00,01,06,2026,00,00"), sentence("HEHDT,359.00,T"),
+             sentence("GPZDA,120001.00,01,06,2026,00,00"), sentence("HCHDG,0.00,0.0,E,0.0,E"),
+             sentence("GPZDA,120002.00,01,06,2026,00,00"), sentence("HEHDT,3.00,T")]
     _, deviation, sources = nmea.read_log(lines).deviation_table()
     assert sources["unpaired"] == 0 and math.degrees(deviation[0]) == pytest.approx(1.0, abs=1e-9)
     # beyond max_age on either side there is nothing to pair with
@@ -121,12 +106,12 @@ def test_a_compass_sentence_without_hdt_in_its_second_takes_the_interpolated_hea
 
 def test_two_true_heading_talkers_are_never_merged():
     lines = []
-    for line in _zigzag_lines():
+    for line in noisy_zigzag.nmea_lines():
         lines.append(line)
         if "HEHDT" in line:
-            lines.append(_sentence(f"GPHDT,{(float(_field(line, 1)) + 3.0) % 360:.2f},T"))
+            lines.append(sentence(f"GPHDT,{(float(_field(line, 1)) + 3.0) % 360:.2f},T"))
     log = nmea.read_log(lines)
-    gyro = nmea.read_log(list(_zigzag_lines()))
+    gyro = nmea.read_log(list(noisy_zigzag.nmea_lines()))
     assert log.heading_source == "HE" and log.heading_sources == {"HE": 237, "GP": 237}
     np.testing.assert_array_equal(log.true_heading.value, gyro.true_heading.value)
     assert "true heading (HDT) from HE (237); not used: GP 237" in log.report()
@@ -140,16 +125,16 @@ def test_two_true_heading_talkers_are_never_merged():
 
 
 def test_the_talker_with_more_sentences_is_chosen():
-    lines = [_sentence("GPZDA,120000.00,01,06,2026,00,00"), _sentence("GPHDT,10.00,T"),
-             _sentence("HEHDT,11.00,T"), _sentence("GPZDA,120001.00,01,06,2026,00,00"),
-             _sentence("HEHDT,11.00,T")]
+    lines = [sentence("GPZDA,120000.00,01,06,2026,00,00"), sentence("GPHDT,10.00,T"),
+             sentence("HEHDT,11.00,T"), sentence("GPZDA,120001.00,01,06,2026,00,00"),
+             sentence("HEHDT,11.00,T")]
     assert nmea.read_log(lines).heading_source == "HE"
 
 
 def test_a_180_degree_glitch_is_dropped_with_a_warning_and_leaves_the_fit_alone():
-    lines = list(_zigzag_lines())
+    lines = list(noisy_zigzag.nmea_lines())
     i = [k for k, line in enumerate(lines) if "HDT" in line][100]
-    lines[i] = _sentence(f"HEHDT,{(float(_field(lines[i], 1)) + 180.0) % 360:.2f},T")
+    lines[i] = sentence(f"HEHDT,{(float(_field(lines[i], 1)) + 180.0) % 360:.2f},T")
     with pytest.warns(nmea.LogWarning, match=rf"1 heading\(s\) dropped as outliers.*line {i + 1}"):
         log = nmea.read_log(lines)
     assert log.counts["outliers"] == 1 and len(log.true_heading) == 236
@@ -162,9 +147,9 @@ def test_a_180_degree_glitch_is_dropped_with_a_warning_and_leaves_the_fit_alone(
 
 
 def test_a_glitch_on_the_first_heading_is_dropped_too():
-    lines = [_sentence("GPZDA,120000.00,01,06,2026,00,00"), _sentence("HEHDT,190.00,T")]
+    lines = [sentence("GPZDA,120000.00,01,06,2026,00,00"), sentence("HEHDT,190.00,T")]
     for k in range(1, 6):
-        lines += [_sentence(f"GPZDA,12000{k}.00,01,06,2026,00,00"), _sentence(f"HEHDT,{10 + k:.2f},T")]
+        lines += [sentence(f"GPZDA,12000{k}.00,01,06,2026,00,00"), sentence(f"HEHDT,{10 + k:.2f},T")]
     with pytest.warns(nmea.LogWarning):
         log = nmea.read_log(lines)
     assert np.allclose(np.degrees(log.true_heading.value), [11, 12, 13, 14, 15])
@@ -173,8 +158,8 @@ def test_a_glitch_on_the_first_heading_is_dropped_too():
 def test_a_real_fast_turn_is_not_an_outlier():
     lines = []
     for k in range(10):
-        lines += [_sentence(f"GPZDA,12000{k}.00,01,06,2026,00,00"),
-                  _sentence(f"HEHDT,{(15.0 * k) % 360:.2f},T")]
+        lines += [sentence(f"GPZDA,12000{k}.00,01,06,2026,00,00"),
+                  sentence(f"HEHDT,{(15.0 * k) % 360:.2f},T")]
     with warnings.catch_warnings():
         warnings.simplefilter("error", nmea.LogWarning)
         log = nmea.read_log(lines)
@@ -202,7 +187,7 @@ def test_a_real_fast_turn_is_not_an_outlier():
     ("TIROT,5000.0,A", "outside [-1200, 1200]"),
 ])
 def test_malformed_and_out_of_range_fields_are_bad_fields(body, why):
-    log = nmea.read_log([_sentence("GPZDA,120000.00,01,06,2026,00,00"), _sentence(body)])
+    log = nmea.read_log([sentence("GPZDA,120000.00,01,06,2026,00,00"), sentence(body)])
     assert log.counts["bad_field"] == 1 and why in log.problems[-1], log.problems
     assert len(log.true_heading) == len(log.speed) == len(log.rudder) == len(log.position) == 0
 
@@ -211,8 +196,8 @@ def test_midnight_with_a_date_that_does_not_advance_is_the_next_day():
     lines = []
     for k in range(120):
         when = dt.datetime(2026, 6, 1, 23, 59, 0) + dt.timedelta(seconds=k)
-        lines += [_sentence(f"GPRMC,{when:%H%M%S}.00,A,5400.0000,N,01000.0000,E,10.0,90.0,010626,,,A"),
-                  _sentence(f"HEHDT,{0.1 * k:.2f},T")]
+        lines += [sentence(f"GPRMC,{when:%H%M%S}.00,A,5400.0000,N,01000.0000,E,10.0,90.0,010626,,,A"),
+                  sentence(f"HEHDT,{0.1 * k:.2f},T")]
     log = nmea.read_log(lines)
     assert log.counts["time_backwards"] == 0 and log.counts["date_not_advanced"] == 60
     assert "60 time marks past midnight with the date not advanced" in log.report()

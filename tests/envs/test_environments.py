@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from vector_of_one import assert_vector_of_one_equals_single
+from vector_of_one import equal as _equal
+from vector_of_one import rollout as _rollout
 
 import compass
 import envs
@@ -130,22 +132,6 @@ def test_single_env_step_types_and_truncation():
         env.step(np.zeros(2, dtype=np.float32))
     with pytest.raises(RuntimeError, match="call reset"):
         CourseKeepingEnv().step(np.zeros(1, dtype=np.float32))
-
-
-def _rollout(env, seed, actions):
-    out = [env.reset(seed=seed)]
-    for a in actions:
-        out.append(env.step(a))
-    return out
-
-
-def _equal(a, b):
-    """Bit-identical, recursively (arrays, dicts of arrays or floats, tuples)."""
-    if isinstance(a, dict):
-        return set(a) == set(b) and all(_equal(a[k], b[k]) for k in a)
-    if isinstance(a, tuple | list):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    return np.array_equal(np.asarray(a), np.asarray(b))
 
 
 def test_same_seed_same_trajectory_different_seeds_differ():

@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from vector_of_one import assert_vector_of_one_equals_single
+from vector_of_one import equal as _equal
+from vector_of_one import rollout as _rollout
 
 import envs
 from envs import TRACK_ENV_ID, Route, TrackKeepingEnv, TrackKeepingVectorEnv
@@ -16,22 +18,6 @@ from envs.track_sim import TRACK_INFO_KEYS
 from plant.kinematics import position_increment
 
 ROUTE = Route([0.0, 3000.0, 3000.0, 6000.0], [0.0, 0.0, 3000.0, 4000.0])
-
-
-def _rollout(env, seed, actions):
-    out = [env.reset(seed=seed)]
-    for a in actions:
-        out.append(env.step(a))
-    return out
-
-
-def _equal(a, b):
-    """Bit-identical, recursively (arrays, dicts of arrays or floats, tuples)."""
-    if isinstance(a, dict):
-        return set(a) == set(b) and all(_equal(a[k], b[k]) for k in a)
-    if isinstance(a, tuple | list):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    return np.array_equal(np.asarray(a), np.asarray(b))
 
 
 @pytest.mark.parametrize("keywords", [{}, {"route": ROUTE, "current_speed": 0.5}], ids=["drawn", "route"])
