@@ -303,14 +303,15 @@ def _seeds(seeds: object) -> tuple[int, ...]:
 
 
 def evaluate(policy: Policy, seeds: Sequence[int], *, steady_fraction: float = 0.5, record: bool = False,
-             **keywords: Any) -> Evaluation:
+             vector_env: type | None = None, **keywords: Any) -> Evaluation:
     """Run ``policy`` for one episode per seed, all seeds batched in one vector environment.
 
     Parameters
     ----------
     policy : callable
         Observation batch (N, 6) float32 -> actions (N, 1) or (N,). If it has a ``reset()``
-        method (a stateful PD policy), that is called first.
+        method (a stateful PD policy), that is called first; if its ``reads_info`` is True (a policy
+        that follows a turn's reference, autopilot.TurningPolicy) it is called ``policy(obs, info)``.
     seeds : sequence of int
         One episode per seed (non-negative); sub-environment i is seeded with ``seeds[i]``.
     steady_fraction : float, optional
@@ -318,6 +319,10 @@ def evaluate(policy: Policy, seeds: Sequence[int], *, steady_fraction: float = 0
         (the last 300 s of the default 600 s: a course change of up to 45 deg has settled).
     record : bool, optional
         Keep the sampled trajectories (see Evaluation.trajectories).
+    vector_env : type, optional
+        The native vector environment to run (default :class:`envs.CourseKeepingVectorEnv`; e.g.
+        envs.TrackKeepingVectorEnv, whose observations are wider and whose returns also hold the
+        cross-track cost: its whole J is ``-Evaluation.returns``).
     **keywords
         The environment's configuration (see envs.CourseKeepingEnv), e.g. ``episode_steps``.
 
@@ -340,7 +345,7 @@ def evaluate(policy: Policy, seeds: Sequence[int], *, steady_fraction: float = 0
             or not 0.0 < steady_fraction <= 1.0:
         raise ValueError(f"steady_fraction must be a number in (0, 1], got {steady_fraction!r}")
     n = len(seeds_)
-    env = CourseKeepingVectorEnv(num_envs=n, **keywords)
+    env = (CourseKeepingVectorEnv if vector_env is None else vector_env)(num_envs=n, **keywords)
     try:
         return _run(env, policy, seeds_, float(steady_fraction), bool(record))
     finally:
@@ -370,8 +375,9 @@ def _run(env: CourseKeepingVectorEnv, policy: Policy, seeds: tuple[int, ...], st
     keys = ("time", "true_error", "compass_error", "deviation", "rudder")
     traj = {k: [info[k].copy()] for k in keys} if record else {}
     alive = np.ones(n, dtype=np.bool_)
+    reads_info = getattr(policy, "reads_info", False) is True
     for k in range(1, steps + 1):
-        action = np.asarray(policy(obs), dtype=np.float64)
+        action = np.asarray(policy(obs, info) if reads_info else policy(obs), dtype=np.float64)
         if action.size != n:
             raise ValueError(f"policy must return {n} actions (shape ({n}, 1)) for observations of shape "
                              f"{obs.shape}, got shape {action.shape}")

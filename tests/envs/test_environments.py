@@ -13,6 +13,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from vector_of_one import assert_vector_of_one_equals_single
+from vector_of_one import equal as _equal
+from vector_of_one import rollout as _rollout
 
 import compass
 import envs
@@ -131,22 +134,6 @@ def test_single_env_step_types_and_truncation():
         CourseKeepingEnv().step(np.zeros(1, dtype=np.float32))
 
 
-def _rollout(env, seed, actions):
-    out = [env.reset(seed=seed)]
-    for a in actions:
-        out.append(env.step(a))
-    return out
-
-
-def _equal(a, b):
-    """Bit-identical, recursively (arrays, dicts of arrays or floats, tuples)."""
-    if isinstance(a, dict):
-        return set(a) == set(b) and all(_equal(a[k], b[k]) for k in a)
-    if isinstance(a, tuple | list):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    return np.array_equal(np.asarray(a), np.asarray(b))
-
-
 def test_same_seed_same_trajectory_different_seeds_differ():
     actions = [np.array([a], dtype=np.float32) for a in np.random.default_rng(0).uniform(-1, 1, 30)]
     a = _rollout(CourseKeepingEnv(randomise=True), 7, actions)
@@ -163,12 +150,14 @@ VARIANTS = [
     {"randomise": Randomisation.default(), "heading_mode": "gimballed"},
     {"inclinometer": compass.Inclinometer(roll_noise=0.003, pitch_bias=0.01, lever_arm=(20.0, 2.0, -15.0)),
      "ship": "mariner-first-order"},
+    {"turn": envs.TurnReference(rate_of_turn=0.0087), "course_schedule": ((12.0, 1.0), (15.0, -2.0))},
 ]
 
 
 @pytest.mark.parametrize(("keywords", "episode", "steps"),
                          [(v, 20, 45) for v in VARIANTS] + [({}, 70, 145)],
-                         ids=["default", "compass-rate", "randomised", "accelerometer", "long-episodes"])
+                         ids=["default", "compass-rate", "randomised", "accelerometer", "turn",
+                              "long-episodes"])
 def test_vector_env_equals_sync_vector_env(keywords, episode, steps):
     n = 5 if episode < 64 else 3
     vec = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", episode_steps=episode,
@@ -183,23 +172,9 @@ def test_vector_env_equals_sync_vector_env(keywords, episode, steps):
 
 
 def test_vector_env_with_one_ship_equals_the_single_env():
-    actions = np.random.default_rng(2).uniform(-1, 1, (40, 1)).astype(np.float32)
     vec = CourseKeepingVectorEnv(num_envs=1, episode_steps=15, randomise=True)
     single = CourseKeepingEnv(episode_steps=15, randomise=True)
-    obs_v, info_v = vec.reset(seed=5)
-    obs_s, info_s = single.reset(seed=5)
-    assert np.array_equal(obs_v[0], obs_s) and all(info_v[k][0] == info_s[k] for k in INFO_KEYS)
-    single_done = False
-    for a in actions:
-        obs_v, r_v, _, tr_v, info_v = vec.step(a[None, :])
-        if single_done:
-            obs_s, info_s = single.reset()
-            r_s, tr_s = 0.0, False
-        else:
-            obs_s, r_s, _, tr_s, info_s = single.step(a)
-        single_done = tr_s
-        assert np.array_equal(obs_v[0], obs_s) and r_v[0] == r_s and tr_v[0] == tr_s
-        assert all(info_v[k][0] == info_s[k] for k in INFO_KEYS)
+    assert_vector_of_one_equals_single(vec, single, INFO_KEYS)
 
 
 def test_partial_reset_equals_sync_and_clears_pending_autoreset():
