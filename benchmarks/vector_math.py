@@ -4,14 +4,15 @@ numba vectorises a loop over ships only if it calls no scalar function, and its 
 SVML, which ``intel-cmplr-lib-rt`` provides) needs an SVML-patched LLVM in llvmlite, which the llvmlite
 wheels on PyPI do not have (``numba -s``: "llvmlite Using SVML Patched LLVM: False"; llvmlite's
 ``binding.has_svml`` is False): installing it changes nothing. envs.elementary's log and
-compass.elementary's sin_cos are plain arithmetic instead; this script measures them beside libm's
-scalar calls in the same loop shape:
+compass.elementary's sin_cos and atan2 are plain arithmetic instead; this script measures them beside
+libm's scalar calls in the same loop shape:
 
 - ns per value in a loop of ``--ships`` numbers, and whether the loop's machine code uses the
   256-bit registers (``ymm``, 4 doubles);
 - the largest error in units in the last place against libm (glibc's sin, cos and log, within an ulp
   of the truth) over ``--samples`` arguments: sin and cos of uniform angles in [-4 pi, 4 pi) (the
-  compass's and Box-Muller's range), log of 1 - u of uniform u (Box-Muller's).
+  compass's and Box-Muller's range), log of 1 - u of uniform u (Box-Muller's), atan2 of normal
+  components (a compass heading's).
 
 Usage: ``python benchmarks/vector_math.py [--samples 1000000] [--ships 1024]``
 """
@@ -25,9 +26,12 @@ import time
 import numba
 import numpy as np
 
+from compass import compiled
+from compass.elementary import atan2_finite
 from envs import elementary
 
 _jit = numba.njit(nogil=True, error_model="numpy")
+_atan2 = compiled.jit(atan2_finite, numba.njit(nogil=True, error_model="numpy", inline="always"))
 
 
 @_jit
@@ -59,6 +63,18 @@ def libm_log1p(x, out):
 def vector_log(x, out):
     for i in range(x.shape[0]):
         out[i] = elementary.log(x[i])
+
+
+@_jit
+def libm_atan2(y, x, out):
+    for i in range(x.shape[0]):
+        out[i] = math.atan2(y[i], x[i])
+
+
+@_jit
+def vector_atan2(y, x, out):
+    for i in range(x.shape[0]):
+        out[i] = _atan2(y[i], x[i])
 
 
 def ulps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -100,18 +116,23 @@ def main() -> None:
     l0, l1 = np.empty_like(u), np.empty_like(u)
     libm_log(u, l0)
     vector_log(u, l1)
+    py, px = rng.normal(size=args.samples), rng.normal(size=args.samples)
+    a0, a1 = np.empty_like(py), np.empty_like(py)
+    libm_atan2(py, px, a0)
+    vector_atan2(py, px, a1)
     print(f"accuracy against libm over {args.samples:,} arguments (max ulp, mean ulp):")
-    for name, a, b in (("sin", s1, s0), ("cos", c1, c0), ("log", l1, l0)):
+    for name, a, b in (("sin", s1, s0), ("cos", c1, c0), ("log", l1, l0), ("atan2", a1, a0)):
         e = ulps(a, b)
         print(f"  {name}: {e.max():.2f} ulp max, {e.mean():.3f} mean, {np.mean(a != b):.1%} differ")
     n = args.ships
-    xs, us = x[:n].copy(), u[:n].copy()
+    xs, us, ys, zs = x[:n].copy(), u[:n].copy(), py[:n].copy(), px[:n].copy()
     o1, o2 = np.empty(n), np.empty(n)
     print(f"ns per value in a loop of {n}, CPU time of this thread (compare within the run):")
     for name, f, fargs in (("libm sin + cos", libm_sin_cos, (xs, o1, o2)),
                            ("vector sin_cos", vector_sin_cos, (xs, o1, o2)),
                            ("libm log", libm_log, (us, o1)), ("libm log1p", libm_log1p, (us, o1)),
-                           ("vector log", vector_log, (us, o1))):
+                           ("vector log", vector_log, (us, o1)), ("libm atan2", libm_atan2, (ys, zs, o1)),
+                           ("vector atan2", vector_atan2, (ys, zs, o1))):
         print(f"  {name:15s} {_time(f, fargs, n):6.2f} ns   ymm in the machine code: {_ymm(f)}")
 
 

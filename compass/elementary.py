@@ -1,4 +1,4 @@
-"""sin and cos of one angle together, in plain arithmetic: a formula that compiled loops vectorise.
+"""sin and cos of one angle together, and atan2, in plain arithmetic: formulas that compiled loops vectorise.
 
 libm's sin and cos are calls: a compiled loop over ships that calls them runs one ship after another.
 :func:`sin_cos_reduced` is arithmetic and selects only (no branch, no call, no conversion to an
@@ -12,6 +12,13 @@ abs(n) < 2**20; fdlibm's split, Sun Microsystems 1993), then the Taylor polynomi
 quadrant's signs and swap as selects. Within 1 ulp of libm's below 1e4 rad, 2 ulp below 1e6 rad
 (tests/envs/test_elementary.py checks it against math.sin and math.cos; benchmarks/vector_math.py
 measures it); :func:`sin_cos` gives larger and non-finite arguments to libm.
+
+:func:`atan2_finite` is fdlibm's atan and atan2 (Sun Microsystems 1993, s_atan.c and e_atan2.c) with
+its branches made selects: t = abs(y) / abs(x) reduced to abs(u) < 7/16 in one of five intervals
+(u = t, (2t - 1) / (2 + t), (t - 1) / (t + 1), (t - 1.5) / (1 + 1.5 t), -1 / t, to which atan(0.5),
+atan(1), atan(1.5) and pi / 2 are added in two parts), fdlibm's odd polynomial of degree 23 on it,
+then the quadrant (pi - r for x < 0, in two parts) and y's sign. Within 1 ulp of libm's for finite
+arguments (signed zeros as libm's); :func:`atan2` gives infinities and nan to libm.
 """
 
 from __future__ import annotations
@@ -20,7 +27,7 @@ import math
 
 from .compiled import formula
 
-__all__ = ["SIN_COS_LIMIT", "sin_cos", "sin_cos_reduced"]
+__all__ = ["SIN_COS_LIMIT", "atan2", "atan2_finite", "sin_cos", "sin_cos_reduced"]
 
 _TWO_OVER_PI = 2.0 / math.pi
 # pi / 2 = _P1 + _P2 + _P3 (to 118 bits); _P1 and _P2 have 33 significant bits.
@@ -33,6 +40,19 @@ SIN_COS_LIMIT = 1.0e6
 # Taylor coefficients (-1)^k / (2k + 1)! for k = 1..8 and (-1)^k / (2k)! for k = 1..9
 _S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = ((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
 _C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9 = ((-1.0) ** k / math.factorial(2 * k) for k in range(1, 10))
+# fdlibm's s_atan.c: atan(0.5), atan(1), atan(1.5), atan(inf) = pi / 2 in a high and a low part, and its
+# polynomial's coefficients aT[0..10]; e_atan2.c's pi in two parts.
+_ATAN_HI = (4.63647609000806093515e-01, 7.85398163397448278999e-01, 9.82793723247329054082e-01,
+            1.57079632679489655800e+00)
+_ATAN_LO = (2.26987774529616870924e-17, 3.06161699786838301793e-17, 1.39033110312309984516e-17,
+            6.12323399573676603587e-17)
+_T0, _T1, _T2, _T3, _T4, _T5, _T6, _T7, _T8, _T9, _T10 = (
+    3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+    -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+    6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+    -3.65315727442169155270e-02, 1.62858201153657823623e-02)
+_PI_HI = 3.14159265358979311600e+00
+_PI_LO = 1.22464679914735317720e-16
 
 
 @formula
@@ -85,3 +105,55 @@ def sin_cos_reduced(x: float) -> tuple:
     sv = -sv if (q == 2.0 or q == -2.0 or q == -1.0) else sv
     cv = -cv if (q == 2.0 or q == -2.0 or q == 1.0) else cv
     return sv, cv
+
+
+@formula
+def atan2(y: float, x: float) -> float:
+    """The angle of the point (x, y), rad in [-pi, pi] (within 1 ulp of libm's atan2).
+
+    Parameters
+    ----------
+    y, x : float
+        The point's coordinates (any common unit).
+
+    Returns
+    -------
+    float
+        :func:`atan2_finite` for finite arguments; libm's for infinities and nan.
+    """
+    if not (abs(x) < math.inf and abs(y) < math.inf):
+        return math.atan2(y, x)
+    return atan2_finite(y, x)
+
+
+@formula
+def atan2_finite(y: float, x: float) -> float:
+    """:func:`atan2` of finite arguments without libm's fallback: arithmetic and selects only, so that a
+    compiled loop of it vectorises.
+
+    Parameters
+    ----------
+    y, x : float
+        Finite coordinates (any common unit).
+
+    Returns
+    -------
+    float
+        The angle, rad in [-pi, pi]: atan2(+-0, +0) = +-0, atan2(+-0, -0) = +-pi as libm's.
+    """
+    ax, ay = abs(x), abs(y)
+    t = ay / ax if ay > 0.0 else 0.0  # y = 0: the angle 0 (or pi below); x = 0: t = inf, pi / 2
+    reduced = t >= 0.4375
+    i1, i2, i3 = t >= 0.6875, t >= 1.1875, t >= 2.4375
+    num = -1.0 if i3 else ((t - 1.5) if i2 else ((t - 1.0) if i1 else (2.0 * t - 1.0)))
+    den = t if i3 else ((1.0 + 1.5 * t) if i2 else ((t + 1.0) if i1 else (2.0 + t)))
+    u = num / den if reduced else t
+    z = u * u
+    w = z * z
+    s1 = z * (_T0 + w * (_T2 + w * (_T4 + w * (_T6 + w * (_T8 + w * _T10)))))
+    s2 = w * (_T1 + w * (_T3 + w * (_T5 + w * (_T7 + w * _T9))))
+    hi = _ATAN_HI[3] if i3 else (_ATAN_HI[2] if i2 else (_ATAN_HI[1] if i1 else _ATAN_HI[0]))
+    lo = _ATAN_LO[3] if i3 else (_ATAN_LO[2] if i2 else (_ATAN_LO[1] if i1 else _ATAN_LO[0]))
+    r = (hi - ((u * (s1 + s2) - lo) - u)) if reduced else (u - u * (s1 + s2))
+    r = (_PI_HI - (r - _PI_LO)) if math.copysign(1.0, x) < 0.0 else r  # x < 0 or x = -0
+    return math.copysign(r, y)

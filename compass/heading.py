@@ -31,7 +31,6 @@ zeta = psi - D (D the declination, east +); the true heading the compass indicat
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -40,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._checks import angles, generator
 from .compiled import formula, gufunc
-from .elementary import sin_cos
+from .elementary import atan2, atan2_finite, sin_cos
 from .field import EarthField
 from .frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz, wrap_angle
 from .magnetism import ShipMagnetism, poisson_xyz, remove_magnetism_xyz
@@ -322,9 +321,28 @@ def heading_of(x: float, y: float) -> float:
     -------
     float
         zeta_c, rad in [-pi, pi): computed as -atan2(Yh, Xh), the same angle but -pi rather than
-        +pi on the branch cut, so no wrap is needed.
+        +pi on the branch cut, so no wrap is needed (compass.elementary.atan2: plain arithmetic within
+        1 ulp of libm's, libm's for infinities and nan).
     """
-    return -math.atan2(y, x)
+    return -atan2(y, x)
+
+
+@formula
+def heading_of_finite(x: float, y: float) -> float:
+    """:func:`heading_of` of finite components, in arithmetic and selects only (a compiled loop of it
+    vectorises; compass.elementary.atan2_finite).
+
+    Parameters
+    ----------
+    x, y : float
+        Xh and Yh, finite (any common unit).
+
+    Returns
+    -------
+    float
+        zeta_c, rad in [-pi, pi): the same bits as :func:`heading_of`.
+    """
+    return -atan2_finite(y, x)
 
 
 @formula

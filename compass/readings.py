@@ -247,12 +247,13 @@ def three_headings(north: float, east: float, down: float, psi: float, roll: flo
 
 
 @formula
-def headings_of_levelling(north: float, east: float, down: float, cpsi: float, spsi: float, true: tuple,
-                          measured: tuple, noise_free: tuple, nx: float, ny: float, nz: float, poisson: tuple,
-                          has_poisson: bool, sensor: tuple, mode: int, inverse: tuple, level_upright: bool,
-                          upright: tuple) -> tuple:
-    """:func:`three_headings` from the cosines and sines of its angles (which a compiled loop over ships
-    computes beforehand, vectorised: compass.elementary.sin_cos_reduced, the same bits).
+def components_of_levelling(north: float, east: float, down: float, cpsi: float, spsi: float, true: tuple,
+                            measured: tuple, noise_free: tuple, nx: float, ny: float, nz: float,
+                            poisson: tuple, has_poisson: bool, sensor: tuple, mode: int, inverse: tuple,
+                            level_upright: bool, upright: tuple) -> tuple:
+    """The horizontal components of :func:`three_headings`'s three readings, from the cosines and sines of
+    its angles (which a compiled loop over ships computes beforehand, vectorised:
+    compass.elementary.sin_cos_reduced, the same bits).
 
     Parameters
     ----------
@@ -272,8 +273,9 @@ def headings_of_levelling(north: float, east: float, down: float, cpsi: float, s
 
     Returns
     -------
-    tuple of five floats
-        As :func:`three_headings`.
+    tuple of six floats
+        Xh and Yh (T) of the measured, the noise-free and the upright reading; their headings are
+        compass.heading.heading_of of each pair (:func:`headings_of_levelling`).
     """
     hx, hy, hz = sensor_field(north, east, down, cpsi, spsi, true[0], true[1], true[2], true[3], poisson,
                               has_poisson, mode == GIMBALLED)
@@ -281,6 +283,31 @@ def headings_of_levelling(north: float, east: float, down: float, cpsi: float, s
     mx, my = levelled_xy(hx, hy, hz, nx, ny, nz, sensor, mode, inverse, True, measured)
     fx, fy = levelled_xy(hx, hy, hz, 0.0, 0.0, 0.0, sensor, mode, inverse, True, noise_free)
     vx, vy = levelled_xy(ux, uy, uz, 0.0, 0.0, 0.0, sensor, mode, inverse, level_upright, upright)
+    return mx, my, fx, fy, vx, vy
+
+
+@formula
+def headings_of_levelling(north: float, east: float, down: float, cpsi: float, spsi: float, true: tuple,
+                          measured: tuple, noise_free: tuple, nx: float, ny: float, nz: float, poisson: tuple,
+                          has_poisson: bool, sensor: tuple, mode: int, inverse: tuple, level_upright: bool,
+                          upright: tuple) -> tuple:
+    """:func:`three_headings` from the cosines and sines of its angles: the headings of
+    :func:`components_of_levelling`'s three readings.
+
+    Parameters
+    ----------
+    north, east, down, cpsi, spsi, true, measured, noise_free, nx, ny, nz, poisson, has_poisson, sensor,
+    mode, inverse, level_upright, upright
+        As :func:`components_of_levelling`.
+
+    Returns
+    -------
+    tuple of five floats
+        As :func:`three_headings`.
+    """
+    mx, my, fx, fy, vx, vy = components_of_levelling(
+        north, east, down, cpsi, spsi, true, measured, noise_free, nx, ny, nz, poisson, has_poisson, sensor,
+        mode, inverse, level_upright, upright)
     return heading_of(mx, my), heading_of(fx, fy), heading_of(vx, vy), mx, my
 
 

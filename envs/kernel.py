@@ -23,13 +23,17 @@ marks the loops of plain arithmetic over contiguous numbers that LLVM runs four 
   precomputed by compass.sensors; scalar), then the cosines and sines of the heading and of the
   roll and pitch of each reading (compass.elementary.sin_cos_reduced: vectorised, libm's beyond its
   range as compass.elementary.sin_cos);
-- the compass and the rest (:func:`sense_ship`, scalar): the measured, the noise-free and the
-  upright heading of compass.readings.headings_of_levelling (the earth's field in body axes,
-  Poisson's equations, the magnetometer's errors, the levelling of the mode, the heading: compass's
-  formulas, inlined, the same bits as compass.readings.three_headings); then the wrapped angles
-  (compass.frames.wrap), the measured rate, the step's cost (envs.reward.step_cost: the Hermite
-  integral of e^2 and the rudder's), the clipped observation and the info, written into
-  preallocated arrays.
+- the compass's readings (:func:`_components_at`, scalar: LLVM leaves the loop with the compass
+  chain's switches and the gathered Poisson terms and normals scalar, and copying those ships-last
+  first made the stage slower): the horizontal components of the measured, the noise-free and
+  the upright reading (compass.readings.components_of_levelling: the earth's field in body axes,
+  Poisson's equations, the magnetometer's errors, the levelling of the mode), then their three
+  headings (compass.heading.heading_of_finite, fdlibm's atan2 in arithmetic and selects:
+  vectorised; heading_of, the same formula with libm's fallback, for non-finite components), the same
+  bits as compass.readings.three_headings;
+- the rest (:func:`sense_ship`, scalar): the wrapped angles (compass.frames.wrap), the measured
+  rate, the step's cost (envs.reward.step_cost: the Hermite integral of e^2 and the rudder's), the
+  clipped observation and the info, written into preallocated arrays.
 
 Named structures. The compiled code works on NamedTuples (numba compiles attribute access on them
 to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
@@ -61,8 +65,8 @@ from numpy.typing import NDArray
 from compass import compiled
 from compass.elementary import SIN_COS_LIMIT, sin_cos_reduced
 from compass.frames import wrap
-from compass.heading import CALIBRATED, TILT_COMPENSATED
-from compass.readings import headings_of_levelling
+from compass.heading import CALIBRATED, TILT_COMPENSATED, heading_of, heading_of_finite
+from compass.readings import components_of_levelling
 from compass.sensors import inclinometer_errors
 from plant import ShipBatch, ShipState
 from plant.compiled import inlined
@@ -78,7 +82,9 @@ _jit = compilation.njit(nogil=True, error_model="numpy")
 # parameter tuples for every ship).
 _inline = compilation.njit(nogil=True, error_model="numpy", inline="always")
 _wrap = compiled.jit(wrap, _inline)
-_headings = compiled.jit(headings_of_levelling, _inline)
+_components = compiled.jit(components_of_levelling, _inline)
+_heading_of = compiled.jit(heading_of, _inline)
+_heading_of_finite = compiled.jit(heading_of_finite, _inline)
 _sin_cos = compiled.jit(sin_cos_reduced, _inline)
 _inclinometer = compiled.jit(inclinometer_errors, _inline)
 _step_cost = _inline(reward.step_cost)
@@ -214,9 +220,9 @@ structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
 
 @_inline
-def sense_ship(psi, r, delta, roll, pitch, m_roll, trig, z, poisson, ref, time, last, stepping, p, f, obs,
+def sense_ship(psi, r, delta, roll, pitch, m_roll, readings, gyro_z, ref, time, last, stepping, p, f, obs,
                info, memory, i, j):
-    """Compass, rate, cost, observation and info of one ship (numbers and tuples in, results written out).
+    """Rate, cost, observation and info of one ship from its compass readings (results written out).
 
     Parameters
     ----------
@@ -224,13 +230,11 @@ def sense_ship(psi, r, delta, roll, pitch, m_roll, trig, z, poisson, ref, time, 
         Heading (rad), yaw rate (rad/s), rudder, roll and pitch (rad) now.
     m_roll : float
         The inclinometer's measured roll (:func:`inclinometer_angles`), rad.
-    trig : tuple
-        cos and sin of the heading, then the levelling's cosines and sines (compass.heading.cos_sin) of
-        the true, the measured and the noise-free roll and pitch (:func:`_levelling`).
-    z : tuple of 6 floats
-        The reading's standard normals (magnetometer x, y, z, inclinometer roll, pitch, gyro).
-    poisson : tuple of 12 floats
-        The ship's Poisson terms (I + S row-major, then P, Q, R in T); unused without magnetism.
+    readings : tuple of 5 floats
+        The measured, the noise-free and the upright heading (rad), then the measured reading's Xh
+        and Yh (T): compass.readings.headings_of_levelling's results (:func:`_sense_rows`).
+    gyro_z : float
+        The rate gyro's standard normal.
     ref, time : float
         Ordered course (rad) and time (s).
     last : tuple of 5 floats
@@ -244,19 +248,7 @@ def sense_ship(psi, r, delta, roll, pitch, m_roll, trig, z, poisson, ref, time, 
     i, j : int
         The ship's index (its memory) and its output column.
     """
-    mode = f.mode
-    # The three readings (compass.readings.three_headings, from the cosines and sines): measured,
-    # noise-free, upright; the magnetometer's noise 0 + sigma z, as Generator.normal.
-    nx = ny = nz = 0.0
-    if p.mag_noise > 0.0:
-        s = p.mag_noise
-        nx, ny, nz = 0.0 + s * z[0], 0.0 + s * z[1], 0.0 + s * z[2]
-    sensor = (p.mag_matrix, f.mag_matrix, p.mag_bias, f.mag_bias, p.mag_limit, p.mag_resolution)
-    cpsi, spsi, true, measured, noise_free = trig
-    level_upright = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED) and f.biased
-    measured, noise_free, upright, mx, my = _headings(
-        p.north, p.east, p.down, cpsi, spsi, true, measured, noise_free, nx, ny, nz, poisson, f.poisson,
-        sensor, mode, p.calibration, level_upright, p.upright)
+    measured, noise_free, upright, mx, my = readings
     # Angles (envs.cosim): the compass heading referenced to true north by the declination, errors.
     decl = p.declination
     zc = measured + decl
@@ -267,7 +259,7 @@ def sense_ship(psi, r, delta, roll, pitch, m_roll, trig, z, poisson, ref, time, 
     if f.compass_rate:
         rate = _wrap(zc - last[4]) / dt if stepping else 0.0
     elif f.gyro_noise:
-        rate = r + p.gyro_bias + p.gyro_noise * z[5]
+        rate = r + p.gyro_bias + p.gyro_noise * gyro_z
     else:
         rate = r + p.gyro_bias
     cost_e = cost_d = 0.0
@@ -355,36 +347,61 @@ def _levelling(lo, hi, rows, state, noise, given, p, f):
 
 
 @_inline
-def _sense_at(i, j, t, angle, sine, cosine, state, noise, poisson, ref, time, p, f, memory, stepping, obs,
-              info):
-    """:func:`sense_ship` of ship i (its state, its standard normals noise[j], its angles in column t of
-    :func:`_levelling`'s arrays) into column j."""
-    z = (noise[j, 0], noise[j, 1], noise[j, 2], noise[j, 3], noise[j, 4], noise[j, 5])
+def _components_at(i, j, t, angle, sine, cosine, noise, poisson, p, f):
+    """compass.readings.components_of_levelling of ship i (its standard normals noise[j], its angles in
+    column t of :func:`_levelling`'s arrays): Xh, Yh of its measured, noise-free and upright readings."""
+    mode = f.mode
+    # the magnetometer's noise 0 + sigma z, as Generator.normal
+    nx = ny = nz = 0.0
+    if p.mag_noise > 0.0:
+        s = p.mag_noise
+        nx, ny, nz = 0.0 + s * noise[j, 0], 0.0 + s * noise[j, 1], 0.0 + s * noise[j, 2]
     pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
           poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
     true = (cosine[_ROLL, t], sine[_ROLL, t], cosine[_PITCH, t], sine[_PITCH, t])
     measured = noise_free = true
-    if f.inclinometer and (f.mode == TILT_COMPENSATED or f.mode == CALIBRATED):  # levelled
+    levelled = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED)
+    if levelled:
         measured = (cosine[_M_ROLL, t], sine[_M_ROLL, t], cosine[_M_PITCH, t], sine[_M_PITCH, t])
         if f.biased:
             noise_free = (cosine[_L_ROLL, t], sine[_L_ROLL, t], cosine[_L_PITCH, t], sine[_L_PITCH, t])
-    trig = (cosine[_PSI, t], sine[_PSI, t], true, measured, noise_free)
-    before = (memory.error[i], memory.heading_true[i], memory.rate[i], memory.rudder[i], memory.heading[i])
-    sense_ship(state.heading[i], state.yaw_rate[i], state.rudder[i], state.roll[i], state.pitch[i],
-               angle[_M_ROLL, t], trig, z, pm, ref[i], time[i], before, stepping, p, f, obs, info, memory,
-               i, j)
+    sensor = (p.mag_matrix, f.mag_matrix, p.mag_bias, f.mag_bias, p.mag_limit, p.mag_resolution)
+    return _components(p.north, p.east, p.down, cosine[_PSI, t], sine[_PSI, t], true, measured, noise_free,
+                       nx, ny, nz, pm, f.poisson, sensor, mode, p.calibration, levelled and f.biased,
+                       p.upright)
 
 
 @_inline
 def _sense_rows(lo, hi, rows, w, stepping, obs, inf):
-    """The sensing of ships rows[lo:hi] into columns lo..hi - 1: their angles' cosines and sines for the
-    span at once (:func:`_levelling`), then each ship's :func:`sense_ship`."""
+    """The sensing of ships rows[lo:hi] into columns lo..hi - 1, stage by stage over the span: their
+    angles' cosines and sines (:func:`_levelling`, vectorised), their readings' horizontal components
+    (:func:`_components_at`, scalar), the three headings of each (compass.heading.heading_of_finite,
+    vectorised; heading_of for non-finite components), then each ship's :func:`sense_ship`."""
     state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
     p, f, memory = w.sensing, w.switches, w.memory
     angle, sine, cosine = _levelling(lo, hi, rows, state, noise, given, p, f)
-    for j in range(lo, hi):
-        _sense_at(rows[j], j, j - lo, angle, sine, cosine, state, noise, poisson, ref, time, p, f, memory,
-                  stepping, obs, inf)
+    m = hi - lo
+    xy = np.empty((6, m))  # Xh, Yh of the measured, noise-free and upright reading
+    for t in range(m):  # scalar: the compass chain's switches, an indexed gather
+        c = _components_at(rows[lo + t], lo + t, t, angle, sine, cosine, noise, poisson, p, f)
+        xy[0, t], xy[1, t], xy[2, t], xy[3, t], xy[4, t], xy[5, t] = c
+    heading = np.empty((3, m))  # their headings
+    for k in range(3):
+        x, y, h = xy[2 * k], xy[2 * k + 1], heading[k]
+        for t in range(m):  # vectorised
+            h[t] = _heading_of_finite(x[t], y[t])
+    for k in range(3):
+        for t in range(m):
+            if not (abs(xy[2 * k, t]) < math.inf and abs(xy[2 * k + 1, t]) < math.inf):
+                heading[k, t] = _heading_of(xy[2 * k, t], xy[2 * k + 1, t])
+    for t in range(m):
+        i, j = rows[lo + t], lo + t
+        readings = (heading[0, t], heading[1, t], heading[2, t], xy[0, t], xy[1, t])
+        before = (memory.error[i], memory.heading_true[i], memory.rate[i], memory.rudder[i],
+                  memory.heading[i])
+        sense_ship(state.heading[i], state.yaw_rate[i], state.rudder[i], state.roll[i], state.pitch[i],
+                   angle[_M_ROLL, t], readings, noise[j, 5], ref[i], time[i], before, stepping, p, f, obs,
+                   inf, memory, i, j)
 
 
 @_inline
