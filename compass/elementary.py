@@ -15,8 +15,9 @@ measures it); :func:`sin_cos` gives larger and non-finite arguments to libm.
 
 :func:`atan2_finite` is fdlibm's atan and atan2 (Sun Microsystems 1993, s_atan.c and e_atan2.c) with
 its branches made selects: t = abs(y) / abs(x) reduced to abs(u) < 7/16 in one of five intervals
-(u = t, (2t - 1) / (2 + t), (t - 1) / (t + 1), (t - 1.5) / (1 + 1.5 t), -1 / t, to which atan(0.5),
-atan(1), atan(1.5) and pi / 2 are added in two parts), fdlibm's odd polynomial of degree 23 on it,
+(u = t, (2t - 1) / (2 + t), (t - 1) / (t + 1), (t - 1.5) / (1 + 1.5 t), -abs(x) / abs(y), to which
+atan(0.5), atan(1), atan(1.5) and pi / 2 are added in two parts), fdlibm's odd polynomial of degree
+23 on it,
 then the quadrant (pi - r for x < 0, in two parts) and y's sign. Within 1 ulp of libm's for finite
 arguments (signed zeros as libm's); :func:`atan2` gives infinities and nan to libm.
 """
@@ -51,6 +52,7 @@ _T0, _T1, _T2, _T3, _T4, _T5, _T6, _T7, _T8, _T9, _T10 = (
     -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
     6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
     -3.65315727442169155270e-02, 1.62858201153657823623e-02)
+_INV_39_16 = 16.0 / 39.0
 _PI_HI = 3.14159265358979311600e+00
 _PI_LO = 1.22464679914735317720e-16
 
@@ -142,11 +144,15 @@ def atan2_finite(y: float, x: float) -> float:
         The angle, rad in [-pi, pi]: atan2(+-0, +0) = +-0, atan2(+-0, -0) = +-pi as libm's.
     """
     ax, ay = abs(x), abs(y)
-    t = ay / ax if ay > 0.0 else 0.0  # y = 0: the angle 0 (or pi below); x = 0: t = inf, pi / 2
-    reduced = t >= 0.4375
-    i1, i2, i3 = t >= 0.6875, t >= 1.1875, t >= 2.4375
-    num = -1.0 if i3 else ((t - 1.5) if i2 else ((t - 1.0) if i1 else (2.0 * t - 1.0)))
-    den = t if i3 else ((1.0 + 1.5 * t) if i2 else ((t + 1.0) if i1 else (2.0 + t)))
+    # The interval of t = ay / ax (fdlibm's breakpoints 7/16, 11/16, 19/16, 39/16), with no division that
+    # overflows or divides by zero: a compiled loop computes both sides of each select, and a numpy
+    # ufunc warns of the flags they raise. Beyond 39/16 (and on the y axis) u = -ax / ay, fdlibm's -1 / t.
+    i3 = ay > 0.0 and ay * _INV_39_16 >= ax
+    t = (ax if i3 else ay) / (ax if ax > 0.0 else 1.0)  # y = 0: t = 0, the angle 0 (or pi below)
+    reduced = i3 or t >= 0.4375
+    i1, i2 = t >= 0.6875, t >= 1.1875
+    num = -ax if i3 else ((t - 1.5) if i2 else ((t - 1.0) if i1 else (2.0 * t - 1.0)))
+    den = ay if i3 else ((1.0 + 1.5 * t) if i2 else ((t + 1.0) if i1 else (2.0 + t)))
     u = num / den if reduced else t
     z = u * u
     w = z * z
@@ -155,5 +161,7 @@ def atan2_finite(y: float, x: float) -> float:
     hi = _ATAN_HI[3] if i3 else (_ATAN_HI[2] if i2 else (_ATAN_HI[1] if i1 else _ATAN_HI[0]))
     lo = _ATAN_LO[3] if i3 else (_ATAN_LO[2] if i2 else (_ATAN_LO[1] if i1 else _ATAN_LO[0]))
     r = (hi - ((u * (s1 + s2) - lo) - u)) if reduced else (u - u * (s1 + s2))
-    r = (_PI_HI - (r - _PI_LO)) if math.copysign(1.0, x) < 0.0 else r  # x < 0 or x = -0
+    # x < 0, or x = -0 on the x axis (atan2(+-0, -0) = +-pi); on the y axis +-pi / 2 whatever x's sign
+    below = math.copysign(1.0, x) < 0.0 and not (ax == 0.0 and ay > 0.0)
+    r = (_PI_HI - (r - _PI_LO)) if below else r
     return math.copysign(r, y)

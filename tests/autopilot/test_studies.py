@@ -70,9 +70,10 @@ def test_steady_course_error_equals_the_deviation(calm_table: StudyTable) -> Non
     np.testing.assert_allclose(strap["steady_error"], strap["deviation"], rtol=0, atol=math.radians(0.4))
     gimballed = t.where(mode="gimballed")
     assert np.all(np.abs(gimballed["deviation"]) > math.radians(0.5))  # the default card's deviation is real
-    # Calm sea, no course change: a perfect compass steers for free, so all of J is the deviation's.
-    np.testing.assert_array_equal(t["cost_perfect"], 0.0)
-    np.testing.assert_array_equal(t["cost_increase"], t["cost"])
+    # Calm sea, no course change: a perfect compass steers for free (but for its heading's last bit,
+    # atan2 of the field's components within 1 ulp), so all of J is the deviation's.
+    assert np.all(t["cost_perfect"] < 1e-30)
+    np.testing.assert_allclose(t["cost_increase"], t["cost"], rtol=0, atol=1e-30)
     # ... and J is then the steady error squared times the time it lasts, plus the turn onto it.
     assert np.all(t["cost"] >= t["steady_error"] ** 2 * (200.0 - 120.0))
 

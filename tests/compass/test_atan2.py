@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from compass import compiled, elementary
-from compass.heading import heading_of, heading_of_finite
+from compass.heading import heading_gimballed, heading_of, heading_of_finite
 
 _atan2 = compiled.jit(elementary.atan2, numba.njit(error_model="numpy", inline="always"))
 _atan2_finite = compiled.jit(elementary.atan2_finite, numba.njit(error_model="numpy", inline="always"))
@@ -60,7 +60,7 @@ def test_atan2_is_libm_within_one_ulp():
 def test_signed_zeros_axes_and_the_quadrants_as_libm():
     cases = [(0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (-0.0, -0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, -1.0),
              (-0.0, -1.0), (0.0, 1.0), (1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1e-300, 1e300),
-             (1e300, 1e-300), (-5e-324, -1.0), (5e-324, 5e-324)]
+             (1e300, 1e-300), (-5e-324, -1.0), (5e-324, 5e-324), (1.0, -0.0), (-2.0, -0.0)]
     y, x = np.array([c[0] for c in cases]), np.array([c[1] for c in cases])
     got = np.empty_like(x)
     _atan2s_finite(y, x, got)
@@ -88,3 +88,14 @@ def test_the_compiled_function_is_its_arithmetic_and_the_heading_formulas_agree(
     np.testing.assert_array_equal(got, [elementary.atan2(a, b) for a, b in pairs])
     for a, b in zip(y[:500].tolist(), x[:500].tolist(), strict=True):
         assert heading_of_finite(b, a) == heading_of(b, a) == -elementary.atan2(a, b)
+
+
+def test_the_numpy_api_raises_no_floating_point_flags():
+    """Both sides of each select run (compiled loops vectorise them): no division by zero, no overflow,
+    so numpy's ufuncs of the heading warn of nothing (the suite turns warnings into errors)."""
+    mx = np.array([0.0, 0.0, 1e-300, 1e300, -0.0, 5e-324, 1.7e308, -1.7e308])
+    my = np.array([1.0, 0.0, 1e300, 1e-300, -2.0, 1.7e308, 5e-324, 1.7e308])
+    with np.errstate(divide="raise", over="raise", invalid="raise"):  # (underflow: numpy ignores it)
+        got = heading_gimballed(mx, my)
+    want = [-math.atan2(b, a) for a, b in zip(mx.tolist(), my.tolist(), strict=True)]
+    np.testing.assert_array_equal(got, want)
