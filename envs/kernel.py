@@ -14,10 +14,12 @@ marks the loops of plain arithmetic over contiguous numbers that LLVM runs four 
   then plant.dynamics.advance (the exact linear substep, the waves' increment of plant.seaway with
   the gains of plant.wave_response, the nonlinear predictor and corrector), plant's own functions
   compiled from their source;
-- the noise (:func:`_draw_span`): each ship's six uniforms from its own counter-based stream
-  (envs.streams.reading_uniforms: Philox4x64 keyed by its seed, counted by episode and reading;
-  scalar, 128-bit products), then Box-Muller's normals of the span (envs.streams.normals with
-  envs.elementary's log and sin_cos: vectorised);
+- the noise (:func:`_draw_span`, envs.streams.reading_normals): the span's keys and counts gathered
+  into rows (scalar: indexed), then one loop over the ships (vectorised): each ship's two blocks of
+  its counter-based stream (Philox4x64-10 keyed by its seed, counted by episode and reading, its
+  128-bit products from 32-bit halves: AVX2's vpmuludq), the words' doubles by their bits and
+  Box-Muller's normals (envs.elementary's log and sin_cos); then the normals into the ships' rows
+  of the (N, 6) noise (scalar: strided stores);
 - the compass's angles (:func:`_levelling`): the inclinometer's measured and noise-free angles
   (:func:`inclinometer_angles`: compass.sensors.inclinometer_errors; an accelerometer's angles come
   precomputed by compass.sensors; scalar), then the cosines and sines of the heading and of the
@@ -84,9 +86,7 @@ _inclinometer = compiled.jit(inclinometer_errors, _inline)
 _step_cost = _inline(reward.step_cost)
 _rudder_end = inlined(rudder_end, _inline)
 _advance = inlined(advance, _inline)
-_reading_uniforms = streams.reading_uniforms
-_normals = streams.normals
-_ONE = np.uint64(1)
+_reading_normals = streams.reading_normals
 
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 
@@ -409,11 +409,7 @@ def _draw_span(lo, hi, rows, keys, episodes, readings, noise):
     """The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,
     inclinometer roll, pitch, rate gyro), from each ship's stream (envs.streams: its key, episode and
     reading count, which then advances by one)."""
-    for j in range(lo, hi):  # Philox's 128-bit products: scalar code
-        i = rows[j]
-        _reading_uniforms(keys[0, i], keys[1, i], episodes[i], readings[i], noise, j)
-        readings[i] += _ONE
-    _normals(noise, lo, hi)  # Box-Muller in arithmetic only: vectorised across the ships
+    _reading_normals(lo, hi, rows, keys, episodes, readings, noise)
 
 
 @_inline

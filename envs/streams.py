@@ -10,8 +10,11 @@ SC'11) is the counter-based generator numpy ships as ``numpy.random.Philox``: a 
 a 256-bit counter into four 64-bit words, ten rounds of multiply-and-xor. It passes the BigCrush
 battery for any key, consecutive keys and counters included, so ships seeded s, s + 1, ... have
 independent streams. It is written here in numba's subset (the kernel draws the readings'
-normals inside its compiled loop) and tests/envs/test_streams.py pins it to numpy's Philox word
-for word.
+normals inside its compiled loop), once, and compiled twice: with its 128-bit products as one
+machine multiply (:func:`philox`, a ship at a time) and as four products of 32-bit halves
+(:data:`philox_lanes`, for a loop over ships that LLVM vectorises: AVX2 has no 64 x 64 -> 128-bit
+multiply but four 32 x 32 -> 64-bit ones an instruction); tests/envs/test_streams.py pins both to
+numpy's Philox word for word.
 
 The counter's words:
 
@@ -77,11 +80,17 @@ _EPISODE = np.uint64(EPISODE)
 _READING = np.uint64(READING)
 _ZERO = np.uint64(0)
 _ONE = np.uint64(1)
+_32 = np.uint64(32)
+_LOW = np.uint64(0xFFFFFFFF)
 _DOUBLE = 1.0 / 9007199254740992.0  # 2**-53
+_52 = np.uint64(52)
+_MANTISSA = np.uint64(2**52 - 1)
+_EXPONENT_52 = np.uint64(0x4330000000000000)  # the exponent bits of 2**52
+_TWO_52 = 4503599627370496.0
 _TWO_PI = 2.0 * math.pi
 
 if NOISE_CHANNELS != 6:
-    raise ImportError("envs.streams.reading_uniforms draws six numbers a reading: follow NOISE_CHANNELS")
+    raise ImportError("envs.streams.reading_normals draws six numbers a reading: follow NOISE_CHANNELS")
 
 
 @intrinsic
@@ -101,6 +110,28 @@ def _mulhilo(typingctx, a, b):
 
 
 @_inline
+def _mulhilo_halves(a, b):
+    """The high and low 64-bit words of the 128-bit product a b of two uint64, from the four products of
+    their 32-bit halves in 64-bit arithmetic (a = a1 2**32 + a0, ...; no sum overflows: a 64-bit product
+    of two 32-bit halves plus a 32-bit number is below 2**64). A loop over ships that uses it
+    vectorises: AVX2 multiplies four pairs of 32-bit numbers into 64 bits an instruction (vpmuludq),
+    and has no 64 x 64 -> 128-bit multiply."""
+    a0, a1, b0, b1 = a & _LOW, a >> _32, b & _LOW, b >> _32
+    low = a0 * b0
+    mid = a1 * b0 + (low >> _32)
+    mid2 = a0 * b1 + (mid & _LOW)
+    return a1 * b1 + (mid >> _32) + (mid2 >> _32), (mid2 << _32) | (low & _LOW)
+
+
+def _round(s):
+    """One round of Philox4x64 on s = (c0, c1, c2, c3, k0, k1), the counter and the round's key: the new
+    counter and the next round's key (advanced by the Weyl increments)."""
+    c0, c1, c2, c3, k0, k1 = s
+    high0, low0 = _mulhilo(_M0, c0)
+    high1, low1 = _mulhilo(_M1, c2)
+    return high1 ^ c1 ^ k0, low1, high0 ^ c3 ^ k1, low0, k0 + _W0, k1 + _W1
+
+
 def philox(c0, c1, c2, c3, k0, k1):
     """Philox4x64-10 of the counter (c0, c1, c2, c3) under the key (k0, k1), all uint64.
 
@@ -117,19 +148,51 @@ def philox(c0, c1, c2, c3, k0, k1):
         The block: what ``numpy.random.Philox(counter=c - 1, key=k).random_raw(4)`` returns
         (numpy advances the counter before it draws).
     """
-    for _ in range(10):
-        high0, low0 = _mulhilo(_M0, c0)
-        high1, low1 = _mulhilo(_M1, c2)
-        c0, c1, c2, c3 = high1 ^ c1 ^ k0, low1, high0 ^ c3 ^ k1, low0
-        k0 += _W0
-        k1 += _W1
-    return c0, c1, c2, c3
+    # the ten rounds written out: a loop of them is unrolled by LLVM only when the products are
+    # single instructions, and a loop over ships vectorises only if nothing loops inside it
+    s = _round((c0, c1, c2, c3, k0, k1))
+    s = _round(s)
+    s = _round(s)
+    s = _round(s)
+    s = _round(s)
+    s = _round(s)
+    s = _round(s)
+    s = _round(s)
+    s = _round(s)
+    s = _round(s)
+    return s[0], s[1], s[2], s[3]
+
+
+_round_lanes = _inline(compilation.renamed(
+    compilation.with_globals(_round, _mulhilo=_mulhilo_halves), "_lanes"))
+philox_lanes = _inline(compilation.renamed(compilation.with_globals(philox, _round=_round_lanes), "_lanes"))
+""":func:`philox` with the 128-bit products from 32-bit halves (the same formula, the same words), for a
+loop over ships that LLVM vectorises (four 32 x 32 -> 64-bit products an AVX2 instruction)."""
+_round = _inline(_round)
+philox = _inline(philox)
+
+
+@intrinsic
+def _float_of_bits(typingctx, word):
+    """The float64 whose 64 bits are those of the uint64 ``word`` (an LLVM bitcast)."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.uint64), codegen
 
 
 @_inline
 def uniform(word):
-    """numpy's double in [0, 1) of a 64-bit word: its top 53 bits times 2**-53."""
-    return (word >> _11) * _DOUBLE
+    """numpy's double in [0, 1) of a 64-bit word: its top 53 bits x times 2**-53.
+
+    x is converted to a double through the float's bits, not by an integer conversion (AVX2 has no
+    vector instruction for one, so a loop over ships would convert lane by lane): the double whose
+    bits are 2**52's exponent and x's low 52 bits is 2**52 + (x mod 2**52), which is x when x's top
+    bit (bit 52) is set and x + 2**52 when it is not. Both steps are exact: the same double as
+    numpy's (x * 2**-53)."""
+    x = word >> _11
+    d = _float_of_bits(_EXPONENT_52 | (x & _MANTISSA))
+    return (d if (x >> _52) != _ZERO else d - _TWO_52) * _DOUBLE
 
 
 @_inline
@@ -141,47 +204,48 @@ def normal_pair(u, v):
 
 
 @_inline
-def reading_uniforms(k0, k1, episode, reading, out, j):
-    """The six uniforms of a ship's reading into out[j, 0:6] (what :func:`normals` turns into normals).
+def reading_normals(lo, hi, rows, keys, episodes, readings, out):
+    """The next reading's six standard normals of ships rows[lo:hi] into rows lo..hi - 1 of ``out``
+    (magnetometer x, y, z, inclinometer roll, pitch, rate gyro); their reading counts advance by one.
+
+    Ship i's reading k has the uniforms of the blocks (k, episode, READING, 0) and (k, episode,
+    READING, 1) of its stream, the first block's four words then the second's first two, and the
+    normals of Box-Muller of the pairs (0, 1), (2, 3), (4, 5).
 
     Parameters
     ----------
-    k0, k1 : numpy.uint64
-        The ship's key (its seed's low and high words).
-    episode, reading : numpy.uint64
-        Episodes since the seed, readings since the episode's reset (0 at the reset).
+    lo, hi : int
+        The span of ``rows``.
+    rows : (n,) int64 array
+        The ships' indices.
+    keys : (2, N) uint64 array
+        The ships' keys (their seeds' low and high words).
+    episodes, readings : (N,) uint64 arrays
+        Episodes since each ship's seed, readings since its episode's reset (0 at the reset).
     out : (n, 6) float64 array
-        Receives the uniforms in row j: the first block's four words, the second block's first two.
-    j : int
-        The row.
+        Receives ship rows[j]'s normals in row j.
     """
-    a0, a1, a2, a3 = philox(reading, episode, _READING, _ZERO, k0, k1)
-    b0, b1, _, _ = philox(reading, episode, _READING, _ONE, k0, k1)
-    out[j, 0], out[j, 1], out[j, 2] = uniform(a0), uniform(a1), uniform(a2)
-    out[j, 3], out[j, 4], out[j, 5] = uniform(a3), uniform(b0), uniform(b1)
-
-
-@_inline
-def normals(out, lo, hi):
-    """Rows lo..hi - 1 of ``out`` (n, 6), uniforms of :func:`reading_uniforms`, turned into the readings'
-    normals in place (magnetometer x, y, z, inclinometer roll, pitch, rate gyro): Box-Muller of the pairs
-    (columns 0, 1), (2, 3), (4, 5).
-
-    The transform runs on a copy whose columns are rows (six contiguous runs of the ships' numbers):
-    a loop of arithmetic over contiguous numbers is what LLVM vectorises across ships (four at a time
-    with AVX2); along a row of ``out`` the stride is not known when compiling."""
     m = hi - lo
-    w = np.empty((6, m))
+    # the counters and keys as rows (a structure of arrays): the loop below runs over contiguous
+    # numbers, which LLVM vectorises across ships; the gather through ``rows`` and the counts'
+    # increments (a scatter) stay apart, in scalar code
+    ships = np.empty((4, m), dtype=np.uint64)
+    for t in range(m):
+        i = rows[lo + t]
+        ships[0, t], ships[1, t], ships[2, t], ships[3, t] = keys[0, i], keys[1, i], episodes[i], readings[i]
+        readings[i] += _ONE
+    k0, k1, episode, reading = ships[0], ships[1], ships[2], ships[3]
+    z = np.empty((6, m))
+    z0, z1, z2, z3, z4, z5 = z[0], z[1], z[2], z[3], z[4], z[5]
+    for t in range(m):  # vectorised: Philox by 32-bit products, Box-Muller in arithmetic only
+        a0, a1, a2, a3 = philox_lanes(reading[t], episode[t], _READING, _ZERO, k0[t], k1[t])
+        b0, b1, _, _ = philox_lanes(reading[t], episode[t], _READING, _ONE, k0[t], k1[t])
+        z0[t], z1[t] = normal_pair(uniform(a0), uniform(a1))
+        z2[t], z3[t] = normal_pair(uniform(a2), uniform(a3))
+        z4[t], z5[t] = normal_pair(uniform(b0), uniform(b1))
     for t in range(m):
         for c in range(6):
-            w[c, t] = out[lo + t, c]
-    for c in range(0, 6, 2):
-        a, b = w[c], w[c + 1]
-        for t in range(m):
-            a[t], b[t] = normal_pair(a[t], b[t])
-    for t in range(m):
-        for c in range(6):
-            out[lo + t, c] = w[c, t]
+            out[lo + t, c] = z[c, t]
 
 
 @_jit

@@ -19,14 +19,17 @@ def _numpy_block(counter: tuple[int, int, int, int], key: int) -> list[int]:
     return np.random.Philox(counter=(value - 1) % 2**256, key=key).random_raw(4).tolist()
 
 
+@pytest.mark.parametrize("philox", [streams.philox, streams.philox_lanes], ids=["128-bit", "32-bit halves"])
 @pytest.mark.parametrize("seed", [0, 1, 12345, U64 - 1, U64, 2**127 + 99, 2**128 - 1])
-def test_philox_is_numpys_word_for_word(seed):
+def test_philox_is_numpys_word_for_word(seed, philox):
+    """Both builds of the formula (the 128-bit products, and the products of 32-bit halves that a loop
+    over ships vectorises) give numpy's blocks."""
     rng = np.random.default_rng(seed % 1000)
     counters = [(0, 0, 0, 0), (1, 0, 0, 0), (U64 - 1, 0, 0, 0), (U64 - 1, U64 - 1, U64 - 1, U64 - 1)]
     counters += [tuple(int(w) for w in rng.integers(0, U64, 4, dtype=np.uint64)) for _ in range(20)]
     k0, k1 = (np.uint64(w) for w in streams.consecutive_keys(seed, np.zeros(1, dtype=np.int64))[:, 0])
     for c in counters:
-        got = streams.philox(*(np.uint64(w) for w in c), k0, k1)
+        got = philox(*(np.uint64(w) for w in c), k0, k1)
         assert [int(w) for w in got] == _numpy_block(c, seed), c
 
 
@@ -36,6 +39,12 @@ def test_the_uniforms_are_numpys_doubles():
     want = np.random.Generator(np.random.Philox(key=5)).random(1000)
     np.testing.assert_array_equal(got, want)
     assert got.min() >= 0.0 and got.max() < 1.0
+    # the conversion through the float's bits at its edges: the top 53 bits with bit 52 set or not,
+    # all ones, zero, the low 11 bits (dropped) set
+    edges = [0, 2**11 - 1, 2**11, 2**63 - 1, 2**63, 2**63 + 2**11, 2**64 - 2**11, 2**64 - 1,
+             2**62 + 2**11 + 5]
+    got = [streams.uniform(np.uint64(w)) for w in edges]
+    assert got == [(w >> 11) * 2.0**-53 for w in edges]
 
 
 def test_an_episodes_uniforms_are_its_counters_blocks():
@@ -66,6 +75,37 @@ def test_episode_uniforms_in_spans_and_on_threads_are_the_serial_draws(chunks):
         got = np.full_like(want, np.nan)
         driver(chunks, keys, episodes, rows, got)
         np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("chunks", [1, 2, 5])
+def test_the_readings_normals_are_box_muller_of_numpys_uniforms(chunks):
+    """Ship rows[j]'s normals of a reading are envs.streams.normal_pair of the uniforms of numpy's Philox
+    at its counters (reading, episode, READING, 0 and 1), bit for bit, in the span loop that vectorises
+    (its remainder included: spans of 17 ships and fewer) and one after the other; only those ships'
+    readings are counted."""
+    n = 40
+    keys = streams.consecutive_keys(2**64 - 20, np.arange(n))
+    episodes = (np.arange(n, dtype=np.uint64) * np.uint64(2**61 + 3))
+    readings = np.arange(n, dtype=np.uint64) * np.uint64(2**58 + 1)
+    rows = np.array([39, 0, 1, 2, 3, 5, 6, 8, 13, 20, 21, 22, 23, 24, 25, 30, 31, 33, 34], dtype=np.int64)
+    before = readings.copy()
+    from envs import kernel
+
+    for driver in (kernel.draw, kernel.draw_parallel):
+        readings[:] = before
+        got = np.full((len(rows), 6), np.nan)
+        driver(chunks, rows, keys, episodes, readings, got)
+        for j, i in enumerate(rows):
+            seed = int(keys[0, i]) + (int(keys[1, i]) << 64)
+            start = int(before[i]) + (int(episodes[i]) << 64) + (streams.READING << 128)
+            u = [np.random.Generator(np.random.Philox(counter=(start + (part << 192) - 1) % 2**256, key=seed))
+                 .random(4) for part in (0, 1)]
+            u = [*u[0], *u[1][:2]]
+            want = [z for p in range(3) for z in streams.normal_pair(u[2 * p], u[2 * p + 1])]
+            assert got[j].tolist() == want, (j, i)
+        counted = before.copy()
+        counted[rows] += np.uint64(1)
+        np.testing.assert_array_equal(readings, counted)
 
 
 def test_the_readings_normals_are_standard_normal_and_independent():
