@@ -13,6 +13,11 @@ scalar calls in the same loop shape:
   of the truth) over ``--samples`` arguments: sin and cos of uniform angles in [-4 pi, 4 pi) (the
   compass's and Box-Muller's range), log of 1 - u of uniform u (Box-Muller's).
 
+The same for the random streams' Philox4x64-10 (envs.streams): ns per ship for a reading's two
+blocks, in a loop over ``--ships`` ships whose counters and keys are rows, with the 128-bit products as
+one machine multiply (``streams.philox``, scalar) and as four products of 32-bit halves
+(``streams.philox_lanes``, which the loop vectorises: the count of ``vpmuludq`` on ymm registers).
+
 Usage: ``python benchmarks/vector_math.py [--samples 1000000] [--ships 1024]``
 """
 
@@ -25,9 +30,11 @@ import time
 import numba
 import numpy as np
 
-from envs import elementary
+from envs import elementary, streams
 
 _jit = numba.njit(nogil=True, error_model="numpy")
+# the counter's words as uint64 (numba types a mix of uint64 and int64 as float64)
+_READING, _ZERO, _ONE = np.uint64(streams.READING), np.uint64(0), np.uint64(1)
 
 
 @_jit
@@ -61,6 +68,21 @@ def vector_log(x, out):
         out[i] = elementary.log(x[i])
 
 
+def _reading_blocks(philox):
+    """A loop over ships of a reading's two Philox blocks by ``philox``: counters, keys and words as rows."""
+    def blocks(ships, out):
+        for t in range(ships.shape[1]):
+            k0, k1, episode, reading = ships[0, t], ships[1, t], ships[2, t], ships[3, t]
+            out[0, t], out[1, t], out[2, t], out[3, t] = philox(reading, episode, _READING,
+                                                                _ZERO, k0, k1)
+            out[4, t], out[5, t], _, _ = philox(reading, episode, _READING, _ONE, k0, k1)
+    return blocks
+
+
+philox_128 = _jit(_reading_blocks(streams.philox))
+philox_halves = _jit(_reading_blocks(streams.philox_lanes))
+
+
 def ulps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """|a - b| in units in the last place of b."""
     return np.abs(a - b) / np.spacing(np.abs(b))
@@ -78,12 +100,14 @@ def _time(f, args, n: int, repeats: int = 7) -> float:
     return 1e9 * best / n
 
 
-def _ymm(f) -> int | str:
-    """Instructions on ymm registers in f's machine code ("cached" when numba loaded it from its cache,
-    whose code it does not show: set NUMBA_CACHE_DIR to an empty directory to see it)."""
+def _ymm(f, instruction: str = "") -> int | str:
+    """Instructions on ymm registers in f's machine code, of ``instruction`` only if given ("cached" when
+    numba loaded it from its cache, whose code it does not show: set NUMBA_CACHE_DIR to an empty
+    directory to see it)."""
     if any(f.stats.cache_hits.values()):
         return "cached"
-    return sum(line.count("ymm") > 0 for asm in f.inspect_asm().values() for line in asm.splitlines())
+    return sum("ymm" in line and instruction in line for asm in f.inspect_asm().values()
+               for line in asm.splitlines())
 
 
 def main() -> None:
@@ -113,6 +137,15 @@ def main() -> None:
                            ("libm log", libm_log, (us, o1)), ("libm log1p", libm_log1p, (us, o1)),
                            ("vector log", vector_log, (us, o1))):
         print(f"  {name:15s} {_time(f, fargs, n):6.2f} ns   ymm in the machine code: {_ymm(f)}")
+    ships = np.stack([rng.integers(0, 2**63, n, dtype=np.uint64) for _ in range(4)])
+    words, check = np.empty((6, n), dtype=np.uint64), np.empty((6, n), dtype=np.uint64)
+    philox_128(ships, words)
+    philox_halves(ships, check)
+    if not np.array_equal(words, check):
+        raise RuntimeError("streams.philox and streams.philox_lanes differ")
+    print(f"ns per ship for a reading's two Philox blocks in a loop of {n} ships:")
+    for name, f in (("128-bit products", philox_128), ("32-bit halves", philox_halves)):
+        print(f"  {name:17s} {_time(f, (ships, words), n):6.2f} ns   vpmuludq on ymm: {_ymm(f, 'vpmuludq')}")
 
 
 if __name__ == "__main__":
