@@ -239,6 +239,7 @@ class CoSim:
         self.response = _calm_response(n, m, c.dt / float(self.batch.substeps[0]))  # until the first reset
         # the phasors at the next step's start, advanced by the compiled step
         self._z_re, self._z_im = np.ones((n, m)), np.zeros((n, m))
+        self._lay_out_ships_last()
         self._memory = np.zeros((len(kernel.Memory._fields), n))  # kernel.Memory's fields as rows
         self._poisson = np.zeros((n, 12))
         if not c.magnetism.is_none:
@@ -269,11 +270,22 @@ class CoSim:
         # the compiled drivers cut the batch into this many spans (the serial build runs them in turn)
         self._chunks = self._choice.threads if self._choice.possible else 1
 
+    def _lay_out_ships_last(self) -> None:
+        """Hold the phasors, rotations and gains in memory with the ships on the last axis (kernel.Seaway's
+        layout), the (N, ...) arrays of plant.WaveResponse and of the phasors being views of them: whoever
+        writes a ship's waves (a reset, envs.episode_sea) writes the compiled step's numbers."""
+        r = self.response
+        self.response = replace(r, gain_re=_ships_last(r.gain_re), gain_im=_ships_last(r.gain_im),
+                                rotation_re=_ships_last(r.rotation_re),
+                                rotation_im=_ships_last(r.rotation_im))
+        self._z_re, self._z_im = _ships_last(self._z_re), _ships_last(self._z_im)
+
     def _new_work(self) -> kernel.Work:
         """The compiled step's kernel.Work: views of this simulation's arrays and its parameters."""
         r = self.response
-        sea = kernel.Seaway(self._z_re, self._z_im, r.rotation_re, r.rotation_im, r.gain_re, r.gain_im,
-                            r.weather_helm)
+        last = (np.moveaxis(a, 0, -1) for a in (self._z_re, self._z_im, r.rotation_re, r.rotation_im,
+                                                 r.gain_re, r.gain_im))  # C-contiguous (_ships_last)
+        sea = kernel.Seaway(*last, r.weather_helm)
         return kernel.new_work(self._state, self._hull, self._gear, sea, self._keys, self._episodes,
                                self._readings, self._noise, self._poisson, self._given, self.ordered_course,
                                self.time, self._par, self._flag, self._memory)
@@ -288,6 +300,7 @@ class CoSim:
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
+        self._lay_out_ships_last()  # (a pickle holds the arrays in the views' order)
         self._work = self._new_work()
         self._use_threads()
 
@@ -502,6 +515,11 @@ class CoSim:
         g = self._given
         g[0, rows], g[1, rows] = inclinometer_model(sensor, s.roll, s.pitch, w, motion)
         g[2, rows], g[3, rows] = inclinometer_model(sensor, s.roll, s.pitch, None, motion)
+
+
+def _ships_last(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A copy of ``a`` (N, ...) whose memory holds the ships on the last axis, as a view of ``a``'s shape."""
+    return np.moveaxis(np.ascontiguousarray(np.moveaxis(a, 0, -1)), -1, 0)
 
 
 def _calm_response(n: int, m: int, substep: float) -> plant.WaveResponse:

@@ -153,13 +153,14 @@ class Hull(NamedTuple):
 
 
 class Seaway(NamedTuple):
-    """The ships' waves: phasors now, their rotation per substep and the gains (plant.WaveResponse)."""
+    """The ships' waves: phasors now, their rotation per substep and the gains (plant.WaveResponse), the
+    ships last (plant.seaway.wave_increment: its loops over the ships run on contiguous numbers)."""
 
-    z_re: np.ndarray  # (N, M) cos, sin of the phases at the next step's start
+    z_re: np.ndarray  # (M, N) cos, sin of the phases at the next step's start
     z_im: np.ndarray
-    rot_re: np.ndarray  # (N, M) cos, sin of omega_e h
+    rot_re: np.ndarray  # (M, N) cos, sin of omega_e h
     rot_im: np.ndarray
-    gain_re: np.ndarray  # (N, 7, M)
+    gain_re: np.ndarray  # (7, M, N)
     gain_im: np.ndarray
     helm: np.ndarray  # (N,) constant yaw forcing, rad
 
@@ -387,20 +388,47 @@ def _sense_rows(lo, hi, rows, w, stepping, obs, inf):
                   stepping, obs, inf)
 
 
+# Ships per tile of the hull: its scratch (the states, the waves' increments, the forcing and the rudder,
+# 19 rows) stays in the first-level cache while the tile's gains stream past it.
+_TILE = 128
+
+
 @_inline
-def _hull_at(i, action, state, hull, gear, sea, time):
-    """plant.step of ship i (plant.gear.rudder_end, then plant.dynamics.advance in its waves): its ``state``
-    advanced in place, and its clock."""
-    d0 = state.rudder[i]
-    d1 = _rudder_end(d0, min(max(action[i], -1.0), 1.0) * gear.limit, gear)
-    x = (state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.roll[i], state.roll_rate[i],
-         state.pitch[i], state.pitch_rate[i])
-    y = _advance(i, x, d0, d1, (sea.helm[i], 0.0, 0.0), hull.matrix, hull.substeps, hull.bech,
-                 hull.cubic, hull.quintic, hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re,
-                 sea.rot_im, sea.gain_re, sea.gain_im)
-    state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.rudder[i] = y[0], y[1], y[2], d1
-    state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i] = y[3], y[4], y[5], y[6]
-    time[i] += gear.dt
+def _hull_scratch(lo, hi):
+    """The hull's scratch for tiles of ships lo..hi - 1: (19, min(hi - lo, _TILE)) (one allocation)."""
+    return np.empty((19, max(1, min(hi - lo, _TILE))))
+
+
+@_inline
+def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
+    """plant.step of ships lo..hi - 1 (hi - lo <= the scratch's columns): plant.gear.rudder_end, then
+    plant.dynamics.advance of the tile in its waves; their ``state`` advanced in place, and their clocks."""
+    x, w, f, d0, d1 = scratch[0:7], scratch[7:14], scratch[14:17], scratch[17], scratch[18]
+    limit, s = gear.limit, state
+    for c in range(hi - lo):
+        i = lo + c
+        d0[c] = s.rudder[i]
+        d1[c] = _rudder_end(d0[c], min(max(action[i], -1.0), 1.0) * limit, gear)
+        x[0, c], x[1, c], x[2, c], x[3, c] = s.heading[i], s.yaw_rate[i], s.yaw_aux[i], s.roll[i]
+        x[4, c], x[5, c], x[6, c] = s.roll_rate[i], s.pitch[i], s.pitch_rate[i]
+        f[0, c], f[1, c], f[2, c] = sea.helm[i], 0.0, 0.0
+    _advance(lo, hi, x, d0, d1, f, hull.matrix, hull.substeps, hull.bech, hull.cubic, hull.quintic,
+             hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re, sea.gain_im,
+             w)
+    dt = gear.dt
+    for c in range(hi - lo):
+        i = lo + c
+        s.heading[i], s.yaw_rate[i], s.yaw_aux[i], s.rudder[i] = x[0, c], x[1, c], x[2, c], d1[c]
+        s.roll[i], s.roll_rate[i], s.pitch[i], s.pitch_rate[i] = x[3, c], x[4, c], x[5, c], x[6, c]
+        time[i] += dt
+
+
+@_inline
+def _hull_rows(lo, hi, action, state, hull, gear, sea, time):
+    """:func:`_hull_tile` of ships lo..hi - 1, tile after tile."""
+    scratch = _hull_scratch(lo, hi)
+    for a in range(lo, hi, _TILE):
+        _hull_tile(a, min(a + _TILE, hi), action, state, hull, gear, sea, time, scratch)
 
 
 # The loops, over a span [lo, hi) of ships. Each compiles once, with the per-ship functions inlined.
@@ -433,9 +461,7 @@ def _sense_span(lo, hi, work, rows, stepping, obs, info):
 def _hull_span(lo, hi, work, action):
     """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks."""
     w = work
-    state, hull, gear, sea, time = w.state, w.hull, w.gear, w.sea, w.time
-    for i in range(lo, hi):
-        _hull_at(i, action, state, hull, gear, sea, time)
+    _hull_rows(lo, hi, action, w.state, w.hull, w.gear, w.sea, w.time)
 
 
 @_jit
@@ -443,9 +469,7 @@ def _step_span(lo, hi, work, action, obs, info):
     """One whole step of ships lo..hi - 1: gear, hull and waves (the state at t + dt, in place), clock;
     then their noise, compass, cost, observation and info."""
     w = work
-    state, hull, gear, sea, time = w.state, w.hull, w.gear, w.sea, w.time
-    for i in range(lo, hi):
-        _hull_at(i, action, state, hull, gear, sea, time)
+    _hull_rows(lo, hi, action, w.state, w.hull, w.gear, w.sea, w.time)
     _draw_span(lo, hi, w.rows, w.keys, w.episodes, w.readings, w.noise)
     _sense_rows(lo, hi, w.rows, w, w.sensing.dt > 0.0, obs, _info(info))  # rows[j] = j
 

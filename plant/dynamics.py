@@ -22,7 +22,7 @@ as further inputs held linearly over the substep (the exponential trapezoidal ru
 value from a predictor and one corrector (:func:`substep`): second order in the substep, which is
 dt / ceil(dt / (T_phi / 12)) for a ship with a nonlinear term (plant.seaway.substeps).
 
-:func:`substep` and :func:`advance` are plain Python on floats; :func:`step` runs them in a loop
+:func:`substep` and :func:`advance` are plain Python on floats and arrays; :func:`step` runs them in a loop
 over the ships compiled by numba on first use (plant.compiled), and so do the environments.
 """
 
@@ -445,8 +445,9 @@ def step(
         rot_re, rot_im, gain_re, gain_im = waves.rotation_re, waves.rotation_im, waves.gain_re, waves.gain_im
     x = np.array(state[:8], dtype=np.float64)  # (8, n): the states and the rudder, in ShipState's order
     out = np.empty((len(ShipState._fields), n))
-    _loop()(x, u, f_const, batch.transition, batch.substeps, batch.nonlinear, batch._gear_table, z_re, z_im,
-            rot_re, rot_im, gain_re, gain_im, out)
+    # the waves ships last (plant.seaway.wave_increment): views, so the phasors z_re, z_im advance in place
+    _loop()(x, u, f_const, batch.transition, batch.substeps, batch.nonlinear, batch._gear_table, z_re.T,
+            z_im.T, rot_re.T, rot_im.T, gain_re.transpose(1, 2, 0), gain_im.transpose(1, 2, 0), out)
     out[8:] = _accelerations(batch, out[list(STATE_FIELDS)].T, out[3], f_const, waves, z_re, z_im).T
     return ShipState(*out)
 
@@ -475,7 +476,7 @@ def substep(t, x, rs, re, f, w, bech, cubic, quintic, quadratic):
         The constant forcing: yaw (equivalent rudder angle), roll and pitch (equivalent static
         angles), rad.
     w : tuple of 7 floats
-        The waves' increment over the substep (plant.seaway.wave_increment).
+        The waves' increment over the substep (plant.seaway.wave_increment's, of this ship).
     bech, cubic, quintic, quadratic : float
         :func:`nonlinear_coefficients`: the characteristic's (into the row that ``t``'s nonlinear
         columns drive) and b_phi (1/rad); all 0 for a linear ship.
@@ -511,23 +512,27 @@ def substep(t, x, rs, re, f, w, bech, cubic, quintic, quadratic):
             y6 + (e6 * n_yaw1 + g6 * n_roll1))
 
 
-def advance(i, x, d0, d1, f, t, substeps, bech, cubic, quintic, quadratic, jumps, z_re, z_im, rot_re, rot_im,
-            gain_re,
-            gain_im):
-    """Ship i over one step: its substeps, with the rudder's path cut into them and the waves.
+def advance(lo, hi, x, d0, d1, f, t, substeps, bech, cubic, quintic, quadratic, jumps, z_re, z_im, rot_re,
+            rot_im, gain_re, gain_im, w):
+    """Ships lo..hi - 1 of one kind over one step: their substeps, with the rudder's path cut into them
+    and the waves.
+
+    Column c of the span's arrays (x, d0, d1, f, w) is ship lo + c of the wave arrays. Each substep
+    computes the waves' increments of the span at once (plant.seaway.wave_increment), then each ship's
+    :func:`substep`; a ship's numbers do not depend on the span it is stepped in.
 
     Parameters
     ----------
-    i : int
-        The ship's row in the wave arrays.
-    x : tuple of 7 floats
-        [psi, r, x3, phi, p, theta, q] at the step's start.
-    d0, d1 : float
+    lo, hi : int
+        The ships' columns in the wave arrays.
+    x : (7, >= hi - lo) array
+        [psi, r, x3, phi, p, theta, q] of each ship at the step's start; overwritten with those at its end.
+    d0, d1 : (>= hi - lo,) arrays
         The rudder angle at the step's start and end (plant.gear.rudder_end), rad.
-    f : tuple of 3 floats
+    f : (3, >= hi - lo) array
         The constant forcing (yaw, roll, pitch), rad.
     t : (7, 16) array
-        The ship's substep matrix.
+        The ships' substep matrix.
     substeps : int
         Substeps per step.
     bech, cubic, quintic, quadratic : float
@@ -535,48 +540,53 @@ def advance(i, x, d0, d1, f, t, substeps, bech, cubic, quintic, quadratic, jumps
     jumps : bool
         SteeringGear.rudder_jumps: the rudder is d1 over the whole step (else a ramp from d0).
     z_re, z_im, rot_re, rot_im, gain_re, gain_im : arrays
-        The waves (plant.seaway.wave_increment; M = 0 components for calm water); the phasors of
-        row i are advanced to the step's end.
-
-    Returns
-    -------
-    tuple of 7 floats
-        The state at the step's end.
+        The waves, ships last (plant.seaway.wave_increment; M = 0 components for calm water); the
+        phasors of the span are advanced to the step's end.
+    w : (7, >= hi - lo) array
+        Scratch: the waves' increments of a substep.
     """
     n = substeps
-    x0, x1, x2, x3, x4, x5, x6 = x  # carried as numbers (numba keeps them in registers, not a tuple)
     for k in range(n):
-        if n == 1:
-            rs, re = d0, d1
-        else:  # the rudder's ramp, cut into the substeps
-            start = d1 if jumps else d0
-            dd = d1 - start
-            rs = start + dd * (k / n)
-            re = d1 if k == n - 1 else start + dd * ((k + 1) / n)
-        w = wave_increment(i, z_re, z_im, rot_re, rot_im, gain_re, gain_im)
-        x0, x1, x2, x3, x4, x5, x6 = substep(t, (x0, x1, x2, x3, x4, x5, x6), rs, re, f, w, bech, cubic,
-                                             quintic, quadratic)
-    return x0, x1, x2, x3, x4, x5, x6
+        wave_increment(lo, hi, z_re, z_im, rot_re, rot_im, gain_re, gain_im, w)
+        for c in range(hi - lo):
+            if n == 1:
+                rs, re = d0[c], d1[c]
+            else:  # the rudder's ramp, cut into the substeps
+                start = d1[c] if jumps else d0[c]
+                dd = d1[c] - start
+                rs = start + dd * (k / n)
+                re = d1[c] if k == n - 1 else start + dd * ((k + 1) / n)
+            y = substep(t, (x[0, c], x[1, c], x[2, c], x[3, c], x[4, c], x[5, c], x[6, c]), rs, re,
+                        (f[0, c], f[1, c], f[2, c]),
+                        (w[0, c], w[1, c], w[2, c], w[3, c], w[4, c], w[5, c], w[6, c]), bech, cubic, quintic,
+                        quadratic)
+            x[0, c], x[1, c], x[2, c], x[3, c], x[4, c], x[5, c], x[6, c] = y
 
 
 def _step_ships(x, command, force, transition, substeps, nonlinear, gear, z_re, z_im, rot_re, rot_im, gain_re,
                 gain_im, out):
-    """plant.step's loop over the ships (compiled by :func:`_loop`): the gear, then :func:`advance`.
+    """plant.step's loop over the ships (compiled by :func:`_loop`): the gear, then :func:`advance` of the
+    ship alone (a span of one).
 
     x (8, N): the states and rudder in ShipState's order; out (11, N): the same at the step's end (the
-    accelerations are filled in by the caller); gear (N, 9): GearTerms per ship.
+    accelerations are filled in by the caller); gear (N, 9): GearTerms per ship; the waves ships last
+    (plant.seaway.wave_increment).
     """
+    span = np.empty((N_STATES + N_STATES + 3 + 2, 1))  # one ship's states, increments, forcing, rudder
+    y, w, f, d = span[:N_STATES], span[N_STATES:2 * N_STATES], span[2 * N_STATES:2 * N_STATES + 3], span[-2:]
     for i in range(x.shape[1]):
         g = gear[i]
         terms = GearTerms(g[0], g[1], g[2] != 0.0, g[3], g[4], g[5], g[6], g[7], g[8] != 0.0)
-        d0 = x[3, i]
-        d1 = rudder_end(d0, command[i], terms)
-        y = advance(i, (x[0, i], x[1, i], x[2, i], x[4, i], x[5, i], x[6, i], x[7, i]), d0, d1,
-                    (force[i, 0], force[i, 1], force[i, 2]), transition[i], substeps[i], nonlinear[i, 0],
-                    nonlinear[i, 1], nonlinear[i, 2], nonlinear[i, 3], terms.jumps, z_re, z_im, rot_re,
-                    rot_im, gain_re, gain_im)
-        out[0, i], out[1, i], out[2, i], out[3, i] = y[0], y[1], y[2], d1
-        out[4, i], out[5, i], out[6, i], out[7, i] = y[3], y[4], y[5], y[6]
+        d[0, 0] = x[3, i]
+        d[1, 0] = rudder_end(x[3, i], command[i], terms)
+        y[0, 0], y[1, 0], y[2, 0], y[3, 0] = x[0, i], x[1, i], x[2, i], x[4, i]
+        y[4, 0], y[5, 0], y[6, 0] = x[5, i], x[6, i], x[7, i]
+        f[0, 0], f[1, 0], f[2, 0] = force[i, 0], force[i, 1], force[i, 2]
+        advance(i, i + 1, y, d[0], d[1], f, transition[i], substeps[i], nonlinear[i, 0], nonlinear[i, 1],
+                nonlinear[i, 2], nonlinear[i, 3], terms.jumps, z_re, z_im, rot_re, rot_im, gain_re, gain_im,
+                w)
+        out[0, i], out[1, i], out[2, i], out[3, i] = y[0, 0], y[1, 0], y[2, 0], d[1, 0]
+        out[4, i], out[5, i], out[6, i], out[7, i] = y[3, 0], y[4, 0], y[5, 0], y[6, 0]
 
 
 @functools.cache

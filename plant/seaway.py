@@ -29,10 +29,10 @@ following seas' encounter frequencies near zero included. No term is evaluated a
 times, so nothing aliases: a component above the step's Nyquist frequency adds exactly the
 (small) motion it causes in continuous time, whatever dt is.
 
-Over each substep a ship's state gains Re(sum_j G_j z_j) (:func:`wave_increment`) and each
-phasor advances by its rotation e^{i omega_j h}. The nonlinear accelerations of the hull (the
-Norrbin term, the quadratic roll damping) are here too. These formulas are plain Python on numbers
-or arrays; numba compiles them for plant.step and the environments' step.
+Over each substep a ship's state gains Re(sum_j G_j z_j) (:func:`wave_increment`, for a span of
+ships at once) and each phasor advances by its rotation e^{i omega_j h}. The nonlinear accelerations
+of the hull (the Norrbin term, the quadratic roll damping) are here too. These formulas are plain
+Python on numbers or arrays; numba compiles them for plant.step and the environments' step.
 """
 
 from __future__ import annotations
@@ -199,41 +199,44 @@ def step_gains(phasors, rotation, e1, phi):
             rotation * x_q - free(6))
 
 
-def wave_increment(i, z_re, z_im, rot_re, rot_im, gain_re, gain_im):
-    """Ship i's waves over one substep: Re(sum_j G_j z_j) for the seven states, then z_j advanced.
+def wave_increment(lo, hi, z_re, z_im, rot_re, rot_im, gain_re, gain_im, w):
+    """Ships lo..hi - 1's waves over one substep: Re(sum_j G_j z_j) for the seven states, then z_j advanced.
+
+    The arrays hold the ships last (structure of arrays), so the innermost loops run over the ships
+    on contiguous numbers (LLVM's vectoriser runs them four ships an instruction); each ship's sum runs
+    over the components in the order j = 0, 1, ..., M - 1, so its numbers are the same in a span of any
+    length (a span of one is plant.step's ship).
 
     Parameters
     ----------
-    i : int
-        The ship's row.
-    z_re, z_im : (N, M) arrays
+    lo, hi : int
+        The ships' columns, lo <= i < hi.
+    z_re, z_im : (M, N) arrays
         cos and sin of the components' phases at the substep's start; overwritten with those at its
-        end, z_j e^{i omega_j h} (rows other than i untouched).
-    rot_re, rot_im : (N, M) arrays
-        cos and sin of omega_j h (WaveResponse.rotation_re, rotation_im).
-    gain_re, gain_im : (N, 7, M) arrays
-        The gains G of [psi, r, x3, phi, p, theta, q] (WaveResponse.gain_re, gain_im).
-
-    Returns
-    -------
-    tuple of 7 floats
-        The increments of [psi, r, x3, phi, p, theta, q] over the substep, in the states' units.
+        end, z_j e^{i omega_j h} (columns outside [lo, hi) untouched).
+    rot_re, rot_im : (M, N) arrays
+        cos and sin of omega_j h (WaveResponse.rotation_re, rotation_im, transposed).
+    gain_re, gain_im : (7, M, N) arrays
+        The gains G of [psi, r, x3, phi, p, theta, q] (WaveResponse.gain_re, gain_im, ships last).
+    w : (7, >= hi - lo) array
+        Receives the increments: w[s, i - lo] of state s of ship i over the substep, in the states'
+        units.
     """
-    b0 = b1 = b2 = b3 = b4 = b5 = b6 = 0.0
-    for k in range(z_re.shape[1]):
-        zr, zi = z_re[i, k], z_im[i, k]
-        b0 += gain_re[i, 0, k] * zr - gain_im[i, 0, k] * zi
-        b1 += gain_re[i, 1, k] * zr - gain_im[i, 1, k] * zi
-        b2 += gain_re[i, 2, k] * zr - gain_im[i, 2, k] * zi
-        b3 += gain_re[i, 3, k] * zr - gain_im[i, 3, k] * zi
-        b4 += gain_re[i, 4, k] * zr - gain_im[i, 4, k] * zi
-        b5 += gain_re[i, 5, k] * zr - gain_im[i, 5, k] * zi
-        b6 += gain_re[i, 6, k] * zr - gain_im[i, 6, k] * zi
-    for k in range(z_re.shape[1]):
-        zr, zi, rr, ri = z_re[i, k], z_im[i, k], rot_re[i, k], rot_im[i, k]
-        z_re[i, k] = zr * rr - zi * ri
-        z_im[i, k] = zr * ri + zi * rr
-    return b0, b1, b2, b3, b4, b5, b6
+    m = hi - lo
+    for s in range(N_STATES):
+        ws = w[s]
+        for c in range(m):
+            ws[c] = 0.0
+    for k in range(z_re.shape[0]):
+        zr, zi, rr, ri = z_re[k, lo:hi], z_im[k, lo:hi], rot_re[k, lo:hi], rot_im[k, lo:hi]
+        for s in range(N_STATES):
+            gr, gi, ws = gain_re[s, k, lo:hi], gain_im[s, k, lo:hi], w[s]
+            for c in range(m):  # vectorised across the ships
+                ws[c] += gr[c] * zr[c] - gi[c] * zi[c]
+        for c in range(m):  # the phasor's rotation (after its use: component k is not read again)
+            a, b = zr[c], zi[c]
+            zr[c] = a * rr[c] - b * ri[c]
+            zi[c] = a * ri[c] + b * rr[c]
 
 
 def roll_quadratic_acceleration(roll_rate, coefficient):
