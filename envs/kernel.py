@@ -9,16 +9,14 @@ What runs, in this order, over a span of ships (the data path of the co-simulati
 marks the loops of plain arithmetic over contiguous numbers that LLVM runs four ships an instruction
 (AVX2), the others run ship after ship in scalar code:
 
-- the gear and the hull (:func:`_hull_tile`, in tiles of :data:`_TILE` ships): plant.gear.rudder_end
-  (the gear's exact end point; scalar), then plant.dynamics.advance of the tile: each substep the
-  waves' increment of the tile (plant.seaway.wave_increment over the :class:`Seaway`'s arrays, ships
-  last, with the gains of plant.wave_response: vectorised, no FMA: a product and a sum stay two
-  roundings, as in plant.step), then each ship's substep (plant.dynamics.substep: the exact linear
-  step, the nonlinear predictor and corrector; scalar: LLVM leaves this loop, whose body reads and
-  writes the tile's scratch rows and the substep matrix through pointers it cannot prove apart),
-  plant's own functions compiled from their source. The
-  waves' stage streams the gains, 1.8 kB a ship-step (M = 16), from the caches or memory: at a
-  thousand ships and beyond that, not the arithmetic, bounds it;
+- the gear and the hull (:func:`_hull_tile`, in tiles of :data:`_TILE` ships whose scratch, 19 rows,
+  has a fixed shape: its rows lie at offsets LLVM knows, so it proves their loads and stores apart):
+  plant.gear.rudder_end (the gear's exact end point; scalar), then plant.dynamics.advance of the tile,
+  each substep the waves' increment of the tile (plant.seaway.wave_increment over the
+  :class:`Seaway`'s arrays, ships last, with the gains of plant.wave_response: vectorised), then each
+  ship's substep (plant.dynamics.substep: the exact linear step, the nonlinear predictor and
+  corrector: vectorised), plant's own functions compiled from their source. No FMA: numba does not
+  let LLVM contract a product and a sum, so every ship's numbers are plant.step's bit for bit;
 - the noise (:func:`_draw_span`): each ship's six uniforms from its own counter-based stream
   (envs.streams.reading_uniforms: Philox4x64 keyed by its seed, counted by episode and reading;
   scalar, 128-bit products), then Box-Muller's normals of the span (envs.streams.normals with
@@ -400,8 +398,8 @@ _TILE = 128
 
 @_inline
 def _hull_scratch(lo, hi):
-    """The hull's scratch for tiles of ships lo..hi - 1: (19, min(hi - lo, _TILE)) (one allocation)."""
-    return np.empty((19, max(1, min(hi - lo, _TILE))))
+    """The hull's scratch for tiles of ships lo..hi - 1: (19, _TILE), one allocation of a fixed shape."""
+    return np.empty((19, _TILE))
 
 
 @_inline

@@ -546,21 +546,30 @@ def advance(lo, hi, x, d0, d1, f, t, substeps, bech, cubic, quintic, quadratic, 
         Scratch: the waves' increments of a substep.
     """
     n = substeps
+    nonlinear = bech != 0.0 or cubic != 0.0 or quintic != 0.0 or quadratic != 0.0
     for k in range(n):
         wave_increment(lo, hi, z_re, z_im, rot_re, rot_im, gain_re, gain_im, w)
-        for c in range(hi - lo):
-            if n == 1:
-                rs, re = d0[c], d1[c]
-            else:  # the rudder's ramp, cut into the substeps
-                start = d1[c] if jumps else d0[c]
-                dd = d1[c] - start
-                rs = start + dd * (k / n)
-                re = d1[c] if k == n - 1 else start + dd * ((k + 1) / n)
-            y = substep(t, (x[0, c], x[1, c], x[2, c], x[3, c], x[4, c], x[5, c], x[6, c]), rs, re,
-                        (f[0, c], f[1, c], f[2, c]),
-                        (w[0, c], w[1, c], w[2, c], w[3, c], w[4, c], w[5, c], w[6, c]), bech, cubic, quintic,
-                        quadratic)
-            x[0, c], x[1, c], x[2, c], x[3, c], x[4, c], x[5, c], x[6, c] = y
+        # The same loop in both branches: in each, the compiler knows which way substep's own test of the
+        # coefficients goes, and the loop's body has no branch left (compiled, it runs four ships at once).
+        if nonlinear:
+            for c in range(hi - lo):
+                _substep_at(c, k, n, x, d0, d1, f, w, t, jumps, bech, cubic, quintic, quadratic)
+        else:
+            for c in range(hi - lo):
+                _substep_at(c, k, n, x, d0, d1, f, w, t, jumps, bech, cubic, quintic, quadratic)
+
+
+def _substep_at(c, k, n, x, d0, d1, f, w, t, jumps, bech, cubic, quintic, quadratic):
+    """Substep k of n of the ship in column c of :func:`advance`'s arrays, its state x[:, c] overwritten."""
+    a0, a1 = d0[c], d1[c]
+    start = a1 if jumps else a0
+    dd = a1 - start
+    rs = a0 if n == 1 else start + dd * (k / n)  # the rudder's ramp, cut into the substeps
+    re = a1 if n == 1 or k == n - 1 else start + dd * ((k + 1) / n)
+    y = substep(t, (x[0, c], x[1, c], x[2, c], x[3, c], x[4, c], x[5, c], x[6, c]), rs, re,
+                (f[0, c], f[1, c], f[2, c]), (w[0, c], w[1, c], w[2, c], w[3, c], w[4, c], w[5, c], w[6, c]),
+                bech, cubic, quintic, quadratic)
+    x[0, c], x[1, c], x[2, c], x[3, c], x[4, c], x[5, c], x[6, c] = y
 
 
 def _step_ships(x, command, force, transition, substeps, nonlinear, gear, z_re, z_im, rot_re, rot_im, gain_re,
