@@ -9,14 +9,16 @@ What runs, in this order, over a span of ships (the data path of the co-simulati
 marks the loops of plain arithmetic over contiguous numbers that LLVM runs four ships an instruction
 (AVX2), the others run ship after ship in scalar code:
 
-- the gear and the hull (:func:`_hull_tile`, in tiles of :data:`_TILE` ships whose scratch, 19 rows,
-  has a fixed shape: its rows lie at offsets LLVM knows, so it proves their loads and stores apart):
+- the gear and the hull (:func:`_hull_tile`, in tiles of :data:`_TILE` ships; its scratch, 19 rows,
+  has a fixed shape, so the compiler knows its rows' offsets):
   plant.gear.rudder_end (the gear's exact end point; scalar), then plant.dynamics.advance of the tile,
   each substep the waves' increment of the tile (plant.seaway.wave_increment over the
   :class:`Seaway`'s arrays, ships last, with the gains of plant.wave_response: vectorised), then each
   ship's substep (plant.dynamics.substep: the exact linear step, the nonlinear predictor and
   corrector: vectorised), plant's own functions compiled from their source. No FMA: numba does not
-  let LLVM contract a product and a sum, so every ship's numbers are plant.step's bit for bit;
+  let LLVM contract a product and a sum, so every ship's numbers are plant.step's bit for bit. The
+  waves' stage streams 2.3 kB a ship-step (M = 16: the gains 1.8 kB) from the caches or memory, and
+  that, not the arithmetic, bounds the hull from a thousand ships on;
 - the noise (:func:`_draw_span`): each ship's six uniforms from its own counter-based stream
   (envs.streams.reading_uniforms: Philox4x64 keyed by its seed, counted by episode and reading;
   scalar, 128-bit products), then Box-Muller's normals of the span (envs.streams.normals with
@@ -392,8 +394,9 @@ def _sense_rows(lo, hi, rows, w, stepping, obs, inf):
 
 
 # Ships per tile of the hull: its scratch (the states, the waves' increments, the forcing and the rudder,
-# 19 rows) stays in the first-level cache while the tile's gains stream past it.
-_TILE = 128
+# 19 rows, 76 kB) stays in the second-level cache, and each row of the gains is read in runs of 4 kB,
+# long enough for the hardware's prefetching (at 4,096 ships 512 took a fifth less time than 128).
+_TILE = 512
 
 
 @_inline
