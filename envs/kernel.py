@@ -395,7 +395,7 @@ def _sense_rows(lo, hi, rows, w, stepping, obs, inf):
 
 # Ships per tile of the hull: its scratch (the states, the waves' increments, the forcing and the rudder,
 # 19 rows, 76 kB) stays in the second-level cache, and each row of the gains is read in runs of 4 kB,
-# long enough for the hardware's prefetching (at 4,096 ships 512 took a fifth less time than 128).
+# long enough for the hardware's prefetching.
 _TILE = 512
 
 
