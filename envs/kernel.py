@@ -414,12 +414,9 @@ def _sense_rows(lo, hi, rows, w, stepping, obs, inf):
 # 19 rows, 76 kB) stays in the second-level cache, and each row of the gains is read in runs of 4 kB,
 # long enough for the hardware's prefetching.
 _TILE = 512
+_SMALL = 8  # ships: spans below it step in a scratch of their own width (:func:`_hull_rows`)
 
 
-@_inline
-def _hull_scratch(lo, hi):
-    """The hull's scratch for tiles of ships lo..hi - 1: (19, _TILE), one allocation of a fixed shape."""
-    return np.empty((19, _TILE))
 
 
 @_inline
@@ -448,10 +445,16 @@ def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
 
 @_inline
 def _hull_rows(lo, hi, action, state, hull, gear, sea, time):
-    """:func:`_hull_tile` of ships lo..hi - 1, tile after tile."""
-    scratch = _hull_scratch(lo, hi)
-    for a in range(lo, hi, _TILE):
-        _hull_tile(a, min(a + _TILE, hi), action, state, hull, gear, sea, time, scratch)
+    """:func:`_hull_tile` of ships lo..hi - 1, tile after tile, in a scratch of 19 rows allocated once: of a
+    fixed shape for spans of a tile or more (the compiler then knows its rows' offsets, and the loops over
+    the tile vectorise), of the span's width for fewer ships (a single environment's ship: the fixed
+    shape's loops cost more than they save there)."""
+    if hi - lo < _SMALL:
+        _hull_tile(lo, hi, action, state, hull, gear, sea, time, np.empty((19, hi - lo)))
+    else:
+        scratch = np.empty((19, _TILE))
+        for a in range(lo, hi, _TILE):
+            _hull_tile(a, min(a + _TILE, hi), action, state, hull, gear, sea, time, scratch)
 
 
 # The loops, over a span [lo, hi) of ships. Each compiles once, with the per-ship functions inlined.

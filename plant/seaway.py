@@ -199,6 +199,9 @@ def step_gains(phasors, rotation, e1, phi):
             rotation * x_q - free(6))
 
 
+_FEW = 4  # ships: narrower spans are summed ship by ship (wave_increment)
+
+
 def wave_increment(lo, hi, z_re, z_im, rot_re, rot_im, gain_re, gain_im, w):
     """Ships lo..hi - 1's waves over one substep: Re(sum_j G_j z_j) for the seven states, then z_j advanced.
 
@@ -223,6 +226,20 @@ def wave_increment(lo, hi, z_re, z_im, rot_re, rot_im, gain_re, gain_im, w):
         units.
     """
     m = hi - lo
+    if m < _FEW:  # the same sums in the same order, indexed: a slice is a view whose reference count the
+        # compiled code updates, which for a span of one ship (a single environment) costs more than its sum
+        for c in range(m):
+            i = lo + c
+            for s in range(N_STATES):
+                w[s, c] = 0.0
+            for k in range(z_re.shape[0]):
+                a, b = z_re[k, i], z_im[k, i]
+                for s in range(N_STATES):
+                    w[s, c] += gain_re[s, k, i] * a - gain_im[s, k, i] * b
+                rr, ri = rot_re[k, i], rot_im[k, i]
+                z_re[k, i] = a * rr - b * ri
+                z_im[k, i] = a * ri + b * rr
+        return
     for s in range(N_STATES):
         ws = w[s]
         for c in range(m):
