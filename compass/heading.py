@@ -31,7 +31,6 @@ zeta = psi - D (D the declination, east +); the true heading the compass indicat
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -40,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._checks import angles, generator
 from .compiled import formula, gufunc
+from .elementary import atan2, atan2_finite, sin_cos
 from .field import EarthField
 from .frames import body_to_level_xy, body_to_level_xyz, ned_to_body_xyz, wrap_angle
 from .magnetism import ShipMagnetism, poisson_xyz, remove_magnetism_xyz
@@ -321,14 +321,33 @@ def heading_of(x: float, y: float) -> float:
     -------
     float
         zeta_c, rad in [-pi, pi): computed as -atan2(Yh, Xh), the same angle but -pi rather than
-        +pi on the branch cut, so no wrap is needed.
+        +pi on the branch cut, so no wrap is needed (compass.elementary.atan2: plain arithmetic within
+        1 ulp of libm's, libm's for infinities and nan).
     """
-    return -math.atan2(y, x)
+    return -atan2(y, x)
+
+
+@formula
+def heading_of_finite(x: float, y: float) -> float:
+    """:func:`heading_of` of finite components, in arithmetic and selects only (a compiled loop of it
+    vectorises; compass.elementary.atan2_finite).
+
+    Parameters
+    ----------
+    x, y : float
+        Xh and Yh, finite (any common unit).
+
+    Returns
+    -------
+    float
+        zeta_c, rad in [-pi, pi): the same bits as :func:`heading_of`.
+    """
+    return -atan2_finite(y, x)
 
 
 @formula
 def cos_sin(roll: float, pitch: float) -> tuple:
-    """The levelling's numbers.
+    """The levelling's numbers (compass.elementary.sin_cos of each angle).
 
     Parameters
     ----------
@@ -340,7 +359,9 @@ def cos_sin(roll: float, pitch: float) -> tuple:
     tuple of four floats
         (cos roll, sin roll, cos pitch, sin pitch).
     """
-    return math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    sr, cr = sin_cos(roll)
+    sp, cp = sin_cos(pitch)
+    return cr, sr, cp, sp
 
 
 @formula
@@ -390,7 +411,8 @@ def _compass_heading_loop(psi, roll, pitch, m_roll, m_pitch, nx, ny, nz, poisson
                           out):
     mode = flags[0]
     t = cos_sin(roll, pitch)
-    b = sensor_field(ned[0], ned[1], ned[2], math.cos(psi), math.sin(psi), t[0], t[1], t[2], t[3],
+    spsi, cpsi = sin_cos(psi)
+    b = sensor_field(ned[0], ned[1], ned[2], cpsi, spsi, t[0], t[1], t[2], t[3],
                      terms_tuple(poisson), flags[1] != 0, mode == GIMBALLED)
     x, y = levelled_xy(b[0], b[1], b[2], nx, ny, nz, sensor_tuple(terms), mode, terms_tuple(inverse), True,
                        cos_sin(m_roll, m_pitch))

@@ -1,26 +1,46 @@
-"""The co-simulation's step compiled with numba: one loop over the ships, each ship's step in registers.
+"""The co-simulation's step compiled with numba: loops over a span of ships, stage by stage.
 
 Why compiled. A step of one ship is a few dozen numpy operations on small arrays (the ship, the
 waves, three compass readings, the cost, the observation), so numpy's fixed cost per call (about
 half a microsecond) dominates a single environment, and at a thousand ships the passes over memory
-do. Here each ship is stepped by scalar code in one compiled loop.
+do. Here a span of ships is stepped by compiled loops, one stage after the other.
 
-What it runs, per ship (the data path of the co-simulation):
+What runs, in this order, over a span of ships (the data path of the co-simulation); "vectorised"
+marks the loops of plain arithmetic over contiguous numbers that LLVM runs four ships an instruction
+(AVX2), the others run ship after ship in scalar code:
 
-- the gear and the hull (:func:`_hull_at`): plant.gear.rudder_end (the gear's exact end point),
-  then plant.dynamics.advance (the exact linear substep, the waves' increment of plant.seaway with
-  the gains of plant.wave_response, the nonlinear predictor and corrector), plant's own functions
-  compiled from their source;
-- the noise (:func:`_draw_span`): six standard normals from the ship's own counter-based stream
-  (envs.streams: Philox4x64 keyed by its seed, counted by episode and reading);
-- the compass (:func:`sense_ship`): the inclinometer's bias and noise
-  (compass.sensors.inclinometer_errors; an accelerometer's angles come precomputed by
-  compass.sensors), then the measured, the noise-free and the upright heading of
-  compass.readings.three_headings (the earth's field in body axes, Poisson's equations, the
-  magnetometer's errors, the levelling of the mode, the heading: compass's formulas, inlined); then
-  the wrapped angles (compass.frames.wrap), the measured rate, the step's cost (envs.reward.step_cost:
-  the Hermite integral of e^2 and the rudder's), the clipped observation and the info, written into
-  preallocated arrays.
+- the gear and the hull (:func:`_hull_tile`, in tiles of :data:`_TILE` ships; its scratch, 19 rows,
+  has a fixed shape, so the compiler knows its rows' offsets):
+  plant.gear.rudder_end (the gear's exact end point; scalar), then plant.dynamics.advance of the tile,
+  each substep the waves' increment of the tile (plant.seaway.wave_increment over the
+  :class:`Seaway`'s arrays, ships last, with the gains of plant.wave_response: vectorised), then each
+  ship's substep (plant.dynamics.substep: the exact linear step, the nonlinear predictor and
+  corrector: vectorised), plant's own functions compiled from their source. No FMA: numba does not
+  let LLVM contract a product and a sum, so every ship's numbers are plant.step's bit for bit. The
+  waves' stage streams 2.3 kB a ship-step (M = 16: the gains 1.8 kB) from the caches or memory, and
+  that, not the arithmetic, bounds the hull from a thousand ships on;
+- the noise (:func:`_draw_span`, envs.streams.reading_normals): the span's keys and counts gathered
+  into rows (scalar: indexed), then one loop over the ships (vectorised): each ship's two blocks of
+  its counter-based stream (Philox4x64-10 keyed by its seed, counted by episode and reading, its
+  128-bit products from 32-bit halves: AVX2's vpmuludq), the words' doubles by their bits and
+  Box-Muller's normals (envs.elementary's log and sin_cos); then the normals into the ships' rows
+  of the (N, 6) noise (scalar: strided stores);
+- the compass's angles (:func:`_levelling`): the inclinometer's measured and noise-free angles
+  (:func:`inclinometer_angles`: compass.sensors.inclinometer_errors; an accelerometer's angles come
+  precomputed by compass.sensors; scalar), then the cosines and sines of the heading and of the
+  roll and pitch of each reading (compass.elementary.sin_cos_reduced: vectorised, libm's beyond its
+  range as compass.elementary.sin_cos);
+- the compass's readings (:func:`_components_at`, scalar: LLVM leaves the loop with the compass
+  chain's switches and the gathered Poisson terms and normals scalar, and copying those ships-last
+  first made the stage slower): the horizontal components of the measured, the noise-free and
+  the upright reading (compass.readings.components_of_levelling: the earth's field in body axes,
+  Poisson's equations, the magnetometer's errors, the levelling of the mode), then their three
+  headings (compass.heading.heading_of_finite, fdlibm's atan2 in arithmetic and selects:
+  vectorised; heading_of, the same formula with libm's fallback, for non-finite components), the same
+  bits as compass.readings.three_headings;
+- the rest (:func:`sense_ship`, scalar): the wrapped angles (compass.frames.wrap), the measured
+  rate, the step's cost (envs.reward.step_cost: the Hermite integral of e^2 and the rudder's), the
+  clipped observation and the info, written into preallocated arrays.
 
 Named structures. The compiled code works on NamedTuples (numba compiles attribute access on them
 to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
@@ -50,9 +70,10 @@ from numba.experimental import structref
 from numpy.typing import NDArray
 
 from compass import compiled
+from compass.elementary import SIN_COS_LIMIT, sin_cos_reduced
 from compass.frames import wrap
-from compass.heading import CALIBRATED, TILT_COMPENSATED
-from compass.readings import three_headings
+from compass.heading import CALIBRATED, TILT_COMPENSATED, heading_of, heading_of_finite
+from compass.readings import components_of_levelling
 from compass.sensors import inclinometer_errors
 from plant import ShipBatch, ShipState
 from plant.compiled import inlined
@@ -68,13 +89,15 @@ _jit = compilation.njit(nogil=True, error_model="numpy")
 # parameter tuples for every ship).
 _inline = compilation.njit(nogil=True, error_model="numpy", inline="always")
 _wrap = compiled.jit(wrap, _inline)
-_three_headings = compiled.jit(three_headings, _inline)
+_components = compiled.jit(components_of_levelling, _inline)
+_heading_of = compiled.jit(heading_of, _inline)
+_heading_of_finite = compiled.jit(heading_of_finite, _inline)
+_sin_cos = compiled.jit(sin_cos_reduced, _inline)
 _inclinometer = compiled.jit(inclinometer_errors, _inline)
 _step_cost = _inline(reward.step_cost)
 _rudder_end = inlined(rudder_end, _inline)
 _advance = inlined(advance, _inline)
 _reading_normals = streams.reading_normals
-_ONE = np.uint64(1)
 
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 
@@ -141,13 +164,14 @@ class Hull(NamedTuple):
 
 
 class Seaway(NamedTuple):
-    """The ships' waves: phasors now, their rotation per substep and the gains (plant.WaveResponse)."""
+    """The ships' waves: phasors now, their rotation per substep and the gains (plant.WaveResponse), the
+    ships last (plant.seaway.wave_increment: its loops over the ships run on contiguous numbers)."""
 
-    z_re: np.ndarray  # (N, M) cos, sin of the phases at the next step's start
+    z_re: np.ndarray  # (M, N) cos, sin of the phases at the next step's start
     z_im: np.ndarray
-    rot_re: np.ndarray  # (N, M) cos, sin of omega_e h
+    rot_re: np.ndarray  # (M, N) cos, sin of omega_e h
     rot_im: np.ndarray
-    gain_re: np.ndarray  # (N, 7, M)
+    gain_re: np.ndarray  # (7, M, N)
     gain_im: np.ndarray
     helm: np.ndarray  # (N,) constant yaw forcing, rad
 
@@ -202,20 +226,21 @@ structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
 
 @_inline
-def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, stepping, p, f, obs, info,
-               memory, i, j):
-    """Compass, rate, cost, observation and info of one ship (numbers and tuples in, results written out).
+def sense_ship(psi, r, delta, roll, pitch, m_roll, readings, gyro_z, ref, time, last, stepping, p, f, obs,
+               info, memory, i, j):
+    """Rate, cost, observation and info of one ship from its compass readings (results written out).
 
     Parameters
     ----------
     psi, r, delta, roll, pitch : float
         Heading (rad), yaw rate (rad/s), rudder, roll and pitch (rad) now.
-    z : tuple of 6 floats
-        The reading's standard normals (magnetometer x, y, z, inclinometer roll, pitch, gyro).
-    poisson : tuple of 12 floats
-        The ship's Poisson terms (I + S row-major, then P, Q, R in T); unused without magnetism.
-    given : tuple of 4 floats
-        Measured and noise-free roll and pitch of an accelerometer (switch incl_given), rad.
+    m_roll : float
+        The inclinometer's measured roll (:func:`inclinometer_angles`), rad.
+    readings : tuple of 5 floats
+        The measured, the noise-free and the upright heading (rad), then the measured reading's Xh
+        and Yh (T): compass.readings.headings_of_levelling's results (:func:`_sense_rows`).
+    gyro_z : float
+        The rate gyro's standard normal.
     ref, time : float
         Ordered course (rad) and time (s).
     last : tuple of 5 floats
@@ -229,27 +254,7 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
     i, j : int
         The ship's index (its memory) and its output column.
     """
-    mode = f.mode
-    # The inclinometer: measured and noise-free angles (compass.sensors.inclinometer_model).
-    m_roll, m_pitch, l_roll, l_pitch = roll, pitch, roll, pitch
-    if f.inclinometer:
-        if f.incl_given:
-            m_roll, m_pitch, l_roll, l_pitch = given
-        else:
-            rb, pb, rn, pn = p.roll_bias, p.pitch_bias, p.roll_noise, p.pitch_noise
-            l_roll, l_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, 0.0, 0.0, False)
-            m_roll, m_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, z[3], z[4], f.incl_noise)
-    # The three readings (compass.readings.three_headings): measured, noise-free, upright; the
-    # magnetometer's noise 0 + sigma z, as Generator.normal.
-    nx = ny = nz = 0.0
-    if p.mag_noise > 0.0:
-        s = p.mag_noise
-        nx, ny, nz = 0.0 + s * z[0], 0.0 + s * z[1], 0.0 + s * z[2]
-    sensor = (p.mag_matrix, f.mag_matrix, p.mag_bias, f.mag_bias, p.mag_limit, p.mag_resolution)
-    levelled = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED)
-    measured, noise_free, upright, mx, my = _three_headings(
-        p.north, p.east, p.down, psi, roll, pitch, m_roll, m_pitch, l_roll, l_pitch, nx, ny, nz, poisson,
-        f.poisson, sensor, mode, p.calibration, levelled, f.biased, p.upright)
+    measured, noise_free, upright, mx, my = readings
     # Angles (envs.cosim): the compass heading referenced to true north by the declination, errors.
     decl = p.declination
     zc = measured + decl
@@ -260,7 +265,7 @@ def sense_ship(psi, r, delta, roll, pitch, z, poisson, given, ref, time, last, s
     if f.compass_rate:
         rate = _wrap(zc - last[4]) / dt if stepping else 0.0
     elif f.gyro_noise:
-        rate = r + p.gyro_bias + p.gyro_noise * z[5]
+        rate = r + p.gyro_bias + p.gyro_noise * gyro_z
     else:
         rate = r + p.gyro_bias
     cost_e = cost_d = 0.0
@@ -299,31 +304,157 @@ def _clip(v, lo, hi):
 
 
 @_inline
-def _sense_at(i, j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, info):
-    """:func:`sense_ship` of ship i (its state, its standard normals noise[j]) into column j."""
-    z = (noise[j, 0], noise[j, 1], noise[j, 2], noise[j, 3], noise[j, 4], noise[j, 5])
-    pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
-          poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
-    g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f.incl_given else (0.0, 0.0, 0.0, 0.0)
-    before = (memory.error[i], memory.heading_true[i], memory.rate[i], memory.rudder[i], memory.heading[i])
-    sense_ship(state.heading[i], state.yaw_rate[i], state.rudder[i], state.roll[i], state.pitch[i], z, pm, g,
-               ref[i], time[i], before, stepping, p, f, obs, info, memory, i, j)
+def inclinometer_angles(roll, pitch, z3, z4, given, p, f):
+    """The inclinometer's measured and noise-free roll and pitch of a ship, rad
+    (compass.sensors.inclinometer_model; the true angles without one; an accelerometer's as given)."""
+    m_roll, m_pitch, l_roll, l_pitch = roll, pitch, roll, pitch
+    if f.inclinometer:
+        if f.incl_given:
+            m_roll, m_pitch, l_roll, l_pitch = given
+        else:
+            rb, pb, rn, pn = p.roll_bias, p.pitch_bias, p.roll_noise, p.pitch_noise
+            l_roll, l_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, 0.0, 0.0, False)
+            m_roll, m_pitch = _inclinometer(roll, pitch, rb, pb, rn, pn, z3, z4, f.incl_noise)
+    return m_roll, m_pitch, l_roll, l_pitch
+
+
+# The angles whose cosines and sines the compass takes, rows of a span's scratch array.
+_PSI, _ROLL, _PITCH, _M_ROLL, _M_PITCH, _L_ROLL, _L_PITCH = range(7)
 
 
 @_inline
-def _hull_at(i, action, state, hull, gear, sea, time):
-    """plant.step of ship i (plant.gear.rudder_end, then plant.dynamics.advance in its waves): its ``state``
-    advanced in place, and its clock."""
-    d0 = state.rudder[i]
-    d1 = _rudder_end(d0, min(max(action[i], -1.0), 1.0) * gear.limit, gear)
-    x = (state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.roll[i], state.roll_rate[i],
-         state.pitch[i], state.pitch_rate[i])
-    y = _advance(i, x, d0, d1, (sea.helm[i], 0.0, 0.0), hull.matrix, hull.substeps, hull.bech,
-                 hull.cubic, hull.quintic, hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re,
-                 sea.rot_im, sea.gain_re, sea.gain_im)
-    state.heading[i], state.yaw_rate[i], state.yaw_aux[i], state.rudder[i] = y[0], y[1], y[2], d1
-    state.roll[i], state.roll_rate[i], state.pitch[i], state.pitch_rate[i] = y[3], y[4], y[5], y[6]
-    time[i] += gear.dt
+def _levelling(lo, hi, rows, state, noise, given, p, f):
+    """The angles of ships rows[lo:hi] and their sines and cosines, as (7, hi - lo) arrays.
+
+    Rows :data:`_PSI` .. :data:`_L_PITCH`: the heading, roll and pitch and :func:`inclinometer_angles`.
+    The sines and cosines are compass.elementary.sin_cos's, computed in loops over contiguous
+    numbers of arithmetic only, which LLVM vectorises (four ships at a time), then libm's for angles
+    beyond its range, as compass.elementary.sin_cos does it.
+    """
+    m = hi - lo
+    angle, sine, cosine = np.empty((7, m)), np.empty((7, m)), np.empty((7, m))
+    for t in range(m):  # scalar: an indexed gather, the inclinometer's branches
+        j = lo + t
+        i = rows[j]
+        roll, pitch = state.roll[i], state.pitch[i]
+        g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f.incl_given else (0.0, 0.0, 0.0, 0.0)
+        a = inclinometer_angles(roll, pitch, noise[j, 3], noise[j, 4], g, p, f)
+        angle[_PSI, t], angle[_ROLL, t], angle[_PITCH, t] = state.heading[i], roll, pitch
+        angle[_M_ROLL, t], angle[_M_PITCH, t], angle[_L_ROLL, t], angle[_L_PITCH, t] = a
+    for k in range(7):
+        x, sk, ck = angle[k], sine[k], cosine[k]
+        for t in range(m):  # vectorised
+            sk[t], ck[t] = _sin_cos(x[t])
+    for k in range(7):
+        for t in range(m):
+            if not abs(angle[k, t]) < SIN_COS_LIMIT:
+                sine[k, t], cosine[k, t] = math.sin(angle[k, t]), math.cos(angle[k, t])
+    return angle, sine, cosine
+
+
+@_inline
+def _components_at(i, j, t, angle, sine, cosine, noise, poisson, p, f):
+    """compass.readings.components_of_levelling of ship i (its standard normals noise[j], its angles in
+    column t of :func:`_levelling`'s arrays): Xh, Yh of its measured, noise-free and upright readings."""
+    mode = f.mode
+    # the magnetometer's noise 0 + sigma z, as Generator.normal
+    nx = ny = nz = 0.0
+    if p.mag_noise > 0.0:
+        s = p.mag_noise
+        nx, ny, nz = 0.0 + s * noise[j, 0], 0.0 + s * noise[j, 1], 0.0 + s * noise[j, 2]
+    pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
+          poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
+    true = (cosine[_ROLL, t], sine[_ROLL, t], cosine[_PITCH, t], sine[_PITCH, t])
+    measured = noise_free = true
+    levelled = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED)
+    if levelled:
+        measured = (cosine[_M_ROLL, t], sine[_M_ROLL, t], cosine[_M_PITCH, t], sine[_M_PITCH, t])
+        if f.biased:
+            noise_free = (cosine[_L_ROLL, t], sine[_L_ROLL, t], cosine[_L_PITCH, t], sine[_L_PITCH, t])
+    sensor = (p.mag_matrix, f.mag_matrix, p.mag_bias, f.mag_bias, p.mag_limit, p.mag_resolution)
+    return _components(p.north, p.east, p.down, cosine[_PSI, t], sine[_PSI, t], true, measured, noise_free,
+                       nx, ny, nz, pm, f.poisson, sensor, mode, p.calibration, levelled and f.biased,
+                       p.upright)
+
+
+@_inline
+def _sense_rows(lo, hi, rows, w, stepping, obs, inf):
+    """The sensing of ships rows[lo:hi] into columns lo..hi - 1, stage by stage over the span: their
+    angles' cosines and sines (:func:`_levelling`, vectorised), their readings' horizontal components
+    (:func:`_components_at`, scalar), the three headings of each (compass.heading.heading_of_finite,
+    vectorised; heading_of for non-finite components), then each ship's :func:`sense_ship`."""
+    state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
+    p, f, memory = w.sensing, w.switches, w.memory
+    angle, sine, cosine = _levelling(lo, hi, rows, state, noise, given, p, f)
+    m = hi - lo
+    xy = np.empty((6, m))  # Xh, Yh of the measured, noise-free and upright reading
+    for t in range(m):  # scalar: the compass chain's switches, an indexed gather
+        c = _components_at(rows[lo + t], lo + t, t, angle, sine, cosine, noise, poisson, p, f)
+        xy[0, t], xy[1, t], xy[2, t], xy[3, t], xy[4, t], xy[5, t] = c
+    heading = np.empty((3, m))  # their headings
+    for k in range(3):
+        x, y, h = xy[2 * k], xy[2 * k + 1], heading[k]
+        for t in range(m):  # vectorised
+            h[t] = _heading_of_finite(x[t], y[t])
+    for k in range(3):
+        for t in range(m):
+            if not (abs(xy[2 * k, t]) < math.inf and abs(xy[2 * k + 1, t]) < math.inf):
+                heading[k, t] = _heading_of(xy[2 * k, t], xy[2 * k + 1, t])
+    for t in range(m):
+        i, j = rows[lo + t], lo + t
+        readings = (heading[0, t], heading[1, t], heading[2, t], xy[0, t], xy[1, t])
+        before = (memory.error[i], memory.heading_true[i], memory.rate[i], memory.rudder[i],
+                  memory.heading[i])
+        sense_ship(state.heading[i], state.yaw_rate[i], state.rudder[i], state.roll[i], state.pitch[i],
+                   angle[_M_ROLL, t], readings, noise[j, 5], ref[i], time[i], before, stepping, p, f, obs,
+                   inf, memory, i, j)
+
+
+# Ships per tile of the hull: its scratch (the states, the waves' increments, the forcing and the rudder,
+# 19 rows, 76 kB) stays in the second-level cache, and each row of the gains is read in runs of 4 kB,
+# long enough for the hardware's prefetching.
+_TILE = 512
+_SMALL = 8  # ships: spans below it step in a scratch of their own width (:func:`_hull_rows`)
+
+
+
+
+@_inline
+def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
+    """plant.step of ships lo..hi - 1 (hi - lo <= the scratch's columns): plant.gear.rudder_end, then
+    plant.dynamics.advance of the tile in its waves; their ``state`` advanced in place, and their clocks."""
+    x, w, f, d0, d1 = scratch[0:7], scratch[7:14], scratch[14:17], scratch[17], scratch[18]
+    limit, s = gear.limit, state
+    for c in range(hi - lo):
+        i = lo + c
+        d0[c] = s.rudder[i]
+        d1[c] = _rudder_end(d0[c], min(max(action[i], -1.0), 1.0) * limit, gear)
+        x[0, c], x[1, c], x[2, c], x[3, c] = s.heading[i], s.yaw_rate[i], s.yaw_aux[i], s.roll[i]
+        x[4, c], x[5, c], x[6, c] = s.roll_rate[i], s.pitch[i], s.pitch_rate[i]
+        f[0, c], f[1, c], f[2, c] = sea.helm[i], 0.0, 0.0
+    _advance(lo, hi, x, d0, d1, f, hull.matrix, hull.substeps, hull.bech, hull.cubic, hull.quintic,
+             hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re, sea.gain_im,
+             w)
+    dt = gear.dt
+    for c in range(hi - lo):
+        i = lo + c
+        s.heading[i], s.yaw_rate[i], s.yaw_aux[i], s.rudder[i] = x[0, c], x[1, c], x[2, c], d1[c]
+        s.roll[i], s.roll_rate[i], s.pitch[i], s.pitch_rate[i] = x[3, c], x[4, c], x[5, c], x[6, c]
+        time[i] += dt
+
+
+@_inline
+def _hull_rows(lo, hi, action, state, hull, gear, sea, time):
+    """:func:`_hull_tile` of ships lo..hi - 1, tile after tile, in a scratch of 19 rows allocated once: of a
+    fixed shape for spans of a tile or more (the compiler then knows its rows' offsets, and the loops over
+    the tile vectorise), of the span's width for fewer ships (a single environment's ship: the fixed
+    shape's loops cost more than they save there)."""
+    if hi - lo < _SMALL:
+        _hull_tile(lo, hi, action, state, hull, gear, sea, time, np.empty((19, hi - lo)))
+    else:
+        scratch = np.empty((19, _TILE))
+        for a in range(lo, hi, _TILE):
+            _hull_tile(a, min(a + _TILE, hi), action, state, hull, gear, sea, time, scratch)
 
 
 # The loops, over a span [lo, hi) of ships. Each compiles once, with the per-ship functions inlined.
@@ -332,10 +463,7 @@ def _draw_span(lo, hi, rows, keys, episodes, readings, noise):
     """The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,
     inclinometer roll, pitch, rate gyro), from each ship's stream (envs.streams: its key, episode and
     reading count, which then advances by one)."""
-    for j in range(lo, hi):
-        i = rows[j]
-        _reading_normals(keys[0, i], keys[1, i], episodes[i], readings[i], noise, j)
-        readings[i] += _ONE
+    _reading_normals(lo, hi, rows, keys, episodes, readings, noise)
 
 
 @_inline
@@ -348,20 +476,14 @@ def _info(m):
 def _sense_span(lo, hi, work, rows, stepping, obs, info):
     """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[j], into obs[j] and
     column j of the info."""
-    w = work
-    state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
-    p, f, memory, inf = w.sensing, w.switches, w.memory, _info(info)
-    for j in range(lo, hi):
-        _sense_at(rows[j], j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, inf)
+    _sense_rows(lo, hi, rows, work, stepping, obs, _info(info))
 
 
 @_jit
 def _hull_span(lo, hi, work, action):
     """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks."""
     w = work
-    state, hull, gear, sea, time = w.state, w.hull, w.gear, w.sea, w.time
-    for i in range(lo, hi):
-        _hull_at(i, action, state, hull, gear, sea, time)
+    _hull_rows(lo, hi, action, w.state, w.hull, w.gear, w.sea, w.time)
 
 
 @_jit
@@ -369,16 +491,9 @@ def _step_span(lo, hi, work, action, obs, info):
     """One whole step of ships lo..hi - 1: gear, hull and waves (the state at t + dt, in place), clock;
     then their noise, compass, cost, observation and info."""
     w = work
-    state, hull, gear, sea, time = w.state, w.hull, w.gear, w.sea, w.time
-    for i in range(lo, hi):
-        _hull_at(i, action, state, hull, gear, sea, time)
-    noise = w.noise
-    _draw_span(lo, hi, w.rows, w.keys, w.episodes, w.readings, noise)
-    poisson, given, ref = w.poisson, w.given, w.ref
-    p, f, memory, inf = w.sensing, w.switches, w.memory, _info(info)
-    stepping = p.dt > 0.0
-    for j in range(lo, hi):
-        _sense_at(j, j, state, noise, poisson, given, ref, time, p, f, memory, stepping, obs, inf)
+    _hull_rows(lo, hi, action, w.state, w.hull, w.gear, w.sea, w.time)
+    _draw_span(lo, hi, w.rows, w.keys, w.episodes, w.readings, w.noise)
+    _sense_rows(lo, hi, w.rows, w, w.sensing.dt > 0.0, obs, _info(info))  # rows[j] = j
 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on
