@@ -6,10 +6,10 @@ functions here are branch-free arithmetic (selects, bit operations on the float'
 conversion, which AVX2 has no vector instruction for), inlined into the loop by numba, so that a loop
 of them runs four ships an instruction:
 
-- :func:`log`: fdlibm's arrangement (Sun Microsystems 1993, e_log.c): x = 2^k m with m in
+- ``log``: fdlibm's arrangement (Sun Microsystems 1993, e_log.c): x = 2^k m with m in
   [sqrt(1/2), sqrt(2)), ln m = 2 atanh(f / (2 + f)) with f = m - 1, the series of atanh to its
   eleventh term (the remainder is below 1e-19 of the value), k ln 2 added in two parts;
-- :data:`sin_cos`: compass.elementary.sin_cos_reduced compiled (the compass's formula: Cody & Waite's
+- ``sin_cos``: compass.elementary.sin_cos_reduced compiled (the compass's formula: Cody & Waite's
   reduction, Taylor polynomials), so that the compass's cosines and sines computed here are its own.
 
 Both are within 1 ulp of glibc's (tests/envs/test_elementary.py; benchmarks/vector_math.py measures

@@ -11,8 +11,8 @@ a 256-bit counter into four 64-bit words, ten rounds of multiply-and-xor. It pas
 battery for any key, consecutive keys and counters included, so ships seeded s, s + 1, ... have
 independent streams. It is written here in numba's subset (the kernel draws the readings'
 normals inside its compiled loop), once, and compiled twice: with its 128-bit products as one
-machine multiply (:func:`philox`, a ship at a time) and as four products of 32-bit halves
-(:data:`philox_lanes`, for a loop over ships that LLVM vectorises: AVX2 has no 64 x 64 -> 128-bit
+machine multiply (``philox``, a ship at a time) and as four products of 32-bit halves
+(``philox_lanes``, for a loop over ships that LLVM vectorises: AVX2 has no 64 x 64 -> 128-bit
 multiply but four 32 x 32 -> 64-bit ones an instruction); tests/envs/test_streams.py pins both to
 numpy's Philox word for word.
 
