@@ -97,7 +97,6 @@ _inclinometer = compiled.jit(inclinometer_errors, _inline)
 _step_cost = _inline(reward.step_cost)
 _rudder_end = inlined(rudder_end, _inline)
 _advance = inlined(advance, _inline)
-_reading_normals = streams.reading_normals
 
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 
@@ -238,7 +237,7 @@ def sense_ship(psi, r, delta, roll, pitch, m_roll, readings, gyro_z, ref, time, 
         The inclinometer's measured roll (:func:`inclinometer_angles`), rad.
     readings : tuple of 5 floats
         The measured, the noise-free and the upright heading (rad), then the measured reading's Xh
-        and Yh (T): compass.readings.headings_of_levelling's results (:func:`_sense_rows`).
+        and Yh (T): compass.readings.headings_of_levelling's results (:func:`_sense_span`).
     gyro_z : float
         The rate gyro's standard normal.
     ref, time : float
@@ -377,12 +376,14 @@ def _components_at(i, j, t, angle, sine, cosine, noise, poisson, p, f):
                        p.upright)
 
 
-@_inline
-def _sense_rows(lo, hi, rows, w, stepping, obs, inf):
-    """The sensing of ships rows[lo:hi] into columns lo..hi - 1, stage by stage over the span: their
-    angles' cosines and sines (:func:`_levelling`, vectorised), their readings' horizontal components
-    (:func:`_components_at`, scalar), the three headings of each (compass.heading.heading_of_finite,
-    vectorised; heading_of for non-finite components), then each ship's :func:`sense_ship`."""
+@_jit
+def _sense_span(lo, hi, work, rows, stepping, obs, info):
+    """The sensing of ships rows[lo:hi] (ship rows[j] with its standard normals noise[j]) into obs[j] and
+    column j of the (14, n) info matrix, stage by stage over the span: their angles' cosines and sines
+    (:func:`_levelling`, vectorised), their readings' horizontal components (:func:`_components_at`,
+    scalar), the three headings of each (compass.heading.heading_of_finite, vectorised; heading_of for
+    non-finite components), then each ship's :func:`sense_ship`."""
+    w, inf = work, _info(info)
     state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
     p, f, memory = w.sensing, w.switches, w.memory
     angle, sine, cosine = _levelling(lo, hi, rows, state, noise, given, p, f)
@@ -443,7 +444,7 @@ def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
         time[i] += dt
 
 
-@_inline
+@_jit
 def _hull_rows(lo, hi, action, state, hull, gear, sea, time):
     """:func:`_hull_tile` of ships lo..hi - 1, tile after tile, in a scratch of 19 rows allocated once: of a
     fixed shape for spans of a tile or more (the compiler then knows its rows' offsets, and the loops over
@@ -457,13 +458,17 @@ def _hull_rows(lo, hi, action, state, hull, gear, sea, time):
             _hull_tile(a, min(a + _TILE, hi), action, state, hull, gear, sea, time, scratch)
 
 
-# The loops, over a span [lo, hi) of ships. Each compiles once, with the per-ship functions inlined.
 @_jit
-def _draw_span(lo, hi, rows, keys, episodes, readings, noise):
-    """The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,
-    inclinometer roll, pitch, rate gyro), from each ship's stream (envs.streams: its key, episode and
-    reading count, which then advances by one)."""
-    _reading_normals(lo, hi, rows, keys, episodes, readings, noise)
+def _hull_span(lo, hi, work, action):
+    """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks."""
+    _hull_rows(lo, hi, action, work.state, work.hull, work.gear, work.sea, work.time)
+
+
+# The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,
+# inclinometer roll, pitch, rate gyro), from each ship's stream (its key, episode and reading count,
+# which then advances by one): envs.streams' own compiled loop, (lo, hi, rows, keys, episodes, readings,
+# noise).
+_draw_span = streams.reading_normals
 
 
 @_inline
@@ -472,28 +477,19 @@ def _info(m):
     return Info(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
 
 
-@_jit
-def _sense_span(lo, hi, work, rows, stepping, obs, info):
-    """Sensing of the ships rows[lo:hi]: ship rows[j] with its standard normals noise[j], into obs[j] and
-    column j of the info."""
-    _sense_rows(lo, hi, rows, work, stepping, obs, _info(info))
-
-
-@_jit
-def _hull_span(lo, hi, work, action):
-    """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks."""
-    w = work
-    _hull_rows(lo, hi, action, w.state, w.hull, w.gear, w.sea, w.time)
-
-
+# The stages over a span [lo, hi) of ships (_hull_span, _draw_span, _sense_span) are compiled functions
+# of their own, each with its per-ship functions inlined, and the whole step calls them: a call per span
+# costs a few hundred nanoseconds, where inlining a stage into another (numba's inline="always" copies
+# the callee's IR block by block, each block with the whole variable scope: a time quadratic in the
+# function's size) made the step's first compilation take minutes instead of one.
 @_jit
 def _step_span(lo, hi, work, action, obs, info):
     """One whole step of ships lo..hi - 1: gear, hull and waves (the state at t + dt, in place), clock;
     then their noise, compass, cost, observation and info."""
     w = work
-    _hull_rows(lo, hi, action, w.state, w.hull, w.gear, w.sea, w.time)
+    _hull_span(lo, hi, w, action)
     _draw_span(lo, hi, w.rows, w.keys, w.episodes, w.readings, w.noise)
-    _sense_rows(lo, hi, w.rows, w, w.sensing.dt > 0.0, obs, _info(info))  # rows[j] = j
+    _sense_span(lo, hi, w, w.rows, w.sensing.dt > 0.0, obs, info)  # rows[j] = j
 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on

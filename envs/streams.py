@@ -203,7 +203,7 @@ def normal_pair(u, v):
     return radius * c, radius * s
 
 
-@_inline
+@_jit
 def reading_normals(lo, hi, rows, keys, episodes, readings, out):
     """The next reading's six standard normals of ships rows[lo:hi] into rows lo..hi - 1 of ``out``
     (magnetometer x, y, z, inclinometer roll, pitch, rate gyro); their reading counts advance by one.
