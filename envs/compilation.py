@@ -2,10 +2,10 @@
 
 envs/kernel.py compiles its functions (and compass/'s rotation and Poisson formulas) with numba and
 asks numba to cache the machine code (``cache=True``), so that a later process loads it in a
-fraction of a second instead of compiling for some 15 s. Left to itself numba looks for a writable
-place with its cache locators, in the order its documentation gives: ``NUMBA_CACHE_DIR`` if set,
-the ``__pycache__`` beside the source file, the user's cache directory (``~/.cache/numba``, or
-``$XDG_CACHE_HOME``); it raises ``RuntimeError: cannot cache function ...: no locator available`` at
+fraction of a second instead of compiling for one to two minutes (benchmarks/compile_time.py).
+Left to itself numba looks for a writable place with its cache locators, in the order its
+documentation gives: ``NUMBA_CACHE_DIR`` if set, the ``__pycache__`` beside the source file, the
+user's cache directory (``~/.cache/numba``, or ``$XDG_CACHE_HOME``); it raises ``RuntimeError: cannot cache function ...: no locator available`` at
 decoration (so at ``import envs``) when none is writable: a package installed read-only in a
 container or a CI sandbox whose home directory is read-only.
 

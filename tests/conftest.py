@@ -1,6 +1,6 @@
 """The test session: the environments' compiled step is made ready once, in the background.
 
-envs/kernel.py compiles its functions with numba on first use (about a minute of one core on a cold
+envs/kernel.py compiles its functions with numba on first use (about two minutes of one core on a cold
 cache; numba then caches the machine code beside the module, and a later process loads it in a few
 seconds). Left alone, the first environment test of every test process would compile, and two
 pytest-xdist workers would both compile the same functions at the same time. Instead:
@@ -16,7 +16,10 @@ pytest-xdist workers would both compile the same functions at the same time. Ins
   (a lock it holds while it runs). If it failed, the tests compile for themselves and report the
   error as usual.
 
-Without ``fcntl`` (not a POSIX system) nothing of this happens and each process compiles as it would.
+Without ``fcntl`` (not a POSIX system), or with ``LUBBERLINE_TESTS_PRECOMPILE=0`` in the environment,
+nothing of this happens and each process compiles as it would: .ci/run sets it for its leg of a few
+tests against the wheel, none of which steps an environment (there the compilation of every build, some
+two minutes of one core on a cold cache, would only be waited for).
 """
 
 from __future__ import annotations
@@ -101,7 +104,8 @@ def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config
     """Plant and compass tests first, then LONG_RUNS, then the rest; start the background compilation
     if any test outside plant and compass is to run."""
     items.sort(key=_order)  # stable: the order within each part is kept
-    if fcntl is None or not any(_needs_environments(item) for item in items):
+    if (fcntl is None or os.environ.get("LUBBERLINE_TESTS_PRECOMPILE") == "0"
+            or not any(_needs_environments(item) for item in items)):
         return
     worker = getattr(config, "workerinput", None)
     if worker is None and _needs_environments(items[0]):
