@@ -20,6 +20,7 @@ sub-environments and clears their pending autoreset).
 
 from __future__ import annotations
 
+import math
 from numbers import Integral
 from typing import Any, ClassVar
 
@@ -154,6 +155,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         # the infos' keys: envs.INFO_KEYS, with envs.turns.REFERENCE_INFO_KEYS under a turn, the track's
         # with envs.TrackKeepingVectorEnv's simulation
         self.info_keys = self._sim.info_keys
+        self._mask_keys = tuple(f"_{k}" for k in self.info_keys)  # gymnasium's masks of the infos
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = spaces.Box(self._sim.obs_low, self._sim.obs_high, dtype=np.float32)
@@ -264,7 +266,7 @@ class CourseKeepingVectorEnv(VectorEnv):
                                    "step; with autoreset_mode DISABLED reset them with reset(options="
                                    "{'reset_mask': mask}) before stepping them again")
             a = np.where(done, 0.0, a)  # NEXT_STEP: the action of a sub-environment being reset is ignored
-        if not np.isfinite(a).all():
+        if not (math.isfinite(a.min()) and math.isfinite(a.max())):  # (nan and inf show in either)
             raise ValueError(f"actions must be finite, got {actions!r}")
         out = self._sim.step(a)
         obs = out.observation
@@ -284,10 +286,11 @@ class CourseKeepingVectorEnv(VectorEnv):
         ended = truncated  # (no sub-environment terminates)
         if self.autoreset_mode is AutoresetMode.SAME_STEP and ended.any():
             infos.update(self._reset_same_step(np.flatnonzero(ended), obs, info))
-        masks = np.ones((len(self.info_keys), self.num_envs), dtype=np.bool_)  # one allocation, a row each
-        for k, m in zip(self.info_keys, masks, strict=True):
+        masks = np.empty((len(self.info_keys), self.num_envs), dtype=np.bool_)  # one allocation, a row each
+        masks.fill(True)
+        for k, mask_key, m in zip(self.info_keys, self._mask_keys, masks, strict=True):
             infos[k] = info[k]
-            infos[f"_{k}"] = m
+            infos[mask_key] = m
         # What the next step resets first: NEXT_STEP's pending autoresets, or (DISABLED) what it refuses.
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
             self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)
