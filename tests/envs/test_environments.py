@@ -205,8 +205,11 @@ def test_vector_env_errors():
     vec.reset(seed=0)
     with pytest.raises(ValueError, match="actions must hold 3 numbers"):
         vec.step(np.zeros((2, 1), dtype=np.float32))
-    with pytest.raises(ValueError, match="actions must be finite"):
-        vec.step(np.array([[0.0], [np.inf], [0.0]], dtype=np.float32))
+    for bad in (np.inf, -np.inf, np.nan):  # (found from the actions' minimum and maximum)
+        with pytest.raises(ValueError, match="actions must be finite"):
+            vec.step(np.array([[0.0], [bad], [0.0]], dtype=np.float32))
+        with pytest.raises(ValueError, match="actions must be finite"):
+            vec.step(np.array([[bad], [0.5], [-0.5]], dtype=np.float32))
     with pytest.raises(ValueError, match="seed must be None, an int or a list of 3"):
         vec.reset(seed=[1, 2])
     fresh = CourseKeepingVectorEnv(num_envs=2)
