@@ -18,8 +18,9 @@ pytest-xdist workers would both compile the same functions at the same time. Ins
 
 Without ``fcntl`` (not a POSIX system), or with ``LUBBERLINE_TESTS_PRECOMPILE=0`` in the environment,
 nothing of this happens and each process compiles as it would: .ci/run sets it for its leg of a few
-tests against the wheel, none of which steps an environment (there the compilation of every build, some
-two minutes of one core on a cold cache, would only be waited for).
+tests against the wheel, of which one steps an environment, a single one on one thread in a fresh
+interpreter (there the compilation of every build, an accelerometer's and numba's threads' too, would
+mostly be waited for).
 """
 
 from __future__ import annotations
