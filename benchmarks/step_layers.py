@@ -17,7 +17,13 @@ layers' own costs. Each figure is the median of ``--repeats`` timings of ``--cal
 loaded machine a layer of a fraction of a microsecond (gymnasium's wrappers) can come out slightly
 negative, the difference of two medians that each moved by more.
 
-Usage: ``python benchmarks/step_layers.py [--calls 20000] [--repeats 5]``
+With ``--ships N`` (N > 1) the same layers of a vector env of N ships instead, each timing
+max(100, calls / N) steps (``CourseKeepingVectorEnv.step``: its checks of the actions, its
+autoreset bookkeeping and its infos with their masks; then the co-simulation, the dispatch and the
+step), without CartPole; run it with ``LUBBERLINE_THREADS=serial`` to keep the co-simulation's step
+on one thread, as the compiled rows are.
+
+Usage: ``python benchmarks/step_layers.py [--calls 20000] [--repeats 5] [--ships 1]``
 """
 
 from __future__ import annotations
@@ -52,16 +58,51 @@ def _per_call(call, calls: int, repeats: int) -> float:
     return float(np.median(times))
 
 
+def _print_layers(rows: list[tuple[str, float]], calls: int, repeats: int) -> None:
+    print(f"CPU time per call, median of {repeats} x {calls} calls (load average {os.getloadavg()[0]:.2f}):")
+    for (name, t), below in zip(rows, [*rows[1:], (None, 0.0)], strict=True):
+        print(f"  {name:32s} {1e6 * t:7.2f} us   (this layer alone {1e6 * (t - below[1]):6.2f} us)")
+
+
+def _vector_layers(ships: int, n: int, k: int) -> None:
+    """The layers of a vector env's step of ``ships`` ships (no reset while timing)."""
+    env = envs.CourseKeepingVectorEnv(num_envs=ships, episode_steps=10**9)
+    env.reset(seed=0)
+    sim = env._sim
+    actions = np.full((ships, 1), 0.1, dtype=np.float32)
+    command = actions.astype(np.float64).ravel()
+    obs = np.empty((ships, 6), dtype=np.float32)
+    info = np.empty((len(kernel.INFO_FIELDS), ships))
+    _compiled_loop(1, sim._work, command, obs, info)
+    calls = max(100, n // ships)  # steps a timing: --calls ship-steps, at least 100 steps
+    rows = [
+        ("CourseKeepingVectorEnv.step", _per_call(lambda: env.step(actions), calls, k)),
+        ("CoSim.step", _per_call(lambda: sim.step(command), calls, k)),
+        ("kernel.step from Python",
+         _per_call(lambda: kernel.step(1, sim._work, command, obs, info), calls, k)),
+        ("kernel.step from compiled code",
+         _per_call(lambda: _compiled_loop(10, sim._work, command, obs, info), max(1, calls // 10), k) / 10),
+    ]
+    print(f"{ships} ships, LUBBERLINE_THREADS={os.environ.get('LUBBERLINE_THREADS', 'auto')}")
+    _print_layers(rows, calls, k)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=20000, help="calls per timing")
     parser.add_argument("--repeats", type=int, default=5, help="timings per layer (the median is printed)")
+    parser.add_argument("--ships", type=int, default=1, help="1: the single env; more: a vector env")
     args = parser.parse_args()
+    if args.ships < 1:
+        parser.error(f"--ships must be >= 1, got {args.ships}")
     if args.calls < 1:
         parser.error(f"--calls must be >= 1, got {args.calls}")
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
     n, k = args.calls, args.repeats
+    if args.ships > 1:
+        _vector_layers(args.ships, n, k)
+        return
 
     env = gym.make(envs.ENV_ID, episode_steps=10**9, max_episode_steps=10**9)  # no reset while timing
     env.reset(seed=0)
@@ -90,9 +131,7 @@ def main() -> None:
          _per_call(lambda: _compiled_loop(100, sim._work, command, obs, info), max(1, n // 100), k) / 100),
     ]
     cart_time = _per_call(cart_step, n, k)
-    print(f"CPU time per call, median of {k} x {n} calls (load average {os.getloadavg()[0]:.2f}):")
-    for (name, t), below in zip(rows, [*rows[1:], (None, 0.0)], strict=True):
-        print(f"  {name:32s} {1e6 * t:7.2f} us   (this layer alone {1e6 * (t - below[1]):6.2f} us)")
+    _print_layers(rows, n, k)
     print(f"  {'CartPole-v1 step (make)':32s} {1e6 * cart_time:7.2f} us")
     print(f"ratio CartPole-v1 / ours (as the throughput ratio, whose target is >= 0.5; CartPole's time here "
           f"includes its resets): {cart_time / rows[0][1]:.3f}")
