@@ -16,11 +16,7 @@ pytest-xdist workers would both compile the same functions at the same time. Ins
   (a lock it holds while it runs). If it failed, the tests compile for themselves and report the
   error as usual.
 
-Without ``fcntl`` (not a POSIX system), or with ``LUBBERLINE_TESTS_PRECOMPILE=0`` in the environment,
-nothing of this happens and each process compiles as it would: .ci/run sets it for its leg of a few
-tests against the wheel, of which one steps an environment, a single one on one thread in a fresh
-interpreter (there the compilation of every build, an accelerometer's and numba's threads' too, would
-mostly be waited for).
+Without ``fcntl`` (not a POSIX system) nothing of this happens and each process compiles as it would.
 """
 
 from __future__ import annotations
@@ -105,8 +101,7 @@ def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config
     """Plant and compass tests first, then LONG_RUNS, then the rest; start the background compilation
     if any test outside plant and compass is to run."""
     items.sort(key=_order)  # stable: the order within each part is kept
-    if (fcntl is None or os.environ.get("LUBBERLINE_TESTS_PRECOMPILE") == "0"
-            or not any(_needs_environments(item) for item in items)):
+    if fcntl is None or not any(_needs_environments(item) for item in items):
         return
     worker = getattr(config, "workerinput", None)
     if worker is None and _needs_environments(items[0]):
