@@ -18,7 +18,8 @@ loaded machine a layer of a fraction of a microsecond (gymnasium's wrappers) can
 negative, the difference of two medians that each moved by more.
 
 With ``--ships N`` (N > 1) the same layers of a vector env of N ships instead, each timing
-max(100, calls / N) steps (``CourseKeepingVectorEnv.step``: its checks of the actions, its
+max(100, calls / N) steps, the layers in turn round after round and the least of each layer's
+rounds printed (``CourseKeepingVectorEnv.step``: its checks of the actions, its
 autoreset bookkeeping and its infos with their masks; then the co-simulation, the dispatch and the
 step), without CartPole; run it with ``LUBBERLINE_THREADS=serial`` to keep the co-simulation's step
 on one thread, as the compiled rows are.
@@ -29,6 +30,7 @@ Usage: ``python benchmarks/step_layers.py [--calls 20000] [--repeats 5] [--ships
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import time
 
@@ -58,8 +60,8 @@ def _per_call(call, calls: int, repeats: int) -> float:
     return float(np.median(times))
 
 
-def _print_layers(rows: list[tuple[str, float]], calls: int, repeats: int) -> None:
-    print(f"CPU time per call, median of {repeats} x {calls} calls (load average {os.getloadavg()[0]:.2f}):")
+def _print_layers(rows: list[tuple[str, float]], calls: int, repeats: int, what: str = "median") -> None:
+    print(f"CPU time per call, {what} of {repeats} x {calls} calls (load average {os.getloadavg()[0]:.2f}):")
     for (name, t), below in zip(rows, [*rows[1:], (None, 0.0)], strict=True):
         print(f"  {name:32s} {1e6 * t:7.2f} us   (this layer alone {1e6 * (t - below[1]):6.2f} us)")
 
@@ -75,16 +77,23 @@ def _vector_layers(ships: int, n: int, k: int) -> None:
     info = np.empty((len(kernel.INFO_FIELDS), ships))
     _compiled_loop(1, sim._work, command, obs, info)
     calls = max(100, n // ships)  # steps a timing: --calls ship-steps, at least 100 steps
-    rows = [
-        ("CourseKeepingVectorEnv.step", _per_call(lambda: env.step(actions), calls, k)),
-        ("CoSim.step", _per_call(lambda: sim.step(command), calls, k)),
-        ("kernel.step from Python",
-         _per_call(lambda: kernel.step(1, sim._work, command, obs, info), calls, k)),
-        ("kernel.step from compiled code",
-         _per_call(lambda: _compiled_loop(10, sim._work, command, obs, info), max(1, calls // 10), k) / 10),
+    layers = [
+        ("CourseKeepingVectorEnv.step", lambda: env.step(actions), calls, 1),
+        ("CoSim.step", lambda: sim.step(command), calls, 1),
+        ("kernel.step from Python", lambda: kernel.step(1, sim._work, command, obs, info), calls, 1),
+        ("kernel.step from compiled code", lambda: _compiled_loop(10, sim._work, command, obs, info),
+         max(1, calls // 10), 10),
     ]
-    print(f"{ships} ships, LUBBERLINE_THREADS={os.environ.get('LUBBERLINE_THREADS', 'auto')}")
-    _print_layers(rows, calls, k)
+    # A step of a thousand ships takes long enough for the machine's other work to move a timing by
+    # more than a layer costs: the layers are timed in turn, round after round, and the least of each
+    # layer's rounds is kept (what the layer costs when nothing else intervenes).
+    best = [math.inf] * len(layers)
+    for _ in range(k):
+        for i, (_, call, count, per) in enumerate(layers):
+            best[i] = min(best[i], _per_call(call, count, 1) / per)
+    print(f"{ships} ships, LUBBERLINE_THREADS={os.environ.get('LUBBERLINE_THREADS', 'auto')}, the layers "
+          "timed in turn")
+    _print_layers([(name, t) for (name, *_), t in zip(layers, best, strict=True)], calls, k, "least")
 
 
 def main() -> None:
