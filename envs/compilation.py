@@ -5,9 +5,10 @@ asks numba to cache the machine code (``cache=True``), so that a later process l
 fraction of a second instead of compiling for one to two minutes (benchmarks/compile_time.py).
 Left to itself numba looks for a writable place with its cache locators, in the order its
 documentation gives: ``NUMBA_CACHE_DIR`` if set, the ``__pycache__`` beside the source file, the
-user's cache directory (``~/.cache/numba``, or ``$XDG_CACHE_HOME``); it raises ``RuntimeError: cannot cache function ...: no locator available`` at
-decoration (so at ``import envs``) when none is writable: a package installed read-only in a
-container or a CI sandbox whose home directory is read-only.
+user's cache directory (``~/.cache/numba``, or ``$XDG_CACHE_HOME``); it raises ``RuntimeError:
+cannot cache function ...: no locator available`` at decoration (so at ``import envs``) when none
+is writable: a package installed read-only in a container or a CI sandbox whose home directory is
+read-only.
 
 What a cached function depends on. numba checks a cached function against its own source file
 only (numba's documentation, "Notes on caching": a change in another file that the function

@@ -478,10 +478,11 @@ def _info(m):
 
 
 # The stages over a span [lo, hi) of ships (_hull_span, _draw_span, _sense_span) are compiled functions
-# of their own, each with its per-ship functions inlined, and the whole step calls them: a call per span
-# costs a few hundred nanoseconds, where inlining a stage into another (numba's inline="always" copies
-# the callee's IR block by block, each block with the whole variable scope: a time quadratic in the
-# function's size) made the step's first compilation take minutes instead of one.
+# of their own, each with its per-ship functions inlined, and the whole step calls them: the three calls
+# cost a single environment 0.1 to 0.3 us a step, where inlining the stages into the step (numba's
+# inline="always" copies the callee's IR block by block, each block with the whole variable scope: a
+# time that grows with the square of the function's size) made the step's first compilation take twice
+# as long (benchmarks/compile_time.py).
 @_jit
 def _step_span(lo, hi, work, action, obs, info):
     """One whole step of ships lo..hi - 1: gear, hull and waves (the state at t + dt, in place), clock;
