@@ -17,8 +17,7 @@ measures it); :func:`sin_cos` gives larger and non-finite arguments to libm.
 its branches made selects: t = abs(y) / abs(x) reduced to abs(u) < 7/16 in one of five intervals
 (u = t, (2t - 1) / (2 + t), (t - 1) / (t + 1), (t - 1.5) / (1 + 1.5 t), -abs(x) / abs(y), to which
 atan(0.5), atan(1), atan(1.5) and pi / 2 are added in two parts), fdlibm's odd polynomial of degree
-23 on it,
-then the quadrant (pi - r for x < 0, in two parts) and y's sign. Within 1 ulp of libm's for finite
+23 on it, then the quadrant (pi - r for x < 0, in two parts) and y's sign. Within 1 ulp of libm's for finite
 arguments (signed zeros as libm's); :func:`atan2` gives infinities and nan to libm.
 """
 
