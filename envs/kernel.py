@@ -101,6 +101,37 @@ _advance = inlined(advance, _inline)
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 
 
+def row_width(n: int) -> int:
+    """The length (in 8-byte numbers) to give the rows of a matrix of n ships' numbers, n or a little more.
+
+    The rows of a matrix whose row is a multiple of 4 kB long (512 ships, 1024, 4096: the batch sizes RL
+    users choose) put ship i of every row in the same set of the first-level data cache (32 kB in 8 ways
+    of 64 sets of 64-byte lines on the x86 processors of the last decade: addresses 4 kB apart share a
+    set), so a loop over ships that touches more than eight rows evicts its own lines at every ship, and
+    its loads wait on stores 4 kB before them (the processor compares the addresses' low 12 bits only).
+    A row of an odd number of 64-byte lines puts row k's ship i k lines further round the sets: n is
+    rounded up to a multiple of 8, and by 8 more where the lines are even. Below 8 ships a row is less
+    than a line and n is kept (a single environment's arrays keep their shape).
+
+    Parameters
+    ----------
+    n : int
+        Ships (columns in use), >= 0.
+
+    Returns
+    -------
+    int
+        The row's length, >= n; the columns from n on are never read.
+    """
+    if n < 8:
+        return n
+    lines = (n + 7) // 8
+    return 8 * (lines + 1 - lines % 2)
+
+
+_row_width = _inline(row_width)
+
+
 class Sensing(NamedTuple):
     """The compass chain's and the cost's parameters (SI units; the observation bounds as float64).
 
@@ -224,76 +255,137 @@ ordered courses, the clocks, :class:`Sensing`, :class:`Switches`, :class:`Memory
 structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
 
+# The per-ship numbers _outputs reads, gathered into the rows of a scratch matrix.
+(_G_PSI, _G_R, _G_DELTA, _G_ROLL, _G_PITCH, _G_REF, _G_TIME, _G_ERROR, _G_HEADING_TRUE, _G_RATE, _G_RUDDER,
+ _G_HEADING, _G_GYRO) = range(13)
+
+
 @_inline
-def sense_ship(psi, r, delta, roll, pitch, m_roll, readings, gyro_z, ref, time, last, stepping, p, f, obs,
-               info, memory, i, j):
-    """Rate, cost, observation and info of one ship from its compass readings (results written out).
+def _outputs(lo, hi, rows, headings, xy, angle, state, noise, ref, time, stepping, p, f, obs, info, memory):
+    """Rate, cost, observation and info of ships rows[lo:hi] from their compass readings (written out).
+
+    Each quantity has a loop of its own over the span, reading and writing few rows, so that LLVM
+    vectorises it (a loop over more arrays than it checks for overlap stays scalar); the ships' numbers
+    are gathered into a scratch matrix first, and the observation and the memory scattered last (scalar:
+    strided and indexed stores). Each ship's numbers are the same operations in the same order as one
+    ship's alone: the same bits at any span.
 
     Parameters
     ----------
-    psi, r, delta, roll, pitch : float
-        Heading (rad), yaw rate (rad/s), rudder, roll and pitch (rad) now.
-    m_roll : float
-        The inclinometer's measured roll (:func:`inclinometer_angles`), rad.
-    readings : tuple of 5 floats
-        The measured, the noise-free and the upright heading (rad), then the measured reading's Xh
-        and Yh (T): compass.readings.headings_of_levelling's results (:func:`_sense_span`).
-    gyro_z : float
-        The rate gyro's standard normal.
-    ref, time : float
-        Ordered course (rad) and time (s).
-    last : tuple of 5 floats
-        The previous reading's :class:`Memory` quantities.
+    lo, hi : int
+        The span: ship rows[j] for lo <= j < hi, its results in obs[j] and column j of the info.
+    rows : (n,) int array
+        The ships' indices.
+    headings : (3, >= hi - lo) array
+        The measured, the noise-free and the upright heading of ship rows[lo + t] in column t (rad).
+    xy : (6, >= hi - lo) array
+        Xh, Yh of the measured reading in rows 0 and 1 (T).
+    angle : (7, >= hi - lo) array
+        :func:`_levelling`'s angles (the inclinometer's measured roll in row :data:`_M_ROLL`).
+    state, noise, ref, time : plant.ShipState, (N, 6) array, (N,) arrays
+        The ships' state now, the reading's standard normals (the rate gyro's in column 5), the ordered
+        courses (rad) and the clocks (s).
     stepping : bool
         After a step (the cost integrated, the compass rate differenced); else a reset (zeros).
     p, f : Sensing, Switches
-    obs, info, memory : array, Info, Memory
-        Where the results go: the clipped observation into obs[j], the info into column j of the
-        Info rows, the next step's memory into entry i.
-    i, j : int
-        The ship's index (its memory) and its output column.
+    obs, info, memory : (n, 6) float32 array, Info, Memory
+        Where the results go: the clipped observation (envs.cosim: compass course error, rate, rudder,
+        sin and cos of the compass heading, measured roll), the info, the next step's memory.
     """
-    measured, noise_free, upright, mx, my = readings
-    # Angles (envs.cosim): the compass heading referenced to true north by the declination, errors.
-    decl = p.declination
-    zc = measured + decl
-    heading = _wrap(zc)
-    compass_error = _wrap(zc - ref)
-    err = _wrap(psi - ref)
-    dt = p.dt
+    m = hi - lo
+    width = _row_width(m)
+    g = np.empty((13, width))
+    for t in range(m):  # scalar: the ships' numbers gathered
+        i, j = rows[lo + t], lo + t
+        g[_G_PSI, t], g[_G_R, t], g[_G_DELTA, t] = state.heading[i], state.yaw_rate[i], state.rudder[i]
+        g[_G_ROLL, t], g[_G_PITCH, t] = state.roll[i], state.pitch[i]
+        g[_G_REF, t], g[_G_TIME, t], g[_G_GYRO, t] = ref[i], time[i], noise[j, 5]
+        g[_G_ERROR, t], g[_G_HEADING_TRUE, t] = memory.error[i], memory.heading_true[i]
+        g[_G_RATE, t], g[_G_RUDDER, t], g[_G_HEADING, t] = memory.rate[i], memory.rudder[i], memory.heading[i]
+    psi, r, delta, course = g[_G_PSI][:m], g[_G_R][:m], g[_G_DELTA][:m], g[_G_REF][:m]
+    measured, noise_free, upright = headings[0], headings[1], headings[2]
+    decl, dt = p.declination, p.dt
+    # Angles (envs.cosim): the compass heading referenced to true north by the declination, the errors.
+    compass_heading, compass_error = info.compass_heading[lo:hi], info.compass_error[lo:hi]
+    true_error = info.true_error[lo:hi]
+    for t in range(m):
+        compass_heading[t] = _wrap(measured[t] + decl)
+    for t in range(m):
+        compass_error[t] = _wrap((measured[t] + decl) - course[t])
+    for t in range(m):
+        true_error[t] = _wrap(psi[t] - course[t])
+    o = np.empty((4, width))  # the measured rate, the horizontal component, sin and cos of the heading
+    rate = o[0][:m]
     if f.compass_rate:
-        rate = _wrap(zc - last[4]) / dt if stepping else 0.0
+        if stepping:
+            last = g[_G_HEADING]
+            for t in range(m):
+                rate[t] = _wrap((measured[t] + decl) - last[t]) / dt
+        else:
+            rate[:] = 0.0
     elif f.gyro_noise:
-        rate = r + p.gyro_bias + p.gyro_noise * gyro_z
+        bias, sigma, z = p.gyro_bias, p.gyro_noise, g[_G_GYRO]
+        for t in range(m):
+            rate[t] = r[t] + bias + sigma * z[t]
     else:
-        rate = r + p.gyro_bias
-    cost_e = cost_d = 0.0
-    if stepping:  # the error continued without a wrap (psi is continuous)
-        cost_e, cost_d = _step_cost(last[0], last[0] + (psi - last[1]), last[2], r, last[3], delta, dt,
-                                    p.weight, p.hermite, f.rudder_jumps)
+        bias = p.gyro_bias
+        for t in range(m):
+            rate[t] = r[t] + bias
+    # The step's cost: the error continued without a wrap (psi is continuous).
+    cost_e, cost_d, reward_ = info.cost_error[lo:hi], info.cost_rudder[lo:hi], info.reward[lo:hi]
+    if stepping:
+        e0, psi0, r0, d0 = g[_G_ERROR], g[_G_HEADING_TRUE], g[_G_RATE], g[_G_RUDDER]
+        weight, hermite, jumps = p.weight, p.hermite, f.rudder_jumps
+        for t in range(m):  # (the rudder's half of each call is dead code, dropped)
+            cost_e[t] = _step_cost(e0[t], e0[t] + (psi[t] - psi0[t]), r0[t], r[t], d0[t], delta[t], dt,
+                                   weight, hermite, jumps)[0]
+        for t in range(m):
+            cost_d[t] = _step_cost(e0[t], e0[t] + (psi[t] - psi0[t]), r0[t], r[t], d0[t], delta[t], dt,
+                                   weight, hermite, jumps)[1]
+        for t in range(m):
+            reward_[t] = -(cost_e[t] + cost_d[t])
+    else:
+        cost_e[:] = 0.0
+        cost_d[:] = 0.0
+        reward_[:] = -(0.0 + 0.0)
     # sin and cos of the compass heading -atan2(my, mx) + D, from the components.
-    horizontal = math.hypot(mx, my)
-    if horizontal > 0.0:
-        s0, c0 = -my / horizontal, mx / horizontal
-    else:  # atan2(0, 0) = 0
-        s0, c0 = 0.0, 1.0
+    mx, my, horizontal = xy[0], xy[1], o[1]
+    for t in range(m):  # scalar: libm's hypot
+        horizontal[t] = math.hypot(mx[t], my[t])
     cd, sd = p.cos_declination, p.sin_declination
-    lo, hi = p.low, p.high
-    obs[j, 0] = _clip(compass_error, lo[0], hi[0])
-    obs[j, 1] = _clip(rate, lo[1], hi[1])
-    obs[j, 2] = _clip(delta, lo[2], hi[2])
-    obs[j, 3] = _clip(s0 * cd + c0 * sd, lo[3], hi[3])
-    obs[j, 4] = _clip(c0 * cd - s0 * sd, lo[4], hi[4])
-    obs[j, 5] = _clip(m_roll, lo[5], hi[5])
-    info.time[j], info.true_heading[j], info.ordered_course[j] = time, _wrap(psi), ref
-    info.true_error[j] = err
-    info.compass_heading[j], info.compass_error[j] = heading, compass_error
-    info.deviation[j] = _wrap((psi - decl) - upright)
-    info.heeling_error[j] = _wrap(noise_free - upright)
-    info.roll[j], info.pitch[j], info.rudder[j] = roll, pitch, delta
-    info.cost_error[j], info.cost_rudder[j], info.reward[j] = cost_e, cost_d, -(cost_e + cost_d)
-    memory.error[i], memory.heading_true[i], memory.rate[i] = err, psi, r
-    memory.rudder[i], memory.heading[i] = delta, heading
+    sin_heading, cos_heading = o[2], o[3]
+    for t in range(m):
+        h = horizontal[t]
+        s0, c0 = (-my[t] / h, mx[t] / h) if h > 0.0 else (0.0, 1.0)  # atan2(0, 0) = 0
+        sin_heading[t] = s0 * cd + c0 * sd
+    for t in range(m):
+        h = horizontal[t]
+        s0, c0 = (-my[t] / h, mx[t] / h) if h > 0.0 else (0.0, 1.0)
+        cos_heading[t] = c0 * cd - s0 * sd
+    info.time[lo:hi] = g[_G_TIME][:m]
+    true_heading = info.true_heading[lo:hi]
+    for t in range(m):
+        true_heading[t] = _wrap(psi[t])
+    info.ordered_course[lo:hi] = course
+    deviation, heeling_error = info.deviation[lo:hi], info.heeling_error[lo:hi]
+    for t in range(m):
+        deviation[t] = _wrap((psi[t] - decl) - upright[t])
+    for t in range(m):
+        heeling_error[t] = _wrap(noise_free[t] - upright[t])
+    info.roll[lo:hi] = g[_G_ROLL][:m]
+    info.pitch[lo:hi] = g[_G_PITCH][:m]
+    info.rudder[lo:hi] = delta
+    low, high, m_roll = p.low, p.high, angle[_M_ROLL]
+    for t in range(m):  # scalar: the observation's strided and the memory's indexed stores
+        i, j = rows[lo + t], lo + t
+        obs[j, 0] = _clip(compass_error[t], low[0], high[0])
+        obs[j, 1] = _clip(rate[t], low[1], high[1])
+        obs[j, 2] = _clip(delta[t], low[2], high[2])
+        obs[j, 3] = _clip(sin_heading[t], low[3], high[3])
+        obs[j, 4] = _clip(cos_heading[t], low[4], high[4])
+        obs[j, 5] = _clip(m_roll[t], low[5], high[5])
+        memory.error[i], memory.heading_true[i], memory.rate[i] = true_error[t], psi[t], r[t]
+        memory.rudder[i], memory.heading[i] = delta[t], compass_heading[t]
 
 
 @_inline
@@ -323,7 +415,8 @@ _PSI, _ROLL, _PITCH, _M_ROLL, _M_PITCH, _L_ROLL, _L_PITCH = range(7)
 
 @_inline
 def _levelling(lo, hi, rows, state, noise, given, p, f):
-    """The angles of ships rows[lo:hi] and their sines and cosines, as (7, hi - lo) arrays.
+    """The angles of ships rows[lo:hi] and their sines and cosines, as (7, >= hi - lo) arrays (column t: ship
+    rows[lo + t]).
 
     Rows :data:`_PSI` .. :data:`_L_PITCH`: the heading, roll and pitch and :func:`inclinometer_angles`.
     The sines and cosines are compass.elementary.sin_cos's, computed in loops over contiguous
@@ -331,7 +424,8 @@ def _levelling(lo, hi, rows, state, noise, given, p, f):
     beyond its range, as compass.elementary.sin_cos does it.
     """
     m = hi - lo
-    angle, sine, cosine = np.empty((7, m)), np.empty((7, m)), np.empty((7, m))
+    width = _row_width(m)  # (rows that do not share the first-level cache's sets: row_width)
+    angle, sine, cosine = np.empty((7, width)), np.empty((7, width)), np.empty((7, width))
     for t in range(m):  # scalar: an indexed gather, the inclinometer's branches
         j = lo + t
         i = rows[j]
@@ -382,17 +476,18 @@ def _sense_span(lo, hi, work, rows, stepping, obs, info):
     column j of the (14, n) info matrix, stage by stage over the span: their angles' cosines and sines
     (:func:`_levelling`, vectorised), their readings' horizontal components (:func:`_components_at`,
     scalar), the three headings of each (compass.heading.heading_of_finite, vectorised; heading_of for
-    non-finite components), then each ship's :func:`sense_ship`."""
+    non-finite components), then their rates, costs, observations and infos (:func:`_outputs`)."""
     w, inf = work, _info(info)
     state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
     p, f, memory = w.sensing, w.switches, w.memory
     angle, sine, cosine = _levelling(lo, hi, rows, state, noise, given, p, f)
     m = hi - lo
-    xy = np.empty((6, m))  # Xh, Yh of the measured, noise-free and upright reading
+    width = _row_width(m)
+    xy = np.empty((6, width))  # Xh, Yh of the measured, noise-free and upright reading
     for t in range(m):  # scalar: the compass chain's switches, an indexed gather
         c = _components_at(rows[lo + t], lo + t, t, angle, sine, cosine, noise, poisson, p, f)
         xy[0, t], xy[1, t], xy[2, t], xy[3, t], xy[4, t], xy[5, t] = c
-    heading = np.empty((3, m))  # their headings
+    heading = np.empty((3, width))  # their headings
     for k in range(3):
         x, y, h = xy[2 * k], xy[2 * k + 1], heading[k]
         for t in range(m):  # vectorised
@@ -401,20 +496,14 @@ def _sense_span(lo, hi, work, rows, stepping, obs, info):
         for t in range(m):
             if not (abs(xy[2 * k, t]) < math.inf and abs(xy[2 * k + 1, t]) < math.inf):
                 heading[k, t] = _heading_of(xy[2 * k, t], xy[2 * k + 1, t])
-    for t in range(m):
-        i, j = rows[lo + t], lo + t
-        readings = (heading[0, t], heading[1, t], heading[2, t], xy[0, t], xy[1, t])
-        before = (memory.error[i], memory.heading_true[i], memory.rate[i], memory.rudder[i],
-                  memory.heading[i])
-        sense_ship(state.heading[i], state.yaw_rate[i], state.rudder[i], state.roll[i], state.pitch[i],
-                   angle[_M_ROLL, t], readings, noise[j, 5], ref[i], time[i], before, stepping, p, f, obs,
-                   inf, memory, i, j)
+    _outputs(lo, hi, rows, heading, xy, angle, state, noise, ref, time, stepping, p, f, obs, inf, memory)
 
 
 # Ships per tile of the hull: its scratch (the states, the waves' increments, the forcing and the rudder,
 # 19 rows, 76 kB) stays in the second-level cache, and each row of the gains is read in runs of 4 kB,
 # long enough for the hardware's prefetching.
 _TILE = 512
+_TILE_WIDTH = row_width(_TILE)  # the scratch's row (a constant: the compiler knows the rows' offsets)
 _SMALL = 8  # ships: spans below it step in a scratch of their own width (:func:`_hull_rows`)
 
 
@@ -453,7 +542,7 @@ def _hull_rows(lo, hi, action, state, hull, gear, sea, time):
     if hi - lo < _SMALL:
         _hull_tile(lo, hi, action, state, hull, gear, sea, time, np.empty((19, hi - lo)))
     else:
-        scratch = np.empty((19, _TILE))
+        scratch = np.empty((19, _TILE_WIDTH))
         for a in range(lo, hi, _TILE):
             _hull_tile(a, min(a + _TILE, hi), action, state, hull, gear, sea, time, scratch)
 
