@@ -224,8 +224,10 @@ class CoSim:
         self.obs_low = -self.obs_high
         # The state at rest, heading 0 (a ship's initial state does not depend on its heading).
         self._rest = np.array(plant.initial_state(plant.ShipBatch.from_ship(c.ship, 1, c.dt)))[:, 0]
-        # plant.ShipState's fields as the rows of a matrix (the compiled step names them)
-        self._state = np.repeat(self._rest[:, None], n, axis=1)  # advanced in place by the compiled step
+        # plant.ShipState's fields as the rows of a matrix (the compiled step names them), advanced in place
+        # by the compiled step; its rows kernel.row_width(n) long (_state is the view of the n ships)
+        self._state_rows = np.zeros((len(plant.ShipState._fields), kernel.row_width(n)))
+        self._state_rows[:, :n] = self._rest[:, None]
         self.time = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
         self.ordered_course = np.zeros(n)
@@ -240,7 +242,9 @@ class CoSim:
         # the phasors at the next step's start, advanced by the compiled step
         self._z_re, self._z_im = np.ones((n, m)), np.zeros((n, m))
         self._lay_out_ships_last()
-        self._memory = np.zeros((len(kernel.Memory._fields), n))  # kernel.Memory's fields as rows
+        # kernel.Memory's fields as rows (_memory: the view of the n ships)
+        self._memory_rows = np.zeros((len(kernel.Memory._fields), kernel.row_width(n)))
+        self._view_rows()
         self._poisson = np.zeros((n, 12))
         if not c.magnetism.is_none:
             mm, pp = c.magnetism.poisson_terms
@@ -261,6 +265,11 @@ class CoSim:
         # views of them.
         self._work = self._new_work()
 
+    def _view_rows(self) -> None:
+        """``_state`` and ``_memory``: the n ships' columns of the matrices the compiled step works on."""
+        self._state = self._state_rows[:, :self.n]
+        self._memory = self._memory_rows[:, :self.n]
+
     def _use_threads(self) -> None:
         """Set up the choice between the serial and the threaded drivers (the same numbers either way)."""
         n = self.n
@@ -272,34 +281,37 @@ class CoSim:
 
     def _lay_out_ships_last(self) -> None:
         """Hold the phasors, rotations and gains in memory with the ships on the last axis (kernel.Seaway's
-        layout), the (N, ...) arrays of plant.WaveResponse and of the phasors being views of them: whoever
-        writes a ship's waves (a reset, envs.episode_sea) writes the compiled step's numbers."""
+        layout, rows kernel.row_width(N) long), the (N, ...) arrays of plant.WaveResponse and of the
+        phasors being views of them: whoever writes a ship's waves (a reset, envs.episode_sea) writes the
+        compiled step's numbers."""
         r = self.response
-        self.response = replace(r, gain_re=_ships_last(r.gain_re), gain_im=_ships_last(r.gain_im),
-                                rotation_re=_ships_last(r.rotation_re),
-                                rotation_im=_ships_last(r.rotation_im))
-        self._z_re, self._z_im = _ships_last(self._z_re), _ships_last(self._z_im)
+        (z_re, self._z_re), (z_im, self._z_im) = _ships_last(self._z_re), _ships_last(self._z_im)
+        (rot_re, rotation_re), (rot_im, rotation_im) = _ships_last(r.rotation_re), _ships_last(r.rotation_im)
+        (g_re, gain_re), (g_im, gain_im) = _ships_last(r.gain_re), _ships_last(r.gain_im)
+        self.response = replace(r, gain_re=gain_re, gain_im=gain_im, rotation_re=rotation_re,
+                                rotation_im=rotation_im)
+        self._sea_rows = (z_re, z_im, rot_re, rot_im, g_re, g_im)  # kernel.Seaway's arrays
 
     def _new_work(self) -> kernel.Work:
         """The compiled step's kernel.Work: views of this simulation's arrays and its parameters."""
-        r = self.response
-        last = (np.moveaxis(a, 0, -1) for a in (self._z_re, self._z_im, r.rotation_re, r.rotation_im,
-                                                 r.gain_re, r.gain_im))  # C-contiguous (_ships_last)
-        sea = kernel.Seaway(*last, r.weather_helm)
-        return kernel.new_work(self._state, self._hull, self._gear, sea, self._keys, self._episodes,
+        sea = kernel.Seaway(*self._sea_rows, self.response.weather_helm)
+        return kernel.new_work(self._state_rows, self._hull, self._gear, sea, self._keys, self._episodes,
                                self._readings, self._noise, self._poisson, self._given, self.ordered_course,
-                               self.time, self._par, self._flag, self._memory)
+                               self.time, self._par, self._flag, self._memory_rows)
 
     # Pickling and copying (gymnasium users deep-copy environments): the arrays are copied, the compiled
     # step's view of them is made anew, and the copy times its own choice of threads (the original's
     # timings belong to its process).
+    # (A pickle or a copy holds a view apart from its matrix: the views are made anew from the matrices.)
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        del state["_work"]
+        for name in ("_work", "_state", "_memory", "_sea_rows"):
+            del state[name]
         return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
+        self._view_rows()
         self._lay_out_ships_last()  # (a pickle holds the arrays in the views' order)
         self._work = self._new_work()
         self._use_threads()
@@ -425,13 +437,13 @@ class CoSim:
             out = self._step_split(action)
         else:
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
-            matrix = np.empty((_INFO_ROWS, self.n))
+            matrix = np.empty((_INFO_ROWS, kernel.row_width(self.n)))
             if self._choice.possible:
                 threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, self._work, action,
                             obs, matrix)
             else:  # a small batch (a single environment): serial, nothing to time
                 kernel.step(1, self._work, action, obs, matrix)
-            out = StepOutput(obs, matrix)
+            out = StepOutput(obs, matrix[:, :self.n])
         if moving:
             self._moving_cost(out, *before)
         if self._references is not None:
@@ -493,12 +505,12 @@ class CoSim:
         if self._accelerometer:
             self._inclinometer_angles(rows)
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
-        matrix = np.empty((_INFO_ROWS, k))
+        matrix = np.empty((_INFO_ROWS, kernel.row_width(k)))  # (kernel.row_width: the rows' cache sets)
         threads.run(kernel.sense_parallel, kernel.sense, self._choice, self._chunks, self._work, rows,
                     stepping, obs, matrix, timing=False)
         if not stepping and self._references is not None:  # (a step adds them in step)
-            return StepOutput(obs, matrix, self._references.info(rows))
-        return StepOutput(obs, matrix)
+            return StepOutput(obs, matrix[:, :k], self._references.info(rows))
+        return StepOutput(obs, matrix[:, :k])
 
     def _inclinometer_angles(self, rows: NDArray[np.int64]) -> None:
         """An accelerometer's measured and noise-free roll and pitch of the ships ``rows`` into
@@ -517,9 +529,13 @@ class CoSim:
         g[2, rows], g[3, rows] = inclinometer_model(sensor, s.roll, s.pitch, None, motion)
 
 
-def _ships_last(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    """A copy of ``a`` (N, ...) whose memory holds the ships on the last axis, as a view of ``a``'s shape."""
-    return np.moveaxis(np.ascontiguousarray(np.moveaxis(a, 0, -1)), -1, 0)
+def _ships_last(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A copy of ``a`` (N, ...) whose memory holds the ships on the last axis: the C-contiguous array
+    (..., kernel.row_width(N)) (its columns from N on zero), and the view of its N ships in ``a``'s shape."""
+    n = a.shape[0]
+    rows = np.zeros((*a.shape[1:], kernel.row_width(n)))
+    rows[..., :n] = np.moveaxis(a, 0, -1)
+    return rows, np.moveaxis(rows[..., :n], -1, 0)
 
 
 def _calm_response(n: int, m: int, substep: float) -> plant.WaveResponse:

@@ -197,11 +197,11 @@ class Seaway(NamedTuple):
     """The ships' waves: phasors now, their rotation per substep and the gains (plant.WaveResponse), the
     ships last (plant.seaway.wave_increment: its loops over the ships run on contiguous numbers)."""
 
-    z_re: np.ndarray  # (M, N) cos, sin of the phases at the next step's start
+    z_re: np.ndarray  # (M, >= N) cos, sin of the phases at the next step's start (rows: row_width)
     z_im: np.ndarray
-    rot_re: np.ndarray  # (M, N) cos, sin of omega_e h
+    rot_re: np.ndarray  # (M, >= N) cos, sin of omega_e h
     rot_im: np.ndarray
-    gain_re: np.ndarray  # (7, M, N)
+    gain_re: np.ndarray  # (7, M, >= N)
     gain_im: np.ndarray
     helm: np.ndarray  # (N,) constant yaw forcing, rad
 
@@ -640,8 +640,9 @@ def new_work(state: NDArray[np.float64], hull: Hull, gear: GearTerms, sea: Seawa
 
     Parameters
     ----------
-    state : (11, N) float64 array
-        plant.ShipState's fields as rows (rad, rad/s, ...); the step advances it in place.
+    state : (11, >= N) float64 array
+        plant.ShipState's fields as rows (rad, rad/s, ...), the ships in the first N columns (the rows may
+        be longer: :func:`row_width`); the step advances it in place.
     hull, gear, sea : Hull, plant.gear.GearTerms, Seaway
         The ships' substep, steering gear (SteeringGear.terms) and waves.
     keys : (2, N) uint64 array
@@ -658,8 +659,8 @@ def new_work(state: NDArray[np.float64], hull: Hull, gear: GearTerms, sea: Seawa
         Ordered courses (rad) and clocks (s).
     sensing, switches : Sensing, Switches
         The compass chain's parameters and parts.
-    memory : (5, N) float64 array
-        :class:`Memory`'s fields as rows.
+    memory : (5, >= N) float64 array
+        :class:`Memory`'s fields as rows (the ships in the first N columns).
 
     Returns
     -------
@@ -667,7 +668,7 @@ def new_work(state: NDArray[np.float64], hull: Hull, gear: GearTerms, sea: Seawa
         Holds views of these arrays: what the co-simulation writes into them, the compiled step sees,
         and the reverse.
     """
-    rows = np.arange(state.shape[1])
+    rows = np.arange(ref.shape[0])
     return _new_work(ShipState(*state), hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref,
                      time, sensing, switches, Memory(*memory), rows)
 

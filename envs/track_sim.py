@@ -383,9 +383,10 @@ class TrackSim:
         obs = np.empty((k, OBS_TRACK_SIZE), dtype=np.float32)
         matrix = np.empty((_BASE_ROWS + len(TRACK_KEYS), k))
         s = self.settings
-        _finish(rows, stepping, self.cosim._state, self.dt, float(self.cosim.config.ship.speed), self._route,
-                self._last, self._pos, self._legs, self._leg, self._flags, self._velocity, s.track_weight,
-                s.track_scale, self._error_bound, out.observation, out.matrix, obs, matrix)
+        speed = float(self.cosim.config.ship.speed)
+        _finish(rows, stepping, self.cosim._state_rows, self.dt, speed, self._route, self._last, self._pos,
+                self._legs, self._leg, self._flags, self._velocity, s.track_weight, s.track_scale,
+                self._error_bound, out.observation, out.matrix, obs, matrix)
         # the ordered course of the next step: the active leg's bearing
         self.cosim.ordered_course[rows] = self._legs[2, rows]
         return TrackStepOutput(obs, matrix)
