@@ -226,7 +226,8 @@ class CoSim:
         self._rest = np.array(plant.initial_state(plant.ShipBatch.from_ship(c.ship, 1, c.dt)))[:, 0]
         # plant.ShipState's fields as the rows of a matrix (the compiled step names them), advanced in place
         # by the compiled step; its rows kernel.row_width(n) long (_state is the view of the n ships)
-        self._state_rows = np.zeros((len(plant.ShipState._fields), kernel.row_width(n)))
+        self._width = kernel.row_width(n)
+        self._state_rows = np.zeros((len(plant.ShipState._fields), self._width))
         self._state_rows[:, :n] = self._rest[:, None]
         self.time = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
@@ -243,7 +244,7 @@ class CoSim:
         self._z_re, self._z_im = np.ones((n, m)), np.zeros((n, m))
         self._lay_out_ships_last()
         # kernel.Memory's fields as rows (_memory: the view of the n ships)
-        self._memory_rows = np.zeros((len(kernel.Memory._fields), kernel.row_width(n)))
+        self._memory_rows = np.zeros((len(kernel.Memory._fields), self._width))
         self._view_rows()
         self._poisson = np.zeros((n, 12))
         if not c.magnetism.is_none:
@@ -437,13 +438,13 @@ class CoSim:
             out = self._step_split(action)
         else:
             obs = np.empty((self.n, OBS_SIZE), dtype=np.float32)
-            matrix = np.empty((_INFO_ROWS, kernel.row_width(self.n)))
+            matrix = np.empty((_INFO_ROWS, self._width))
             if self._choice.possible:
                 threads.run(kernel.step_parallel, kernel.step, self._choice, self._chunks, self._work, action,
                             obs, matrix)
             else:  # a small batch (a single environment): serial, nothing to time
                 kernel.step(1, self._work, action, obs, matrix)
-            out = StepOutput(obs, matrix[:, :self.n])
+            out = StepOutput(obs, matrix if self._width == self.n else matrix[:, :self.n])
         if moving:
             self._moving_cost(out, *before)
         if self._references is not None:

@@ -255,9 +255,12 @@ ordered courses, the clocks, :class:`Sensing`, :class:`Switches`, :class:`Memory
 structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
 
-# The per-ship numbers _outputs reads, gathered into the rows of a scratch matrix.
+# The rows of _outputs' scratch: the per-ship numbers it reads, gathered (the state, the ordered course, the
+# clock, the memory of the last reading, the rate gyro's normal), then what it computes on the way (the
+# measured rate, the measured reading's horizontal component, sin and cos of the compass heading).
 (_G_PSI, _G_R, _G_DELTA, _G_ROLL, _G_PITCH, _G_REF, _G_TIME, _G_ERROR, _G_HEADING_TRUE, _G_RATE, _G_RUDDER,
- _G_HEADING, _G_GYRO) = range(13)
+ _G_HEADING, _G_GYRO, _G_OUT_RATE, _G_HORIZONTAL, _G_SIN, _G_COS) = range(17)
+_G_ROWS = 17
 
 
 @_inline
@@ -293,8 +296,7 @@ def _outputs(lo, hi, rows, headings, xy, angle, state, noise, ref, time, steppin
         sin and cos of the compass heading, measured roll), the info, the next step's memory.
     """
     m = hi - lo
-    width = _row_width(m)
-    g = np.empty((13, width))
+    g = np.empty((_G_ROWS, _row_width(m)))  # (2-D indexing below: no views, which a single ship would pay)
     for t in range(m):  # scalar: the ships' numbers gathered
         i, j = rows[lo + t], lo + t
         g[_G_PSI, t], g[_G_R, t], g[_G_DELTA, t] = state.heading[i], state.yaw_rate[i], state.rudder[i]
@@ -302,90 +304,82 @@ def _outputs(lo, hi, rows, headings, xy, angle, state, noise, ref, time, steppin
         g[_G_REF, t], g[_G_TIME, t], g[_G_GYRO, t] = ref[i], time[i], noise[j, 5]
         g[_G_ERROR, t], g[_G_HEADING_TRUE, t] = memory.error[i], memory.heading_true[i]
         g[_G_RATE, t], g[_G_RUDDER, t], g[_G_HEADING, t] = memory.rate[i], memory.rudder[i], memory.heading[i]
-    psi, r, delta, course = g[_G_PSI][:m], g[_G_R][:m], g[_G_DELTA][:m], g[_G_REF][:m]
-    measured, noise_free, upright = headings[0], headings[1], headings[2]
     decl, dt = p.declination, p.dt
     # Angles (envs.cosim): the compass heading referenced to true north by the declination, the errors.
-    compass_heading, compass_error = info.compass_heading[lo:hi], info.compass_error[lo:hi]
-    true_error = info.true_error[lo:hi]
     for t in range(m):
-        compass_heading[t] = _wrap(measured[t] + decl)
+        info.compass_heading[lo + t] = _wrap(headings[0, t] + decl)
     for t in range(m):
-        compass_error[t] = _wrap((measured[t] + decl) - course[t])
+        info.compass_error[lo + t] = _wrap((headings[0, t] + decl) - g[_G_REF, t])
     for t in range(m):
-        true_error[t] = _wrap(psi[t] - course[t])
-    o = np.empty((4, width))  # the measured rate, the horizontal component, sin and cos of the heading
-    rate = o[0][:m]
+        info.true_error[lo + t] = _wrap(g[_G_PSI, t] - g[_G_REF, t])
     if f.compass_rate:
         if stepping:
-            last = g[_G_HEADING]
             for t in range(m):
-                rate[t] = _wrap((measured[t] + decl) - last[t]) / dt
+                g[_G_OUT_RATE, t] = _wrap((headings[0, t] + decl) - g[_G_HEADING, t]) / dt
         else:
-            rate[:] = 0.0
+            for t in range(m):
+                g[_G_OUT_RATE, t] = 0.0
     elif f.gyro_noise:
-        bias, sigma, z = p.gyro_bias, p.gyro_noise, g[_G_GYRO]
+        bias, sigma = p.gyro_bias, p.gyro_noise
         for t in range(m):
-            rate[t] = r[t] + bias + sigma * z[t]
+            g[_G_OUT_RATE, t] = g[_G_R, t] + bias + sigma * g[_G_GYRO, t]
     else:
         bias = p.gyro_bias
         for t in range(m):
-            rate[t] = r[t] + bias
+            g[_G_OUT_RATE, t] = g[_G_R, t] + bias
     # The step's cost: the error continued without a wrap (psi is continuous).
-    cost_e, cost_d, reward_ = info.cost_error[lo:hi], info.cost_rudder[lo:hi], info.reward[lo:hi]
     if stepping:
-        e0, psi0, r0, d0 = g[_G_ERROR], g[_G_HEADING_TRUE], g[_G_RATE], g[_G_RUDDER]
         weight, hermite, jumps = p.weight, p.hermite, f.rudder_jumps
         for t in range(m):  # (the rudder's half of each call is dead code, dropped)
-            cost_e[t] = _step_cost(e0[t], e0[t] + (psi[t] - psi0[t]), r0[t], r[t], d0[t], delta[t], dt,
-                                   weight, hermite, jumps)[0]
+            e0, e1 = g[_G_ERROR, t], g[_G_ERROR, t] + (g[_G_PSI, t] - g[_G_HEADING_TRUE, t])
+            info.cost_error[lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
+                                                 g[_G_DELTA, t], dt, weight, hermite, jumps)[0]
         for t in range(m):
-            cost_d[t] = _step_cost(e0[t], e0[t] + (psi[t] - psi0[t]), r0[t], r[t], d0[t], delta[t], dt,
-                                   weight, hermite, jumps)[1]
+            e0, e1 = g[_G_ERROR, t], g[_G_ERROR, t] + (g[_G_PSI, t] - g[_G_HEADING_TRUE, t])
+            info.cost_rudder[lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
+                                                  g[_G_DELTA, t], dt, weight, hermite, jumps)[1]
         for t in range(m):
-            reward_[t] = -(cost_e[t] + cost_d[t])
+            info.reward[lo + t] = -(info.cost_error[lo + t] + info.cost_rudder[lo + t])
     else:
-        cost_e[:] = 0.0
-        cost_d[:] = 0.0
-        reward_[:] = -(0.0 + 0.0)
+        for t in range(m):
+            info.cost_error[lo + t], info.cost_rudder[lo + t], info.reward[lo + t] = 0.0, 0.0, -(0.0 + 0.0)
     # sin and cos of the compass heading -atan2(my, mx) + D, from the components.
-    mx, my, horizontal = xy[0], xy[1], o[1]
     for t in range(m):  # scalar: libm's hypot
-        horizontal[t] = math.hypot(mx[t], my[t])
+        g[_G_HORIZONTAL, t] = math.hypot(xy[0, t], xy[1, t])
     cd, sd = p.cos_declination, p.sin_declination
-    sin_heading, cos_heading = o[2], o[3]
     for t in range(m):
-        h = horizontal[t]
-        s0, c0 = (-my[t] / h, mx[t] / h) if h > 0.0 else (0.0, 1.0)  # atan2(0, 0) = 0
-        sin_heading[t] = s0 * cd + c0 * sd
+        h = g[_G_HORIZONTAL, t]
+        s0, c0 = (-xy[1, t] / h, xy[0, t] / h) if h > 0.0 else (0.0, 1.0)  # atan2(0, 0) = 0
+        g[_G_SIN, t] = s0 * cd + c0 * sd
     for t in range(m):
-        h = horizontal[t]
-        s0, c0 = (-my[t] / h, mx[t] / h) if h > 0.0 else (0.0, 1.0)
-        cos_heading[t] = c0 * cd - s0 * sd
-    info.time[lo:hi] = g[_G_TIME][:m]
-    true_heading = info.true_heading[lo:hi]
+        h = g[_G_HORIZONTAL, t]
+        s0, c0 = (-xy[1, t] / h, xy[0, t] / h) if h > 0.0 else (0.0, 1.0)
+        g[_G_COS, t] = c0 * cd - s0 * sd
     for t in range(m):
-        true_heading[t] = _wrap(psi[t])
-    info.ordered_course[lo:hi] = course
-    deviation, heeling_error = info.deviation[lo:hi], info.heeling_error[lo:hi]
+        info.time[lo + t] = g[_G_TIME, t]
     for t in range(m):
-        deviation[t] = _wrap((psi[t] - decl) - upright[t])
+        info.true_heading[lo + t] = _wrap(g[_G_PSI, t])
     for t in range(m):
-        heeling_error[t] = _wrap(noise_free[t] - upright[t])
-    info.roll[lo:hi] = g[_G_ROLL][:m]
-    info.pitch[lo:hi] = g[_G_PITCH][:m]
-    info.rudder[lo:hi] = delta
-    low, high, m_roll = p.low, p.high, angle[_M_ROLL]
+        info.ordered_course[lo + t] = g[_G_REF, t]
+    for t in range(m):
+        info.deviation[lo + t] = _wrap((g[_G_PSI, t] - decl) - headings[2, t])
+    for t in range(m):
+        info.heeling_error[lo + t] = _wrap(headings[1, t] - headings[2, t])
+    for t in range(m):
+        info.roll[lo + t], info.pitch[lo + t] = g[_G_ROLL, t], g[_G_PITCH, t]
+    for t in range(m):
+        info.rudder[lo + t] = g[_G_DELTA, t]
+    low, high = p.low, p.high
     for t in range(m):  # scalar: the observation's strided and the memory's indexed stores
         i, j = rows[lo + t], lo + t
-        obs[j, 0] = _clip(compass_error[t], low[0], high[0])
-        obs[j, 1] = _clip(rate[t], low[1], high[1])
-        obs[j, 2] = _clip(delta[t], low[2], high[2])
-        obs[j, 3] = _clip(sin_heading[t], low[3], high[3])
-        obs[j, 4] = _clip(cos_heading[t], low[4], high[4])
-        obs[j, 5] = _clip(m_roll[t], low[5], high[5])
-        memory.error[i], memory.heading_true[i], memory.rate[i] = true_error[t], psi[t], r[t]
-        memory.rudder[i], memory.heading[i] = delta[t], compass_heading[t]
+        obs[j, 0] = _clip(info.compass_error[j], low[0], high[0])
+        obs[j, 1] = _clip(g[_G_OUT_RATE, t], low[1], high[1])
+        obs[j, 2] = _clip(g[_G_DELTA, t], low[2], high[2])
+        obs[j, 3] = _clip(g[_G_SIN, t], low[3], high[3])
+        obs[j, 4] = _clip(g[_G_COS, t], low[4], high[4])
+        obs[j, 5] = _clip(angle[_M_ROLL, t], low[5], high[5])
+        memory.error[i], memory.heading_true[i], memory.rate[i] = info.true_error[j], g[_G_PSI, t], g[_G_R, t]
+        memory.rudder[i], memory.heading[i] = g[_G_DELTA, t], info.compass_heading[j]
 
 
 @_inline
