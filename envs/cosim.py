@@ -492,8 +492,8 @@ class CoSim:
 
     def truncated(self, max_steps: int) -> NDArray[np.bool_]:
         """Which ships have run ``max_steps`` steps since their reset, shape (N,)."""
-        if self._uniform:
-            return np.full(self.n, self._k >= max_steps)
+        if self._uniform:  # (np.ones and np.zeros: half the time of np.full)
+            return (np.ones if self._k >= max_steps else np.zeros)(self.n, dtype=np.bool_)
         return self.steps >= max_steps
 
     def _sense(self, rows: NDArray[np.int64] | None, stepping: bool) -> StepOutput:

@@ -618,6 +618,16 @@ step_parallel = _parallel(compilation.renamed(_step_chunks, "_parallel"))
 
 
 @_jit
+def all_finite(values):
+    """Whether every number of a 1-D float array is finite (the check of a step's actions before anything
+    moves: one pass, without the temporary arrays of numpy's ``isfinite(values).all()``)."""
+    bad = False
+    for v in values:  # (no early exit: the loop vectorises)
+        bad |= not abs(v) < math.inf
+    return not bad
+
+
+@_jit
 def _new_work(state, hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref, time, sensing,
               switches, memory, rows):
     """:class:`Work` built in compiled code (its constructor is then cached with the other functions)."""

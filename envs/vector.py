@@ -20,7 +20,6 @@ sub-environments and clears their pending autoreset).
 
 from __future__ import annotations
 
-import math
 from numbers import Integral
 from typing import Any, ClassVar
 
@@ -33,6 +32,7 @@ from numpy.typing import NDArray
 from .config import CourseKeepingConfig
 from .cosim import CoSim
 from .course_keeping import RENDER_MODES, check_render_mode, float_actions
+from .kernel import all_finite
 from .streams import SEED_LIMIT, check_seed
 
 
@@ -163,6 +163,7 @@ class CourseKeepingVectorEnv(VectorEnv):
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.config.dt)),
                              autoreset_mode=self.autoreset_mode)
         self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)
+        self._pending = False  # whether _prev_done has a True (kept: a step would otherwise look for one)
         self._all = np.arange(self.num_envs, dtype=np.intp)
         self._started = False
         self._last_info: dict[str, NDArray[np.float64]] | None = None
@@ -222,6 +223,7 @@ class CourseKeepingVectorEnv(VectorEnv):
             mask = self._true
         out = self._sim.reset(rows, seeds)
         self._prev_done[rows] = False
+        self._pending = bool(self._prev_done.any())
         self._started = True
         if len(rows) == self.num_envs:
             obs = out.observation
@@ -259,14 +261,14 @@ class CourseKeepingVectorEnv(VectorEnv):
                              f"got shape {a.shape}")
         a = np.ascontiguousarray(a.reshape(self.num_envs))  # (the compiled step's layout)
         done = self._prev_done
-        any_done = bool(done.any())
+        any_done = self._pending
         if any_done:
             if self.autoreset_mode is AutoresetMode.DISABLED:
                 raise RuntimeError(f"sub-environments {np.flatnonzero(done).tolist()} ended at the last "
                                    "step; with autoreset_mode DISABLED reset them with reset(options="
                                    "{'reset_mask': mask}) before stepping them again")
             a = np.where(done, 0.0, a)  # NEXT_STEP: the action of a sub-environment being reset is ignored
-        if not (math.isfinite(a.min()) and math.isfinite(a.max())):  # (nan and inf show in either)
+        if not all_finite(a):
             raise ValueError(f"actions must be finite, got {actions!r}")
         out = self._sim.step(a)
         obs = out.observation
@@ -294,8 +296,12 @@ class CourseKeepingVectorEnv(VectorEnv):
         # What the next step resets first: NEXT_STEP's pending autoresets, or (DISABLED) what it refuses.
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
             self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)
+            self._pending = False
         else:
             self._prev_done = truncated.copy()
+            common = self._sim.common_steps  # (all ships' steps since one reset: they end together)
+            self._pending = (bool(truncated.any()) if common is None or any_done
+                             else common >= self.max_episode_steps)
         self._last_obs = obs
         if self.render_mode is not None:  # what render() draws: a copy the caller cannot change
             self._last_info = {k: v.copy() for k, v in info.items()}
