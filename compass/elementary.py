@@ -19,6 +19,14 @@ its branches made selects: t = abs(y) / abs(x) reduced to abs(u) < 7/16 in one o
 atan(0.5), atan(1), atan(1.5) and pi / 2 are added in two parts), fdlibm's odd polynomial of degree
 23 on it, then the quadrant (pi - r for x < 0, in two parts) and y's sign. Within 1 ulp of libm's for finite
 arguments (signed zeros as libm's); :func:`atan2` gives infinities and nan to libm.
+
+:func:`hypot_finite` is the algorithm of glibc's hypot (sysdeps/ieee754/dbl-64/e_hypot.c since glibc
+2.35, by A. Zanella, after Borges 2019, "An Improved Algorithm for hypot(a, b)", its correction step
+without a fused multiply-add) with its branches made selects: both arguments scaled by 2**-600 above
+2**511 and by 2**600 below 2**-459, h = sqrt(ax**2 + ay**2) corrected by one step of its rounding
+error, and ax + ay where ay <= 2**-54 ax. It gives glibc's bits (tests/compass/test_hypot.py compares
+the two on millions of arguments of every size where the platform's libm is glibc's; within 1 ulp of
+the true value elsewhere); :func:`hypot` gives infinities and nan to libm.
 """
 
 from __future__ import annotations
@@ -27,7 +35,7 @@ import math
 
 from .compiled import formula
 
-__all__ = ["SIN_COS_LIMIT", "atan2", "atan2_finite", "sin_cos", "sin_cos_reduced"]
+__all__ = ["SIN_COS_LIMIT", "atan2", "atan2_finite", "hypot", "hypot_finite", "sin_cos", "sin_cos_reduced"]
 
 _TWO_OVER_PI = 2.0 / math.pi
 # pi / 2 = _P1 + _P2 + _P3 (to 118 bits); _P1 and _P2 have 33 significant bits.
@@ -54,6 +62,12 @@ _T0, _T1, _T2, _T3, _T4, _T5, _T6, _T7, _T8, _T9, _T10 = (
 _INV_39_16 = 16.0 / 39.0
 _PI_HI = 3.14159265358979311600e+00
 _PI_LO = 1.22464679914735317720e-16
+# glibc's e_hypot.c: the scale and the bounds beyond which the arguments are scaled, and the ratio below
+# which the smaller one does not change the sum's rounding.
+_HYPOT_SCALE = 2.0 ** -600
+_HYPOT_LARGE = 2.0 ** 511
+_HYPOT_TINY = 2.0 ** -459
+_HYPOT_EPS = 2.0 ** -54
 
 
 @formula
@@ -164,3 +178,55 @@ def atan2_finite(y: float, x: float) -> float:
     below = math.copysign(1.0, x) < 0.0 and not (ax == 0.0 and ay > 0.0)
     r = (_PI_HI - (r - _PI_LO)) if below else r
     return math.copysign(r, y)
+
+
+@formula
+def hypot(x: float, y: float) -> float:
+    """sqrt(x**2 + y**2) without overflow or underflow on the way (glibc's hypot's bits).
+
+    Parameters
+    ----------
+    x, y : float
+        The legs (any common unit).
+
+    Returns
+    -------
+    float
+        :func:`hypot_finite` for finite arguments; libm's for infinities (inf) and nan.
+    """
+    if not (abs(x) < math.inf and abs(y) < math.inf):
+        return math.hypot(x, y)
+    return hypot_finite(x, y)
+
+
+@formula
+def hypot_finite(x: float, y: float) -> float:
+    """:func:`hypot` of finite arguments without libm's fallback: arithmetic and selects only, so that a
+    compiled loop of it vectorises.
+
+    Parameters
+    ----------
+    x, y : float
+        Finite legs (any common unit).
+
+    Returns
+    -------
+    float
+        sqrt(x**2 + y**2), >= 0 (inf where it overflows).
+    """
+    x, y = abs(x), abs(y)
+    ax, ay = (y, x) if x < y else (x, y)
+    tiny = ay < _HYPOT_TINY
+    scale = _HYPOT_SCALE if ax > _HYPOT_LARGE else ((1.0 / _HYPOT_SCALE) if tiny else 1.0)  # (powers of 2)
+    a, b = ax * scale, ay * scale
+    h = math.sqrt(a * a + b * b)
+    # one step of Newton's iteration on h**2 = a**2 + b**2, its error terms grouped as glibc's kernel does
+    # for the two cases (h > 2 b: h is nearer a, else nearer b)
+    near_b = h <= 2.0 * b
+    delta = (h - b) if near_b else (h - a)
+    t1 = (a * (2.0 * delta - a)) if near_b else (2.0 * delta * (a - 2.0 * b))
+    t2 = ((delta - 2.0 * (a - b)) * delta) if near_b else ((4.0 * delta - b) * b + delta * delta)
+    h = (h - (t1 + t2) / (2.0 * h if h > 0.0 else 1.0)) / scale  # (h = 0: both legs 0, the sum below)
+    # ay too small against ax to change the sum (glibc: ay <= ax eps, or ax >= ay / eps when ay is tiny)
+    negligible = (ax >= ay / _HYPOT_EPS) if tiny else (ay <= ax * _HYPOT_EPS)
+    return (ax + ay) if negligible else h

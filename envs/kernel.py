@@ -70,7 +70,7 @@ from numba.experimental import structref
 from numpy.typing import NDArray
 
 from compass import compiled
-from compass.elementary import SIN_COS_LIMIT, sin_cos_reduced
+from compass.elementary import SIN_COS_LIMIT, hypot_finite, sin_cos_reduced
 from compass.frames import wrap
 from compass.heading import CALIBRATED, TILT_COMPENSATED, heading_of, heading_of_finite
 from compass.readings import components_of_levelling
@@ -93,6 +93,7 @@ _components = compiled.jit(components_of_levelling, _inline)
 _heading_of = compiled.jit(heading_of, _inline)
 _heading_of_finite = compiled.jit(heading_of_finite, _inline)
 _sin_cos = compiled.jit(sin_cos_reduced, _inline)
+_hypot_finite = compiled.jit(hypot_finite, _inline)
 _inclinometer = compiled.jit(inclinometer_errors, _inline)
 _step_cost = _inline(reward.step_cost)
 _rudder_end = inlined(rudder_end, _inline)
@@ -344,8 +345,11 @@ def _outputs(lo, hi, rows, headings, xy, angle, state, noise, ref, time, steppin
         for t in range(m):
             info.cost_error[lo + t], info.cost_rudder[lo + t], info.reward[lo + t] = 0.0, 0.0, -(0.0 + 0.0)
     # sin and cos of the compass heading -atan2(my, mx) + D, from the components.
-    for t in range(m):  # scalar: libm's hypot
-        g[_G_HORIZONTAL, t] = math.hypot(xy[0, t], xy[1, t])
+    for t in range(m):  # vectorised
+        g[_G_HORIZONTAL, t] = _hypot_finite(xy[0, t], xy[1, t])
+    for t in range(m):
+        if not (abs(xy[0, t]) < math.inf and abs(xy[1, t]) < math.inf):
+            g[_G_HORIZONTAL, t] = math.hypot(xy[0, t], xy[1, t])  # (compass.elementary.hypot's fallback)
     cd, sd = p.cos_declination, p.sin_declination
     for t in range(m):
         h = g[_G_HORIZONTAL, t]
