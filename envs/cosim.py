@@ -80,6 +80,7 @@ from compass.sensors import inclinometer_model
 from . import kernel, reward, streams, threads
 from .config import NOISE_CHANNELS, CourseKeepingConfig, Randomisation
 from .episode_sea import EpisodeSeas
+from .layout import row_width
 from .turns import REFERENCE_INFO_KEYS, CourseReferences
 
 PARALLEL_MIN = threads.PARALLEL_MIN
@@ -225,8 +226,8 @@ class CoSim:
         # The state at rest, heading 0 (a ship's initial state does not depend on its heading).
         self._rest = np.array(plant.initial_state(plant.ShipBatch.from_ship(c.ship, 1, c.dt)))[:, 0]
         # plant.ShipState's fields as the rows of a matrix (the compiled step names them), advanced in place
-        # by the compiled step; its rows kernel.row_width(n) long (_state is the view of the n ships)
-        self._width = kernel.row_width(n)
+        # by the compiled step; its rows row_width(n) long (_state is the view of the n ships)
+        self._width = row_width(n)
         self._state_rows = np.zeros((len(plant.ShipState._fields), self._width))
         self._state_rows[:, :n] = self._rest[:, None]
         self.time = np.zeros(n)
@@ -282,7 +283,7 @@ class CoSim:
 
     def _lay_out_ships_last(self) -> None:
         """Hold the phasors, rotations and gains in memory with the ships on the last axis (kernel.Seaway's
-        layout, rows kernel.row_width(N) long), the (N, ...) arrays of plant.WaveResponse and of the
+        layout, rows row_width(N) long), the (N, ...) arrays of plant.WaveResponse and of the
         phasors being views of them: whoever writes a ship's waves (a reset, envs.episode_sea) writes the
         compiled step's numbers."""
         r = self.response
@@ -506,7 +507,7 @@ class CoSim:
         if self._accelerometer:
             self._inclinometer_angles(rows)
         obs = np.empty((k, OBS_SIZE), dtype=np.float32)
-        matrix = np.empty((_INFO_ROWS, kernel.row_width(k)))  # (kernel.row_width: the rows' cache sets)
+        matrix = np.empty((_INFO_ROWS, row_width(k)))  # (row_width: the rows' cache sets)
         threads.run(kernel.sense_parallel, kernel.sense, self._choice, self._chunks, self._work, rows,
                     stepping, obs, matrix, timing=False)
         if not stepping and self._references is not None:  # (a step adds them in step)
@@ -532,9 +533,9 @@ class CoSim:
 
 def _ships_last(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """A copy of ``a`` (N, ...) whose memory holds the ships on the last axis: the C-contiguous array
-    (..., kernel.row_width(N)) (its columns from N on zero), and the view of its N ships in ``a``'s shape."""
+    (..., row_width(N)) (its columns from N on zero), and the view of its N ships in ``a``'s shape."""
     n = a.shape[0]
-    rows = np.zeros((*a.shape[1:], kernel.row_width(n)))
+    rows = np.zeros((*a.shape[1:], row_width(n)))
     rows[..., :n] = np.moveaxis(a, 0, -1)
     return rows, np.moveaxis(rows[..., :n], -1, 0)
 
