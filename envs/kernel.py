@@ -30,17 +30,30 @@ marks the loops of plain arithmetic over contiguous numbers that LLVM runs four 
   precomputed by compass.sensors; scalar), then the cosines and sines of the heading and of the
   roll and pitch of each reading (compass.elementary.sin_cos_reduced: vectorised, libm's beyond its
   range as compass.elementary.sin_cos);
-- the compass's readings (:func:`_components_at`, scalar: LLVM leaves the loop with the compass
-  chain's switches and the gathered Poisson terms and normals scalar, and copying those ships-last
-  first made the stage slower): the horizontal components of the measured, the noise-free and
+- the compass's readings (:func:`_components_at`, scalar: LLVM's vectoriser gives up on the loop,
+  "too many memory checks needed" for the arrays it reads, and with all of them rows of one scratch
+  of a fixed shape "unsafe dependent memory operations"; its remarks, llvmlite's
+  ``set_option("", "-pass-remarks-missed=loop-vectorize")``; running the chain's parts as loops of
+  their own was not faster): the horizontal components of the measured, the noise-free and
   the upright reading (compass.readings.components_of_levelling: the earth's field in body axes,
   Poisson's equations, the magnetometer's errors, the levelling of the mode), then their three
   headings (compass.heading.heading_of_finite, fdlibm's atan2 in arithmetic and selects:
   vectorised; heading_of, the same formula with libm's fallback, for non-finite components), the same
   bits as compass.readings.three_headings;
-- the rest (:func:`sense_ship`, scalar): the wrapped angles (compass.frames.wrap), the measured
-  rate, the step's cost (envs.reward.step_cost: the Hermite integral of e^2 and the rudder's), the
-  clipped observation and the info, written into preallocated arrays.
+- the rest (:func:`_outputs`): the ships' state, ordered courses, clocks and memory gathered into
+  the rows of a scratch (scalar: indexed), then a loop of its own for each quantity (vectorised: a
+  loop over more arrays than LLVM checks for overlap stays scalar): the wrapped angles
+  (compass.frames.wrap), the measured rate, the step's cost (envs.reward.step_cost: the Hermite
+  integral of e^2 and the rudder's), sin and cos of the compass heading from the measured reading's
+  horizontal component (compass.elementary.hypot_finite: glibc's hypot in arithmetic and selects),
+  the info rows; then the clipped observations and the next step's memory (scalar: strided and
+  indexed stores).
+
+Layout. The rows of every matrix of ships' numbers the step streams (the state, the memory, the
+waves' phasors, rotations and gains, the infos, the stages' scratch) are envs.layout.row_width(N)
+long, an odd number of 64-byte lines: rows a multiple of 4 kB apart (1024 ships) would put the same
+ship of every row into one set of the first-level cache, which holds eight lines a set, and a loop
+over many rows would evict its own lines ship after ship.
 
 Named structures. The compiled code works on NamedTuples (numba compiles attribute access on them
 to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
