@@ -28,6 +28,7 @@ import numpy as np
 
 import envs
 from envs import kernel
+from envs.layout import row_width
 
 
 def flops(waves: int, substeps: int = 1, nonlinear: bool = True) -> dict[str, int]:
@@ -96,7 +97,9 @@ def measure(ships: int, waves: int, repeats: int) -> dict[str, float]:
     work, rows = sim._work, sim._all
     action = np.random.default_rng(0).uniform(-1.0, 1.0, ships)
     obs = np.empty((ships, 6), dtype=np.float32)
-    info = np.empty((len(kernel.INFO_FIELDS), ships))
+    # the info matrix as the co-simulation lays it out (rows row_width(n) long: a power-of-two
+    # stride would map a ship's rows onto the same cache sets)
+    info = np.empty((len(kernel.INFO_FIELDS), row_width(ships)))
     out = {
         "step": _ns_per_ship(kernel.step, (1, work, action, obs, info), ships, repeats),
         "hull": _ns_per_ship(kernel.step_hull, (1, work, action), ships, repeats),
