@@ -5,7 +5,10 @@ Times the compiled drivers of envs/kernel.py on one thread (the serial build) fo
 and hull (:data:`envs.kernel.step_hull`), the readings' normals (:data:`envs.kernel.draw`) and the
 sensing (:data:`envs.kernel.sense`). Each figure is the best of ``--repeats`` batches of CPU time of
 this thread (``time.thread_time``: on a shared machine the time the scheduler gives to others is not
-counted; caches shared with them still are, so compare figures of one run).
+counted; caches shared with them still are, so compare figures of one run). The sensing is then
+split into its parts by timing it cumulatively up to each (:func:`_sensing_upto`): the angles' sines and
+cosines, the compass chain's components, the headings, and the outputs (rate, cost, observation, info)
+as the rest.
 
 The fraction of peak counts the floating-point operations of a ship-step once, by hand, from the
 formulas (:func:`flops`: additions, multiplications, divisions and square roots of doubles, each one;
@@ -24,6 +27,7 @@ import os
 import time
 
 import gymnasium as gym
+import numba
 import numpy as np
 
 import envs
@@ -88,6 +92,34 @@ def _ns_per_ship(f, args: tuple, n: int, repeats: int) -> float:
     return 1e9 * best / n
 
 
+@numba.njit(nogil=True, error_model="numpy")
+def _sensing_upto(part, work, rows):
+    """The sensing of all ships (envs.kernel._sense_span's body) up to and including its ``part``-th
+    stage, 0: the angles' sines and cosines (_levelling), 1: the readings' components (the compass
+    chain), 2: the three headings; the outputs (_outputs) are the rest of kernel.sense's time. Returns a
+    number of the results, so that none of the work is dropped as unused."""
+    w, lo, hi = work, 0, rows.shape[0]
+    state, noise, poisson, given, p, f = w.state, w.noise, w.poisson, w.given, w.sensing, w.switches
+    angle, sine, cosine = kernel._levelling(lo, hi, rows, state, noise, given, p, f)
+    used = angle[0, 0] + sine[0, hi - 1] + cosine[6, hi - 1]
+    if part == 0:
+        return used
+    width = kernel._row_width(hi - lo)
+    xy = np.empty((6, width))
+    for t in range(hi - lo):
+        c = kernel._components_at(rows[lo + t], lo + t, t, angle, sine, cosine, noise, poisson, p, f)
+        xy[0, t], xy[1, t], xy[2, t], xy[3, t], xy[4, t], xy[5, t] = c
+    used += xy[0, 0] + xy[5, hi - 1]
+    if part == 1:
+        return used
+    heading = np.empty((3, width))
+    for k in range(3):
+        x, y, h = xy[2 * k], xy[2 * k + 1], heading[k]
+        for t in range(hi - lo):
+            h[t] = kernel._heading_of_finite(x[t], y[t])
+    return used + heading[0, 0] + heading[2, hi - 1]
+
+
 def measure(ships: int, waves: int, repeats: int) -> dict[str, float]:
     """ns per ship-step of the whole step and of its stages (one thread), for ``ships`` ships."""
     env = gym.make_vec(envs.ENV_ID, num_envs=ships, wave_components=waves,
@@ -107,6 +139,9 @@ def measure(ships: int, waves: int, repeats: int) -> dict[str, float]:
                              ships, repeats),
         "sense": _ns_per_ship(kernel.sense, (1, work, rows, True, obs, info), ships, repeats),
     }
+    upto = [_ns_per_ship(_sensing_upto, (part, work, rows), ships, repeats) for part in range(3)]
+    out["levelling"], out["components"], out["headings"] = upto[0], upto[1] - upto[0], upto[2] - upto[1]
+    out["outputs"] = out["sense"] - upto[2]
     out["substeps"] = int(sim._hull.substeps)
     env.close()
     return out
@@ -135,6 +170,9 @@ def main() -> None:
     for name, key in (("hull", "hull"), ("draw", "draw"), ("sense", "sense"), ("step", "total")):
         ns = t[name]
         print(f"{name:6s} {ns:13.1f} {ns / t['step']:6.0%} {count[key]:6d} {count[key] / ns / peak:8.1%}")
+    print("the sensing by part (differences of cumulative runs: within the noise of the times):")
+    for name in ("levelling", "components", "headings", "outputs"):
+        print(f"  {name:10s} {t[name]:8.1f} ns {t[name] / t['sense']:6.0%}")
 
 
 if __name__ == "__main__":

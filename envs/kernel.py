@@ -454,14 +454,29 @@ def _components_at(i, j, t, angle, sine, cosine, noise, poisson, p, f):
                        p.upright)
 
 
+# Ships per tile of the sensing: its scratch (the angles, their sines and cosines, the components, the
+# headings, the outputs' gathered numbers: 44 rows, 92 kB) stays in the second-level cache whatever the
+# batch, where a scratch the batch's width (25 MB at 65,536 ships) streamed each of its loops from memory.
+_SENSE_TILE = 256
+
+
 @_jit
 def _sense_span(lo, hi, work, rows, stepping, obs, info):
     """The sensing of ships rows[lo:hi] (ship rows[j] with its standard normals noise[j]) into obs[j] and
-    column j of the (14, n) info matrix, stage by stage over the span: their angles' cosines and sines
+    column j of the (14, n) info matrix, tile after tile of :data:`_SENSE_TILE` ships
+    (:func:`_sense_tile`)."""
+    w, inf = work, _info(info)
+    for a in range(lo, hi, _SENSE_TILE):
+        _sense_tile(a, min(a + _SENSE_TILE, hi), w, rows, stepping, obs, inf)
+
+
+@_inline
+def _sense_tile(lo, hi, work, rows, stepping, obs, inf):
+    """The sensing of ships rows[lo:hi] stage by stage over the span: their angles' cosines and sines
     (:func:`_levelling`, vectorised), their readings' horizontal components (:func:`_components_at`,
     scalar), the three headings of each (compass.heading.heading_of_finite, vectorised; heading_of for
     non-finite components), then their rates, costs, observations and infos (:func:`_outputs`)."""
-    w, inf = work, _info(info)
+    w = work
     state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
     p, f, memory = w.sensing, w.switches, w.memory
     angle, sine, cosine = _levelling(lo, hi, rows, state, noise, given, p, f)

@@ -211,6 +211,32 @@ def test_the_compiled_draws_are_the_streams_numbers():
     np.testing.assert_array_equal(readings, counted)
 
 
+@pytest.mark.parametrize("keywords", [
+    {}, {"ship": "mariner-first-order", "randomise": True,
+         "inclinometer": compass.Inclinometer(lever_arm=(20.0, 2.0, -15.0))}])
+def test_the_sensing_in_tiles_gives_each_ship_its_bits_alone(keywords, monkeypatch):
+    """kernel._sense_span runs its ships tile after tile (_SENSE_TILE): a batch across tiles, sensed as one
+    span, gives every ship the observation, info and memory it gets sensed alone (spans of one ship)."""
+    from envs.layout import row_width
+
+    monkeypatch.setenv("LUBBERLINE_THREADS", "serial")
+    n = 2 * kernel._SENSE_TILE + 5
+    sim = CoSim(CourseKeepingConfig.from_keywords(episode_steps=20, **keywords), n)
+    sim.reset(np.arange(n), 11)
+    for action in np.random.default_rng(2).uniform(-1.0, 1.0, (3, n)):
+        sim.step(action)
+    alone = copy.deepcopy(sim)
+    results = []
+    for copy_, chunks in ((sim, 1), (alone, n)):
+        obs = np.empty((n, 6), dtype=np.float32)
+        info = np.full((len(kernel.INFO_FIELDS), row_width(n)), np.nan)
+        kernel.sense(chunks, copy_._work, copy_._all, True, obs, info)
+        results.append((obs, info[:, :n], copy_._memory.copy()))
+    for tiled, single in zip(*results, strict=True):
+        assert np.isfinite(tiled).all()
+        np.testing.assert_array_equal(tiled, single)
+
+
 @pytest.mark.parametrize("keywords", [{}, {"ship": "mariner-first-order", "randomise": True}])
 def test_parallel_build_equals_the_serial_one(keywords, monkeypatch):
     n = envs.cosim.PARALLEL_MIN + 3
