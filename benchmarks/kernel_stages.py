@@ -94,30 +94,41 @@ def _ns_per_ship(f, args: tuple, n: int, repeats: int) -> float:
 
 @numba.njit(nogil=True, error_model="numpy")
 def _sensing_upto(part, work, rows):
-    """The sensing of all ships (envs.kernel._sense_span's body) up to and including its ``part``-th
-    stage, 0: the angles' sines and cosines (_levelling), 1: the readings' components (the compass
-    chain), 2: the three headings; the outputs (_outputs) are the rest of kernel.sense's time. Returns a
-    number of the results, so that none of the work is dropped as unused."""
-    w, lo, hi = work, 0, rows.shape[0]
+    """The sensing of all ships as envs.kernel._sense_span runs it (tile after tile, _sense_tile's stages)
+    up to and including its ``part``-th stage, 0: the angles' sines and cosines (_levelling), 1: the
+    readings' components (the compass chain, its inputs gathered), 2: the three headings; the outputs
+    (_outputs) are the rest of kernel.sense's time. Returns a sum of the results, so that none of the work
+    is dropped as unused."""
+    w, n, k = work, rows.shape[0], kernel
     state, noise, poisson, given, p, f = w.state, w.noise, w.poisson, w.given, w.sensing, w.switches
-    angle, sine, cosine = kernel._levelling(lo, hi, rows, state, noise, given, p, f)
-    used = angle[0, 0] + sine[0, hi - 1] + cosine[6, hi - 1]
-    if part == 0:
-        return used
-    width = kernel._row_width(hi - lo)
-    xy = np.empty((6, width))
-    for t in range(hi - lo):
-        c = kernel._components_at(rows[lo + t], lo + t, t, angle, sine, cosine, noise, poisson, p, f)
-        xy[0, t], xy[1, t], xy[2, t], xy[3, t], xy[4, t], xy[5, t] = c
-    used += xy[0, 0] + xy[5, hi - 1]
-    if part == 1:
-        return used
-    heading = np.empty((3, width))
-    for k in range(3):
-        x, y, h = xy[2 * k], xy[2 * k + 1], heading[k]
-        for t in range(hi - lo):
-            h[t] = kernel._heading_of_finite(x[t], y[t])
-    return used + heading[0, 0] + heading[2, hi - 1]
+    chain = np.empty((k._C_ROWS, k._SENSE_WIDTH))
+    used = 0.0
+    for lo in range(0, n, k._SENSE_TILE):
+        m = min(lo + k._SENSE_TILE, n) - lo
+        angle = k._levelling(lo, lo + m, rows, state, noise, given, p, f, chain)
+        used += angle[0, m - 1] + chain[k._C_SIN, m - 1] + chain[k._C_COS + 6, m - 1]
+        if part == 0:
+            continue
+        for t in range(m):
+            i, j = rows[lo + t], lo + t
+            for r in range(3):
+                chain[k._C_NOISE + r, t] = noise[j, r]
+            for r in range(12):
+                chain[k._C_POISSON + r, t] = poisson[i, r]
+        for t in range(m):
+            c = k._components_at(t, chain, p, f)
+            chain[k._C_XY, t], chain[k._C_XY + 1, t], chain[k._C_XY + 2, t] = c[0], c[1], c[2]
+            chain[k._C_XY + 3, t], chain[k._C_XY + 4, t], chain[k._C_XY + 5, t] = c[3], c[4], c[5]
+        used += chain[k._C_XY, 0] + chain[k._C_XY + 5, m - 1]
+        if part == 1:
+            continue
+        heading = np.empty((3, k._row_width(m)))
+        for r in range(3):
+            x, y, h = chain[k._C_XY + 2 * r], chain[k._C_XY + 2 * r + 1], heading[r]
+            for t in range(m):
+                h[t] = k._heading_of_finite(x[t], y[t])
+        used += heading[0, 0] + heading[2, m - 1]
+    return used
 
 
 def measure(ships: int, waves: int, repeats: int) -> dict[str, float]:

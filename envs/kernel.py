@@ -7,7 +7,8 @@ do. Here a span of ships is stepped by compiled loops, one stage after the other
 
 What runs, in this order, over a span of ships (the data path of the co-simulation); "vectorised"
 marks the loops of plain arithmetic over contiguous numbers that LLVM runs four ships an instruction
-(AVX2), the others run ship after ship in scalar code:
+(AVX2; eight with AVX-512), the others run ship after ship in scalar code. The sensing runs in tiles of
+:data:`_SENSE_TILE` ships, so that its scratch stays in the second-level cache at any batch:
 
 - the gear and the hull (:func:`_hull_tile`, in tiles of :data:`_TILE` ships; its scratch, 19 rows,
   has a fixed shape, so the compiler knows its rows' offsets):
@@ -29,17 +30,19 @@ marks the loops of plain arithmetic over contiguous numbers that LLVM runs four 
   (:func:`inclinometer_angles`: compass.sensors.inclinometer_errors; an accelerometer's angles come
   precomputed by compass.sensors; scalar), then the cosines and sines of the heading and of the
   roll and pitch of each reading (compass.elementary.sin_cos_reduced: vectorised, libm's beyond its
-  range as compass.elementary.sin_cos);
-- the compass's readings (:func:`_components_at`, scalar: LLVM's vectoriser gives up on the loop,
-  "too many memory checks needed" for the arrays it reads, and with all of them rows of one scratch
-  of a fixed shape "unsafe dependent memory operations"; its remarks, llvmlite's
-  ``set_option("", "-pass-remarks-missed=loop-vectorize")``; running the chain's parts as loops of
-  their own was not faster): the horizontal components of the measured, the noise-free and
-  the upright reading (compass.readings.components_of_levelling: the earth's field in body axes,
-  Poisson's equations, the magnetometer's errors, the levelling of the mode), then their three
-  headings (compass.heading.heading_of_finite, fdlibm's atan2 in arithmetic and selects:
-  vectorised; heading_of, the same formula with libm's fallback, for non-finite components), the same
-  bits as compass.readings.three_headings;
+  range as compass.elementary.sin_cos), written into the compass chain's scratch;
+- the compass's readings (:func:`_components_at`): the magnetometer's normals and the Poisson terms
+  gathered into the chain's scratch (scalar: strided and indexed loads), then the horizontal
+  components of the measured, the noise-free and the upright reading (compass.readings.
+  components_of_levelling: the earth's field in body axes, Poisson's equations, the magnetometer's
+  errors, the levelling of the mode; vectorised). That loop reads and writes one array only, the
+  scratch of a fixed shape (:data:`_C_ROWS` x :data:`_SENSE_WIDTH`), so LLVM knows every row's offset
+  and vectorises it without run-time checks of overlap; over arrays of their own it gave up, "too many
+  memory checks needed" (LLVM's remarks: llvmlite's
+  ``set_option("", "-pass-remarks-missed=loop-vectorize")``). Then their three headings
+  (compass.heading.heading_of_finite, fdlibm's atan2 in arithmetic and selects: vectorised;
+  heading_of, the same formula with libm's fallback, for non-finite components), the same bits as
+  compass.readings.three_headings;
 - the rest (:func:`_outputs`): the ships' state, ordered courses, clocks and memory gathered into
   the rows of a scratch (scalar: indexed), then a loop of its own for each quantity (vectorised: a
   loop over more arrays than LLVM checks for overlap stays scalar): the wrapped angles
@@ -398,18 +401,17 @@ _PSI, _ROLL, _PITCH, _M_ROLL, _M_PITCH, _L_ROLL, _L_PITCH = range(7)
 
 
 @_inline
-def _levelling(lo, hi, rows, state, noise, given, p, f):
-    """The angles of ships rows[lo:hi] and their sines and cosines, as (7, >= hi - lo) arrays (column t: ship
-    rows[lo + t]).
+def _levelling(lo, hi, rows, state, noise, given, p, f, chain):
+    """The angles of ships rows[lo:hi] as a (7, >= hi - lo) array (column t: ship rows[lo + t]), their
+    sines and cosines into rows :data:`_C_SIN` + k and :data:`_C_COS` + k of the chain's scratch.
 
     Rows :data:`_PSI` .. :data:`_L_PITCH`: the heading, roll and pitch and :func:`inclinometer_angles`.
     The sines and cosines are compass.elementary.sin_cos's, computed in loops over contiguous
-    numbers of arithmetic only, which LLVM vectorises (four ships at a time), then libm's for angles
-    beyond its range, as compass.elementary.sin_cos does it.
+    numbers of arithmetic only, which LLVM vectorises, then libm's for angles beyond its range, as
+    compass.elementary.sin_cos does it.
     """
     m = hi - lo
-    width = _row_width(m)  # (rows that do not share the first-level cache's sets: row_width)
-    angle, sine, cosine = np.empty((7, width)), np.empty((7, width)), np.empty((7, width))
+    angle = np.empty((7, _row_width(m)))  # (rows that do not share the first-level cache's sets: row_width)
     for t in range(m):  # scalar: an indexed gather, the inclinometer's branches
         j = lo + t
         i = rows[j]
@@ -419,45 +421,58 @@ def _levelling(lo, hi, rows, state, noise, given, p, f):
         angle[_PSI, t], angle[_ROLL, t], angle[_PITCH, t] = state.heading[i], roll, pitch
         angle[_M_ROLL, t], angle[_M_PITCH, t], angle[_L_ROLL, t], angle[_L_PITCH, t] = a
     for k in range(7):
-        x, sk, ck = angle[k], sine[k], cosine[k]
+        x, sk, ck = angle[k], chain[_C_SIN + k], chain[_C_COS + k]
         for t in range(m):  # vectorised
             sk[t], ck[t] = _sin_cos(x[t])
     for k in range(7):
         for t in range(m):
             if not abs(angle[k, t]) < SIN_COS_LIMIT:
-                sine[k, t], cosine[k, t] = math.sin(angle[k, t]), math.cos(angle[k, t])
-    return angle, sine, cosine
+                chain[_C_SIN + k, t], chain[_C_COS + k, t] = math.sin(angle[k, t]), math.cos(angle[k, t])
+    return angle
 
 
 @_inline
-def _components_at(i, j, t, angle, sine, cosine, noise, poisson, p, f):
-    """compass.readings.components_of_levelling of ship i (its standard normals noise[j], its angles in
-    column t of :func:`_levelling`'s arrays): Xh, Yh of its measured, noise-free and upright readings."""
+def _components_at(t, c, p, f):
+    """compass.readings.components_of_levelling of the ship in column t of the chain's scratch ``c`` (its
+    angles' cosines and sines, its magnetometer's standard normals and its Poisson terms, gathered):
+    Xh, Yh of its measured, noise-free and upright readings."""
     mode = f.mode
     # the magnetometer's noise 0 + sigma z, as Generator.normal
     nx = ny = nz = 0.0
     if p.mag_noise > 0.0:
         s = p.mag_noise
-        nx, ny, nz = 0.0 + s * noise[j, 0], 0.0 + s * noise[j, 1], 0.0 + s * noise[j, 2]
-    pm = (poisson[i, 0], poisson[i, 1], poisson[i, 2], poisson[i, 3], poisson[i, 4], poisson[i, 5],
-          poisson[i, 6], poisson[i, 7], poisson[i, 8], poisson[i, 9], poisson[i, 10], poisson[i, 11])
-    true = (cosine[_ROLL, t], sine[_ROLL, t], cosine[_PITCH, t], sine[_PITCH, t])
+        nx, ny, nz = 0.0 + s * c[_C_NOISE, t], 0.0 + s * c[_C_NOISE + 1, t], 0.0 + s * c[_C_NOISE + 2, t]
+    q = _C_POISSON
+    pm = (c[q, t], c[q + 1, t], c[q + 2, t], c[q + 3, t], c[q + 4, t], c[q + 5, t], c[q + 6, t], c[q + 7, t],
+          c[q + 8, t], c[q + 9, t], c[q + 10, t], c[q + 11, t])
+    true = (c[_C_COS + _ROLL, t], c[_C_SIN + _ROLL, t], c[_C_COS + _PITCH, t], c[_C_SIN + _PITCH, t])
     measured = noise_free = true
     levelled = f.inclinometer and (mode == TILT_COMPENSATED or mode == CALIBRATED)
     if levelled:
-        measured = (cosine[_M_ROLL, t], sine[_M_ROLL, t], cosine[_M_PITCH, t], sine[_M_PITCH, t])
+        measured = (c[_C_COS + _M_ROLL, t], c[_C_SIN + _M_ROLL, t], c[_C_COS + _M_PITCH, t],
+                    c[_C_SIN + _M_PITCH, t])
         if f.biased:
-            noise_free = (cosine[_L_ROLL, t], sine[_L_ROLL, t], cosine[_L_PITCH, t], sine[_L_PITCH, t])
+            noise_free = (c[_C_COS + _L_ROLL, t], c[_C_SIN + _L_ROLL, t], c[_C_COS + _L_PITCH, t],
+                          c[_C_SIN + _L_PITCH, t])
     sensor = (p.mag_matrix, f.mag_matrix, p.mag_bias, f.mag_bias, p.mag_limit, p.mag_resolution)
-    return _components(p.north, p.east, p.down, cosine[_PSI, t], sine[_PSI, t], true, measured, noise_free,
-                       nx, ny, nz, pm, f.poisson, sensor, mode, p.calibration, levelled and f.biased,
-                       p.upright)
+    return _components(p.north, p.east, p.down, c[_C_COS + _PSI, t], c[_C_SIN + _PSI, t], true, measured,
+                       noise_free, nx, ny, nz, pm, f.poisson, sensor, mode, p.calibration,
+                       levelled and f.biased, p.upright)
 
 
-# Ships per tile of the sensing: its scratch (the angles, their sines and cosines, the components, the
-# headings, the outputs' gathered numbers: 44 rows, 92 kB) stays in the second-level cache whatever the
-# batch, where a scratch the batch's width (25 MB at 65,536 ships) streamed each of its loops from memory.
+# Ships per tile of the sensing: its scratch (the angles, the compass chain's, the headings, the outputs'
+# gathered numbers: 63 rows, 130 kB) stays in the second-level cache whatever the batch, where a scratch
+# the batch's width (25 MB at 65,536 ships) streamed each of its loops from memory.
 _SENSE_TILE = 256
+# The compass chain's scratch (:func:`_components_at`): a fixed shape, so that the compiler knows its rows'
+# offsets. Its loop reads and writes this one array only, and LLVM then vectorises it without checks of
+# overlap (on arrays of their own, the chain's inputs and outputs needed more checks than it makes: the
+# loop stayed scalar, at 68 to 76 ns a ship-step; one array: 12 to 15 ns, benchmarks/kernel_stages.py).
+_SENSE_WIDTH = row_width(_SENSE_TILE)
+# its rows: the 7 angles' cosines and sines, the magnetometer's 3 normals, the 12 Poisson terms, and the
+# results, Xh and Yh of the measured, the noise-free and the upright reading
+_C_COS, _C_SIN, _C_NOISE, _C_POISSON, _C_XY = 0, 7, 14, 17, 29
+_C_ROWS = 35
 
 
 @_jit
@@ -466,27 +481,35 @@ def _sense_span(lo, hi, work, rows, stepping, obs, info):
     column j of the (14, n) info matrix, tile after tile of :data:`_SENSE_TILE` ships
     (:func:`_sense_tile`)."""
     w, inf = work, _info(info)
+    chain = np.empty((_C_ROWS, _SENSE_WIDTH))
     for a in range(lo, hi, _SENSE_TILE):
-        _sense_tile(a, min(a + _SENSE_TILE, hi), w, rows, stepping, obs, inf)
+        _sense_tile(a, min(a + _SENSE_TILE, hi), w, rows, stepping, obs, inf, chain)
 
 
 @_inline
-def _sense_tile(lo, hi, work, rows, stepping, obs, inf):
-    """The sensing of ships rows[lo:hi] stage by stage over the span: their angles' cosines and sines
-    (:func:`_levelling`, vectorised), their readings' horizontal components (:func:`_components_at`,
-    scalar), the three headings of each (compass.heading.heading_of_finite, vectorised; heading_of for
-    non-finite components), then their rates, costs, observations and infos (:func:`_outputs`)."""
+def _sense_tile(lo, hi, work, rows, stepping, obs, inf, chain):
+    """The sensing of ships rows[lo:hi] (at most :data:`_SENSE_TILE`) stage by stage over the span: their
+    angles' cosines and sines (:func:`_levelling`, vectorised), their readings' horizontal components
+    (:func:`_components_at`, vectorised, in the ``chain`` scratch), the three headings of each
+    (compass.heading.heading_of_finite, vectorised; heading_of for non-finite components), then their
+    rates, costs, observations and infos (:func:`_outputs`)."""
     w = work
     state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
     p, f, memory = w.sensing, w.switches, w.memory
-    angle, sine, cosine = _levelling(lo, hi, rows, state, noise, given, p, f)
+    angle = _levelling(lo, hi, rows, state, noise, given, p, f, chain)
     m = hi - lo
-    width = _row_width(m)
-    xy = np.empty((6, width))  # Xh, Yh of the measured, noise-free and upright reading
-    for t in range(m):  # scalar: the compass chain's switches, an indexed gather
-        c = _components_at(rows[lo + t], lo + t, t, angle, sine, cosine, noise, poisson, p, f)
-        xy[0, t], xy[1, t], xy[2, t], xy[3, t], xy[4, t], xy[5, t] = c
-    heading = np.empty((3, width))  # their headings
+    for t in range(m):  # scalar: strided and indexed gathers
+        i, j = rows[lo + t], lo + t
+        for k in range(3):
+            chain[_C_NOISE + k, t] = noise[j, k]
+        for k in range(12):
+            chain[_C_POISSON + k, t] = poisson[i, k]
+    for t in range(m):  # vectorised
+        c = _components_at(t, chain, p, f)
+        chain[_C_XY, t], chain[_C_XY + 1, t], chain[_C_XY + 2, t] = c[0], c[1], c[2]
+        chain[_C_XY + 3, t], chain[_C_XY + 4, t], chain[_C_XY + 5, t] = c[3], c[4], c[5]
+    xy = chain[_C_XY:_C_XY + 6]  # Xh, Yh of the measured, noise-free and upright reading
+    heading = np.empty((3, _row_width(m)))  # their headings
     for k in range(3):
         x, y, h = xy[2 * k], xy[2 * k + 1], heading[k]
         for t in range(m):  # vectorised
