@@ -461,7 +461,7 @@ def _components_at(t, c, p, f):
 
 
 # Ships per tile of the sensing: its scratch (the angles, the compass chain's, the headings, the outputs'
-# gathered numbers: 63 rows, 130 kB) stays in the second-level cache whatever the batch, where a scratch
+# gathered numbers: 62 rows, 131 kB) stays in the second-level cache whatever the batch, where a scratch
 # the batch's width (25 MB at 65,536 ships) streamed each of its loops from main memory.
 _SENSE_TILE = 256
 # The compass chain's scratch (:func:`_components_at`): a fixed shape, so that the compiler knows its rows'
