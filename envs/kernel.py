@@ -37,8 +37,9 @@ marks the loops of plain arithmetic over contiguous numbers that LLVM runs four 
   components_of_levelling: the earth's field in body axes, Poisson's equations, the magnetometer's
   errors, the levelling of the mode; vectorised). That loop reads and writes one array only, the
   scratch of a fixed shape (:data:`_C_ROWS` x :data:`_SENSE_WIDTH`), so LLVM knows every row's offset
-  and vectorises it without run-time checks of overlap; over arrays of their own it gave up, "too many
-  memory checks needed" (LLVM's remarks: llvmlite's
+  and vectorises it without run-time checks of overlap (the packed multiplications, ``vmulpd``, in
+  :func:`_sense_span`'s machine code went from 96 to 209); over arrays of their own it gave up, "too
+  many memory checks needed" (LLVM's remarks: llvmlite's
   ``set_option("", "-pass-remarks-missed=loop-vectorize")``). Then their three headings
   (compass.heading.heading_of_finite, fdlibm's atan2 in arithmetic and selects: vectorised;
   heading_of, the same formula with libm's fallback, for non-finite components), the same bits as
@@ -467,7 +468,7 @@ _SENSE_TILE = 256
 # The compass chain's scratch (:func:`_components_at`): a fixed shape, so that the compiler knows its rows'
 # offsets. Its loop reads and writes this one array only, and LLVM then vectorises it without checks of
 # overlap (on arrays of their own, the chain's inputs and outputs needed more checks than it makes: the
-# loop stayed scalar, at 68 to 76 ns a ship-step; one array: 12 to 15 ns, benchmarks/kernel_stages.py).
+# loop stayed scalar, at 68 to 76 ns a ship-step; one array: about 10 ns, benchmarks/kernel_stages.py).
 _SENSE_WIDTH = row_width(_SENSE_TILE)
 # its rows: the 7 angles' cosines and sines, the magnetometer's 3 normals, the 12 Poisson terms, and the
 # results, Xh and Yh of the measured, the noise-free and the upright reading
