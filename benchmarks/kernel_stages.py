@@ -7,8 +7,8 @@ sensing (:data:`envs.kernel.sense`). Each figure is the best of ``--repeats`` ba
 this thread (``time.thread_time``: on a shared machine the time the scheduler gives to others is not
 counted; caches shared with them still are, so compare figures of one run). The sensing is then
 split into its parts by timing it cumulatively up to each (:func:`_sensing_upto`): the angles' sines and
-cosines, the compass chain's components, the headings, and the outputs (rate, cost, observation, info)
-as the rest.
+cosines, the compass chain's components, the headings, the outputs (rate, cost, observation, info), and
+the rest (what kernel.sense takes beyond the restated parts: its driver's calls).
 
 The fraction of peak counts the floating-point operations of a ship-step once, by hand, from the
 formulas (:func:`flops`: additions, multiplications, divisions and square roots of doubles, each one;
@@ -23,6 +23,7 @@ Usage: ``python benchmarks/kernel_stages.py [--ships 1024] [--waves 16] [--repea
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import time
 
@@ -93,12 +94,13 @@ def _ns_per_ship(f, args: tuple, n: int, repeats: int) -> float:
 
 
 @numba.njit(nogil=True, error_model="numpy")
-def _sensing_upto(part, work, rows):
-    """The sensing of all ships as envs.kernel._sense_span runs it (tile after tile, _sense_tile's stages)
-    up to and including its ``part``-th stage, 0: the angles' sines and cosines (_levelling), 1: the
-    readings' components (the compass chain, its inputs gathered), 2: the three headings; the outputs
-    (_outputs) are the rest of kernel.sense's time. Returns a sum of the results, so that none of the work
-    is dropped as unused."""
+def _sensing_upto(part, work, rows, obs, info):
+    """The sensing of all ships as envs.kernel._sense_span runs it (tile after tile, _sense_tile's stages,
+    restated here: a change of the tile must be made here too) up to and including its ``part``-th stage,
+    0: the angles' sines and cosines (_levelling), 1: the readings' components (the compass chain, its
+    inputs gathered), 2: the three headings (and the look for non-finite components), 3: the rate, cost,
+    observation and info (_outputs). Returns a sum of the results, so that none of the work is dropped as
+    unused."""
     w, n, k = work, rows.shape[0], kernel
     state, noise, poisson, given, p, f = w.state, w.noise, w.poisson, w.given, w.sensing, w.switches
     chain = np.empty((k._C_ROWS, k._SENSE_WIDTH))
@@ -127,7 +129,16 @@ def _sensing_upto(part, work, rows):
             x, y, h = chain[k._C_XY + 2 * r], chain[k._C_XY + 2 * r + 1], heading[r]
             for t in range(m):
                 h[t] = k._heading_of_finite(x[t], y[t])
-        used += heading[0, 0] + heading[2, m - 1]
+        finite = True
+        for r in range(6):
+            for t in range(m):
+                finite &= abs(chain[k._C_XY + r, t]) < math.inf
+        used += heading[0, 0] + heading[2, m - 1] + finite
+        if part == 2:
+            continue
+        k._outputs(lo, lo + m, rows, heading, chain[k._C_XY:k._C_XY + 6], angle, state, noise, w.ref, w.time,
+                   True, p, f, obs, k._info(info), w.memory)
+        used += obs[lo, 0]
     return used
 
 
@@ -150,9 +161,9 @@ def measure(ships: int, waves: int, repeats: int) -> dict[str, float]:
                              ships, repeats),
         "sense": _ns_per_ship(kernel.sense, (1, work, rows, True, obs, info), ships, repeats),
     }
-    upto = [_ns_per_ship(_sensing_upto, (part, work, rows), ships, repeats) for part in range(3)]
+    upto = [_ns_per_ship(_sensing_upto, (part, work, rows, obs, info), ships, repeats) for part in range(4)]
     out["levelling"], out["components"], out["headings"] = upto[0], upto[1] - upto[0], upto[2] - upto[1]
-    out["outputs"] = out["sense"] - upto[2]
+    out["outputs"], out["rest"] = upto[3] - upto[2], out["sense"] - upto[3]
     out["substeps"] = int(sim._hull.substeps)
     env.close()
     return out
@@ -182,7 +193,7 @@ def main() -> None:
         ns = t[name]
         print(f"{name:6s} {ns:13.1f} {ns / t['step']:6.0%} {count[key]:6d} {count[key] / ns / peak:8.1%}")
     print("the sensing by part (differences of cumulative runs: within the noise of the times):")
-    for name in ("levelling", "components", "headings", "outputs"):
+    for name in ("levelling", "components", "headings", "outputs", "rest"):
         print(f"  {name:10s} {t[name]:8.1f} ns {t[name] / t['sense']:6.0%}")
 
 

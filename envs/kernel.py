@@ -515,10 +515,18 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, inf, chain):
         x, y, h = xy[2 * k], xy[2 * k + 1], heading[k]
         for t in range(m):  # vectorised
             h[t] = _heading_of_finite(x[t], y[t])
-    for k in range(3):
+    # Non-finite components (a saturated or broken magnetometer): heading_of's libm fallback. Looked for
+    # first in a loop of its own (vectorised), the fallback's loop run only when one is found: as one loop,
+    # LLVM vectorised it by computing the fallback's atan2 for every ship (40 ns a ship-step).
+    finite = True
+    for k in range(6):
         for t in range(m):
-            if not (abs(xy[2 * k, t]) < math.inf and abs(xy[2 * k + 1, t]) < math.inf):
-                heading[k, t] = _heading_of(xy[2 * k, t], xy[2 * k + 1, t])
+            finite &= abs(xy[k, t]) < math.inf
+    if not finite:
+        for k in range(3):
+            for t in range(m):
+                if not (abs(xy[2 * k, t]) < math.inf and abs(xy[2 * k + 1, t]) < math.inf):
+                    heading[k, t] = _heading_of(xy[2 * k, t], xy[2 * k + 1, t])
     _outputs(lo, hi, rows, heading, xy, angle, state, noise, ref, time, stepping, p, f, obs, inf, memory)
 
 
