@@ -8,7 +8,8 @@ this thread (``time.thread_time``: on a shared machine the time the scheduler gi
 counted; caches shared with them still are, so compare figures of one run). The sensing is then
 split into its parts by timing it cumulatively up to each (:func:`_sensing_upto`): the angles' sines and
 cosines, the compass chain's components, the headings, the outputs (rate, cost, observation, info), and
-the rest (what kernel.sense takes beyond the restated parts: its driver's calls).
+their sum beside the sensing's own time (compiled apart, the restated parts' code differs a little
+from the kernel's: the parts are a guide, the stages' figures the measure).
 
 The fraction of peak counts the floating-point operations of a ship-step once, by hand, from the
 formulas (:func:`flops`: additions, multiplications, divisions and square roots of doubles, each one;
@@ -163,7 +164,7 @@ def measure(ships: int, waves: int, repeats: int) -> dict[str, float]:
     }
     upto = [_ns_per_ship(_sensing_upto, (part, work, rows, obs, info), ships, repeats) for part in range(4)]
     out["levelling"], out["components"], out["headings"] = upto[0], upto[1] - upto[0], upto[2] - upto[1]
-    out["outputs"], out["rest"] = upto[3] - upto[2], out["sense"] - upto[3]
+    out["outputs"], out["parts"] = upto[3] - upto[2], upto[3]
     out["substeps"] = int(sim._hull.substeps)
     env.close()
     return out
@@ -193,8 +194,10 @@ def main() -> None:
         ns = t[name]
         print(f"{name:6s} {ns:13.1f} {ns / t['step']:6.0%} {count[key]:6d} {count[key] / ns / peak:8.1%}")
     print("the sensing by part (differences of cumulative runs: within the noise of the times):")
-    for name in ("levelling", "components", "headings", "outputs", "rest"):
+    for name in ("levelling", "components", "headings", "outputs"):
         print(f"  {name:10s} {t[name]:8.1f} ns {t[name] / t['sense']:6.0%}")
+    print(f"  (the restated parts in all {t['parts']:.1f} ns, the sensing {t['sense']:.1f} ns: "
+          "compiled apart, their code differs a little)")
 
 
 if __name__ == "__main__":
