@@ -42,8 +42,8 @@ marks the loops of plain arithmetic over contiguous numbers that LLVM runs four 
   many memory checks needed" (LLVM's remarks: llvmlite's
   ``set_option("", "-pass-remarks-missed=loop-vectorize")``). Then their three headings
   (compass.heading.heading_of_finite, fdlibm's atan2 in arithmetic and selects: vectorised;
-  heading_of, the same formula with libm's fallback, for non-finite components), the same bits as
-  compass.readings.three_headings;
+  heading_of, the same formula with libm's fallback, for non-finite components, run only when a
+  vectorised look finds one), the same bits as compass.readings.three_headings;
 - the rest (:func:`_outputs`): the ships' state, ordered courses, clocks and memory gathered into
   the rows of a scratch (scalar: indexed), then a loop of its own for each quantity (vectorised: a
   loop over more arrays than LLVM checks for overlap stays scalar): the wrapped angles
