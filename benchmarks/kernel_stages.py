@@ -13,7 +13,7 @@ from the kernel's: the parts are a guide, the stages' figures the measure).
 
 The fraction of peak counts the floating-point operations of a ship-step once, by hand, from the
 formulas (:func:`flops`: additions, multiplications, divisions and square roots of doubles, each one;
-comparisons and selects not counted; libm's atan2 and hypot as 40 and 10), and divides by the
+comparisons and selects not counted; atan2 and hypot as 40 and 10), and divides by the
 machine's peak double-precision rate: ``--lanes`` doubles an instruction (4 with AVX2), ``--fma``
 fused multiply-add units a core (2 on Zen 3 and most x86 cores since Haswell), 2 operations an FMA, at
 the clock ``--ghz`` (default: the highest ``cpu MHz`` of /proc/cpuinfo, else 3.0), one core.
@@ -66,7 +66,7 @@ def flops(waves: int, substeps: int = 1, nonlinear: bool = True) -> dict[str, in
     # quadrant 4), 2 products
     draw = 3 * (30 + 3 + 47 + 2)
     # the sensing: 7 sin_cos (47 each), the field in body axes and Poisson's equations (about 60), the
-    # levelling of 3 readings (12 each), 3 atan2 (libm, about 40 each), the heading's wraps (6 of 6),
+    # levelling of 3 readings (12 each), 3 atan2 (arithmetic, about 40 each), the heading's wraps (6 of 6),
     # hypot (10) and 4 divisions and products of the heading's sin and cos, the cost's Hermite integral (20),
     # the observation's 6 products and sums
     sense = 7 * 47 + 60 + 3 * 12 + 3 * 40 + 6 * 6 + 10 + 8 + 20 + 6
