@@ -125,20 +125,18 @@ def _sensing_upto(part, work, rows, obs, info):
         used += chain[k._C_XY, 0] + chain[k._C_XY + 5, m - 1]
         if part == 1:
             continue
-        heading = np.empty((3, k._row_width(m)))
         for r in range(3):
-            x, y, h = chain[k._C_XY + 2 * r], chain[k._C_XY + 2 * r + 1], heading[r]
             for t in range(m):
-                h[t] = k._heading_of_finite(x[t], y[t])
+                chain[k._C_HEADING + r, t] = k._heading_of_finite(chain[k._C_XY + 2 * r, t],
+                                                                  chain[k._C_XY + 2 * r + 1, t])
         finite = True
         for r in range(6):
             for t in range(m):
                 finite &= abs(chain[k._C_XY + r, t]) < math.inf
-        used += heading[0, 0] + heading[2, m - 1] + finite
+        used += chain[k._C_HEADING, 0] + chain[k._C_HEADING + 2, m - 1] + finite
         if part == 2:
             continue
-        k._outputs(lo, lo + m, rows, heading, chain[k._C_XY:k._C_XY + 6], angle, state, noise, w.ref, w.time,
-                   True, p, f, obs, k._info(info), w.memory)
+        k._outputs(lo, lo + m, rows, chain, angle, state, noise, w.ref, w.time, True, p, f, obs, info, w.memory)
         used += obs[lo, 0]
     return used
 

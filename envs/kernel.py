@@ -59,11 +59,15 @@ long, an odd number of 64-byte lines: rows a multiple of 4 kB apart (1024 ships)
 ship of every row into one set of the first-level cache, which holds eight lines a set, and a loop
 over many rows would evict its own lines ship after ship.
 
-Named structures. The compiled code works on NamedTuples (numba compiles attribute access on them
-to plain loads): the ships' state is a plant.ShipState of arrays, the waves a :class:`Seaway`, the
-hull's matrices a :class:`Hull`, the gear a plant.GearTerms, the compass's parameters and switches a
-:class:`Sensing` and :class:`Switches`, the per-ship memory of the last reading a :class:`Memory` and
-the info rows an :class:`Info`. The drivers take all of them but the action and the outputs in one
+Named structures. The compiled code works on NamedTuples of numbers and arrays: the waves a
+:class:`Seaway`, the hull's matrices a :class:`Hull`, the gear a plant.GearTerms, the compass's
+parameters and switches a :class:`Sensing` and :class:`Switches`. The ships' state, the per-ship
+memory of the last reading and the info are matrices whose rows are plant.ShipState's,
+:class:`Memory`'s and :data:`INFO_FIELDS`' fields, indexed by row numbers (``_S_HEADING``, ...):
+numba counts references to every array it takes out of a structure or slices into a view, an atomic
+operation each (about 6 ns on the machine of docs/results/benchmarks.md), and a NamedTuple of arrays
+or a row's view cost a single ship's step 285 of them, 1.75 us of its 2.9 (counted with gdb on
+NRT_incref and NRT_decref). The drivers take everything but the action and the outputs in one
 :class:`Work` (a numba structref holding views of the co-simulation's arrays), because numba unboxes
 every argument of a compiled call at every call. Nothing here restates physics: every formula is
 plant's, compass's or envs.reward's own, inlined; tests/envs/test_kernel.py checks the step against
@@ -198,7 +202,8 @@ class Seaway(NamedTuple):
 
 
 class Memory(NamedTuple):
-    """What the next step's cost and rate need, per ship ((N,) arrays)."""
+    """What the next step's cost and rate need, per ship: the names of the rows of the (5, >= N) memory
+    matrix that :class:`Work` holds."""
 
     error: np.ndarray  # true course error, rad
     heading_true: np.ndarray  # psi, rad (continuous)
@@ -211,8 +216,15 @@ INFO_FIELDS = ("time", "true_heading", "ordered_course", "true_error", "compass_
                "deviation", "heeling_error", "roll", "pitch", "rudder", "cost_error", "cost_rudder", "reward")
 
 
-Info = NamedTuple("Info", [(name, np.ndarray) for name in INFO_FIELDS])
-Info.__doc__ = """The info rows of a step or reset ((n,) arrays; envs.cosim.INFO_KEYS, then the reward)."""
+# The rows of the state (plant.ShipState's fields), of the memory (:class:`Memory`'s) and of the (14, n) info
+# matrix (:data:`INFO_FIELDS`) that the step reads and writes (module constants: numba compiles them in).
+(_S_HEADING, _S_YAW_RATE, _S_YAW_AUX, _S_RUDDER, _S_ROLL, _S_ROLL_RATE, _S_PITCH, _S_PITCH_RATE) = (
+    ShipState._fields.index(name) for name in ("heading", "yaw_rate", "yaw_aux", "rudder", "roll", "roll_rate",
+                                               "pitch", "pitch_rate"))
+_MEM_ERROR, _MEM_HEADING_TRUE, _MEM_RATE, _MEM_RUDDER, _MEM_HEADING = range(len(Memory._fields))
+(_I_TIME, _I_TRUE_HEADING, _I_ORDERED_COURSE, _I_TRUE_ERROR, _I_COMPASS_HEADING, _I_COMPASS_ERROR,
+ _I_DEVIATION, _I_HEELING_ERROR, _I_ROLL, _I_PITCH, _I_RUDDER, _I_COST_ERROR, _I_COST_RUDDER,
+ _I_REWARD) = range(len(INFO_FIELDS))
 
 
 @structref.register
@@ -239,9 +251,10 @@ class Work(structref.StructRefProxy):
 
 WORK_FIELDS = ("state", "hull", "gear", "sea", "keys", "episodes", "readings", "noise", "poisson", "given",
                "ref", "time", "sensing", "switches", "memory", "rows")
-"""The fields of :class:`Work`: plant.ShipState, :class:`Hull`, plant GearTerms, :class:`Seaway`, the streams'
-keys, episode and reading counts, the readings' normals, the Poisson terms, an accelerometer's angles, the
-ordered courses, the clocks, :class:`Sensing`, :class:`Switches`, :class:`Memory` and the ships' indices."""
+"""The fields of :class:`Work`: the (11, >= N) state (plant.ShipState's fields as rows), :class:`Hull`, plant
+GearTerms, :class:`Seaway`, the streams' keys, episode and reading counts, the readings' normals, the
+Poisson terms, an accelerometer's angles, the ordered courses, the clocks, :class:`Sensing`,
+:class:`Switches`, the (5, >= N) memory (:class:`Memory`'s fields as rows) and the ships' indices."""
 
 structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
@@ -255,7 +268,7 @@ _G_ROWS = 17
 
 
 @_inline
-def _outputs(lo, hi, rows, headings, xy, angle, state, noise, ref, time, stepping, p, f, obs, info, memory):
+def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f, obs, info, memory):
     """Rate, cost, observation and info of ships rows[lo:hi] from their compass readings (written out).
 
     Each quantity has a loop of its own over the span, reading and writing few rows, so that LLVM
@@ -270,43 +283,45 @@ def _outputs(lo, hi, rows, headings, xy, angle, state, noise, ref, time, steppin
         The span: ship rows[j] for lo <= j < hi, its results in obs[j] and column j of the info.
     rows : (n,) int array
         The ships' indices.
-    headings : (3, >= hi - lo) array
-        The measured, the noise-free and the upright heading of ship rows[lo + t] in column t (rad).
-    xy : (6, >= hi - lo) array
-        Xh, Yh of the measured reading in rows 0 and 1 (T).
+    chain : (:data:`_C_ROWS`, >= hi - lo) array
+        The compass chain's scratch: Xh, Yh of the measured reading in rows :data:`_C_XY` and
+        :data:`_C_XY` + 1 (T), the measured, the noise-free and the upright heading in rows
+        :data:`_C_HEADING` .. + 2 (rad), of ship rows[lo + t] in column t.
     angle : (7, >= hi - lo) array
         :func:`_levelling`'s angles (the inclinometer's measured roll in row :data:`_M_ROLL`).
-    state, noise, ref, time : plant.ShipState, (N, 6) array, (N,) arrays
-        The ships' state now, the reading's standard normals (the rate gyro's in column 5), the ordered
+    state, noise, ref, time : (11, >= N) array, (N, 6) array, (N,) arrays
+        The ships' state now (plant.ShipState's fields as rows), the reading's standard normals (the rate gyro's in column 5), the ordered
         courses (rad) and the clocks (s).
     stepping : bool
         After a step (the cost integrated, the compass rate differenced); else a reset (zeros).
     p, f : Sensing, Switches
-    obs, info, memory : (n, 6) float32 array, Info, Memory
+    obs, info, memory : (n, 6) float32 array, (14, >= n) array, (5, >= N) array
         Where the results go: the clipped observation (envs.cosim: compass course error, rate, rudder,
-        sin and cos of the compass heading, measured roll), the info, the next step's memory.
+        sin and cos of the compass heading, measured roll), the info (:data:`INFO_FIELDS` as rows), the
+        next step's memory (:class:`Memory`'s fields as rows).
     """
     m = hi - lo
     g = np.empty((_G_ROWS, _row_width(m)))  # (2-D indexing below: no views, which a single ship would pay)
     for t in range(m):  # scalar: the ships' numbers gathered
         i, j = rows[lo + t], lo + t
-        g[_G_PSI, t], g[_G_R, t], g[_G_DELTA, t] = state.heading[i], state.yaw_rate[i], state.rudder[i]
-        g[_G_ROLL, t], g[_G_PITCH, t] = state.roll[i], state.pitch[i]
+        g[_G_PSI, t], g[_G_R, t], g[_G_DELTA, t] = state[_S_HEADING, i], state[_S_YAW_RATE, i], state[_S_RUDDER, i]
+        g[_G_ROLL, t], g[_G_PITCH, t] = state[_S_ROLL, i], state[_S_PITCH, i]
         g[_G_REF, t], g[_G_TIME, t], g[_G_GYRO, t] = ref[i], time[i], noise[j, 5]
-        g[_G_ERROR, t], g[_G_HEADING_TRUE, t] = memory.error[i], memory.heading_true[i]
-        g[_G_RATE, t], g[_G_RUDDER, t], g[_G_HEADING, t] = memory.rate[i], memory.rudder[i], memory.heading[i]
+        g[_G_ERROR, t], g[_G_HEADING_TRUE, t] = memory[_MEM_ERROR, i], memory[_MEM_HEADING_TRUE, i]
+        g[_G_RATE, t], g[_G_RUDDER, t] = memory[_MEM_RATE, i], memory[_MEM_RUDDER, i]
+        g[_G_HEADING, t] = memory[_MEM_HEADING, i]
     decl, dt = p.declination, p.dt
     # Angles (envs.cosim): the compass heading referenced to true north by the declination, the errors.
     for t in range(m):
-        info.compass_heading[lo + t] = _wrap(headings[0, t] + decl)
+        info[_I_COMPASS_HEADING, lo + t] = _wrap(chain[_C_HEADING, t] + decl)
     for t in range(m):
-        info.compass_error[lo + t] = _wrap((headings[0, t] + decl) - g[_G_REF, t])
+        info[_I_COMPASS_ERROR, lo + t] = _wrap((chain[_C_HEADING, t] + decl) - g[_G_REF, t])
     for t in range(m):
-        info.true_error[lo + t] = _wrap(g[_G_PSI, t] - g[_G_REF, t])
+        info[_I_TRUE_ERROR, lo + t] = _wrap(g[_G_PSI, t] - g[_G_REF, t])
     if f.compass_rate:
         if stepping:
             for t in range(m):
-                g[_G_OUT_RATE, t] = _wrap((headings[0, t] + decl) - g[_G_HEADING, t]) / dt
+                g[_G_OUT_RATE, t] = _wrap((chain[_C_HEADING, t] + decl) - g[_G_HEADING, t]) / dt
         else:
             for t in range(m):
                 g[_G_OUT_RATE, t] = 0.0
@@ -323,57 +338,58 @@ def _outputs(lo, hi, rows, headings, xy, angle, state, noise, ref, time, steppin
         weight, hermite, jumps = p.weight, p.hermite, f.rudder_jumps
         for t in range(m):  # (the rudder's half of each call is dead code, dropped)
             e0, e1 = g[_G_ERROR, t], g[_G_ERROR, t] + (g[_G_PSI, t] - g[_G_HEADING_TRUE, t])
-            info.cost_error[lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
+            info[_I_COST_ERROR, lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
                                                  g[_G_DELTA, t], dt, weight, hermite, jumps)[0]
         for t in range(m):
             e0, e1 = g[_G_ERROR, t], g[_G_ERROR, t] + (g[_G_PSI, t] - g[_G_HEADING_TRUE, t])
-            info.cost_rudder[lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
+            info[_I_COST_RUDDER, lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
                                                   g[_G_DELTA, t], dt, weight, hermite, jumps)[1]
         for t in range(m):
-            info.reward[lo + t] = -(info.cost_error[lo + t] + info.cost_rudder[lo + t])
+            info[_I_REWARD, lo + t] = -(info[_I_COST_ERROR, lo + t] + info[_I_COST_RUDDER, lo + t])
     else:
         for t in range(m):
-            info.cost_error[lo + t], info.cost_rudder[lo + t], info.reward[lo + t] = 0.0, 0.0, -(0.0 + 0.0)
+            info[_I_COST_ERROR, lo + t], info[_I_COST_RUDDER, lo + t], info[_I_REWARD, lo + t] = 0.0, 0.0, -(0.0 + 0.0)
     # sin and cos of the compass heading -atan2(my, mx) + D, from the components.
     for t in range(m):  # vectorised
-        g[_G_HORIZONTAL, t] = _hypot_finite(xy[0, t], xy[1, t])
+        g[_G_HORIZONTAL, t] = _hypot_finite(chain[_C_XY, t], chain[_C_XY + 1, t])
     for t in range(m):
-        if not (abs(xy[0, t]) < math.inf and abs(xy[1, t]) < math.inf):
-            g[_G_HORIZONTAL, t] = math.hypot(xy[0, t], xy[1, t])  # (compass.elementary.hypot's fallback)
+        if not (abs(chain[_C_XY, t]) < math.inf and abs(chain[_C_XY + 1, t]) < math.inf):
+            g[_G_HORIZONTAL, t] = math.hypot(chain[_C_XY, t], chain[_C_XY + 1, t])  # (compass.elementary.hypot's fallback)
     cd, sd = p.cos_declination, p.sin_declination
     for t in range(m):
         h = g[_G_HORIZONTAL, t]
-        s0, c0 = (-xy[1, t] / h, xy[0, t] / h) if h > 0.0 else (0.0, 1.0)  # atan2(0, 0) = 0
+        s0, c0 = (-chain[_C_XY + 1, t] / h, chain[_C_XY, t] / h) if h > 0.0 else (0.0, 1.0)  # atan2(0, 0) = 0
         g[_G_SIN, t] = s0 * cd + c0 * sd
     for t in range(m):
         h = g[_G_HORIZONTAL, t]
-        s0, c0 = (-xy[1, t] / h, xy[0, t] / h) if h > 0.0 else (0.0, 1.0)
+        s0, c0 = (-chain[_C_XY + 1, t] / h, chain[_C_XY, t] / h) if h > 0.0 else (0.0, 1.0)
         g[_G_COS, t] = c0 * cd - s0 * sd
     for t in range(m):
-        info.time[lo + t] = g[_G_TIME, t]
+        info[_I_TIME, lo + t] = g[_G_TIME, t]
     for t in range(m):
-        info.true_heading[lo + t] = _wrap(g[_G_PSI, t])
+        info[_I_TRUE_HEADING, lo + t] = _wrap(g[_G_PSI, t])
     for t in range(m):
-        info.ordered_course[lo + t] = g[_G_REF, t]
+        info[_I_ORDERED_COURSE, lo + t] = g[_G_REF, t]
     for t in range(m):
-        info.deviation[lo + t] = _wrap((g[_G_PSI, t] - decl) - headings[2, t])
+        info[_I_DEVIATION, lo + t] = _wrap((g[_G_PSI, t] - decl) - chain[_C_HEADING + 2, t])
     for t in range(m):
-        info.heeling_error[lo + t] = _wrap(headings[1, t] - headings[2, t])
+        info[_I_HEELING_ERROR, lo + t] = _wrap(chain[_C_HEADING + 1, t] - chain[_C_HEADING + 2, t])
     for t in range(m):
-        info.roll[lo + t], info.pitch[lo + t] = g[_G_ROLL, t], g[_G_PITCH, t]
+        info[_I_ROLL, lo + t], info[_I_PITCH, lo + t] = g[_G_ROLL, t], g[_G_PITCH, t]
     for t in range(m):
-        info.rudder[lo + t] = g[_G_DELTA, t]
+        info[_I_RUDDER, lo + t] = g[_G_DELTA, t]
     low, high = p.low, p.high
     for t in range(m):  # scalar: the observation's strided and the memory's indexed stores
         i, j = rows[lo + t], lo + t
-        obs[j, 0] = _clip(info.compass_error[j], low[0], high[0])
+        obs[j, 0] = _clip(info[_I_COMPASS_ERROR, j], low[0], high[0])
         obs[j, 1] = _clip(g[_G_OUT_RATE, t], low[1], high[1])
         obs[j, 2] = _clip(g[_G_DELTA, t], low[2], high[2])
         obs[j, 3] = _clip(g[_G_SIN, t], low[3], high[3])
         obs[j, 4] = _clip(g[_G_COS, t], low[4], high[4])
         obs[j, 5] = _clip(angle[_M_ROLL, t], low[5], high[5])
-        memory.error[i], memory.heading_true[i], memory.rate[i] = info.true_error[j], g[_G_PSI, t], g[_G_R, t]
-        memory.rudder[i], memory.heading[i] = g[_G_DELTA, t], info.compass_heading[j]
+        memory[_MEM_ERROR, i], memory[_MEM_HEADING_TRUE, i] = info[_I_TRUE_ERROR, j], g[_G_PSI, t]
+        memory[_MEM_RATE, i], memory[_MEM_RUDDER, i] = g[_G_R, t], g[_G_DELTA, t]
+        memory[_MEM_HEADING, i] = info[_I_COMPASS_HEADING, j]
 
 
 @_inline
@@ -416,15 +432,14 @@ def _levelling(lo, hi, rows, state, noise, given, p, f, chain):
     for t in range(m):  # scalar: an indexed gather, the inclinometer's branches
         j = lo + t
         i = rows[j]
-        roll, pitch = state.roll[i], state.pitch[i]
+        roll, pitch = state[_S_ROLL, i], state[_S_PITCH, i]
         g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f.incl_given else (0.0, 0.0, 0.0, 0.0)
         a = inclinometer_angles(roll, pitch, noise[j, 3], noise[j, 4], g, p, f)
-        angle[_PSI, t], angle[_ROLL, t], angle[_PITCH, t] = state.heading[i], roll, pitch
+        angle[_PSI, t], angle[_ROLL, t], angle[_PITCH, t] = state[_S_HEADING, i], roll, pitch
         angle[_M_ROLL, t], angle[_M_PITCH, t], angle[_L_ROLL, t], angle[_L_PITCH, t] = a
-    for k in range(7):
-        x, sk, ck = angle[k], chain[_C_SIN + k], chain[_C_COS + k]
+    for k in range(7):  # (2-D indexing: a row's view costs an atomic reference count, see above)
         for t in range(m):  # vectorised
-            sk[t], ck[t] = _sin_cos(x[t])
+            chain[_C_SIN + k, t], chain[_C_COS + k, t] = _sin_cos(angle[k, t])
     for k in range(7):
         for t in range(m):
             if not abs(angle[k, t]) < SIN_COS_LIMIT:
@@ -471,9 +486,9 @@ _SENSE_TILE = 256
 # loop stayed scalar, at 68 to 76 ns a ship-step; one array: about 10 ns, benchmarks/kernel_stages.py).
 _SENSE_WIDTH = row_width(_SENSE_TILE)
 # its rows: the 7 angles' cosines and sines, the magnetometer's 3 normals, the 12 Poisson terms, and the
-# results, Xh and Yh of the measured, the noise-free and the upright reading
-_C_COS, _C_SIN, _C_NOISE, _C_POISSON, _C_XY = 0, 7, 14, 17, 29
-_C_ROWS = 35
+# results, Xh and Yh of the measured, the noise-free and the upright reading, then their headings
+_C_COS, _C_SIN, _C_NOISE, _C_POISSON, _C_XY, _C_HEADING = 0, 7, 14, 17, 29, 35
+_C_ROWS = 38
 
 
 @_jit
@@ -481,14 +496,13 @@ def _sense_span(lo, hi, work, rows, stepping, obs, info):
     """The sensing of ships rows[lo:hi] (ship rows[j] with its standard normals noise[j]) into obs[j] and
     column j of the (14, n) info matrix, tile after tile of :data:`_SENSE_TILE` ships
     (:func:`_sense_tile`)."""
-    w, inf = work, _info(info)
     chain = np.empty((_C_ROWS, _SENSE_WIDTH))
     for a in range(lo, hi, _SENSE_TILE):
-        _sense_tile(a, min(a + _SENSE_TILE, hi), w, rows, stepping, obs, inf, chain)
+        _sense_tile(a, min(a + _SENSE_TILE, hi), work, rows, stepping, obs, info, chain)
 
 
 @_inline
-def _sense_tile(lo, hi, work, rows, stepping, obs, inf, chain):
+def _sense_tile(lo, hi, work, rows, stepping, obs, info, chain):
     """The sensing of ships rows[lo:hi] (at most :data:`_SENSE_TILE`) stage by stage over the span: their
     angles' cosines and sines (:func:`_levelling`, vectorised), their readings' horizontal components
     (:func:`_components_at`, vectorised, in the ``chain`` scratch), the three headings of each
@@ -509,25 +523,23 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, inf, chain):
         c = _components_at(t, chain, p, f)
         chain[_C_XY, t], chain[_C_XY + 1, t], chain[_C_XY + 2, t] = c[0], c[1], c[2]
         chain[_C_XY + 3, t], chain[_C_XY + 4, t], chain[_C_XY + 5, t] = c[3], c[4], c[5]
-    xy = chain[_C_XY:_C_XY + 6]  # Xh, Yh of the measured, noise-free and upright reading
-    heading = np.empty((3, _row_width(m)))  # their headings
-    for k in range(3):
-        x, y, h = xy[2 * k], xy[2 * k + 1], heading[k]
+    for k in range(3):  # the headings of the measured, noise-free and upright reading's Xh, Yh
         for t in range(m):  # vectorised
-            h[t] = _heading_of_finite(x[t], y[t])
+            chain[_C_HEADING + k, t] = _heading_of_finite(chain[_C_XY + 2 * k, t], chain[_C_XY + 2 * k + 1, t])
     # Non-finite components (a saturated or broken magnetometer): heading_of's libm fallback. Looked for
     # first in a loop of its own (vectorised), the fallback's loop run only when one is found: as one loop,
     # LLVM vectorised it by computing the fallback's atan2 for every ship (40 ns a ship-step).
     finite = True
     for k in range(6):
         for t in range(m):
-            finite &= abs(xy[k, t]) < math.inf
+            finite &= abs(chain[_C_XY + k, t]) < math.inf
     if not finite:
         for k in range(3):
             for t in range(m):
-                if not (abs(xy[2 * k, t]) < math.inf and abs(xy[2 * k + 1, t]) < math.inf):
-                    heading[k, t] = _heading_of(xy[2 * k, t], xy[2 * k + 1, t])
-    _outputs(lo, hi, rows, heading, xy, angle, state, noise, ref, time, stepping, p, f, obs, inf, memory)
+                x, y = chain[_C_XY + 2 * k, t], chain[_C_XY + 2 * k + 1, t]
+                if not (abs(x) < math.inf and abs(y) < math.inf):
+                    chain[_C_HEADING + k, t] = _heading_of(x, y)
+    _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f, obs, info, memory)
 
 
 # Ships per tile of the hull: its scratch (the states, the waves' increments, the forcing and the rudder,
@@ -548,10 +560,10 @@ def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
     limit, s = gear.limit, state
     for c in range(hi - lo):
         i = lo + c
-        d0[c] = s.rudder[i]
+        d0[c] = s[_S_RUDDER, i]
         d1[c] = _rudder_end(d0[c], min(max(action[i], -1.0), 1.0) * limit, gear)
-        x[0, c], x[1, c], x[2, c], x[3, c] = s.heading[i], s.yaw_rate[i], s.yaw_aux[i], s.roll[i]
-        x[4, c], x[5, c], x[6, c] = s.roll_rate[i], s.pitch[i], s.pitch_rate[i]
+        x[0, c], x[1, c], x[2, c], x[3, c] = s[_S_HEADING, i], s[_S_YAW_RATE, i], s[_S_YAW_AUX, i], s[_S_ROLL, i]
+        x[4, c], x[5, c], x[6, c] = s[_S_ROLL_RATE, i], s[_S_PITCH, i], s[_S_PITCH_RATE, i]
         f[0, c], f[1, c], f[2, c] = sea.helm[i], 0.0, 0.0
     _advance(lo, hi, x, d0, d1, f, hull.matrix, hull.substeps, hull.bech, hull.cubic, hull.quintic,
              hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re, sea.gain_im,
@@ -559,8 +571,8 @@ def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
     dt = gear.dt
     for c in range(hi - lo):
         i = lo + c
-        s.heading[i], s.yaw_rate[i], s.yaw_aux[i], s.rudder[i] = x[0, c], x[1, c], x[2, c], d1[c]
-        s.roll[i], s.roll_rate[i], s.pitch[i], s.pitch_rate[i] = x[3, c], x[4, c], x[5, c], x[6, c]
+        s[_S_HEADING, i], s[_S_YAW_RATE, i], s[_S_YAW_AUX, i], s[_S_RUDDER, i] = x[0, c], x[1, c], x[2, c], d1[c]
+        s[_S_ROLL, i], s[_S_ROLL_RATE, i], s[_S_PITCH, i], s[_S_PITCH_RATE, i] = x[3, c], x[4, c], x[5, c], x[6, c]
         time[i] += dt
 
 
@@ -589,12 +601,6 @@ def _hull_span(lo, hi, work, action):
 # which then advances by one): envs.streams' own compiled loop, (lo, hi, rows, keys, episodes, readings,
 # noise).
 _draw_span = streams.reading_normals
-
-
-@_inline
-def _info(m):
-    """The :class:`Info` whose fields are the rows of the (14, n) matrix m (views)."""
-    return Info(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
 
 
 # The stages over a span [lo, hi) of ships (_hull_span, _draw_span, _sense_span) are compiled functions
@@ -710,8 +716,8 @@ def new_work(state: NDArray[np.float64], hull: Hull, gear: GearTerms, sea: Seawa
         and the reverse.
     """
     rows = np.arange(ref.shape[0])
-    return _new_work(ShipState(*state), hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref,
-                     time, sensing, switches, Memory(*memory), rows)
+    return _new_work(state, hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref, time, sensing,
+                     switches, memory, rows)
 
 
 def hull_of(batch: ShipBatch) -> Hull:
