@@ -12,7 +12,7 @@ less than in wall-clock time) per call of
 - the same compiled step called from compiled code (the step alone, without the dispatch);
 
 and ``gymnasium.make("CartPole-v1").step`` for scale (the throughput target is a single env at
-0.5 x CartPole-v1's rate, ``benchmarks/throughput.py``). The differences between the rows are the
+1.0 x CartPole-v1's rate, ``benchmarks/throughput.py``). The differences between the rows are the
 layers' own costs. Each figure is the median of ``--repeats`` timings of ``--calls`` calls; on a
 loaded machine a layer of a fraction of a microsecond (gymnasium's wrappers) can come out slightly
 negative, the difference of two medians that each moved by more.
@@ -142,7 +142,7 @@ def main() -> None:
     cart_time = _per_call(cart_step, n, k)
     _print_layers(rows, n, k)
     print(f"  {'CartPole-v1 step (make)':32s} {1e6 * cart_time:7.2f} us")
-    print(f"ratio CartPole-v1 / ours (as the throughput ratio, whose target is >= 0.5; CartPole's time here "
+    print(f"ratio CartPole-v1 / ours (as the throughput ratio, whose target is >= 1.0; CartPole's time here "
           f"includes its resets): {cart_time / rows[0][1]:.3f}")
 
 

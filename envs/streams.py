@@ -203,6 +203,9 @@ def normal_pair(u, v):
     return radius * c, radius * s
 
 
+_FEW = 4  # ships: narrower spans are drawn ship by ship (reading_normals)
+
+
 @_jit
 def reading_normals(lo, hi, rows, keys, episodes, readings, out):
     """The next reading's six standard normals of ships rows[lo:hi] into rows lo..hi - 1 of ``out``
@@ -226,6 +229,19 @@ def reading_normals(lo, hi, rows, keys, episodes, readings, out):
         Receives ship rows[j]'s normals in row j.
     """
     m = hi - lo
+    if m < _FEW:  # the same numbers ship by ship, into ``out`` directly: the scratch rows below (two
+        # allocations, ten rows' views, each view an atomic reference count) cost a single ship more than
+        # its normals
+        for j in range(lo, hi):
+            i = rows[j]
+            k0, k1, episode, reading = keys[0, i], keys[1, i], episodes[i], readings[i]
+            readings[i] += _ONE
+            a0, a1, a2, a3 = philox_lanes(reading, episode, _READING, _ZERO, k0, k1)
+            b0, b1, _, _ = philox_lanes(reading, episode, _READING, _ONE, k0, k1)
+            out[j, 0], out[j, 1] = normal_pair(uniform(a0), uniform(a1))
+            out[j, 2], out[j, 3] = normal_pair(uniform(a2), uniform(a3))
+            out[j, 4], out[j, 5] = normal_pair(uniform(b0), uniform(b1))
+        return
     # the counters and keys as rows (a structure of arrays): the loop below runs over contiguous
     # numbers, which LLVM vectorises across ships; the gather through ``rows`` and the counts'
     # increments (a scatter) stay apart, in scalar code
