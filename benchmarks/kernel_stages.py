@@ -136,7 +136,8 @@ def _sensing_upto(part, work, rows, obs, info):
         used += chain[k._C_HEADING, 0] + chain[k._C_HEADING + 2, m - 1] + finite
         if part == 2:
             continue
-        k._outputs(lo, lo + m, rows, chain, angle, state, noise, w.ref, w.time, True, p, f, obs, info, w.memory)
+        k._outputs(lo, lo + m, rows, chain, angle, state, noise, w.ref, w.time, True, p, f, obs, info,
+                   w.memory)
         used += obs[lo, 0]
     return used
 

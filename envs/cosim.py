@@ -165,7 +165,7 @@ class StepOutput:
     def floats(self) -> dict[str, float]:
         """The first ship's info as Python floats (a new dict)."""
         m = self.matrix
-        out = _info_dict((m.ravel() if m.shape[1] == 1 else m[:, 0]).tolist())
+        out = _info_dict(m[:, 0].tolist())  # (a column view: ravel would copy it)
         if self.extra is not None:
             out.update({k: float(v[0]) for k, v in self.extra.items()})
         return out

@@ -219,8 +219,8 @@ INFO_FIELDS = ("time", "true_heading", "ordered_course", "true_error", "compass_
 # The rows of the state (plant.ShipState's fields), of the memory (:class:`Memory`'s) and of the (14, n) info
 # matrix (:data:`INFO_FIELDS`) that the step reads and writes (module constants: numba compiles them in).
 (_S_HEADING, _S_YAW_RATE, _S_YAW_AUX, _S_RUDDER, _S_ROLL, _S_ROLL_RATE, _S_PITCH, _S_PITCH_RATE) = (
-    ShipState._fields.index(name) for name in ("heading", "yaw_rate", "yaw_aux", "rudder", "roll", "roll_rate",
-                                               "pitch", "pitch_rate"))
+    ShipState._fields.index(name)
+    for name in ("heading", "yaw_rate", "yaw_aux", "rudder", "roll", "roll_rate", "pitch", "pitch_rate"))
 _MEM_ERROR, _MEM_HEADING_TRUE, _MEM_RATE, _MEM_RUDDER, _MEM_HEADING = range(len(Memory._fields))
 (_I_TIME, _I_TRUE_HEADING, _I_ORDERED_COURSE, _I_TRUE_ERROR, _I_COMPASS_HEADING, _I_COMPASS_ERROR,
  _I_DEVIATION, _I_HEELING_ERROR, _I_ROLL, _I_PITCH, _I_RUDDER, _I_COST_ERROR, _I_COST_RUDDER,
@@ -290,8 +290,8 @@ def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f
     angle : (7, >= hi - lo) array
         :func:`_levelling`'s angles (the inclinometer's measured roll in row :data:`_M_ROLL`).
     state, noise, ref, time : (11, >= N) array, (N, 6) array, (N,) arrays
-        The ships' state now (plant.ShipState's fields as rows), the reading's standard normals (the rate gyro's in column 5), the ordered
-        courses (rad) and the clocks (s).
+        The ships' state now (plant.ShipState's fields as rows), the reading's standard normals (the
+        rate gyro's in column 5), the ordered courses (rad) and the clocks (s).
     stepping : bool
         After a step (the cost integrated, the compass rate differenced); else a reset (zeros).
     p, f : Sensing, Switches
@@ -304,8 +304,9 @@ def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f
     g = np.empty((_G_ROWS, _row_width(m)))  # (2-D indexing below: no views, which a single ship would pay)
     for t in range(m):  # scalar: the ships' numbers gathered
         i, j = rows[lo + t], lo + t
-        g[_G_PSI, t], g[_G_R, t], g[_G_DELTA, t] = state[_S_HEADING, i], state[_S_YAW_RATE, i], state[_S_RUDDER, i]
-        g[_G_ROLL, t], g[_G_PITCH, t] = state[_S_ROLL, i], state[_S_PITCH, i]
+        g[_G_PSI, t], g[_G_R, t] = state[_S_HEADING, i], state[_S_YAW_RATE, i]
+        g[_G_DELTA, t], g[_G_ROLL, t] = state[_S_RUDDER, i], state[_S_ROLL, i]
+        g[_G_PITCH, t] = state[_S_PITCH, i]
         g[_G_REF, t], g[_G_TIME, t], g[_G_GYRO, t] = ref[i], time[i], noise[j, 5]
         g[_G_ERROR, t], g[_G_HEADING_TRUE, t] = memory[_MEM_ERROR, i], memory[_MEM_HEADING_TRUE, i]
         g[_G_RATE, t], g[_G_RUDDER, t] = memory[_MEM_RATE, i], memory[_MEM_RUDDER, i]
@@ -348,13 +349,15 @@ def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f
             info[_I_REWARD, lo + t] = -(info[_I_COST_ERROR, lo + t] + info[_I_COST_RUDDER, lo + t])
     else:
         for t in range(m):
-            info[_I_COST_ERROR, lo + t], info[_I_COST_RUDDER, lo + t], info[_I_REWARD, lo + t] = 0.0, 0.0, -(0.0 + 0.0)
+            info[_I_COST_ERROR, lo + t], info[_I_COST_RUDDER, lo + t] = 0.0, 0.0
+            info[_I_REWARD, lo + t] = -(0.0 + 0.0)
     # sin and cos of the compass heading -atan2(my, mx) + D, from the components.
     for t in range(m):  # vectorised
         g[_G_HORIZONTAL, t] = _hypot_finite(chain[_C_XY, t], chain[_C_XY + 1, t])
     for t in range(m):
         if not (abs(chain[_C_XY, t]) < math.inf and abs(chain[_C_XY + 1, t]) < math.inf):
-            g[_G_HORIZONTAL, t] = math.hypot(chain[_C_XY, t], chain[_C_XY + 1, t])  # (compass.elementary.hypot's fallback)
+            # (compass.elementary.hypot's fallback)
+            g[_G_HORIZONTAL, t] = math.hypot(chain[_C_XY, t], chain[_C_XY + 1, t])
     cd, sd = p.cos_declination, p.sin_declination
     for t in range(m):
         h = g[_G_HORIZONTAL, t]
@@ -508,9 +511,8 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, info, chain):
     (:func:`_components_at`, vectorised, in the ``chain`` scratch), the three headings of each
     (compass.heading.heading_of_finite, vectorised; heading_of for non-finite components), then their
     rates, costs, observations and infos (:func:`_outputs`)."""
-    w = work
-    state, noise, poisson, given, ref, time = w.state, w.noise, w.poisson, w.given, w.ref, w.time
-    p, f, memory = w.sensing, w.switches, w.memory
+    state, noise, poisson, given = work.state, work.noise, work.poisson, work.given
+    ref, time, p, f, memory = work.ref, work.time, work.sensing, work.switches, work.memory
     angle = _levelling(lo, hi, rows, state, noise, given, p, f, chain)
     m = hi - lo
     for t in range(m):  # scalar: strided and indexed gathers
@@ -525,7 +527,8 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, info, chain):
         chain[_C_XY + 3, t], chain[_C_XY + 4, t], chain[_C_XY + 5, t] = c[3], c[4], c[5]
     for k in range(3):  # the headings of the measured, noise-free and upright reading's Xh, Yh
         for t in range(m):  # vectorised
-            chain[_C_HEADING + k, t] = _heading_of_finite(chain[_C_XY + 2 * k, t], chain[_C_XY + 2 * k + 1, t])
+            x, y = chain[_C_XY + 2 * k, t], chain[_C_XY + 2 * k + 1, t]
+            chain[_C_HEADING + k, t] = _heading_of_finite(x, y)
     # Non-finite components (a saturated or broken magnetometer): heading_of's libm fallback. Looked for
     # first in a loop of its own (vectorised), the fallback's loop run only when one is found: as one loop,
     # LLVM vectorised it by computing the fallback's atan2 for every ship (40 ns a ship-step).
@@ -557,13 +560,14 @@ def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
     """plant.step of ships lo..hi - 1 (hi - lo <= the scratch's columns): plant.gear.rudder_end, then
     plant.dynamics.advance of the tile in its waves; their ``state`` advanced in place, and their clocks."""
     x, w, f, d0, d1 = scratch[0:7], scratch[7:14], scratch[14:17], scratch[17], scratch[18]
-    limit, s = gear.limit, state
+    limit = gear.limit
     for c in range(hi - lo):
         i = lo + c
-        d0[c] = s[_S_RUDDER, i]
+        d0[c] = state[_S_RUDDER, i]
         d1[c] = _rudder_end(d0[c], min(max(action[i], -1.0), 1.0) * limit, gear)
-        x[0, c], x[1, c], x[2, c], x[3, c] = s[_S_HEADING, i], s[_S_YAW_RATE, i], s[_S_YAW_AUX, i], s[_S_ROLL, i]
-        x[4, c], x[5, c], x[6, c] = s[_S_ROLL_RATE, i], s[_S_PITCH, i], s[_S_PITCH_RATE, i]
+        x[0, c], x[1, c], x[2, c] = state[_S_HEADING, i], state[_S_YAW_RATE, i], state[_S_YAW_AUX, i]
+        x[3, c], x[4, c] = state[_S_ROLL, i], state[_S_ROLL_RATE, i]
+        x[5, c], x[6, c] = state[_S_PITCH, i], state[_S_PITCH_RATE, i]
         f[0, c], f[1, c], f[2, c] = sea.helm[i], 0.0, 0.0
     _advance(lo, hi, x, d0, d1, f, hull.matrix, hull.substeps, hull.bech, hull.cubic, hull.quintic,
              hull.quadratic, gear.jumps, sea.z_re, sea.z_im, sea.rot_re, sea.rot_im, sea.gain_re, sea.gain_im,
@@ -571,8 +575,9 @@ def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
     dt = gear.dt
     for c in range(hi - lo):
         i = lo + c
-        s[_S_HEADING, i], s[_S_YAW_RATE, i], s[_S_YAW_AUX, i], s[_S_RUDDER, i] = x[0, c], x[1, c], x[2, c], d1[c]
-        s[_S_ROLL, i], s[_S_ROLL_RATE, i], s[_S_PITCH, i], s[_S_PITCH_RATE, i] = x[3, c], x[4, c], x[5, c], x[6, c]
+        state[_S_HEADING, i], state[_S_YAW_RATE, i], state[_S_YAW_AUX, i] = x[0, c], x[1, c], x[2, c]
+        state[_S_RUDDER, i], state[_S_ROLL, i], state[_S_ROLL_RATE, i] = d1[c], x[3, c], x[4, c]
+        state[_S_PITCH, i], state[_S_PITCH_RATE, i] = x[5, c], x[6, c]
         time[i] += dt
 
 
@@ -613,10 +618,10 @@ _draw_span = streams.reading_normals
 def _step_span(lo, hi, work, action, obs, info):
     """One whole step of ships lo..hi - 1: gear, hull and waves (the state at t + dt, in place), clock;
     then their noise, compass, cost, observation and info."""
-    w = work
-    _hull_span(lo, hi, w, action)
-    _draw_span(lo, hi, w.rows, w.keys, w.episodes, w.readings, w.noise)
-    _sense_span(lo, hi, w, w.rows, w.sensing.dt > 0.0, obs, info)  # rows[j] = j
+    _hull_span(lo, hi, work, action)
+    rows = work.rows  # rows[j] = j
+    _draw_span(lo, hi, rows, work.keys, work.episodes, work.readings, work.noise)
+    _sense_span(lo, hi, work, rows, work.sensing.dt > 0.0, obs, info)
 
 
 # The drivers: the batch cut into ``chunks`` spans, run one after the other (compiled serially) or on
@@ -716,8 +721,8 @@ def new_work(state: NDArray[np.float64], hull: Hull, gear: GearTerms, sea: Seawa
         and the reverse.
     """
     rows = np.arange(ref.shape[0])
-    return _new_work(state, hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref, time, sensing,
-                     switches, memory, rows)
+    return _new_work(state, hull, gear, sea, keys, episodes, readings, noise, poisson, given, ref, time,
+                     sensing, switches, memory, rows)
 
 
 def hull_of(batch: ShipBatch) -> Hull:

@@ -237,6 +237,41 @@ def test_the_sensing_in_tiles_gives_each_ship_its_bits_alone(keywords, monkeypat
         np.testing.assert_array_equal(tiled, single)
 
 
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_non_finite_components_take_the_headings_libm_fallback(bad):
+    """Ships whose readings' components are not finite (a magnetometer of unlimited range, Poisson terms
+    of a broken model: the configuration refuses them, so they are written into the co-simulation's own
+    array) get compass.readings' headings, heading_of's libm fallback, which the compiled step runs only
+    when its look finds such a component; every other ship's numbers are those of a run without them."""
+    cfg = CourseKeepingConfig.from_keywords(magnetometer=compass.Magnetometer.perfect(), episode_steps=50)
+    n, broken = 9, [2, 6]
+    sim = CoSim(cfg, n)
+    sim.reset(np.arange(n), 5)
+    _random_state(sim, np.random.default_rng(4))
+    clean = copy.deepcopy(sim)
+    sim._poisson[2, 9] = bad  # P (T): the ship's field along its x axis
+    sim._poisson[6, 0] = bad  # (I + S)_xx
+    action = np.random.default_rng(5).uniform(-1.0, 1.0, n)
+    out, want = sim.step(action), clean.step(action)
+
+    s = sim.ship
+    noise = np.ascontiguousarray(np.array(sim._noise[:n]).T[:5])
+    rd = compass_readings(cfg.field, _Magnetism(sim._poisson), cfg.magnetometer, cfg.inclinometer,
+                          cfg.heading_mode, s.heading, s.roll, s.pitch, noise, cfg.calibration)
+    d = cfg.field.declination
+    np.testing.assert_array_equal(out.info["compass_heading"], wrap_angle(rd.heading + d))
+    np.testing.assert_array_equal(out.info["deviation"], wrap_angle((s.heading - d) - rd.heading_upright))
+    np.testing.assert_array_equal(out.info["heeling_error"],
+                                  wrap_angle(rd.heading_noise_free - rd.heading_upright))
+    if math.isnan(bad):
+        assert np.isnan(out.info["compass_heading"][broken]).all()
+    else:  # libm's atan2 of infinite components: headings that heading_of_finite alone gives as nan
+        assert np.isfinite(out.info["compass_heading"][broken]).any()
+    fine = np.setdiff1d(np.arange(n), broken)
+    np.testing.assert_array_equal(out.matrix[:, fine], want.matrix[:, fine])
+    np.testing.assert_array_equal(out.observation[fine], want.observation[fine])
+
+
 @pytest.mark.parametrize("keywords", [{}, {"ship": "mariner-first-order", "randomise": True}])
 def test_parallel_build_equals_the_serial_one(keywords, monkeypatch):
     n = envs.cosim.PARALLEL_MIN + 3
