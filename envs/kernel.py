@@ -340,11 +340,11 @@ def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f
         for t in range(m):  # (the rudder's half of each call is dead code, dropped)
             e0, e1 = g[_G_ERROR, t], g[_G_ERROR, t] + (g[_G_PSI, t] - g[_G_HEADING_TRUE, t])
             info[_I_COST_ERROR, lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
-                                                 g[_G_DELTA, t], dt, weight, hermite, jumps)[0]
+                                                     g[_G_DELTA, t], dt, weight, hermite, jumps)[0]
         for t in range(m):
             e0, e1 = g[_G_ERROR, t], g[_G_ERROR, t] + (g[_G_PSI, t] - g[_G_HEADING_TRUE, t])
             info[_I_COST_RUDDER, lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
-                                                  g[_G_DELTA, t], dt, weight, hermite, jumps)[1]
+                                                      g[_G_DELTA, t], dt, weight, hermite, jumps)[1]
         for t in range(m):
             info[_I_REWARD, lo + t] = -(info[_I_COST_ERROR, lo + t] + info[_I_COST_RUDDER, lo + t])
     else:
