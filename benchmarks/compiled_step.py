@@ -47,7 +47,7 @@ def measure(ships: int, repeats: int) -> tuple[float, float]:
                            episode_steps=10**9).unwrapped
     env.reset(seed=0)
     sim = env._sim
-    width = getattr(sim, "_width", ships)  # the info matrix's row (envs.layout.row_width), if the version has it
+    width = getattr(sim, "_width", ships)  # the info matrix's row (envs.layout.row_width) where it exists
     action = np.full(ships, 0.1)
     obs = np.empty((ships, 6), dtype=np.float32)
     info = np.empty((len(kernel.INFO_FIELDS), width))

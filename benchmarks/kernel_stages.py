@@ -108,8 +108,8 @@ def _sensing_upto(part, work, rows, obs, info):
     used = 0.0
     for lo in range(0, n, k._SENSE_TILE):
         m = min(lo + k._SENSE_TILE, n) - lo
-        angle = k._levelling(lo, lo + m, rows, state, noise, given, p, f, chain)
-        used += angle[0, m - 1] + chain[k._C_SIN, m - 1] + chain[k._C_COS + 6, m - 1]
+        k._levelling(lo, lo + m, rows, state, noise, given, p, f, chain)
+        used += chain[k._C_ANGLE, m - 1] + chain[k._C_SIN, m - 1] + chain[k._C_COS + 6, m - 1]
         if part == 0:
             continue
         for t in range(m):
@@ -136,8 +136,7 @@ def _sensing_upto(part, work, rows, obs, info):
         used += chain[k._C_HEADING, 0] + chain[k._C_HEADING + 2, m - 1] + finite
         if part == 2:
             continue
-        k._outputs(lo, lo + m, rows, chain, angle, state, noise, w.ref, w.time, True, p, f, obs, info,
-                   w.memory)
+        k._outputs(lo, lo + m, rows, chain, state, noise, w.ref, w.time, True, p, f, obs, info, w.memory)
         used += obs[lo, 0]
     return used
 

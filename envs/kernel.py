@@ -124,7 +124,6 @@ _advance = inlined(advance, _inline)
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 
 
-_row_width = _inline(row_width)  # (envs.layout: rows that do not share the first-level cache's sets)
 
 
 class Sensing(NamedTuple):
@@ -259,16 +258,10 @@ Poisson terms, an accelerometer's angles, the ordered courses, the clocks, :clas
 structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
 
 
-# The rows of _outputs' scratch: the per-ship numbers it reads, gathered (the state, the ordered course, the
-# clock, the memory of the last reading, the rate gyro's normal), then what it computes on the way (the
-# measured rate, the measured reading's horizontal component, sin and cos of the compass heading).
-(_G_PSI, _G_R, _G_DELTA, _G_ROLL, _G_PITCH, _G_REF, _G_TIME, _G_ERROR, _G_HEADING_TRUE, _G_RATE, _G_RUDDER,
- _G_HEADING, _G_GYRO, _G_OUT_RATE, _G_HORIZONTAL, _G_SIN, _G_COS) = range(17)
-_G_ROWS = 17
 
 
 @_inline
-def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f, obs, info, memory):
+def _outputs(lo, hi, rows, c, state, noise, ref, time, stepping, p, f, obs, info, memory):
     """Rate, cost, observation and info of ships rows[lo:hi] from their compass readings (written out).
 
     Each quantity has a loop of its own over the span, reading and writing few rows, so that LLVM
@@ -283,12 +276,11 @@ def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f
         The span: ship rows[j] for lo <= j < hi, its results in obs[j] and column j of the info.
     rows : (n,) int array
         The ships' indices.
-    chain : (:data:`_C_ROWS`, >= hi - lo) array
-        The compass chain's scratch: Xh, Yh of the measured reading in rows :data:`_C_XY` and
-        :data:`_C_XY` + 1 (T), the measured, the noise-free and the upright heading in rows
-        :data:`_C_HEADING` .. + 2 (rad), of ship rows[lo + t] in column t.
-    angle : (7, >= hi - lo) array
-        :func:`_levelling`'s angles (the inclinometer's measured roll in row :data:`_M_ROLL`).
+    c : (:data:`_C_ROWS`, >= hi - lo) array
+        The sensing's scratch (the chain's), ship rows[lo + t] in column t: Xh, Yh of the measured
+        reading in rows :data:`_C_XY` and :data:`_C_XY` + 1 (T), the measured, the noise-free and the
+        upright heading in rows :data:`_C_HEADING` .. + 2 (rad), :func:`_levelling`'s angles from row
+        :data:`_C_ANGLE` (rad); its rows ``_G_PSI`` .. ``_G_COS`` are this function's own.
     state, noise, ref, time : (11, >= N) array, (N, 6) array, (N,) arrays
         The ships' state now (plant.ShipState's fields as rows), the reading's standard normals (the
         rate gyro's in column 5), the ordered courses (rad) and the clocks (s).
@@ -300,51 +292,50 @@ def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f
         sin and cos of the compass heading, measured roll), the info (:data:`INFO_FIELDS` as rows), the
         next step's memory (:class:`Memory`'s fields as rows).
     """
-    m = hi - lo
-    g = np.empty((_G_ROWS, _row_width(m)))  # (2-D indexing below: no views, which a single ship would pay)
+    m = hi - lo  # (2-D indexing below: no views, each of which costs an atomic reference count)
     for t in range(m):  # scalar: the ships' numbers gathered
         i, j = rows[lo + t], lo + t
-        g[_G_PSI, t], g[_G_R, t] = state[_S_HEADING, i], state[_S_YAW_RATE, i]
-        g[_G_DELTA, t], g[_G_ROLL, t] = state[_S_RUDDER, i], state[_S_ROLL, i]
-        g[_G_PITCH, t] = state[_S_PITCH, i]
-        g[_G_REF, t], g[_G_TIME, t], g[_G_GYRO, t] = ref[i], time[i], noise[j, 5]
-        g[_G_ERROR, t], g[_G_HEADING_TRUE, t] = memory[_MEM_ERROR, i], memory[_MEM_HEADING_TRUE, i]
-        g[_G_RATE, t], g[_G_RUDDER, t] = memory[_MEM_RATE, i], memory[_MEM_RUDDER, i]
-        g[_G_HEADING, t] = memory[_MEM_HEADING, i]
+        c[_G_PSI, t], c[_G_R, t] = state[_S_HEADING, i], state[_S_YAW_RATE, i]
+        c[_G_DELTA, t], c[_G_ROLL, t] = state[_S_RUDDER, i], state[_S_ROLL, i]
+        c[_G_PITCH, t] = state[_S_PITCH, i]
+        c[_G_REF, t], c[_G_TIME, t], c[_G_GYRO, t] = ref[i], time[i], noise[j, 5]
+        c[_G_ERROR, t], c[_G_HEADING_TRUE, t] = memory[_MEM_ERROR, i], memory[_MEM_HEADING_TRUE, i]
+        c[_G_RATE, t], c[_G_RUDDER, t] = memory[_MEM_RATE, i], memory[_MEM_RUDDER, i]
+        c[_G_HEADING, t] = memory[_MEM_HEADING, i]
     decl, dt = p.declination, p.dt
     # Angles (envs.cosim): the compass heading referenced to true north by the declination, the errors.
     for t in range(m):
-        info[_I_COMPASS_HEADING, lo + t] = _wrap(chain[_C_HEADING, t] + decl)
+        info[_I_COMPASS_HEADING, lo + t] = _wrap(c[_C_HEADING, t] + decl)
     for t in range(m):
-        info[_I_COMPASS_ERROR, lo + t] = _wrap((chain[_C_HEADING, t] + decl) - g[_G_REF, t])
+        info[_I_COMPASS_ERROR, lo + t] = _wrap((c[_C_HEADING, t] + decl) - c[_G_REF, t])
     for t in range(m):
-        info[_I_TRUE_ERROR, lo + t] = _wrap(g[_G_PSI, t] - g[_G_REF, t])
+        info[_I_TRUE_ERROR, lo + t] = _wrap(c[_G_PSI, t] - c[_G_REF, t])
     if f.compass_rate:
         if stepping:
             for t in range(m):
-                g[_G_OUT_RATE, t] = _wrap((chain[_C_HEADING, t] + decl) - g[_G_HEADING, t]) / dt
+                c[_G_OUT_RATE, t] = _wrap((c[_C_HEADING, t] + decl) - c[_G_HEADING, t]) / dt
         else:
             for t in range(m):
-                g[_G_OUT_RATE, t] = 0.0
+                c[_G_OUT_RATE, t] = 0.0
     elif f.gyro_noise:
         bias, sigma = p.gyro_bias, p.gyro_noise
         for t in range(m):
-            g[_G_OUT_RATE, t] = g[_G_R, t] + bias + sigma * g[_G_GYRO, t]
+            c[_G_OUT_RATE, t] = c[_G_R, t] + bias + sigma * c[_G_GYRO, t]
     else:
         bias = p.gyro_bias
         for t in range(m):
-            g[_G_OUT_RATE, t] = g[_G_R, t] + bias
+            c[_G_OUT_RATE, t] = c[_G_R, t] + bias
     # The step's cost: the error continued without a wrap (psi is continuous).
     if stepping:
         weight, hermite, jumps = p.weight, p.hermite, f.rudder_jumps
         for t in range(m):  # (the rudder's half of each call is dead code, dropped)
-            e0, e1 = g[_G_ERROR, t], g[_G_ERROR, t] + (g[_G_PSI, t] - g[_G_HEADING_TRUE, t])
-            info[_I_COST_ERROR, lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
-                                                     g[_G_DELTA, t], dt, weight, hermite, jumps)[0]
+            e0, e1 = c[_G_ERROR, t], c[_G_ERROR, t] + (c[_G_PSI, t] - c[_G_HEADING_TRUE, t])
+            info[_I_COST_ERROR, lo + t] = _step_cost(e0, e1, c[_G_RATE, t], c[_G_R, t], c[_G_RUDDER, t],
+                                                     c[_G_DELTA, t], dt, weight, hermite, jumps)[0]
         for t in range(m):
-            e0, e1 = g[_G_ERROR, t], g[_G_ERROR, t] + (g[_G_PSI, t] - g[_G_HEADING_TRUE, t])
-            info[_I_COST_RUDDER, lo + t] = _step_cost(e0, e1, g[_G_RATE, t], g[_G_R, t], g[_G_RUDDER, t],
-                                                      g[_G_DELTA, t], dt, weight, hermite, jumps)[1]
+            e0, e1 = c[_G_ERROR, t], c[_G_ERROR, t] + (c[_G_PSI, t] - c[_G_HEADING_TRUE, t])
+            info[_I_COST_RUDDER, lo + t] = _step_cost(e0, e1, c[_G_RATE, t], c[_G_R, t], c[_G_RUDDER, t],
+                                                      c[_G_DELTA, t], dt, weight, hermite, jumps)[1]
         for t in range(m):
             info[_I_REWARD, lo + t] = -(info[_I_COST_ERROR, lo + t] + info[_I_COST_RUDDER, lo + t])
     else:
@@ -353,45 +344,45 @@ def _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f
             info[_I_REWARD, lo + t] = -(0.0 + 0.0)
     # sin and cos of the compass heading -atan2(my, mx) + D, from the components.
     for t in range(m):  # vectorised
-        g[_G_HORIZONTAL, t] = _hypot_finite(chain[_C_XY, t], chain[_C_XY + 1, t])
+        c[_G_HORIZONTAL, t] = _hypot_finite(c[_C_XY, t], c[_C_XY + 1, t])
     for t in range(m):
-        if not (abs(chain[_C_XY, t]) < math.inf and abs(chain[_C_XY + 1, t]) < math.inf):
+        if not (abs(c[_C_XY, t]) < math.inf and abs(c[_C_XY + 1, t]) < math.inf):
             # (compass.elementary.hypot's fallback)
-            g[_G_HORIZONTAL, t] = math.hypot(chain[_C_XY, t], chain[_C_XY + 1, t])
+            c[_G_HORIZONTAL, t] = math.hypot(c[_C_XY, t], c[_C_XY + 1, t])
     cd, sd = p.cos_declination, p.sin_declination
     for t in range(m):
-        h = g[_G_HORIZONTAL, t]
-        s0, c0 = (-chain[_C_XY + 1, t] / h, chain[_C_XY, t] / h) if h > 0.0 else (0.0, 1.0)  # atan2(0, 0) = 0
-        g[_G_SIN, t] = s0 * cd + c0 * sd
+        h = c[_G_HORIZONTAL, t]
+        s0, c0 = (-c[_C_XY + 1, t] / h, c[_C_XY, t] / h) if h > 0.0 else (0.0, 1.0)  # atan2(0, 0) = 0
+        c[_G_SIN, t] = s0 * cd + c0 * sd
     for t in range(m):
-        h = g[_G_HORIZONTAL, t]
-        s0, c0 = (-chain[_C_XY + 1, t] / h, chain[_C_XY, t] / h) if h > 0.0 else (0.0, 1.0)
-        g[_G_COS, t] = c0 * cd - s0 * sd
+        h = c[_G_HORIZONTAL, t]
+        s0, c0 = (-c[_C_XY + 1, t] / h, c[_C_XY, t] / h) if h > 0.0 else (0.0, 1.0)
+        c[_G_COS, t] = c0 * cd - s0 * sd
     for t in range(m):
-        info[_I_TIME, lo + t] = g[_G_TIME, t]
+        info[_I_TIME, lo + t] = c[_G_TIME, t]
     for t in range(m):
-        info[_I_TRUE_HEADING, lo + t] = _wrap(g[_G_PSI, t])
+        info[_I_TRUE_HEADING, lo + t] = _wrap(c[_G_PSI, t])
     for t in range(m):
-        info[_I_ORDERED_COURSE, lo + t] = g[_G_REF, t]
+        info[_I_ORDERED_COURSE, lo + t] = c[_G_REF, t]
     for t in range(m):
-        info[_I_DEVIATION, lo + t] = _wrap((g[_G_PSI, t] - decl) - chain[_C_HEADING + 2, t])
+        info[_I_DEVIATION, lo + t] = _wrap((c[_G_PSI, t] - decl) - c[_C_HEADING + 2, t])
     for t in range(m):
-        info[_I_HEELING_ERROR, lo + t] = _wrap(chain[_C_HEADING + 1, t] - chain[_C_HEADING + 2, t])
+        info[_I_HEELING_ERROR, lo + t] = _wrap(c[_C_HEADING + 1, t] - c[_C_HEADING + 2, t])
     for t in range(m):
-        info[_I_ROLL, lo + t], info[_I_PITCH, lo + t] = g[_G_ROLL, t], g[_G_PITCH, t]
+        info[_I_ROLL, lo + t], info[_I_PITCH, lo + t] = c[_G_ROLL, t], c[_G_PITCH, t]
     for t in range(m):
-        info[_I_RUDDER, lo + t] = g[_G_DELTA, t]
+        info[_I_RUDDER, lo + t] = c[_G_DELTA, t]
     low, high = p.low, p.high
     for t in range(m):  # scalar: the observation's strided and the memory's indexed stores
         i, j = rows[lo + t], lo + t
         obs[j, 0] = _clip(info[_I_COMPASS_ERROR, j], low[0], high[0])
-        obs[j, 1] = _clip(g[_G_OUT_RATE, t], low[1], high[1])
-        obs[j, 2] = _clip(g[_G_DELTA, t], low[2], high[2])
-        obs[j, 3] = _clip(g[_G_SIN, t], low[3], high[3])
-        obs[j, 4] = _clip(g[_G_COS, t], low[4], high[4])
-        obs[j, 5] = _clip(angle[_M_ROLL, t], low[5], high[5])
-        memory[_MEM_ERROR, i], memory[_MEM_HEADING_TRUE, i] = info[_I_TRUE_ERROR, j], g[_G_PSI, t]
-        memory[_MEM_RATE, i], memory[_MEM_RUDDER, i] = g[_G_R, t], g[_G_DELTA, t]
+        obs[j, 1] = _clip(c[_G_OUT_RATE, t], low[1], high[1])
+        obs[j, 2] = _clip(c[_G_DELTA, t], low[2], high[2])
+        obs[j, 3] = _clip(c[_G_SIN, t], low[3], high[3])
+        obs[j, 4] = _clip(c[_G_COS, t], low[4], high[4])
+        obs[j, 5] = _clip(c[_C_ANGLE + _M_ROLL, t], low[5], high[5])
+        memory[_MEM_ERROR, i], memory[_MEM_HEADING_TRUE, i] = info[_I_TRUE_ERROR, j], c[_G_PSI, t]
+        memory[_MEM_RATE, i], memory[_MEM_RUDDER, i] = c[_G_R, t], c[_G_DELTA, t]
         memory[_MEM_HEADING, i] = info[_I_COMPASS_HEADING, j]
 
 
@@ -422,32 +413,33 @@ _PSI, _ROLL, _PITCH, _M_ROLL, _M_PITCH, _L_ROLL, _L_PITCH = range(7)
 
 @_inline
 def _levelling(lo, hi, rows, state, noise, given, p, f, chain):
-    """The angles of ships rows[lo:hi] as a (7, >= hi - lo) array (column t: ship rows[lo + t]), their
-    sines and cosines into rows :data:`_C_SIN` + k and :data:`_C_COS` + k of the chain's scratch.
+    """The angles of ships rows[lo:hi] into rows :data:`_C_ANGLE` + k of the chain's scratch (column t: ship
+    rows[lo + t]), their sines and cosines into rows :data:`_C_SIN` + k and :data:`_C_COS` + k.
 
-    Rows :data:`_PSI` .. :data:`_L_PITCH`: the heading, roll and pitch and :func:`inclinometer_angles`.
+    Angles k = :data:`_PSI` .. :data:`_L_PITCH`: the heading, roll and pitch and
+    :func:`inclinometer_angles`.
     The sines and cosines are compass.elementary.sin_cos's, computed in loops over contiguous
     numbers of arithmetic only, which LLVM vectorises, then libm's for angles beyond its range, as
     compass.elementary.sin_cos does it.
     """
     m = hi - lo
-    angle = np.empty((7, _row_width(m)))  # (rows that do not share the first-level cache's sets: row_width)
     for t in range(m):  # scalar: an indexed gather, the inclinometer's branches
         j = lo + t
         i = rows[j]
         roll, pitch = state[_S_ROLL, i], state[_S_PITCH, i]
         g = (given[0, i], given[1, i], given[2, i], given[3, i]) if f.incl_given else (0.0, 0.0, 0.0, 0.0)
         a = inclinometer_angles(roll, pitch, noise[j, 3], noise[j, 4], g, p, f)
-        angle[_PSI, t], angle[_ROLL, t], angle[_PITCH, t] = state[_S_HEADING, i], roll, pitch
-        angle[_M_ROLL, t], angle[_M_PITCH, t], angle[_L_ROLL, t], angle[_L_PITCH, t] = a
+        q = _C_ANGLE
+        chain[q + _PSI, t], chain[q + _ROLL, t], chain[q + _PITCH, t] = state[_S_HEADING, i], roll, pitch
+        chain[q + _M_ROLL, t], chain[q + _M_PITCH, t], chain[q + _L_ROLL, t], chain[q + _L_PITCH, t] = a
     for k in range(7):  # (2-D indexing: a row's view costs an atomic reference count, see above)
         for t in range(m):  # vectorised
-            chain[_C_SIN + k, t], chain[_C_COS + k, t] = _sin_cos(angle[k, t])
+            chain[_C_SIN + k, t], chain[_C_COS + k, t] = _sin_cos(chain[_C_ANGLE + k, t])
     for k in range(7):
         for t in range(m):
-            if not abs(angle[k, t]) < SIN_COS_LIMIT:
-                chain[_C_SIN + k, t], chain[_C_COS + k, t] = math.sin(angle[k, t]), math.cos(angle[k, t])
-    return angle
+            x = chain[_C_ANGLE + k, t]
+            if not abs(x) < SIN_COS_LIMIT:
+                chain[_C_SIN + k, t], chain[_C_COS + k, t] = math.sin(x), math.cos(x)
 
 
 @_inline
@@ -489,9 +481,15 @@ _SENSE_TILE = 256
 # loop stayed scalar, at 68 to 76 ns a ship-step; one array: about 10 ns, benchmarks/kernel_stages.py).
 _SENSE_WIDTH = row_width(_SENSE_TILE)
 # its rows: the 7 angles' cosines and sines, the magnetometer's 3 normals, the 12 Poisson terms, and the
-# results, Xh and Yh of the measured, the noise-free and the upright reading, then their headings
-_C_COS, _C_SIN, _C_NOISE, _C_POISSON, _C_XY, _C_HEADING = 0, 7, 14, 17, 29, 35
-_C_ROWS = 38
+# results, Xh and Yh of the measured, the noise-free and the upright reading, then their headings; then the
+# 7 angles themselves (:func:`_levelling`) and the rows of :func:`_outputs` (_G_...)
+_C_COS, _C_SIN, _C_NOISE, _C_POISSON, _C_XY, _C_HEADING, _C_ANGLE = 0, 7, 14, 17, 29, 35, 38
+# _outputs' rows: the per-ship numbers it reads, gathered (the state, the ordered course, the clock, the
+# memory of the last reading, the rate gyro's normal), then what it computes on the way (the measured rate,
+# the measured reading's horizontal component, sin and cos of the compass heading)
+(_G_PSI, _G_R, _G_DELTA, _G_ROLL, _G_PITCH, _G_REF, _G_TIME, _G_ERROR, _G_HEADING_TRUE, _G_RATE, _G_RUDDER,
+ _G_HEADING, _G_GYRO, _G_OUT_RATE, _G_HORIZONTAL, _G_SIN, _G_COS) = range(_C_ANGLE + 7, _C_ANGLE + 7 + 17)
+_C_ROWS = _G_COS + 1  # 62
 
 
 @_jit
@@ -513,7 +511,7 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, info, chain):
     rates, costs, observations and infos (:func:`_outputs`)."""
     state, noise, poisson, given = work.state, work.noise, work.poisson, work.given
     ref, time, p, f, memory = work.ref, work.time, work.sensing, work.switches, work.memory
-    angle = _levelling(lo, hi, rows, state, noise, given, p, f, chain)
+    _levelling(lo, hi, rows, state, noise, given, p, f, chain)
     m = hi - lo
     for t in range(m):  # scalar: strided and indexed gathers
         i, j = rows[lo + t], lo + t
@@ -542,7 +540,7 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, info, chain):
                 x, y = chain[_C_XY + 2 * k, t], chain[_C_XY + 2 * k + 1, t]
                 if not (abs(x) < math.inf and abs(y) < math.inf):
                     chain[_C_HEADING + k, t] = _heading_of(x, y)
-    _outputs(lo, hi, rows, chain, angle, state, noise, ref, time, stepping, p, f, obs, info, memory)
+    _outputs(lo, hi, rows, chain, state, noise, ref, time, stepping, p, f, obs, info, memory)
 
 
 # Ships per tile of the hull: its scratch (the states, the waves' increments, the forcing and the rudder,
