@@ -265,7 +265,7 @@ def test_non_finite_components_take_the_headings_libm_fallback(bad):
                                   wrap_angle(rd.heading_noise_free - rd.heading_upright))
     if math.isnan(bad):
         assert np.isnan(out.info["compass_heading"][broken]).all()
-    else:  # libm's atan2 of infinite components: headings that heading_of_finite alone gives as nan
+    else:  # libm's atan2 of infinite components (heading_of_finite alone gives other numbers there)
         assert np.isfinite(out.info["compass_heading"][broken]).any()
     fine = np.setdiff1d(np.arange(n), broken)
     np.testing.assert_array_equal(out.matrix[:, fine], want.matrix[:, fine])
