@@ -548,15 +548,18 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, info, chain):
 # long enough for the hardware's prefetching.
 _TILE = 512
 _TILE_WIDTH = row_width(_TILE)  # the scratch's row (a constant: the compiler knows the rows' offsets)
-_SMALL = 8  # ships: spans below it step in a scratch of their own width (:func:`_hull_rows`)
+_SMALL = 8  # ships: spans below it step in a scratch of their own width (:func:`_hull_span`)
 
 
 
 
 @_inline
-def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
+def _hull_tile(lo, hi, action, work, scratch):
     """plant.step of ships lo..hi - 1 (hi - lo <= the scratch's columns): plant.gear.rudder_end, then
-    plant.dynamics.advance of the tile in its waves; their ``state`` advanced in place, and their clocks."""
+    plant.dynamics.advance of the tile in its waves; their state advanced in place, and their clocks.
+    (The work's arrays are taken out here, once a tile, not passed in: each array passed into an
+    inlined function is a reference count more, see the module docstring.)"""
+    state, hull, gear, sea, time = work.state, work.hull, work.gear, work.sea, work.time
     x, w, f, d0, d1 = scratch[0:7], scratch[7:14], scratch[14:17], scratch[17], scratch[18]
     limit = gear.limit
     for c in range(hi - lo):
@@ -580,23 +583,18 @@ def _hull_tile(lo, hi, action, state, hull, gear, sea, time, scratch):
 
 
 @_jit
-def _hull_rows(lo, hi, action, state, hull, gear, sea, time):
-    """:func:`_hull_tile` of ships lo..hi - 1, tile after tile, in a scratch of 19 rows allocated once: of a
-    fixed shape for spans of a tile or more (the compiler then knows its rows' offsets, and the loops over
-    the tile vectorise), of the span's width for fewer ships (a single environment's ship: the fixed
-    shape's loops cost more than they save there)."""
+def _hull_span(lo, hi, work, action):
+    """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks:
+    :func:`_hull_tile` tile after tile, in a scratch of 19 rows allocated once: of a fixed shape for
+    spans of a tile or more (the compiler then knows its rows' offsets, and the loops over the tile
+    vectorise), of the span's width for fewer ships (a single environment's ship: the fixed shape's
+    loops cost more than they save there)."""
     if hi - lo < _SMALL:
-        _hull_tile(lo, hi, action, state, hull, gear, sea, time, np.empty((19, hi - lo)))
+        _hull_tile(lo, hi, action, work, np.empty((19, hi - lo)))
     else:
         scratch = np.empty((19, _TILE_WIDTH))
         for a in range(lo, hi, _TILE):
-            _hull_tile(a, min(a + _TILE, hi), action, state, hull, gear, sea, time, scratch)
-
-
-@_jit
-def _hull_span(lo, hi, work, action):
-    """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks."""
-    _hull_rows(lo, hi, action, work.state, work.hull, work.gear, work.sea, work.time)
+            _hull_tile(a, min(a + _TILE, hi), action, work, scratch)
 
 
 # The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,
