@@ -66,12 +66,12 @@ memory of the last reading and the info are matrices whose rows are plant.ShipSt
 :class:`Memory`'s and :data:`INFO_FIELDS`' fields, indexed by row numbers (``_S_HEADING``, ...):
 numba counts references to every array it takes out of a structure or slices into a view, an atomic
 operation each (about 6 ns on the machine of docs/results/benchmarks.md), and a NamedTuple of arrays
-or a row's view cost a single ship's step 285 of them, 1.75 us of its 2.9 (counted with gdb on
-NRT_incref and NRT_decref). The drivers take everything but the action and the outputs in one
-:class:`Work` (a numba structref holding views of the co-simulation's arrays), because numba unboxes
-every argument of a compiled call at every call. Nothing here restates physics: every formula is
-plant's, compass's or envs.reward's own, inlined; tests/envs/test_kernel.py checks the step against
-plant.step and the compass's numpy API bit for bit.
+or a row's view cost a single ship's step 285 of them, 1.75 us of its 2.9
+(benchmarks/reference_counts.py counts them with gdb; 104 now). The drivers take everything but the
+action and the outputs in one :class:`Work` (a numba structref holding views of the co-simulation's
+arrays), because numba unboxes every argument of a compiled call at every call. Nothing here
+restates physics: every formula is plant's, compass's or envs.reward's own, inlined;
+tests/envs/test_kernel.py checks the step against plant.step and the compass's numpy API bit for bit.
 
 The drivers (:data:`step`, :data:`sense`, ...) cut a batch into spans of ships and run them one after
 the other or (the ``_parallel`` builds) on numba's threads; the ships are independent, so both give
