@@ -33,13 +33,15 @@ from envs import kernel
 
 
 @numba.njit
-def _steps(count, work, action, obs, info):
+def steps(count, work, action, obs, info):
+    """``count`` compiled steps of the work's ships with the same action, called from compiled code."""
     for _ in range(count):
         kernel.step(1, work, action, obs, info)
 
 
-def measure(ships: int, repeats: int) -> tuple[float, float]:
-    """The least and the median ns per ship-step of ``repeats`` batches of compiled steps."""
+def stepping(ships: int) -> tuple:
+    """A reset environment of ``ships`` ships (a single env for 1, else a vector env that never resets)
+    and what :func:`steps` takes for it: its work, an action of 0.1 for every ship, and the outputs."""
     if ships == 1:
         env = gym.make(envs.ENV_ID).unwrapped
     else:
@@ -48,15 +50,19 @@ def measure(ships: int, repeats: int) -> tuple[float, float]:
     env.reset(seed=0)
     sim = env._sim
     width = getattr(sim, "_width", ships)  # the info matrix's row (envs.layout.row_width) where it exists
-    action = np.full(ships, 0.1)
     obs = np.empty((ships, 6), dtype=np.float32)
-    info = np.empty((len(kernel.INFO_FIELDS), width))
-    _steps(1, sim._work, action, obs, info)  # compile the loop
+    return sim._work, np.full(ships, 0.1), obs, np.empty((len(kernel.INFO_FIELDS), width))
+
+
+def measure(ships: int, repeats: int) -> tuple[float, float]:
+    """The least and the median ns per ship-step of ``repeats`` batches of compiled steps."""
+    work, action, obs, info = stepping(ships)
+    steps(1, work, action, obs, info)  # compile the loop
     count = max(1, 200_000 // ships)  # steps a batch: about 200,000 ship-steps
     times = []
     for _ in range(repeats):
         start = time.thread_time()
-        _steps(count, sim._work, action, obs, info)
+        steps(count, work, action, obs, info)
         times.append((time.thread_time() - start) / (count * ships) * 1e9)
     return min(times), float(np.median(times))
 

@@ -56,34 +56,16 @@ def _count_in_gdb() -> None:
     print(f"  {'in all':24s} {sum(c for c in counts.values() if c >= steps) / steps:6.1f}")
 
 
-def _child(ships: int, steps: int) -> None:
-    """The stepped side: compile and warm a loop of steps, stop for gdb, then run ``steps`` steps."""
-    os.environ["LUBBERLINE_THREADS"] = "serial"
-    import gymnasium as gym
-    import numba
-    import numpy as np
+def _child(ships: int, count: int) -> None:
+    """The stepped side: compile and warm a loop of steps, stop for gdb, then run ``count`` steps."""
+    # (benchmarks/ is this script's directory, so on the path: compiled_step's environment and loop,
+    # on one thread)
+    from compiled_step import stepping, steps
 
-    import envs
-    from envs import kernel
-
-    @numba.njit
-    def steps_of(count, work, action, obs, info):
-        for _ in range(count):
-            kernel.step(1, work, action, obs, info)
-
-    if ships == 1:
-        env = gym.make(envs.ENV_ID).unwrapped
-    else:
-        env = gym.make_vec(envs.ENV_ID, num_envs=ships, vectorization_mode="vector_entry_point",
-                           episode_steps=10**9).unwrapped
-    env.reset(seed=0)
-    sim = env._sim
-    action = np.full(ships, 0.1)
-    obs = np.empty((ships, 6), dtype=np.float32)
-    info = np.empty((len(kernel.INFO_FIELDS), sim._width))
-    steps_of(2, sim._work, action, obs, info)
+    work, action, obs, info = stepping(ships)
+    steps(2, work, action, obs, info)
     os.kill(os.getpid(), signal.SIGTRAP)  # gdb sets its breakpoints here
-    steps_of(steps, sim._work, action, obs, info)
+    steps(count, work, action, obs, info)
 
 
 def main() -> None:
