@@ -6,8 +6,9 @@ interpreter whose numba cache is an empty temporary directory (``NUMBA_CACHE_DIR
 session's background compilation runs (tests/conftest.py): a reset and a step of a vector env on one
 thread, the same with an accelerometer inclinometer (its split step: the hull, the noise and the
 sensing compiled apart), then on numba's threads; and prints the seconds of each and in all (wall time:
-run it on an idle machine), then the same once more on the cache just written (what a later process
-pays).
+run it on an idle machine), and numba's own timers of each compiled function that took a second or more
+(which include the functions it compiled on the way), then the same once more on the cache just written
+(what a later process pays).
 
 Usage: ``python benchmarks/compile_time.py``
 """
@@ -43,6 +44,24 @@ timed("accelerometer inclinometer", 2, inclinometer=compass.Inclinometer(lever_a
 os.environ["LUBBERLINE_THREADS"] = "parallel"
 timed("numba's threads", threads.PARALLEL_MIN)
 print(f"in all                             {time.perf_counter() - start:6.1f} s")
+
+# numba's own timers of each compiled function (its overloads' metadata): the seconds under the compiler's
+# lock, which include the functions it compiled on the way (its callees), and of those in LLVM
+import sys
+from numba.core.registry import CPUDispatcher
+timers = set()
+for name, module in list(sys.modules.items()):
+    if name.split(".")[0] in ("plant", "compass", "envs"):
+        for attribute, value in vars(module).items():
+            if isinstance(value, CPUDispatcher):
+                for result in value.overloads.values():
+                    t = (result.metadata or {}).get("timers", {})
+                    if t.get("compiler_lock", 0.0) >= 1.0:
+                        timers.add((t["compiler_lock"], t.get("llvm_lock", 0.0), f"{name}.{attribute}"))
+if timers:
+    print("compiled functions over 1 s (with their callees; of which LLVM):")
+    for total, llvm, name in sorted(timers, reverse=True):
+        print(f"  {name:32s} {total:6.1f} s ({llvm:4.1f} s)")
 """
 
 

@@ -38,7 +38,7 @@ marks the loops of plain arithmetic over contiguous numbers that LLVM runs four 
   errors, the levelling of the mode; vectorised). That loop reads and writes one array only, the
   scratch of a fixed shape (:data:`_C_ROWS` x :data:`_SENSE_WIDTH`), so LLVM knows every row's offset
   and vectorises it without run-time checks of overlap (the packed multiplications, ``vmulpd``, in
-  :func:`_sense_span`'s machine code went from 96 to 209); over arrays of their own it gave up, "too
+  the sensing's machine code went from 96 to 209); over arrays of their own it gave up, "too
   many memory checks needed" (LLVM's remarks: llvmlite's
   ``set_option("", "-pass-remarks-missed=loop-vectorize")``). Then their three headings
   (compass.heading.heading_of_finite, fdlibm's atan2 in arithmetic and selects: vectorised;
@@ -496,10 +496,17 @@ _C_ROWS = _G_COS + 1  # 62
 def _sense_span(lo, hi, work, rows, stepping, obs, info):
     """The sensing of ships rows[lo:hi] (ship rows[j] with its standard normals noise[j]) into obs[j] and
     column j of the (14, n) info matrix, tile after tile of :data:`_SENSE_TILE` ships
-    (:func:`_sense_tile`)."""
-    chain = np.empty((_C_ROWS, _SENSE_WIDTH))
+    (:func:`_sense_full`)."""
     for a in range(lo, hi, _SENSE_TILE):
-        _sense_tile(a, min(a + _SENSE_TILE, hi), work, rows, stepping, obs, info, chain)
+        _sense_full(a, min(a + _SENSE_TILE, hi), work, rows, stepping, obs, info)
+
+
+@_jit
+def _sense_full(lo, hi, work, rows, stepping, obs, info):
+    """:func:`_sense_tile` of ships rows[lo:hi] (at most :data:`_SENSE_TILE`) in a chain scratch of the
+    fixed shape (:data:`_C_ROWS`, :data:`_SENSE_WIDTH`); inlined here, not in the tile loop, for the
+    compilation's time (see :func:`_hull_full`)."""
+    _sense_tile(lo, hi, work, rows, stepping, obs, info, np.empty((_C_ROWS, _SENSE_WIDTH)))
 
 
 @_inline
@@ -582,19 +589,39 @@ def _hull_tile(lo, hi, action, work, scratch):
         time[i] += dt
 
 
+# numba's inlining copies the callee's IR block by block, each block's copy with the whole variable scope,
+# and inlined into a function with loops of its own a tile costs several times more than inlined into a
+# function that only calls it. So each tile is inlined into a compiled function of that call alone, the
+# tile loops call it, and its scratch, allocated there, has a fixed shape (the compiler knows its rows'
+# offsets, and the loops over the tile vectorise). benchmarks/compile_time.py, this layout against the
+# tiles inlined into the tile loops (the hull's at two places), the two at once, one on each core: the
+# hull's span 35 s against 92 s of compilation, every build 142 s against 213. A call costs the
+# references of the arrays it passes (benchmarks/reference_counts.py: 116 a single ship's step against
+# 104), yet the smaller functions compile to faster code: a single environment's compiled step 1.5 us
+# against 1.7 (benchmarks/compiled_step.py, the two versions in turn).
+@_jit
+def _hull_full(lo, hi, work, action):
+    """:func:`_hull_tile` of ships lo..hi - 1 (at most :data:`_TILE`) in a scratch of the tile's fixed
+    shape."""
+    _hull_tile(lo, hi, action, work, np.empty((19, _TILE_WIDTH)))
+
+
+@_jit
+def _hull_few(lo, hi, work, action):
+    """:func:`_hull_tile` of a span of fewer than :data:`_SMALL` ships in a scratch of its width (a single
+    environment's ship: the fixed shape's loops cost more than they save there)."""
+    _hull_tile(lo, hi, action, work, np.empty((19, hi - lo)))
+
+
 @_jit
 def _hull_span(lo, hi, work, action):
-    """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks:
-    :func:`_hull_tile` tile after tile, in a scratch of 19 rows allocated once: of a fixed shape for
-    spans of a tile or more (the compiler then knows its rows' offsets, and the loops over the tile
-    vectorise), of the span's width for fewer ships (a single environment's ship: the fixed shape's
-    loops cost more than they save there)."""
+    """The gear and hull of ships lo..hi - 1 (their state advanced in place), and their clocks: tile
+    after tile (:func:`_hull_full`), or :func:`_hull_few` for fewer than :data:`_SMALL` ships."""
     if hi - lo < _SMALL:
-        _hull_tile(lo, hi, action, work, np.empty((19, hi - lo)))
-    else:
-        scratch = np.empty((19, _TILE_WIDTH))
-        for a in range(lo, hi, _TILE):
-            _hull_tile(a, min(a + _TILE, hi), action, work, scratch)
+        _hull_few(lo, hi, work, action)
+        return
+    for a in range(lo, hi, _TILE):
+        _hull_full(a, min(a + _TILE, hi), work, action)
 
 
 # The next reading's six standard normals of ships rows[lo:hi] into noise[j] (magnetometer x, y, z,

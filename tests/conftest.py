@@ -16,7 +16,10 @@ pytest-xdist workers would both compile the same functions at the same time. Ins
   (a lock it holds while it runs). If it failed, the tests compile for themselves and report the
   error as usual.
 
-Without ``fcntl`` (not a POSIX system) nothing of this happens and each process compiles as it would.
+Without ``fcntl`` (not a POSIX system), or with ``LUBBERLINE_TESTS_COMPILE_AHEAD=0``, nothing of this
+happens and each process compiles as it would: .ci/run sets it for its part of the suite against the
+wheel, whose tests step an environment only in an interpreter of their own (one build, which that
+interpreter compiles while the other tests run), so that no test waits for the three builds.
 """
 
 from __future__ import annotations
@@ -101,7 +104,8 @@ def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config
     """Plant and compass tests first, then LONG_RUNS, then the rest; start the background compilation
     if any test outside plant and compass is to run."""
     items.sort(key=_order)  # stable: the order within each part is kept
-    if fcntl is None or not any(_needs_environments(item) for item in items):
+    if (fcntl is None or os.environ.get("LUBBERLINE_TESTS_COMPILE_AHEAD") == "0"
+            or not any(_needs_environments(item) for item in items)):
         return
     worker = getattr(config, "workerinput", None)
     if worker is None and _needs_environments(items[0]):
