@@ -67,7 +67,7 @@ memory of the last reading and the info are matrices whose rows are plant.ShipSt
 numba counts references to every array it takes out of a structure or slices into a view, an atomic
 operation each (about 6 ns on the machine of docs/results/benchmarks.md), and a NamedTuple of arrays
 or a row's view cost a single ship's step 285 of them, 1.75 us of its 2.9
-(benchmarks/reference_counts.py counts them with gdb; 104 now). The drivers take everything but the
+(benchmarks/reference_counts.py counts them with gdb; 116 now). The drivers take everything but the
 action and the outputs in one :class:`Work` (a numba structref holding views of the co-simulation's
 arrays), because numba unboxes every argument of a compiled call at every call. Nothing here
 restates physics: every formula is plant's, compass's or envs.reward's own, inlined;
@@ -505,7 +505,7 @@ def _sense_span(lo, hi, work, rows, stepping, obs, info):
 def _sense_full(lo, hi, work, rows, stepping, obs, info):
     """:func:`_sense_tile` of ships rows[lo:hi] (at most :data:`_SENSE_TILE`) in a chain scratch of the
     fixed shape (:data:`_C_ROWS`, :data:`_SENSE_WIDTH`); inlined here, not in the tile loop, for the
-    compilation's time (see :func:`_hull_full`)."""
+    compilation's time (the comment before :func:`_hull_full`)."""
     _sense_tile(lo, hi, work, rows, stepping, obs, info, np.empty((_C_ROWS, _SENSE_WIDTH)))
 
 
