@@ -124,8 +124,6 @@ _advance = inlined(advance, _inline)
 N_NOISE = NOISE_CHANNELS  # standard normals per ship and reading
 
 
-
-
 class Sensing(NamedTuple):
     """The compass chain's and the cost's parameters (SI units; the observation bounds as float64).
 
@@ -256,8 +254,6 @@ Poisson terms, an accelerometer's angles, the ordered courses, the clocks, :clas
 :class:`Switches`, the (5, >= N) memory (:class:`Memory`'s fields as rows) and the ships' indices."""
 
 structref.define_proxy(Work, WorkType, list(WORK_FIELDS))
-
-
 
 
 @_inline
@@ -556,8 +552,6 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, info, chain):
 _TILE = 512
 _TILE_WIDTH = row_width(_TILE)  # the scratch's row (a constant: the compiler knows the rows' offsets)
 _SMALL = 8  # ships: spans below it step in a scratch of their own width (:func:`_hull_span`)
-
-
 
 
 @_inline
