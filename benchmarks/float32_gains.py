@@ -32,9 +32,10 @@ import numpy as np
 
 import autopilot
 import envs
+from envs import kernel
 from plant import seaway
 
-_TILE = 512  # ships a tile (envs.kernel._TILE)
+_TILE = kernel._TILE  # ships a tile of the compiled step's hull
 _wave_increment = numba.njit(seaway.wave_increment)
 
 
@@ -132,6 +133,9 @@ def main() -> None:
     for env_id, keywords in ((envs.ENV_ID, {}), (envs.ROUGH_ENV_ID, {"sea_state": envs.ROUGH_SEA_STATE})):
         exact = _statistics(seeds, False, **keywords)
         rounded = _statistics(seeds, True, **keywords)
+        if all(np.array_equal(exact[k], rounded[k]) for k in exact):
+            raise RuntimeError("the rounded gains did not reach the compiled step (the co-simulation's "
+                               "response no longer views its arrays?)")
         print(f"{env_id}, {len(seeds)} episodes: the gains rounded to float32 against float64")
         print(f"  {'statistic':<18} {'mean (float64)':>15} {'largest rel. diff. a ship':>26} "
               f"{'rel. diff. of the mean':>23}")
