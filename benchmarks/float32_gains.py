@@ -1,23 +1,21 @@
-"""What float32 wave gains would give: the wave sum's time, and the error of the statistics.
+"""Float32 wave gains against float64: the wave sum's time, and how far the motion moves.
 
-The waves' gains (plant.WaveResponse.gain_re, gain_im: 7 states x M components a ship, 1.8 kB of
-the 2.3 kB of wave data a ship reads every substep at 16 components) are float64. Stored as
-float32 (and widened to float64 where plant.seaway.wave_increment multiplies them with the phasors,
-which stay float64: their rotation must keep |z| = 1 over an episode), a ship's substep would read
-1.4 kB. This script measures both sides of that choice on this machine, without changing the
-package:
+The waves' gains (plant.WaveResponse.gain_re, gain_im: 7 states x M components a ship) are stored as
+float32 (plant.seaway.GAIN_DTYPE) and widened to float64 where plant.seaway.wave_increment multiplies
+them with the phasors, which stay float64 (their rotation must keep |z| = 1 over an episode): a
+ship's substep reads 1.4 kB of wave data at 16 components instead of the 2.3 kB of float64 gains.
+This script measures both sides of that choice on this machine:
 
 - **Speed.** plant.seaway.wave_increment, compiled here as the kernel inlines it, run tile by tile
-  (512 ships, as envs.kernel's hull) over 1024, 4096 and 65,536 ships of random phasors and gains,
-  the gains float64 and float32, on one thread and on two (numba's prange, half the ships each):
-  the best ns per ship of ``--repeats`` batches.
-- **Error.** The tuned PD of each registered sea (envs.ENV_ID, envs.ROUGH_ENV_ID) over ``--seeds``
-  episodes of 600 s in one vector env, twice from the same seeds: with the gains as built and with
-  the gains rounded to float32 after the reset (through the co-simulation's views of the compiled
-  step's gains, a private attribute: the rounded values are exactly what float32 storage would feed
-  the float64 sums). It prints the largest relative difference over the ships of J, the RMS and
-  maximum of the true course error, the compass error's RMS, and the roll's RMS and maximum (the
-  statistics the physics tests check), and of the mean of each over the ships.
+  (envs.kernel's hull tile) over 1024, 4096 and 65,536 ships of random phasors and gains, the gains
+  float64 and float32, on one thread and on two (numba's prange, half the ships each): the best ns
+  per ship of ``--repeats`` batches.
+- **Error.** ``--seeds`` ships of each registered sea (envs.ENV_ID's and envs.ROUGH_ENV_ID's ship,
+  sea and step) for 600 s under the sea's tuned PD on the true heading (plant.step, the command
+  sampled each step), twice from the same waves: with the gains float64
+  (``plant.wave_response(..., gain_dtype=numpy.float64)``) and float32 (the default). It prints the
+  largest relative difference over the ships of the heading's RMS and maximum, the yaw rate's RMS
+  and the roll's RMS and maximum (the statistics the physics tests check), and of their means.
 
 Usage: ``python benchmarks/float32_gains.py [--repeats 5] [--seeds 64]``
 """
@@ -32,6 +30,7 @@ import numpy as np
 
 import autopilot
 import envs
+import plant
 from envs import kernel
 from plant import seaway
 
@@ -81,41 +80,33 @@ def time_wave_sum(ships: int, components: int = 16, repeats: int = 5) -> dict[tu
     return out
 
 
-def _statistics(seeds: list[int], round_gains: bool, **keywords) -> dict[str, np.ndarray]:
-    """Per seed: J, RMS and max of the true course error, compass error RMS, roll RMS and max."""
+def _statistics(seeds: int, gain_dtype: type, **keywords) -> dict[str, np.ndarray]:
+    """Per ship: the heading's RMS and maximum, the yaw rate's RMS, the roll's RMS and maximum."""
     config = envs.CourseKeepingConfig.from_keywords(**keywords)
     tuned = autopilot.tune(config.ship, weight=config.weight)
-    policy = tuned.controller.policy(rudder_limit=config.rudder_limit)
-    env = envs.CourseKeepingVectorEnv(num_envs=len(seeds), **keywords)
-    try:
-        policy.reset()
-        obs, info = env.reset(seed=seeds)
-        if round_gains:
-            response = env._sim.response  # (private) views of the compiled step's gains
-            for gains in (response.gain_re, response.gain_im):
-                gains[...] = gains.astype(np.float32)
-        sums = {k: np.zeros(len(seeds)) for k in ("J", "e2", "c2", "roll2")}
-        peaks = {k: np.zeros(len(seeds)) for k in ("e", "roll")}
-        steps = env.max_episode_steps
-        for _ in range(steps):
-            obs, reward, _, _, info = env.step(np.asarray(policy(obs)).reshape(-1, 1))
-            sums["J"] -= reward
-            sums["e2"] += info["true_error"] ** 2
-            sums["c2"] += info["compass_error"] ** 2
-            sums["roll2"] += info["roll"] ** 2
-            peaks["e"] = np.maximum(peaks["e"], np.abs(info["true_error"]))
-            peaks["roll"] = np.maximum(peaks["roll"], np.abs(info["roll"]))
-    finally:
-        env.close()
-    return {"J": sums["J"], "true error RMS": np.sqrt(sums["e2"] / steps), "true error max": peaks["e"],
-            "compass error RMS": np.sqrt(sums["c2"] / steps), "roll RMS": np.sqrt(sums["roll2"] / steps),
-            "roll max": peaks["roll"]}
+    batch = plant.ShipBatch.from_ship(config.ship, seeds, config.dt)
+    waves = plant.sample_waves(config.sea_state, batch, np.random.default_rng(0), config.wave_components)
+    response = plant.wave_response(batch, waves, gain_dtype=gain_dtype)
+    state = plant.initial_state(batch)
+    steps = round(600.0 / config.dt)
+    heading, rate, roll = (np.empty((steps, seeds)) for _ in range(3))
+    for k in range(steps):
+        command = -tuned.gain * (state.heading + tuned.derivative_time * state.yaw_rate)
+        command = np.clip(command, -config.rudder_limit, config.rudder_limit)
+        state = plant.step(batch, state, command, waves=response, time=k * config.dt)
+        heading[k], rate[k], roll[k] = state.heading, state.yaw_rate, state.roll
+    return {"heading RMS": _rms(heading), "heading max": np.abs(heading).max(axis=0),
+            "yaw rate RMS": _rms(rate), "roll RMS": _rms(roll), "roll max": np.abs(roll).max(axis=0)}
+
+
+def _rms(values: np.ndarray) -> np.ndarray:
+    return np.sqrt((values**2).mean(axis=0))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="timed batches a figure (the best is kept)")
-    parser.add_argument("--seeds", type=int, default=64, help="episodes a sea for the statistics")
+    parser.add_argument("--seeds", type=int, default=64, help="ships a sea for the statistics")
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
@@ -129,14 +120,10 @@ def main() -> None:
         for name in ("one thread", "two threads"):
             a, b = t[("float64", name)], t[("float32", name)]
             print(f"{ships:6d} {name:>12} {a:8.1f} {b:8.1f} {b / a:6.2f}")
-    seeds = list(range(200_000, 200_000 + args.seeds))
     for env_id, keywords in ((envs.ENV_ID, {}), (envs.ROUGH_ENV_ID, {"sea_state": envs.ROUGH_SEA_STATE})):
-        exact = _statistics(seeds, False, **keywords)
-        rounded = _statistics(seeds, True, **keywords)
-        if all(np.array_equal(exact[k], rounded[k]) for k in exact):
-            raise RuntimeError("the rounded gains did not reach the compiled step (the co-simulation's "
-                               "response no longer views its arrays?)")
-        print(f"{env_id}, {len(seeds)} episodes: the gains rounded to float32 against float64")
+        exact = _statistics(args.seeds, np.float64, **keywords)
+        rounded = _statistics(args.seeds, np.float32, **keywords)
+        print(f"{env_id}'s ship and sea, {args.seeds} ships of 600 s: float32 gains against float64")
         print(f"  {'statistic':<18} {'mean (float64)':>15} {'largest rel. diff. a ship':>26} "
               f"{'rel. diff. of the mean':>23}")
         for key, values in exact.items():

@@ -531,11 +531,12 @@ class CoSim:
         g[2, rows], g[3, rows] = inclinometer_model(sensor, s.roll, s.pitch, None, motion)
 
 
-def _ships_last(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _ships_last(a: NDArray[np.floating]) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
     """A copy of ``a`` (N, ...) whose memory holds the ships on the last axis: the C-contiguous array
-    (..., row_width(N)) (its columns from N on zero), and the view of its N ships in ``a``'s shape."""
+    (..., row_width(N)) of ``a``'s type (its columns from N on zero), and the view of its N ships in
+    ``a``'s shape."""
     n = a.shape[0]
-    rows = np.zeros((*a.shape[1:], row_width(n)))
+    rows = np.zeros((*a.shape[1:], row_width(n)), dtype=a.dtype)
     rows[..., :n] = np.moveaxis(a, 0, -1)
     return rows, np.moveaxis(rows[..., :n], -1, 0)
 
@@ -543,8 +544,9 @@ def _ships_last(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np
 def _calm_response(n: int, m: int, substep: float) -> plant.WaveResponse:
     """The wave response of a calm sea for n ships of m components (zero weights and gains)."""
     zeros = np.zeros((n, m))
+    gains = np.zeros((2, n, 7, m), dtype=plant.seaway.GAIN_DTYPE)  # (the type plant.wave_response gives them)
     return plant.WaveResponse(zeros, zeros.copy(), np.zeros((n, 3, m)), np.zeros(n), np.full(n, substep),
-                              np.zeros((n, 7, m)), np.zeros((n, 7, m)), np.ones((n, m)), zeros.copy())
+                              gains[0], gains[1], np.ones((n, m)), zeros.copy())
 
 
 def _parameters(c: CourseKeepingConfig) -> tuple[kernel.Sensing, kernel.Switches]:

@@ -18,8 +18,9 @@ marks the loops of plain arithmetic over contiguous numbers that LLVM runs four 
   ship's substep (plant.dynamics.substep: the exact linear step, the nonlinear predictor and
   corrector: vectorised), plant's own functions compiled from their source. No FMA: numba does not
   let LLVM contract a product and a sum, so every ship's numbers are plant.step's bit for bit. The
-  waves' stage streams 2.3 kB a ship-step (M = 16: the gains 1.8 kB) from the caches or memory, and
-  that, not the arithmetic, bounds the hull from a thousand ships on;
+  waves' stage streams 1.4 kB a ship-step (M = 16: the gains, float32, 0.9 kB; the phasors and
+  rotations 0.5 kB) from the caches or memory, and that, not the arithmetic, bounds the hull from a
+  thousand ships on;
 - the noise (:func:`_draw_span`, envs.streams.reading_normals): the span's keys and counts gathered
   into rows (scalar: indexed), then one loop over the ships (vectorised): each ship's two blocks of
   its counter-based stream (Philox4x64-10 keyed by its seed, counted by episode and reading, its
@@ -193,7 +194,7 @@ class Seaway(NamedTuple):
     z_im: np.ndarray
     rot_re: np.ndarray  # (M, >= N) cos, sin of omega_e h
     rot_im: np.ndarray
-    gain_re: np.ndarray  # (7, M, >= N)
+    gain_re: np.ndarray  # (7, M, >= N) float32 (plant.seaway.GAIN_DTYPE)
     gain_im: np.ndarray
     helm: np.ndarray  # (N,) constant yaw forcing, rad
 
@@ -547,8 +548,8 @@ def _sense_tile(lo, hi, work, rows, stepping, obs, info, chain):
 
 
 # Ships per tile of the hull: its scratch (the states, the waves' increments, the forcing and the rudder,
-# 19 rows, 76 kB) stays in the second-level cache, and each row of the gains is read in runs of 4 kB,
-# long enough for the hardware's prefetching.
+# 19 rows, 76 kB) stays in the second-level cache, and each row of the gains is read in runs of 2 kB
+# (float32), of the phasors and rotations 4 kB, long enough for the hardware's prefetching.
 _TILE = 512
 _TILE_WIDTH = row_width(_TILE)  # the scratch's row (a constant: the compiler knows the rows' offsets)
 _SMALL = 8  # ships: spans below it step in a scratch of their own width (:func:`_hull_span`)

@@ -440,7 +440,7 @@ def step(
     f_const, z_re, z_im = _forcing_inputs(n, forcing, waves, time)
     if waves is None:
         z_re = z_im = rot_re = rot_im = np.empty((n, 0))
-        gain_re = gain_im = np.empty((n, N_STATES, 0))
+        gain_re = gain_im = np.empty((n, N_STATES, 0), dtype=seaway.GAIN_DTYPE)
     else:
         rot_re, rot_im, gain_re, gain_im = waves.rotation_re, waves.rotation_im, waves.gain_re, waves.gain_im
     x = np.array(state[:8], dtype=np.float64)  # (8, n): the states and the rudder, in ShipState's order

@@ -30,7 +30,13 @@ times, so nothing aliases: a component above the step's Nyquist frequency adds e
 (small) motion it causes in continuous time, whatever dt is.
 
 Over each substep a ship's state gains Re(sum_j G_j z_j) (:func:`wave_increment`, for a span of
-ships at once) and each phasor advances by its rotation e^{i omega_j h}. The nonlinear accelerations
+ships at once) and each phasor advances by its rotation e^{i omega_j h}. The gains are stored in
+float32 (``GAIN_DTYPE``), the phasors and rotations in float64, and the sums run in float64: the
+gains are 1.8 kB of the 2.3 kB a ship's substep reads at 16 components, the traffic that bounds a
+large batch's step, and their rounding (a relative 6e-8) moves the motion by far less than the
+tests' tolerances (benchmarks/float32_gains.py: the RMS and maxima of the heading, yaw rate and roll
+under the tuned PD over 600 s within 2.4e-7 of their values a ship). The phasors stay float64: a
+rotation rounded to float32 would let abs(z_j) drift over an episode. The nonlinear accelerations
 of the hull (the Norrbin term, the quadratic roll damping) are here too. These formulas are plain
 Python on numbers or arrays; numba compiles them for plant.step and the environments' step.
 """
@@ -50,6 +56,9 @@ ComplexArray = NDArray[np.complex128]
 
 N_STATES = 7
 """States [psi, r, x3, phi, p, theta, q] (dynamics.continuous_model's order)."""
+
+GAIN_DTYPE = np.float32
+"""The storage type of the step gains (:class:`WaveResponse`'s gain_re and gain_im; module docstring)."""
 
 
 def yaw_block(a: FloatArray, b: FloatArray) -> tuple[float, float, float, float, float, float]:
@@ -387,7 +396,9 @@ class WaveResponse:
         The substep h of each ship's batch, s.
     gain_re, gain_im : (N, 7, M) arrays
         Real and imaginary parts of the gains G (plant.seaway.step_gains) of the states
-        [psi, r, x3, phi, p, theta, q] over one substep, per unit phasor.
+        [psi, r, x3, phi, p, theta, q] over one substep, per unit phasor: float32
+        (``plant.seaway.GAIN_DTYPE``, as plant.wave_response builds them) or float64 (the unrounded gains, for
+        checks of the formulas); arrays of other types are converted to float32.
     rotation_re, rotation_im : (N, M) arrays
         cos and sin of omega_e h: a phasor advances by one substep as z * e^{i omega_e h}.
     """
@@ -401,6 +412,12 @@ class WaveResponse:
     gain_im: FloatArray
     rotation_re: FloatArray
     rotation_im: FloatArray
+
+    def __post_init__(self) -> None:
+        for name in ("gain_re", "gain_im"):  # (float32 and float64 arrays are kept: views stay views)
+            value = getattr(self, name)
+            if not (isinstance(value, np.ndarray) and value.dtype in (np.float32, np.float64)):
+                object.__setattr__(self, name, np.asarray(value, dtype=GAIN_DTYPE))
 
     def forcing(self, t: ArrayLike) -> Forcing:
         """The wave forcing (and the weather helm) at time ``t``.

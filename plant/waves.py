@@ -693,7 +693,8 @@ def component_forcing(omega, amplitude, mu, speed, half_beam, half_length, draug
     return k, omega_e, slope, kb, kl, roll, yaw, w_roll, w_pitch, w_yaw
 
 
-def wave_response(batch: ShipBatch, waves: WaveComponents) -> WaveResponse:
+def wave_response(batch: ShipBatch, waves: WaveComponents, *, gain_dtype: type = seaway.GAIN_DTYPE
+                  ) -> WaveResponse:
     """The exact per-substep response of ``batch``'s ships to the components ``waves``.
 
     Parameters
@@ -702,6 +703,10 @@ def wave_response(batch: ShipBatch, waves: WaveComponents) -> WaveResponse:
         The ships (N of them); their step dt and substeps set the substep h = dt / substeps, s.
     waves : WaveComponents
         From :func:`sample_waves` (or :func:`sample_waves_per_ship`) for this batch.
+    gain_dtype : numpy.float32 or numpy.float64, optional
+        The gains' storage: float32 (plant.seaway.GAIN_DTYPE, the default, as the environments hold
+        them: plant.seaway's module docstring says why) or float64, the gains unrounded (for checks of
+        the formulas against an ODE solver, whose agreement float32 gains limit to about 1e-7).
 
     Returns
     -------
@@ -713,6 +718,8 @@ def wave_response(batch: ShipBatch, waves: WaveComponents) -> WaveResponse:
         raise TypeError(f"batch must be a ShipBatch, got {type(batch).__name__}")
     if not isinstance(waves, WaveComponents):
         raise TypeError(f"waves must be WaveComponents, got {type(waves).__name__}")
+    if gain_dtype not in (np.float32, np.float64):
+        raise TypeError(f"gain_dtype must be numpy.float32 or numpy.float64, got {gain_dtype!r}")
     n = batch.n
     if waves.amplitude.shape[0] != n:
         raise ValueError(f"waves must hold the batch's {n} ships, got {waves.amplitude.shape[0]}")
@@ -724,7 +731,8 @@ def wave_response(batch: ShipBatch, waves: WaveComponents) -> WaveResponse:
     rotation, _ = seaway.rotation_and_integral(omega, h[:, None])
     return WaveResponse(omega.copy(), waves.phase.copy(), weights, waves.weather_helm.copy(),
                         h.astype(np.float64),
-                        np.ascontiguousarray(gains.real), np.ascontiguousarray(gains.imag),
+                        np.ascontiguousarray(gains.real, dtype=gain_dtype),
+                        np.ascontiguousarray(gains.imag, dtype=gain_dtype),
                         rotation.real.copy(), rotation.imag.copy())
 
 

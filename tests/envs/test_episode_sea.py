@@ -38,9 +38,13 @@ def test_the_compiled_seas_are_plants_components_and_gains(name):
                   "rotation_im", "substep"):
         got, expected = getattr(response, field)[rows], getattr(want, field)
         scale = np.abs(expected).max()
-        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-13 * scale, err_msg=field)
+        # the gains are stored in float32 (plant.seaway.GAIN_DTYPE): the two float64 computations, equal
+        # to 1e-12, may round to neighbouring float32 numbers, one float32 ulp (2^-23) apart
+        rtol = 2.0**-23 if field.startswith("gain") else 1e-12
+        np.testing.assert_allclose(got, expected, rtol=rtol, atol=1e-13 * scale, err_msg=field)
     np.testing.assert_allclose(z_re[rows], np.cos(want.phase), rtol=0, atol=1e-15)
     np.testing.assert_allclose(z_im[rows], np.sin(want.phase), rtol=0, atol=1e-15)
+    assert response.gain_re.dtype == response.gain_im.dtype == plant.seaway.GAIN_DTYPE
     others = np.setdiff1d(np.arange(big), rows)
     assert (z_re[others] == 7.0).all() and (response.gain_re[others] == 0.0).all()
 

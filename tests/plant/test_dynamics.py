@@ -395,7 +395,7 @@ def test_step_in_waves_with_its_gear_matches_a_tight_ode_solution(name, lagged):
 
     for dt in (0.5, 1.0, 2.0):
         batch = plant.ShipBatch.from_ship(ship, 1, dt)
-        resp = plant.wave_response(batch, comps)
+        resp = plant.wave_response(batch, comps, gain_dtype=np.float64)  # (unrounded: the formulas' check)
         n = round(duration / dt)
         state = plant.initial_state(batch)
         got = [np.array(state)[:8, 0]]

@@ -58,16 +58,17 @@ def _sea_batch(ship, n_dirs=8, seeds=1, dt=1.0, hs=2.5, m=24, seed=3):
     return seas, plant.sample_waves(seas, batch, np.random.default_rng(seed), m, course=0.0)
 
 
-def _run(ship, comps, dt, duration, controller=None, ships=None):
+def _run(ship, comps, dt, duration, controller=None, ships=None, gain_dtype=seaway.GAIN_DTYPE):
     """States every 2 s (the instants all the dt share) of the ships of ``comps``, stepped with dt.
 
     ``controller(state)`` gives the rudder command, updated every 2 s and held in between (a PD
     sampled at one rate for every dt: the plant's integration is what the runs then compare).
-    ``ships``: a sequence of ships instead of copies of ``ship``.
+    ``ships``: a sequence of ships instead of copies of ``ship``. ``gain_dtype``: the wave gains'
+    storage (plant.wave_response).
     """
     n = comps.amplitude.shape[0]
     batch = plant.ShipBatch.from_ship(ship, n, dt) if ships is None else plant.ShipBatch.from_ships(ships, dt)
-    resp = plant.wave_response(batch, comps)
+    resp = plant.wave_response(batch, comps, gain_dtype=gain_dtype)
     state = plant.initial_state(batch)
     every = round(2.0 / dt)
     out = []
@@ -160,11 +161,26 @@ def test_motions_do_not_depend_on_dt(steering, motions_at_every_dt):
 
 
 def test_linear_ship_is_exact_at_any_dt():
-    """Without a nonlinear term the motion at shared instants agrees to rounding, whatever dt."""
+    """Without a nonlinear term the motion at shared instants agrees to rounding, whatever dt (the gains
+    unrounded, float64: the formulas' exactness)."""
     ship = _linear(presets.get("mariner"))
     _, comps = _sea_batch(ship, n_dirs=4)
-    fine, coarse = _run(ship, comps, 0.25, 200.0), _run(ship, comps, 2.0, 200.0)
+    fine, coarse = (_run(ship, comps, dt, 200.0, gain_dtype=np.float64) for dt in (0.25, 2.0))
     np.testing.assert_allclose(coarse, fine, rtol=0, atol=1e-11)
+
+
+def test_float32_gains_move_the_motion_by_their_rounding_only():
+    """The gains as stored (float32) against unrounded (float64): every ship's roll, pitch and yaw rate
+    over 200 s within 5e-7 of the motion's largest value (measured: at most 9.2e-8), at dt 0.25 and
+    2 s, the nonlinear presets' too (the rounding is a relative 6e-8 a gain)."""
+    for name in ("mariner", "frigate-9"):
+        ship = presets.get(name)
+        _, comps = _sea_batch(ship, n_dirs=4)
+        for dt in (0.25, 2.0):
+            rounded, exact = (_run(ship, comps, dt, 200.0, gain_dtype=g) for g in (np.float32, np.float64))
+            scale = np.abs(exact).max(axis=0, keepdims=True)
+            assert np.all(np.abs(rounded - exact) <= 5e-7 * scale), (name, dt)
+            assert not np.array_equal(rounded, exact)  # the rounding is there
 
 
 def test_step_in_waves_matches_a_tight_ode_solution():
@@ -189,7 +205,7 @@ def test_step_in_waves_matches_a_tight_ode_solution():
                                     atol=1e-13, method="DOP853")
     for dt in (0.5, 2.0):
         batch = plant.ShipBatch.from_ship(ideal, 1, dt)
-        r = plant.wave_response(batch, comps)
+        r = plant.wave_response(batch, comps, gain_dtype=np.float64)  # (unrounded: the formulas' check)
         state = plant.initial_state(batch)
         got = []
         for k in range(round(200 / dt)):
