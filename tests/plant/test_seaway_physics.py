@@ -183,6 +183,14 @@ def test_float32_gains_move_the_motion_by_their_rounding_only():
             assert not np.array_equal(rounded, exact)  # the rounding is there
 
 
+def test_wave_response_refuses_a_gain_type_other_than_float32_or_float64():
+    ship = presets.get("mariner")
+    batch, comps = plant.ShipBatch.from_ship(ship, 2, 1.0), _sea_batch(ship, n_dirs=2)[1]
+    with pytest.raises(TypeError, match=r"gain_dtype must be numpy\.float32 or numpy\.float64, got"):
+        plant.wave_response(batch, comps, gain_dtype=np.int32)
+    assert plant.wave_response(batch, comps).gain_re.dtype == np.float32
+
+
 def test_step_in_waves_matches_a_tight_ode_solution():
     """plant.step (dt 2 s, substeps, corrector) against DOP853 on the nonlinear model with the sinusoids."""
     ship = presets.get("zeefakkel")
