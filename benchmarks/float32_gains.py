@@ -83,7 +83,7 @@ def time_wave_sum(ships: int, components: int = 16, repeats: int = 5) -> dict[tu
 def _statistics(seeds: int, gain_dtype: type, **keywords) -> dict[str, np.ndarray]:
     """Per ship: the heading's RMS and maximum, the yaw rate's RMS, the roll's RMS and maximum."""
     config = envs.CourseKeepingConfig.from_keywords(**keywords)
-    tuned = autopilot.tune(config.ship, weight=config.weight)
+    pd = autopilot.tune(config.ship, weight=config.weight).controller  # (its rudder limit: the config's)
     batch = plant.ShipBatch.from_ship(config.ship, seeds, config.dt)
     waves = plant.sample_waves(config.sea_state, batch, np.random.default_rng(0), config.wave_components)
     response = plant.wave_response(batch, waves, gain_dtype=gain_dtype)
@@ -91,8 +91,7 @@ def _statistics(seeds: int, gain_dtype: type, **keywords) -> dict[str, np.ndarra
     steps = round(600.0 / config.dt)
     heading, rate, roll = (np.empty((steps, seeds)) for _ in range(3))
     for k in range(steps):
-        command = -tuned.gain * (state.heading + tuned.derivative_time * state.yaw_rate)
-        command = np.clip(command, -config.rudder_limit, config.rudder_limit)
+        command = pd.command(state.heading, state.yaw_rate)  # (the ordered course 0)
         state = plant.step(batch, state, command, waves=response, time=k * config.dt)
         heading[k], rate[k], roll[k] = state.heading, state.yaw_rate, state.roll
     return {"heading RMS": _rms(heading), "heading max": np.abs(heading).max(axis=0),

@@ -31,14 +31,15 @@ times, so nothing aliases: a component above the step's Nyquist frequency adds e
 
 Over each substep a ship's state gains Re(sum_j G_j z_j) (:func:`wave_increment`, for a span of
 ships at once) and each phasor advances by its rotation e^{i omega_j h}. The gains are stored in
-float32 (``GAIN_DTYPE``), the phasors and rotations in float64, and the sums run in float64: the
-gains are 1.8 kB of the 2.3 kB a ship's substep reads at 16 components, the traffic that bounds a
-large batch's step, and their rounding (a relative 6e-8) moves the motion by far less than the
-tests' tolerances (benchmarks/float32_gains.py: the RMS and maxima of the heading, yaw rate and roll
-under the tuned PD over 600 s within 2.4e-7 of their values a ship). The phasors stay float64: a
-rotation rounded to float32 would let abs(z_j) drift over an episode. The nonlinear accelerations
-of the hull (the Norrbin term, the quadratic roll damping) are here too. These formulas are plain
-Python on numbers or arrays; numba compiles them for plant.step and the environments' step.
+float32 (``GAIN_DTYPE``), the phasors and rotations in float64, and the sums run in float64: at 16
+components a ship's substep reads 1.4 kB, of which the gains 0.9 kB (2.3 and 1.8 kB in float64),
+the traffic that bounds a large batch's step, and their rounding (a relative 6e-8) moves the motion
+by far less than the tests' tolerances (benchmarks/float32_gains.py: the RMS and maxima of the
+heading, yaw rate and roll under the tuned PD over 600 s within 2.4e-7 of their values a ship). The
+phasors stay float64: a rotation rounded to float32 would let abs(z_j) drift over an episode. The
+nonlinear accelerations of the hull (the Norrbin term, the quadratic roll damping) are here too.
+These formulas are plain Python on numbers or arrays; numba compiles them for plant.step and the
+environments' step.
 """
 
 from __future__ import annotations
