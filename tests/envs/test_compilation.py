@@ -235,6 +235,9 @@ def test_njit_refuses_a_cache_option():
         compilation.njit(cache=False)
 
 
+# xdist_group: under --dist loadgroup (.ci/run's wheel leg, where nothing is compiled ahead) the tests
+# that compile the serial build in a fresh cache run on one worker, the second from the first's cache.
+@pytest.mark.xdist_group("serial_build")
 def test_import_envs_loads_neither_control_nor_matplotlib_nor_the_rl_libraries():
     # an environment worker needs none of them (nor scipy.signal, which only plant's identification
     # uses); the SB3 adapter loads its libraries on first use
