@@ -97,7 +97,8 @@ def _ns_per_ship(f, args: tuple, n: int, repeats: int) -> float:
 @numba.njit(nogil=True, error_model="numpy")
 def _sensing_upto(part, work, rows, obs, info):
     """The sensing of all ships as envs.kernel._sense_span runs it (tile after tile, _sense_tile's stages,
-    restated here: a change of the tile must be made here too) up to and including its ``part``-th stage,
+    restated here: a change of the tile must be made here too; tests/envs/test_kernel.py checks that all
+    four stages give the kernel's sensing bit for bit) up to and including its ``part``-th stage,
     0: the angles' sines and cosines (_levelling), 1: the readings' components (the compass chain, its
     inputs gathered), 2: the three headings (and the look for non-finite components), 3: the rate, cost,
     observation and info (_outputs). Returns a sum of the results, so that none of the work is dropped as

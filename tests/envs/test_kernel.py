@@ -237,6 +237,37 @@ def test_the_sensing_in_tiles_gives_each_ship_its_bits_alone(keywords, monkeypat
         np.testing.assert_array_equal(tiled, single)
 
 
+def test_the_benchmarks_restated_sensing_is_the_kernels(monkeypatch):
+    """benchmarks/kernel_stages.py times the sensing's parts by restating kernel._sense_tile's stages
+    (_sensing_upto); all of them run, it must give the kernel's sensing bit for bit, tiles included."""
+    import importlib.util
+    from pathlib import Path
+
+    from envs.layout import row_width
+
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "kernel_stages.py"
+    spec = importlib.util.spec_from_file_location("kernel_stages", script)
+    stages = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(stages)
+    monkeypatch.setenv("LUBBERLINE_THREADS", "serial")
+    n = 2 * kernel._SENSE_TILE + 5
+    sim = CoSim(CourseKeepingConfig.from_keywords(episode_steps=20), n)
+    sim.reset(np.arange(n), 11)
+    for action in np.random.default_rng(2).uniform(-1.0, 1.0, (3, n)):
+        sim.step(action)
+    restated = copy.deepcopy(sim)
+    results = []
+    for copy_, sense in ((sim, lambda w, r, o, i: kernel.sense(1, w, r, True, o, i)),
+                         (restated, lambda w, r, o, i: stages._sensing_upto(3, w, r, o, i))):
+        obs = np.empty((n, 6), dtype=np.float32)
+        info = np.full((len(kernel.INFO_FIELDS), row_width(n)), np.nan)
+        sense(copy_._work, copy_._all, obs, info)
+        results.append((obs, info[:, :n], copy_._memory.copy()))
+    for kernels, benchmarks in zip(*results, strict=True):
+        assert np.isfinite(kernels).all()
+        np.testing.assert_array_equal(benchmarks, kernels)
+
+
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
 def test_non_finite_components_take_the_headings_libm_fallback(bad):
     """Ships whose readings' components are not finite (a magnetometer of unlimited range, Poisson terms
