@@ -10,6 +10,10 @@ This script measures both sides of that choice on this machine:
   (envs.kernel's hull tile) over 1024, 4096 and 65,536 ships of random phasors and gains, the gains
   float64 and float32, on one thread and on two (numba's prange, half the ships each): the best ns
   per ship of ``--repeats`` batches.
+- **The floor.** Main memory's read rate on this machine (a compiled sum of a 256 MB float32 array,
+  one thread and two) and the least time a ship's substep of the wave sum takes when its data
+  (:func:`wave_bytes`) streams from memory at that rate, as at 65,536 ships: the part of a large
+  batch's step that no arithmetic saves.
 - **Error.** ``--seeds`` ships of each registered sea (envs.ENV_ID's and envs.ROUGH_ENV_ID's ship,
   sea and step) for 600 s under the sea's tuned PD on the true heading (plant.step, the command
   sampled each step), twice from the same waves: with the gains float64
@@ -80,6 +84,50 @@ def time_wave_sum(ships: int, components: int = 16, repeats: int = 5) -> dict[tu
     return out
 
 
+@numba.njit(fastmath=True)  # fastmath: the sum may be reordered, so it runs in vector lanes
+def _sum(values):
+    total = 0.0
+    for i in range(values.size):
+        total += values[i]
+    return total
+
+
+@numba.njit
+def _read_serial(values):
+    return _sum(values)
+
+
+@numba.njit(parallel=True)
+def _read_two_threads(values):
+    half = values.size // 2
+    totals = np.zeros(2)
+    for k in numba.prange(2):
+        totals[k] = _sum(values[k * half:(k + 1) * half])
+    return totals.sum()
+
+
+def time_memory_read(megabytes: int = 256, repeats: int = 5) -> dict[str, float]:
+    """Main memory's read rate, GB/s: the best of ``repeats`` sums of a float32 array of ``megabytes``
+    (far beyond the caches), on one thread and on two."""
+    values = np.ones(megabytes * 2**20 // 4, dtype=np.float32)
+    out = {}
+    for name, run in (("one thread", _read_serial), ("two threads", _read_two_threads)):
+        run(values)
+        best = np.inf
+        for _ in range(repeats):
+            start = time.perf_counter()
+            run(values)
+            best = min(best, time.perf_counter() - start)
+        out[name] = values.nbytes / best / 1e9
+    return out
+
+
+def wave_bytes(components: int = 16, gain_itemsize: int = 4) -> int:
+    """Bytes of memory traffic a ship's substep of the wave sum makes: the 7 states' complex gains read,
+    the phasors (float64) read and written, the rotations (float64) read."""
+    return components * (2 * 7 * gain_itemsize + 2 * 2 * 8 + 2 * 8)
+
+
 def _statistics(seeds: int, gain_dtype: type, **keywords) -> dict[str, np.ndarray]:
     """Per ship: the heading's RMS and maximum, the yaw rate's RMS, the roll's RMS and maximum."""
     config = envs.CourseKeepingConfig.from_keywords(**keywords)
@@ -119,6 +167,14 @@ def main() -> None:
         for name in ("one thread", "two threads"):
             a, b = t[("float64", name)], t[("float32", name)]
             print(f"{ships:6d} {name:>12} {a:8.1f} {b:8.1f} {b / a:6.2f}")
+    rate = time_memory_read(repeats=args.repeats)
+    print(f"main memory's read rate (a 256 MB array summed): {rate['one thread']:.1f} GB/s on one thread, "
+          f"{rate['two threads']:.1f} on two")
+    for dtype in (np.float64, np.float32):
+        size = wave_bytes(gain_itemsize=np.dtype(dtype).itemsize)
+        print(f"  {np.dtype(dtype).name} gains: {size} bytes a ship-substep read or written; streamed "
+              f"from memory (65,536 ships) at that rate, at least {size / rate['one thread']:.0f} ns a "
+              f"ship on one thread, {size / rate['two threads']:.0f} on two")
     for env_id, keywords in ((envs.ENV_ID, {}), (envs.ROUGH_ENV_ID, {"sea_state": envs.ROUGH_SEA_STATE})):
         exact = _statistics(args.seeds, np.float64, **keywords)
         rounded = _statistics(args.seeds, np.float32, **keywords)
