@@ -125,7 +125,7 @@ def time_memory_read(megabytes: int = 256, repeats: int = 5) -> dict[str, float]
 def wave_bytes(components: int = 16, gain_itemsize: int = 4) -> int:
     """Bytes of memory traffic a ship's substep of the wave sum makes: the 7 states' complex gains read,
     the phasors (float64) read and written, the rotations (float64) read."""
-    return components * (2 * 7 * gain_itemsize + 2 * 2 * 8 + 2 * 8)
+    return components * (2 * seaway.N_STATES * gain_itemsize + 2 * 2 * 8 + 2 * 8)
 
 
 def _statistics(seeds: int, gain_dtype: type, **keywords) -> dict[str, np.ndarray]:
