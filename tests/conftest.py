@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -85,6 +86,14 @@ def _site() -> Path:
 
 _lock_path: Path | None = None
 _ready = False
+
+# Stable-Baselines3's learn() makes a log directory of its own in the temporary directory at every call
+# (SB3-<date and time>, empty unless it logs) unless SB3_LOGDIR names one: the suite's go into one
+# directory of this process (its subprocesses inherit it), removed when the process ends.
+_sb3_logs: str | None = None
+if "SB3_LOGDIR" not in os.environ:
+    _sb3_logs = tempfile.mkdtemp(prefix="lubberline-tests-sb3-")
+    os.environ["SB3_LOGDIR"] = _sb3_logs
 
 
 def _needs_environments(item: pytest.Item) -> bool:
@@ -153,10 +162,13 @@ def _compiled_step_ready(request: pytest.FixtureRequest) -> None:
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
-    """Remove this run's lock and marker files (whichever process of the run leaves first).
+    """Remove this run's lock and marker files (whichever process of the run leaves first), and this
+    process's directory of Stable-Baselines3's logs.
 
     A process that opens the lock's path after that finds a new, unlocked file and does not wait.
     """
     if _lock_path is not None:
         for path in (_lock_path, _lock_path.with_suffix(".done")):
             path.unlink(missing_ok=True)
+    if _sb3_logs is not None:
+        shutil.rmtree(_sb3_logs, ignore_errors=True)
