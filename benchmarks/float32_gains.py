@@ -12,7 +12,7 @@ This script measures both sides of that choice on this machine:
   per ship of ``--repeats`` batches.
 - **The floor.** Main memory's read rate on this machine (a compiled sum of a 256 MB float32 array,
   one thread and two) and the least time a ship's substep of the wave sum takes when its data
-  (:func:`wave_bytes`) streams from memory at that rate, as at 65,536 ships: the part of a large
+  (:func:`wave_bytes`) streams from main memory at that rate, as at 65,536 ships: the part of a large
   batch's step that no arithmetic saves.
 - **Error.** ``--seeds`` ships of each registered sea (envs.ENV_ID's and envs.ROUGH_ENV_ID's ship,
   sea and step) for 600 s under the sea's tuned PD on the true heading (plant.step, the command
@@ -173,7 +173,7 @@ def main() -> None:
     for dtype in (np.float64, np.float32):
         size = wave_bytes(gain_itemsize=np.dtype(dtype).itemsize)
         print(f"  {np.dtype(dtype).name} gains: {size} bytes a ship-substep read or written; streamed "
-              f"from memory (65,536 ships) at that rate, at least {size / rate['one thread']:.0f} ns a "
+              f"from main memory (65,536 ships) at that rate, at least {size / rate['one thread']:.0f} ns a "
               f"ship on one thread, {size / rate['two threads']:.0f} on two")
     for env_id, keywords in ((envs.ENV_ID, {}), (envs.ROUGH_ENV_ID, {"sea_state": envs.ROUGH_SEA_STATE})):
         exact = _statistics(args.seeds, np.float64, **keywords)
