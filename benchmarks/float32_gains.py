@@ -68,7 +68,7 @@ def time_wave_sum(ships: int, components: int = 16, repeats: int = 5) -> dict[tu
     phase = rng.uniform(0.0, 2.0 * np.pi, (components, ships))
     turn = rng.uniform(0.02, 0.1, (components, ships))  # omega_e h, rad
     z_re, z_im, rot_re, rot_im = np.cos(phase), np.sin(phase), np.cos(turn), np.sin(turn)
-    gains = rng.normal(size=(2, 7, components, ships))
+    gains = rng.normal(size=(2, seaway.N_STATES, components, ships))
     count = max(1, 2_000_000 // ships)  # substeps a batch
     out = {}
     for dtype in (np.float64, np.float32):
@@ -92,11 +92,6 @@ def _sum(values):
     return total
 
 
-@numba.njit
-def _read_serial(values):
-    return _sum(values)
-
-
 @numba.njit(parallel=True)
 def _read_two_threads(values):
     half = values.size // 2
@@ -111,7 +106,7 @@ def time_memory_read(megabytes: int = 256, repeats: int = 5) -> dict[str, float]
     (far beyond the caches), on one thread and on two."""
     values = np.ones(megabytes * 2**20 // 4, dtype=np.float32)
     out = {}
-    for name, run in (("one thread", _read_serial), ("two threads", _read_two_threads)):
+    for name, run in (("one thread", _sum), ("two threads", _read_two_threads)):
         run(values)
         best = np.inf
         for _ in range(repeats):
@@ -155,10 +150,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="timed batches a figure (the best is kept)")
     parser.add_argument("--seeds", type=int, default=64, help="ships a sea for the statistics")
     args = parser.parse_args()
-    if args.repeats < 1:
-        parser.error(f"--repeats must be at least 1, got {args.repeats}")
-    if args.seeds < 1:
-        parser.error(f"--seeds must be at least 1, got {args.seeds}")
+    for name in ("repeats", "seeds"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
     print(f"wave sum, 16 components, tiles of {_TILE} ships: ns per ship a substep (numba threads: "
           f"{numba.get_num_threads()})")
     print(f"{'ships':>6} {'threads':>12} {'float64':>8} {'float32':>8} {'ratio':>6}")

@@ -544,7 +544,8 @@ def _ships_last(a: NDArray[np.floating]) -> tuple[NDArray[np.floating], NDArray[
 def _calm_response(n: int, m: int, substep: float) -> plant.WaveResponse:
     """The wave response of a calm sea for n ships of m components (zero weights and gains)."""
     zeros = np.zeros((n, m))
-    gains = np.zeros((2, n, 7, m), dtype=plant.seaway.GAIN_DTYPE)  # (the type plant.wave_response gives them)
+    # (the type plant.wave_response gives them)
+    gains = np.zeros((2, n, plant.seaway.N_STATES, m), dtype=plant.seaway.GAIN_DTYPE)
     return plant.WaveResponse(zeros, zeros.copy(), np.zeros((n, 3, m)), np.zeros(n), np.full(n, substep),
                               gains[0], gains[1], np.ones((n, m)), zeros.copy())
 

@@ -82,7 +82,8 @@ def test_every_example_runs_somewhere(tmp_path: Path, run_example) -> None:
         run_example(script, cwd=tmp_path)
 
 
-@pytest.mark.xdist_group("serial_build")  # (tests/envs/test_compilation.py: one compilation in the wheel's leg)
+# (tests/envs/test_compilation.py: in the wheel's leg, the serial build compiled once for both)
+@pytest.mark.xdist_group("serial_build")
 def test_tune_ship_prints_the_analytic_optimum_and_plots(tmp_path: Path, run_example) -> None:
     import plant
     from autopilot import tune
